@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.25)
+project(hil VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Hardware-in-the-loop bench for bimanual force-feedback telemanipulation")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+endif()
+
+option(HIL_STRICT "Treat warnings as errors (on in CI)" OFF)
+option(HIL_BUILD_TESTS "Build the test suite" ON)
+option(HIL_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+# Warnings for our own targets only (never for the Debian headers we include).
+add_library(hil_warnings INTERFACE)
+target_compile_options(hil_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
+  -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion -Wimplicit-fallthrough
+  $<$<BOOL:${HIL_STRICT}>:-Werror>)
+
+find_package(PkgConfig REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(orocos_kdl REQUIRED)
+find_package(urdfdom REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+# The one place where a repository path is compiled in: tests and the hil command find fixtures
+# relative to the source tree unless HIL_FIXTURES_DIR says otherwise at run time.
+set(HIL_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
+
+add_subdirectory(controllers)
+add_subdirectory(drivers)
+add_subdirectory(hil)
+
+if(HIL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,9 @@
+# hil::drivers: the driver interfaces (one abstract class per device kind), the real drivers,
+# their wire-level emulators and the Bullet-simulated devices.
+add_library(hil_drivers
+  device.cpp
+  arm.cpp
+)
+add_library(hil::drivers ALIAS hil_drivers)
+target_include_directories(hil_drivers PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(hil_drivers PUBLIC hil::controllers PRIVATE hil_warnings)

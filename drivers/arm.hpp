@@ -1,0 +1,74 @@
+// The arm interface: a 7-joint torque-controlled arm with FCI semantics.
+//
+// Semantics every implementation keeps (the conformance suite checks them):
+//  - write() takes the desired torque *without* gravity: the device adds gravity compensation
+//    for the arm and its mounted load, as FCI does.
+//  - A command whose torque changes faster than 1000 Nm/s is a controller_torque_discontinuity;
+//    joint position, velocity and torque limits hold; 20 consecutive missed cycles are a
+//    communication_constraints_violation.
+//  - Above the upper collision threshold the arm stops in a reflex (robot_mode kReflex,
+//    joint_reflex or cartesian_reflex in last_motion_errors) and refuses commands until
+//    requestAutomaticErrorRecovery() has brought it back; state stays readable throughout.
+//
+// Two ways to clock an arm, one interface:
+//
+//  Bench-clocked (Clocking::kBench: the Bullet arm, and any device the bench paces):
+//    every tick of the bench's clock the runtime does
+//        status = arm.read(now, state);   controller.step(state, dt, command);
+//        status = arm.write(now, command);
+//
+//  Self-clocked (Clocking::kSelf: FCI, whose franka::Robot::control() owns the 1 kHz loop and
+//  calls a callback with each new RobotState):
+//        arm.runSelfClocked(cycle);   // blocks on the loop thread until stop
+//    The driver calls cycle.onCycle(time, dt) from inside libfranka's callback. There
+//    read() returns the RobotState libfranka just delivered and write() stores the torque
+//    that the callback then returns to libfranka. The controller thus sees the same
+//    read -> step -> write once per cycle, stamped with the device's own time; only who
+//    calls whom differs. A reflex ends libfranka's control() with an exception; the driver
+//    catches it, reports the errors through read(), and restarts control() after recovery.
+#pragma once
+
+#include "controllers/device_types.hpp"
+#include "drivers/device.hpp"
+
+namespace hil::drivers {
+
+using controllers::ArmCommand;
+using controllers::ArmState;
+using controllers::CollisionThresholds;
+
+/// What a self-clocked device calls once per cycle, on its loop thread. Real-time.
+class CycleSink {
+ public:
+  virtual ~CycleSink() = default;
+  /// @param now device time of this cycle [ns]; @param dt time since the previous cycle [ns]
+  ///        (0 on the first call, as franka::Duration; more than one period after a loss).
+  virtual void onCycle(TimeNs now, TimeNs dt) noexcept = 0;
+};
+
+class Arm : public CommandedDevice<ArmState, ArmCommand> {
+ public:
+  using CommandedDevice::CommandedDevice;
+
+  // read(now, state): newest snapshot, readable while inactive, in a reflex, in a user stop.
+  // write(now, command): one torque command (gravity excluded). Refused while inactive, in a
+  // reflex or a user stop; the device then holds (brakes) as the real arm does.
+
+  /// Real-time, non-blocking. Asks for franka's automaticErrorRecovery(); the arm reports
+  /// kAutomaticErrorRecovery while it runs and accepts commands again only when it is done.
+  [[nodiscard]] virtual Status requestAutomaticErrorRecovery() noexcept = 0;
+
+  /// Not real-time (a blocking call on the real arm). setCollisionBehavior's meaning.
+  virtual void setCollisionBehavior(const CollisionThresholds& thresholds) = 0;
+
+  /// Only for Clocking::kSelf. Runs the device's own loop, calling `sink` every cycle, until
+  /// stopSelfClocked() or a fatal error. Blocks the calling (loop) thread.
+  virtual void runSelfClocked(CycleSink& /*sink*/) {}
+  virtual void stopSelfClocked() noexcept {}
+
+ protected:
+  /// Non-finite torques are refused (libfranka throws std::invalid_argument for them).
+  [[nodiscard]] Status checkCommand(const ArmCommand& command) const noexcept override;
+};
+
+}  // namespace hil::drivers

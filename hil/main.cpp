@@ -1,0 +1,48 @@
+// The hil command. Subcommands are added as the bench grows (SCENARIOS.md is the contract);
+// exit codes: 0 success, 1 a check failed, 2 bad input (message on stderr, nothing run).
+#include <CLI/CLI.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "hil/inspect.hpp"
+#include "hil/version.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "hil: hardware-in-the-loop bench for bimanual force-feedback telemanipulation.\n"
+      "Runs the paper's controllers against Bullet-simulated or real devices.",
+      "hil"};
+  app.set_version_flag("--version", std::string("hil ") + HIL_VERSION_STRING);
+  app.require_subcommand(1);
+
+  std::vector<std::string> inspect_files;
+  std::string inspect_base;
+  std::string inspect_tip;
+  auto* inspect = app.add_subcommand(
+      "inspect",
+      "Load URDF fixtures, build the model of every arm in them and print its mounting, limits "
+      "and the model at the Panda's ready pose (checks that fixtures and models agree).");
+  inspect->add_option("files", inspect_files, "URDF files")->required();
+  inspect->add_option("--base", inspect_base, "base link of the chain (default: every *panda_link0)");
+  inspect->add_option("--tip", inspect_tip, "tip link of the chain (default: *hand_frame, else *panda_link8)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+
+  try {
+    if (*inspect) return hil::inspectFixtures(inspect_files, inspect_base, inspect_tip, std::cout);
+  } catch (const std::exception& e) {
+    std::cerr << "hil: " << e.what() << '\n';
+    return 2;
+  }
+  return 0;
+}

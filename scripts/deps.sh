@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages the bench needs, if any is missing. Sourced by main.sh and
+# test.sh; safe to run again (it does nothing when everything is there).
+set -euo pipefail
+
+HIL_PACKAGES=(
+  build-essential cmake pkg-config ninja-build
+  libeigen3-dev liborocos-kdl-dev liburdfdom-dev
+  libbullet-dev libyaml-cpp-dev libcli11-dev
+  libosmesa6-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  python3
+)
+
+missing=()
+for p in "${HIL_PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if ((${#missing[@]})); then
+  echo "deps: installing ${missing[*]}"
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi

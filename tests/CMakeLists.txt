@@ -1,0 +1,56 @@
+# Every tests/*_test.cpp is one GoogleTest executable registered with CTest; a file named
+# *_alloc_test.cpp also links the counting allocator (tests/support/alloc_counter.cpp).
+# tests/bench/*_bench.cpp are Google Benchmark programs (run by hand or by scripts/bench.sh;
+# CTest runs each once with a tiny --benchmark_min_time as a smoke test, never for timing).
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_library(hil_test_support INTERFACE)
+target_include_directories(hil_test_support INTERFACE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(hil_test_support INTERFACE
+  HIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(hil_test_support INTERFACE hil::runtime GTest::gtest GTest::gtest_main
+  hil_warnings)
+
+add_library(hil_alloc_counter STATIC support/alloc_counter.cpp)
+target_include_directories(hil_alloc_counter PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(hil_alloc_counter PRIVATE hil_warnings)
+
+file(GLOB HIL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+foreach(src IN LISTS HIL_TEST_SOURCES)
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE hil_test_support)
+  if(name MATCHES "_alloc_test$")
+    # Whole archive so the malloc/operator new replacements are linked even though nothing
+    # references them by name.
+    target_link_libraries(${name} PRIVATE "$<LINK_LIBRARY:WHOLE_ARCHIVE,hil_alloc_counter>")
+  endif()
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                       PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+endforeach()
+
+# Shell-level tests of the hil command (exit codes, --help, --version).
+file(GLOB HIL_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)
+foreach(script IN LISTS HIL_CLI_TESTS)
+  get_filename_component(name ${script} NAME_WE)
+  add_test(NAME cli.${name} COMMAND bash ${script} $<TARGET_FILE:hil>
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli.${name} PROPERTIES LABELS cli)
+endforeach()
+
+if(HIL_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  file(GLOB HIL_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cpp)
+  foreach(src IN LISTS HIL_BENCH_SOURCES)
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE hil::runtime benchmark::benchmark hil_warnings)
+    target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+    target_compile_definitions(${name} PRIVATE HIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    add_test(NAME bench_smoke.${name}
+             COMMAND ${name} --benchmark_min_time=0.001 --benchmark_repetitions=1
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(bench_smoke.${name} PROPERTIES LABELS bench_smoke)
+  endforeach()
+endif()
