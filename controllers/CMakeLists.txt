@@ -5,6 +5,7 @@ add_library(hil_controllers
   urdf_to_kdl.cpp
   device_types.cpp
   ft_calibration.cpp
+  hand_mapping.cpp
 )
 add_library(hil::controllers ALIAS hil_controllers)
 target_include_directories(hil_controllers PUBLIC ${PROJECT_SOURCE_DIR})
