@@ -6,6 +6,9 @@ add_library(hil_controllers
   device_types.cpp
   ft_calibration.cpp
   hand_mapping.cpp
+  avatar_arm_controller.cpp
+  limit_avoidance.cpp
+  operator_arm_controller.cpp
 )
 add_library(hil::controllers ALIAS hil_controllers)
 target_include_directories(hil_controllers PUBLIC ${PROJECT_SOURCE_DIR})

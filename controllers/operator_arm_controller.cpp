@@ -1,0 +1,114 @@
+#include "controllers/operator_arm_controller.hpp"
+
+#include <Eigen/Cholesky>
+
+#include <utility>
+
+#include "controllers/pose_math.hpp"
+
+namespace hil::controllers {
+
+Vector6d wrenchToFrame(const Vector6d& S_F, const Isometry3d& X_SH) noexcept {
+  const Eigen::Matrix3d R_HS = X_SH.linear().transpose();
+  const Vector3d p_SH = X_SH.translation();
+  Vector6d H_F;
+  H_F.head<3>() = R_HS * S_F.head<3>();
+  H_F.tail<3>() = R_HS * (S_F.tail<3>() - p_SH.cross(S_F.head<3>()));
+  return H_F;
+}
+
+OperatorArmController::OperatorArmController(ArmModel operator_model,
+                                             std::string_view operator_sensor_link,
+                                             std::string_view operator_hand_link,
+                                             ArmModel avatar_model,
+                                             std::string_view avatar_hand_link,
+                                             OperatorArmConfig config)
+    : op_model_(std::move(operator_model)),
+      av_model_(std::move(avatar_model)),
+      op_sensor_(op_model_.frame(operator_sensor_link)),
+      op_hand_(op_model_.frame(operator_hand_link)),
+      av_hand_(av_model_.frame(avatar_hand_link)),
+      config_(std::move(config)),
+      dq_avatar_filter_(config_.dt, config_.avatar_velocity_cutoff) {
+  H_J_O_.setZero();
+  H_J_A_.setZero();
+}
+
+const OperatorArmOutput& OperatorArmController::step(const OperatorArmInput& in) noexcept {
+  const Vector7d q = toVector(in.arm.q);
+  const Vector7d dq = toVector(in.arm.dq);
+  const Isometry3d X_OH = op_model_.pose(q, op_hand_);
+  op_model_.bodyJacobian(q, op_hand_, H_J_O_);
+
+  // The commanded hand pose for the avatar: the operator's hand in R.
+  out_.X_RH_d = config_.X_RO * X_OH;
+
+  // tau_cmd = J^T F: sensor reading minus bias and mounted weight, moved into H.
+  out_.tau_cmd.setZero();
+  out_.H_F_human.setZero();
+  if (in.ft_valid) {
+    const Isometry3d X_OS = op_model_.pose(q, op_sensor_);
+    const Vector3d g_S = X_OS.linear().transpose() * op_model_.gravity_O();
+    const Vector6d S_F_raw = Eigen::Map<const Vector6d>(in.ft.S_F.data());
+    const Vector6d S_F = config_.ft_calibration.compensate(S_F_raw, g_S);
+    out_.H_F_human = wrenchToFrame(S_F, X_OS.inverse() * X_OH);
+    out_.tau_cmd = config_.force_gain * (H_J_O_.transpose() * out_.H_F_human);
+  }
+
+  // tau_h: the avatar's wrench, already in H.
+  out_.tau_h.setZero();
+  if (in.avatar_wrench_valid) {
+    out_.tau_h = config_.feedback_gain * (H_J_O_.transpose() * in.H_F_avatar);
+  }
+
+  // tau_lo and alpha on the operator's own joints.
+  const LimitAvoidanceResult lo =
+      limitAvoidance(q, dq, op_model_.limits(), config_.operator_limits);
+  out_.tau_lo = lo.tau_lo;
+  out_.alpha = lo.alpha;
+
+  // tau_la: predictive avatar model.
+  out_.tau_la.setZero();
+  out_.tau_la_model.setZero();
+  if (config_.predictive_model && in.q_avatar_valid) {
+    // The commanded pose in the avatar arm's base: X_AH = X_RA^-1 X_RH.
+    const Isometry3d X_AH_d = config_.X_RA.inverse() * out_.X_RH_d;
+    Vector7d q_pred = in.q_avatar;  // model updated with the measured avatar joints
+    for (int k = 0; k < config_.ik_iterations; ++k) {
+      q_pred += av_model_.ikStep(q_pred, X_AH_d, av_hand_, config_.ik_lambda);
+    }
+    out_.q_avatar_pred = q_pred;
+    out_.dq_avatar_pred = dq_avatar_filter_.update(q_pred);
+    const LimitAvoidanceResult la = limitAvoidance(q_pred, out_.dq_avatar_pred,
+                                                   av_model_.limits(), config_.avatar_limits);
+    out_.tau_la_model = la.tau_lo;
+    if (!out_.tau_la_model.isZero()) {
+      // (J_A^T)^+ tau = (J_A J_A^T + lambda^2 I)^-1 J_A tau: the hand-frame wrench that best
+      // produces the avatar model's avoidance torque; J_O^T maps it onto the operator arm.
+      av_model_.bodyJacobian(q_pred, av_hand_, H_J_A_);
+      const Matrix6d JJt = H_J_A_ * H_J_A_.transpose() +
+                           config_.pinv_lambda * config_.pinv_lambda * Matrix6d::Identity();
+      const Vector6d H_F_la = JJt.ldlt().solve(H_J_A_ * out_.tau_la_model);
+      out_.tau_la = H_J_O_.transpose() * H_F_la;  // eq. tau_la
+    }
+  } else {
+    dq_avatar_filter_.reset();
+  }
+
+  // tau_no: elbow pull in the null space of the hand Jacobian (body Jacobian: same null space
+  // as the zero Jacobian).
+  const Vector7d tau_0 =
+      config_.nullspace_stiffness * (config_.q_nullspace - q) - config_.nullspace_damping * dq;
+  out_.tau_no = projectToNullspace(H_J_O_, tau_0, config_.nullspace_lambda);
+
+  // tau_co.
+  op_model_.coriolis(q, dq, out_.tau_co);
+
+  const Vector7d tau_o = out_.alpha.cwiseProduct(out_.tau_cmd) + out_.tau_h + out_.tau_lo +
+                         out_.tau_la + out_.tau_no + out_.tau_co;  // eq. tau_o
+  out_.command.tau_J = toArray(tau_o);
+  out_.command.motion_finished = false;
+  return out_;
+}
+
+}  // namespace hil::controllers

@@ -1,0 +1,186 @@
+// The avatar arm controller as a pure function of state and command (Drake's habit: no
+// simulator), against the impedance law evaluated with an independent Jacobian.
+#include "controllers/avatar_arm_controller.hpp"
+
+#include <gtest/gtest.h>
+
+#include "controllers/pose_math.hpp"
+#include "tests/support/finite_difference.hpp"
+
+namespace hil::controllers {
+namespace {
+
+constexpr TimeNs kMs = 1'000'000;
+const char* const kUrdf = HIL_SOURCE_DIR "/fixtures/urdf/panda_ft_hand.urdf";
+
+ArmModel model() { return ArmModel::fromFile(kUrdf, "panda_link0", "hand_frame"); }
+
+Vector7d readyPose() {
+  Vector7d q;
+  q << 0.1, -0.6, 0.05, -2.2, 0.02, 1.7, 0.8;
+  return q;
+}
+
+ArmState stateAt(const Vector7d& q, TimeNs t, RobotMode mode = RobotMode::kMove) {
+  ArmState s;
+  s.q = toArray(q);
+  s.time = t;
+  s.robot_mode = mode;
+  return s;
+}
+
+class AvatarArm : public ::testing::Test {
+ protected:
+  AvatarArmController controller{model(), "hand_frame"};
+  ArmModel reference = model();  // a second model: poses for the expectations
+  Vector7d q = readyPose();
+  FrameId hand = reference.frame("hand_frame");
+  TimeNs t = 0;
+
+  const AvatarArmOutput& run(const AvatarArmCommandInput& in, RobotMode mode = RobotMode::kMove) {
+    const AvatarArmOutput& out = controller.step(stateAt(q, t, mode), in);
+    t += kMs;
+    return out;
+  }
+  AvatarArmCommandInput commandTo(const Isometry3d& X) const {
+    AvatarArmCommandInput in;
+    in.received = true;
+    in.age = 0.002;
+    in.X_OH_goal = X;
+    return in;
+  }
+};
+
+TEST_F(AvatarArm, StartsHoldingWhereTheArmIs) {
+  const AvatarArmOutput& out = run({});
+  EXPECT_EQ(out.mode, AvatarArmMode::kHold);
+  EXPECT_TRUE(out.X_OH_d.isApprox(reference.pose(q, hand), 1e-12));
+  EXPECT_NEAR(out.tau_init.norm(), 0.0, 1e-9);  // at the equilibrium and at rest: no spring
+  EXPECT_NEAR(out.tau_cmd.norm(), 0.0, 1e-12);
+}
+
+TEST_F(AvatarArm, FadesLinearlyOverThreeSecondsThenFollows) {
+  run({});
+  const Isometry3d X_start = reference.pose(q, hand);
+  Isometry3d X_goal = X_start;
+  X_goal.translation() += Vector3d(0.10, -0.04, 0.02);
+  const AvatarArmCommandInput in = commandTo(X_goal);
+  for (int k = 0; k < 1500; ++k) run(in);  // 1.5 s into the fade
+  const AvatarArmOutput& mid = run(in);
+  EXPECT_EQ(mid.mode, AvatarArmMode::kInit);
+  // 1.500 s after the command arrived: s = 0.5, the equilibrium is halfway.
+  EXPECT_NEAR(mid.init_progress, 0.5, 1e-9);
+  EXPECT_NEAR((mid.X_OH_d.translation() - (X_start.translation() + Vector3d(0.05, -0.02, 0.01)))
+                  .norm(),
+              0.0, 1e-9);
+  EXPECT_NEAR(mid.tau_cmd.norm(), 0.0, 1e-12);  // during the fade the spring is tau_init
+  EXPECT_GT(mid.tau_init.norm(), 1.0);
+  for (int k = 0; k < 1500; ++k) run(in);
+  const AvatarArmOutput& done = run(in);
+  EXPECT_EQ(done.mode, AvatarArmMode::kTeleop);
+  EXPECT_TRUE(done.X_OH_d.isApprox(X_goal, 1e-12));
+  EXPECT_NEAR(done.tau_init.norm(), 0.0, 1e-12);
+}
+
+TEST_F(AvatarArm, SpringTorqueIsJacobianTransposeOfStiffnessTimesError) {
+  AvatarArmConfig cfg;
+  cfg.init_duration = 0.0;  // straight to teleop
+  cfg.nullspace_stiffness = 0.0;
+  cfg.nullspace_damping = 0.0;
+  AvatarArmController c(model(), "hand_frame", cfg);
+  const Isometry3d X = reference.pose(q, hand);
+  Isometry3d X_goal = X;
+  X_goal.translation() += Vector3d(0.01, 0.0, -0.005);  // 1 cm forward, 5 mm down
+  X_goal.linear() = X.linear() * Eigen::AngleAxisd(0.02, Vector3d::UnitZ()).toRotationMatrix();
+  AvatarArmCommandInput in = commandTo(X_goal);
+  c.step(stateAt(q, 0), in);
+  const AvatarArmOutput& out = c.step(stateAt(q, kMs), in);
+  ASSERT_EQ(out.mode, AvatarArmMode::kTeleop);
+  // -S Delta p by hand: 800 N/m * (0.01, 0, -0.005) = (8, 0, -4) N; rotation error of
+  // R R_goal^T is -0.02 rad about the hand z expressed in O, so the moment is +40 * 0.02 = 0.8 Nm
+  // about that axis.
+  const Vector3d z_O = X.linear().col(2);
+  Vector6d F;
+  F << 8.0, 0.0, -4.0, 0.8 * z_O;
+  const Jacobian J = test::numericZeroJacobian(reference, q, hand);
+  Vector7d coriolis;
+  reference.coriolis(q, Vector7d::Zero(), coriolis);
+  EXPECT_NEAR((out.tau_cmd - J.transpose() * F).norm(), 0.0, 1e-5);
+  EXPECT_NEAR((toVector(out.command.tau_J) - J.transpose() * F).norm(), 0.0, 1e-5);
+}
+
+TEST_F(AvatarArm, NullspacePullDoesNotPushTheHand) {
+  q[2] = 0.6;  // away from q_nullspace, so tau_0 is large
+  const AvatarArmOutput& out = run({});
+  const Jacobian J = test::numericZeroJacobian(reference, q, hand);
+  const Vector7d tau_0 = controller.config().nullspace_stiffness *
+                         (controller.config().q_nullspace - q);
+  EXPECT_GT(tau_0.norm(), 1.0);
+  // The hand wrench this torque would exert (least squares) is near zero relative to tau_0's.
+  const Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> JT(J.transpose());
+  const Vector6d F_na = JT.solve(out.tau_na);
+  const Vector6d F_0 = JT.solve(tau_0);
+  EXPECT_LT(F_na.norm(), 0.01 * F_0.norm());
+}
+
+TEST_F(AvatarArm, StaleCommandHoldsWhereTheArmIsAndFadesInAgain) {
+  run({});
+  Isometry3d X_goal = reference.pose(q, hand);
+  AvatarArmCommandInput in = commandTo(X_goal);
+  for (int k = 0; k < 3100; ++k) run(in);
+  ASSERT_EQ(controller.mode(), AvatarArmMode::kTeleop);
+  q[0] += 0.05;  // the arm has moved a little since
+  in.age = 0.150;  // link outage: newest command is 150 ms old
+  const AvatarArmOutput& hold = run(in);
+  EXPECT_EQ(hold.mode, AvatarArmMode::kHold);
+  EXPECT_TRUE(hold.X_OH_d.isApprox(reference.pose(q, hand), 1e-12));
+  in.age = 0.003;
+  EXPECT_EQ(run(in).mode, AvatarArmMode::kInit);
+}
+
+TEST_F(AvatarArm, ReflexIsReportedRecoveryRequestedOnceThenFadeIn) {
+  run({});
+  AvatarArmCommandInput in = commandTo(reference.pose(q, hand));
+  for (int k = 0; k < 3100; ++k) run(in);
+  ASSERT_EQ(controller.mode(), AvatarArmMode::kTeleop);
+  const AvatarArmOutput& stop = run(in, RobotMode::kReflex);
+  EXPECT_EQ(stop.mode, AvatarArmMode::kStopped);
+  EXPECT_TRUE(stop.stopped);
+  EXPECT_EQ(toVector(stop.command.tau_J).norm(), 0.0);
+  int requests = 0;
+  for (int k = 0; k < 600; ++k) requests += run(in, RobotMode::kReflex).request_recovery;
+  EXPECT_EQ(requests, 1);  // after recovery_delay = 0.5 s, once
+  EXPECT_EQ(controller.mode(), AvatarArmMode::kRecovering);
+  for (int k = 0; k < 300; ++k) run(in, RobotMode::kAutomaticErrorRecovery);
+  EXPECT_EQ(controller.mode(), AvatarArmMode::kRecovering);
+  EXPECT_EQ(run(in, RobotMode::kIdle).mode, AvatarArmMode::kHold);
+  EXPECT_EQ(run(in, RobotMode::kIdle).mode, AvatarArmMode::kInit);  // fresh command: fade in
+  // The transitions are logged in order.
+  const TransitionLog& log = controller.transitions();
+  const std::uint64_t n = log.total();
+  ASSERT_GE(n, 6u);
+  const auto entry = [&](std::uint64_t i) {
+    const Transition* e = log.at(i);
+    return e != nullptr ? *e : Transition{-1, 0, 255, "(missing)"};
+  };
+  const auto to = [&](std::uint64_t i) { return static_cast<AvatarArmMode>(entry(i).to); };
+  EXPECT_EQ(to(n - 4), AvatarArmMode::kStopped);
+  EXPECT_EQ(to(n - 3), AvatarArmMode::kRecovering);
+  EXPECT_EQ(to(n - 2), AvatarArmMode::kHold);
+  EXPECT_EQ(to(n - 1), AvatarArmMode::kInit);
+  EXPECT_STREQ(entry(n - 4).reason, "arm reflex");
+}
+
+TEST_F(AvatarArm, UserStopWaitsForReleaseBeforeRecovery) {
+  run({});
+  int requests = 0;
+  for (int k = 0; k < 2000; ++k) requests += run({}, RobotMode::kUserStopped).request_recovery;
+  EXPECT_EQ(requests, 0);
+  EXPECT_EQ(controller.mode(), AvatarArmMode::kStopped);
+  requests = 0;
+  for (int k = 0; k < 600; ++k) requests += run({}, RobotMode::kReflex).request_recovery;
+  EXPECT_EQ(requests, 1);
+}
+
+}  // namespace
+}  // namespace hil::controllers
