@@ -13,6 +13,14 @@ endif()
 option(HIL_STRICT "Treat warnings as errors (on in CI)" OFF)
 option(HIL_BUILD_TESTS "Build the test suite" ON)
 option(HIL_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(HIL_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+if(HIL_SANITIZE)
+  # The counting allocator of the *_alloc_test binaries replaces malloc and cannot coexist with
+  # ASan's; tests/CMakeLists.txt leaves those binaries out of a sanitized build.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # Warnings for our own targets only (never for the Debian headers we include).
 add_library(hil_warnings INTERFACE)

@@ -73,6 +73,8 @@ class ArmModel {
   void setGravity_O(const Vector3d& g_O) noexcept;
 
   // --- real-time ------------------------------------------------------------------------------
+  // Every function below is real-time: noexcept, no allocation, no locks. A FrameId that is not
+  // on the chain (from another model, say) cannot throw here: the result is NaN throughout.
 
   /// X_OF: pose of `frame` in O.
   [[nodiscard]] Isometry3d pose(const Vector7d& q, FrameId frame) noexcept;

@@ -1,0 +1,184 @@
+// Cost of ArmModel's real-time calls for one arm (panda_ft_hand.urdf, chain to the hand frame:
+// 12 segments, 7 moving). Budget: one arm's model terms and one IK step each well under 10 us,
+// since a 1 kHz step runs two arms plus the controllers on one core.
+//
+// Every iteration takes the next of 64 configurations: KDL caches each joint's last pose, so a
+// benchmark that repeats one q would time the cache instead of the arithmetic a loop pays for.
+#include <array>
+#include <cstddef>
+#include <random>
+#include <string>
+
+#include <benchmark/benchmark.h>
+
+#include "controllers/arm_model.hpp"
+
+namespace hil::controllers {
+namespace {
+
+constexpr std::size_t kConfigs = 64;
+
+struct Bench {
+  Bench()
+      : model(ArmModel::fromFile(std::string(HIL_SOURCE_DIR) + "/fixtures/urdf/panda_ft_hand.urdf",
+                                 "panda_link0", "hand_frame")),
+        tip(model.tipFrame()) {
+    std::mt19937 rng(1234);
+    const JointLimits& limits = model.limits();
+    for (std::size_t i = 0; i < kConfigs; ++i) {
+      for (int j = 0; j < kArmDof; ++j) {
+        q[i](j) = std::uniform_real_distribution<double>(limits.q_min(j), limits.q_max(j))(rng);
+        dq[i](j) = std::uniform_real_distribution<double>(-1.0, 1.0)(rng);
+      }
+    }
+    // IK targets: the pose at a configuration 0.05 rad away from the one the step starts at,
+    // the size of error a 1 kHz tracking loop sees.
+    for (std::size_t i = 0; i < kConfigs; ++i) {
+      X_d[i] = model.pose(q[i] + Vector7d::Constant(0.05), tip);
+    }
+  }
+  ArmModel model;
+  FrameId tip;
+  std::array<Vector7d, kConfigs> q{};
+  std::array<Vector7d, kConfigs> dq{};
+  std::array<Isometry3d, kConfigs> X_d{};
+};
+
+Bench& bench() {
+  static Bench b;
+  return b;
+}
+
+// FK + zero Jacobian + Coriolis + mass: the model terms of one arm's control step.
+void BM_ArmCycle(benchmark::State& state) {
+  Bench& b = bench();
+  Jacobian O_J_F;
+  Matrix7d M;
+  Vector7d c;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const std::size_t k = i++ % kConfigs;
+    Isometry3d X_OF = b.model.pose(b.q[k], b.tip);
+    b.model.zeroJacobian(b.q[k], b.tip, O_J_F);
+    b.model.coriolis(b.q[k], b.dq[k], c);
+    b.model.mass(b.q[k], M);
+    benchmark::DoNotOptimize(X_OF);
+    benchmark::DoNotOptimize(O_J_F);
+    benchmark::DoNotOptimize(c);
+    benchmark::DoNotOptimize(M);
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_ArmCycle);
+
+// As above plus gravity: all of libfranka's model terms.
+void BM_ArmCycleWithGravity(benchmark::State& state) {
+  Bench& b = bench();
+  Jacobian O_J_F;
+  Matrix7d M;
+  Vector7d c;
+  Vector7d tau_g;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const std::size_t k = i++ % kConfigs;
+    Isometry3d X_OF = b.model.pose(b.q[k], b.tip);
+    b.model.zeroJacobian(b.q[k], b.tip, O_J_F);
+    b.model.coriolis(b.q[k], b.dq[k], c);
+    b.model.mass(b.q[k], M);
+    b.model.gravity(b.q[k], tau_g);
+    benchmark::DoNotOptimize(X_OF);
+    benchmark::DoNotOptimize(O_J_F);
+    benchmark::DoNotOptimize(c);
+    benchmark::DoNotOptimize(M);
+    benchmark::DoNotOptimize(tau_g);
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_ArmCycleWithGravity);
+
+void BM_IkStep(benchmark::State& state) {
+  Bench& b = bench();
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const std::size_t k = i++ % kConfigs;
+    Vector7d step = b.model.ikStep(b.q[k], b.X_d[k], b.tip, 0.01);
+    benchmark::DoNotOptimize(step);
+  }
+}
+BENCHMARK(BM_IkStep);
+
+void BM_Pose(benchmark::State& state) {
+  Bench& b = bench();
+  std::size_t i = 0;
+  for (auto _ : state) {
+    Isometry3d X_OF = b.model.pose(b.q[i++ % kConfigs], b.tip);
+    benchmark::DoNotOptimize(X_OF);
+  }
+}
+BENCHMARK(BM_Pose);
+
+void BM_ZeroJacobian(benchmark::State& state) {
+  Bench& b = bench();
+  Jacobian O_J_F;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    b.model.zeroJacobian(b.q[i++ % kConfigs], b.tip, O_J_F);
+    benchmark::DoNotOptimize(O_J_F);
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_ZeroJacobian);
+
+void BM_BodyJacobian(benchmark::State& state) {
+  Bench& b = bench();
+  Jacobian F_J_F;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    b.model.bodyJacobian(b.q[i++ % kConfigs], b.tip, F_J_F);
+    benchmark::DoNotOptimize(F_J_F);
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_BodyJacobian);
+
+void BM_Mass(benchmark::State& state) {
+  Bench& b = bench();
+  Matrix7d M;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    b.model.mass(b.q[i++ % kConfigs], M);
+    benchmark::DoNotOptimize(M);
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_Mass);
+
+void BM_Coriolis(benchmark::State& state) {
+  Bench& b = bench();
+  Vector7d c;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const std::size_t k = i++ % kConfigs;
+    b.model.coriolis(b.q[k], b.dq[k], c);
+    benchmark::DoNotOptimize(c);
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_Coriolis);
+
+void BM_Gravity(benchmark::State& state) {
+  Bench& b = bench();
+  Vector7d tau_g;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    b.model.gravity(b.q[i++ % kConfigs], tau_g);
+    benchmark::DoNotOptimize(tau_g);
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_Gravity);
+
+}  // namespace
+}  // namespace hil::controllers
+
+BENCHMARK_MAIN();
