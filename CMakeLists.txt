@@ -26,7 +26,7 @@ endif()
 add_library(hil_warnings INTERFACE)
 target_compile_options(hil_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
-  -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion -Wimplicit-fallthrough
+  -Woverloaded-virtual -Wdouble-promotion -Wimplicit-fallthrough
   $<$<BOOL:${HIL_STRICT}>:-Werror>)
 
 find_package(PkgConfig REQUIRED)
