@@ -6,7 +6,8 @@
 //
 // Construction is off the loop and throws ModelError (naming the file and the link). Every other
 // member function is real-time: noexcept and allocation-free (tests/arm_model_alloc_test.cpp
-// proves it). An ArmModel holds its own solver workspaces, so it is not shared between threads:
+// proves it). Construct models from one thread at a time (URDF parsing swaps a process-wide log
+// handler). An ArmModel holds its own solver workspaces, so it is not shared between threads:
 // each controller owns its model (pinocchio's Model/Data habit, folded into one object).
 #pragma once
 

@@ -6,7 +6,6 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <mutex>
 #include <sstream>
 #include <utility>
 
@@ -68,11 +67,6 @@ class ParseLogCapture final : public console_bridge::OutputHandler {
   console_bridge::OutputHandler* previous_;
   std::string errors_;
 };
-
-std::mutex& parseMutex() {
-  static std::mutex mutex;
-  return mutex;
-}
 
 const char* jointTypeName(const urdf::Joint& joint) {
   switch (joint.type) {
@@ -167,7 +161,8 @@ urdf::ModelInterfaceSharedPtr parseUrdf(std::string_view urdf_xml, std::string_v
   urdf::ModelInterfaceSharedPtr model;
   std::string reason;
   {
-    const std::lock_guard<std::mutex> lock(parseMutex());
+    // Not thread-safe: the capture swaps console_bridge's process-wide log handler. Models are
+    // built during configuration, on one thread (controllers hold no threads or locks).
     ParseLogCapture capture;
     try {
       model = urdf::parseURDF(std::string(urdf_xml));

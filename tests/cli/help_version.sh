@@ -11,7 +11,7 @@ check "--help names the inspect subcommand" 'grep -q inspect <<<"$out"'
 out=$("$hil" --version); rc=$?
 check "--version exits 0" '[ $rc -eq 0 ]'
 check "--version prints 'hil <semver>'" 'grep -Eq "^hil [0-9]+\.[0-9]+\.[0-9]+$" <<<"$out"'
-err=$("$hil" --no-such-flag 2>&1 >/dev/null); rc=$?
+err=$("$hil" inspect --no-such-flag fixtures/urdf/panda.urdf 2>&1 >/dev/null); rc=$?
 check "unknown flag exits 2" '[ $rc -eq 2 ]'
 check "unknown flag is named" 'grep -q "no-such-flag" <<<"$err"'
 err=$("$hil" inspect fixtures/urdf/does-not-exist.urdf 2>&1 >/dev/null); rc=$?
