@@ -1,0 +1,58 @@
+// Calibration files: a written file reads back to the same numbers; mistakes name line and
+// column (worked out by hand from the texts below).
+#include "hil/calibration/calibration_file.hpp"
+
+#include <gtest/gtest.h>
+
+namespace hil::calibration {
+namespace {
+
+TEST(CalibrationFile, RoundTrips) {
+  CalibrationFile f;
+  f.sensor = "avatar/right/ft";
+  f.poses = 20;
+  f.result.calibration.force_bias << 1.25, -0.5, 3.0;
+  f.result.calibration.torque_bias << 0.01, 0.02, -0.03;
+  f.result.calibration.mass = 1.3471;
+  f.result.calibration.com_S << 0.001, -0.002, 0.0853;
+  f.result.rms_force_residual = 0.012;
+  const CalibrationFile g = parseCalibrationFile(calibrationFileText(f), "x.yaml");
+  EXPECT_EQ(g.sensor, "avatar/right/ft");
+  EXPECT_EQ(g.poses, 20);
+  EXPECT_NEAR((g.result.calibration.force_bias - f.result.calibration.force_bias).norm(), 0, 1e-9);
+  EXPECT_NEAR((g.result.calibration.torque_bias - f.result.calibration.torque_bias).norm(), 0, 1e-9);
+  EXPECT_NEAR(g.result.calibration.mass, 1.3471, 1e-9);
+  EXPECT_NEAR((g.result.calibration.com_S - f.result.calibration.com_S).norm(), 0, 1e-9);
+  EXPECT_NEAR(g.result.rms_force_residual, 0.012, 1e-12);
+}
+
+std::string errorOf(const std::string& text) {
+  try {
+    (void)parseCalibrationFile(text, "cal.yaml");
+  } catch (const CalibrationFileError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(CalibrationFile, MistakesNameLineAndColumn) {
+  const std::string good = "force_bias: [0, 0, 0]\ntorque_bias: [0, 0, 0]\nmass: 1\ncom: [0, 0, 0]\n";
+  // Unknown key on line 5, column 1.
+  EXPECT_EQ(errorOf(good + "masss: 2\n").rfind("cal.yaml:5:1: unknown key 'masss'", 0), 0u)
+      << errorOf(good + "masss: 2\n");
+  // A two-element com: the list starts at line 4, column 6.
+  EXPECT_EQ(errorOf("force_bias: [0, 0, 0]\ntorque_bias: [0, 0, 0]\nmass: 1\ncom: [0, 0]\n"),
+            "cal.yaml:4:6: com must be a list of 3 numbers");
+  // A word where a number belongs: line 3, column 7.
+  EXPECT_EQ(errorOf("force_bias: [0, 0, 0]\ntorque_bias: [0, 0, 0]\nmass: heavy\ncom: [0, 0, 0]\n"),
+            "cal.yaml:3:7: mass must be a number, got 'heavy'");
+  EXPECT_EQ(errorOf("force_bias: [0, 0, 0]\nmass: 1\ncom: [0, 0, 0]\n"),
+            "cal.yaml:1:1: missing key 'torque_bias'");
+  // Malformed YAML (an unclosed flow sequence) still names a place and never crashes.
+  EXPECT_EQ(errorOf("force_bias: [0, 0\n").rfind("cal.yaml:", 0), 0u);
+  EXPECT_EQ(errorOf("mass: -1\nforce_bias: [0, 0, 0]\ntorque_bias: [0, 0, 0]\ncom: [0, 0, 0]\n"),
+            "cal.yaml:1:7: mass must not be negative");
+}
+
+}  // namespace
+}  // namespace hil::calibration
