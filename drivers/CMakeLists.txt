@@ -7,5 +7,6 @@ add_library(hil_drivers
 add_library(hil::drivers ALIAS hil_drivers)
 target_include_directories(hil_drivers PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hil_drivers PUBLIC hil::controllers PRIVATE hil_warnings)
+add_subdirectory(sim)
 add_subdirectory(rdt)
 target_link_libraries(hil_drivers PUBLIC hil_rdt)

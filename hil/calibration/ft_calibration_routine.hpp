@@ -31,9 +31,13 @@ struct FtCalibrationRoutineConfig {
   double settle_time{1.0};      ///< [s] wait after arriving before sampling (sensor filter, sway)
   double settle_speed{0.005};   ///< [rad/s] every |dq| below this before sampling starts
   int samples_per_pose{100};    ///< averaged sensor samples (the paper: 100)
-  /// Joint PD gains (libfranka's joint impedance example) [Nm/rad], [Nm s/rad].
-  Vector7d kp{(Vector7d() << 600, 600, 600, 600, 250, 150, 50).finished()};
-  Vector7d kd{(Vector7d() << 50, 50, 50, 50, 30, 25, 15).finished()};
+  /// Joint PD gains [Nm/rad], [Nm s/rad]. libfranka's joint impedance example uses
+  /// {600, 600, 600, 600, 250, 150, 50} / {50, 50, 50, 50, 30, 25, 15}, which relies on the
+  /// real joints' reflected rotor inertia; on link inertia alone (joint 7: about 0.006 kg m^2)
+  /// kd = 15 is unstable at 1 kHz (kd dt / I = 2.5 > 2). These keep kd dt / I below 0.2 and
+  /// the damping ratio above 1 on every joint of the URDF model.
+  Vector7d kp{(Vector7d() << 600, 600, 600, 600, 100, 100, 20).finished()};
+  Vector7d kd{(Vector7d() << 50, 50, 50, 50, 8, 8, 1).finished()};
 };
 
 /// 20 poses that turn the sensor through many orientations while the arm stays in front of

@@ -1,0 +1,142 @@
+// SimArm: a Panda in the Bullet world that behaves like the real arm behind FCI.
+//
+// What it reproduces (drivers/sim/README.md has the reasons and the numbers):
+//  - write() takes tau_d *without* gravity; the device adds tau_g of its own ArmModel (arm plus
+//    mounted load, built from the same URDF chain base -> EE), and, if enabled, compensation of
+//    the published friction model: tau_c = tau_d + tau_f + tau_g, saturated at tau_max.
+//  - |tau_d(k) - tau_d(k-1)| / 1 ms > 1000 Nm/s -> controller_torque_discontinuity.
+//  - joint hard stops (Bullet joint limits); the drive's velocity cap at dq_max acting (the joint
+//    would have passed it in this step), or |dq| > dq_max -> joint_velocity_violation, which
+//    ends the motion like a reflex.
+//  - tau_ext_hat_filtered = lowpass(tau_J - (M ddq + C dq + g)) (one Newton-Euler pass of the
+//    same chain), ddq from the low-passed finite
+//    difference of dq; O_F_ext_hat_K = (J_O^T)^+ tau_ext at the EE; thresholds as
+//    setCollisionBehavior: contact flags between lower and upper, a reflex above upper.
+//  - 20 consecutive cycles without write() -> communication_constraints_violation (the last
+//    torque is reused meanwhile); control_command_success_rate over the last 100 cycles.
+//  - a reflex brakes the arm; requestAutomaticErrorRecovery() waits until the arm is at rest,
+//    then takes recovery_duration_s before commands are accepted again (mode kIdle).
+//  - setUserStop(): kUserStopped, brakes, commands refused.
+//
+// Clocking (Clocking::kBench): the arm is a StepHook of its World. Per 1 ms cycle:
+//   arm.read(now, state) -> controller -> arm.write(now, command) -> world.step()
+// write() only stores the torque; world.step() applies it for exactly one physics step, then
+// the arm computes the state that the next read() returns (stamped with the step's end time).
+// A cycle in kMove whose step runs without a write() since the last step counts as missed.
+//
+// The World must outlive the SimArm.
+#pragma once
+
+#include <array>
+#include <bitset>
+#include <memory>
+#include <string>
+
+#include "controllers/arm_model.hpp"
+#include "drivers/arm.hpp"
+#include "drivers/sim/world.hpp"
+
+namespace hil::sim {
+
+using controllers::ArmErrors;
+using controllers::ArmError;
+using controllers::RobotMode;
+
+struct SimArmConfig {
+  std::string base_link{"panda_link0"};  ///< the arm in the world, by its base link
+  std::string ee_link;                   ///< EE = K frame; "" takes the world's (hand_frame)
+  bool gravity_compensation{true};       ///< off: the arm falls (tests prove the model matters)
+  /// Simulate the published joint friction (libfranka.md 5, phi1..phi3) and compensate it in
+  /// tau_c as FCI does. Off by default: the ideal arm is easier to reason about.
+  bool joint_friction{false};
+  double ddq_cutoff_hz{500.0};      ///< low-pass of the finite-difference ddq [Hz]
+  double tau_ext_cutoff_hz{200.0};  ///< low-pass of tau_ext_hat (tau_ext_hat_filtered) [Hz]
+  double recovery_duration_s{0.3};  ///< automatic error recovery once at rest [s]
+  double rest_velocity{1e-3};       ///< |dq| below this on every joint is "at rest" [rad/s]
+  double brake_torque_factor{2.0};  ///< brake holding torque = factor * tau_max per joint
+  controllers::CollisionThresholds thresholds{};
+};
+
+class SimArm final : public drivers::Arm, private StepHook {
+ public:
+  SimArm(World& world, std::string name, SimArmConfig config);
+  ~SimArm() override;
+
+  [[nodiscard]] drivers::Status requestAutomaticErrorRecovery() noexcept override;
+  /// @throws std::invalid_argument unless 0 <= lower <= upper and all finite.
+  void setCollisionBehavior(const controllers::CollisionThresholds& thresholds) override;
+
+  /// Real-time. The user-stop button: kUserStopped and brakes while pressed; released -> kIdle
+  /// (or kReflex if errors are pending).
+  void setUserStop(bool pressed) noexcept;
+
+  [[nodiscard]] ArmId armId() const noexcept { return arm_; }
+  [[nodiscard]] const SimArmConfig& config() const noexcept { return config_; }
+  /// The device's own model (configured only). Tests compare against it.
+  [[nodiscard]] controllers::ArmModel& model();
+
+ protected:
+  void onConfigure() override;
+  void onActivate() override;
+  void onDeactivate() noexcept override;
+  void onShutdown() noexcept override;
+  [[nodiscard]] drivers::Status doRead(TimeNs now, controllers::ArmState& state) override;
+  [[nodiscard]] drivers::Status doWrite(TimeNs now, const controllers::ArmCommand& command) override;
+
+ private:
+  void beforeStep(TimeNs t_end) noexcept override;
+  void afterStep(TimeNs t_end) noexcept override;
+  void abortMotion(ArmError error) noexcept;
+  void updateModel() noexcept;
+  void fillState(TimeNs t) noexcept;
+  void resetEstimator() noexcept;
+  [[nodiscard]] Vector7d frictionTorque(const Vector7d& dq) const noexcept;
+
+  World& world_;
+  SimArmConfig config_;
+  ArmId arm_;
+  std::unique_ptr<controllers::ArmModel> model_;
+  controllers::FrameId ee_frame_{};  ///< the flange F, the model's tip
+  Isometry3d F_X_EE_{Isometry3d::Identity()};  ///< EE in F (constant: the hand is rigid)
+  Isometry3d X_OW_{Isometry3d::Identity()};    ///< the world in the arm's base O
+  BodyId flange_body_;
+  bool hooked_{false};
+  Vector7d q_min_, q_max_, dq_max_, tau_max_, damping_;
+
+  // Motion state.
+  RobotMode mode_{RobotMode::kIdle};
+  bool user_stop_{false};
+  bool received_{false};           ///< a write() since the last step
+  bool finish_after_step_{false};  ///< motion_finished was commanded
+  int missed_in_a_row_{0};
+  std::bitset<100> received_window_;  ///< 1 = command received in that cycle
+  int window_fill_{0};
+  int window_pos_{0};
+  Vector7d tau_d_{Vector7d::Zero()};       ///< last accepted desired torque (tau_J_d) [Nm]
+  Vector7d tau_d_prev_{Vector7d::Zero()};  ///< what the previous step applied [Nm]
+  ArmErrors current_errors_;
+  ArmErrors last_motion_errors_;
+  std::array<bool, 7> joint_collision_{};
+  std::array<bool, 6> cartesian_collision_{};
+  double rest_time_s_{0.0};
+
+  // Measured state and model at the current q (after the last step).
+  Vector7d q_, dq_;
+  Vector7d tau_link_{Vector7d::Zero()};  ///< link-side torque the last step applied [Nm]
+  Vector7d tau_J_{Vector7d::Zero()}, tau_J_prev_{Vector7d::Zero()};  ///< [Nm]
+  Vector7d g_;  ///< tau_g(q) [Nm]
+  controllers::Jacobian O_J_EE_;
+  Isometry3d O_X_EE_;
+  // Where the step just taken began: it integrated from there (semi-implicit Euler), so that
+  // is where M ddq + C dq + g must be evaluated.
+  Vector7d q_prev_, dq_prev_;
+  struct Dynamics;
+  std::unique_ptr<Dynamics> dynamics_;
+  Vector7d ddq_filtered_{Vector7d::Zero()};
+  Vector7d tau_ext_filtered_{Vector7d::Zero()};
+  Vector6d O_F_ext_{Vector6d::Zero()}, K_F_ext_{Vector6d::Zero()};
+
+  controllers::ArmState state_;
+};
+
+}  // namespace hil::sim

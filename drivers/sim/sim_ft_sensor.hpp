@@ -1,0 +1,73 @@
+// SimFtSensor: the wrist F/T sensor (OnRobot HEX-E) between flange and hand, in the Bullet world.
+//
+// Measurement: the reaction of the fixed joint that joins the hand to the flange at
+// `*_ft_sensor_frame` (btMultiBodyJointFeedback), i.e. the wrench the hand side exerts on the
+// sensor: its weight, its inertial forces and every contact on the hand, expressed in S with the
+// moment about S's origin. The joint reaction is read rather than rebuilt from Newton-Euler of
+// the hand because it includes the contact solver's impulses, which a Newton-Euler sum would
+// have to collect from every contact manifold.
+//
+// Then, as the sensor does it: sampled at 500 Hz (every 2nd physics step), a first-order 15 Hz
+// low-pass on the sensor side, seeded Gaussian noise, and a constant bias. The weight of the
+// hand is *not* removed (the F/T calibration's job).
+//
+// The World must outlive the sensor.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <random>
+#include <string>
+
+#include "drivers/ft_sensor.hpp"
+#include "drivers/sim/world.hpp"
+
+namespace hil::sim {
+
+struct SimFtSensorConfig {
+  std::string arm_base_link{"panda_link0"};  ///< the arm whose wrist carries the sensor
+  TimeNs period{2'000'000};                  ///< sampling period [ns] (500 Hz)
+  double cutoff_hz{15.0};                    ///< the sensor-side low-pass [Hz]
+  double force_noise_std{0.05};              ///< [N], per axis, white, after the filter
+  double torque_noise_std{0.002};            ///< [Nm]
+  std::array<double, 6> bias{};              ///< constant offset [N, N, N, Nm, Nm, Nm]
+  std::uint64_t seed{1};                     ///< std::mt19937_64 seed
+  TimeNs timeout{10'000'000};                ///< read() reports kDisconnected after this [ns]
+};
+
+class SimFtSensor final : public drivers::FtSensor, private StepHook {
+ public:
+  SimFtSensor(World& world, std::string name, SimFtSensorConfig config);
+  ~SimFtSensor() override;
+
+  /// Fault injection, real-time: stop (false) or resume the sample stream.
+  void setStreaming(bool on) noexcept { streaming_ = on; }
+  /// The noiseless, unfiltered, unbiased wrench at the last sampling instant, in S [N, Nm].
+  [[nodiscard]] const Vector6d& trueWrench_S() const noexcept { return S_F_true_; }
+
+ protected:
+  void onConfigure() override;
+  void onActivate() override {}
+  void onShutdown() noexcept override;
+  [[nodiscard]] drivers::Status doRead(TimeNs now, controllers::WrenchSample& sample) override;
+
+ private:
+  void beforeStep(TimeNs t_end) noexcept override;
+  void afterStep(TimeNs t_end) noexcept override;
+
+  World& world_;
+  SimFtSensorConfig config_;
+  ArmId arm_;
+  BodyId sensor_frame_;
+  bool hooked_{false};
+  bool streaming_{true};
+  bool have_sample_{false};
+  double alpha_{1.0};
+  Vector6d S_F_true_{Vector6d::Zero()};
+  Vector6d S_F_filtered_{Vector6d::Zero()};
+  controllers::WrenchSample sample_;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> unit_normal_{0.0, 1.0};
+};
+
+}  // namespace hil::sim

@@ -1,0 +1,1023 @@
+#include "drivers/sim/world.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+#include <utility>
+
+#include <Eigen/Eigenvalues>
+#include <btBulletDynamicsCommon.h>
+#include <BulletDynamics/Featherstone/btMultiBody.h>
+#include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
+#include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
+#include <BulletDynamics/Featherstone/btMultiBodyJointFeedback.h>
+#include <BulletDynamics/Featherstone/btMultiBodyJointLimitConstraint.h>
+#include <BulletDynamics/Featherstone/btMultiBodyJointMotor.h>
+#include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
+#include <urdf_parser/urdf_parser.h>
+
+static_assert(sizeof(btScalar) == 8, "hil::sim needs Bullet in double precision (bullet-float64)");
+
+namespace hil::sim {
+
+namespace {
+
+using Eigen::Matrix3d;
+
+bool endsWith(std::string_view s, std::string_view suffix) {
+  return s.size() >= suffix.size() && s.substr(s.size() - suffix.size()) == suffix;
+}
+
+Isometry3d toIsometry(const urdf::Pose& pose) {
+  double qx = 0, qy = 0, qz = 0, qw = 1;
+  pose.rotation.getQuaternion(qx, qy, qz, qw);
+  Isometry3d X = Isometry3d::Identity();
+  X.linear() = Eigen::Quaterniond(qw, qx, qy, qz).normalized().toRotationMatrix();
+  X.translation() = Vector3d(pose.position.x, pose.position.y, pose.position.z);
+  return X;
+}
+
+btVector3 toBt(const Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+Vector3d toEigen(const btVector3& v) { return {v.x(), v.y(), v.z()}; }
+btMatrix3x3 toBt(const Matrix3d& R) {
+  return {R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0), R(2, 1), R(2, 2)};
+}
+Matrix3d toEigen(const btMatrix3x3& R) {
+  Matrix3d M;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) M(r, c) = R[r][c];
+  }
+  return M;
+}
+btTransform toBt(const Isometry3d& X) {
+  return btTransform(toBt(Matrix3d(X.linear())), toBt(Vector3d(X.translation())));
+}
+Isometry3d toEigen(const btTransform& X) {
+  Isometry3d Y = Isometry3d::Identity();
+  Y.linear() = toEigen(X.getBasis());
+  Y.translation() = toEigen(X.getOrigin());
+  return Y;
+}
+btQuaternion toBtQuaternion(const Matrix3d& R) {
+  const Eigen::Quaterniond q(R);
+  return {q.x(), q.y(), q.z(), q.w()};
+}
+
+/// One URDF link inside a rigid group, and its pose in the group's frame G.
+struct GroupLink {
+  const urdf::Link* link;
+  Isometry3d X_GL;
+};
+
+/// Links rigidly joined (fixed joints) that become one Bullet body.
+struct Group {
+  std::vector<GroupLink> links;
+  double mass{0.0};
+  Isometry3d X_GC{Isometry3d::Identity()};  ///< COM principal frame C in the group frame G
+  Vector3d principal_inertia{Vector3d::Zero()};  ///< about C, along C's axes [kg m^2]
+};
+
+/// Sums the links' inertias into G and diagonalises the tensor about the COM: btMultiBody takes
+/// a diagonal inertia in the body's own frame, so the body frame is put there.
+void computeGroupInertia(Group& g) {
+  double m = 0.0;
+  Vector3d mc = Vector3d::Zero();
+  for (const GroupLink& gl : g.links) {
+    const auto& in = gl.link->inertial;
+    if (!in) continue;
+    const Vector3d c_G = gl.X_GL * toIsometry(in->origin).translation();
+    m += in->mass;
+    mc += in->mass * c_G;
+  }
+  g.mass = m;
+  if (m <= 0.0) return;
+  const Vector3d com = mc / m;
+  Matrix3d I = Matrix3d::Zero();
+  for (const GroupLink& gl : g.links) {
+    const auto& in = gl.link->inertial;
+    if (!in) continue;
+    const Isometry3d X_GI = gl.X_GL * toIsometry(in->origin);
+    Matrix3d I_I;
+    I_I << in->ixx, in->ixy, in->ixz, in->ixy, in->iyy, in->iyz, in->ixz, in->iyz, in->izz;
+    const Vector3d d = X_GI.translation() - com;
+    I += X_GI.linear() * I_I * X_GI.linear().transpose() +
+         in->mass * (d.squaredNorm() * Matrix3d::Identity() - d * d.transpose());
+  }
+  const Eigen::SelfAdjointEigenSolver<Matrix3d> eig(I);
+  Matrix3d V = eig.eigenvectors();
+  if (V.determinant() < 0.0) V.col(2) = -V.col(2);  // a rotation, not a reflection
+  g.X_GC = Isometry3d::Identity();
+  g.X_GC.linear() = V;
+  g.X_GC.translation() = com;
+  // Floor tiny principal moments: a point mass would make the articulated inertia singular.
+  g.principal_inertia = eig.eigenvalues().cwiseMax(1e-7);
+}
+
+/// A joint-limit hard stop that adds its solver rows only while the joint is near a stop: far
+/// from both stops it cannot act, and 56 idle rows (4 arms) would cost every solver iteration.
+class HardStop final : public btMultiBodyJointLimitConstraint {
+ public:
+  using btMultiBodyJointLimitConstraint::btMultiBodyJointLimitConstraint;
+  bool near{true};
+  void createConstraintRows(btMultiBodyConstraintArray& rows, btMultiBodyJacobianData& data,
+                            const btContactSolverInfo& info) override {
+    if (near) btMultiBodyJointLimitConstraint::createConstraintRows(rows, data, info);
+  }
+};
+
+/// The drive's velocity limit: a motor row whose target is +-dq_max and whose impulse may only
+/// slow the joint down (one-sided), present only while |dq| is near dq_max. If it acts, the
+/// joint would have passed its limit in this step; the arm device turns that into
+/// joint_velocity_violation.
+class VelocityCap final : public btMultiBodyJointMotor {
+ public:
+  VelocityCap(btMultiBody* body, int link, double dq_max, double max_impulse)
+      : btMultiBodyJointMotor(body, link, dq_max, max_impulse), dq_max_(dq_max) {}
+  bool near{false};
+  bool positive{true};  ///< which limit: +dq_max (true) or -dq_max
+  void prepare(double dq) {
+    near = std::abs(dq) > 0.8 * dq_max_;
+    positive = dq >= 0.0;
+    setVelocityTarget(positive ? dq_max_ : -dq_max_);
+  }
+  void createConstraintRows(btMultiBodyConstraintArray& rows, btMultiBodyJacobianData& data,
+                            const btContactSolverInfo& info) override {
+    if (!near) return;
+    const int first = rows.size();
+    btMultiBodyJointMotor::createConstraintRows(rows, data, info);
+    for (int r = first; r < rows.size(); ++r) {
+      // Only an impulse against the motion: below the limit the cap must do nothing.
+      if (positive) {
+        rows[r].m_upperLimit = 0.0;
+      } else {
+        rows[r].m_lowerLimit = 0.0;
+      }
+    }
+  }
+
+ private:
+  double dq_max_;
+};
+
+/// A brake: a velocity motor at zero speed whose impulse is bounded by the holding torque; no
+/// rows at all while released.
+class Brake final : public btMultiBodyJointMotor {
+ public:
+  using btMultiBodyJointMotor::btMultiBodyJointMotor;
+  bool engaged{true};
+  void createConstraintRows(btMultiBodyConstraintArray& rows, btMultiBodyJacobianData& data,
+                            const btContactSolverInfo& info) override {
+    if (engaged) btMultiBodyJointMotor::createConstraintRows(rows, data, info);
+  }
+};
+
+/// Broadphase filter: the usual group/mask test, and within one arm only links at least three
+/// joints apart may collide. Closer pairs either touch by construction (adjacent links overlap
+/// at the joint) or cannot reach each other (franka_description's SRDF marks them Adjacent or
+/// Never); dropping them here keeps their overlapping boxes out of the narrowphase entirely.
+class ArmPairFilter final : public btOverlapFilterCallback {
+ public:
+  bool needBroadphaseCollision(btBroadphaseProxy* p0, btBroadphaseProxy* p1) const override {
+    if (!(p0->m_collisionFilterGroup & p1->m_collisionFilterMask) ||
+        !(p1->m_collisionFilterGroup & p0->m_collisionFilterMask)) {
+      return false;
+    }
+    const auto* c0 =
+        btMultiBodyLinkCollider::upcast(static_cast<const btCollisionObject*>(p0->m_clientObject));
+    const auto* c1 =
+        btMultiBodyLinkCollider::upcast(static_cast<const btCollisionObject*>(p1->m_clientObject));
+    if (!c0 || !c1 || c0->m_multiBody != c1->m_multiBody) return true;
+    if (!c0->m_multiBody->hasSelfCollision()) return false;
+    return std::abs(c0->m_link - c1->m_link) >= 3;
+  }
+};
+
+}  // namespace
+
+Vector7d pandaReadyPose() noexcept {
+  constexpr double pi = std::numbers::pi;
+  Vector7d q;
+  q << 0.0, -pi / 4, 0.0, -3 * pi / 4, 0.0, pi / 2, pi / 4;
+  return q;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+struct World::Impl {
+  enum class BodyKind { kStatic, kArmLink, kObject };
+  struct BodyEntry {
+    std::string name;
+    BodyKind kind{BodyKind::kStatic};
+    int arm{-1};
+    int link{-2};  ///< multibody link index; -1 the base
+    btCollisionObject* object{nullptr};  ///< static or object
+    btRigidBody* rigid{nullptr};         ///< dynamic object
+    Isometry3d X_CL{Isometry3d::Identity()};  ///< URDF link frame in the Bullet body frame
+    Isometry3d X_WL_static{Isometry3d::Identity()};
+  };
+  struct ArmEntry {
+    ArmInfo info;
+    btMultiBody* mb{nullptr};
+    int hand_link{-1};  ///< multibody link beyond the sensor, -1 if none
+    double mass_beyond_sensor{0.0};
+    /// Own allocation: btMultiBody keeps a pointer to it, and ArmEntry moves.
+    std::unique_ptr<btMultiBodyJointFeedback> feedback{std::make_unique<btMultiBodyJointFeedback>()};
+    std::array<Brake*, kArmJoints> brakes{};
+    std::array<HardStop*, kArmJoints> limits{};
+    std::array<VelocityCap*, kArmJoints> caps{};
+    std::array<bool, kArmJoints> limit_listed{}, cap_listed{}, brake_listed{};
+    bool feedback_wanted{false};  ///< compute the sensor's joint reaction in the next step
+    bool feedback_valid{false};   ///< the last step computed it
+    Vector7d tau_next{Vector7d::Zero()};
+    Vector7d brake_max{Vector7d::Zero()};
+  };
+
+  WorldDescription desc;
+  btDefaultCollisionConfiguration collision_config;
+  btCollisionDispatcher dispatcher{&collision_config};
+  btDbvtBroadphase broadphase;
+  btMultiBodyConstraintSolver solver;
+  btMultiBodyDynamicsWorld world{&dispatcher, &broadphase, &solver, &collision_config};
+  ArmPairFilter pair_filter;
+
+  std::vector<std::unique_ptr<btCollisionShape>> shapes;
+  std::vector<std::unique_ptr<btCollisionObject>> objects;
+  std::vector<std::unique_ptr<btMultiBody>> multibodies;
+  std::vector<std::unique_ptr<btMultiBodyConstraint>> constraints;
+  std::vector<BodyEntry> bodies;
+  std::vector<ArmEntry> arms;
+  std::vector<StepHook*> hooks;
+  TimeNs time{0};
+  std::uint64_t steps{0};
+
+  ~Impl() {
+    for (auto& c : constraints) world.removeMultiBodyConstraint(c.get());
+    for (auto& mb : multibodies) world.removeMultiBody(mb.get());
+    for (auto& o : objects) {
+      if (auto* rb = btRigidBody::upcast(o.get())) {
+        world.removeRigidBody(rb);
+      } else {
+        world.removeCollisionObject(o.get());
+      }
+    }
+  }
+
+  void configureSolver() {
+    btContactSolverInfo& info = world.getSolverInfo();
+    const SolverParameters& p = desc.solver;
+    info.m_timeStep = kStepS;
+    info.m_numIterations = p.iterations;
+    info.m_erp = p.erp;
+    info.m_erp2 = p.contact_erp;
+    info.m_frictionERP = p.friction_erp;
+    info.m_globalCfm = p.cfm;
+    info.m_splitImpulse = p.split_impulse ? 1 : 0;
+    info.m_splitImpulsePenetrationThreshold = p.split_impulse_penetration_threshold;
+    // Reaction forces of the F/T sensor's fixed joint: in W, moment about the joint pivot (the
+    // sensor frame origin), so sensorWrench_W needs only a sign.
+    info.m_jointFeedbackInWorldSpace = true;
+    info.m_jointFeedbackInJointFrame = true;
+    world.setGravity(toBt(desc.gravity_W));
+    world.getPairCache()->setOverlapFilterCallback(&pair_filter);
+    // Pair order: btHashedOverlappingPairCache hashes proxies by their unique ids, which follow
+    // the insertion order, so the processing order is the same in every run without
+    // m_deterministicOverlappingPairs (whose per-step sort copies the pairs into a fresh array,
+    // i.e. allocates every step).
+    world.getDispatchInfo().m_deterministicOverlappingPairs = false;
+  }
+
+  btCollisionShape* makeShape(const urdf::Geometry& geometry, std::string_view where) {
+    std::unique_ptr<btCollisionShape> shape;
+    switch (geometry.type) {
+      case urdf::Geometry::BOX: {
+        const auto& b = static_cast<const urdf::Box&>(geometry);
+        shape = std::make_unique<btBoxShape>(btVector3(b.dim.x / 2, b.dim.y / 2, b.dim.z / 2));
+        break;
+      }
+      case urdf::Geometry::CYLINDER: {
+        const auto& c = static_cast<const urdf::Cylinder&>(geometry);
+        shape = std::make_unique<btCylinderShapeZ>(btVector3(c.radius, c.radius, c.length / 2));
+        break;
+      }
+      case urdf::Geometry::SPHERE: {
+        const auto& s = static_cast<const urdf::Sphere&>(geometry);
+        shape = std::make_unique<btSphereShape>(s.radius);
+        break;
+      }
+      default:
+        throw WorldError(std::string(where) + ": only box, cylinder and sphere collisions are "
+                                              "simulated (meshes are not)");
+    }
+    shape->setMargin(desc.solver.collision_margin);
+    shapes.push_back(std::move(shape));
+    return shapes.back().get();
+  }
+
+  /// A compound of every collision element of the group, in the body frame C. nullptr if none.
+  btCollisionShape* makeGroupShape(const Group& g, const Isometry3d& X_GC, std::string_view src) {
+    auto compound = std::make_unique<btCompoundShape>(false);
+    const Isometry3d X_CG = X_GC.inverse();
+    for (const GroupLink& gl : g.links) {
+      for (const auto& col : gl.link->collision_array) {
+        if (!col || !col->geometry) continue;
+        btCollisionShape* child = makeShape(*col->geometry, std::string(src) + ": link '" +
+                                                                gl.link->name + "'");
+        compound->addChildShape(toBt(X_CG * gl.X_GL * toIsometry(col->origin)), child);
+      }
+    }
+    if (compound->getNumChildShapes() == 0) return nullptr;
+    compound->setMargin(desc.solver.collision_margin);
+    shapes.push_back(std::move(compound));
+    return shapes.back().get();
+  }
+
+  static void setSurface(btCollisionObject& o, const SurfaceParameters& s) {
+    o.setFriction(s.friction);
+    o.setRestitution(s.restitution);
+    o.setRollingFriction(s.rolling_friction);
+    o.setSpinningFriction(s.spinning_friction);
+    // Never sleep: a sleeping body would ignore a scripted push and break lockstep symmetry.
+    o.setActivationState(DISABLE_DEACTIVATION);
+  }
+
+  void addBodyName(BodyEntry e, std::string_view src) {
+    for (const BodyEntry& b : bodies) {
+      if (b.name == e.name) {
+        throw WorldError(std::string(src) + ": body name '" + e.name +
+                         "' is used twice (give assemblies distinct prefixes)");
+      }
+    }
+    bodies.push_back(std::move(e));
+  }
+
+  // --- assemblies ---
+
+  void addAssembly(const AssemblyDescription& a) {
+    const std::string& src = a.urdf_path;
+    const std::string scope = a.name.empty() ? std::string() : a.name + "/";
+    std::ifstream in(a.urdf_path);
+    if (!in) throw WorldError(src + ": cannot open URDF");
+    std::stringstream text;
+    text << in.rdbuf();
+    urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(text.str());
+    if (!model) throw WorldError(src + ": malformed URDF");
+    const urdf::Link* root = model->getRoot().get();
+    if (!root) throw WorldError(src + ": URDF has no root link");
+
+    // Poses of every link in W at zero joint positions, following joints from the root.
+    std::vector<const urdf::Link*> arm_bases;
+    std::vector<std::pair<const urdf::Link*, Isometry3d>> static_links;
+    struct Walk {
+      const urdf::Link* link;
+      Isometry3d X_WL;
+    };
+    std::vector<Walk> stack{{root, a.X_WR}};
+    while (!stack.empty()) {
+      const Walk w = stack.back();
+      stack.pop_back();
+      if (endsWith(w.link->name, "panda_link0")) {
+        arm_bases.push_back(w.link);
+        addArm(*model, *w.link, w.X_WL, a, src, scope);
+        continue;  // the arm's subtree belongs to the arm
+      }
+      static_links.emplace_back(w.link, w.X_WL);
+      for (const auto& j : w.link->child_joints) {
+        if (j->type != urdf::Joint::FIXED) {
+          throw WorldError(src + ": joint '" + j->name +
+                           "' moves but is not part of an arm; only fixed joints may connect "
+                           "the static parts of an assembly");
+        }
+        const urdf::Link* child = model->getLink(j->child_link_name).get();
+        stack.push_back({child, w.X_WL * toIsometry(j->parent_to_joint_origin_transform)});
+      }
+    }
+    if (arm_bases.empty()) throw WorldError(src + ": no '*panda_link0' link, so no arm");
+    for (const auto& [link, X_WL] : static_links) addStaticLink(*link, X_WL, a, src, scope);
+  }
+
+  void addStaticLink(const urdf::Link& link, const Isometry3d& X_WL, const AssemblyDescription& a,
+                     std::string_view src, const std::string& scope) {
+    Group g;
+    g.links.push_back({&link, Isometry3d::Identity()});
+    BodyEntry e;
+    e.name = scope + link.name;
+    e.kind = BodyKind::kStatic;
+    e.X_WL_static = X_WL;
+    if (btCollisionShape* shape = makeGroupShape(g, Isometry3d::Identity(), src)) {
+      auto o = std::make_unique<btCollisionObject>();
+      o->setCollisionShape(shape);
+      o->setWorldTransform(toBt(X_WL));
+      o->setCollisionFlags(o->getCollisionFlags() | btCollisionObject::CF_STATIC_OBJECT);
+      setSurface(*o, a.surface);
+      world.addCollisionObject(o.get(), btBroadphaseProxy::StaticFilter,
+                               btBroadphaseProxy::AllFilter ^ btBroadphaseProxy::StaticFilter);
+      e.object = o.get();
+      objects.push_back(std::move(o));
+    }
+    addBodyName(std::move(e), src);
+  }
+
+  /// Collects `link` and everything rigidly attached to it into `g`. Stops at movable joints
+  /// (returned in `movable`) and at the F/T sensor frame (its children go to `beyond_sensor`).
+  static void collect(const urdf::ModelInterface& model, const urdf::Link& link,
+                      const Isometry3d& X_GL, Group& g, bool in_hand,
+                      std::vector<std::pair<const urdf::Joint*, Isometry3d>>& movable,
+                      const urdf::Link** sensor_frame, Isometry3d& X_GS) {
+    g.links.push_back({&link, X_GL});
+    const bool is_sensor = !in_hand && endsWith(link.name, "ft_sensor_frame");
+    if (is_sensor) {
+      *sensor_frame = &link;
+      X_GS = X_GL;
+      return;  // the subtree beyond the sensor is the hand; the caller collects it
+    }
+    for (const auto& j : link.child_joints) {
+      const urdf::Link* child = model.getLink(j->child_link_name).get();
+      const Isometry3d X_GJ = X_GL * toIsometry(j->parent_to_joint_origin_transform);
+      // Beyond the sensor every joint is taken as fixed: the hands here are rigid stand-ins.
+      if (!in_hand && j->type != urdf::Joint::FIXED) {
+        movable.emplace_back(j.get(), X_GJ);
+        continue;
+      }
+      collect(model, *child, X_GJ, g, in_hand, movable, sensor_frame, X_GS);
+    }
+  }
+
+  void addArm(const urdf::ModelInterface& model, const urdf::Link& base, const Isometry3d& X_WO,
+              const AssemblyDescription& a, const std::string& src, const std::string& scope) {
+    ArmEntry arm;
+    ArmInfo& info = arm.info;
+    info.scope = scope;
+    info.prefix = base.name.substr(0, base.name.size() - std::string_view("panda_link0").size());
+    info.base_link = base.name;
+    info.urdf_path = a.urdf_path;
+    info.X_WO = X_WO;
+
+    // Groups: 0 the base, 1..7 the moving links, then the hand beyond the sensor.
+    std::vector<Group> groups(1);
+    std::vector<const urdf::Joint*> joints;
+    std::vector<Isometry3d> X_GpJ;  // joint frame in the parent group's frame
+    const urdf::Link* sensor_frame = nullptr;
+    Isometry3d X_GS = Isometry3d::Identity();  // sensor frame in its group (the last one)
+    int sensor_group = -1;
+    const urdf::Link* current = &base;
+    for (int gi = 0;; ++gi) {
+      std::vector<std::pair<const urdf::Joint*, Isometry3d>> movable;
+      const urdf::Link* sf = nullptr;
+      Isometry3d X_S = Isometry3d::Identity();
+      collect(model, *current, Isometry3d::Identity(), groups[static_cast<std::size_t>(gi)],
+              false, movable, &sf, X_S);
+      if (sf) {
+        sensor_frame = sf;
+        X_GS = X_S;
+        sensor_group = gi;
+      }
+      if (movable.empty()) break;
+      if (movable.size() > 1) {
+        throw WorldError(src + ": link '" + current->name + "' (arm '" + base.name +
+                         "') has more than one moving child joint; an arm is a chain");
+      }
+      const urdf::Joint* j = movable.front().first;
+      if (j->type != urdf::Joint::REVOLUTE) {
+        throw WorldError(src + ": joint '" + j->name + "' of arm '" + base.name +
+                         "' is not revolute");
+      }
+      joints.push_back(j);
+      X_GpJ.push_back(movable.front().second);
+      current = model.getLink(j->child_link_name).get();
+      groups.emplace_back();
+    }
+    if (joints.size() != static_cast<std::size_t>(kArmJoints)) {
+      throw WorldError(src + ": arm '" + base.name + "' has " + std::to_string(joints.size()) +
+                       " revolute joints, expected 7");
+    }
+    if (sensor_frame && sensor_group != kArmJoints) {
+      throw WorldError(src + ": '" + sensor_frame->name + "' must sit beyond the last joint");
+    }
+    Group hand;
+    if (sensor_frame) {
+      std::vector<std::pair<const urdf::Joint*, Isometry3d>> unused;
+      const urdf::Link* none = nullptr;
+      Isometry3d ignored;
+      for (const auto& j : sensor_frame->child_joints) {
+        collect(model, *model.getLink(j->child_link_name),
+                toIsometry(j->parent_to_joint_origin_transform), hand, true, unused, &none,
+                ignored);
+      }
+      computeGroupInertia(hand);
+      if (hand.mass <= 0.0) hand.links.clear();  // nothing with mass beyond the sensor
+      info.ft_sensor_frame = sensor_frame->name;
+      arm.mass_beyond_sensor = hand.mass;
+    }
+    for (int i = 0; i < kArmJoints; ++i) {
+      const urdf::Joint& j = *joints[static_cast<std::size_t>(i)];
+      info.joint_names[static_cast<std::size_t>(i)] = j.name;
+      if (!j.limits) throw WorldError(src + ": joint '" + j.name + "' has no <limit>");
+      info.q_min[i] = j.limits->lower;
+      info.q_max[i] = j.limits->upper;
+      info.dq_max[i] = j.limits->velocity;
+      info.tau_max[i] = j.limits->effort;
+      info.damping[i] = j.dynamics ? j.dynamics->damping : 0.0;
+    }
+    const std::string flange = info.prefix + "panda_link8";
+    info.flange_link = flange;
+    info.ee_link = info.prefix + "hand_frame";
+    bool has_flange = false, has_ee = false;
+    for (const Group& g : groups) {
+      for (const GroupLink& gl : g.links) {
+        has_flange = has_flange || gl.link->name == flange;
+        has_ee = has_ee || gl.link->name == info.ee_link;
+      }
+    }
+    for (const GroupLink& gl : hand.links) has_ee = has_ee || gl.link->name == info.ee_link;
+    if (!has_flange) info.flange_link = joints.back()->child_link_name;
+    if (!has_ee) info.ee_link = info.flange_link;
+
+    for (std::size_t i = 1; i < groups.size(); ++i) {
+      computeGroupInertia(groups[i]);
+      if (groups[i].mass <= 0.0) {
+        throw WorldError(src + ": link '" + groups[i].links.front().link->name +
+                         "' has no mass; a moving link of an arm needs an <inertial>");
+      }
+    }
+
+    // The multibody: base frame = link0 frame (fixed, so its inertia never matters).
+    const bool with_hand = !hand.links.empty();
+    const int n_links = kArmJoints + (with_hand ? 1 : 0);
+    auto mb = std::make_unique<btMultiBody>(n_links, 1.0, btVector3(1, 1, 1), true, false);
+    mb->setBaseWorldTransform(toBt(X_WO));
+    const auto X_GC = [&](std::size_t gi) -> const Isometry3d& { return groups[gi].X_GC; };
+    for (int i = 0; i < kArmJoints; ++i) {
+      const auto gi = static_cast<std::size_t>(i + 1);
+      const Isometry3d& X_GpCp = i == 0 ? Isometry3d::Identity() : X_GC(gi - 1);
+      const Isometry3d& X_GpJ_i = X_GpJ[static_cast<std::size_t>(i)];  // child frame G at q = 0
+      const Isometry3d& X_GC_i = X_GC(gi);
+      const Matrix3d R_CCp = X_GC_i.linear().transpose() * X_GpJ_i.linear().transpose() *
+                             X_GpCp.linear();
+      const urdf::Vector3& ax = joints[static_cast<std::size_t>(i)]->axis;
+      const Vector3d axis_C = X_GC_i.linear().transpose() * Vector3d(ax.x, ax.y, ax.z).normalized();
+      const Vector3d e_Cp = X_GpCp.inverse() * X_GpJ_i.translation();  // parent COM -> pivot
+      const Vector3d d_C = X_GC_i.linear().transpose() * X_GC_i.translation();  // pivot -> COM
+      mb->setupRevolute(i, groups[gi].mass, toBt(groups[gi].principal_inertia), i - 1,
+                        toBtQuaternion(R_CCp), toBt(axis_C), toBt(e_Cp), toBt(d_C), true);
+      mb->getLink(i).m_jointLowerLimit = info.q_min[i];
+      mb->getLink(i).m_jointUpperLimit = info.q_max[i];
+    }
+    if (with_hand) {
+      // The sensor as a fixed joint whose pivot is the sensor frame: the joint's reaction is the
+      // wrench between flange side and hand side, contacts on the hand included.
+      const Isometry3d& X_GpCp = X_GC(kArmJoints);
+      const Matrix3d R_CCp =
+          hand.X_GC.linear().transpose() * X_GS.linear().transpose() * X_GpCp.linear();
+      const Vector3d e_Cp = X_GpCp.inverse() * X_GS.translation();
+      const Vector3d d_C = hand.X_GC.linear().transpose() * hand.X_GC.translation();
+      mb->setupFixed(kArmJoints, hand.mass, toBt(hand.principal_inertia), kArmJoints - 1,
+                     toBtQuaternion(R_CCp), toBt(e_Cp), toBt(d_C), true);
+      mb->getLink(kArmJoints).m_jointFeedback = arm.feedback.get();
+    }
+    mb->finalizeMultiDof();
+    // No artificial damping: the controller's model has none, so any would show as tau_ext.
+    mb->setLinearDamping(0.0);
+    mb->setAngularDamping(0.0);
+    mb->setCanSleep(false);
+    mb->setHasSelfCollision(desc.solver.self_collision);
+    mb->setUseGyroTerm(true);
+
+    const int arm_index = static_cast<int>(arms.size());
+    world.addMultiBody(mb.get());
+
+    // Colliders and names. Base: static (never pairs with the static torso it is bolted to).
+    auto addCollider = [&](const Group& g, const Isometry3d& X_GCg, int link) {
+      btCollisionShape* shape = makeGroupShape(g, X_GCg, src);
+      if (!shape) return;
+      auto col = std::make_unique<btMultiBodyLinkCollider>(mb.get(), link);
+      col->setCollisionShape(shape);
+      setSurface(*col, a.surface);
+      if (link < 0) {
+        col->setWorldTransform(toBt(X_WO));
+        col->setCollisionFlags(col->getCollisionFlags() | btCollisionObject::CF_STATIC_OBJECT);
+        world.addCollisionObject(col.get(), btBroadphaseProxy::StaticFilter,
+                                 btBroadphaseProxy::AllFilter ^ btBroadphaseProxy::StaticFilter);
+        mb->setBaseCollider(col.get());
+      } else {
+        world.addCollisionObject(col.get(), btBroadphaseProxy::DefaultFilter,
+                                 btBroadphaseProxy::AllFilter);
+        mb->getLink(link).m_collider = col.get();
+      }
+      objects.push_back(std::move(col));
+    };
+    addCollider(groups[0], Isometry3d::Identity(), -1);
+    for (int i = 0; i < kArmJoints; ++i) {
+      addCollider(groups[static_cast<std::size_t>(i + 1)], X_GC(static_cast<std::size_t>(i + 1)),
+                  i);
+    }
+    if (with_hand) addCollider(hand, hand.X_GC, kArmJoints);
+    auto addNames = [&](const Group& g, const Isometry3d& X_GCg, int link) {
+      for (const GroupLink& gl : g.links) {
+        BodyEntry e;
+        e.name = scope + gl.link->name;
+        e.kind = BodyKind::kArmLink;
+        e.arm = arm_index;
+        e.link = link;
+        e.X_CL = X_GCg.inverse() * gl.X_GL;
+        addBodyName(std::move(e), src);
+      }
+    };
+    addNames(groups[0], Isometry3d::Identity(), -1);
+    for (int i = 0; i < kArmJoints; ++i) {
+      addNames(groups[static_cast<std::size_t>(i + 1)], X_GC(static_cast<std::size_t>(i + 1)), i);
+    }
+    if (with_hand) addNames(hand, hand.X_GC, kArmJoints);
+    arm.hand_link = with_hand ? kArmJoints : -1;
+
+    // Hard stops and brakes.
+    for (int i = 0; i < kArmJoints; ++i) {
+      auto limit = std::make_unique<HardStop>(mb.get(), i, info.q_min[i], info.q_max[i]);
+      // A hard stop must hold whatever the motors do: bounded only far above tau_max * dt.
+      limit->setMaxAppliedImpulse(1e3);
+      world.addMultiBodyConstraint(limit.get());
+      arm.limits[static_cast<std::size_t>(i)] = limit.get();
+      arm.limit_listed[static_cast<std::size_t>(i)] = true;
+      constraints.push_back(std::move(limit));
+      auto cap = std::make_unique<VelocityCap>(mb.get(), i, info.dq_max[i],
+                                               2.0 * info.tau_max[i] * kStepS);
+      world.addMultiBodyConstraint(cap.get());
+      arm.caps[static_cast<std::size_t>(i)] = cap.get();
+      arm.cap_listed[static_cast<std::size_t>(i)] = true;
+      constraints.push_back(std::move(cap));
+      auto brake = std::make_unique<Brake>(mb.get(), i, 0.0, 0.0);
+      world.addMultiBodyConstraint(brake.get());
+      arm.brakes[static_cast<std::size_t>(i)] = brake.get();
+      arm.brake_listed[static_cast<std::size_t>(i)] = true;
+      constraints.push_back(std::move(brake));
+    }
+
+    // Initial joint positions.
+    Vector7d q0 = pandaReadyPose();
+    for (const auto& [prefix, q] : a.initial_q) {
+      if (prefix == info.prefix) q0 = q;
+    }
+    for (int i = 0; i < kArmJoints; ++i) {
+      mb->setJointPos(i, std::clamp(q0[i], info.q_min[i], info.q_max[i]));
+      mb->setJointVel(i, 0.0);
+    }
+    arm.mb = mb.get();
+    multibodies.push_back(std::move(mb));
+    arms.push_back(std::move(arm));
+    syncColliders(arms.back());
+  }
+
+  /// Keeps a constraint in Bullet's list only while it can act: the solver visits every
+  /// listed constraint several times per step (islands, rows) even when it adds no rows. The
+  /// list's capacity was reached at construction (all added), so this never allocates.
+  void setListed(btMultiBodyConstraint* c, bool& listed, bool want) {
+    if (listed == want) return;
+    if (want) {
+      world.addMultiBodyConstraint(c);
+    } else {
+      world.removeMultiBodyConstraint(c);
+    }
+    listed = want;
+  }
+
+  void syncColliders(ArmEntry& arm) {
+    btAlignedObjectArray<btQuaternion> world_to_local;
+    btAlignedObjectArray<btVector3> local_origin;
+    arm.mb->updateCollisionObjectWorldTransforms(world_to_local, local_origin);
+  }
+
+  // --- objects ---
+
+  void addObject(const ObjectDescription& o) {
+    const std::string where = desc.source + ": object '" + o.name + "'";
+    std::unique_ptr<btCollisionShape> shape;
+    switch (o.shape) {
+      case ShapeKind::kBox:
+        shape = std::make_unique<btBoxShape>(toBt(Vector3d(o.size / 2)));
+        break;
+      case ShapeKind::kCylinder:
+        shape = std::make_unique<btCylinderShapeZ>(btVector3(o.size.x(), o.size.x(), o.size.y() / 2));
+        break;
+      case ShapeKind::kSphere:
+        shape = std::make_unique<btSphereShape>(o.size.x());
+        break;
+    }
+    shape->setMargin(desc.solver.collision_margin);
+    BodyEntry e;
+    e.name = o.name;
+    e.kind = o.mass > 0.0 ? BodyKind::kObject : BodyKind::kStatic;
+    e.X_WL_static = o.X_WB;
+    if (o.mass > 0.0) {
+      btVector3 inertia(0, 0, 0);
+      shape->calculateLocalInertia(o.mass, inertia);
+      btRigidBody::btRigidBodyConstructionInfo ci(o.mass, nullptr, shape.get(), inertia);
+      ci.m_startWorldTransform = toBt(o.X_WB);
+      ci.m_linearDamping = 0.0;
+      ci.m_angularDamping = 0.0;
+      auto rb = std::make_unique<btRigidBody>(ci);
+      setSurface(*rb, o.surface);
+      world.addRigidBody(rb.get());
+      e.rigid = rb.get();
+      e.object = rb.get();
+      objects.push_back(std::move(rb));
+    } else {
+      auto co = std::make_unique<btCollisionObject>();
+      co->setCollisionShape(shape.get());
+      co->setWorldTransform(toBt(o.X_WB));
+      co->setCollisionFlags(co->getCollisionFlags() | btCollisionObject::CF_STATIC_OBJECT);
+      setSurface(*co, o.surface);
+      world.addCollisionObject(co.get(), btBroadphaseProxy::StaticFilter,
+                               btBroadphaseProxy::AllFilter ^ btBroadphaseProxy::StaticFilter);
+      e.object = co.get();
+      objects.push_back(std::move(co));
+    }
+    shapes.push_back(std::move(shape));
+    addBodyName(std::move(e), where);
+  }
+
+  /// Bullet's solver arrays grow to the most rows they have seen and never shrink. One
+  /// throwaway step with every brake engaged and every hard stop active sizes them for the
+  /// worst case (all arms in a reflex at their limits), so that a reflex later does not
+  /// allocate on the loop. The world's state is put back afterwards; time stays 0.
+  void sizeSolverArrays() {
+    struct Saved {
+      std::array<double, kArmJoints> q, dq;
+    };
+    std::vector<Saved> saved(arms.size());
+    for (std::size_t a = 0; a < arms.size(); ++a) {
+      for (int i = 0; i < kArmJoints; ++i) {
+        saved[a].q[static_cast<std::size_t>(i)] = arms[a].mb->getJointPos(i);
+        saved[a].dq[static_cast<std::size_t>(i)] = arms[a].mb->getJointVel(i);
+        arms[a].limits[static_cast<std::size_t>(i)]->near = true;
+        arms[a].caps[static_cast<std::size_t>(i)]->near = true;
+        arms[a].brakes[static_cast<std::size_t>(i)]->engaged = true;
+      }
+    }
+    std::vector<std::pair<btRigidBody*, btTransform>> rigid;
+    for (const BodyEntry& b : bodies) {
+      if (b.rigid) rigid.emplace_back(b.rigid, b.rigid->getWorldTransform());
+    }
+    world.stepSimulation(kStepS, 0, kStepS);
+    for (std::size_t a = 0; a < arms.size(); ++a) {
+      for (int i = 0; i < kArmJoints; ++i) {
+        arms[a].mb->setJointPos(i, saved[a].q[static_cast<std::size_t>(i)]);
+        arms[a].mb->setJointVel(i, saved[a].dq[static_cast<std::size_t>(i)]);
+      }
+      syncColliders(arms[a]);
+    }
+    for (auto& [rb, X] : rigid) {
+      rb->setWorldTransform(X);
+      rb->setLinearVelocity(btVector3(0, 0, 0));
+      rb->setAngularVelocity(btVector3(0, 0, 0));
+    }
+    world.updateAabbs();
+  }
+
+  [[nodiscard]] Isometry3d linkFrame_W(const ArmEntry& arm, int link) const noexcept {
+    if (link < 0) return arm.info.X_WO;
+    const btMultiBody& mb = *arm.mb;
+    // The collider sits at the link frame and Bullet moves it after every step (and
+    // setArmState does too): reading it saves walking the chain.
+    if (const btMultiBodyLinkCollider* col = mb.getLink(link).m_collider) {
+      return toEigen(col->getWorldTransform());
+    }
+    Isometry3d X = Isometry3d::Identity();
+    X.linear() = toEigen(mb.localFrameToWorld(link, btMatrix3x3::getIdentity()));
+    X.translation() = toEigen(mb.localPosToWorld(link, btVector3(0, 0, 0)));
+    return X;
+  }
+};
+
+// ---------------------------------------------------------------------------------------------
+
+World::World(const WorldDescription& description) : impl_(std::make_unique<Impl>()) {
+  Impl& w = *impl_;
+  w.desc = description;
+  w.configureSolver();
+  for (const AssemblyDescription& a : description.assemblies) w.addAssembly(a);
+  for (const ObjectDescription& o : description.objects) w.addObject(o);
+  w.hooks.reserve(16);
+  // An arm no device drives is powered off: its brakes hold it where it is.
+  for (std::size_t i = 0; i < w.arms.size(); ++i) {
+    setArmBrakes(ArmId{static_cast<int>(i)}, 2.0 * w.arms[i].info.tau_max);
+  }
+  w.sizeSolverArrays();
+}
+
+World::~World() = default;
+
+int World::armCount() const noexcept { return static_cast<int>(impl_->arms.size()); }
+
+ArmId World::arm(std::string_view base_link) const {
+  for (std::size_t i = 0; i < impl_->arms.size(); ++i) {
+    const ArmInfo& info = impl_->arms[i].info;
+    if (info.scope + info.base_link == base_link) return ArmId{static_cast<int>(i)};
+  }
+  throw WorldError("world: no arm with base link '" + std::string(base_link) + "'");
+}
+
+const ArmInfo& World::armInfo(ArmId arm) const {
+  if (arm.index < 0 || arm.index >= armCount()) throw WorldError("world: invalid arm id");
+  return impl_->arms[static_cast<std::size_t>(arm.index)].info;
+}
+
+BodyId World::body(std::string_view name) const {
+  for (std::size_t i = 0; i < impl_->bodies.size(); ++i) {
+    if (impl_->bodies[i].name == name) return BodyId{static_cast<int>(i)};
+  }
+  throw WorldError("world: no link or object named '" + std::string(name) + "'");
+}
+
+bool World::hasBody(std::string_view name) const noexcept {
+  return std::any_of(impl_->bodies.begin(), impl_->bodies.end(),
+                     [&](const Impl::BodyEntry& b) { return b.name == name; });
+}
+
+double World::massBeyondSensor(ArmId arm) const {
+  (void)armInfo(arm);
+  return impl_->arms[static_cast<std::size_t>(arm.index)].mass_beyond_sensor;
+}
+
+void World::addStepHook(StepHook& hook) {
+  if (std::find(impl_->hooks.begin(), impl_->hooks.end(), &hook) == impl_->hooks.end()) {
+    impl_->hooks.push_back(&hook);
+  }
+}
+
+void World::removeStepHook(StepHook& hook) noexcept {
+  auto& h = impl_->hooks;
+  h.erase(std::remove(h.begin(), h.end(), &hook), h.end());
+}
+
+void World::setArmState(ArmId arm, const Vector7d& q, const Vector7d& dq) {
+  (void)armInfo(arm);
+  Impl::ArmEntry& a = impl_->arms[static_cast<std::size_t>(arm.index)];
+  for (int i = 0; i < kArmJoints; ++i) {
+    a.mb->setJointPos(i, q[i]);
+    a.mb->setJointVel(i, dq[i]);
+  }
+  impl_->syncColliders(a);
+}
+
+void World::setObjectPose(BodyId object, const Isometry3d& X_WB) {
+  if (object.index < 0 || object.index >= static_cast<int>(impl_->bodies.size())) {
+    throw WorldError("world: invalid body id");
+  }
+  Impl::BodyEntry& b = impl_->bodies[static_cast<std::size_t>(object.index)];
+  if (!b.rigid) throw WorldError("world: '" + b.name + "' is not a dynamic object");
+  b.rigid->setWorldTransform(toBt(X_WB));
+  b.rigid->setLinearVelocity(btVector3(0, 0, 0));
+  b.rigid->setAngularVelocity(btVector3(0, 0, 0));
+}
+
+void World::step() noexcept {
+  Impl& w = *impl_;
+  const TimeNs t_end = w.time + kStepNs;
+  for (StepHook* h : w.hooks) h->beforeStep(t_end);
+  for (Impl::ArmEntry& a : w.arms) {
+    for (int i = 0; i < kArmJoints; ++i) {
+      const double q = a.mb->getJointPos(i), dq = a.mb->getJointVel(i);
+      // URDF <dynamics damping>: viscous loss inside the joint, before the link-side sensor.
+      a.mb->addJointTorque(i, a.tau_next[i] - a.info.damping[i] * dq);
+      // A stop can only act if this step could reach it: 20 mrad plus ten steps at this speed.
+      const double margin = 0.02 + 10.0 * std::abs(dq) * kStepS;
+      a.limits[static_cast<std::size_t>(i)]->near =
+          q - a.info.q_min[i] < margin || a.info.q_max[i] - q < margin;
+      a.caps[static_cast<std::size_t>(i)]->prepare(dq);
+      const auto j = static_cast<std::size_t>(i);
+      w.setListed(a.limits[j], a.limit_listed[j], a.limits[j]->near);
+      w.setListed(a.caps[j], a.cap_listed[j], a.caps[j]->near);
+      w.setListed(a.brakes[j], a.brake_listed[j], a.brakes[j]->engaged);
+    }
+    // The sensor's joint reaction costs Bullet a second articulated-body pass; only on steps a
+    // sensor samples (it asks in its beforeStep).
+    if (a.hand_link >= 0) {
+      a.mb->getLink(a.hand_link).m_jointFeedback = a.feedback_wanted ? a.feedback.get() : nullptr;
+    }
+    a.tau_next.setZero();
+    if (a.hand_link >= 0) {
+      a.feedback->m_reactionForces.m_topVec.setZero();
+      a.feedback->m_reactionForces.m_bottomVec.setZero();
+    }
+  }
+  // maxSubSteps = 0: exactly one step of kStepS, no interpolation, no accumulator.
+  w.world.stepSimulation(kStepS, 0, kStepS);
+  for (Impl::ArmEntry& a : w.arms) {
+    a.feedback_valid = a.feedback_wanted;
+    a.feedback_wanted = false;
+  }
+  w.time = t_end;
+  ++w.steps;
+  for (StepHook* h : w.hooks) h->afterStep(t_end);
+}
+
+TimeNs World::time() const noexcept { return impl_->time; }
+std::uint64_t World::stepCount() const noexcept { return impl_->steps; }
+const Vector3d& World::gravity_W() const noexcept { return impl_->desc.gravity_W; }
+
+void World::armJointState(ArmId arm, Vector7d& q, Vector7d& dq) const noexcept {
+  const btMultiBody& mb = *impl_->arms[static_cast<std::size_t>(arm.index)].mb;
+  for (int i = 0; i < kArmJoints; ++i) {
+    q[i] = mb.getJointPos(i);
+    dq[i] = mb.getJointVel(i);
+  }
+}
+
+void World::setArmJointTorque(ArmId arm, const Vector7d& tau) noexcept {
+  impl_->arms[static_cast<std::size_t>(arm.index)].tau_next = tau;
+}
+
+void World::setArmBrakes(ArmId arm, const Vector7d& max_torque) noexcept {
+  Impl::ArmEntry& a = impl_->arms[static_cast<std::size_t>(arm.index)];
+  for (int i = 0; i < kArmJoints; ++i) {
+    Brake& b = *a.brakes[static_cast<std::size_t>(i)];
+    b.setMaxAppliedImpulse(std::abs(max_torque[i]) * kStepS);
+    b.engaged = max_torque[i] != 0.0;
+  }
+  a.brake_max = max_torque.cwiseAbs();
+}
+
+void World::armBrakeTorque(ArmId arm, Vector7d& tau_brake) const noexcept {
+  const Impl::ArmEntry& a = impl_->arms[static_cast<std::size_t>(arm.index)];
+  for (int i = 0; i < kArmJoints; ++i) {
+    tau_brake[i] = a.brake_max[i] > 0.0
+                       ? a.brakes[static_cast<std::size_t>(i)]->getAppliedImpulse(0) / kStepS
+                       : 0.0;
+  }
+}
+
+void World::armVelocityCapTorque(ArmId arm, Vector7d& tau_cap) const noexcept {
+  const Impl::ArmEntry& a = impl_->arms[static_cast<std::size_t>(arm.index)];
+  for (int i = 0; i < kArmJoints; ++i) {
+    VelocityCap& c = *a.caps[static_cast<std::size_t>(i)];
+    tau_cap[i] = c.near ? c.getAppliedImpulse(0) / kStepS : 0.0;
+  }
+}
+
+void World::armLimitTorque(ArmId arm, Vector7d& tau_limit) const noexcept {
+  const Impl::ArmEntry& a = impl_->arms[static_cast<std::size_t>(arm.index)];
+  for (int i = 0; i < kArmJoints; ++i) {
+    // Row 0 pushes up from the lower stop, row 1 down from the upper one.
+    HardStop& c = *a.limits[static_cast<std::size_t>(i)];
+    tau_limit[i] = c.near ? (c.getAppliedImpulse(0) - c.getAppliedImpulse(1)) / kStepS : 0.0;
+  }
+}
+
+Isometry3d World::pose(BodyId body) const noexcept {
+  const Impl::BodyEntry& b = impl_->bodies[static_cast<std::size_t>(body.index)];
+  switch (b.kind) {
+    case Impl::BodyKind::kStatic: return b.X_WL_static;
+    case Impl::BodyKind::kObject: return toEigen(b.rigid->getWorldTransform());
+    case Impl::BodyKind::kArmLink:
+      return impl_->linkFrame_W(impl_->arms[static_cast<std::size_t>(b.arm)], b.link) * b.X_CL;
+  }
+  return Isometry3d::Identity();
+}
+
+void World::applyExternalForce(BodyId body, const Vector3d& f_W, const Vector3d& p_W) noexcept {
+  const Impl::BodyEntry& b = impl_->bodies[static_cast<std::size_t>(body.index)];
+  if (b.kind == Impl::BodyKind::kObject) {
+    const btVector3 com = b.rigid->getCenterOfMassPosition();
+    b.rigid->applyForce(toBt(f_W), toBt(p_W) - com);
+    return;
+  }
+  if (b.kind != Impl::BodyKind::kArmLink || b.link < 0) return;  // static: nothing moves
+  const Impl::ArmEntry& a = impl_->arms[static_cast<std::size_t>(b.arm)];
+  // btMultiBody takes a force at the link's COM (its frame origin) plus a torque, both in W.
+  const Vector3d com_W = impl_->linkFrame_W(a, b.link).translation();
+  a.mb->addLinkForce(b.link, toBt(f_W));
+  a.mb->addLinkTorque(b.link, toBt(Vector3d((p_W - com_W).cross(f_W))));
+}
+
+void World::sensorWrench_W(ArmId arm, Vector6d& W_F) const noexcept {
+  const Impl::ArmEntry& a = impl_->arms[static_cast<std::size_t>(arm.index)];
+  if (a.hand_link < 0) {
+    W_F.setZero();
+    return;
+  }
+  // Bullet reports what the flange side exerts on the hand (m_topVec force, m_bottomVec moment
+  // about the pivot, both in W). The sensor measures the opposite: what the hand exerts on it.
+  if (!a.feedback_valid) {  // no sensor asked for this step (World::requestSensorWrench)
+    W_F.setZero();
+    return;
+  }
+  const btSpatialForceVector& r = a.feedback->m_reactionForces;
+  W_F.head<3>() = -toEigen(r.m_topVec);
+  W_F.tail<3>() = -toEigen(r.m_bottomVec);
+}
+
+void World::requestSensorWrench(ArmId arm) noexcept {
+  impl_->arms[static_cast<std::size_t>(arm.index)].feedback_wanted = true;
+}
+
+int World::contactCount() const noexcept {
+  int n = 0;
+  btCollisionDispatcher& d = impl_->dispatcher;
+  for (int i = 0; i < d.getNumManifolds(); ++i) n += d.getManifoldByIndexInternal(i)->getNumContacts();
+  return n;
+}
+
+btMultiBodyDynamicsWorld& World::bulletWorld() noexcept { return impl_->world; }
+
+}  // namespace hil::sim

@@ -1,0 +1,242 @@
+// The simulated world: one btMultiBodyDynamicsWorld in double precision, stepped exactly 1 ms at
+// a time from simulated time, built from URDF assemblies (urdfdom) and a world file.
+//
+// What becomes what:
+//  - Every `*panda_link0` subtree of an assembly is one arm: a fixed-base btMultiBody mounted at
+//    the pose the URDF's fixed joints give it (composed from the root `world`, then the
+//    assembly's own pose in the world). Its 7 revolute joints are Featherstone joints with the
+//    URDF's origins, axes, limits and inertias. Links joined by fixed joints are merged into one
+//    rigid body, except at an F/T sensor: everything beyond `*ft_sensor_frame` (the hand) is a
+//    separate fixed link whose joint reaction is the sensor's measurement (sim_ft_sensor.hpp).
+//  - Every other link of an assembly (a torso, a seat) is static.
+//  - Objects of the world file are static (mass 0) or dynamic rigid bodies.
+//
+// Frames: W is the world (z up). A Bullet body's own frame is at its centre of mass along the
+// principal axes (btMultiBody requires a diagonal inertia); every URDF link keeps its pose
+// relative to that frame, so lookups by URDF link name return URDF link frames.
+//
+// Per cycle (lockstep, see drivers/sim/README.md):
+//    devices' read() -> controllers -> devices' write() -> World::step()
+//  and step() itself runs: every StepHook::beforeStep (a SimArm applies the stored torque),
+//  one 1 ms stepSimulation, every StepHook::afterStep (a SimArm computes its new state, a
+//  SimFtSensor samples), in the order the hooks were added. Same inputs -> bit-identical states.
+//
+// Construction throws WorldError (naming the file, and the line and column for a world file).
+// Everything marked real-time is noexcept and allocation-free after warm-up.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "controllers/device_types.hpp"
+#include "controllers/types.hpp"
+
+class btMultiBodyDynamicsWorld;  // for benchmarks that time the bare stepSimulation
+
+namespace hil::sim {
+
+using controllers::Isometry3d;
+using controllers::TimeNs;
+using controllers::Vector3d;
+using controllers::Vector6d;
+using controllers::Vector7d;
+
+inline constexpr int kArmJoints = 7;
+/// The physics step [ns] and [s]: FCI's 1 kHz.
+inline constexpr TimeNs kStepNs = 1'000'000;
+inline constexpr double kStepS = 1e-3;
+
+class WorldError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// --- description ---------------------------------------------------------------------------
+
+/// Surface parameters of a body (Bullet's per-object contact parameters).
+struct SurfaceParameters {
+  double friction{0.8};           ///< Coulomb coefficient [-]; Bullet multiplies the two bodies'
+  double restitution{0.0};        ///< [-]; manipulation contacts are inelastic
+  double rolling_friction{1e-3};  ///< [m] rolling resistance arm; stops spheres rolling forever
+  double spinning_friction{1e-3};  ///< [m] torsional friction about the contact normal
+};
+
+struct AssemblyDescription {
+  std::string urdf_path;  ///< as given (resolved relative to the world file by loadWorldFile)
+  std::string name;       ///< for messages; the URDF's robot name if empty
+  Isometry3d X_WR{Isometry3d::Identity()};  ///< pose of the URDF root link R in the world
+  /// Initial joint positions per arm, keyed by the arm's prefix ("right_", "left_", "" for a
+  /// bare panda). Arms not listed start in the Panda's ready pose.
+  std::vector<std::pair<std::string, Vector7d>> initial_q;
+  SurfaceParameters surface{0.5, 0.0, 1e-3, 1e-3};  ///< arm links and static parts
+};
+
+enum class ShapeKind { kBox, kCylinder, kSphere };
+
+struct ObjectDescription {
+  std::string name;
+  ShapeKind shape{ShapeKind::kBox};
+  Vector3d size{0.1, 0.1, 0.1};  ///< box: full extents [m]; cylinder: radius, length (along z),
+                                 ///< -; sphere: radius, -, - [m]
+  double mass{0.0};              ///< [kg]; 0 makes the object static
+  Isometry3d X_WB{Isometry3d::Identity()};  ///< initial pose of the object's centre in W
+  SurfaceParameters surface;
+};
+
+/// Solver and contact settings; defaults and their reasons in drivers/sim/README.md.
+struct SolverParameters {
+  int iterations{20};          ///< sequential-impulse iterations per step
+  double erp{0.2};             ///< joint limits, motors: share of the position error fixed per step
+  double contact_erp{0.2};     ///< contacts (Bullet's erp2)
+  double friction_erp{0.2};    ///< friction anchors
+  double cfm{0.0};             ///< constraint force mixing: hard constraints
+  bool split_impulse{true};    ///< rigid bodies: push deep penetrations apart without energy
+  double split_impulse_penetration_threshold{-0.02};  ///< [m]
+  double collision_margin{0.001};                     ///< [m] convex margin of every shape
+  bool self_collision{true};   ///< non-adjacent links of one arm collide
+};
+
+struct WorldDescription {
+  std::string source;  ///< file the description came from ("" if built in code)
+  Vector3d gravity_W{0.0, 0.0, -9.81};  ///< [m/s^2]
+  SolverParameters solver;
+  std::vector<AssemblyDescription> assemblies;
+  std::vector<ObjectDescription> objects;
+};
+
+/// Reads a world file (fixtures/worlds/*.yaml). URDF paths in it are relative to the file.
+/// @throws WorldError "<file>:<line>:<column>: <what>".
+[[nodiscard]] WorldDescription loadWorldFile(const std::string& path);
+/// As loadWorldFile, from text; relative URDF paths resolve against `base_dir`.
+[[nodiscard]] WorldDescription parseWorldDescription(std::string_view yaml,
+                                                     std::string_view source_name,
+                                                     const std::string& base_dir);
+
+/// The Panda's ready pose {0, -pi/4, 0, -3pi/4, 0, pi/2, pi/4} [rad].
+[[nodiscard]] Vector7d pandaReadyPose() noexcept;
+
+// --- handles --------------------------------------------------------------------------------
+
+struct ArmId {
+  int index{-1};
+  [[nodiscard]] bool valid() const noexcept { return index >= 0; }
+  friend bool operator==(ArmId, ArmId) = default;
+};
+/// A URDF link (of an arm or a static part) or a world-file object.
+struct BodyId {
+  int index{-1};
+  [[nodiscard]] bool valid() const noexcept { return index >= 0; }
+  friend bool operator==(BodyId, BodyId) = default;
+};
+
+/// What the world knows of one arm (configuration time).
+struct ArmInfo {
+  /// "<assembly name>/" when the assembly is named, else "": prepended to every link name the
+  /// world knows (body(), arm()), so two assemblies from one URDF family can share a world.
+  std::string scope;
+  std::string prefix;          ///< "right_", "left_", "" (from `<prefix>panda_link0`)
+  std::string base_link;       ///< `<prefix>panda_link0` (URDF name, unscoped)
+  std::string flange_link;     ///< `<prefix>panda_link8` (or the last revolute joint's child)
+  std::string ee_link;         ///< `<prefix>hand_frame` if present, else the flange
+  std::string ft_sensor_frame; ///< `<prefix>ft_sensor_frame`, "" if the arm has no sensor
+  std::string urdf_path;       ///< the assembly's URDF
+  std::array<std::string, kArmJoints> joint_names;
+  Vector7d q_min, q_max, dq_max, tau_max;  ///< from the URDF [rad, rad/s, Nm]
+  Vector7d damping;                        ///< URDF <dynamics damping> [Nm s/rad]
+  Isometry3d X_WO;                         ///< mount: base O in the world
+};
+
+/// Called by World::step() around each physics step. Real-time.
+class StepHook {
+ public:
+  virtual ~StepHook() = default;
+  /// Before the physics step that ends at `t_end` [ns]: apply what this step should apply.
+  virtual void beforeStep(TimeNs t_end) noexcept = 0;
+  /// After that step: read the new state (stamped t_end).
+  virtual void afterStep(TimeNs t_end) noexcept = 0;
+};
+
+// --- the world ------------------------------------------------------------------------------
+
+class World {
+ public:
+  /// Builds everything. @throws WorldError naming the file and the element.
+  explicit World(const WorldDescription& description);
+  ~World();
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
+
+  // --- configuration time (may allocate, may throw) ---
+
+  [[nodiscard]] int armCount() const noexcept;
+  /// The arm whose base link is `base_link`, scoped (e.g. "avatar/right_panda_link0").
+  /// @throws WorldError if there is none.
+  [[nodiscard]] ArmId arm(std::string_view base_link) const;
+  [[nodiscard]] const ArmInfo& armInfo(ArmId arm) const;
+  /// A URDF link or object by name. @throws WorldError if unknown.
+  [[nodiscard]] BodyId body(std::string_view name) const;
+  [[nodiscard]] bool hasBody(std::string_view name) const noexcept;
+  /// Mass of everything rigidly beyond the arm's F/T sensor frame [kg] (0 without a sensor).
+  [[nodiscard]] double massBeyondSensor(ArmId arm) const;
+  /// Registers a device to be called around every step, in the order added.
+  void addStepHook(StepHook& hook);
+  void removeStepHook(StepHook& hook) noexcept;
+  /// Sets joint positions and velocities directly (teleport; tests and scenario set-up).
+  void setArmState(ArmId arm, const Vector7d& q, const Vector7d& dq = Vector7d::Zero());
+  /// Moves a dynamic object and zeroes its velocity.
+  void setObjectPose(BodyId object, const Isometry3d& X_WB);
+
+  // --- real-time ---
+
+  /// Advances exactly one 1 ms physics step, with the hooks around it.
+  void step() noexcept;
+  /// Simulated time [ns]: 0 at construction, +kStepNs per step().
+  [[nodiscard]] TimeNs time() const noexcept;
+  [[nodiscard]] std::uint64_t stepCount() const noexcept;
+  [[nodiscard]] const Vector3d& gravity_W() const noexcept;
+
+  /// Joint positions [rad] and velocities [rad/s] after the last step.
+  void armJointState(ArmId arm, Vector7d& q, Vector7d& dq) const noexcept;
+  /// Joint torque [Nm] the next step applies (replaces, not adds). Cleared by each step.
+  void setArmJointTorque(ArmId arm, const Vector7d& tau) noexcept;
+  /// Brakes: a velocity motor at zero speed per joint whose torque is bounded by
+  /// `max_torque` [Nm] (0 releases). Stays as set until changed.
+  void setArmBrakes(ArmId arm, const Vector7d& max_torque) noexcept;
+  /// Torque [Nm] the brakes exerted on each joint during the last step.
+  void armBrakeTorque(ArmId arm, Vector7d& tau_brake) const noexcept;
+  /// Torque [Nm] the drives' velocity limit (a one-sided cap at +-dq_max) exerted during the last
+  /// step; nonzero means the joint would have passed dq_max.
+  void armVelocityCapTorque(ArmId arm, Vector7d& tau_cap) const noexcept;
+  /// Torque [Nm] the joint-limit hard stops exerted during the last step.
+  void armLimitTorque(ArmId arm, Vector7d& tau_limit) const noexcept;
+
+  /// X_WL: pose of a URDF link frame or an object's frame in W.
+  [[nodiscard]] Isometry3d pose(BodyId body) const noexcept;
+  /// Linear velocity [m/s] of the body's frame origin, in W.
+  [[nodiscard]] Vector3d velocity(BodyId body) const noexcept;
+  /// Applies `f_W` [N] at the point `p_W` [m] (both in W) on `body` during the next step only.
+  /// Static bodies ignore it. Forces add up until the step.
+  void applyExternalForce(BodyId body, const Vector3d& f_W, const Vector3d& p_W) noexcept;
+  /// Asks for the sensor's joint reaction to be computed in the next step (it costs Bullet a
+  /// second articulated-body pass, so only steps on which a sensor samples pay for it).
+  void requestSensorWrench(ArmId arm) noexcept;
+  /// Wrench [N, Nm] that the body beyond the arm's F/T sensor exerts on the sensor during the
+  /// last step, in W, moment about the sensor frame origin. Zero for an arm without a sensor,
+  /// or if requestSensorWrench was not called before that step.
+  void sensorWrench_W(ArmId arm, Vector6d& W_F) const noexcept;
+  /// Number of contact points in the last step (diagnostics, tests).
+  [[nodiscard]] int contactCount() const noexcept;
+
+  /// The Bullet world, for benchmarks that time the bare stepSimulation.
+  [[nodiscard]] btMultiBodyDynamicsWorld& bulletWorld() noexcept;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace hil::sim

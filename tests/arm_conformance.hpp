@@ -1,0 +1,193 @@
+// The arm conformance suite: the contract of drivers/arm.hpp that every implementation keeps,
+// typed over a rig factory so the Bullet arm and (later) the FCI driver against its wire
+// emulator run the same tests.
+//
+// A factory is a type F with
+//     static std::unique_ptr<hil::test::ArmRig> make();
+// returning a rig with an unconfigured arm. Instantiate with
+//     using Factories = ::testing::Types<MyFactory>;
+//     INSTANTIATE_TYPED_TEST_SUITE_P(MyArm, ArmConformance, Factories);
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include "drivers/arm.hpp"
+
+namespace hil::test {
+
+/// What the suite needs from a bench around one arm.
+class ArmRig {
+ public:
+  virtual ~ArmRig() = default;
+  virtual drivers::Arm& arm() = 0;
+  /// Advances the device by one 1 ms cycle (a physics step, or one emulated FCI packet).
+  virtual void cycle() = 0;
+  /// The device's clock now [ns] (what read/write are stamped with).
+  virtual controllers::TimeNs now() = 0;
+  /// Applies `f_O` [N] (in the arm's base frame O) on the end effector during the next cycle.
+  virtual void pushEndEffector(const std::array<double, 3>& f_O) = 0;
+};
+
+template <typename Factory>
+class ArmConformance : public ::testing::Test {
+ protected:
+  void SetUp() override { rig_ = Factory::make(); }
+
+  drivers::Arm& arm() { return rig_->arm(); }
+  controllers::ArmState read() {
+    controllers::ArmState s;
+    EXPECT_TRUE(arm().read(rig_->now(), s).ok());
+    return s;
+  }
+  drivers::Status write(const std::array<double, 7>& tau) {
+    controllers::ArmCommand c;
+    c.tau_J = tau;
+    return arm().write(rig_->now(), c);
+  }
+  drivers::Status writeZero() { return write({}); }
+  void start() {
+    arm().configure();
+    arm().activate();
+  }
+
+  std::unique_ptr<ArmRig> rig_;
+};
+
+TYPED_TEST_SUITE_P(ArmConformance);
+
+TYPED_TEST_P(ArmConformance, LifecycleAndRefusalsWhileInactive) {
+  controllers::ArmState s;
+  EXPECT_EQ(this->arm().read(this->rig_->now(), s).code, drivers::StatusCode::kRefused);
+  EXPECT_EQ(this->writeZero().code, drivers::StatusCode::kRefused);
+  this->arm().configure();
+  EXPECT_EQ(this->arm().lifecycle(), drivers::Lifecycle::kInactive);
+  const controllers::ArmState before = this->read();
+  for (int i = 0; i < 100; ++i) {
+    EXPECT_EQ(this->writeZero().code, drivers::StatusCode::kRefused);
+    this->rig_->cycle();
+  }
+  const controllers::ArmState after = this->read();  // readable, and held still while inactive
+  for (std::size_t j = 0; j < 7; ++j) EXPECT_NEAR(after.q[j], before.q[j], 1e-4);
+  this->arm().activate();
+  EXPECT_TRUE(this->writeZero().ok());
+  this->rig_->cycle();
+  this->arm().deactivate();
+  EXPECT_EQ(this->writeZero().code, drivers::StatusCode::kRefused);
+  this->arm().shutdown();
+  EXPECT_EQ(this->arm().lifecycle(), drivers::Lifecycle::kFinalized);
+  EXPECT_EQ(this->arm().read(this->rig_->now(), s).code, drivers::StatusCode::kRefused);
+}
+
+TYPED_TEST_P(ArmConformance, NonFiniteTorqueIsRefused) {
+  this->start();
+  std::array<double, 7> tau{};
+  tau[2] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(this->write(tau).code, drivers::StatusCode::kRefused);
+}
+
+TYPED_TEST_P(ArmConformance, TorqueWithoutGravityHoldsStill) {
+  this->start();
+  ASSERT_TRUE(this->writeZero().ok());
+  this->rig_->cycle();
+  const controllers::ArmState s0 = this->read();
+  for (int i = 0; i < 2000; ++i) {
+    ASSERT_TRUE(this->writeZero().ok()) << "cycle " << i;
+    this->rig_->cycle();
+  }
+  const controllers::ArmState s1 = this->read();
+  EXPECT_EQ(s1.robot_mode, controllers::RobotMode::kMove);
+  for (std::size_t j = 0; j < 7; ++j) EXPECT_NEAR(s1.q[j], s0.q[j], 1e-3) << "joint " << j;
+}
+
+TYPED_TEST_P(ArmConformance, TimeIsStrictlyIncreasing) {
+  this->start();
+  controllers::TimeNs last = this->read().time;
+  for (int i = 0; i < 200; ++i) {
+    if (i % 3 != 0) (void)this->writeZero();  // with and without commands
+    this->rig_->cycle();
+    const controllers::TimeNs t = this->read().time;
+    EXPECT_GT(t, last);
+    last = t;
+  }
+}
+
+TYPED_TEST_P(ArmConformance, TorqueDiscontinuityAbortsTheMotion) {
+  this->start();
+  ASSERT_TRUE(this->writeZero().ok());
+  this->rig_->cycle();
+  std::array<double, 7> tau{};
+  tau[0] = 2.0;  // 2000 Nm/s
+  EXPECT_FALSE(this->write(tau).ok());
+  this->rig_->cycle();
+  const controllers::ArmState s = this->read();
+  EXPECT_EQ(s.robot_mode, controllers::RobotMode::kReflex);
+  EXPECT_TRUE(s.last_motion_errors.test(controllers::ArmError::controller_torque_discontinuity));
+}
+
+TYPED_TEST_P(ArmConformance, ReflexRefusesUntilRecoveryEnds) {
+  this->start();
+  controllers::CollisionThresholds t;
+  t.lower_torque.fill(1000.0);
+  t.upper_torque.fill(1000.0);
+  t.lower_force = {5, 5, 5, 1000, 1000, 1000};
+  t.upper_force = {10, 10, 10, 1000, 1000, 1000};
+  this->arm().setCollisionBehavior(t);
+  int cycles = 0;
+  for (; cycles < 50; ++cycles) {
+    if (!this->writeZero().ok()) break;
+    this->rig_->pushEndEffector({30.0, 0.0, 0.0});
+    this->rig_->cycle();
+    if (this->read().robot_mode == controllers::RobotMode::kReflex) break;
+  }
+  controllers::ArmState s = this->read();
+  ASSERT_EQ(s.robot_mode, controllers::RobotMode::kReflex) << "no reflex after " << cycles;
+  EXPECT_TRUE(s.last_motion_errors.test(controllers::ArmError::cartesian_reflex));
+  EXPECT_TRUE(s.cartesian_collision[0]);
+  EXPECT_EQ(this->writeZero().code, drivers::StatusCode::kRefused);
+
+  ASSERT_TRUE(this->arm().requestAutomaticErrorRecovery().ok());
+  int waited = 0;
+  for (; waited < 5000; ++waited) {
+    s = this->read();
+    if (s.robot_mode != controllers::RobotMode::kAutomaticErrorRecovery) break;
+    EXPECT_EQ(this->writeZero().code, drivers::StatusCode::kRefused) << waited << " ms";
+    this->rig_->cycle();
+  }
+  EXPECT_GT(waited, 0);  // recovery takes time, and the state was readable throughout
+  EXPECT_EQ(s.robot_mode, controllers::RobotMode::kIdle);
+  EXPECT_FALSE(s.current_errors.any());
+  EXPECT_FALSE(s.cartesian_collision[0]);  // the latch is reset by the recovery
+  EXPECT_TRUE(this->writeZero().ok());
+  this->rig_->cycle();
+  EXPECT_EQ(this->read().robot_mode, controllers::RobotMode::kMove);
+}
+
+TYPED_TEST_P(ArmConformance, TwentyMissedCommandsAreACommunicationViolation) {
+  this->start();
+  for (int i = 0; i < 50; ++i) {
+    ASSERT_TRUE(this->writeZero().ok());
+    this->rig_->cycle();
+  }
+  EXPECT_DOUBLE_EQ(this->read().control_command_success_rate, 1.0);
+  for (int i = 0; i < 19; ++i) this->rig_->cycle();
+  EXPECT_EQ(this->read().robot_mode, controllers::RobotMode::kMove);
+  this->rig_->cycle();  // the 20th in a row
+  const controllers::ArmState s = this->read();
+  EXPECT_EQ(s.robot_mode, controllers::RobotMode::kReflex);
+  EXPECT_TRUE(
+      s.last_motion_errors.test(controllers::ArmError::communication_constraints_violation));
+  EXPECT_LT(s.control_command_success_rate, 1.0);
+}
+
+REGISTER_TYPED_TEST_SUITE_P(ArmConformance, LifecycleAndRefusalsWhileInactive,
+                            NonFiniteTorqueIsRefused, TorqueWithoutGravityHoldsStill,
+                            TimeIsStrictlyIncreasing, TorqueDiscontinuityAbortsTheMotion,
+                            ReflexRefusesUntilRecoveryEnds,
+                            TwentyMissedCommandsAreACommunicationViolation);
+
+}  // namespace hil::test

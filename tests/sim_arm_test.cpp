@@ -1,0 +1,572 @@
+// SimArm's FCI semantics, each against numbers worked out independently of the code under test:
+// positions from the fixture's geometry, forces from F = m a and the applied push, limits from
+// libfranka's table, timing from the 1 ms cycle.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <functional>
+#include <memory>
+#include <numbers>
+#include <vector>
+
+#include "drivers/sim/sim_arm.hpp"
+
+namespace hil::sim {
+namespace {
+
+using controllers::ArmCommand;
+using controllers::ArmState;
+using controllers::CollisionThresholds;
+using drivers::StatusCode;
+
+const std::string kPandaFtHand = std::string(HIL_SOURCE_DIR) + "/fixtures/urdf/panda_ft_hand.urdf";
+
+WorldDescription singleArm() {
+  WorldDescription d;
+  AssemblyDescription a;
+  a.urdf_path = kPandaFtHand;
+  d.assemblies.push_back(a);
+  return d;
+}
+
+Vector7d toVector(const std::array<double, 7>& a) { return Eigen::Map<const Vector7d>(a.data()); }
+
+/// A joint PD law with FCI's rate limit applied on the controller side (as libfranka's
+/// limitRate would), so the test controller itself never trips the discontinuity check.
+struct RateLimitedPd {
+  Vector7d K{(Vector7d() << 600, 600, 600, 600, 250, 150, 50).finished()};  // [Nm/rad]
+  Vector7d D{(Vector7d() << 50, 50, 50, 50, 30, 25, 15).finished()};        // [Nm s/rad]
+  Vector7d last{Vector7d::Zero()};
+  Vector7d operator()(const ArmState& s, const Vector7d& q_d, const Vector7d& dq_d) {
+    const Vector7d tau = K.cwiseProduct(q_d - toVector(s.q)) + D.cwiseProduct(dq_d - toVector(s.dq));
+    const Vector7d step = (tau - last).cwiseMax(-0.99).cwiseMin(0.99);  // < 1 Nm per 1 ms
+    last += step;
+    return last;
+  }
+};
+
+class Bench {
+ public:
+  explicit Bench(SimArmConfig config = {}, const Vector7d& q0 = pandaReadyPose())
+      : world_(singleArm()), arm_(world_, "sim/panda", std::move(config)), q_hold_(q0) {
+    world_.setArmState(world_.arm("panda_link0"), q0);
+    arm_.configure();
+    arm_.activate();
+    EXPECT_TRUE(arm_.read(world_.time(), state_).ok());
+  }
+
+  /// One cycle: the controller sees the newest state, its command is written, physics steps.
+  /// Returns the write status; an empty controller writes nothing (a missed command).
+  drivers::Status cycle(const std::function<Vector7d(const ArmState&)>& controller) {
+    drivers::Status status = drivers::Status::Ok();
+    if (controller) {
+      ArmCommand cmd;
+      const Vector7d tau = controller(state_);
+      Eigen::Map<Vector7d>(cmd.tau_J.data()) = tau;
+      status = arm_.write(world_.time(), cmd);
+    }
+    world_.step();
+    EXPECT_TRUE(arm_.read(world_.time(), state_).ok());
+    if (!status.ok()) last_refusal_ = status.reason;
+    return status;
+  }
+  /// For failure messages: mode, the errors that ended the motion, the last refusal.
+  std::string describe() const {
+    std::string out = "mode " + std::string(toString(state_.robot_mode)) + ", errors:";
+    for (std::size_t i = 0; i < controllers::kArmErrorCount; ++i) {
+      const auto e = static_cast<ArmError>(i);
+      if (state_.last_motion_errors.test(e)) out += " " + std::string(toString(e));
+    }
+    return out + ", last refusal: " + last_refusal_;
+  }
+  drivers::Status zeroTorqueCycle() {
+    return cycle([](const ArmState&) { return Vector7d::Zero().eval(); });
+  }
+  /// A cycle of a joint PD law holding the start pose: a pushed arm then stays put, as an
+  /// impedance-controlled arm in contact does, instead of spinning its light wrist up.
+  drivers::Status holdCycle() {
+    return cycle([this](const ArmState& s) { return hold_(s, q_hold_, Vector7d::Zero()); });
+  }
+
+  Vector3d handPosition() const { return world_.pose(world_.body("hand_frame")).translation(); }
+  void pushHand(const Vector3d& f_W) {
+    world_.applyExternalForce(world_.body("hand_base"), f_W, handPosition());
+  }
+
+  void refresh() { EXPECT_TRUE(arm_.read(world_.time(), state_).ok()); }
+  World& world() { return world_; }
+  SimArm& arm() { return arm_; }
+  const ArmState& state() const { return state_; }
+
+ private:
+  World world_;
+  SimArm arm_;
+  ArmState state_;
+  std::string last_refusal_;
+  RateLimitedPd hold_;
+  Vector7d q_hold_;
+};
+
+const Vector7d kConfigs[] = {
+    pandaReadyPose(),
+    (Vector7d() << 0.5, -0.3, 0.2, -2.0, 0.3, 1.8, -0.5).finished(),
+    (Vector7d() << -1.0, 0.4, -0.5, -1.2, -0.8, 2.5, 1.0).finished(),
+};
+
+// --- gravity --------------------------------------------------------------------------------
+
+TEST(SimArm, ZeroTorqueHoldsStillForTenSeconds) {
+  for (const Vector7d& q0 : kConfigs) {
+    Bench b({}, q0);
+    const Vector3d p0 = b.handPosition();
+    double worst = 0.0;
+    for (int i = 0; i < 10'000; ++i) {
+      ASSERT_TRUE(b.zeroTorqueCycle().ok());
+      worst = std::max(worst, (b.handPosition() - p0).norm());
+    }
+    EXPECT_LT(worst, 1e-3) << "from q0 = " << q0.transpose();
+    EXPECT_EQ(b.state().robot_mode, RobotMode::kMove);
+    EXPECT_FALSE(b.state().current_errors.any());
+  }
+}
+
+TEST(SimArm, WithFrictionSimulatedAndCompensatedItStillHolds) {
+  // The published friction model acts in the joints and FCI-style compensation adds it back to
+  // tau_c: the two cancel, so a zero command still holds (and tau_J, being link-side, is tau_g).
+  SimArmConfig cfg;
+  cfg.joint_friction = true;
+  Bench b(cfg);
+  const Vector3d p0 = b.handPosition();
+  for (int i = 0; i < 2000; ++i) ASSERT_TRUE(b.zeroTorqueCycle().ok()) << b.describe();
+  EXPECT_LT((b.handPosition() - p0).norm(), 1e-3);
+}
+
+TEST(SimArm, WithoutGravityCompensationItFalls) {
+  SimArmConfig cfg;
+  cfg.gravity_compensation = false;
+  Bench b(cfg);
+  const Vector3d p0 = b.handPosition();
+  for (int i = 0; i < 200; ++i) (void)b.zeroTorqueCycle();
+  // 200 ms of (partial) free fall: a hand that held would not have moved 1 cm.
+  EXPECT_LT(b.handPosition().z() - p0.z(), -0.01);
+}
+
+void runQuietTest(const SimArmConfig& cfg, double& worst_tau, double& worst_f);
+
+TEST(SimArm, ExternalTorqueEstimateIsExactWithoutFilters) {
+  // Filters off (libfranka's 1000 Hz convention): model and simulator share the URDF and the
+  // integrator's ddq is exactly (dq_k+1 - dq_k) / dt, so only rounding is left.
+  SimArmConfig cfg;
+  cfg.ddq_cutoff_hz = 1000.0;
+  cfg.tau_ext_cutoff_hz = 1000.0;
+  double worst_tau = 0.0, worst_f = 0.0;
+  runQuietTest(cfg, worst_tau, worst_f);
+  EXPECT_LT(worst_tau, 1e-6);
+  EXPECT_LT(worst_f, 1e-5);
+}
+
+void runQuietTest(const SimArmConfig& cfg, double& worst_tau, double& worst_f) {
+  Bench b(cfg);
+  RateLimitedPd pd;
+  const Vector7d q0 = pandaReadyPose();
+  for (int i = 0; i < 3000; ++i) {
+    const double t = i * 1e-3;
+    Vector7d q_d = q0, dq_d = Vector7d::Zero();
+    q_d[0] += 0.3 * std::sin(2 * std::numbers::pi * 0.5 * t);
+    dq_d[0] = 0.3 * 2 * std::numbers::pi * 0.5 * std::cos(2 * std::numbers::pi * 0.5 * t);
+    ASSERT_TRUE(b.cycle([&](const ArmState& s) { return pd(s, q_d, dq_d); }).ok()) << b.describe();
+    worst_tau = std::max(worst_tau, toVector(b.state().tau_ext_hat_filtered).cwiseAbs().maxCoeff());
+    worst_f = std::max(worst_f, Eigen::Map<const Vector6d>(b.state().O_F_ext_hat_K.data())
+                                    .head<3>().norm());
+  }
+}
+
+TEST(SimArm, ExternalTorqueEstimateIsQuietInFreeMotion) {
+  double worst_tau = 0.0, worst_f = 0.0;
+  runQuietTest({}, worst_tau, worst_f);
+  // What is left is the ddq filter's lag (M (ddq - ddq_filtered)), far below any threshold.
+  EXPECT_LT(worst_tau, 0.5);
+  EXPECT_LT(worst_f, 1.5);
+}
+
+// --- tracking and the torque-rate limit -------------------------------------------------------
+
+TEST(SimArm, JointPdTracksAStepAndASine) {
+  Bench b;
+  RateLimitedPd pd;
+  const Vector7d q0 = pandaReadyPose();
+  Vector7d q_step = q0;
+  q_step[0] += 0.1;  // K e / D = 1.2 rad/s at most: inside dq_max = 2.175 rad/s
+  q_step[3] -= 0.1;
+  for (int i = 0; i < 2000; ++i) {
+    ASSERT_TRUE(b.cycle([&](const ArmState& s) { return pd(s, q_step, Vector7d::Zero()); }).ok())
+        << b.describe();
+  }
+  EXPECT_LT((toVector(b.state().q) - q_step).cwiseAbs().maxCoeff(), 2e-3);
+
+  // Sine on joint 4: 0.15 rad at 0.5 Hz. With K = 600 on ~1 kg m^2 the loop's bandwidth is
+  // ~4 Hz, so the error stays a few percent of the amplitude.
+  const double w = 2 * std::numbers::pi * 0.5, A = 0.15;
+  double worst = 0.0;
+  for (int i = 0; i < 4000; ++i) {
+    const double t = i * 1e-3;
+    Vector7d q_d = q_step, dq_d = Vector7d::Zero();
+    q_d[3] += A * std::sin(w * t);
+    dq_d[3] = A * w * std::cos(w * t);
+    ASSERT_TRUE(b.cycle([&](const ArmState& s) { return pd(s, q_d, dq_d); }).ok()) << b.describe();
+    if (i > 1000) worst = std::max(worst, std::abs(b.state().q[3] - q_d[3]));
+  }
+  EXPECT_LT(worst, 0.1 * A);
+}
+
+TEST(SimArm, TorqueStepAbove1000NmPerSecondIsADiscontinuity) {
+  Bench b;
+  for (int i = 0; i < 10; ++i) ASSERT_TRUE(b.zeroTorqueCycle().ok());
+  // +2 Nm in one 1 ms cycle = 2000 Nm/s.
+  const drivers::Status s = b.cycle([](const ArmState&) {
+    Vector7d tau = Vector7d::Zero();
+    tau[1] = 2.0;
+    return tau;
+  });
+  EXPECT_EQ(s.code, StatusCode::kFault);
+  EXPECT_EQ(b.state().robot_mode, RobotMode::kReflex);
+  EXPECT_TRUE(b.state().last_motion_errors.test(ArmError::controller_torque_discontinuity));
+  EXPECT_EQ(b.zeroTorqueCycle().code, StatusCode::kRefused);
+}
+
+TEST(SimArm, TorqueRampOf900NmPerSecondIsAccepted) {
+  Bench b;
+  // Up 0.9 Nm per cycle for 20 cycles (18 Nm), hold, and down again: 900 Nm/s.
+  for (int i = 1; i <= 60; ++i) {
+    const double tau1 = 0.9 * std::min({i, 20, std::max(0, 60 - i)});
+    ASSERT_TRUE(b.cycle([&](const ArmState&) {
+                   Vector7d tau = Vector7d::Zero();
+                   tau[1] = tau1;
+                   return tau;
+                 }).ok())
+        << "cycle " << i;
+  }
+  EXPECT_EQ(b.state().robot_mode, RobotMode::kMove);
+  EXPECT_FALSE(b.state().last_motion_errors.any());
+}
+
+// --- collisions and recovery ------------------------------------------------------------------
+
+CollisionThresholds cartesianOnly(double lower, double upper) {
+  CollisionThresholds t;
+  t.lower_torque.fill(1000.0);
+  t.upper_torque.fill(1000.0);
+  t.lower_force = {lower, lower, lower, 1000.0, 1000.0, 1000.0};
+  t.upper_force = {upper, upper, upper, 1000.0, 1000.0, 1000.0};
+  return t;
+}
+
+TEST(SimArm, EstimatesAPushWithLibfrankasSign) {
+  Bench b;
+  b.arm().setCollisionBehavior(cartesianOnly(100.0, 100.0));
+  for (int i = 0; i < 5; ++i) ASSERT_TRUE(b.holdCycle().ok());
+  const Vector3d f_push(15.0, 0.0, 0.0);  // the environment pushes the hand along +x of O = W
+  for (int i = 0; i < 50; ++i) {
+    b.pushHand(f_push);
+    ASSERT_TRUE(b.holdCycle().ok());
+  }
+  const Eigen::Map<const Vector6d> F(b.state().O_F_ext_hat_K.data());
+  // libfranka: the force exerted *by the robot* is positive, so the estimate is -f_push.
+  EXPECT_NEAR(F[0], -15.0, 0.75);
+  EXPECT_NEAR(F[1], 0.0, 0.75);
+  EXPECT_NEAR(F[2], 0.0, 0.75);
+  // K_F_ext_hat_K is the same force in the hand frame.
+  Eigen::Matrix4d O_T_EE = Eigen::Map<const Eigen::Matrix4d>(b.state().O_T_EE.data());
+  const Vector3d f_K = O_T_EE.topLeftCorner<3, 3>().transpose() * F.head<3>();
+  const Eigen::Map<const Vector6d> F_K(b.state().K_F_ext_hat_K.data());
+  EXPECT_LT((F_K.head<3>() - f_K).norm(), 1e-9);
+}
+
+TEST(SimArm, PushBelowLowerThresholdDoesNothing) {
+  Bench b;
+  b.arm().setCollisionBehavior(cartesianOnly(10.0, 20.0));
+  for (int i = 0; i < 300; ++i) {
+    b.pushHand(Vector3d(5.0, 0, 0));
+    ASSERT_TRUE(b.holdCycle().ok()) << b.describe();
+    ASSERT_FALSE(b.state().cartesian_contact[0]) << "cycle " << i;
+  }
+  EXPECT_EQ(b.state().robot_mode, RobotMode::kMove);
+}
+
+TEST(SimArm, PushBetweenThresholdsOnlyFlagsContact) {
+  Bench b;
+  b.arm().setCollisionBehavior(cartesianOnly(10.0, 20.0));
+  bool contact = false;
+  for (int i = 0; i < 200; ++i) {
+    b.pushHand(Vector3d(15.0, 0, 0));
+    ASSERT_TRUE(b.holdCycle().ok()) << "cycle " << i << ": " << b.describe();
+    contact = contact || b.state().cartesian_contact[0];
+  }
+  EXPECT_TRUE(contact);
+  EXPECT_TRUE(b.state().cartesian_contact[0]);
+  EXPECT_EQ(b.state().robot_mode, RobotMode::kMove);
+  EXPECT_FALSE(b.state().cartesian_collision[0]);
+}
+
+TEST(SimArm, PushAboveUpperThresholdReflexesWithinTwoMsAndRecovers) {
+  Bench b;
+  b.arm().setCollisionBehavior(cartesianOnly(10.0, 20.0));
+  for (int i = 0; i < 5; ++i) ASSERT_TRUE(b.holdCycle().ok());
+  int cycles = 0;
+  while (b.state().robot_mode == RobotMode::kMove && cycles < 10) {
+    b.pushHand(Vector3d(40.0, 0, 0));
+    (void)b.holdCycle();
+    ++cycles;
+  }
+  EXPECT_LE(cycles, 2) << "the push began " << cycles << " ms before the reflex";
+  EXPECT_EQ(b.state().robot_mode, RobotMode::kReflex);
+  EXPECT_TRUE(b.state().last_motion_errors.test(ArmError::cartesian_reflex));
+  EXPECT_TRUE(b.state().cartesian_collision[0]);
+
+  // Refused while in the reflex; the arm stops and holds.
+  for (int i = 0; i < 300; ++i) ASSERT_EQ(b.holdCycle().code, StatusCode::kRefused);
+  EXPECT_LT(toVector(b.state().dq).cwiseAbs().maxCoeff(), 1e-3);
+  const Vector3d p_stopped = b.handPosition();
+
+  ASSERT_TRUE(b.arm().requestAutomaticErrorRecovery().ok());
+  b.refresh();
+  EXPECT_EQ(b.state().robot_mode, RobotMode::kAutomaticErrorRecovery);
+  int recovery_ms = 0;
+  while (b.state().robot_mode == RobotMode::kAutomaticErrorRecovery && recovery_ms < 2000) {
+    ASSERT_EQ(b.holdCycle().code, StatusCode::kRefused);
+    ++recovery_ms;
+  }
+  EXPECT_EQ(b.state().robot_mode, RobotMode::kIdle);
+  EXPECT_NEAR(recovery_ms, 300, 2);  // at rest already, so just the recovery duration
+  EXPECT_FALSE(b.state().current_errors.any());
+  EXPECT_FALSE(b.state().cartesian_collision[0]);
+  EXPECT_LT((b.handPosition() - p_stopped).norm(), 1e-3);
+
+  ASSERT_TRUE(b.holdCycle().ok());
+  EXPECT_EQ(b.state().robot_mode, RobotMode::kMove);
+  EXPECT_FALSE(b.state().last_motion_errors.any());  // a new motion began
+}
+
+TEST(SimArm, JointTorqueAboveUpperThresholdIsAJointReflex) {
+  Bench b;
+  CollisionThresholds t;  // libfranka's example values, 20 Nm and less
+  t.lower_force.fill(1000.0);
+  t.upper_force.fill(1000.0);
+  b.arm().setCollisionBehavior(t);
+  ASSERT_TRUE(b.holdCycle().ok());
+  for (int i = 0; i < 50 && b.state().robot_mode == RobotMode::kMove; ++i) {
+    b.pushHand(Vector3d(0, 120.0, 0));  // ~120 N at ~0.3-0.6 m from joint 1: > 20 Nm
+    (void)b.holdCycle();
+  }
+  EXPECT_EQ(b.state().robot_mode, RobotMode::kReflex);
+  EXPECT_TRUE(b.state().last_motion_errors.test(ArmError::joint_reflex));
+  EXPECT_FALSE(b.state().last_motion_errors.test(ArmError::cartesian_reflex));
+}
+
+TEST(SimArm, UserStopBrakesAndRefuses) {
+  Bench b;
+  for (int i = 0; i < 5; ++i) ASSERT_TRUE(b.zeroTorqueCycle().ok());
+  b.arm().setUserStop(true);
+  EXPECT_EQ(b.zeroTorqueCycle().code, StatusCode::kRefused);
+  EXPECT_EQ(b.state().robot_mode, RobotMode::kUserStopped);
+  b.arm().setUserStop(false);
+  (void)b.cycle({});
+  EXPECT_EQ(b.state().robot_mode, RobotMode::kIdle);
+  EXPECT_TRUE(b.zeroTorqueCycle().ok());
+  EXPECT_EQ(b.state().robot_mode, RobotMode::kMove);
+}
+
+TEST(SimArm, MissedCommandsReuseTheLastTorqueThenViolate) {
+  Bench b;
+  for (int i = 0; i < 100; ++i) ASSERT_TRUE(b.zeroTorqueCycle().ok());
+  EXPECT_DOUBLE_EQ(b.state().control_command_success_rate, 1.0);
+  for (int i = 0; i < 19; ++i) (void)b.cycle({});
+  EXPECT_EQ(b.state().robot_mode, RobotMode::kMove);  // 19 in a row: still running
+  EXPECT_NEAR(b.state().control_command_success_rate, 0.81, 1e-12);
+  ASSERT_TRUE(b.zeroTorqueCycle().ok());
+  for (int i = 0; i < 20; ++i) (void)b.cycle({});
+  EXPECT_EQ(b.state().robot_mode, RobotMode::kReflex);
+  EXPECT_TRUE(b.state().last_motion_errors.test(ArmError::communication_constraints_violation));
+}
+
+// --- limits ----------------------------------------------------------------------------------
+
+TEST(SimArm, JointHardStopsHoldAgainstFullTorque) {
+  // Joint 4 starts 0.1 mrad below its upper stop -0.0698 and joint 7 as close to its lower
+  // stop -2.8973 (a light joint given a run-up would hit dq_max first); full torque (87 Nm,
+  // -12 Nm) is ramped in at 900 Nm/s and held for a second.
+  Vector7d q0 = pandaReadyPose();
+  q0[3] = -0.0699;
+  q0[6] = -2.8972;
+  SimArmConfig cfg;
+  cfg.thresholds = cartesianOnly(1e4, 1e4);
+  cfg.thresholds.lower_torque.fill(1e4);
+  cfg.thresholds.upper_torque.fill(1e4);
+  Bench b(cfg, q0);
+  RateLimitedPd pd;
+  const ArmInfo& info = b.world().armInfo(b.arm().armId());
+  double worst_over = 0.0;
+  for (int i = 0; i < 1200; ++i) {
+    ASSERT_TRUE(b.cycle([&](const ArmState& s) {
+                   Vector7d tau = pd(s, q0, Vector7d::Zero());
+                   tau[3] = std::min(0.9 * i, 87.0);
+                   tau[6] = -std::min(0.9 * i, 12.0);
+                   pd.last[3] = tau[3];
+                   pd.last[6] = tau[6];
+                   return tau;
+                 }).ok())
+        << "cycle " << i << ": " << b.describe();
+    worst_over = std::max({worst_over, b.state().q[3] - info.q_max[3],
+                           info.q_min[6] - b.state().q[6]});
+  }
+  EXPECT_LT(worst_over, 2e-3);  // [rad]
+  EXPECT_NEAR(b.state().q[3], info.q_max[3], 2e-3);
+  EXPECT_NEAR(b.state().q[6], info.q_min[6], 2e-3);
+}
+
+TEST(SimArm, VelocityNeverExceedsItsLimitByMoreThanFivePercent) {
+  SimArmConfig cfg;
+  cfg.thresholds = cartesianOnly(1e4, 1e4);
+  cfg.thresholds.lower_torque.fill(1e4);
+  cfg.thresholds.upper_torque.fill(1e4);
+  Bench b(cfg);
+  const ArmInfo& info = b.world().armInfo(b.arm().armId());
+  ASSERT_TRUE(b.zeroTorqueCycle().ok());
+  double worst_ratio = 0.0;
+  for (int i = 0; i < 2000 && b.state().robot_mode == RobotMode::kMove; ++i) {
+    (void)b.cycle([&](const ArmState&) {
+      Vector7d tau = Vector7d::Zero();
+      tau[0] = std::min(0.9 * i, 87.0);  // joint 1 spun up as hard as FCI allows
+      tau[6] = std::min(0.9 * i, 12.0);  // joint 7: light, so it gets there within ms
+      return tau;
+    });
+    worst_ratio = std::max(worst_ratio,
+                           toVector(b.state().dq).cwiseAbs().cwiseQuotient(info.dq_max).maxCoeff());
+  }
+  EXPECT_EQ(b.state().robot_mode, RobotMode::kReflex);
+  EXPECT_TRUE(b.state().last_motion_errors.test(ArmError::joint_velocity_violation));
+  for (int i = 0; i < 500; ++i) {
+    (void)b.zeroTorqueCycle();
+    worst_ratio = std::max(worst_ratio,
+                           toVector(b.state().dq).cwiseAbs().cwiseQuotient(info.dq_max).maxCoeff());
+  }
+  EXPECT_LE(worst_ratio, 1.05);
+  EXPECT_LT(toVector(b.state().dq).cwiseAbs().maxCoeff(), 1e-3);  // the brakes stopped it
+}
+
+TEST(SimArm, TorqueIsSaturatedAtTauMax) {
+  Bench b;
+  RateLimitedPd pd;
+  const Vector7d q0 = pandaReadyPose();
+  double worst = 0.0;
+  for (int i = 1; i <= 40 && (i == 1 || b.state().robot_mode == RobotMode::kMove); ++i) {
+    (void)b.cycle([&](const ArmState& s) {
+      Vector7d tau = pd(s, q0, Vector7d::Zero());
+      tau[5] = 0.9 * i;  // up to 36 Nm asked of a 12 Nm joint (gravity adds ~3 Nm)
+      return tau;
+    });
+    if (b.state().robot_mode == RobotMode::kMove) {
+      worst = std::max(worst, std::abs(b.state().tau_J[5]));
+    }
+  }
+  // The motor saturates at 12 Nm; the link side sees that minus the URDF's viscous damping
+  // (0.003 Nm s/rad times a few rad/s at most).
+  EXPECT_LE(worst, 12.0 + 1e-9);
+  EXPECT_GT(worst, 12.0 - 0.01);
+}
+
+// --- determinism -----------------------------------------------------------------------------
+
+TEST(SimArm, TwoRunsOfTheSameMotionAreBitIdentical) {
+  auto run = [] {
+    Bench b;
+    RateLimitedPd pd;
+    const Vector7d q0 = pandaReadyPose();
+    std::vector<double> trace;
+    trace.reserve(10'000 * 7);
+    for (int i = 0; i < 10'000; ++i) {
+      const double t = i * 1e-3;
+      Vector7d q_d = q0, dq_d = Vector7d::Zero();
+      for (int j = 0; j < 7; ++j) {
+        q_d[j] += 0.2 * std::sin(2 * std::numbers::pi * (0.2 + 0.05 * j) * t);
+        dq_d[j] = 0.2 * 2 * std::numbers::pi * (0.2 + 0.05 * j) *
+                  std::cos(2 * std::numbers::pi * (0.2 + 0.05 * j) * t);
+      }
+      (void)b.cycle([&](const ArmState& s) { return pd(s, q_d, dq_d); });
+      trace.insert(trace.end(), b.state().q.begin(), b.state().q.end());
+    }
+    return trace;
+  };
+  const std::vector<double> a = run(), b = run();
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0);
+}
+
+}  // namespace
+}  // namespace hil::sim
+
+namespace hil::sim {
+namespace {
+
+TEST(SimArm, MountedArmsOfTheBimanualWorldHoldStill) {
+  // The avatar's arms hang sideways from the torso and the operator's from their frame: the
+  // model's gravity in O comes from the mount, so a wrong mount rotation would show here.
+  World world(loadWorldFile(std::string(HIL_SOURCE_DIR) + "/fixtures/worlds/bimanual.yaml"));
+  std::vector<std::unique_ptr<SimArm>> arms;
+  std::vector<BodyId> hands;
+  for (const std::string side : {"avatar/right_", "avatar/left_", "operator/right_",
+                                 "operator/left_"}) {
+    SimArmConfig cfg;
+    cfg.base_link = side + "panda_link0";
+    arms.push_back(std::make_unique<SimArm>(world, side, cfg));
+    arms.back()->configure();
+    arms.back()->activate();
+    hands.push_back(world.body(side + "hand_frame"));
+  }
+  std::vector<Vector3d> p0;
+  for (const BodyId h : hands) p0.push_back(world.pose(h).translation());
+  ArmCommand zero;
+  ArmState s;
+  for (int i = 0; i < 3000; ++i) {
+    for (auto& a : arms) ASSERT_TRUE(a->write(world.time(), zero).ok()) << a->name();
+    world.step();
+  }
+  for (std::size_t k = 0; k < arms.size(); ++k) {
+    ASSERT_TRUE(arms[k]->read(world.time(), s).ok());
+    EXPECT_EQ(s.robot_mode, RobotMode::kMove) << arms[k]->name();
+    EXPECT_LT((world.pose(hands[k]).translation() - p0[k]).norm(), 1e-3) << arms[k]->name();
+  }
+}
+
+}  // namespace
+}  // namespace hil::sim
+
+namespace hil::sim {
+namespace {
+
+TEST(SimArm, ShutdownLeavesTheArmOnItsBrakes) {
+  WorldDescription d;
+  AssemblyDescription a;
+  a.urdf_path = kPandaFtHand;
+  d.assemblies.push_back(a);
+  World world(d);
+  const BodyId hand = world.body("hand_frame");
+  {
+    SimArm arm(world, "sim/panda", {});
+    arm.configure();
+    arm.activate();
+    ArmCommand zero;
+    for (int i = 0; i < 10; ++i) {
+      ASSERT_TRUE(arm.write(world.time(), zero).ok());
+      world.step();
+    }
+    arm.shutdown();  // mid-motion: brakes released until now
+  }
+  const Vector3d p0 = world.pose(hand).translation();
+  for (int i = 0; i < 500; ++i) world.step();
+  EXPECT_LT((world.pose(hand).translation() - p0).norm(), 1e-4);
+}
+
+}  // namespace
+}  // namespace hil::sim

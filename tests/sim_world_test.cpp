@@ -1,0 +1,197 @@
+// The Bullet world: precision, construction from URDF (checked against the KDL model, a second
+// implementation of the same kinematics), free fall and resting contact against hand-worked
+// numbers, world-file errors, determinism.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+
+#include <LinearMath/btScalar.h>
+
+#include "controllers/arm_model.hpp"
+#include "drivers/sim/world.hpp"
+
+namespace hil::sim {
+namespace {
+
+const std::string kFixtures = std::string(HIL_SOURCE_DIR) + "/fixtures";
+const std::string kPandaFtHand = kFixtures + "/urdf/panda_ft_hand.urdf";
+
+WorldDescription singleArm(const std::string& urdf) {
+  WorldDescription d;
+  AssemblyDescription a;
+  a.urdf_path = urdf;
+  d.assemblies.push_back(a);
+  return d;
+}
+
+TEST(SimWorld, BulletIsDoublePrecision) {
+  // bullet-float64 and -DBT_USE_DOUBLE_PRECISION: mixing the two corrupts memory silently.
+  EXPECT_EQ(sizeof(btScalar), 8u);
+}
+
+TEST(SimWorld, FindsTheArmAndItsSensor) {
+  World world(singleArm(kPandaFtHand));
+  ASSERT_EQ(world.armCount(), 1);
+  const ArmInfo& info = world.armInfo(world.arm("panda_link0"));
+  EXPECT_EQ(info.prefix, "");
+  EXPECT_EQ(info.ee_link, "hand_frame");
+  EXPECT_EQ(info.ft_sensor_frame, "ft_sensor_frame");
+  EXPECT_DOUBLE_EQ(info.tau_max[0], 87.0);  // libfranka.md 5
+  EXPECT_DOUBLE_EQ(info.dq_max[6], 2.61);
+  // fixtures: the generic box hand beyond the sensor weighs 1 kg.
+  EXPECT_NEAR(world.massBeyondSensor(world.arm("panda_link0")), 1.0, 1e-12);
+  EXPECT_THROW((void)world.arm("left_panda_link0"), WorldError);
+  EXPECT_THROW((void)world.body("no_such_link"), WorldError);
+}
+
+TEST(SimWorld, LinkPosesAgreeWithTheKdlModel) {
+  World world(singleArm(kPandaFtHand));
+  const ArmId arm = world.arm("panda_link0");
+  auto model = controllers::ArmModel::fromFile(kPandaFtHand, "panda_link0", "hand_frame");
+  const Vector7d qs[] = {
+      pandaReadyPose(),
+      (Vector7d() << 0.3, -0.5, 0.4, -1.8, -0.6, 1.2, 0.9).finished(),
+      (Vector7d() << -1.2, 0.7, -0.9, -2.4, 1.1, 2.8, -1.5).finished(),
+  };
+  const char* links[] = {"panda_link1", "panda_link3", "panda_link5", "panda_link7",
+                         "panda_link8", "ft_sensor_frame", "hand_base", "hand_frame"};
+  for (const Vector7d& q : qs) {
+    world.setArmState(arm, q);
+    for (const char* link : links) {
+      const Isometry3d X_W = world.pose(world.body(link));
+      const Isometry3d X_K = model.pose(q, model.frame(link));
+      EXPECT_LT((X_W.translation() - X_K.translation()).norm(), 1e-9) << link;
+      EXPECT_LT((X_W.linear() - X_K.linear()).norm(), 1e-9) << link;
+    }
+  }
+}
+
+TEST(SimWorld, ArmWithoutDeviceIsHeldByItsBrakes) {
+  World world(singleArm(kPandaFtHand));
+  const BodyId hand = world.body("hand_frame");
+  const Vector3d p0 = world.pose(hand).translation();
+  for (int i = 0; i < 1000; ++i) world.step();
+  EXPECT_LT((world.pose(hand).translation() - p0).norm(), 1e-4);
+  EXPECT_EQ(world.time(), 1'000'000'000);
+  EXPECT_EQ(world.contactCount(), 0);  // no self-contact in the ready pose
+}
+
+TEST(SimWorld, FreeFallMatchesSemiImplicitEuler) {
+  WorldDescription d;
+  ObjectDescription ball;
+  ball.name = "ball";
+  ball.shape = ShapeKind::kSphere;
+  ball.size = Vector3d(0.05, 0, 0);
+  ball.mass = 0.5;
+  ball.X_WB.translation() = Vector3d(0, 0, 10);
+  d.objects.push_back(ball);
+  World world(d);
+  const int n = 300;
+  for (int i = 0; i < n; ++i) world.step();
+  // v_k = -g k dt, z_k = z_0 - g dt^2 (1 + ... + k) = z_0 - g dt^2 n (n + 1) / 2.
+  const double z_expected = 10.0 - 9.81 * 1e-6 * n * (n + 1) / 2.0;
+  EXPECT_NEAR(world.pose(world.body("ball")).translation().z(), z_expected, 1e-9);
+}
+
+TEST(SimWorld, PushAcceleratesAnObjectByFOverM) {
+  WorldDescription d;
+  d.gravity_W.setZero();
+  ObjectDescription box;
+  box.name = "box";
+  box.size = Vector3d(0.1, 0.1, 0.1);
+  box.mass = 2.0;
+  d.objects.push_back(box);
+  World world(d);
+  const BodyId b = world.body("box");
+  for (int i = 0; i < 100; ++i) {
+    world.applyExternalForce(b, Vector3d(4.0, 0, 0), world.pose(b).translation());
+    world.step();
+  }
+  // a = F / m = 2 m/s^2; x after n steps = a dt^2 n (n + 1) / 2.
+  EXPECT_NEAR(world.pose(b).translation().x(), 2.0 * 1e-6 * 100 * 101 / 2.0, 1e-9);
+  EXPECT_NEAR(world.pose(b).translation().y(), 0.0, 1e-12);
+}
+
+TEST(SimWorld, BoxRestsOnTheTable) {
+  WorldDescription d;
+  ObjectDescription table;
+  table.name = "table";
+  table.size = Vector3d(1.0, 1.0, 0.05);
+  table.X_WB.translation() = Vector3d(0, 0, 0.7);
+  ObjectDescription box;
+  box.name = "box";
+  box.size = Vector3d(0.06, 0.06, 0.06);
+  box.mass = 0.3;
+  box.X_WB.translation() = Vector3d(0.1, 0, 0.725 + 0.03 + 0.002);  // 2 mm above the top
+  d.objects = {table, box};
+  World world(d);
+  for (int i = 0; i < 2000; ++i) world.step();
+  const Isometry3d X = world.pose(world.body("box"));
+  // Resting: centre at table top + half height, within the penetration the solver leaves.
+  EXPECT_NEAR(X.translation().z(), 0.725 + 0.03, 1e-3);
+  EXPECT_NEAR(X.translation().x(), 0.1, 1e-4);  // no creep
+  EXPECT_GT(world.contactCount(), 0);
+}
+
+TEST(SimWorld, WorldFileErrorsNameLineAndColumn) {
+  try {
+    (void)parseWorldDescription("objects:\n  - name: a\n    shape: cone\n", "w.yaml", "");
+    FAIL() << "no exception";
+  } catch (const WorldError& e) {
+    EXPECT_NE(std::string(e.what()).find("w.yaml:3:12"), std::string::npos) << e.what();
+  }
+  try {
+    (void)parseWorldDescription("gravity: [0, 0, -9.81]\nsolvr: {}\n", "w.yaml", "");
+    FAIL() << "no exception";
+  } catch (const WorldError& e) {
+    EXPECT_NE(std::string(e.what()).find("w.yaml:2:1: unknown key 'solvr'"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW((void)parseWorldDescription("assemblies:\n  - urdf: missing.urdf\n", "w.yaml", "."),
+               WorldError);
+}
+
+TEST(SimWorld, LoadsTheBimanualWorldFile) {
+  const WorldDescription d = loadWorldFile(kFixtures + "/worlds/bimanual.yaml");
+  World world(d);
+  EXPECT_EQ(world.armCount(), 4);
+  EXPECT_TRUE(world.hasBody("table"));
+  EXPECT_TRUE(world.hasBody("avatar/right_hand_frame"));
+  EXPECT_TRUE(world.hasBody("operator/left_hand_frame"));
+  for (int i = 0; i < 500; ++i) world.step();  // objects settle without flying off
+  for (const ObjectDescription& o : d.objects) {
+    if (o.mass <= 0.0) continue;
+    const Vector3d p = world.pose(world.body(o.name)).translation();
+    EXPECT_LT((p - o.X_WB.translation()).norm(), 0.01) << o.name;
+  }
+}
+
+TEST(SimWorld, SameInputsGiveBitIdenticalStates) {
+  auto run = [] {
+    WorldDescription d = loadWorldFile(kFixtures + "/worlds/bimanual.yaml");
+    World world(d);
+    std::vector<double> trace;
+    for (int i = 0; i < 500; ++i) {
+      for (const ObjectDescription& o : d.objects) {
+        if (o.mass > 0.0 && i < 100) {
+          const BodyId b = world.body(o.name);
+          world.applyExternalForce(b, Vector3d(0.5, 0.2, 0), world.pose(b).translation());
+        }
+      }
+      world.step();
+    }
+    for (const ObjectDescription& o : d.objects) {
+      const Isometry3d X = world.pose(world.body(o.name));
+      trace.insert(trace.end(), X.matrix().data(), X.matrix().data() + 16);
+    }
+    return trace;
+  };
+  const std::vector<double> a = run(), b = run();
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0);
+}
+
+}  // namespace
+}  // namespace hil::sim
