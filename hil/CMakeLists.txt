@@ -5,6 +5,10 @@ add_library(hil_runtime
   inspect.cpp
   calibration/calibration_file.cpp
   calibration/ft_calibration_routine.cpp
+  scenario/scenario.cpp
+  scenario/signals.cpp
+  scenario/parser.cpp
+  scenario/commands.cpp
 )
 add_library(hil::runtime ALIAS hil_runtime)
 target_include_directories(hil_runtime PUBLIC ${PROJECT_SOURCE_DIR})

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "hil/inspect.hpp"
+#include "hil/scenario/commands.hpp"
 #include "hil/version.hpp"
 
 int main(int argc, char** argv) {
@@ -31,6 +32,20 @@ int main(int argc, char** argv) {
   inspect->add_option("--base", inspect_base, "base link of the chain (default: every *panda_link0)");
   inspect->add_option("--tip", inspect_tip, "tip link of the chain (default: *hand_frame, else *panda_link8)");
 
+  std::vector<std::string> check_paths;
+  auto* check = app.add_subcommand(
+      "check",
+      "Validate scenario files without running them (a folder: every *.yaml below it). Errors "
+      "as file:line:column: message on stderr; exit 2 if any file is invalid.");
+  check->add_option("paths", check_paths, "scenario files or folders")->required();
+
+  std::string signals_file;
+  bool signals_names_only = false;
+  auto* signals = app.add_subcommand(
+      "signals", "List the signals a scenario records: name, values, unit, rate, meaning.");
+  signals->add_option("file", signals_file, "scenario file")->required();
+  signals->add_flag("--names", signals_names_only, "print only the names, one a line");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -40,6 +55,10 @@ int main(int argc, char** argv) {
 
   try {
     if (*inspect) return hil::inspectFixtures(inspect_files, inspect_base, inspect_tip, std::cout);
+    if (*check) return hil::scenario::runCheck(check_paths, std::cout, std::cerr);
+    if (*signals) {
+      return hil::scenario::runSignals(signals_file, signals_names_only, std::cout, std::cerr);
+    }
   } catch (const std::exception& e) {
     std::cerr << "hil: " << e.what() << '\n';
     return 2;

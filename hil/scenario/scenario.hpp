@@ -1,0 +1,410 @@
+// The scenario data model: plain value types for everything a scenario file says (the contract
+// is the scenario format of SCENARIOS.md; every key and its unit: scenarios/README.md).
+//
+// The parser (parser.hpp) fills these and guarantees what it validated: ranges, cross
+// references (event ids, signal names), fixtures found. The engine can rely on that and keep
+// its own checks to what needs the loaded world (body and object names).
+//
+// Units: s, m, rad, N, Nm, N/m, Nm/rad; probabilities in [0, 1].
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace hil::scenario {
+
+using Vec3 = std::array<double, 3>;
+using Vec5 = std::array<double, 5>;
+using Vec6 = std::array<double, 6>;
+using Vec7 = std::array<double, 7>;
+
+/// Where something was written: 1-based line and column, as editors and compilers count.
+struct SourceLocation {
+  int line{0};
+  int column{0};
+};
+
+enum class Station : std::uint8_t { kOperator, kAvatar };
+enum class Side : std::uint8_t { kLeft, kRight };
+/// Device kinds as signal and device references name them (singular): `arm`, `ft`, `glove`
+/// (operator only), `hand` (avatar only). The stations block uses the plural keys.
+enum class DeviceKind : std::uint8_t { kArm, kFt, kGlove, kHand };
+
+[[nodiscard]] const char* toString(Station station) noexcept;
+[[nodiscard]] const char* toString(Side side) noexcept;
+[[nodiscard]] const char* toString(DeviceKind kind) noexcept;
+
+inline constexpr std::array<Side, 2> kSides{Side::kLeft, Side::kRight};
+inline constexpr std::array<Station, 2> kStations{Station::kOperator, Station::kAvatar};
+
+/// One device of one side: simulated, a real device named by URI, or not present at all.
+struct DeviceBinding {
+  enum class Kind : std::uint8_t { kSim, kReal, kNone };
+  Kind kind{Kind::kSim};
+  std::string uri;  ///< the real device's URI (kReal only), e.g. "fci://172.16.0.2"
+
+  [[nodiscard]] bool present() const noexcept { return kind != Kind::kNone; }
+  [[nodiscard]] bool simulated() const noexcept { return kind == Kind::kSim; }
+  /// The URI's scheme ("fci", "svh", "smp+can", ...); empty unless kReal.
+  [[nodiscard]] std::string scheme() const;
+};
+
+/// Per-side bindings of one device kind. Index with `static_cast<size_t>(Side)`.
+using SideBindings = std::array<DeviceBinding, 2>;
+
+struct StationDevices {
+  SideBindings arms;
+  SideBindings ft;
+  SideBindings gloves;  ///< operator only; always kNone on the avatar
+  SideBindings hands;   ///< avatar only; always kNone on the operator
+};
+
+/// Default: every device simulated (the operator has no hands, the avatar no gloves).
+struct Stations {
+  Stations() {
+    operator_station.hands.fill(DeviceBinding{DeviceBinding::Kind::kNone, {}});
+    avatar.gloves.fill(DeviceBinding{DeviceBinding::Kind::kNone, {}});
+  }
+  StationDevices operator_station;
+  StationDevices avatar;
+
+  [[nodiscard]] const StationDevices& of(Station station) const noexcept {
+    return station == Station::kOperator ? operator_station : avatar;
+  }
+  [[nodiscard]] const DeviceBinding& binding(Station station, Side side,
+                                             DeviceKind kind) const noexcept;
+};
+
+/// One direction of the operator <-> avatar link.
+struct LinkParams {
+  double latency{0.0};  ///< [s] constant one-way delay
+  double jitter{0.0};   ///< [s] standard deviation of the delay added on top (delay never < 0)
+  double loss{0.0};     ///< probability that a message is dropped
+  double reorder{0.0};  ///< probability that a message is held back behind its successor
+};
+
+struct Link {
+  LinkParams up;    ///< operator -> avatar (hand pose, hand command)
+  LinkParams down;  ///< avatar -> operator (wrench, q, hand feedback, arm status)
+};
+
+/// Controller options a scenario may override; unset = the controller's own default.
+struct OperatorControllerOptions {
+  std::optional<bool> predictive_model;  ///< tau_la (the predictive avatar model) on or off
+  std::optional<bool> limit_avoidance;   ///< the operator's joint-limit avoidance on or off
+  std::optional<double> force_gain;      ///< scale of tau_cmd (1 = the paper's J^T F)
+  std::optional<double> feedback_gain;   ///< scale of the rendered avatar wrench tau_h
+};
+
+struct AvatarControllerOptions {
+  std::optional<Vec6> stiffness;        ///< [N/m x3, Nm/rad x3] hand-frame spring
+  std::optional<Vec6> damping;          ///< [N s/m x3, Nm s/rad x3]
+  std::optional<double> init_duration;  ///< [s] fade from the held pose to the command
+  std::optional<double> stale_timeout;  ///< [s] a command older than this is no command
+  std::optional<double> recovery_delay; ///< [s] from the reflex to the recovery request
+  std::optional<double> recovery_retry; ///< [s] ask again if still stopped after this
+};
+
+struct ControllerOptions {
+  OperatorControllerOptions operator_arm;
+  AvatarControllerOptions avatar_arm;
+};
+
+// ---------------------------------------------------------------------------------------------
+// The modelled human
+
+/// A palm-centre target of the modelled hand, in the operator station frame.
+struct HandKeyframe {
+  enum class Kind : std::uint8_t {
+    kStart,     ///< `pose: start`: where the operator palm is at t = 0
+    kAbsolute,  ///< `xyz` + `rpy`
+    kOffset,    ///< `offset` relative to the start pose, station frame; orientation kept
+  };
+  double t{0.0};  ///< [s]
+  Kind kind{Kind::kStart};
+  Vec3 xyz{};     ///< [m] kAbsolute: position; kOffset: the offset
+  Vec3 rpy{};     ///< [rad] kAbsolute only: roll, pitch, yaw about fixed x, y, z
+  SourceLocation where;
+};
+
+struct FingerKeyframe {
+  double t{0.0};   ///< [s]
+  Vec5 flexion{};  ///< 0 open .. 1 closed, thumb, index, middle, ring, pinky
+  SourceLocation where;
+};
+
+struct OperatorSide {
+  bool scripted{false};  ///< false: the side was not given; the hand holds its start pose
+  /// A recorded trajectory (t, xyz, quaternion, 5 flexions), resolved to an existing file;
+  /// empty when keyframes are used. The two are exclusive.
+  std::filesystem::path motion;
+  std::vector<HandKeyframe> hand;       ///< increasing t; empty: hold the start pose
+  std::vector<FingerKeyframe> fingers;  ///< increasing t; empty: fingers open
+  double stiffness{400.0};              ///< [N/m] hand spring toward the target
+  double damping{40.0};                 ///< [N s/m]
+  double rotational_stiffness{10.0};    ///< [Nm/rad]
+  double rotational_damping{1.0};       ///< [Nm s/rad]
+};
+
+struct OperatorScript {
+  std::array<OperatorSide, 2> sides;  ///< by Side
+};
+
+// ---------------------------------------------------------------------------------------------
+// Events
+
+/// `<station>/<side>/<device>`: the target of device faults, sensor faults, loop stalls.
+struct DeviceRef {
+  Station station{Station::kAvatar};
+  Side side{Side::kRight};
+  DeviceKind kind{DeviceKind::kArm};
+};
+
+/// `<station>/<side>` (an arm), or `all` where allowed.
+struct ArmRef {
+  bool all{false};
+  Station station{Station::kAvatar};
+  Side side{Side::kRight};
+};
+
+enum class LinkDirection : std::uint8_t { kUp, kDown, kBoth };
+
+/// A condition trigger: fires on the rising edge of `component(signal) above|below threshold`
+/// (the first time it becomes true, including at t = 0 if it holds then), `delay` after it.
+struct SignalCondition {
+  std::string signal;
+  /// Which scalar of the signal: an index, or the vector's norm, max or min element.
+  struct Component {
+    enum class Kind : std::uint8_t { kIndex, kNorm, kMax, kMin };
+    Kind kind{Kind::kIndex};
+    std::size_t index{0};
+  } component;
+  enum class Comparison : std::uint8_t { kAbove, kBelow };
+  Comparison comparison{Comparison::kAbove};
+  double threshold{0.0};
+};
+
+struct PushAction {
+  std::string body;  ///< `<station>/<side>/<link>` (e.g. avatar/right/palm) or an object name
+  Vec3 force{};      ///< [N] world frame
+  Vec3 torque{};     ///< [Nm] world frame
+  double duration{0.0};  ///< [s] > 0
+};
+
+struct ObjectShape {
+  enum class Kind : std::uint8_t { kBox, kCylinder, kSphere };
+  Kind kind{Kind::kBox};
+  Vec3 size{};          ///< [m] box: full extents
+  double radius{0.0};   ///< [m] cylinder, sphere
+  double length{0.0};   ///< [m] cylinder, along its z
+};
+
+struct SpawnAction {
+  std::string object;             ///< the new object's name
+  std::filesystem::path fixture;  ///< resolved object fixture; empty when `shape` is given
+  std::optional<ObjectShape> shape;
+  double mass{0.0};  ///< [kg] inline shapes; 0 = static
+  Vec3 xyz{};        ///< [m] world frame
+  Vec3 rpy{};        ///< [rad]
+};
+
+struct MoveAction {
+  std::string object;
+  Vec3 xyz{};               ///< [m] world frame, target
+  std::optional<Vec3> rpy;  ///< [rad] target orientation; unset: keep it
+  double duration{0.0};     ///< [s] linear in position, slerp in rotation; 0: teleport
+};
+
+struct LinkOutageAction {
+  LinkDirection direction{LinkDirection::kBoth};
+  double duration{0.0};  ///< [s] > 0
+};
+
+struct LinkChangeAction {
+  LinkDirection direction{LinkDirection::kBoth};
+  std::optional<double> latency;  ///< unset: unchanged
+  std::optional<double> jitter;
+  std::optional<double> loss;
+  std::optional<double> reorder;
+  std::optional<double> duration;  ///< [s]; unset: from then on
+};
+
+struct SensorFaultAction {
+  enum class Kind : std::uint8_t { kBias, kNoise, kDropout, kStuck, kNan };
+  DeviceRef sensor;  ///< kind kFt (6 values) or kArm (the 7 joint torque sensors)
+  Kind kind{Kind::kBias};
+  /// bias: added offset; noise: standard deviation of added white noise. One value per
+  /// component (6 for ft: N x3, Nm x3; 7 for arm: Nm); a scalar in the file fills them all.
+  std::vector<double> value;
+  std::optional<double> duration;  ///< [s]; unset: to the end
+};
+
+struct DeviceFaultAction {
+  enum class Kind : std::uint8_t { kDisconnect, kStall };
+  DeviceRef device;
+  Kind kind{Kind::kDisconnect};
+  std::optional<double> duration;  ///< [s]; unset: to the end
+};
+
+struct UserStopAction {
+  ArmRef arm;  ///< one arm or all
+};
+
+struct UserReleaseAction {
+  ArmRef arm;
+};
+
+struct CollisionThresholdsAction {
+  ArmRef arm;
+  std::optional<Vec6> force;           ///< [N x3, Nm x3] Cartesian reflex (upper) thresholds
+  std::optional<Vec7> torque;          ///< [Nm] joint reflex (upper) thresholds
+  std::optional<Vec6> force_contact;   ///< Cartesian contact (lower) thresholds
+  std::optional<Vec7> torque_contact;  ///< joint contact (lower) thresholds
+};
+
+struct ControllerStallAction {
+  DeviceRef loop;        ///< the loop of that device (e.g. avatar/right/arm: its 1 kHz controller)
+  double duration{0.0};  ///< [s] > 0: the loop misses every cycle for that long
+};
+
+/// Does nothing: names a moment (a time, or a condition's edge) that criteria refer to with
+/// `after` or `during`, e.g. "first contact with the table".
+struct MarkAction {
+  std::optional<double> duration;  ///< [s] the window `during: <id>` spans; unset: to the end
+};
+
+using Action = std::variant<PushAction, SpawnAction, MoveAction, LinkOutageAction,
+                            LinkChangeAction, SensorFaultAction, DeviceFaultAction,
+                            UserStopAction, UserReleaseAction, CollisionThresholdsAction,
+                            ControllerStallAction, MarkAction>;
+
+/// The action's name as written in files (`push`, `link_outage`, ...).
+[[nodiscard]] const char* actionName(const Action& action) noexcept;
+/// How long the action lasts once fired [s]; unset for instantaneous or open-ended actions.
+[[nodiscard]] std::optional<double> actionDuration(const Action& action) noexcept;
+
+struct Event {
+  std::string id;
+  std::optional<double> at;             ///< [s] time trigger; exclusive with `when`
+  std::optional<SignalCondition> when;  ///< condition trigger
+  double delay{0.0};                    ///< [s] after the condition's edge (`when` only)
+  std::string description;
+  Action action;
+  SourceLocation where;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Criteria
+
+/// A time window. `during` absent means the whole run; `during: <event id>` runs from the
+/// event's firing to its end (firing + duration, or the end of the run if it has none).
+struct Window {
+  enum class Kind : std::uint8_t { kWholeRun, kTimes, kEvent };
+  Kind kind{Kind::kWholeRun};
+  double t0{0.0};  ///< [s] kTimes
+  double t1{0.0};  ///< [s] kTimes
+  std::string event;
+};
+
+struct ReflexCriterion {
+  ArmRef arm;
+  std::string after;  ///< event id
+  double within{0.0};  ///< [s]
+};
+struct NoReflexCriterion {
+  ArmRef arm;  ///< one arm or all
+  Window during;
+};
+struct RecoveredCriterion {
+  ArmRef arm;
+  std::string after;
+  double within{0.0};
+};
+struct TrackingCriterion {
+  ArmRef arm;
+  double max_error{0.0};            ///< [m]
+  std::optional<double> max_angle;  ///< [rad]
+  Window during;
+};
+struct HoldsPoseCriterion {
+  ArmRef arm;
+  Window during;
+  double max_drift{0.0};  ///< [m]
+};
+struct FeedbackCriterion {
+  Side side{Side::kRight};
+  double min_force{0.0};  ///< [N]
+  std::string after;
+  double within{0.0};
+};
+struct BrakeCriterion {
+  Side side{Side::kRight};
+  std::optional<std::size_t> finger;  ///< 0 thumb .. 4 pinky; unset: every finger
+  bool engaged{true};
+  std::string after;
+  double within{0.0};
+};
+struct WithinLimitsCriterion {
+  ArmRef arm;  ///< one arm or all
+  Window during;
+};
+struct GraspCriterion {
+  std::string object;
+  Side hand{Side::kRight};  ///< the avatar hand
+  Window during;
+};
+struct ObjectPoseCriterion {
+  std::string object;
+  Vec3 xyz{};            ///< [m] world frame
+  double tolerance{0.0};  ///< [m]
+  double at{0.0};        ///< [s]
+};
+struct SignalCriterion {
+  std::string signal;
+  SignalCondition::Component component;  ///< default index 0 (a scalar signal)
+  bool component_given{false};
+  std::optional<double> min;
+  std::optional<double> max;
+  Window during;
+};
+
+using CriterionSpec =
+    std::variant<ReflexCriterion, NoReflexCriterion, RecoveredCriterion, TrackingCriterion,
+                 HoldsPoseCriterion, FeedbackCriterion, BrakeCriterion, WithinLimitsCriterion,
+                 GraspCriterion, ObjectPoseCriterion, SignalCriterion>;
+
+[[nodiscard]] const char* criterionTypeName(const CriterionSpec& spec) noexcept;
+
+struct Criterion {
+  std::string id;  ///< given, or `<type>-<n>` with n its 1-based position in the list
+  std::string description;
+  CriterionSpec spec;
+  SourceLocation where;
+};
+
+// ---------------------------------------------------------------------------------------------
+
+struct Scenario {
+  std::filesystem::path file;  ///< as given to the parser
+  std::string name;            ///< `scenario:`; the JUnit test suite's name
+  std::string description;
+  double duration{0.0};        ///< [s] > 0
+  std::uint64_t seed{0};
+  std::filesystem::path world;  ///< resolved to an existing file
+  Stations stations;
+  Link link;
+  ControllerOptions controllers;
+  OperatorScript operator_script;
+  std::vector<Event> events;
+  std::vector<Criterion> criteria;
+
+  [[nodiscard]] const Event* findEvent(std::string_view id) const noexcept;
+};
+
+}  // namespace hil::scenario

@@ -1,0 +1,25 @@
+scenario: avatar-init-fade
+description: >
+  The operator's hands start away from where the avatar's hands hold. The avatar fades from its
+  held pose to the operator's command over init_duration (3 s) without a jolt, then tracks.
+duration: 10.0
+seed: 5
+world: fixtures/worlds/bimanual.yaml
+controllers:
+  avatar: {init_duration: 3.0}
+operator:
+  right:
+    hand:
+      - {t: 0.0, offset: [0.15, 0.05, 0.10]}   # already away from the start pose at t = 0
+  left:
+    hand:
+      - {t: 0.0, offset: [0.10, -0.05, 0.12]}
+criteria:
+  - {id: teleop-after-fade, type: signal, signal: avatar/right/arm/controller_mode, min: 2, max: 2,
+     during: [3.5, 10.0], description: "2 = teleop"}
+  - {id: smooth-torque, type: signal, signal: avatar/right/arm/tau_c, component: norm, max: 30.0,
+     during: [0.0, 3.5]}
+  - {type: tracking, arm: avatar/right, max_error: 0.02, during: [4.0, 10.0]}
+  - {type: tracking, arm: avatar/left, max_error: 0.02, during: [4.0, 10.0]}
+  - {type: no_reflex, arm: all}
+  - {type: within_limits, arm: all}

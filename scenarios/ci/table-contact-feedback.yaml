@@ -1,0 +1,27 @@
+scenario: table-contact-feedback
+description: >
+  The right hand reaches forward and presses down on the table. The avatar's wrist sensor
+  measures the contact and the operator feels it within 100 ms, without a reflex.
+duration: 12.0
+seed: 2
+world: fixtures/worlds/bimanual.yaml
+link: {latency: 0.002, jitter: 0.0005}
+operator:
+  right:
+    hand:
+      - {t: 0.0, pose: start}
+      - {t: 4.0, pose: start}
+      - {t: 6.0, offset: [0.40, 0.0, 0.0]}
+      - {t: 8.0, offset: [0.40, 0.0, -0.12]}    # below the table top: the spring presses down
+      - {t: 10.0, offset: [0.40, 0.0, 0.05]}
+events:
+  - id: contact
+    description: first touch of the table, seen by the avatar's sensor
+    when: {signal: avatar/right/ft/wrench, component: norm, above: 3.0}
+    action: mark
+criteria:
+  - {id: felt, type: feedback, side: right, min_force: 2.0, after: contact, within: 0.1,
+     description: the operator's hand is pushed up by the rendered contact}
+  - {id: gentle, type: no_reflex, arm: avatar/right}
+  - {id: bounded-contact, type: signal, signal: avatar/right/ft/wrench, component: norm, max: 40.0}
+  - {type: within_limits, arm: all}

@@ -1,0 +1,35 @@
+scenario: glove-brake-contact
+description: >
+  The avatar's right hand closes around a can. When the SVH's finger motors meet resistance
+  (current), the glove brakes engage so the operator feels the grasp; the can moves with the
+  hand while lifted; opening the hand releases the brakes.
+duration: 14.0
+seed: 13
+world: fixtures/worlds/bimanual.yaml
+events:
+  - {id: can, at: 0.0, action: spawn, object: can, shape: cylinder, radius: 0.033, length: 0.12,
+     mass: 0.35, xyz: [0.55, -0.25, 0.78]}
+  - id: touch
+    description: the index finger's motor current rises at contact
+    when: {signal: avatar/right/hand/current, component: max, above: 0.25}
+    action: mark
+  - {id: open, at: 11.0, action: mark}
+operator:
+  right:
+    hand:
+      - {t: 0.0, pose: start}
+      - {t: 3.5, pose: start}
+      - {t: 6.0, offset: [0.35, 0.0, -0.05]}    # palm beside the can
+      - {t: 8.5, offset: [0.35, 0.0, -0.05]}
+      - {t: 10.0, offset: [0.35, 0.0, 0.10]}    # lift
+    fingers:
+      - {t: 0.0, flexion: 0.0}
+      - {t: 6.5, flexion: 0.0}
+      - {t: 8.0, flexion: [0.5, 0.9, 0.9, 0.9, 0.9]}
+      - {t: 11.0, flexion: [0.5, 0.9, 0.9, 0.9, 0.9]}
+      - {t: 12.0, flexion: 0.0}
+criteria:
+  - {id: brake-on, type: brake, side: right, finger: index, engaged: true, after: touch, within: 0.05}
+  - {id: brake-off, type: brake, side: right, finger: index, engaged: false, after: open, within: 1.0}
+  - {id: holds-can, type: grasp, object: can, hand: avatar/right, during: [9.0, 10.5]}
+  - {type: within_limits, arm: all}

@@ -1,0 +1,783 @@
+// The scenario parser: every kind of mistake is reported at the right file:line:column (the
+// positions in the comments are counted by hand from the YAML above them, 1-based), good files
+// read to the values written in them, and what a file leaves out takes the documented default.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <string_view>
+#include <variant>
+#include <vector>
+
+#include "hil/scenario/parser.hpp"
+
+namespace hil::scenario {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kDataDir = fs::path(HIL_SOURCE_DIR) / "tests" / "data" / "scenarios";
+// Inline documents are parsed as if they were this file, so `worlds/test-world.yaml` resolves
+// beside it (the file itself need not exist).
+const fs::path kInlineFile = kDataDir / "inline.yaml";
+
+std::vector<Diagnostic> errorsOf(std::string_view yaml) {
+  return parseScenarioText(yaml, kInlineFile).errors;
+}
+
+std::string dump(const std::vector<Diagnostic>& errors) {
+  std::string out;
+  for (const auto& e : errors) out += "\n  " + e.str();
+  return out;
+}
+
+/// An error at exactly line:column whose message contains `fragment`.
+::testing::AssertionResult hasError(const std::vector<Diagnostic>& errors, int line, int column,
+                                    std::string_view fragment) {
+  for (const auto& e : errors) {
+    if (e.line == line && e.column == column &&
+        e.message.find(fragment) != std::string::npos) {
+      if (e.file != kInlineFile.string()) {
+        return ::testing::AssertionFailure() << "wrong file name: " << e.file;
+      }
+      return ::testing::AssertionSuccess();
+    }
+  }
+  return ::testing::AssertionFailure() << "no error " << line << ":" << column << " with '"
+                                       << fragment << "'; got:" << dump(errors);
+}
+
+template <class T, class V>
+const T& as(const V& variant) {
+  const T* value = std::get_if<T>(&variant);
+  if (value == nullptr) throw std::runtime_error("unexpected alternative");
+  return *value;
+}
+
+// --- top level ---------------------------------------------------------------------------------
+
+TEST(ScenarioParser, UnknownTopLevelKeyIsAnErrorWithASuggestion) {
+  const auto errors = errorsOf(R"(scenario: t
+duration: 10
+wrold: worlds/test-world.yaml
+criteria:
+  - {type: within_limits, arm: all}
+)");
+  ASSERT_EQ(errors.size(), 2U) << dump(errors);
+  EXPECT_TRUE(hasError(errors, 3, 1, "unknown key 'wrold' (did you mean 'world'?)"));
+  // The mapping starts at its first key: 1:1.
+  EXPECT_TRUE(hasError(errors, 1, 1, "missing required key 'world'"));
+}
+
+TEST(ScenarioParser, WrongTypeIsReportedAtTheValue) {
+  // "duration: " is 10 characters: the value starts in column 11.
+  EXPECT_TRUE(hasError(errorsOf("scenario: t\nduration: ten\nworld: worlds/test-world.yaml\n"
+                                "criteria:\n  - {type: within_limits, arm: all}\n"),
+                       2, 11, "duration must be a number, got 'ten'"));
+  // A quoted number is text, not a number (its mark is the opening quote).
+  EXPECT_TRUE(hasError(errorsOf("scenario: t\nduration: \"10\"\nworld: worlds/test-world.yaml\n"
+                                "criteria:\n  - {type: within_limits, arm: all}\n"),
+                       2, 11, "must be a number"));
+}
+
+TEST(ScenarioParser, OutOfRangeValues) {
+  EXPECT_TRUE(hasError(errorsOf("scenario: t\nduration: -1\nworld: worlds/test-world.yaml\n"
+                                "criteria:\n  - {type: within_limits, arm: all}\n"),
+                       2, 11, "duration must be greater than 0, got -1 s"));
+  // "link: {latency: 0.002, loss: " is 29 characters: 1.5 starts in column 30.
+  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+link: {latency: 0.002, loss: 1.5}
+criteria:
+  - {type: within_limits, arm: all}
+)"),
+                       4, 30, "loss is a probability: it must lie in [0, 1], got 1.5"));
+}
+
+TEST(ScenarioParser, EmptyValueIsReportedAtItsKey) {
+  const auto errors = errorsOf("scenario: t\nduration:\nworld: worlds/test-world.yaml\n"
+                               "criteria:\n  - {type: within_limits, arm: all}\n");
+  ASSERT_EQ(errors.size(), 1U) << dump(errors);
+  EXPECT_TRUE(hasError(errors, 2, 1, "'duration' has no value"));
+}
+
+TEST(ScenarioParser, ReportsEveryErrorOfAFileInOrder) {
+  const auto errors = errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+link: {latency: -0.1, jitter: 0.001, loss: 2}
+criteria:
+  - {type: within_limits, arm: all, during: [5, 1]}
+  - {type: tracking, arm: avatar/right, max_eror: 0.01}
+)");
+  ASSERT_EQ(errors.size(), 5U) << dump(errors);
+  EXPECT_TRUE(hasError(errors, 4, 17, "latency must not be negative"));  // "link: {latency: " = 16
+  EXPECT_TRUE(hasError(errors, 4, 44, "loss is a probability"));  // after "..., loss: " = 43
+  EXPECT_TRUE(hasError(errors, 6, 45, "must end after it starts"));  // '[' after "during: "
+  EXPECT_TRUE(hasError(errors, 7, 5, "missing required key 'max_error'"));  // the '{'
+  EXPECT_TRUE(hasError(errors, 7, 41, "unknown key 'max_eror' (did you mean 'max_error'?)"));
+  // Sorted by position.
+  EXPECT_TRUE(std::is_sorted(errors.begin(), errors.end(), [](const auto& a, const auto& b) {
+    return std::pair(a.line, a.column) < std::pair(b.line, b.column);
+  }));
+}
+
+TEST(ScenarioParser, DuplicateKey) {
+  const auto errors = errorsOf("scenario: t\nduration: 10\nduration: 20\n"
+                               "world: worlds/test-world.yaml\n"
+                               "criteria:\n  - {type: within_limits, arm: all}\n");
+  ASSERT_EQ(errors.size(), 1U) << dump(errors);
+  EXPECT_TRUE(hasError(errors, 3, 1, "duplicate key 'duration' (first at line 2)"));
+}
+
+TEST(ScenarioParser, BooleansAreTrueOrFalseOnly) {
+  // "controllers: {operator: {predictive_model: " is 43 characters.
+  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+controllers: {operator: {predictive_model: yes}}
+criteria:
+  - {type: within_limits, arm: all}
+)"),
+                       4, 44, "must be true or false, got 'yes'"));
+}
+
+TEST(ScenarioParser, MalformedYamlHasAPosition) {
+  // A tab where indentation is looked for: line 2, column 1.
+  auto errors = errorsOf("scenario: t\n\tduration: 10\n");
+  ASSERT_EQ(errors.size(), 1U) << dump(errors);
+  EXPECT_TRUE(hasError(errors, 2, 1, "YAML syntax error"));
+  // An alias to an anchor that was never defined: the '*' after "duration: ".
+  errors = errorsOf("scenario: t\nduration: *nope\n");
+  ASSERT_EQ(errors.size(), 1U) << dump(errors);
+  EXPECT_TRUE(hasError(errors, 2, 11, "YAML syntax error"));
+}
+
+TEST(ScenarioParser, NotAScenario) {
+  EXPECT_TRUE(hasError(errorsOf(""), 1, 1, "the file is empty"));
+  EXPECT_TRUE(hasError(errorsOf("- a\n- b\n"), 1, 1, "scenario file must be a mapping"));
+  // The second document starts at its "---" on line 2.
+  EXPECT_TRUE(hasError(errorsOf("scenario: t\n---\nscenario: u\n"), 2, 1,
+                       "one YAML document"));
+  // A stray ',' outside any collection: yaml-cpp's LoadAll loops forever on it (the fuzzer
+  // found it); the parser reports it at the comma (line 2, column 1) and returns.
+  EXPECT_TRUE(hasError(errorsOf("scenario: t\n, duration: 10\n"), 2, 1, "YAML syntax error"));
+  EXPECT_TRUE(hasError(errorsOf(","), 1, 1, "YAML syntax error"));
+  const auto missing = parseScenarioFile(kDataDir / "no-such-file.yaml");
+  ASSERT_EQ(missing.errors.size(), 1U);
+  EXPECT_EQ(missing.errors[0].line, 0);
+  EXPECT_EQ(missing.errors[0].str(),
+            (kDataDir / "no-such-file.yaml").string() +
+                ": cannot open the file (missing or not readable)");
+}
+
+// --- stations ----------------------------------------------------------------------------------
+
+TEST(ScenarioParser, DeviceUris) {
+  // '"' of the first URI after "  avatar: {arms: {right: " (25 characters); the second after
+  // that URI (19 characters, columns 26-44) and "}, hands: " (columns 45-54).
+  const auto errors = errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+stations:
+  avatar: {arms: {right: "fcii://172.16.0.2"}, hands: "svh:///dev/ttyUSB0"}
+criteria:
+  - {type: within_limits, arm: all}
+)");
+  ASSERT_EQ(errors.size(), 2U) << dump(errors);
+  EXPECT_TRUE(hasError(errors, 5, 26, "no driver for URI scheme 'fcii' (did you mean 'fci'?)"));
+  EXPECT_TRUE(hasError(errors, 5, 55, "a device URI names one device"));
+}
+
+TEST(ScenarioParser, DeviceKindsBelongToTheirStation) {
+  // Gloves are the operator's: on the avatar the key is unknown ('{' in column 11).
+  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+stations:
+  avatar: {gloves: sim}
+criteria:
+  - {type: within_limits, arm: all}
+)"),
+                       5, 12, "unknown key 'gloves'"));
+}
+
+TEST(ScenarioParser, ReferencesToAbsentDevices) {
+  const auto errors = errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+stations:
+  avatar: {arms: {left: none}, ft: {left: none}}
+criteria:
+  - {type: holds_pose, arm: avatar/left, during: [1, 2], max_drift: 0.01}
+)");
+  ASSERT_EQ(errors.size(), 1U) << dump(errors);
+  // "  - {type: holds_pose, arm: " is 28 characters.
+  EXPECT_TRUE(hasError(errors, 7, 29, "the avatar/left arm is none in stations"));
+  // The F/T sensor has nothing to sit on without its arm: reported at the station's mapping.
+  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+stations:
+  avatar: {arms: {left: none}}
+criteria:
+  - {type: within_limits, arm: all}
+)"),
+                       5, 11, "the left ft sensor needs the left arm"));
+}
+
+// --- events ------------------------------------------------------------------------------------
+
+TEST(ScenarioParser, TwoTriggersOrNone) {
+  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+events:
+  - id: e
+    at: 1.0
+    when: {signal: link/up/delay, above: 0.1}
+    action: user_stop
+    arm: all
+criteria:
+  - {type: within_limits, arm: all}
+)"),
+                       7, 5, "event 'e' has two triggers"));
+  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+events:
+  - id: e
+    action: user_stop
+    arm: all
+criteria:
+  - {type: within_limits, arm: all}
+)"),
+                       5, 5, "event 'e' has no trigger"));
+  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+events:
+  - id: e
+    at: 1.0
+    delay: 0.5
+    action: user_stop
+    arm: all
+criteria:
+  - {type: within_limits, arm: all}
+)"),
+                       7, 5, "delay belongs to a when trigger"));
+}
+
+TEST(ScenarioParser, UnknownActionAndMissingArgument) {
+  // "    action: " is 12 characters.
+  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+events:
+  - id: e
+    at: 1.0
+    action: jump
+criteria:
+  - {type: within_limits, arm: all}
+)"),
+                       7, 13, "unknown value 'jump'"));
+  const auto errors = errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+events:
+  - id: p
+    at: 1
+    action: push
+    body: avatar/right/palm
+    force: [0, 0]
+criteria:
+  - {type: within_limits, arm: all}
+)");
+  ASSERT_EQ(errors.size(), 2U) << dump(errors);
+  EXPECT_TRUE(hasError(errors, 5, 5, "event 'p': missing required key 'duration'"));
+  EXPECT_TRUE(hasError(errors, 9, 12, "force must have 3 numbers, got 2"));  // "    force: " = 11
+}
+
+TEST(ScenarioParser, EventIdUsedTwice) {
+  // The second id's value: "  - {id: " is 9 characters.
+  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+events:
+  - {id: e, at: 1, action: user_stop, arm: all}
+  - {id: e, at: 2, action: user_release, arm: all}
+criteria:
+  - {type: within_limits, arm: all}
+)"),
+                       6, 10, "event id 'e' is used twice (first at line 5)"));
+}
+
+TEST(ScenarioParser, EventTimeAfterTheEnd) {
+  // "  - {id: e, at: " is 16 characters.
+  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+events:
+  - {id: e, at: 11, action: user_stop, arm: all}
+criteria:
+  - {type: within_limits, arm: all}
+)"),
+                       5, 17, "after the end of the run (duration 10 s)"));
+}
+
+TEST(ScenarioParser, SignalNames) {
+  // Each signal value follows "  - {id: a, when: {signal: " (27 characters).
+  const auto errors = errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+events:
+  - {id: a, when: {signal: avatar/right/q, above: 1}, action: user_stop, arm: all}
+  - {id: b, when: {signal: avatar/right/arm/qq, component: 0, above: 1}, action: user_stop, arm: all}
+  - {id: c, when: {signal: avatar/right/glove/flexion, component: 0, above: 1}, action: user_stop, arm: all}
+  - {id: d, when: {signal: link/sideways/delay, above: 1}, action: user_stop, arm: all}
+criteria:
+  - {type: within_limits, arm: all}
+)");
+  ASSERT_EQ(errors.size(), 4U) << dump(errors);
+  EXPECT_TRUE(hasError(errors, 5, 28, "a signal is named <station>/<side>/<device>/<quantity>"));
+  EXPECT_TRUE(hasError(errors, 6, 28, "unknown arm quantity 'qq'"));
+  EXPECT_TRUE(hasError(errors, 7, 28, "is not recorded in this scenario"));
+  EXPECT_TRUE(hasError(errors, 8, 28, "link/up/<quantity> or link/down/<quantity>"));
+}
+
+TEST(ScenarioParser, SignalComponents) {
+  const auto errors = errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+events:
+  - {id: a, when: {signal: avatar/right/arm/q, above: 1}, action: user_stop, arm: all}
+  - {id: b, when: {signal: avatar/right/arm/q, component: 7, above: 1}, action: user_stop, arm: all}
+criteria:
+  - {type: within_limits, arm: all}
+)");
+  ASSERT_EQ(errors.size(), 2U) << dump(errors);
+  // The `when` mapping's '{' is in column 19; the index after "..., component: " in 59.
+  EXPECT_TRUE(hasError(errors, 5, 19, "avatar/right/arm/q has 7 values; give a component"));
+  EXPECT_TRUE(hasError(errors, 6, 59, "index 7 is out of range"));
+}
+
+TEST(ScenarioParser, SensorFaultValues) {
+  // Row 5: "  - {id: f, at: 1, action: sensor_fault, sensor: avatar/right/ft, kind: bias, value: "
+  // is 85 characters; row 6 has "dropout" (3 more than "bias"), so its `value` key is in 82.
+  const auto errors = errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+events:
+  - {id: f, at: 1, action: sensor_fault, sensor: avatar/right/ft, kind: bias, value: [1, 2, 3]}
+  - {id: g, at: 1, action: sensor_fault, sensor: avatar/right/ft, kind: dropout, value: 1}
+criteria:
+  - {type: within_limits, arm: all}
+)");
+  ASSERT_EQ(errors.size(), 2U) << dump(errors);
+  EXPECT_TRUE(hasError(errors, 5, 86, "value must have 6 numbers, got 3"));
+  EXPECT_TRUE(hasError(errors, 6, 82, "a dropout fault takes no value"));
+}
+
+// --- the modelled human ------------------------------------------------------------------------
+
+TEST(ScenarioParser, HandKeyframes) {
+  const auto errors = errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+operator:
+  right:
+    hand:
+      - {t: 0.0, pose: start}
+      - {t: 2.0, xyz: [0.5, 0, 0.1]}
+      - {t: 1.0, offset: [0.1, 0, 0]}
+      - {t: 3.0, pose: start, offset: [0, 0, 0]}
+criteria:
+  - {type: within_limits, arm: all}
+)");
+  ASSERT_EQ(errors.size(), 3U) << dump(errors);
+  // Keyframe mappings open in column 9 ("      - {"); the t value is in column 13.
+  EXPECT_TRUE(hasError(errors, 8, 9, "missing required key 'rpy'"));
+  EXPECT_TRUE(hasError(errors, 9, 13, "must be later than the keyframe before (t = 2 s)"));
+  EXPECT_TRUE(hasError(errors, 10, 9, "give exactly one target"));
+}
+
+TEST(ScenarioParser, FingerFlexionInUnitRange) {
+  // "      - {t: 1, flexion: [0.2, 0.2, " is 35 characters: 1.2 is in column 36.
+  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+operator:
+  left:
+    fingers:
+      - {t: 1, flexion: [0.2, 0.2, 1.2, 0.2, 0.2]}
+criteria:
+  - {type: within_limits, arm: all}
+)"),
+                       7, 36, "flexion[2] must lie in [0, 1], got 1.2"));
+}
+
+// --- fixtures ----------------------------------------------------------------------------------
+
+TEST(ScenarioParser, MissingFixtures) {
+  EXPECT_TRUE(hasError(errorsOf("scenario: t\nduration: 10\nworld: worlds/missing.yaml\n"
+                                "criteria:\n  - {type: within_limits, arm: all}\n"),
+                       3, 8, "world file 'worlds/missing.yaml' not found"));
+  // "  left: {motion: " is 17 characters.
+  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+operator:
+  left: {motion: motions/missing.csv}
+criteria:
+  - {type: within_limits, arm: all}
+)"),
+                       5, 18, "motion file 'motions/missing.csv' not found"));
+}
+
+class FixtureRoot : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    root_ = fs::temp_directory_path() /
+            ("hil-scenario-root-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
+             "-" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(root_);
+    fs::create_directories(root_ / "repo" / "fixtures" / "worlds");
+    fs::create_directories(root_ / "repo" / "scenarios" / "ci");
+    std::ofstream(root_ / "repo" / "fixtures" / "worlds" / "w.yaml") << "gravity: [0, 0, -9.81]\n";
+    std::ofstream(root_ / "repo" / "scenarios" / "ci" / "beside.yaml") << "gravity: [0, 0, 0]\n";
+  }
+  void TearDown() override { fs::remove_all(root_); }
+
+  ParseResult parseWithWorld(const fs::path& scenario, const std::string& world) {
+    std::ofstream(scenario) << "scenario: t\nduration: 1\nworld: " << world
+                            << "\ncriteria:\n  - {type: within_limits, arm: all}\n";
+    return parseScenarioFile(scenario);
+  }
+
+  fs::path root_;
+};
+
+TEST_F(FixtureRoot, RepositoryRootIsTheNearestParentHoldingFixtures) {
+  const fs::path scenario = root_ / "repo" / "scenarios" / "ci" / "s.yaml";
+  const auto root = findRepositoryRoot(scenario.parent_path());
+  ASSERT_TRUE(root.has_value());
+  EXPECT_EQ(*root, (root_ / "repo").lexically_normal());
+  const auto result = parseWithWorld(scenario, "fixtures/worlds/w.yaml");
+  ASSERT_TRUE(result.ok()) << dump(result.errors);
+  EXPECT_EQ(result.scenario->world, (root_ / "repo" / "fixtures" / "worlds" / "w.yaml").lexically_normal());
+}
+
+TEST_F(FixtureRoot, BesideTheScenarioComesFirst) {
+  const fs::path scenario = root_ / "repo" / "scenarios" / "ci" / "s.yaml";
+  const auto result = parseWithWorld(scenario, "beside.yaml");
+  ASSERT_TRUE(result.ok()) << dump(result.errors);
+  EXPECT_EQ(result.scenario->world, (root_ / "repo" / "scenarios" / "ci" / "beside.yaml").lexically_normal());
+}
+
+TEST_F(FixtureRoot, WithoutARootTheErrorSaysSo) {
+  fs::create_directories(root_ / "loose");
+  const fs::path scenario = root_ / "loose" / "s.yaml";
+  if (findRepositoryRoot(scenario.parent_path())) GTEST_SKIP() << "a parent of the temp folder holds fixtures/";
+  const auto result = parseWithWorld(scenario, "fixtures/worlds/w.yaml");
+  ASSERT_EQ(result.errors.size(), 1U) << dump(result.errors);
+  EXPECT_EQ(result.errors[0].line, 3);
+  EXPECT_EQ(result.errors[0].column, 8);
+  EXPECT_NE(result.errors[0].message.find("no repository root"), std::string::npos);
+}
+
+// --- criteria ----------------------------------------------------------------------------------
+
+TEST(ScenarioParser, CriteriaNamingUnknownEvents) {
+  const auto errors = errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+events:
+  - {id: push, at: 1, action: push, body: avatar/right/palm, force: [0, 0, -10], duration: 0.1}
+criteria:
+  - {type: holds_pose, arm: avatar/right, during: pusj, max_drift: 0.01}
+  - {type: reflex, arm: avatar/right, after: nope, within: 0.1}
+)");
+  ASSERT_EQ(errors.size(), 2U) << dump(errors);
+  // "  - {type: holds_pose, arm: avatar/right, during: " is 50 characters; "  - {type: reflex,
+  // arm: avatar/right, after: " is 45.
+  EXPECT_TRUE(hasError(errors, 7, 51, "no event has the id 'pusj' (did you mean 'push'?)"));
+  EXPECT_TRUE(hasError(errors, 8, 46, "no event has the id 'nope'"));
+}
+
+TEST(ScenarioParser, UnknownCriterionTypeAndDuplicateIds) {
+  EXPECT_TRUE(hasError(errorsOf("scenario: t\nduration: 10\nworld: worlds/test-world.yaml\n"
+                                "criteria:\n  - {type: reflx, arm: all}\n"),
+                       5, 12, "unknown value 'reflx' (did you mean 'reflex'?)"));
+  // The default id of the first is within_limits-1; the second takes it explicitly.
+  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+criteria:
+  - {type: within_limits, arm: all}
+  - {id: within_limits-1, type: no_reflex, arm: all}
+)"),
+                       6, 10, "criterion id 'within_limits-1' is used twice (first at line 5)"));
+  EXPECT_TRUE(hasError(errorsOf("scenario: t\nduration: 10\nworld: worlds/test-world.yaml\n"
+                                "criteria: []\n"),
+                       4, 11, "criteria is empty"));
+}
+
+// --- good files --------------------------------------------------------------------------------
+
+TEST(ScenarioParser, MinimalFileTakesTheDefaults) {
+  const auto result = parseScenarioFile(kDataDir / "good" / "minimal.yaml");
+  ASSERT_TRUE(result.ok()) << dump(result.errors);
+  const Scenario& s = *result.scenario;
+  EXPECT_EQ(s.name, "minimal");
+  EXPECT_EQ(s.description, "");
+  EXPECT_EQ(s.duration, 10.0);
+  EXPECT_EQ(s.seed, 0U);
+  EXPECT_EQ(s.world, (kDataDir / "worlds" / "test-world.yaml").lexically_normal());
+  for (const Side side : kSides) {
+    const auto i = static_cast<std::size_t>(side);
+    EXPECT_TRUE(s.stations.operator_station.arms[i].simulated());
+    EXPECT_TRUE(s.stations.operator_station.ft[i].simulated());
+    EXPECT_TRUE(s.stations.operator_station.gloves[i].simulated());
+    EXPECT_FALSE(s.stations.operator_station.hands[i].present());
+    EXPECT_TRUE(s.stations.avatar.arms[i].simulated());
+    EXPECT_TRUE(s.stations.avatar.ft[i].simulated());
+    EXPECT_TRUE(s.stations.avatar.hands[i].simulated());
+    EXPECT_FALSE(s.stations.avatar.gloves[i].present());
+    const OperatorSide& op = s.operator_script.sides[i];
+    EXPECT_FALSE(op.scripted);
+    EXPECT_TRUE(op.hand.empty());
+    EXPECT_EQ(op.stiffness, 400.0);
+    EXPECT_EQ(op.damping, 40.0);
+    EXPECT_EQ(op.rotational_stiffness, 10.0);
+    EXPECT_EQ(op.rotational_damping, 1.0);
+  }
+  for (const LinkParams* p : {&s.link.up, &s.link.down}) {
+    EXPECT_EQ(p->latency, 0.0);
+    EXPECT_EQ(p->jitter, 0.0);
+    EXPECT_EQ(p->loss, 0.0);
+    EXPECT_EQ(p->reorder, 0.0);
+  }
+  EXPECT_FALSE(s.controllers.operator_arm.predictive_model.has_value());
+  EXPECT_FALSE(s.controllers.avatar_arm.init_duration.has_value());
+  EXPECT_TRUE(s.events.empty());
+  ASSERT_EQ(s.criteria.size(), 1U);
+  EXPECT_EQ(s.criteria[0].id, "within_limits-1");
+  const auto& limits = as<WithinLimitsCriterion>(s.criteria[0].spec);
+  EXPECT_TRUE(limits.arm.all);
+  EXPECT_EQ(limits.during.kind, Window::Kind::kWholeRun);
+  EXPECT_EQ(s.criteria[0].where.line, 6);
+  EXPECT_EQ(s.criteria[0].where.column, 5);
+}
+
+TEST(ScenarioParser, FullFileReadsEveryValue) {
+  const auto result = parseScenarioFile(kDataDir / "good" / "full.yaml");
+  ASSERT_TRUE(result.ok()) << dump(result.errors);
+  const Scenario& s = *result.scenario;
+  EXPECT_EQ(s.name, "full");
+  EXPECT_EQ(s.description, "Every key of the format.");
+  EXPECT_EQ(s.duration, 30.0);
+  EXPECT_EQ(s.seed, 42U);
+
+  constexpr auto L = static_cast<std::size_t>(Side::kLeft);
+  constexpr auto R = static_cast<std::size_t>(Side::kRight);
+  const auto& op = s.stations.operator_station;
+  const auto& av = s.stations.avatar;
+  EXPECT_EQ(op.gloves[R].kind, DeviceBinding::Kind::kReal);
+  EXPECT_EQ(op.gloves[R].uri, "senseglove://right");
+  EXPECT_FALSE(op.gloves[L].present());
+  EXPECT_EQ(av.arms[R].uri, "fci://172.16.0.2");
+  EXPECT_EQ(av.arms[R].scheme(), "fci");
+  EXPECT_TRUE(av.arms[L].simulated());
+  EXPECT_EQ(av.ft[R].uri, "hexe://192.168.1.1");
+  EXPECT_TRUE(av.ft[L].simulated());  // a side left out of {left, right} is simulated
+  EXPECT_EQ(av.hands[R].scheme(), "svh");
+  EXPECT_EQ(av.hands[L].uri, "smp+can://can0?module=12");
+
+  EXPECT_EQ(s.link.up.latency, 0.002);
+  EXPECT_EQ(s.link.down.latency, 0.004);  // the down override
+  EXPECT_EQ(s.link.down.jitter, 0.0005);  // the rest from the common values
+  EXPECT_EQ(s.link.up.loss, 0.01);
+  EXPECT_EQ(s.link.down.reorder, 0.001);
+
+  EXPECT_EQ(s.controllers.operator_arm.predictive_model, false);
+  EXPECT_EQ(s.controllers.operator_arm.limit_avoidance, true);
+  EXPECT_EQ(s.controllers.operator_arm.feedback_gain, 0.5);
+  ASSERT_TRUE(s.controllers.avatar_arm.stiffness.has_value());
+  EXPECT_EQ((*s.controllers.avatar_arm.stiffness)[3], 40.0);
+  EXPECT_EQ((*s.controllers.avatar_arm.damping)[0], 56.6);
+  EXPECT_EQ(s.controllers.avatar_arm.init_duration, 2.0);
+  EXPECT_EQ(s.controllers.avatar_arm.recovery_retry, 2.0);
+
+  const OperatorSide& right = s.operator_script.sides[R];
+  ASSERT_EQ(right.hand.size(), 3U);
+  EXPECT_EQ(right.hand[0].kind, HandKeyframe::Kind::kStart);
+  EXPECT_EQ(right.hand[1].kind, HandKeyframe::Kind::kAbsolute);
+  EXPECT_EQ(right.hand[1].t, 3.0);
+  EXPECT_EQ(right.hand[1].xyz, (Vec3{0.50, -0.20, 0.15}));
+  EXPECT_EQ(right.hand[1].rpy, (Vec3{0.0, 1.57, 0.0}));
+  EXPECT_EQ(right.hand[2].kind, HandKeyframe::Kind::kOffset);
+  EXPECT_EQ(right.hand[2].xyz, (Vec3{0.10, 0.0, -0.05}));
+  ASSERT_EQ(right.fingers.size(), 2U);
+  EXPECT_EQ(right.fingers[0].flexion, (Vec5{0, 0, 0, 0, 0}));
+  EXPECT_EQ(right.fingers[1].flexion, (Vec5{0.6, 0.8, 0.8, 0.8, 0.8}));
+  EXPECT_EQ(right.stiffness, 300.0);
+  EXPECT_EQ(right.damping, 30.0);
+  EXPECT_EQ(right.rotational_stiffness, 10.0);
+  const OperatorSide& left = s.operator_script.sides[L];
+  EXPECT_TRUE(left.scripted);
+  EXPECT_EQ(left.motion, (kDataDir / "motions" / "left-reach.csv").lexically_normal());
+
+  ASSERT_EQ(s.events.size(), 12U);
+  const auto& push = as<PushAction>(s.events[0].action);
+  EXPECT_EQ(s.events[0].id, "push");
+  EXPECT_EQ(s.events[0].at, 5.0);
+  EXPECT_EQ(push.body, "avatar/right/palm");
+  EXPECT_EQ(push.force, (Vec3{0, 0, -60}));
+  EXPECT_EQ(push.torque, (Vec3{0, 0, 0}));
+  EXPECT_EQ(push.duration, 0.2);
+  const Event& cut = s.events[1];
+  ASSERT_TRUE(cut.when.has_value());
+  EXPECT_FALSE(cut.at.has_value());
+  EXPECT_EQ(cut.when->signal, "avatar/right/hand/current");
+  EXPECT_EQ(cut.when->component.kind, SignalCondition::Component::Kind::kMax);
+  EXPECT_EQ(cut.when->comparison, SignalCondition::Comparison::kAbove);
+  EXPECT_EQ(cut.when->threshold, 0.25);
+  EXPECT_EQ(cut.delay, 0.1);
+  EXPECT_EQ(as<LinkOutageAction>(cut.action).direction, LinkDirection::kUp);
+  EXPECT_EQ(as<LinkOutageAction>(cut.action).duration, 1.5);
+  const auto& spawn = as<SpawnAction>(s.events[2].action);
+  ASSERT_TRUE(spawn.shape.has_value());
+  EXPECT_EQ(spawn.shape->kind, ObjectShape::Kind::kBox);
+  EXPECT_EQ(spawn.shape->size, (Vec3{0.1, 0.1, 0.1}));
+  EXPECT_EQ(spawn.mass, 0.5);
+  EXPECT_EQ(spawn.xyz, (Vec3{0.5, 0, 0.8}));
+  const auto& move = as<MoveAction>(s.events[3].action);
+  EXPECT_EQ(move.object, "box1");
+  EXPECT_FALSE(move.rpy.has_value());
+  EXPECT_EQ(move.duration, 2.0);
+  const auto& slow = as<LinkChangeAction>(s.events[4].action);
+  EXPECT_EQ(slow.latency, 0.2);
+  EXPECT_FALSE(slow.loss.has_value());
+  EXPECT_EQ(slow.direction, LinkDirection::kBoth);
+  const auto& bias = as<SensorFaultAction>(s.events[5].action);
+  EXPECT_EQ(bias.kind, SensorFaultAction::Kind::kBias);
+  EXPECT_EQ(bias.sensor.kind, DeviceKind::kFt);
+  EXPECT_EQ(bias.value, (std::vector<double>{1, 2, 3, 0, 0, 0}));
+  const auto& noisy = as<SensorFaultAction>(s.events[6].action);
+  EXPECT_EQ(noisy.sensor.kind, DeviceKind::kArm);
+  EXPECT_EQ(noisy.sensor.side, Side::kLeft);
+  EXPECT_EQ(noisy.value, std::vector<double>(7, 0.5));  // a scalar fills every joint
+  EXPECT_FALSE(noisy.duration.has_value());
+  const auto& unplug = as<DeviceFaultAction>(s.events[7].action);
+  EXPECT_EQ(unplug.device.kind, DeviceKind::kHand);
+  EXPECT_EQ(unplug.kind, DeviceFaultAction::Kind::kDisconnect);
+  EXPECT_TRUE(as<UserStopAction>(s.events[8].action).arm.all);
+  EXPECT_EQ(as<UserReleaseAction>(s.events[9].action).arm.side, Side::kRight);
+  const auto& thresholds = as<CollisionThresholdsAction>(s.events[10].action);
+  EXPECT_EQ(thresholds.arm.side, Side::kLeft);
+  EXPECT_EQ((*thresholds.torque)[6], 12.0);
+  EXPECT_EQ((*thresholds.force_contact)[5], 12.0);
+  EXPECT_FALSE(thresholds.torque_contact.has_value());
+  const auto& stall = as<ControllerStallAction>(s.events[11].action);
+  EXPECT_EQ(stall.loop.station, Station::kAvatar);
+  EXPECT_EQ(stall.duration, 0.05);
+
+  ASSERT_EQ(s.criteria.size(), 11U);
+  EXPECT_EQ(s.criteria[0].id, "stops");
+  EXPECT_EQ(s.criteria[0].description, "the push stops the arm");
+  EXPECT_EQ(as<ReflexCriterion>(s.criteria[0].spec).within, 0.02);
+  EXPECT_EQ(s.criteria[1].id, "no_reflex-2");
+  const auto& no_reflex = as<NoReflexCriterion>(s.criteria[1].spec);
+  EXPECT_EQ(no_reflex.during.kind, Window::Kind::kTimes);
+  EXPECT_EQ(no_reflex.during.t1, 4.5);
+  EXPECT_EQ(as<RecoveredCriterion>(s.criteria[2].spec).after, "push");
+  EXPECT_EQ(as<TrackingCriterion>(s.criteria[3].spec).max_angle, 0.05);
+  const auto& holds = as<HoldsPoseCriterion>(s.criteria[4].spec);
+  EXPECT_EQ(holds.during.kind, Window::Kind::kEvent);
+  EXPECT_EQ(holds.during.event, "cut");
+  EXPECT_EQ(as<FeedbackCriterion>(s.criteria[5].spec).min_force, 5.0);
+  const auto& brake = as<BrakeCriterion>(s.criteria[6].spec);
+  EXPECT_EQ(brake.finger, 1U);  // index
+  EXPECT_TRUE(brake.engaged);
+  EXPECT_TRUE(as<WithinLimitsCriterion>(s.criteria[7].spec).arm.all);
+  EXPECT_EQ(as<GraspCriterion>(s.criteria[8].spec).hand, Side::kRight);
+  EXPECT_EQ(as<ObjectPoseCriterion>(s.criteria[9].spec).at, 29.0);
+  const auto& signal = as<SignalCriterion>(s.criteria[10].spec);
+  EXPECT_EQ(signal.signal, "link/down/delay");
+  EXPECT_EQ(signal.component.index, 0U);
+  EXPECT_FALSE(signal.min.has_value());
+  EXPECT_EQ(signal.max, 0.25);
+  EXPECT_EQ(s.criteria[10].id, "signal-11");
+}
+
+TEST(ScenarioParser, MarkEventsAnchorCriteria) {
+  const auto result = parseScenarioText(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+events:
+  - {id: contact, when: {signal: avatar/right/ft/wrench, component: norm, above: 3}, delay: 0.05, action: mark}
+  - {id: window, at: 2, action: mark, duration: 1.5}
+criteria:
+  - {type: feedback, side: right, min_force: 2, after: contact, within: 0.1}
+  - {type: signal, signal: avatar/right/ft/wrench, component: 2, min: -50, max: 50, during: window}
+)",
+                                        kInlineFile);
+  ASSERT_TRUE(result.ok()) << dump(result.errors);
+  const Scenario& s = *result.scenario;
+  ASSERT_EQ(s.events.size(), 2U);
+  EXPECT_EQ(s.events[0].delay, 0.05);
+  EXPECT_EQ(s.events[0].when->component.kind, SignalCondition::Component::Kind::kNorm);
+  EXPECT_FALSE(actionDuration(s.events[0].action).has_value());
+  EXPECT_EQ(actionDuration(s.events[1].action), 1.5);
+  EXPECT_STREQ(actionName(s.events[1].action), "mark");
+  const auto& signal = as<SignalCriterion>(s.criteria[1].spec);
+  EXPECT_EQ(signal.component.index, 2U);
+  EXPECT_EQ(signal.min, -50.0);
+  EXPECT_EQ(signal.during.event, "window");
+}
+
+TEST(ScenarioParser, BrakeNeedsTheGlove) {
+  // "  - {type: brake, side: " is 24 characters.
+  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
+duration: 10
+world: worlds/test-world.yaml
+stations: {operator: {gloves: {left: none}}}
+events: [{id: e, at: 1, action: mark}]
+criteria:
+  - {type: brake, side: left, finger: all, engaged: true, after: e, within: 0.1}
+)"),
+                       7, 25, "the operator's left glove is none in stations"));
+}
+
+TEST(ScenarioParser, TooDeepNesting) {
+  const std::string deep = std::string(600, '[') + std::string(600, ']');
+  const auto errors = errorsOf(deep);
+  ASSERT_EQ(errors.size(), 1U) << dump(errors);
+  EXPECT_NE(errors[0].message.find("YAML nesting is too deep"), std::string::npos);
+}
+
+TEST(ScenarioParser, NeverCrashesOnOddShapes) {
+  // Every block given the wrong shape: errors, no crash, no exception.
+  const char* inputs[] = {
+      "scenario:\nduration:\nworld:\ncriteria:\n",
+      "scenario: [a]\nduration: {a: 1}\nworld: [x]\nstations: 3\nlink: []\noperator: x\n"
+      "events: {a: 1}\ncriteria: x\n",
+      "scenario: t\nduration: 1\nworld: worlds/test-world.yaml\nevents: [1, [2], {id: }]\n"
+      "criteria: [1, {type: }, {type: signal}, {type: brake, finger: 9}]\n",
+      "? [a, b]\n: c\n",
+      "scenario: t\nduration: 1e400\nseed: -1\nworld: worlds/test-world.yaml\n"
+      "criteria: [{type: signal, signal: link/up/delay, component: -1, min: .nan}]\n",
+      "&a [*a]\n",
+  };
+  for (const char* input : inputs) {
+    const auto result = parseScenarioText(input, kInlineFile);
+    EXPECT_FALSE(result.ok()) << input;
+    EXPECT_FALSE(result.errors.empty()) << input;
+  }
+}
+
+}  // namespace
+}  // namespace hil::scenario
