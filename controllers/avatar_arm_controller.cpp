@@ -2,6 +2,8 @@
 
 #include <Eigen/Cholesky>
 
+#include <cmath>
+
 #include <utility>
 
 #include "controllers/pose_math.hpp"
@@ -43,8 +45,21 @@ const AvatarArmOutput& AvatarArmController::step(const ArmState& state,
   const TimeNs now = state.time;
   const Vector7d q = toVector(state.q);
   const Vector7d dq = toVector(state.dq);
-  out_.X_OH = model_.pose(q, hand_);
   out_.request_recovery = false;
+  const bool state_ok = q.allFinite() && dq.allFinite();
+  const bool goal_ok = input.X_OH_goal.matrix().allFinite() && std::isfinite(input.age);
+  out_.input_fault = !state_ok || !goal_ok;
+  if (!state_ok) {
+    // No model evaluation on garbage: command nothing and let FCI's gravity compensation hold
+    // the arm; the state machine resumes with the next finite state.
+    out_.command.tau_J.fill(0.0);
+    out_.tau_cmd.setZero();
+    out_.tau_init.setZero();
+    out_.tau_na.setZero();
+    out_.tau_ca.setZero();
+    return out_;
+  }
+  out_.X_OH = model_.pose(q, hand_);
 
   if (first_step_) {
     // Start safe: hold where the arm is (paper: "after the initial start, the controller keeps
@@ -54,7 +69,7 @@ const AvatarArmOutput& AvatarArmController::step(const ArmState& state,
     mode_since_ = now;
   }
 
-  const bool fresh = input.received && input.age <= config_.stale_timeout;
+  const bool fresh = input.received && goal_ok && input.age <= config_.stale_timeout;
   const bool stopped = armStopped(state.robot_mode);
 
   // --- transitions ---------------------------------------------------------------------------

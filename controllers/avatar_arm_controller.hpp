@@ -24,6 +24,9 @@
 //  kStopped   the arm stopped in a reflex (or a user stop); report it to the operator side.
 //  kRecovering after recovery_delay, ask once for automatic error recovery and wait.
 //
+// Bad input: a non-finite arm state or goal never reaches the torque; see
+// AvatarArmOutput::input_fault.
+//
 // Real-time: step() is noexcept and allocation-free.
 #pragma once
 
@@ -71,6 +74,9 @@ struct AvatarArmOutput {
   AvatarArmMode mode{AvatarArmMode::kHold};
   bool request_recovery{false};  ///< this cycle: call the arm's automatic error recovery
   bool stopped{false};           ///< the arm is stopped (reflex / user stop): tell the operator
+  /// This cycle's input was not finite: a NaN/inf arm state gives a zero torque command (the
+  /// device's gravity compensation holds the arm), a NaN/inf goal counts as no command (hold).
+  bool input_fault{false};
   double init_progress{0.0};     ///< fade s in [0, 1] (1 outside kInit once teleoperating)
   Isometry3d X_OH_d{Isometry3d::Identity()};  ///< the spring's equilibrium this cycle
   Isometry3d X_OH{Isometry3d::Identity()};    ///< measured hand pose

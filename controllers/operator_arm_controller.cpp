@@ -37,6 +37,25 @@ OperatorArmController::OperatorArmController(ArmModel operator_model,
 const OperatorArmOutput& OperatorArmController::step(const OperatorArmInput& in) noexcept {
   const Vector7d q = toVector(in.arm.q);
   const Vector7d dq = toVector(in.arm.dq);
+  const Vector6d S_F_raw = Eigen::Map<const Vector6d>(in.ft.S_F.data());
+  const bool ft_ok = in.ft_valid && S_F_raw.allFinite();
+  const bool wrench_ok = in.avatar_wrench_valid && in.H_F_avatar.allFinite();
+  const bool q_avatar_ok = in.q_avatar_valid && in.q_avatar.allFinite();
+  out_.input_fault = (in.ft_valid && !ft_ok) || (in.avatar_wrench_valid && !wrench_ok) ||
+                     (in.q_avatar_valid && !q_avatar_ok);
+  if (!q.allFinite() || !dq.allFinite()) {
+    // Nothing sensible can be computed from a garbage state: command nothing (FCI's gravity
+    // compensation holds the arm) and keep the last commanded pose for the avatar.
+    out_.input_fault = true;
+    out_.command.tau_J.fill(0.0);
+    out_.tau_cmd.setZero();
+    out_.tau_h.setZero();
+    out_.tau_lo.setZero();
+    out_.tau_la.setZero();
+    out_.tau_no.setZero();
+    out_.tau_co.setZero();
+    return out_;
+  }
   const Isometry3d X_OH = op_model_.pose(q, op_hand_);
   op_model_.bodyJacobian(q, op_hand_, H_J_O_);
 
@@ -46,10 +65,9 @@ const OperatorArmOutput& OperatorArmController::step(const OperatorArmInput& in)
   // tau_cmd = J^T F: sensor reading minus bias and mounted weight, moved into H.
   out_.tau_cmd.setZero();
   out_.H_F_human.setZero();
-  if (in.ft_valid) {
+  if (ft_ok) {
     const Isometry3d X_OS = op_model_.pose(q, op_sensor_);
     const Vector3d g_S = X_OS.linear().transpose() * op_model_.gravity_O();
-    const Vector6d S_F_raw = Eigen::Map<const Vector6d>(in.ft.S_F.data());
     const Vector6d S_F = config_.ft_calibration.compensate(S_F_raw, g_S);
     out_.H_F_human = wrenchToFrame(S_F, X_OS.inverse() * X_OH);
     out_.tau_cmd = config_.force_gain * (H_J_O_.transpose() * out_.H_F_human);
@@ -57,7 +75,7 @@ const OperatorArmOutput& OperatorArmController::step(const OperatorArmInput& in)
 
   // tau_h: the avatar's wrench, already in H.
   out_.tau_h.setZero();
-  if (in.avatar_wrench_valid) {
+  if (wrench_ok) {
     out_.tau_h = config_.feedback_gain * (H_J_O_.transpose() * in.H_F_avatar);
   }
 
@@ -70,7 +88,7 @@ const OperatorArmOutput& OperatorArmController::step(const OperatorArmInput& in)
   // tau_la: predictive avatar model.
   out_.tau_la.setZero();
   out_.tau_la_model.setZero();
-  if (config_.predictive_model && in.q_avatar_valid) {
+  if (config_.predictive_model && q_avatar_ok) {
     // The commanded pose in the avatar arm's base: X_AH = X_RA^-1 X_RH.
     const Isometry3d X_AH_d = config_.X_RA.inverse() * out_.X_RH_d;
     Vector7d q_pred = in.q_avatar;  // model updated with the measured avatar joints

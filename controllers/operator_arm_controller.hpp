@@ -20,6 +20,8 @@
 // Gravity is not here: FCI adds it. Also produced: the commanded hand pose for the avatar, in
 // the station's reference frame R (the same frame on both sides, so poses map 1:1).
 //
+// Bad input: non-finite inputs never reach the torque; see OperatorArmOutput::input_fault.
+//
 // Real-time: step() is noexcept and allocation-free.
 #pragma once
 
@@ -79,6 +81,10 @@ struct OperatorArmOutput {
   Vector7d tau_co{Vector7d::Zero()};
   Vector7d q_avatar_pred{Vector7d::Zero()};    ///< predicted next avatar joints [rad]
   Vector7d dq_avatar_pred{Vector7d::Zero()};   ///< their filtered derivative [rad/s]
+  /// Some input was not finite this cycle and was left out: the arm state (then the command is
+  /// zero torque and X_RH_d keeps its last value), the F/T sample (no tau_cmd), the avatar's
+  /// wrench (no tau_h) or joints (no tau_la).
+  bool input_fault{false};
 };
 
 class OperatorArmController {

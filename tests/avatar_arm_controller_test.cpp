@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+
 #include "controllers/pose_math.hpp"
 #include "tests/support/finite_difference.hpp"
 
@@ -180,6 +183,36 @@ TEST_F(AvatarArm, UserStopWaitsForReleaseBeforeRecovery) {
   requests = 0;
   for (int k = 0; k < 600; ++k) requests += run({}, RobotMode::kReflex).request_recovery;
   EXPECT_EQ(requests, 1);
+}
+
+}  // namespace
+}  // namespace hil::controllers
+
+namespace hil::controllers {
+namespace {
+
+TEST_F(AvatarArm, NonFiniteInputNeverReachesTheTorque) {
+  run({});
+  AvatarArmCommandInput in = commandTo(reference.pose(q, hand));
+  for (int k = 0; k < 3100; ++k) run(in);
+  ASSERT_EQ(controller.mode(), AvatarArmMode::kTeleop);
+  // A NaN goal is no command: hold, report, finite torque.
+  AvatarArmCommandInput bad = in;
+  bad.X_OH_goal.translation().x() = std::nan("");
+  const AvatarArmOutput& held = run(bad);
+  EXPECT_TRUE(held.input_fault);
+  EXPECT_EQ(held.mode, AvatarArmMode::kHold);
+  EXPECT_TRUE(toVector(held.command.tau_J).allFinite());
+  // A NaN joint state: zero torque (FCI's gravity compensation holds), reported.
+  const Vector7d q_good = q;
+  q[3] = std::numeric_limits<double>::infinity();
+  const AvatarArmOutput& zero = run(in);
+  EXPECT_TRUE(zero.input_fault);
+  EXPECT_EQ(toVector(zero.command.tau_J).norm(), 0.0);
+  q = q_good;
+  const AvatarArmOutput& back = run(in);
+  EXPECT_FALSE(back.input_fault);
+  EXPECT_EQ(back.mode, AvatarArmMode::kInit);  // fades back in from the held pose
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <numbers>
 
 #include "controllers/pose_math.hpp"
@@ -177,6 +178,39 @@ TEST_F(Fixture, ElbowPullStaysInTheNullSpace) {
   const Vector7d tau_0 = 3.0 * (cfg.q_nullspace - q);
   EXPECT_LT(Vector6d(JT.solve(out.tau_no)).norm(), 0.01 * Vector6d(JT.solve(tau_0)).norm());
   EXPECT_GT(out.tau_no.norm(), 0.1);
+}
+
+}  // namespace
+}  // namespace hil::controllers
+
+namespace hil::controllers {
+namespace {
+
+TEST_F(Fixture, NonFiniteInputNeverReachesTheTorque) {
+  OperatorArmConfig cfg = quietConfig();
+  cfg.predictive_model = true;
+  OperatorArmController c(model(), "ft_sensor_frame", "hand_frame", model(), "hand_frame", cfg);
+  OperatorArmInput in = input();
+  in.ft_valid = true;
+  in.ft.S_F = {0, 0, std::nan(""), 0, 0, 0};
+  in.avatar_wrench_valid = true;
+  in.H_F_avatar << 0, 0, std::numeric_limits<double>::infinity(), 0, 0, 0;
+  in.q_avatar_valid = true;
+  in.q_avatar = q;
+  in.q_avatar[2] = std::nan("");
+  const OperatorArmOutput& out = c.step(in);
+  EXPECT_TRUE(out.input_fault);
+  EXPECT_TRUE(toVector(out.command.tau_J).allFinite());
+  EXPECT_TRUE(out.tau_cmd.isZero());
+  EXPECT_TRUE(out.tau_h.isZero());
+  EXPECT_TRUE(out.tau_la.isZero());
+  const Isometry3d X_last = out.X_RH_d;
+  in = input();
+  in.arm.dq[1] = std::nan("");
+  const OperatorArmOutput& zero = c.step(in);
+  EXPECT_TRUE(zero.input_fault);
+  EXPECT_EQ(toVector(zero.command.tau_J).norm(), 0.0);
+  EXPECT_TRUE(zero.X_RH_d.isApprox(X_last));  // the avatar keeps the last good pose
 }
 
 }  // namespace
