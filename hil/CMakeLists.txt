@@ -9,10 +9,12 @@ add_library(hil_runtime
   scenario/signals.cpp
   scenario/parser.cpp
   scenario/commands.cpp
+  record/mcap_writer.cpp record/recorder.cpp
 )
 add_library(hil::runtime ALIAS hil_runtime)
 target_include_directories(hil_runtime PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(hil_runtime PUBLIC hil::drivers hil::sim Threads::Threads PRIVATE yaml-cpp hil_warnings)
+target_link_libraries(hil_runtime PUBLIC hil::drivers hil::sim Threads::Threads
+  PRIVATE yaml-cpp hil_warnings)
 
 configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/hil/version.hpp @ONLY)
 

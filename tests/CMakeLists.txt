@@ -57,3 +57,11 @@ if(HIL_BUILD_BENCHMARKS)
     set_tests_properties(bench_smoke.${name} PROPERTIES LABELS bench_smoke)
   endforeach()
 endif()
+
+# ---- recorder (hil/record): sample writer for the official-reader check -------------------
+# record_sample_writer writes a known MCAP file; tests/cli/mcap_reader.sh reads it back with
+# @mcap/core (tests/mcap/check.mjs). It sees the generated version header for "hil <version>".
+add_executable(record_sample_writer mcap/record_sample_writer.cpp)
+target_link_libraries(record_sample_writer PRIVATE hil::runtime hil_warnings)
+target_include_directories(record_sample_writer PRIVATE ${PROJECT_BINARY_DIR}/hil/generated)
+# ---- end recorder ---------------------------------------------------------------------------
