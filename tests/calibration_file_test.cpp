@@ -56,3 +56,30 @@ TEST(CalibrationFile, MistakesNameLineAndColumn) {
 
 }  // namespace
 }  // namespace hil::calibration
+
+namespace hil::calibration {
+namespace {
+
+// What a station does with the file: load it into the operator controller's compensation. The
+// loaded calibration must strip bias and mounted weight from a reading, leaving the push.
+TEST(CalibrationFile, LoadedCalibrationCompensatesAReading) {
+  CalibrationFile f;
+  f.result.calibration.force_bias << 1.0, 2.0, -3.0;
+  f.result.calibration.torque_bias << 0.1, 0.0, 0.2;
+  f.result.calibration.mass = 0.5;
+  f.result.calibration.com_S << 0.0, 0.0, 0.05;
+  const controllers::FtCalibration loaded =
+      parseCalibrationFile(calibrationFileText(f), "x.yaml").result.calibration;
+  // Gravity along the sensor's -x; a push of 4 N along z at the sensor origin.
+  const controllers::Vector3d g_S(-9.81, 0, 0);
+  controllers::Vector6d reading;
+  // By hand: force = bias + m g + push = (1 - 4.905, 2, -3 + 4); torque = bias + c x m g with
+  // c x (m g) = (0, 0, 0.05) x (-4.905, 0, 0) = (0, -0.24525, 0).
+  reading << 1.0 - 4.905, 2.0, 1.0, 0.1, -0.24525, 0.2;
+  controllers::Vector6d push;
+  push << 0, 0, 4, 0, 0, 0;
+  EXPECT_NEAR((loaded.compensate(reading, g_S) - push).norm(), 0.0, 1e-9);
+}
+
+}  // namespace
+}  // namespace hil::calibration
