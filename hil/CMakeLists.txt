@@ -5,6 +5,7 @@ add_library(hil_runtime
   inspect.cpp
   calibration/calibration_file.cpp
   calibration/ft_calibration_routine.cpp
+  calibration/calibrate_sim.cpp
   scenario/scenario.cpp
   scenario/signals.cpp
   scenario/parser.cpp

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "hil/calibration/calibrate_sim.hpp"
+#include "hil/calibration/calibration_file.hpp"
 #include "hil/inspect.hpp"
 #include "hil/scenario/commands.hpp"
 #include "hil/version.hpp"
@@ -46,6 +48,23 @@ int main(int argc, char** argv) {
   signals->add_option("file", signals_file, "scenario file")->required();
   signals->add_flag("--names", signals_names_only, "print only the names, one a line");
 
+  hil::calibration::SimCalibrationOptions cal;
+  cal.urdf_path = "fixtures/urdf/panda_ft_hand.urdf";
+  std::string cal_out;
+  std::string cal_sensor = "sim/ft";
+  std::vector<double> cal_bias;
+  auto* calibrate = app.add_subcommand(
+      "calibrate-ft",
+      "Run the F/T calibration (20 static poses, 100 samples each; bias, mass and centre of mass "
+      "by least squares) on the simulated arm and sensor, and write a calibration file.");
+  calibrate->add_option("--urdf", cal.urdf_path, "arm with *ft_sensor_frame (default: panda_ft_hand)");
+  calibrate->add_option("--base", cal.arm_base_link, "the arm's base link");
+  calibrate->add_option("--bias", cal_bias, "simulated sensor bias: Fx Fy Fz Tx Ty Tz [N, Nm]")
+      ->expected(6);
+  calibrate->add_option("--seed", cal.seed, "seed of the simulated sensor noise");
+  calibrate->add_option("--sensor", cal_sensor, "name written into the file");
+  calibrate->add_option("--out", cal_out, "calibration file to write")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -55,6 +74,16 @@ int main(int argc, char** argv) {
 
   try {
     if (*inspect) return hil::inspectFixtures(inspect_files, inspect_base, inspect_tip, std::cout);
+    if (*calibrate) {
+      for (std::size_t i = 0; i < cal_bias.size() && i < 6; ++i) cal.sensor_bias[i] = cal_bias[i];
+      const hil::calibration::SimCalibrationRun run = hil::calibration::calibrateSimulatedSensor(cal);
+      hil::calibration::CalibrationFile file{cal_sensor, run.result, run.poses};
+      hil::calibration::writeCalibrationFile(cal_out, file);
+      std::cout << hil::calibration::calibrationFileText(file) << "# " << run.poses
+                << " poses in " << run.simulated_s << " s of simulated time; written to "
+                << cal_out << '\n';
+      return 0;
+    }
     if (*check) return hil::scenario::runCheck(check_paths, std::cout, std::cerr);
     if (*signals) {
       return hil::scenario::runSignals(signals_file, signals_names_only, std::cout, std::cerr);

@@ -1,11 +1,14 @@
 // SimFtSensor: the wrist F/T sensor (OnRobot HEX-E) between flange and hand, in the Bullet world.
 //
-// Measurement: the reaction of the fixed joint that joins the hand to the flange at
-// `*_ft_sensor_frame` (btMultiBodyJointFeedback), i.e. the wrench the hand side exerts on the
-// sensor: its weight, its inertial forces and every contact on the hand, expressed in S with the
-// moment about S's origin. The joint reaction is read rather than rebuilt from Newton-Euler of
-// the hand because it includes the contact solver's impulses, which a Newton-Euler sum would
-// have to collect from every contact manifold.
+// Measurement: the wrench the hand (everything beyond `*_ft_sensor_frame`, a separate fixed link
+// of the arm's multibody) exerts on the sensor: its weight, its inertial forces, every contact
+// on the hand and every push on it, expressed in S with the moment about S's origin. The world
+// computes it by Newton-Euler of the hand over the physics step (World::sensorWrench_W): gravity,
+// the contact solver's impulses on the hand, the external forces applied to it, minus m a_c and
+// I alpha + omega x I omega from Bullet's link velocities before and after the step. Bullet's own
+// joint reaction (btMultiBodyJointFeedback) is not used: in Debian's Bullet 3.24 it is wrong when
+// joint torques are applied and while the arm moves (bullet3 #2966, #4451; fixed upstream by
+// #4583), so a torque-controlled arm holding still read 15-22 N for a 1 kg hand.
 //
 // Then, as the sensor does it: sampled at 500 Hz (every 2nd physics step), a first-order 15 Hz
 // low-pass on the sensor side, seeded Gaussian noise, and a constant bias. The weight of the

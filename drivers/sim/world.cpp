@@ -12,7 +12,6 @@
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 #include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
-#include <BulletDynamics/Featherstone/btMultiBodyJointFeedback.h>
 #include <BulletDynamics/Featherstone/btMultiBodyJointLimitConstraint.h>
 #include <BulletDynamics/Featherstone/btMultiBodyJointMotor.h>
 #include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
@@ -194,6 +193,69 @@ class ArmPairFilter final : public btOverlapFilterCallback {
   }
 };
 
+/// The multibody solver, also summing the impulses of every contact row (normal, friction,
+/// rolling, spinning) that acts on a watched link: the F/T sensor's hand. Read from the rows
+/// rather than the manifold points: Bullet 3.24 does write m_appliedImpulse and
+/// m_appliedImpulseLateral1/2 back to the points (the two sums agree to 1e-6 of the force,
+/// tests/sim_ft_sensor_test.cpp), but not the rolling and spinning friction couples,
+/// which are part of the hand's balance (about 1e-3 m x the normal force: ~3 % of the contact
+/// moment of a hand pressed on a table). The rows carry exactly what the solver applied: impulse
+/// lambda along m_contactNormal1 at the manifold point on A (rolling and spinning rows: a couple
+/// lambda m_relpos1CrossNormal), and the opposite on B.
+class SensingSolver final : public btMultiBodyConstraintSolver {
+ public:
+  struct Watch {
+    const btMultiBody* mb{nullptr};
+    int link{-1};
+    bool on{false};             ///< collect in this step
+    btVector3 f{0, 0, 0};       ///< sum of impulses on the link [N s], in W
+    btVector3 m_O{0, 0, 0};     ///< their moment about W's origin [N m s]
+    int rows{0};
+  };
+  std::vector<Watch> watches;  ///< one per arm with a hand; sized at construction
+  bool any_on{false};
+
+  btScalar solveGroupCacheFriendlyFinish(btCollisionObject** bodies, int num_bodies,
+                                         const btContactSolverInfo& info) override {
+    // Before the base class: it leaves the rows alone, but this way nothing it may do later
+    // can change what is read. Several islands or batches call this once each per step.
+    if (any_on) {
+      collect(m_multiBodyNormalContactConstraints);
+      collect(m_multiBodyFrictionContactConstraints);
+      collect(m_multiBodyTorsionalFrictionContactConstraints);
+      collect(m_multiBodySpinningFrictionContactConstraints);
+    }
+    return btMultiBodyConstraintSolver::solveGroupCacheFriendlyFinish(bodies, num_bodies, info);
+  }
+
+ private:
+  void collect(const btMultiBodyConstraintArray& rows) {
+    for (int r = 0; r < rows.size(); ++r) {
+      const btMultiBodySolverConstraint& c = rows[r];
+      for (Watch& w : watches) {
+        if (!w.on) continue;
+        if (c.m_multiBodyA == w.mb && c.m_linkA == w.link) add(w, c, true);
+        if (c.m_multiBodyB == w.mb && c.m_linkB == w.link) add(w, c, false);
+      }
+    }
+  }
+  static void add(Watch& w, const btMultiBodySolverConstraint& c, bool side_a) {
+    const btScalar lambda = c.m_appliedImpulse;
+    const btVector3& n = side_a ? c.m_contactNormal1 : c.m_contactNormal2;
+    ++w.rows;
+    if (n.isZero()) {  // rolling or spinning friction: a couple about the row's axis
+      w.m_O += (side_a ? c.m_relpos1CrossNormal : c.m_relpos2CrossNormal) * lambda;
+      return;
+    }
+    // The Jacobian the solver used is the velocity of this point along n (fillContactJacobian).
+    const auto* cp = static_cast<const btManifoldPoint*>(c.m_originalContactPoint);
+    const btVector3& p = side_a ? cp->getPositionWorldOnA() : cp->getPositionWorldOnB();
+    const btVector3 impulse = n * lambda;
+    w.f += impulse;
+    w.m_O += p.cross(impulse);
+  }
+};
+
 }  // namespace
 
 Vector7d pandaReadyPose() noexcept {
@@ -222,14 +284,21 @@ struct World::Impl {
     btMultiBody* mb{nullptr};
     int hand_link{-1};  ///< multibody link beyond the sensor, -1 if none
     double mass_beyond_sensor{0.0};
-    /// Own allocation: btMultiBody keeps a pointer to it, and ArmEntry moves.
-    std::unique_ptr<btMultiBodyJointFeedback> feedback{std::make_unique<btMultiBodyJointFeedback>()};
+    Isometry3d X_HS{Isometry3d::Identity()};  ///< sensor frame S in the hand's body frame H
+    int watch{-1};                            ///< the hand's slot in SensingSolver::watches
     std::array<Brake*, kArmJoints> brakes{};
     std::array<HardStop*, kArmJoints> limits{};
     std::array<VelocityCap*, kArmJoints> caps{};
     std::array<bool, kArmJoints> limit_listed{}, cap_listed{}, brake_listed{};
-    bool feedback_wanted{false};  ///< compute the sensor's joint reaction in the next step
-    bool feedback_valid{false};   ///< the last step computed it
+    bool sensor_wanted{false};  ///< compute the sensor's wrench in the next step
+    // Forces applyExternalForce put on the hand: for the next step, and for the last one.
+    Vector3d ext_f_next{Vector3d::Zero()}, ext_m_O_next{Vector3d::Zero()};  ///< moment about W's O
+    Vector3d ext_f{Vector3d::Zero()}, ext_m_O{Vector3d::Zero()};
+    // The hand at the start of the step the sensor asked for.
+    Isometry3d X_WH0{Isometry3d::Identity()};
+    Vector3d v0_W{Vector3d::Zero()}, w0_W{Vector3d::Zero()};
+    Vector6d sensor_W_F{Vector6d::Zero()};
+    World::SensorWrenchTerms sensor_terms;
     Vector7d tau_next{Vector7d::Zero()};
     Vector7d brake_max{Vector7d::Zero()};
   };
@@ -238,7 +307,7 @@ struct World::Impl {
   btDefaultCollisionConfiguration collision_config;
   btCollisionDispatcher dispatcher{&collision_config};
   btDbvtBroadphase broadphase;
-  btMultiBodyConstraintSolver solver;
+  SensingSolver solver;
   btMultiBodyDynamicsWorld world{&dispatcher, &broadphase, &solver, &collision_config};
   ArmPairFilter pair_filter;
 
@@ -275,10 +344,6 @@ struct World::Impl {
     info.m_globalCfm = p.cfm;
     info.m_splitImpulse = p.split_impulse ? 1 : 0;
     info.m_splitImpulsePenetrationThreshold = p.split_impulse_penetration_threshold;
-    // Reaction forces of the F/T sensor's fixed joint: in W, moment about the joint pivot (the
-    // sensor frame origin), so sensorWrench_W needs only a sign.
-    info.m_jointFeedbackInWorldSpace = true;
-    info.m_jointFeedbackInJointFrame = true;
     world.setGravity(toBt(desc.gravity_W));
     world.getPairCache()->setOverlapFilterCallback(&pair_filter);
     // Pair order: btHashedOverlappingPairCache hashes proxies by their unique ids, which follow
@@ -565,8 +630,9 @@ struct World::Impl {
       mb->getLink(i).m_jointUpperLimit = info.q_max[i];
     }
     if (with_hand) {
-      // The sensor as a fixed joint whose pivot is the sensor frame: the joint's reaction is the
-      // wrench between flange side and hand side, contacts on the hand included.
+      // The sensor as a fixed joint whose pivot is the sensor frame. Its reaction is not read
+      // from Bullet (btMultiBodyJointFeedback is wrong under joint torques and motion in 3.24,
+      // bullet3 #2966/#4451); sensorWrench_W balances the hand itself.
       const Isometry3d& X_GpCp = X_GC(kArmJoints);
       const Matrix3d R_CCp =
           hand.X_GC.linear().transpose() * X_GS.linear().transpose() * X_GpCp.linear();
@@ -574,7 +640,7 @@ struct World::Impl {
       const Vector3d d_C = hand.X_GC.linear().transpose() * hand.X_GC.translation();
       mb->setupFixed(kArmJoints, hand.mass, toBt(hand.principal_inertia), kArmJoints - 1,
                      toBtQuaternion(R_CCp), toBt(e_Cp), toBt(d_C), true);
-      mb->getLink(kArmJoints).m_jointFeedback = arm.feedback.get();
+      arm.X_HS = hand.X_GC.inverse();  // the hand group's frame G is the sensor frame S
     }
     mb->finalizeMultiDof();
     // No artificial damping: the controller's model has none, so any would show as tau_ext.
@@ -630,6 +696,10 @@ struct World::Impl {
     }
     if (with_hand) addNames(hand, hand.X_GC, kArmJoints);
     arm.hand_link = with_hand ? kArmJoints : -1;
+    if (with_hand) {
+      arm.watch = static_cast<int>(solver.watches.size());
+      solver.watches.push_back({mb.get(), kArmJoints});
+    }
 
     // Hard stops and brakes.
     for (int i = 0; i < kArmJoints; ++i) {
@@ -774,6 +844,73 @@ struct World::Impl {
     world.updateAabbs();
   }
 
+  /// The hand's COM velocity and angular velocity in W, from Bullet's own link velocities.
+  void handVelocity_W(const ArmEntry& arm, const Matrix3d& R_WH, Vector3d& v_W,
+                      Vector3d& w_W) const noexcept {
+    std::array<btVector3, kArmJoints + 2> omega, vel;  // base + 7 links + hand, in link frames
+    arm.mb->compTreeLinkVelocities(omega.data(), vel.data());
+    const auto i = static_cast<std::size_t>(arm.hand_link + 1);
+    v_W = R_WH * toEigen(vel[i]);
+    w_W = R_WH * toEigen(omega[i]);
+  }
+
+  void beginSensorStep(ArmEntry& a) noexcept {
+    a.ext_f = a.ext_f_next;
+    a.ext_m_O = a.ext_m_O_next;
+    a.ext_f_next.setZero();
+    a.ext_m_O_next.setZero();
+    a.sensor_terms.valid = false;
+    if (!a.sensor_wanted) return;
+    a.X_WH0 = linkFrame_W(a, a.hand_link);
+    handVelocity_W(a, a.X_WH0.linear(), a.v0_W, a.w0_W);
+    SensingSolver::Watch& w = solver.watches[static_cast<std::size_t>(a.watch)];
+    w.on = true;
+    w.f.setZero();
+    w.m_O.setZero();
+    w.rows = 0;
+    solver.any_on = true;
+  }
+
+  /// Newton-Euler of the hand over the step just taken (World::sensorWrench_W).
+  void endSensorStep(ArmEntry& a) noexcept {
+    SensingSolver::Watch& w = solver.watches[static_cast<std::size_t>(a.watch)];
+    const bool wanted = a.sensor_wanted;
+    a.sensor_wanted = false;
+    w.on = false;
+    if (!wanted) {
+      a.sensor_W_F.setZero();
+      return;
+    }
+    const Isometry3d X_WH1 = linkFrame_W(a, a.hand_link);
+    Vector3d v1, w1;
+    handVelocity_W(a, X_WH1.linear(), v1, w1);
+    const double m = a.mb->getLinkMass(a.hand_link);
+    const Matrix3d& R = a.X_WH0.linear();
+    const Matrix3d I_W = R * toEigen(a.mb->getLinkInertia(a.hand_link)).asDiagonal() *
+                         R.transpose();
+    World::SensorWrenchTerms& t = a.sensor_terms;
+    t.valid = true;
+    t.mass = m;
+    t.com_W = a.X_WH0.translation();
+    t.sensor_W = (a.X_WH0 * a.X_HS).translation();
+    t.a_com_W = (v1 - a.v0_W) / kStepS;
+    t.omega_W = a.w0_W;
+    t.alpha_W = (w1 - a.w0_W) / kStepS;
+    const Vector3d& s = t.sensor_W;
+    t.f_contact_W = toEigen(w.f) / kStepS;
+    t.m_contact_W = toEigen(w.m_O) / kStepS - s.cross(t.f_contact_W);
+    t.f_external_W = a.ext_f;
+    t.m_external_W = a.ext_m_O - s.cross(a.ext_f);
+    t.contact_rows = w.rows;
+    // What acts on H: gravity at c, contacts, pushes, and the sensor's wrench (-F, -M about s).
+    // Momentum: m a_c = m g + f_c + f_e - F; about s: (c - s) x m a_c + I alpha + w x I w =
+    // (c - s) x m g + m_c + m_e - M.
+    const Vector3d mg_minus_ma = m * (desc.gravity_W - t.a_com_W);
+    a.sensor_W_F.head<3>() = mg_minus_ma + t.f_contact_W + t.f_external_W;
+    a.sensor_W_F.tail<3>() = (t.com_W - s).cross(mg_minus_ma) + t.m_contact_W + t.m_external_W -
+                             (I_W * t.alpha_W + t.omega_W.cross(I_W * t.omega_W));
+  }
+
   [[nodiscard]] Isometry3d linkFrame_W(const ArmEntry& arm, int link) const noexcept {
     if (link < 0) return arm.info.X_WO;
     const btMultiBody& mb = *arm.mb;
@@ -890,22 +1027,16 @@ void World::step() noexcept {
       w.setListed(a.caps[j], a.cap_listed[j], a.caps[j]->near);
       w.setListed(a.brakes[j], a.brake_listed[j], a.brakes[j]->engaged);
     }
-    // The sensor's joint reaction costs Bullet a second articulated-body pass; only on steps a
-    // sensor samples (it asks in its beforeStep).
-    if (a.hand_link >= 0) {
-      a.mb->getLink(a.hand_link).m_jointFeedback = a.feedback_wanted ? a.feedback.get() : nullptr;
-    }
     a.tau_next.setZero();
-    if (a.hand_link >= 0) {
-      a.feedback->m_reactionForces.m_topVec.setZero();
-      a.feedback->m_reactionForces.m_bottomVec.setZero();
-    }
+    // The sensor's Newton-Euler needs the hand's velocities before the step; only on steps a
+    // sensor samples (it asks in its beforeStep).
+    if (a.hand_link >= 0) w.beginSensorStep(a);
   }
   // maxSubSteps = 0: exactly one step of kStepS, no interpolation, no accumulator.
   w.world.stepSimulation(kStepS, 0, kStepS);
+  w.solver.any_on = false;
   for (Impl::ArmEntry& a : w.arms) {
-    a.feedback_valid = a.feedback_wanted;
-    a.feedback_wanted = false;
+    if (a.hand_link >= 0) w.endSensorStep(a);
   }
   w.time = t_end;
   ++w.steps;
@@ -983,11 +1114,15 @@ void World::applyExternalForce(BodyId body, const Vector3d& f_W, const Vector3d&
     return;
   }
   if (b.kind != Impl::BodyKind::kArmLink || b.link < 0) return;  // static: nothing moves
-  const Impl::ArmEntry& a = impl_->arms[static_cast<std::size_t>(b.arm)];
+  Impl::ArmEntry& a = impl_->arms[static_cast<std::size_t>(b.arm)];
   // btMultiBody takes a force at the link's COM (its frame origin) plus a torque, both in W.
   const Vector3d com_W = impl_->linkFrame_W(a, b.link).translation();
   a.mb->addLinkForce(b.link, toBt(f_W));
   a.mb->addLinkTorque(b.link, toBt(Vector3d((p_W - com_W).cross(f_W))));
+  if (b.link == a.hand_link) {  // the sensor's Newton-Euler counts it
+    a.ext_f_next += f_W;
+    a.ext_m_O_next += p_W.cross(f_W);
+  }
 }
 
 void World::sensorWrench_W(ArmId arm, Vector6d& W_F) const noexcept {
@@ -996,19 +1131,16 @@ void World::sensorWrench_W(ArmId arm, Vector6d& W_F) const noexcept {
     W_F.setZero();
     return;
   }
-  // Bullet reports what the flange side exerts on the hand (m_topVec force, m_bottomVec moment
-  // about the pivot, both in W). The sensor measures the opposite: what the hand exerts on it.
-  if (!a.feedback_valid) {  // no sensor asked for this step (World::requestSensorWrench)
-    W_F.setZero();
-    return;
-  }
-  const btSpatialForceVector& r = a.feedback->m_reactionForces;
-  W_F.head<3>() = -toEigen(r.m_topVec);
-  W_F.tail<3>() = -toEigen(r.m_bottomVec);
+  W_F = a.sensor_W_F;  // zero unless a sensor asked for the last step (requestSensorWrench)
+}
+
+void World::sensorWrenchTerms(ArmId arm, SensorWrenchTerms& terms) const noexcept {
+  terms = impl_->arms[static_cast<std::size_t>(arm.index)].sensor_terms;
 }
 
 void World::requestSensorWrench(ArmId arm) noexcept {
-  impl_->arms[static_cast<std::size_t>(arm.index)].feedback_wanted = true;
+  Impl::ArmEntry& a = impl_->arms[static_cast<std::size_t>(arm.index)];
+  a.sensor_wanted = a.hand_link >= 0;
 }
 
 int World::contactCount() const noexcept {

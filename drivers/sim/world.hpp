@@ -7,7 +7,8 @@
 //    assembly's own pose in the world). Its 7 revolute joints are Featherstone joints with the
 //    URDF's origins, axes, limits and inertias. Links joined by fixed joints are merged into one
 //    rigid body, except at an F/T sensor: everything beyond `*ft_sensor_frame` (the hand) is a
-//    separate fixed link whose joint reaction is the sensor's measurement (sim_ft_sensor.hpp).
+//    separate fixed link, and the sensor's measurement is the Newton-Euler balance of that link
+//    (sensorWrench_W; not Bullet's joint feedback, which is wrong under joint torques).
 //  - Every other link of an assembly (a torso, a seat) is static.
 //  - Objects of the world file are static (mass 0) or dynamic rigid bodies.
 //
@@ -221,13 +222,37 @@ class World {
   /// Applies `f_W` [N] at the point `p_W` [m] (both in W) on `body` during the next step only.
   /// Static bodies ignore it. Forces add up until the step.
   void applyExternalForce(BodyId body, const Vector3d& f_W, const Vector3d& p_W) noexcept;
-  /// Asks for the sensor's joint reaction to be computed in the next step (it costs Bullet a
-  /// second articulated-body pass, so only steps on which a sensor samples pay for it).
+  /// Asks for the sensor's wrench to be computed in the next step (the hand's velocities before
+  /// and after it, and the contact impulses on it), so only steps on which a sensor samples pay.
   void requestSensorWrench(ArmId arm) noexcept;
-  /// Wrench [N, Nm] that the body beyond the arm's F/T sensor exerts on the sensor during the
-  /// last step, in W, moment about the sensor frame origin. Zero for an arm without a sensor,
-  /// or if requestSensorWrench was not called before that step.
+  /// Wrench [N, Nm] that the body beyond the arm's F/T sensor (the hand H) exerts on the sensor
+  /// during the last step, in W, moment about the sensor frame origin S: Newton-Euler of H,
+  ///   F = m g + f_contact + f_ext - m a_c
+  ///   M = (c - s) x (m g - m a_c) + m_contact + m_ext - (I alpha + omega x I omega)
+  /// with the contact impulses the solver applied to H in that step / dt (normal, friction,
+  /// rolling and spinning rows), the forces applyExternalForce put on H, and a_c, alpha the
+  /// change of H's COM and angular velocity over the step / dt (Bullet's own link velocities,
+  /// so the inertial terms match the impulses exactly). Geometry at the start of the step,
+  /// where the solver evaluated the impulses. Zero for an arm without a sensor, or if
+  /// requestSensorWrench was not called before that step.
   void sensorWrench_W(ArmId arm, Vector6d& W_F) const noexcept;
+  /// The terms behind sensorWrench_W for the last step (diagnostics, tests); all in W, moments
+  /// about the sensor frame origin.
+  struct SensorWrenchTerms {
+    bool valid{false};  ///< requestSensorWrench was called before the last step
+    double mass{0.0};   ///< of the hand [kg]
+    Vector3d com_W{Vector3d::Zero()};         ///< hand COM at the start of the step [m]
+    Vector3d sensor_W{Vector3d::Zero()};      ///< sensor frame origin at the start [m]
+    Vector3d a_com_W{Vector3d::Zero()};       ///< COM acceleration over the step [m/s^2]
+    Vector3d omega_W{Vector3d::Zero()};       ///< angular velocity at the start [rad/s]
+    Vector3d alpha_W{Vector3d::Zero()};       ///< angular acceleration over the step [rad/s^2]
+    Vector3d f_contact_W{Vector3d::Zero()};   ///< contact impulses on the hand / dt [N]
+    Vector3d m_contact_W{Vector3d::Zero()};   ///< their moment about S [Nm]
+    Vector3d f_external_W{Vector3d::Zero()};  ///< applyExternalForce on the hand [N]
+    Vector3d m_external_W{Vector3d::Zero()};  ///< its moment about S [Nm]
+    int contact_rows{0};  ///< solver rows (normal, friction, rolling, spinning) acting on H
+  };
+  void sensorWrenchTerms(ArmId arm, SensorWrenchTerms& terms) const noexcept;
   /// Number of contact points in the last step (diagnostics, tests).
   [[nodiscard]] int contactCount() const noexcept;
 
