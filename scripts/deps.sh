@@ -9,10 +9,16 @@ HIL_PACKAGES=(
   libbullet-dev libyaml-cpp-dev libcli11-dev
   libosmesa6-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  python3 nodejs npm
+  python3
 )
 
 missing=()
+# Node.js and npm run the official MCAP reader in a test. This machine kind ships NodeSource's
+# nodejs, which bundles npm and conflicts with Debian's npm package, so install Debian's pair
+# only where no node/npm is on the PATH.
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+  HIL_PACKAGES+=(nodejs npm)
+fi
 for p in "${HIL_PACKAGES[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
     missing+=("$p")
