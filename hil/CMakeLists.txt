@@ -6,6 +6,7 @@ add_library(hil_runtime
   calibration/calibration_file.cpp
   calibration/ft_calibration_routine.cpp
   calibration/calibrate_sim.cpp
+  calibration/calibration_runner.cpp
   scenario/scenario.cpp
   scenario/signals.cpp
   scenario/parser.cpp

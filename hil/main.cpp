@@ -64,6 +64,10 @@ int main(int argc, char** argv) {
   calibrate->add_option("--seed", cal.seed, "seed of the simulated sensor noise");
   calibrate->add_option("--sensor", cal_sensor, "name written into the file");
   calibrate->add_option("--out", cal_out, "calibration file to write")->required();
+  std::string cal_arm = "sim";
+  std::string cal_ft = "sim";
+  calibrate->add_option("--arm", cal_arm, "arm: sim (default) or a device URI (fci://HOST)");
+  calibrate->add_option("--ft", cal_ft, "F/T sensor: sim (default) or a device URI (hexe://HOST)");
 
   try {
     app.parse(argc, argv);
@@ -75,6 +79,21 @@ int main(int argc, char** argv) {
   try {
     if (*inspect) return hil::inspectFixtures(inspect_files, inspect_base, inspect_tip, std::cout);
     if (*calibrate) {
+      if (cal_arm != "sim" || cal_ft != "sim") {
+        // The routine and its runner work on any Arm and FtSensor (hil/calibration/
+        // calibration_runner.hpp); what is missing for real devices is the FCI arm driver,
+        // which needs libfranka 0.9 (not in Debian). Say so before touching any device.
+        if (cal_arm == "sim") {
+          std::cerr << "hil: calibrate-ft: a real sensor (" << cal_ft
+                    << ") needs the real arm it is mounted on; --arm sim drives a simulated one\n";
+        } else if (cal_arm.rfind("fci://", 0) == 0) {
+          std::cerr << "hil: calibrate-ft: " << cal_arm
+                    << ": the FCI arm driver is not built (CMake did not find libfranka 0.9)\n";
+        } else {
+          std::cerr << "hil: calibrate-ft: " << cal_arm << ": unknown arm URI (expected fci://HOST)\n";
+        }
+        return 2;
+      }
       for (std::size_t i = 0; i < cal_bias.size() && i < 6; ++i) cal.sensor_bias[i] = cal_bias[i];
       const hil::calibration::SimCalibrationRun run = hil::calibration::calibrateSimulatedSensor(cal);
       hil::calibration::CalibrationFile file{cal_sensor, run.result, run.poses};

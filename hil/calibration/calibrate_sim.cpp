@@ -5,7 +5,7 @@
 #include "drivers/sim/sim_arm.hpp"
 #include "drivers/sim/sim_ft_sensor.hpp"
 #include "drivers/sim/world.hpp"
-#include "controllers/pose_math.hpp"
+#include "hil/calibration/calibration_runner.hpp"
 #include "hil/calibration/ft_calibration_routine.hpp"
 
 namespace hil::calibration {
@@ -37,42 +37,17 @@ SimCalibrationRun calibrateSimulatedSensor(const SimCalibrationOptions& options)
       controllers::ArmModel::fromFile(options.urdf_path, options.arm_base_link,
                                       prefix + "ft_sensor_frame"),
       prefix + "ft_sensor_frame");
-  controllers::ArmState state;
-  controllers::WrenchSample sample;
-  std::uint32_t last_sequence = 0;
-  bool have_sample = false;
-  const auto limit = static_cast<controllers::TimeNs>(options.timeout_s * 1e9);
-  while (!routine.done()) {
-    const controllers::TimeNs now = world.time();
-    if (now > limit) {
-      throw std::runtime_error("calibrate-ft: the procedure did not finish within " +
-                               std::to_string(options.timeout_s) + " s of simulated time (pose " +
-                               std::to_string(routine.poseIndex() + 1) + ")");
-    }
-    if (const drivers::Status s = arm.read(now, state); !s.ok()) {
-      throw std::runtime_error(std::string("calibrate-ft: arm: ") + s.reason);
-    }
-    bool is_new = false;
-    if (ft.read(now, sample).ok()) {
-      is_new = !have_sample || sample.sequence != last_sequence;
-      have_sample = true;
-      last_sequence = sample.sequence;
-    }
-    controllers::ArmCommand command = routine.step(state, sample, is_new && have_sample);
-    // libfranka's control() rate-limits torques before sending (limit_rate = true); the bench
-    // does the same for the simulated arm, so the routine sees what it would on the robot.
-    const controllers::Vector7d tau_limited = controllers::limitTorqueRate(
-        controllers::toVector(command.tau_J), controllers::toVector(state.tau_J_d), sim::kStepS);
-    command.tau_J = controllers::toArray(tau_limited);
-    if (const drivers::Status s = arm.write(now, command); !s.ok()) {
-      throw std::runtime_error(std::string("calibrate-ft: arm refused the command: ") + s.reason);
-    }
-    world.step();
-  }
+  const CalibrationRun result = runCalibration(
+      arm, ft, routine, world.time(),
+      [&world] {
+        world.step();
+        return world.time();
+      },
+      options.timeout_s);
   SimCalibrationRun run;
-  run.result = controllers::calibrateFt(routine.samples());
-  run.poses = static_cast<int>(routine.samples().size());
-  run.simulated_s = controllers::toSeconds(world.time());
+  run.result = result.result;
+  run.poses = result.poses;
+  run.simulated_s = result.duration_s;
   return run;
 }
 

@@ -18,4 +18,10 @@ awk -v f="$fz" 'BEGIN { exit !(f > 2.95 && f < 3.05) }' || { echo "FAIL: z bias 
 rc=$?
 [ $rc -eq 2 ] || { echo "FAIL: unwritable output exited $rc, want 2"; fail=1; }
 grep -q "cal.yaml" "$out/err" || { echo "FAIL: unwritable output not named"; fail=1; }
+# Real devices: the FCI driver is not built here; the command says so and touches nothing.
+"$hil" calibrate-ft --arm fci://robot.invalid --ft hexe://127.0.0.1 --out "$out/real.yaml" > /dev/null 2> "$out/err"
+rc=$?
+[ $rc -eq 2 ] || { echo "FAIL: fci:// without libfranka exited $rc, want 2"; fail=1; }
+grep -q "libfranka" "$out/err" || { echo "FAIL: the missing FCI driver is not explained"; fail=1; }
+[ ! -e "$out/real.yaml" ] || { echo "FAIL: a file was written without a calibration"; fail=1; }
 exit $fail
