@@ -38,14 +38,6 @@ int loopFor(SvhHand& hand, HandCommand& cmd, int ms, bool write = true) {
 
 TEST(SvhAlloc, ReadAndWriteAllocateNothingAfterActivation) {
   ASSERT_TRUE(hil::test::allocationCountingActive());
-  {
-    static const char* volatile sink = nullptr;
-    hil::test::AllocationCounter counter;
-    const std::string s(100, 'x');
-    sink = s.data();
-    ASSERT_GE(counter.allocations(), 1u);
-    ASSERT_NE(sink, nullptr);
-  }
   svh::SvhEmulator emulator;
   SvhHandConfig c;
   c.uri = "svh://" + emulator.slavePath();

@@ -91,10 +91,13 @@ AllocationCounter::~AllocationCounter() { t_counting = was_counting_; }
 std::size_t AllocationCounter::allocations() const noexcept { return t_allocations - start_; }
 
 bool allocationCountingActive() noexcept {
-  // Allocate once through operator new; if our malloc saw it, the counter is live.
+  // Allocate once through operator new with a counter running: the replacement must have seen
+  // it (linked in) and counted it for this thread.
   g_linked = false;
-  delete new int(1);
-  return g_linked;
+  const AllocationCounter counter;
+  void* volatile p = ::operator new(16);
+  ::operator delete(p);
+  return g_linked && counter.allocations() >= 1;
 }
 
 }  // namespace hil::test

@@ -25,7 +25,8 @@ class AllocationCounter {
   bool was_counting_;
 };
 
-/// True when the counting allocator is linked in (a guard against a test that proves nothing).
+/// True when the counting allocator is linked in and counts this thread's allocations (a guard
+/// against a test that proves nothing).
 [[nodiscard]] bool allocationCountingActive() noexcept;
 
 }  // namespace hil::test
