@@ -5,63 +5,19 @@
 // Target: median cycle < 60 us. Run: sim_world_bench --benchmark_repetitions=9
 #include <benchmark/benchmark.h>
 
-#include <array>
-#include <memory>
-#include <string>
-#include <vector>
-
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 
-#include "drivers/sim/sim_arm.hpp"
-#include "drivers/sim/sim_ft_sensor.hpp"
+#include "tests/support/bimanual_sim_rig.hpp"
 
 namespace {
 
 using namespace hil::sim;
 
-const char* const kArms[] = {"avatar/right_panda_link0", "avatar/left_panda_link0",
-                             "operator/right_panda_link0", "operator/left_panda_link0"};
-
-WorldDescription bimanual() {
-  return loadWorldFile(std::string(HIL_SOURCE_DIR) + "/fixtures/worlds/bimanual.yaml");
-}
-
-struct Station {
-  World world{bimanual()};
-  std::vector<std::unique_ptr<SimArm>> arms;
-  std::vector<std::unique_ptr<SimFtSensor>> sensors;
-  hil::controllers::ArmState state;
-  hil::controllers::ArmCommand command;
-  hil::controllers::WrenchSample sample;
-
+// The shared rig, warmed up: contacts and caches settle first.
+struct Station : hil::test::BimanualSimRig {
   Station() {
-    for (const char* base : kArms) {
-      SimArmConfig ac;
-      ac.base_link = base;
-      arms.push_back(std::make_unique<SimArm>(world, base, ac));
-      SimFtSensorConfig fc;
-      fc.arm_base_link = base;
-      sensors.push_back(std::make_unique<SimFtSensor>(world, std::string(base) + "/ft", fc));
-    }
-    for (auto& a : arms) {
-      a->configure();
-      a->activate();
-    }
-    for (auto& s : sensors) {
-      s->configure();
-      s->activate();
-    }
-    for (int i = 0; i < 1000; ++i) cycle();  // warm-up: contacts and caches settle
-  }
-
-  void cycle() {
-    for (auto& a : arms) {
-      (void)a->read(world.time(), state);
-      (void)a->write(world.time(), command);  // zero torque: the arms hold under gravity comp
-    }
-    for (auto& s : sensors) (void)s->read(world.time(), sample);
-    world.step();
+    for (int i = 0; i < 1000; ++i) cycle();
   }
 };
 
