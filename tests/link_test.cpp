@@ -55,26 +55,60 @@ TEST(InProcessLink, DeliversAfterTheLatencyAndNotBefore) {
   EXPECT_EQ(m->seq, 1u);
 }
 
-TEST(InProcessLink, JitterStaysWithinItsBoundsAndReordersButReceiverKeepsNewest) {
+TEST(InProcessLink, JitterIsGaussianWithTheGivenStandardDeviation) {
+  // One message every 50 ms (no overtaking), each received by polling every 10 us: the delays'
+  // mean is the latency and their standard deviation the jitter, within 5 standard errors for
+  // n = 4000 (mean: 2 ms / sqrt(n) = 0.03 ms; std: 2 ms / sqrt(2n) = 0.022 ms).
+  InProcessLink<UpMessage> link({0.010, 0.002, 0.0}, runtime::Rng(2));
+  const int n = 4000;
+  double sum = 0, sum_sq = 0;
+  for (int k = 0; k < n; ++k) {
+    const TimeNs t0 = k * 50 * kMs;
+    link.send(t0, msg(static_cast<std::uint32_t>(k + 1), t0));
+    TimeNs t = t0;
+    while (!link.receive(t).has_value()) t += 10'000;
+    const double d = static_cast<double>(t - t0) * 1e-9 - 5e-6;  // mid-poll-interval
+    sum += d, sum_sq += d * d;
+  }
+  const double mean = sum / n;
+  const double std_dev = std::sqrt(sum_sq / n - mean * mean);
+  EXPECT_NEAR(mean, 0.010, 0.00015);
+  EXPECT_NEAR(std_dev, 0.002, 0.00011);
+}
+
+TEST(InProcessLink, JitterAboveTheSendPeriodReordersButReceiverKeepsNewest) {
   InProcessLink<UpMessage> link({0.010, 0.004, 0.0}, runtime::Rng(2));
   std::vector<std::uint32_t> received;
-  double min_delay = 1, max_delay = 0, sum_delay = 0;
   for (int k = 0; k < 20000; ++k) {
     const TimeNs now = k * kMs;
     link.send(now, msg(static_cast<std::uint32_t>(k + 1), now));
-    if (auto m = link.receive(now)) {
-      received.push_back(m->seq);
-      const double d = (now - m->sent) * 1e-9;
-      min_delay = std::min(min_delay, d), max_delay = std::max(max_delay, d), sum_delay += d;
-    }
+    if (auto m = link.receive(now)) received.push_back(m->seq);
   }
-  // Delays (quantised to the 1 ms receive period) lie in [6, 14] ms.
-  EXPECT_GE(min_delay, 0.006 - 1e-9);
-  EXPECT_LE(max_delay, 0.014 + 0.001 + 1e-9);
-  // Jitter of +-4 ms at 1 ms spacing reorders many messages; the receiver drops those.
+  // A 4 ms standard deviation at 1 ms spacing reorders most messages; the receiver drops them.
   EXPECT_GT(link.counters().stale, 1000u);
   for (std::size_t i = 1; i < received.size(); ++i) ASSERT_GT(received[i], received[i - 1]);
   EXPECT_EQ(link.counters().delivered + link.counters().stale + link.inFlight(), 20000u);
+}
+
+TEST(InProcessLink, ReorderHoldsAMessageBehindItsSuccessor) {
+  // Constant 10 ms delay, 1 ms spacing: only the reorder probability changes the order. A held
+  // message arrives 1 ns after the next one, which the receiver has then already taken, so it
+  // is dropped as stale, unless the next one was held too (then it is merely late): held / sent
+  // ~ 0.2 and stale / sent ~ 0.2 * 0.8 = 0.16 (binomial sd at n = 20000: 0.0028 and 0.0026).
+  InProcessLink<UpMessage> link({0.010, 0.0, 0.0, 0.2}, runtime::Rng(5));
+  const int n = 20000;
+  for (int k = 0; k < n; ++k) {
+    const TimeNs now = k * kMs;
+    link.send(now, msg(static_cast<std::uint32_t>(k + 1), now));
+    (void)link.receive(now);
+  }
+  (void)link.receive(n * kMs + 20 * kMs);
+  const double held = static_cast<double>(link.counters().held) / n;
+  const double stale = static_cast<double>(link.counters().stale) / n;
+  EXPECT_NEAR(held, 0.2, 0.014);
+  EXPECT_NEAR(stale, 0.16, 0.013);
+  EXPECT_EQ(link.counters().delivered + link.counters().stale + link.inFlight(),
+            static_cast<std::uint64_t>(n));
 }
 
 TEST(InProcessLink, LossRateMatchesTheProbability) {

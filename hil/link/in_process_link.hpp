@@ -1,9 +1,12 @@
 // The in-process transport between the stations: one direction of one side's link, with the
-// latency, jitter, loss and outages a scenario scripts, every draw from the run's seed.
+// latency, jitter, loss, reordering and outages a scenario scripts, every draw from the run's
+// seed.
 //
-// A message sent at t arrives at t + latency + U(-jitter, +jitter) (never before t), unless it
-// is lost (probability `loss`) or sent during an outage. Messages are delivered in order of
-// arrival time, so a jitter larger than the send period reorders them; the receiver keeps the
+// A message sent at t arrives at t + max(0, latency + jitter * N(0, 1)) (jitter is a standard
+// deviation, as scenarios/README.md says), unless it is lost (probability `loss`) or sent during
+// an outage. With probability `reorder` a message is held back and released just behind the
+// next message sent (whatever becomes of that one). Messages are delivered in order of arrival
+// time, so a jitter comparable to the send period reorders them too; the receiver keeps the
 // newest by sequence number and drops (and counts) any that arrive after a newer one, which is
 // what a controller that acts on the latest command wants.
 //
@@ -24,8 +27,9 @@ using controllers::TimeNs;
 
 struct LinkParams {
   double latency{0.0};  ///< [s] one way
-  double jitter{0.0};   ///< [s] half-width of the uniform spread around the latency
+  double jitter{0.0};   ///< [s] standard deviation of the delay around the latency
   double loss{0.0};     ///< probability that a message is lost, in [0, 1]
+  double reorder{0.0};  ///< probability that a message is held back behind the next one
 };
 
 struct LinkCounters {
@@ -35,6 +39,7 @@ struct LinkCounters {
   std::uint64_t overflowed{0};  ///< the in-flight queue was full (a configuration error)
   std::uint64_t delivered{0};
   std::uint64_t stale{0};       ///< arrived after a newer message: dropped
+  std::uint64_t held{0};        ///< held back by the reorder probability
 };
 
 template <typename Message, std::size_t Capacity = 2048>
@@ -53,10 +58,19 @@ class InProcessLink {
   /// Real-time. `message.seq` and `message.sent` are the caller's; `now` is the sending time.
   void send(TimeNs now, const Message& message) noexcept {
     ++counters_.sent;
-    // Draw both numbers for every message so a change of loss or outage does not shift the
-    // jitter of later messages: runs stay comparable across scenario variants.
+    // Draw every number for every message so a change of loss, reordering or outage does not
+    // shift the jitter of later messages: runs stay comparable across scenario variants.
     const double u_loss = rng_.uniform();
-    const double u_jitter = rng_.uniform(-1.0, 1.0);
+    const double u_reorder = rng_.uniform();
+    const double n_jitter = rng_.normal();
+    const double delay_s = std::max(0.0, params_.latency + params_.jitter * n_jitter);
+    const TimeNs arrival = now + static_cast<TimeNs>(delay_s * 1e9 + 0.5);
+    if (held_) {
+      // Released just behind this message's arrival (or its own, if that is later).
+      held_entry_.arrival = std::max(held_entry_.arrival, arrival) + 1;
+      held_ = false;
+      enqueue(held_entry_);
+    }
     if (now >= outage_from_ && now < outage_until_) {
       ++counters_.blocked;
       return;
@@ -65,15 +79,14 @@ class InProcessLink {
       ++counters_.lost;
       return;
     }
-    if (size_ == Capacity) {
-      ++counters_.overflowed;
+    if (u_reorder < params_.reorder) {
+      ++counters_.held;
+      held_ = true;
+      held_entry_ = Entry{arrival, order_++, message};
       return;
     }
-    const double delay_s = std::max(0.0, params_.latency + params_.jitter * u_jitter);
-    const TimeNs arrival = now + static_cast<TimeNs>(delay_s * 1e9 + 0.5);
-    push(Entry{arrival, order_++, message});
+    enqueue(Entry{arrival, order_++, message});
   }
-
   /// Real-time. Delivers everything that has arrived by `now`; returns the newest message (by
   /// sequence number) of those, if it is newer than any delivered before.
   std::optional<Message> receive(TimeNs now) noexcept {
@@ -93,7 +106,8 @@ class InProcessLink {
   }
 
   [[nodiscard]] const LinkCounters& counters() const noexcept { return counters_; }
-  [[nodiscard]] std::size_t inFlight() const noexcept { return size_; }
+  /// Messages sent but not yet delivered (or dropped as stale), including a held one.
+  [[nodiscard]] std::size_t inFlight() const noexcept { return size_ + (held_ ? 1U : 0U); }
 
  private:
   struct Entry {
@@ -103,6 +117,13 @@ class InProcessLink {
   };
   static bool before(const Entry& a, const Entry& b) noexcept {
     return a.arrival != b.arrival ? a.arrival < b.arrival : a.order < b.order;
+  }
+  void enqueue(const Entry& e) noexcept {
+    if (size_ == Capacity) {
+      ++counters_.overflowed;
+      return;
+    }
+    push(e);
   }
   void push(const Entry& e) noexcept {
     std::size_t i = size_++;
@@ -137,6 +158,8 @@ class InProcessLink {
   std::uint64_t order_{0};
   TimeNs outage_from_{0};
   TimeNs outage_until_{0};
+  bool held_{false};
+  Entry held_entry_{};
   bool has_delivered_{false};
   std::uint32_t last_seq_{0};
   LinkCounters counters_;
