@@ -11,6 +11,14 @@ add_library(hil_runtime
   scenario/signals.cpp
   scenario/parser.cpp
   scenario/commands.cpp
+  engine/result.cpp
+  engine/human.cpp
+  engine/stations.cpp
+  engine/criteria.cpp
+  engine/engine.cpp
+  engine/run_command.cpp
+  engine/report_util.cpp engine/junit.cpp engine/json_report.cpp engine/summary.cpp
+  engine/batch.cpp
   record/mcap_writer.cpp record/recorder.cpp
 )
 add_library(hil::runtime ALIAS hil_runtime)

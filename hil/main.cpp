@@ -2,7 +2,10 @@
 // exit codes: 0 success, 1 a check failed, 2 bad input (message on stderr, nothing run).
 #include <CLI/CLI.hpp>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <iostream>
@@ -11,6 +14,7 @@
 
 #include "hil/calibration/calibrate_sim.hpp"
 #include "hil/calibration/calibration_file.hpp"
+#include "hil/engine/run_command.hpp"
 #include "hil/inspect.hpp"
 #include "hil/scenario/commands.hpp"
 #include "hil/version.hpp"
@@ -33,6 +37,28 @@ int main(int argc, char** argv) {
   inspect->add_option("files", inspect_files, "URDF files")->required();
   inspect->add_option("--base", inspect_base, "base link of the chain (default: every *panda_link0)");
   inspect->add_option("--tip", inspect_tip, "tip link of the chain (default: *hand_frame, else *panda_link8)");
+
+  hil::engine::RunCommandOptions run_opts;
+  std::string run_realtime;
+  std::uint64_t run_seed = 0;
+  bool run_progress = isatty(STDERR_FILENO) != 0;
+  auto* run_cmd = app.add_subcommand(
+      "run",
+      "Run scenarios (a folder: every *.yaml below it) against simulated or real devices. "
+      "Exit 0: every criterion passed; 1: some failed; 2: bad input, nothing run.");
+  run_cmd->add_option("paths", run_opts.paths, "scenario files or folders")->required();
+  run_cmd->add_option("--junit", run_opts.junit, "write JUnit XML (a suite per scenario, a case per criterion)");
+  run_cmd->add_option("--json", run_opts.json, "write the same as JSON, with the figures");
+  run_cmd->add_option("--record", run_opts.record_dir, "write every signal to DIR/<scenario>.mcap");
+  run_cmd->add_option("--realtime", run_realtime,
+                  "pace to the wall clock (FACTOR simulated s per wall s, default 1)")
+      ->expected(0, 1);
+  run_cmd->add_option("--jobs", run_opts.jobs, "scenarios run in parallel processes (default 1)");
+  run_cmd->add_option("--shard", run_opts.shard, "run only shard K of N of the files (K/N, from 1)");
+  auto* seed_opt = run_cmd->add_option("--seed", run_seed, "replace every scenario's seed");
+  run_cmd->add_flag("--progress,!--no-progress", run_progress,
+                "a progress line per scenario on stderr (default: when it is a terminal)");
+
 
   std::vector<std::string> check_paths;
   auto* check = app.add_subcommand(
@@ -102,6 +128,18 @@ int main(int argc, char** argv) {
                 << " poses in " << run.simulated_s << " s of simulated time; written to "
                 << cal_out << '\n';
       return 0;
+    }
+    if (*run_cmd) {
+      if (run_cmd->count("--realtime") > 0) {
+        run_opts.realtime = run_realtime.empty() ? 1.0 : std::stod(run_realtime);
+        if (!(run_opts.realtime > 0.0)) {
+          std::cerr << "hil run: --realtime needs a factor > 0\n";
+          return 2;
+        }
+      }
+      if (seed_opt->count() > 0) run_opts.seed = run_seed;
+      run_opts.progress = run_progress;
+      return hil::engine::runCommand(run_opts, std::cout, std::cerr);
     }
     if (*check) return hil::scenario::runCheck(check_paths, std::cout, std::cerr);
     if (*signals) {

@@ -9,7 +9,7 @@ HIL_PACKAGES=(
   libbullet-dev libyaml-cpp-dev libcli11-dev
   libosmesa6-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  python3
+  python3 libxml2-utils
 )
 
 missing=()

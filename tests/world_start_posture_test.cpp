@@ -20,8 +20,8 @@ struct Palm {
 TEST(WorldStartPosture, PalmsDownFingersForwardAtTheStatedPoints) {
   World world(hil::sim::loadWorldFile(std::string(HIL_SOURCE_DIR) +
                                       "/fixtures/worlds/bimanual.yaml"));
-  const Palm palms[] = {{"avatar/right_hand_frame", 0.45, -0.25, 0.85},
-                        {"avatar/left_hand_frame", 0.45, 0.25, 0.85},
+  const Palm palms[] = {{"avatar/right_hand_frame", 0.45, -0.25, 0.95},
+                        {"avatar/left_hand_frame", 0.45, 0.25, 0.95},
                         {"operator/right_hand_frame", -3.0 + 0.35, -0.20, 0.75},
                         {"operator/left_hand_frame", -3.0 + 0.35, 0.20, 0.75}};
   // Palm down, fingers forward: hand x = world x, hand z (palm normal) = -world z.

@@ -187,6 +187,12 @@ class ArmPairFilter final : public btOverlapFilterCallback {
         btMultiBodyLinkCollider::upcast(static_cast<const btCollisionObject*>(p0->m_clientObject));
     const auto* c1 =
         btMultiBodyLinkCollider::upcast(static_cast<const btCollisionObject*>(p1->m_clientObject));
+    // --- hands' contact sensing (SimHand): finger sensing shapes never pair with arm links ---
+    if ((c0 && (p1->m_collisionFilterGroup & kFingerSensorFilterGroup)) ||
+        (c1 && (p0->m_collisionFilterGroup & kFingerSensorFilterGroup))) {
+      return false;
+    }
+    // --- end hands' contact sensing ---
     if (!c0 || !c1 || c0->m_multiBody != c1->m_multiBody) return true;
     if (!c0->m_multiBody->hasSelfCollision()) return false;
     return std::abs(c0->m_link - c1->m_link) >= 3;
@@ -278,6 +284,11 @@ struct World::Impl {
     btRigidBody* rigid{nullptr};         ///< dynamic object
     Isometry3d X_CL{Isometry3d::Identity()};  ///< URDF link frame in the Bullet body frame
     Isometry3d X_WL_static{Isometry3d::Identity()};
+    // Objects: mass properties kept for spawnObject; kinematic while parked or if mass 0.
+    double mass{0.0};
+    btVector3 inertia{0, 0, 0};
+    bool kinematic{false};
+    bool parked{false};
   };
   struct ArmEntry {
     ArmInfo info;
@@ -776,18 +787,41 @@ struct World::Impl {
     shape->setMargin(desc.solver.collision_margin);
     BodyEntry e;
     e.name = o.name;
-    e.kind = o.mass > 0.0 ? BodyKind::kObject : BodyKind::kStatic;
+    const bool movable = o.mass > 0.0 || o.kinematic || o.parked;
+    e.kind = movable ? BodyKind::kObject : BodyKind::kStatic;
     e.X_WL_static = o.X_WB;
-    if (o.mass > 0.0) {
+    if (movable) {
       btVector3 inertia(0, 0, 0);
-      shape->calculateLocalInertia(o.mass, inertia);
-      btRigidBody::btRigidBodyConstructionInfo ci(o.mass, nullptr, shape.get(), inertia);
-      ci.m_startWorldTransform = toBt(o.X_WB);
+      if (o.mass > 0.0) shape->calculateLocalInertia(o.mass, inertia);
+      e.mass = o.mass;
+      e.inertia = inertia;
+      e.parked = o.parked;
+      e.kinematic = o.mass <= 0.0 || o.parked;
+      // A parked object waits kinematic (mass 0) far below the floor, each at its own spot.
+      Isometry3d X_WB0 = o.X_WB;
+      if (o.parked) {
+        X_WB0 = Isometry3d::Identity();
+        X_WB0.translation() = Vector3d(1000.0 + 10.0 * static_cast<double>(bodies.size()), 0, -100);
+      }
+      btRigidBody::btRigidBodyConstructionInfo ci(e.kinematic ? 0.0 : o.mass, nullptr,
+                                                  shape.get(),
+                                                  e.kinematic ? btVector3(0, 0, 0) : inertia);
+      ci.m_startWorldTransform = toBt(X_WB0);
       ci.m_linearDamping = 0.0;
       ci.m_angularDamping = 0.0;
       auto rb = std::make_unique<btRigidBody>(ci);
+      if (e.kinematic) {
+        rb->setCollisionFlags(rb->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+      }
       setSurface(*rb, o.surface);
-      world.addRigidBody(rb.get());
+      if (o.parked && o.mass > 0.0) {
+        // Will turn dynamic: give it a dynamic body's filter now (Bullet picks the static one
+        // for a kinematic body), so that once spawned it rests on the table.
+        world.addRigidBody(rb.get(), btBroadphaseProxy::DefaultFilter,
+                           btBroadphaseProxy::AllFilter);
+      } else {
+        world.addRigidBody(rb.get());
+      }
       e.rigid = rb.get();
       e.object = rb.get();
       objects.push_back(std::move(rb));
@@ -1004,8 +1038,28 @@ void World::setObjectPose(BodyId object, const Isometry3d& X_WB) {
   Impl::BodyEntry& b = impl_->bodies[static_cast<std::size_t>(object.index)];
   if (!b.rigid) throw WorldError("world: '" + b.name + "' is not a dynamic object");
   b.rigid->setWorldTransform(toBt(X_WB));
+  if (b.kinematic) return;  // Bullet derives its velocity from the displacement
   b.rigid->setLinearVelocity(btVector3(0, 0, 0));
   b.rigid->setAngularVelocity(btVector3(0, 0, 0));
+}
+
+void World::spawnObject(BodyId object, const Isometry3d& X_WB) noexcept {
+  if (object.index < 0 || object.index >= static_cast<int>(impl_->bodies.size())) return;
+  Impl::BodyEntry& b = impl_->bodies[static_cast<std::size_t>(object.index)];
+  if (!b.rigid || !b.parked) return;
+  b.parked = false;
+  b.rigid->setWorldTransform(toBt(X_WB));
+  b.rigid->setInterpolationWorldTransform(toBt(X_WB));  // no velocity from the jump
+  b.rigid->setLinearVelocity(btVector3(0, 0, 0));
+  b.rigid->setAngularVelocity(btVector3(0, 0, 0));
+  if (b.mass > 0.0) {
+    b.kinematic = false;
+    b.rigid->setCollisionFlags(b.rigid->getCollisionFlags() &
+                               ~btCollisionObject::CF_KINEMATIC_OBJECT);
+    b.rigid->setMassProps(b.mass, b.inertia);
+    b.rigid->updateInertiaTensor();
+    b.rigid->setGravity(impl_->world.getGravity());  // Bullet skips kinematic bodies' gravity
+  }
 }
 
 void World::step() noexcept {
@@ -1104,6 +1158,54 @@ Isometry3d World::pose(BodyId body) const noexcept {
       return impl_->linkFrame_W(impl_->arms[static_cast<std::size_t>(b.arm)], b.link) * b.X_CL;
   }
   return Isometry3d::Identity();
+}
+
+namespace {
+/// Linear velocity of `point` on a body moving with (v_com, omega) about its COM `com`.
+Vector3d pointVelocity(const Vector3d& v_com, const Vector3d& omega, const Vector3d& com,
+                       const Vector3d& point) {
+  return v_com + omega.cross(point - com);
+}
+}  // namespace
+
+Vector3d World::velocity(BodyId body) const noexcept {
+  const Impl::BodyEntry& b = impl_->bodies[static_cast<std::size_t>(body.index)];
+  const Vector3d origin = pose(body).translation();
+  if (b.kind == Impl::BodyKind::kObject) {
+    return toEigen(b.rigid->getVelocityInLocalPoint(toBt(origin) - b.rigid->getCenterOfMassPosition()));
+  }
+  if (b.kind != Impl::BodyKind::kArmLink) return Vector3d::Zero();
+  const Impl::ArmEntry& a = impl_->arms[static_cast<std::size_t>(b.arm)];
+  std::array<btVector3, kArmJoints + 2> omega, vel;  // base + links, in link frames
+  if (a.mb->getNumLinks() + 1 > static_cast<int>(omega.size())) return Vector3d::Zero();
+  a.mb->compTreeLinkVelocities(omega.data(), vel.data());
+  const Isometry3d X_WC = impl_->linkFrame_W(a, b.link);  // the Bullet body frame at its COM
+  const auto i = static_cast<std::size_t>(b.link + 1);
+  return pointVelocity(X_WC.linear() * toEigen(vel[i]), X_WC.linear() * toEigen(omega[i]),
+                       X_WC.translation(), origin);
+}
+
+Vector3d World::angularVelocity(BodyId body) const noexcept {
+  const Impl::BodyEntry& b = impl_->bodies[static_cast<std::size_t>(body.index)];
+  if (b.kind == Impl::BodyKind::kObject) return toEigen(b.rigid->getAngularVelocity());
+  if (b.kind != Impl::BodyKind::kArmLink) return Vector3d::Zero();
+  const Impl::ArmEntry& a = impl_->arms[static_cast<std::size_t>(b.arm)];
+  std::array<btVector3, kArmJoints + 2> omega, vel;
+  if (a.mb->getNumLinks() + 1 > static_cast<int>(omega.size())) return Vector3d::Zero();
+  a.mb->compTreeLinkVelocities(omega.data(), vel.data());
+  return impl_->linkFrame_W(a, b.link).linear() * toEigen(omega[static_cast<std::size_t>(b.link + 1)]);
+}
+
+void World::applyExternalTorque(BodyId body, const Vector3d& m_W) noexcept {
+  const Impl::BodyEntry& b = impl_->bodies[static_cast<std::size_t>(body.index)];
+  if (b.kind == Impl::BodyKind::kObject) {
+    b.rigid->applyTorque(toBt(m_W));
+    return;
+  }
+  if (b.kind != Impl::BodyKind::kArmLink || b.link < 0) return;
+  Impl::ArmEntry& a = impl_->arms[static_cast<std::size_t>(b.arm)];
+  a.mb->addLinkTorque(b.link, toBt(m_W));
+  if (b.link == a.hand_link) a.ext_m_O_next += m_W;  // a pure moment: the same about any point
 }
 
 void World::applyExternalForce(BodyId body, const Vector3d& f_W, const Vector3d& p_W) noexcept {

@@ -86,6 +86,12 @@ struct ObjectDescription {
   double mass{0.0};              ///< [kg]; 0 makes the object static
   Isometry3d X_WB{Isometry3d::Identity()};  ///< initial pose of the object's centre in W
   SurfaceParameters surface;
+  /// Mass 0 only: a kinematic body instead of a static one, so setObjectPose can move it and
+  /// contacts see its velocity (a scripted moving obstacle).
+  bool kinematic{false};
+  /// Created out of the way (far below the floor, kinematic, touching nothing) until
+  /// spawnObject puts it at its pose: a scenario's `spawn` costs no allocation on the loop.
+  bool parked{false};
 };
 
 /// Solver and contact settings; defaults and their reasons in drivers/sim/README.md.
@@ -161,6 +167,15 @@ class StepHook {
   virtual void afterStep(TimeNs t_end) noexcept = 0;
 };
 
+// --- hands' contact sensing (SimHand) -------------------------------------------------------
+
+/// Broadphase group of the collision shapes a SimHand uses to sense contact along its fingers
+/// (no contact response: they only produce contact manifolds). They pair with world objects and
+/// static parts (mask DefaultFilter | StaticFilter), never with each other (the group is not in
+/// their mask) and never with an arm link (World's pair filter drops those pairs, since arm links
+/// share DefaultFilter with the objects). Bit 6: Bullet's predefined groups use bits 0-5.
+inline constexpr int kFingerSensorFilterGroup = 1 << 6;
+
 // --- the world ------------------------------------------------------------------------------
 
 class World {
@@ -188,8 +203,13 @@ class World {
   void removeStepHook(StepHook& hook) noexcept;
   /// Sets joint positions and velocities directly (teleport; tests and scenario set-up).
   void setArmState(ArmId arm, const Vector7d& q, const Vector7d& dq = Vector7d::Zero());
-  /// Moves a dynamic object and zeroes its velocity.
+  /// Moves a dynamic object and zeroes its velocity; moves a kinematic one (its velocity over
+  /// the next step follows from the displacement). Real-time for valid ids.
+  /// @throws WorldError for an id that is not a dynamic or kinematic object.
   void setObjectPose(BodyId object, const Isometry3d& X_WB);
+  /// Puts a parked object at X_WB (at rest) and gives it its mass: from the next step on it
+  /// is part of the world. Real-time: noexcept, no allocation. Ignored for an unparked id.
+  void spawnObject(BodyId object, const Isometry3d& X_WB) noexcept;
 
   // --- real-time ---
 
@@ -219,9 +239,14 @@ class World {
   [[nodiscard]] Isometry3d pose(BodyId body) const noexcept;
   /// Linear velocity [m/s] of the body's frame origin, in W.
   [[nodiscard]] Vector3d velocity(BodyId body) const noexcept;
+  /// Angular velocity [rad/s] of the body, in W.
+  [[nodiscard]] Vector3d angularVelocity(BodyId body) const noexcept;
   /// Applies `f_W` [N] at the point `p_W` [m] (both in W) on `body` during the next step only.
   /// Static bodies ignore it. Forces add up until the step.
   void applyExternalForce(BodyId body, const Vector3d& f_W, const Vector3d& p_W) noexcept;
+  /// Applies the pure moment `m_W` [Nm] (in W) on `body` during the next step only; adds up
+  /// with applyExternalForce (the modelled human's hand holds a handle with force and torque).
+  void applyExternalTorque(BodyId body, const Vector3d& m_W) noexcept;
   /// Asks for the sensor's wrench to be computed in the next step (the hand's velocities before
   /// and after it, and the contact impulses on it), so only steps on which a sensor samples pay.
   void requestSensorWrench(ArmId arm) noexcept;

@@ -7,7 +7,7 @@ duration: 14.0
 seed: 13
 world: fixtures/worlds/bimanual.yaml
 events:
-  - {id: can, at: 0.0, action: spawn, object: can, shape: cylinder, radius: 0.033, length: 0.12,
+  - {id: can, at: 0.0, action: spawn, object: soda_can, shape: cylinder, radius: 0.033, length: 0.12,
      mass: 0.35, xyz: [0.55, -0.25, 0.78]}
   - id: touch
     description: the index finger's motor current rises at contact
@@ -31,5 +31,5 @@ operator:
 criteria:
   - {id: brake-on, type: brake, side: right, finger: index, engaged: true, after: touch, within: 0.05}
   - {id: brake-off, type: brake, side: right, finger: index, engaged: false, after: open, within: 1.0}
-  - {id: holds-can, type: grasp, object: can, hand: avatar/right, during: [9.0, 10.5]}
+  - {id: holds-can, type: grasp, object: soda_can, hand: avatar/right, during: [9.0, 10.5]}
   - {type: within_limits, arm: all}

@@ -1,0 +1,172 @@
+#include "hil/engine/json_report.hpp"
+
+#include <cmath>
+#include <cstddef>
+
+#include "hil/engine/report_util.hpp"
+
+namespace hil::engine {
+
+std::string jsonString(std::string_view text) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out;
+  out.reserve(text.size() + 2);
+  out += '"';
+  for (std::size_t i = 0; i < text.size();) {
+    const auto b = static_cast<unsigned char>(text[i]);
+    if (b < 0x80) {
+      switch (b) {
+        case '"': out += "\\\""; break;
+        case '\\': out += "\\\\"; break;
+        case '\n': out += "\\n"; break;
+        case '\t': out += "\\t"; break;
+        case '\r': out += "\\r"; break;
+        case '\b': out += "\\b"; break;
+        case '\f': out += "\\f"; break;
+        default:
+          if (b < 0x20) {
+            out += "\\u00";
+            out += kHex[b >> 4];
+            out += kHex[b & 0x0F];
+          } else {
+            out += static_cast<char>(b);
+          }
+      }
+      ++i;
+      continue;
+    }
+    std::size_t n = 1;
+    const std::int32_t cp = decodeUtf8(text, i, n);
+    if (cp < 0) {
+      out += '\\';  // the backslash of `\xNN`, itself escaped for JSON
+      appendByteEscape(out, b);
+    } else if (cp == 0x2028) {
+      out += "\\u2028";
+    } else if (cp == 0x2029) {
+      out += "\\u2029";
+    } else {
+      out.append(text.substr(i, n));
+    }
+    i += n;
+  }
+  out += '"';
+  return out;
+}
+
+std::string jsonNumber(double v) { return std::isfinite(v) ? shortestNumber(v) : "null"; }
+
+namespace {
+
+const char* boolean(bool b) { return b ? "true" : "false"; }
+
+void figures(std::string& out, const std::vector<Figure>& list, const std::string& indent) {
+  if (list.empty()) {
+    out += "[]";
+    return;
+  }
+  out += "[\n";
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const Figure& f = list[i];
+    out += indent + "  {\"name\": " + jsonString(f.name) + ", \"value\": " + jsonNumber(f.value) +
+           ", \"unit\": " + jsonString(f.unit) + "}" + (i + 1 < list.size() ? ",\n" : "\n");
+  }
+  out += indent + "]";
+}
+
+void criterion(std::string& out, const CriterionResult& c, bool last) {
+  const std::string in = "        ";
+  out += "      {\n";
+  out += in + "\"id\": " + jsonString(c.id) + ",\n";
+  out += in + "\"type\": " + jsonString(c.type) + ",\n";
+  out += in + "\"description\": " + jsonString(c.description) + ",\n";
+  out += in + "\"passed\": " + boolean(c.passed) + ",\n";
+  out += in + "\"expected\": " + jsonString(c.expected) + ",\n";
+  out += in + "\"actual\": " + jsonString(c.actual) + ",\n";
+  out += in + "\"t\": " + (c.t ? jsonNumber(*c.t) : std::string("null")) + ",\n";
+  out += in + "\"message\": " + jsonString(c.message()) + ",\n";
+  out += in + "\"line\": " + std::to_string(c.line) + ",\n";
+  out += in + "\"column\": " + std::to_string(c.column) + ",\n";
+  out += in + "\"figures\": ";
+  figures(out, c.figures, in);
+  out += "\n      }";
+  out += last ? "\n" : ",\n";
+}
+
+void scenario(std::string& out, const ScenarioResult& r, bool last) {
+  const std::string in = "      ";
+  out += "    {\n";
+  out += in + "\"name\": " + jsonString(r.name) + ",\n";
+  out += in + "\"file\": " + jsonString(r.file) + ",\n";
+  out += in + "\"seed\": " + std::to_string(r.seed) + ",\n";
+  out += in + "\"passed\": " + boolean(r.passed()) + ",\n";
+  out += in + "\"completed\": " + boolean(r.completed) + ",\n";
+  out += in + "\"error\": " + jsonString(r.error) + ",\n";
+  out += in + "\"duration_s\": " + jsonNumber(r.duration_s) + ",\n";
+  out += in + "\"simulated_s\": " + jsonNumber(r.simulated_s) + ",\n";
+  out += in + "\"wall_s\": " + jsonNumber(r.wall_s) + ",\n";
+  out += in + "\"recording\": " + jsonString(r.recording) + ",\n";
+  out += in + "\"figures\": ";
+  figures(out, r.figures, in);
+  out += ",\n" + in + "\"criteria\": ";
+  if (r.criteria.empty()) {
+    out += "[]\n";
+  } else {
+    out += "[\n";
+    for (std::size_t i = 0; i < r.criteria.size(); ++i) {
+      criterion(out, r.criteria[i], i + 1 == r.criteria.size());
+    }
+    out += in + "]\n";
+  }
+  out += "    }";
+  out += last ? "\n" : ",\n";
+}
+
+}  // namespace
+
+std::string jsonReport(const std::vector<ScenarioResult>& results) {
+  std::size_t passed = 0;
+  std::size_t incomplete = 0;
+  std::size_t criteria = 0;
+  std::size_t criteria_passed = 0;
+  double simulated = 0.0;
+  double wall = 0.0;
+  for (const auto& r : results) {
+    passed += r.passed() ? 1 : 0;
+    incomplete += r.completed ? 0 : 1;
+    criteria += r.criteria.size();
+    for (const auto& c : r.criteria) criteria_passed += c.passed ? 1 : 0;
+    simulated += r.simulated_s;
+    wall += r.wall_s;
+  }
+  std::string out = "{\n";
+  out += "  \"format\": \"hil-run\",\n  \"version\": 1,\n";
+  out += std::string("  \"passed\": ") + boolean(passed == results.size()) + ",\n";
+  out += "  \"totals\": {\"scenarios\": " + std::to_string(results.size()) +
+         ", \"passed\": " + std::to_string(passed) +
+         ", \"failed\": " + std::to_string(results.size() - passed) +
+         ", \"incomplete\": " + std::to_string(incomplete) +
+         ", \"criteria\": " + std::to_string(criteria) +
+         ", \"criteria_passed\": " + std::to_string(criteria_passed) +
+         ", \"criteria_failed\": " + std::to_string(criteria - criteria_passed) +
+         ", \"simulated_s\": " + jsonNumber(simulated) + ", \"wall_s\": " + jsonNumber(wall) +
+         "},\n";
+  out += "  \"scenarios\": ";
+  if (results.empty()) {
+    out += "[]\n";
+  } else {
+    out += "[\n";
+    for (std::size_t i = 0; i < results.size(); ++i) {
+      scenario(out, results[i], i + 1 == results.size());
+    }
+    out += "  ]\n";
+  }
+  out += "}\n";
+  return out;
+}
+
+void writeJsonReport(const std::filesystem::path& path,
+                     const std::vector<ScenarioResult>& results) {
+  writeFileAtomically(path, jsonReport(results));
+}
+
+}  // namespace hil::engine

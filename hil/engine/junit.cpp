@@ -1,0 +1,184 @@
+#include "hil/engine/junit.hpp"
+
+#include <cmath>
+#include <cstddef>
+
+#include "hil/engine/report_util.hpp"
+
+namespace hil::engine {
+
+std::string xmlEscape(std::string_view text, XmlContext context) {
+  const bool attribute = context == XmlContext::attribute;
+  std::string out;
+  out.reserve(text.size() + text.size() / 8);
+  for (std::size_t i = 0; i < text.size();) {
+    const char c = text[i];
+    switch (c) {
+      case '&': out += "&amp;"; ++i; continue;
+      case '<': out += "&lt;"; ++i; continue;
+      // '>' only matters in "]]>", but escaping it always costs nothing.
+      case '>': out += "&gt;"; ++i; continue;
+      case '"': out += "&quot;"; ++i; continue;
+      case '\'': out += "&apos;"; ++i; continue;
+      case '\t': out += attribute ? "&#9;" : "\t"; ++i; continue;
+      case '\n': out += attribute ? "&#10;" : "\n"; ++i; continue;
+      case '\r': out += "&#13;"; ++i; continue;
+      default: break;
+    }
+    const auto b = static_cast<unsigned char>(c);
+    if (b < 0x20) {  // XML 1.0 has no way to write these, not even as &#N;
+      appendByteEscape(out, b);
+      ++i;
+      continue;
+    }
+    std::size_t n = 1;
+    const std::int32_t cp = decodeUtf8(text, i, n);
+    if (cp < 0 || cp == 0xFFFE || cp == 0xFFFF) {  // not a Char of XML 1.0
+      for (std::size_t k = 0; k < n; ++k) appendByteEscape(out, static_cast<unsigned char>(text[i + k]));
+    } else {
+      out.append(text.substr(i, n));
+    }
+    i += n;
+  }
+  return out;
+}
+
+namespace {
+
+// JUnit's time is a decimal number of seconds; a NaN or negative wall time (a clock that
+// failed) is written as 0 so schema-checking readers do not reject the whole file.
+std::string seconds(double s) { return fixedNumber(std::isfinite(s) && s > 0 ? s : 0.0, 3); }
+
+std::string figureValue(const Figure& f) {
+  std::string v = shortestNumber(f.value);
+  if (!f.unit.empty()) v += " " + f.unit;
+  return v;
+}
+
+std::string figureLines(const std::vector<Figure>& figures) {
+  std::string s;
+  for (const Figure& f : figures) s += f.name + " = " + figureValue(f) + "\n";
+  return s;
+}
+
+std::string suiteName(const ScenarioResult& r) {
+  // A child process that died before reporting leaves no name (batch.cpp fills in the file's
+  // stem, but keep the document valid whatever the caller passes).
+  if (!r.name.empty()) return r.name;
+  return std::filesystem::path(r.file).stem().string();
+}
+
+void attr(std::string& out, const char* name, std::string_view value) {
+  out += ' ';
+  out += name;
+  out += "=\"";
+  out += xmlEscape(value);
+  out += '"';
+}
+
+void property(std::string& out, std::string_view name, std::string_view value) {
+  out += "      <property";
+  attr(out, "name", name);
+  attr(out, "value", value);
+  out += "/>\n";
+}
+
+std::size_t failedCriteria(const ScenarioResult& r) {
+  std::size_t n = 0;
+  for (const auto& c : r.criteria) n += c.passed ? 0 : 1;
+  return n;
+}
+
+void writeSuite(std::string& out, const ScenarioResult& r) {
+  const std::string name = suiteName(r);
+  out += "  <testsuite";
+  attr(out, "name", name);
+  attr(out, "tests", std::to_string(r.criteria.size() + 1));
+  attr(out, "failures", std::to_string(failedCriteria(r)));
+  attr(out, "errors", r.completed ? "0" : "1");
+  attr(out, "skipped", "0");
+  attr(out, "time", seconds(r.wall_s));
+  out += ">\n    <properties>\n";
+  property(out, "file", r.file);
+  property(out, "seed", std::to_string(r.seed));
+  property(out, "duration_s", shortestNumber(r.duration_s));
+  property(out, "simulated_s", shortestNumber(r.simulated_s));
+  property(out, "completed", r.completed ? "true" : "false");
+  if (!r.recording.empty()) property(out, "recording", r.recording);
+  for (const Figure& f : r.figures) property(out, "figure." + f.name, figureValue(f));
+  out += "    </properties>\n";
+
+  for (const CriterionResult& c : r.criteria) {
+    out += "    <testcase";
+    attr(out, "classname", name);
+    attr(out, "name", c.id);
+    attr(out, "time", "0");  // criteria are judged over the whole run, not timed one by one
+    out += ">\n";
+    const std::string message = c.message();
+    if (!c.passed) {
+      std::string body = r.file + ":" + std::to_string(c.line) + ":" + std::to_string(c.column) +
+                         ": " + c.type + " criterion '" + c.id + "' failed\n";
+      if (!c.description.empty()) body += c.description + "\n";
+      body += message + "\n" + figureLines(c.figures);
+      out += "      <failure";
+      attr(out, "message", message);
+      attr(out, "type", c.type);
+      out += ">" + xmlEscape(body, XmlContext::text) + "</failure>\n";
+    }
+    // Passing criteria show their actual values too, so a CI page tells how close they came.
+    out += "      <system-out>" +
+           xmlEscape(message + "\n" + figureLines(c.figures), XmlContext::text) +
+           "</system-out>\n";
+    out += "    </testcase>\n";
+  }
+
+  out += "    <testcase";
+  attr(out, "classname", name);
+  attr(out, "name", "completed");
+  attr(out, "time", seconds(r.wall_s));
+  if (r.completed) {
+    out += "/>\n";
+  } else {
+    const std::string error = r.error.empty() ? std::string("the run broke off") : r.error;
+    out += ">\n      <error";
+    attr(out, "message", error);
+    attr(out, "type", "incomplete");
+    out += ">" +
+           xmlEscape("the run broke off at t = " + fixedNumber(r.simulated_s, 3) + " s of " +
+                         fixedNumber(r.duration_s, 3) + " s: " + error + "\n",
+                     XmlContext::text) +
+           "</error>\n    </testcase>\n";
+  }
+  out += "  </testsuite>\n";
+}
+
+}  // namespace
+
+std::string junitXml(const std::vector<ScenarioResult>& results) {
+  std::size_t tests = 0;
+  std::size_t failures = 0;
+  std::size_t errors = 0;
+  double wall = 0.0;
+  for (const auto& r : results) {
+    tests += r.criteria.size() + 1;
+    failures += failedCriteria(r);
+    errors += r.completed ? 0 : 1;
+    if (std::isfinite(r.wall_s) && r.wall_s > 0) wall += r.wall_s;
+  }
+  std::string out = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites";
+  attr(out, "name", "hil");
+  attr(out, "tests", std::to_string(tests));
+  attr(out, "failures", std::to_string(failures));
+  attr(out, "errors", std::to_string(errors));
+  attr(out, "time", seconds(wall));
+  out += ">\n";
+  for (const auto& r : results) writeSuite(out, r);
+  out += "</testsuites>\n";
+  return out;
+}
+
+void writeJunit(const std::filesystem::path& path, const std::vector<ScenarioResult>& results) {
+  writeFileAtomically(path, junitXml(results));
+}
+
+}  // namespace hil::engine

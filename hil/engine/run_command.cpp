@@ -1,0 +1,85 @@
+#include "hil/engine/run_command.hpp"
+
+#include <iostream>
+#include <stdexcept>
+
+#include "hil/engine/batch.hpp"
+#include "hil/engine/engine.hpp"
+#include "hil/engine/json_report.hpp"
+#include "hil/engine/junit.hpp"
+#include "hil/engine/summary.hpp"
+#include "hil/scenario/commands.hpp"
+#include "hil/scenario/parser.hpp"
+
+namespace hil::engine {
+
+namespace fs = std::filesystem;
+
+int runCommand(const RunCommandOptions& options, std::ostream& out, std::ostream& err) {
+  std::vector<std::string> errors;
+  std::vector<fs::path> files = scenario::collectScenarioFiles(options.paths, errors);
+  for (const std::string& e : errors) err << e << '\n';
+  if (!errors.empty()) return 2;
+  if (!options.shard.empty()) {
+    try {
+      files = shard(files, parseShard(options.shard));
+    } catch (const std::invalid_argument& e) {
+      err << "hil run: --shard " << e.what() << '\n';
+      return 2;
+    }
+  }
+  if (options.jobs == 0) {
+    err << "hil run: --jobs must be at least 1\n";
+    return 2;
+  }
+
+  // Everything is validated, and every bench built once, before anything runs: a mistake in
+  // the last file must not cost the time of the first ones.
+  bool bad = false;
+  for (const fs::path& f : files) {
+    scenario::ParseResult parsed = scenario::parseScenarioFile(f);
+    for (const scenario::Diagnostic& d : parsed.errors) err << d.str() << '\n';
+    if (!parsed.ok()) {
+      bad = true;
+      continue;
+    }
+    try {
+      checkRunnable(*parsed.scenario);
+    } catch (const SetupError& e) {
+      err << e.what() << '\n';
+      bad = true;
+    }
+  }
+  if (bad) return 2;
+
+  RunOptions run_options;
+  run_options.record_dir = options.record_dir;
+  run_options.realtime = options.realtime;
+  run_options.seed = options.seed;
+  run_options.stop = &stopRequested;
+  const RunOne run_one = [&run_options](const fs::path& file) {
+    scenario::ParseResult parsed = scenario::parseScenarioFile(file);
+    if (!parsed.ok()) {
+      ScenarioResult r;
+      r.name = file.stem().string();
+      r.file = file.string();
+      r.error = parsed.errors.empty() ? "could not be read" : parsed.errors.front().str();
+      return r;
+    }
+    return runScenario(*parsed.scenario, run_options);
+  };
+  BatchOptions batch;
+  batch.jobs = options.jobs;
+  batch.progress = options.progress ? &err : nullptr;
+  const BatchResult results = runBatch(files, run_one, batch);
+
+  if (!options.junit.empty()) writeJunit(options.junit, results.results);
+  if (!options.json.empty()) writeJsonReport(options.json, results.results);
+  printSummary(out, results.results);
+  for (const ScenarioResult& r : results.results) {
+    if (!r.passed()) return 1;
+  }
+  return results.interrupted_by != 0 ? 1 : 0;
+}
+
+}  // namespace hil::engine

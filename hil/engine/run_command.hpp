@@ -1,0 +1,29 @@
+// `hil run` (SCENARIOS.md "The command"), kept out of main.cpp so tests can call it.
+// Exit codes: 0 every criterion of every scenario passed; 1 some failed (or a run broke off);
+// 2 bad input (file:line:column: message on stderr, nothing run).
+#pragma once
+
+#include <cstdint>
+#include <iosfwd>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace hil::engine {
+
+struct RunCommandOptions {
+  std::vector<std::string> paths;  ///< files and folders (every *.yaml below a folder)
+  std::string junit;               ///< JUnit XML file to write, or empty
+  std::string json;                ///< JSON file to write, or empty
+  std::string record_dir;          ///< MCAP recordings, one per scenario, or empty
+  double realtime{0.0};            ///< 0 as fast as possible; else the pace factor
+  unsigned jobs{1};
+  std::string shard;               ///< "K/N" or empty
+  std::optional<std::uint64_t> seed;
+  bool progress{false};  ///< progress lines on stderr (default: when stderr is a terminal)
+};
+
+[[nodiscard]] int runCommand(const RunCommandOptions& options, std::ostream& out,
+                             std::ostream& err);
+
+}  // namespace hil::engine

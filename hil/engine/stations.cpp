@@ -1,0 +1,201 @@
+#include "hil/engine/stations.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "controllers/pose_math.hpp"
+
+namespace hil::engine {
+namespace {
+
+using controllers::Isometry3d;
+using controllers::Vector6d;
+using controllers::Vector7d;
+
+constexpr double kDt = 1e-3;  // [s] the arm loops' period
+
+bool finite(const std::array<double, 6>& v) noexcept {
+  for (double x : v) {
+    if (!std::isfinite(x)) return false;
+  }
+  return true;
+}
+
+double ageOf(TimeNs now, TimeNs sent) noexcept { return static_cast<double>(now - sent) * 1e-9; }
+
+/// libfranka rate-limits the commanded torque on the client side (limitRate); the bench does
+/// the same for every arm, so a simulated arm sees what the real one would. The last value
+/// follows what the arm actually got.
+Vector7d rateLimited(const std::array<double, 7>& tau_d, Vector7d& tau_last) noexcept {
+  const Vector7d tau = controllers::limitTorqueRate(controllers::toVector(tau_d), tau_last, kDt);
+  tau_last = tau;
+  return tau;
+}
+
+}  // namespace
+
+bool fresh(SampleWatch& watch, std::uint32_t sequence, TimeNs now, double timeout_s) noexcept {
+  if (watch.last_change < 0 || sequence != watch.last_sequence) {
+    watch.last_sequence = sequence;
+    watch.last_change = now;
+  }
+  return ageOf(now, watch.last_change) <= timeout_s;
+}
+
+// --- operator ----------------------------------------------------------------------------------
+
+OperatorSideStation::OperatorSideStation(drivers::Arm& arm, drivers::FtSensor& ft,
+                                         drivers::Glove* glove,
+                                         controllers::ArmModel operator_model,
+                                         controllers::ArmModel avatar_model,
+                                         OperatorSideConfig config)
+    : arm_(arm),
+      ft_(ft),
+      glove_(glove),
+      config_(std::move(config)),
+      controller_(std::move(operator_model), config_.sensor_link, config_.hand_link,
+                  std::move(avatar_model), config_.avatar_hand_link, config_.arm),
+      mapping_(config_.hand_mapping),
+      brakes_(config_.hand_mapping.brakes),
+      out_(&idle_out_) {
+  cycle_.down_age = std::numeric_limits<double>::infinity();
+}
+
+bool OperatorSideStation::step(TimeNs now, const std::optional<link::DownMessage>& down,
+                               link::UpMessage& up) noexcept {
+  OperatorCycle& c = cycle_;
+  c.arm_ok = arm_.read(now, c.arm).ok();
+  const drivers::Status ft_status = ft_.read(now, c.ft);
+  c.ft_ok = ft_status.ok() && fresh(ft_watch_, c.ft.sequence, now, config_.ft_timeout) &&
+            finite(c.ft.S_F);
+  if (down) down_ = down;
+  c.down_age = down_ ? ageOf(now, down_->sent) : std::numeric_limits<double>::infinity();
+  c.avatar_fresh = down_.has_value() && c.down_age <= config_.stale_timeout;
+
+  // Glove -> hand command; finger currents -> brakes. Without fresh avatar data no brake
+  // stays engaged: a brake that cannot be released by the avatar would trap the finger.
+  c.glove_ok = glove_ != nullptr && glove_->read(now, c.glove).ok();
+  if (c.glove_ok) {
+    hand_ = mapping_.map(c.glove);
+    hand_valid_ = true;
+  } else {
+    hand_valid_ = false;
+  }
+  if (c.avatar_fresh) {
+    c.brakes = brakes_.update(down_->fingers);
+  } else {
+    brakes_.releaseAll();
+    c.brakes = brakes_.command();
+  }
+  if (glove_ != nullptr) (void)glove_->write(now, c.brakes);
+
+  if (!c.arm_ok) return false;  // nothing to command; FCI stops an arm that is not written
+
+  controllers::OperatorArmInput in;
+  in.arm = c.arm;
+  in.ft = c.ft;
+  in.ft_valid = c.ft_ok;
+  if (c.avatar_fresh) {
+    in.H_F_avatar = Eigen::Map<const Vector6d>(down_->H_F.data());
+    in.avatar_wrench_valid = down_->wrench_valid && !down_->arm_stopped;
+    in.q_avatar = controllers::toVector(down_->q);
+    in.q_avatar_valid = true;
+  }
+  c.rendering = in.avatar_wrench_valid;
+  c.H_F_avatar = in.H_F_avatar;
+  out_ = &controller_.step(in);
+  c.command = out_->command;
+  c.command.tau_J = controllers::toArray(rateLimited(out_->command.tau_J, tau_last_));
+  if (!arm_.write(now, c.command).ok()) tau_last_.setZero();  // see the avatar's
+
+  up.seq = ++seq_;
+  up.sent = now;
+  up.X_RH_d = controllers::toColumnMajor(out_->X_RH_d);
+  up.hand = hand_;
+  up.hand_valid = hand_valid_;
+  return true;
+}
+
+// --- avatar ------------------------------------------------------------------------------------
+
+AvatarSideStation::AvatarSideStation(drivers::Arm& arm, drivers::FtSensor& ft, drivers::Hand* hand,
+                                     controllers::ArmModel model, AvatarSideConfig config)
+    : arm_(arm),
+      ft_(ft),
+      hand_(hand),
+      config_(std::move(config)),
+      controller_(std::move(model), config_.hand_link, config_.arm),
+      mapping_(config_.hand_mapping),
+      out_(&idle_out_) {
+  controllers::ArmModel& m = controller_.model();
+  sensor_frame_ = m.frame(config_.sensor_link);
+  const controllers::FrameId hand_frame = m.frame(config_.hand_link);
+  // Everything beyond the sensor is rigid, so X_SH is the same in every configuration.
+  const Vector7d q0 = Vector7d::Zero();
+  X_SH_ = m.pose(q0, sensor_frame_).inverse() * m.pose(q0, hand_frame);
+}
+
+bool AvatarSideStation::step(TimeNs now, const std::optional<link::UpMessage>& up,
+                             link::DownMessage& down) noexcept {
+  AvatarCycle& c = cycle_;
+  c.arm_ok = arm_.read(now, c.arm).ok();
+  if (up) up_ = up;
+  c.command_received = up_.has_value();
+  c.command_age = up_ ? ageOf(now, up_->sent) : std::numeric_limits<double>::infinity();
+  if (up_) c.X_RH_d = controllers::toIsometry(up_->X_RH_d);
+
+  // Wrist F/T: bias and hand weight removed (gravity in S from the measured pose), then the
+  // wrench moved to the hand frame H, where the operator renders it (paper: common hand frame).
+  const drivers::Status ft_status = ft_.read(now, c.ft);
+  c.ft_ok = ft_status.ok() && fresh(ft_watch_, c.ft.sequence, now, config_.ft_timeout) &&
+            finite(c.ft.S_F) && c.arm_ok;
+  if (c.ft_ok) {
+    controllers::ArmModel& m = controller_.model();
+    const Isometry3d X_OS = m.pose(controllers::toVector(c.arm.q), sensor_frame_);
+    const controllers::Vector3d g_S = X_OS.linear().transpose() * m.gravity_O();
+    const Vector6d S_F = config_.ft_calibration.compensate(
+        Eigen::Map<const Vector6d>(c.ft.S_F.data()), g_S);
+    c.H_F = controllers::wrenchToFrame(S_F, X_SH_);
+  } else {
+    c.H_F.setZero();
+  }
+
+  // Hand at its own rate: newest command from the operator, then the state for the feedback.
+  if (hand_ != nullptr && now >= next_hand_) {
+    next_hand_ = now + config_.hand_period;
+    if (up_ && up_->hand_valid && c.command_age <= config_.arm.stale_timeout) {
+      c.hand_command = up_->hand;
+      (void)hand_->write(now, c.hand_command);
+    }
+    c.hand_ok = hand_->read(now, c.hand).ok();
+  }
+
+  if (c.arm_ok) {
+    controllers::AvatarArmCommandInput in;
+    in.received = up_.has_value();
+    in.age = c.command_age;
+    in.X_OH_goal = config_.X_RA.inverse() * c.X_RH_d;
+    out_ = &controller_.step(c.arm, in);
+    if (out_->request_recovery) (void)arm_.requestAutomaticErrorRecovery();
+    c.command = out_->command;
+    c.command.tau_J = controllers::toArray(rateLimited(out_->command.tau_J, tau_last_));
+    c.wrote = arm_.write(now, c.command).ok();
+    // A refused command (reflex, user stop) did not reach the arm: the next one starts from
+    // zero, as the arm's own torque after a restart does.
+    if (!c.wrote) tau_last_.setZero();
+  } else {
+    c.wrote = false;
+  }
+
+  down.seq = ++seq_;
+  down.sent = now;
+  for (int i = 0; i < 6; ++i) down.H_F[static_cast<std::size_t>(i)] = c.H_F[i];
+  down.wrench_valid = c.ft_ok;
+  down.q = c.arm.q;
+  down.fingers = c.hand_ok ? mapping_.feedback(c.hand) : controllers::FingerFeedback{};
+  down.avatar_mode = static_cast<std::uint8_t>(out_->mode);
+  down.arm_stopped = out_->stopped || !c.arm_ok;
+  return true;
+}
+
+}  // namespace hil::engine

@@ -1,0 +1,107 @@
+#include "hil/engine/summary.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <ostream>
+
+#include "hil/engine/report_util.hpp"
+
+namespace hil::engine {
+
+std::string terminalSafe(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (std::size_t i = 0; i < text.size();) {
+    std::size_t n = 1;
+    const std::int32_t cp = decodeUtf8(text, i, n);
+    // C1 controls (U+0080..U+009F) matter too: some terminals take U+009B as CSI.
+    if (cp < 0x20 || cp == 0x7F || (cp >= 0x80 && cp <= 0x9F)) {
+      for (std::size_t k = 0; k < n; ++k) appendByteEscape(out, static_cast<unsigned char>(text[i + k]));
+    } else {
+      out.append(text.substr(i, n));
+    }
+    i += n;
+  }
+  return out;
+}
+
+namespace {
+
+// Columns on a terminal: one per code point. (East Asian wide characters take two, which
+// only misaligns a table whose names use them; it cannot lose text.)
+std::size_t columns(std::string_view s) {
+  return static_cast<std::size_t>(
+      std::count_if(s.begin(), s.end(), [](char c) { return (static_cast<unsigned char>(c) & 0xC0) != 0x80; }));
+}
+
+std::string padRight(const std::string& s, std::size_t width) {
+  const std::size_t w = columns(s);
+  return w >= width ? s : s + std::string(width - w, ' ');
+}
+
+std::string padLeft(const std::string& s, std::size_t width) {
+  const std::size_t w = columns(s);
+  return w >= width ? s : std::string(width - w, ' ') + s;
+}
+
+std::string displayName(const ScenarioResult& r) {
+  return terminalSafe(r.name.empty() ? r.file : r.name);
+}
+
+std::string rtf(const ScenarioResult& r) {
+  if (!(std::isfinite(r.wall_s) && r.wall_s > 0 && std::isfinite(r.simulated_s))) return "-";
+  return fixedNumber(r.simulated_s / r.wall_s, 1);
+}
+
+std::string plural(std::size_t n, const char* word) {
+  return std::to_string(n) + " " + word + (n == 1 ? "" : "s");
+}
+
+}  // namespace
+
+std::string summaryTable(const std::vector<ScenarioResult>& results) {
+  std::size_t name_width = columns("scenario");
+  for (const auto& r : results) name_width = std::max(name_width, columns(displayName(r)));
+
+  std::string out = padRight("scenario", name_width) + "  criteria  simulated s    wall s     RTF  result\n";
+  std::size_t passed = 0;
+  std::size_t criteria = 0;
+  std::size_t criteria_passed = 0;
+  double simulated = 0.0;
+  double wall = 0.0;
+  for (const auto& r : results) {
+    std::size_t ok = 0;
+    for (const auto& c : r.criteria) ok += c.passed ? 1 : 0;
+    passed += r.passed() ? 1 : 0;
+    criteria += r.criteria.size();
+    criteria_passed += ok;
+    simulated += r.simulated_s;
+    wall += r.wall_s;
+    out += padRight(displayName(r), name_width) + "  " +
+           padLeft(std::to_string(ok) + "/" + std::to_string(r.criteria.size()), 8) + "  " +
+           padLeft(fixedNumber(r.simulated_s, 3), 11) + "  " + padLeft(fixedNumber(r.wall_s, 3), 8) +
+           "  " + padLeft(rtf(r), 6) + "  " + (r.passed() ? "PASS" : "FAIL") + "\n";
+    for (const auto& c : r.criteria) {
+      if (c.passed) continue;
+      out += "    FAIL " + terminalSafe(c.id) + " (" + terminalSafe(c.type) +
+             "): " + terminalSafe(c.message()) + "\n";
+    }
+    if (!r.completed) {
+      out += "    broke off at t = " + fixedNumber(r.simulated_s, 3) + " s of " +
+             fixedNumber(r.duration_s, 3) + " s: " +
+             terminalSafe(r.error.empty() ? std::string("no reason given") : r.error) + "\n";
+    }
+  }
+  out += plural(results.size(), "scenario") + ": " + std::to_string(passed) + " passed, " +
+         std::to_string(results.size() - passed) + " failed; " + std::to_string(criteria_passed) +
+         "/" + std::to_string(criteria) + " criteria passed; " + fixedNumber(simulated, 3) +
+         " s simulated in " + fixedNumber(wall, 3) + " s\n";
+  return out;
+}
+
+void printSummary(std::ostream& out, const std::vector<ScenarioResult>& results) {
+  out << summaryTable(results);
+}
+
+}  // namespace hil::engine
