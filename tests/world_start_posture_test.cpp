@@ -20,10 +20,10 @@ struct Palm {
 TEST(WorldStartPosture, PalmsDownFingersForwardAtTheStatedPoints) {
   World world(hil::sim::loadWorldFile(std::string(HIL_SOURCE_DIR) +
                                       "/fixtures/worlds/bimanual.yaml"));
-  const Palm palms[] = {{"avatar/right_hand_frame", 0.45, -0.25, 0.95},
-                        {"avatar/left_hand_frame", 0.45, 0.25, 0.95},
-                        {"operator/right_hand_frame", -3.0 + 0.35, -0.20, 0.75},
-                        {"operator/left_hand_frame", -3.0 + 0.35, 0.20, 0.75}};
+  const Palm palms[] = {{"avatar/right_hand_frame", 0.55, -0.25, 0.92},
+                        {"avatar/left_hand_frame", 0.55, 0.25, 0.92},
+                        {"operator/right_hand_frame", -3.0 + 0.30, -0.20, 0.85},
+                        {"operator/left_hand_frame", -3.0 + 0.30, 0.20, 0.85}};
   // Palm down, fingers forward: hand x = world x, hand z (palm normal) = -world z.
   const Eigen::Matrix3d R_expected = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
   for (const Palm& p : palms) {

@@ -1,5 +1,6 @@
 # hil::sim: the Bullet world (double precision) and the simulated devices that live in it
-# (SimArm with FCI semantics, SimFtSensor). Only this target sees Bullet; controllers/ never does.
+# (SimArm with FCI semantics, SimFtSensor, SimHand, SimGlove). Only this target sees Bullet;
+# controllers/ never does.
 #
 # Debian's find_package(Bullet) finds the single-precision libraries. bullet-float64's pkg-config
 # file carries -DBT_USE_DOUBLE_PRECISION, and linking it PUBLIC hands that define to every target
@@ -11,6 +12,8 @@ add_library(hil_sim
   world_file.cpp
   sim_arm.cpp
   sim_ft_sensor.cpp
+  sim_hand.cpp
+  sim_glove.cpp
 )
 add_library(hil::sim ALIAS hil_sim)
 target_include_directories(hil_sim PUBLIC ${PROJECT_SOURCE_DIR})

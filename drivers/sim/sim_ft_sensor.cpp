@@ -58,7 +58,7 @@ void SimFtSensor::afterStep(TimeNs t_end) noexcept {
   for (int i = 0; i < 6; ++i) {
     const double std_dev = i < 3 ? config_.force_noise_std : config_.torque_noise_std;
     const auto j = static_cast<std::size_t>(i);
-    sample_.S_F[j] = S_F_filtered_[i] + config_.bias[j] + std_dev * unit_normal_(rng_);
+    sample_.S_F[j] = S_F_filtered_[i] + config_.bias[j] + std_dev * rng_.normal();
   }
   ++sample_.sequence;
   sample_.time = t_end;

@@ -19,10 +19,10 @@
 
 #include <array>
 #include <cstdint>
-#include <random>
 #include <string>
 
 #include "drivers/ft_sensor.hpp"
+#include "drivers/sim/rng.hpp"
 #include "drivers/sim/world.hpp"
 
 namespace hil::sim {
@@ -34,7 +34,7 @@ struct SimFtSensorConfig {
   double force_noise_std{0.05};              ///< [N], per axis, white, after the filter
   double torque_noise_std{0.002};            ///< [Nm]
   std::array<double, 6> bias{};              ///< constant offset [N, N, N, Nm, Nm, Nm]
-  std::uint64_t seed{1};                     ///< std::mt19937_64 seed
+  std::uint64_t seed{1};                     ///< noise seed (sim::Rng: same on every platform)
   TimeNs timeout{10'000'000};                ///< read() reports kDisconnected after this [ns]
 };
 
@@ -69,8 +69,7 @@ class SimFtSensor final : public drivers::FtSensor, private StepHook {
   Vector6d S_F_true_{Vector6d::Zero()};
   Vector6d S_F_filtered_{Vector6d::Zero()};
   controllers::WrenchSample sample_;
-  std::mt19937_64 rng_;
-  std::normal_distribution<double> unit_normal_{0.0, 1.0};
+  Rng rng_;
 };
 
 }  // namespace hil::sim

@@ -19,6 +19,8 @@
 #include "drivers/rdt/rdt_ft_sensor.hpp"
 #include "drivers/sim/sim_arm.hpp"
 #include "drivers/sim/sim_ft_sensor.hpp"
+#include "drivers/sim/sim_glove.hpp"
+#include "drivers/sim/sim_hand.hpp"
 #include "drivers/sim/world.hpp"
 #include "drivers/svh/svh_hand.hpp"
 #include "hil/engine/criteria.hpp"
@@ -64,6 +66,8 @@ enum StreamId : std::uint64_t {
   kStreamLinkDown = 20,  // + side
   kStreamFtSensor = 30,  // + station * 2 + side
   kStreamFaults = 40,    // + device index
+  kStreamHand = 60,      // + station * 2 + side
+  kStreamGlove = 70,     // + station * 2 + side
 };
 
 /// Mass and centre of mass of everything beyond the F/T sensor frame, from the URDF: what a
@@ -145,6 +149,8 @@ struct ArmSlot {
   std::unique_ptr<drivers::Arm> real_arm;
   std::unique_ptr<drivers::FtSensor> real_ft;
   std::unique_ptr<drivers::Hand> real_hand;
+  std::unique_ptr<sim::SimHand> sim_hand;
+  std::unique_ptr<sim::SimGlove> sim_glove;
   std::unique_ptr<FaultState> arm_faults, ft_faults, hand_faults, glove_faults;
   std::unique_ptr<FaultyArm> arm;
   std::unique_ptr<FaultyFtSensor> ft;
@@ -258,6 +264,7 @@ class Bench final : public Resolver {
   std::vector<std::string> object_names_;
   std::vector<sim::BodyId> object_ids_;
   Observation obs_;
+  RunObserver* observer_{nullptr};
 
   friend ScenarioResult hil::engine::runScenario(const scenario::Scenario&, const RunOptions&);
 };
@@ -409,10 +416,19 @@ void Bench::buildSlot(Station station, Side side) {
   }
   s->ft = std::make_unique<FaultyFtSensor>(*ft, *s->ft_faults);
 
-  // Hand (avatar) / glove (operator).
+  // Hand (avatar) / glove (operator). The simulated right hand is an SVH, the left an SIH, as
+  // on the paper's avatar.
   if (station == Station::kAvatar) {
     const DeviceBinding& hb = sc_.stations.binding(station, side, DeviceKind::kHand);
-    if (hb.present() && !hb.simulated()) {
+    drivers::Hand* hand = nullptr;
+    if (hb.simulated()) {
+      sim::SimHandConfig cfg;
+      cfg.kind = side == Side::kRight ? sim::SimHandConfig::Kind::kSvh : sim::SimHandConfig::Kind::kSih;
+      cfg.arm_base_link = base;
+      cfg.seed = runtime::Rng::stream(seed_, kStreamHand + dev).uniform() * 9.007199254740992e15;
+      s->sim_hand = std::make_unique<sim::SimHand>(*world_, name + "/hand", cfg);
+      hand = s->sim_hand.get();
+    } else if (hb.present()) {
       if (hb.scheme() == "svh") {
         drivers::SvhHandConfig cfg;
         cfg.uri = hb.uri;
@@ -421,11 +437,17 @@ void Bench::buildSlot(Station station, Side side) {
         throw SetupError(sc_.file.string() + ": " + name + " hand '" + hb.uri +
                          "': no driver for this URI scheme in this build");
       }
-      s->hand = std::make_unique<FaultyHand>(*s->real_hand, *s->hand_faults);
+      hand = s->real_hand.get();
     }
+    if (hand) s->hand = std::make_unique<FaultyHand>(*hand, *s->hand_faults);
   } else {
     const DeviceBinding& gb = sc_.stations.binding(station, side, DeviceKind::kGlove);
-    if (gb.present() && !gb.simulated()) {
+    if (gb.simulated()) {
+      sim::SimGloveConfig cfg;
+      cfg.seed = runtime::Rng::stream(seed_, kStreamGlove + dev).uniform() * 9.007199254740992e15;
+      s->sim_glove = std::make_unique<sim::SimGlove>(*world_, name + "/glove", cfg);
+      s->glove = std::make_unique<FaultyGlove>(*s->sim_glove, *s->glove_faults);
+    } else if (gb.present()) {
       throw SetupError(sc_.file.string() + ": " + name + " glove '" + gb.uri +
                        "': the SenseGlove driver is not built (SGCore was not found)");
     }
@@ -685,6 +707,13 @@ void Bench::fire(EventState& e, TimeNs now) noexcept {
   e.fired = true;
   const std::size_t i = static_cast<std::size_t>(&e - events_.data());
   event_times_.fired[i] = static_cast<double>(now) * 1e-9;
+  if (observer_) {
+    try {
+      observer_->onEvent(e.event->id, event_times_.fired[i]);
+    } catch (...) {
+      // An observer's failure (a frame that could not be rendered) never stops the run.
+    }
+  }
   const std::optional<double> d = scenario::actionDuration(e.event->action);
   e.end_at = d ? now + toNs(*d) : kForever;
   if (d) event_times_.ends[i] = static_cast<double>(e.end_at) * 1e-9;
@@ -838,6 +867,7 @@ void Bench::applyHuman(TimeNs now) noexcept {
     const HumanTarget target = h->sample(t);
     const HumanWrench w = h->wrench(target, X_SH, S_v, R_SW * W_omega);
     human_target_[idx(side)] = target;
+    if (op->sim_glove) op->sim_glove->setHumanFlexion(target.flexion);
     human_wrench_[idx(side)] = w;
     world_->applyExternalForce(op->hand_body, op->X_WS.linear() * w.S_f, X_WH.translation());
     world_->applyExternalTorque(op->hand_body, op->X_WS.linear() * w.S_m);
@@ -893,6 +923,7 @@ void Bench::updateSignals(TimeNs now) noexcept {
         for (std::size_t f = 0; f < 5; ++f) engaged[f] = c.glove.brake_engaged[f] ? 1.0 : 0.0;
         bus_.set(g.glove_brake_engaged, engaged);
       }
+      if (s.sim_glove) bus_.set(g.glove_flexion, s.sim_glove->flexion());
       std::array<double, 5> brake{};
       for (std::size_t f = 0; f < 5; ++f) brake[f] = c.brakes.brake[f] ? 1.0 : 0.0;
       bus_.set(g.glove_brake, brake);
@@ -1068,6 +1099,8 @@ void Bench::run(const RunOptions& options, ScenarioResult& result) {
     }
     result.recording = path;
   }
+  observer_ = options.observer;
+  if (observer_) observer_->onStart(sc_, *world_, bus_);
   const std::uint64_t ticks = static_cast<std::uint64_t>(std::llround(sc_.duration * 1000.0));
   std::unique_ptr<runtime::Pacer> pacer;
   if (options.realtime > 0.0) {
@@ -1082,6 +1115,7 @@ void Bench::run(const RunOptions& options, ScenarioResult& result) {
     if (pacer) (void)pacer->waitNext();
     const TimeNs now = world_->time();
     cycle(now);
+    if (observer_) observer_->onCycle(static_cast<double>(now) * 1e-9, bus_);
     if (std::getenv("HIL_TRACE") && k % 100 == 0) trace(now);
     record(k, now);
     world_->step();
@@ -1124,6 +1158,13 @@ ScenarioResult runScenario(const scenario::Scenario& scenario, const RunOptions&
     result.error = e.what();
   }
   if (bench) result.criteria = bench->finish(result.completed);
+  if (bench && options.observer) {
+    try {
+      options.observer->onFinish(result);
+    } catch (const std::exception& e) {
+      result.figures.push_back({std::string("observer failed: ") + e.what(), 0.0, ""});
+    }
+  }
   if (!result.completed) {
     for (CriterionResult& c : result.criteria) {
       if (c.passed) continue;

@@ -23,6 +23,7 @@
 #include <string>
 
 #include "hil/engine/result.hpp"
+#include "hil/engine/run_observer.hpp"
 #include "hil/scenario/scenario.hpp"
 
 namespace hil::engine {
@@ -47,6 +48,8 @@ struct RunOptions {
   /// Called about once per simulated second with the simulated time [s] (not on the loop's
   /// time budget: keep it cheap).
   std::function<void(double)> progress;
+  /// Sees the run (report, viewer); may be null. Must outlive runScenario.
+  RunObserver* observer{nullptr};
 };
 
 /// Runs one scenario to its end (or until it breaks off). Never throws: a failure to set up

@@ -1,0 +1,35 @@
+// A window into a running scenario for tools that are not criteria: the HTML report (plots of
+// key signals, rendered key frames), a live viewer. The engine calls it from its loop; an
+// observer that wants to keep data decimates it (onCycle comes at 1 kHz) and keeps memory
+// bounded by design. Not real-time: anything may happen in onStart and onFinish; onCycle and
+// onEvent run on the loop and should be cheap (rendering a frame on an event is fine in a CI
+// run; a real-time run with real devices should not attach a renderer).
+#pragma once
+
+#include <string>
+
+#include "hil/engine/result.hpp"
+#include "hil/engine/signal_bus.hpp"
+#include "hil/scenario/scenario.hpp"
+
+namespace hil::sim {
+class World;
+}
+
+namespace hil::engine {
+
+class RunObserver {
+ public:
+  virtual ~RunObserver() = default;
+  /// The bench is built, nothing has run. `world` lives until onFinish returns.
+  virtual void onStart(const scenario::Scenario& scenario, const sim::World& world,
+                       const SignalBus& bus) = 0;
+  /// After every cycle's signals are updated, at simulated time t [s].
+  virtual void onCycle(double t, const SignalBus& bus) = 0;
+  /// An event fired at t [s].
+  virtual void onEvent(const std::string& id, double t) = 0;
+  /// The run ended (or broke off); `result` holds the verdicts.
+  virtual void onFinish(const ScenarioResult& result) = 0;
+};
+
+}  // namespace hil::engine
