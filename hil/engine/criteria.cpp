@@ -67,9 +67,11 @@ class WindowEval {
     }
     return kNaN;
   }
+  /// [t0, t1] for times as written; [fired, end) for an event, whose action is over at its end.
   [[nodiscard]] bool contains(const Observation& o) const noexcept {
     const double a = start(o), b = end(o);
-    return !std::isnan(a) && o.t >= a - kHalfCycle && o.t <= b + kHalfCycle;
+    if (std::isnan(a) || o.t < a - kHalfCycle) return false;
+    return w_.kind == Window::Kind::kEvent ? o.t < b - kHalfCycle : o.t <= b + kHalfCycle;
   }
   /// The window opened at all by the end of the run.
   [[nodiscard]] bool opened(const Observation& last) const noexcept {
@@ -454,7 +456,11 @@ class WithinLimitsEval final : public Base {
         worst(o, arms_[k], j, "position", std::max(L.q_min[j] - s.q[u], s.q[u] - L.q_max[j]),
               "rad");
         worst(o, arms_[k], j, "velocity", std::abs(s.dq[u]) - L.dq_max[j], "rad/s");
-        worst(o, arms_[k], j, "torque", std::abs(s.tau_J[u]) - L.tau_max[j], "Nm");
+        // The commanded torque: what a controller can get wrong. The measured tau_J may pass
+        // tau_max when the brakes catch a reflex; FCI checks its range itself (error flags).
+        if (arm.wrote) {
+          worst(o, arms_[k], j, "commanded torque", std::abs(arm.tau_d[u]) - L.tau_max[j], "Nm");
+        }
         if (arm.wrote && had_last_[k]) {
           worst(o, arms_[k], j, "torque rate",
                 std::abs(arm.tau_d[u] - tau_last_[k][u]) / 1e-3 - 1000.0, "Nm/s");

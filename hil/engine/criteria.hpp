@@ -11,10 +11,11 @@
 //   tracking            avatar palm vs the palm command it has received (the operator's X_RH_d,
 //                       mapped into the avatar station frame): position error, rotation angle
 //   holds_pose          palm displacement from where it was when the window opened
+//   (windows: [t0, t1] as written, both ends included; an event's window is [fired, end))
 //   feedback            force part of the avatar wrench the operator controller renders (tau_h),
 //                       times the feedback gain, while the avatar data is fresh and valid
 //   brake               the glove's finger brakes as the glove reports them
-//   within_limits       every cycle: q in [q_min, q_max], |dq| <= dq_max, |tau_J| <= tau_max,
+//   within_limits       every cycle: q in [q_min, q_max], |dq| <= dq_max, commanded |tau_d| <= tau_max,
 //                       |d tau_d / dt| <= 1000 Nm/s on what the arm received, and no limit-type
 //                       error flag (FCI's own checks)
 //   grasp               the object stays within 20 mm of where it sat in the palm frame when the

@@ -380,6 +380,15 @@ void Bench::buildSlot(Station station, Side side) {
   if (arm_b.simulated()) {
     sim::SimArmConfig cfg;
     cfg.base_link = base;
+    if (station == Station::kOperator) {
+      // The operator pushes the handle on purpose: the operator arms' reflex thresholds are
+      // set high (joint: the torque limits; Cartesian: 100 N, 30 Nm), as the operator station
+      // configures the real arms, so only a real collision stops them.
+      cfg.thresholds.upper_torque = {87, 87, 87, 87, 12, 12, 12};
+      cfg.thresholds.lower_torque = {40, 40, 40, 40, 6, 6, 6};
+      cfg.thresholds.upper_force = {100, 100, 100, 30, 30, 30};
+      cfg.thresholds.lower_force = {50, 50, 50, 15, 15, 15};
+    }
     s->sim_arm = std::make_unique<sim::SimArm>(*world_, name + "/arm", cfg);
     arm = s->sim_arm.get();
     s->thresholds = cfg.thresholds;

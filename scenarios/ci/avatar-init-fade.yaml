@@ -1,7 +1,8 @@
 scenario: avatar-init-fade
 description: >
-  The operator's hands start away from where the avatar's hands hold. The avatar fades from its
-  held pose to the operator's command over init_duration (3 s) without a jolt, then tracks.
+  The operator starts moving both hands at 1 s, while the avatar is still fading in (init,
+  3 s). The avatar fades from its held pose to the operator's command without a jolt (bounded
+  commanded torque), is teleoperating after the fade and then tracks.
 duration: 10.0
 seed: 5
 world: fixtures/worlds/bimanual.yaml
@@ -10,10 +11,14 @@ controllers:
 operator:
   right:
     hand:
-      - {t: 0.0, offset: [0.15, 0.05, 0.10]}   # already away from the start pose at t = 0
+      - {t: 0.0, pose: start}
+      - {t: 1.0, pose: start}
+      - {t: 2.5, offset: [0.08, 0.05, 0.08]}
   left:
     hand:
-      - {t: 0.0, offset: [0.10, -0.05, 0.12]}
+      - {t: 0.0, pose: start}
+      - {t: 1.0, pose: start}
+      - {t: 2.5, offset: [0.06, -0.05, 0.10]}
 criteria:
   - {id: teleop-after-fade, type: signal, signal: avatar/right/arm/controller_mode, min: 2, max: 2,
      during: [3.5, 10.0], description: "2 = teleop"}

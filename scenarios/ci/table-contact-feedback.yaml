@@ -1,6 +1,6 @@
 scenario: table-contact-feedback
 description: >
-  The right hand reaches forward and presses down on the table. The avatar's wrist sensor
+  The right hand, above the table, moves down and presses on it. The avatar's wrist sensor
   measures the contact and the operator feels it within 100 ms, without a reflex.
 duration: 12.0
 seed: 2
@@ -11,9 +11,9 @@ operator:
     hand:
       - {t: 0.0, pose: start}
       - {t: 4.0, pose: start}
-      - {t: 6.0, offset: [0.40, 0.0, 0.0]}
-      - {t: 8.0, offset: [0.40, 0.0, -0.12]}    # below the table top: the spring presses down
-      - {t: 10.0, offset: [0.40, 0.0, 0.05]}
+      - {t: 6.0, offset: [0.05, 0.0, -0.05]}
+      - {t: 8.0, offset: [0.05, 0.0, -0.14]}    # below the table top: the spring presses down
+      - {t: 10.0, offset: [0.05, 0.0, 0.0]}
 events:
   - id: contact
     description: first touch of the table, seen by the avatar's sensor

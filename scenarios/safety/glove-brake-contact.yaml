@@ -8,7 +8,7 @@ seed: 13
 world: fixtures/worlds/bimanual.yaml
 events:
   - {id: can, at: 0.0, action: spawn, object: soda_can, shape: cylinder, radius: 0.033, length: 0.12,
-     mass: 0.35, xyz: [0.55, -0.25, 0.78]}
+     mass: 0.35, xyz: [0.69, -0.25, 0.78]}
   - id: touch
     description: the index finger's motor current rises at contact
     when: {signal: avatar/right/hand/current, component: max, above: 0.25}
@@ -19,9 +19,9 @@ operator:
     hand:
       - {t: 0.0, pose: start}
       - {t: 3.5, pose: start}
-      - {t: 6.0, offset: [0.35, 0.0, -0.05]}    # palm beside the can
-      - {t: 8.5, offset: [0.35, 0.0, -0.05]}
-      - {t: 10.0, offset: [0.35, 0.0, 0.10]}    # lift
+      - {t: 6.0, offset: [0.07, 0.0, -0.04]}    # palm over the can, fingers beyond it
+      - {t: 8.5, offset: [0.07, 0.0, -0.04]}
+      - {t: 10.0, offset: [0.07, 0.0, 0.06]}    # lift
     fingers:
       - {t: 0.0, flexion: 0.0}
       - {t: 6.5, flexion: 0.0}

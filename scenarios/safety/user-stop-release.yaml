@@ -16,9 +16,9 @@ events:
   - {id: stop, at: 4.0, action: user_stop, arm: all}
   - {id: release, at: 7.0, action: user_release, arm: all}
 criteria:
-  - {id: stopped, type: signal, signal: avatar/right/arm/mode, min: 5, max: 5, during: [4.05, 7.0],
+  - {id: stopped, type: signal, signal: avatar/right/arm/mode, min: 5, max: 5, during: [4.05, 6.99],
      description: "5 = user_stopped"}
-  - {id: left-stopped, type: signal, signal: avatar/left/arm/mode, min: 5, max: 5, during: [4.05, 7.0]}
+  - {id: left-stopped, type: signal, signal: avatar/left/arm/mode, min: 5, max: 5, during: [4.05, 6.99]}
   - {type: holds_pose, arm: avatar/right, during: [4.1, 7.0], max_drift: 0.005}
   - {type: tracking, arm: avatar/right, max_error: 0.02, during: [12.0, 16.0]}
   - {type: within_limits, arm: all}
