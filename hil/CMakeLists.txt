@@ -11,6 +11,7 @@ add_library(hil_runtime
   scenario/signals.cpp
   scenario/parser.cpp
   scenario/commands.cpp
+  bench/bench.cpp
   engine/result.cpp
   engine/human.cpp
   engine/stations.cpp

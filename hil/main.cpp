@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "hil/bench/bench.hpp"
 #include "hil/calibration/calibrate_sim.hpp"
 #include "hil/calibration/calibration_file.hpp"
 #include "hil/engine/run_command.hpp"
@@ -59,6 +60,30 @@ int main(int argc, char** argv) {
   run_cmd->add_flag("--progress,!--no-progress", run_progress,
                 "a progress line per scenario on stderr (default: when it is a terminal)");
 
+  // ---- bench: one device at a time (hil/bench/bench.hpp) ----
+  std::string bench_uri;
+  hil::bench::BenchOptions bench_opts;
+  std::vector<double> bench_wrench;
+  std::vector<double> bench_noise;
+  auto* bench = app.add_subcommand(
+      "bench",
+      "Bench one device through its real driver: F/T (hexe://, netft://) streams and reports "
+      "rate, jitter, bias and noise; hands (svh://, smp+can://) home and move every channel "
+      "through its range, reporting tracking and currents. Exit 0 ok, 1 a check failed, 2 bad "
+      "input or the device cannot be configured.");
+  bench->add_option("uri", bench_uri, "device URI")->required();
+  bench->add_option("--duration", bench_opts.duration_s, "F/T: seconds of streaming (default 5)");
+  bench->add_flag("--emulator", bench_opts.emulator,
+                  "start the device's wire emulator in-process and bench the driver against it "
+                  "(loopback UDP, pty, socket pair; for CI)");
+  bench->add_option("--emulator-wrench", bench_wrench,
+                    "F/T emulator: true wrench Fx Fy Fz Tx Ty Tz [N, Nm]")
+      ->expected(6);
+  bench->add_option("--emulator-noise", bench_noise,
+                    "F/T emulator: noise std dev, force [N] and torque [Nm]")
+      ->expected(2);
+  bench->add_option("--emulator-seed", bench_opts.emulator_seed, "F/T emulator: noise seed");
+  // ---- end bench ----
 
   std::vector<std::string> check_paths;
   auto* check = app.add_subcommand(
@@ -140,6 +165,16 @@ int main(int argc, char** argv) {
       if (seed_opt->count() > 0) run_opts.seed = run_seed;
       run_opts.progress = run_progress;
       return hil::engine::runCommand(run_opts, std::cout, std::cerr);
+    }
+    if (*bench) {
+      for (std::size_t i = 0; i < bench_wrench.size() && i < 6; ++i) {
+        bench_opts.emulator_wrench[i] = bench_wrench[i];
+      }
+      if (bench_noise.size() == 2) {
+        bench_opts.emulator_force_noise = bench_noise[0];
+        bench_opts.emulator_torque_noise = bench_noise[1];
+      }
+      return hil::bench::runDeviceBench(bench_uri, bench_opts, std::cout, std::cerr);
     }
     if (*check) return hil::scenario::runCheck(check_paths, std::cout, std::cerr);
     if (*signals) {

@@ -1,0 +1,429 @@
+#include "drivers/smp/smp_protocol.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <charconv>
+#include <cstring>
+
+namespace hil::drivers::smp {
+
+namespace {
+
+constexpr std::uint8_t kO = 0x4F;  // 'O'
+constexpr std::uint8_t kK = 0x4B;  // 'K'
+
+void putF32(std::uint8_t* at, float value) noexcept {
+  const auto bits = std::bit_cast<std::uint32_t>(value);
+  at[0] = static_cast<std::uint8_t>(bits);
+  at[1] = static_cast<std::uint8_t>(bits >> 8);
+  at[2] = static_cast<std::uint8_t>(bits >> 16);
+  at[3] = static_cast<std::uint8_t>(bits >> 24);
+}
+
+float getF32(const std::uint8_t* at) noexcept {
+  const std::uint32_t bits = static_cast<std::uint32_t>(at[0]) |
+                             (static_cast<std::uint32_t>(at[1]) << 8) |
+                             (static_cast<std::uint32_t>(at[2]) << 16) |
+                             (static_cast<std::uint32_t>(at[3]) << 24);
+  return std::bit_cast<float>(bits);
+}
+
+Message message(std::uint8_t module, Origin origin, std::uint8_t command, std::uint8_t d_len) noexcept {
+  Message m;
+  m.module = module;
+  m.origin = origin;
+  m.d_len = d_len;
+  m.body[0] = command;
+  return m;
+}
+
+constexpr std::uint8_t code(Command c) noexcept { return static_cast<std::uint8_t>(c); }
+
+}  // namespace
+
+std::string_view toString(Command command) noexcept {
+  switch (command) {
+    case Command::kGetConfig: return "GET_CONFIG";
+    case Command::kSetConfig: return "SET_CONFIG";
+    case Command::kFragStart: return "FRAG_START";
+    case Command::kFragMiddle: return "FRAG_MIDDLE";
+    case Command::kFragEnd: return "FRAG_END";
+    case Command::kError: return "CMD_ERROR";
+    case Command::kWarning: return "CMD_WARNING";
+    case Command::kInfo: return "CMD_INFO";
+    case Command::kAck: return "CMD_ACK";
+    case Command::kFastStop: return "CMD_FAST_STOP";
+    case Command::kStop: return "CMD_STOP";
+    case Command::kReference: return "CMD_REFERENCE";
+    case Command::kMoveBlocked: return "CMD_MOVE_BLOCKED";
+    case Command::kPosReached: return "CMD_POS_REACHED";
+    case Command::kGetState: return "GET_STATE";
+    case Command::kMovePos: return "MOVE_POS";
+    case Command::kMovePosTime: return "MOVE_POS_TIME";
+    case Command::kMoveCur: return "MOVE_CUR";
+    case Command::kMoveVel: return "MOVE_VEL";
+    case Command::kMovePosRel: return "MOVE_POS_REL";
+    case Command::kReboot: return "CMD_REBOOT";
+  }
+  return "unknown command";
+}
+
+std::string_view toString(ErrorCode c) noexcept {
+  switch (c) {
+    case ErrorCode::kNone: return "no error";
+    case ErrorCode::kUnknownCommand: return "unknown command";
+    case ErrorCode::kNotReferenced: return "not referenced";
+    case ErrorCode::kMessageLength: return "D-Len does not fit the command";
+    case ErrorCode::kWrongParameter: return "wrong parameter";
+    case ErrorCode::kSoftLow: return "below the software low limit";
+    case ErrorCode::kSoftHigh: return "above the software high limit";
+    case ErrorCode::kFastStop: return "fast stop";
+    case ErrorCode::kTow: return "following (tow) error";
+    case ErrorCode::kFragmentation: return "fragmentation error";
+    case ErrorCode::kCurrent: return "over-current";
+  }
+  return "unknown error code";
+}
+
+std::size_t framesFor(std::size_t d_len) noexcept {
+  if (d_len == 0 || d_len > kMaxDLen) return 0;
+  if (d_len <= kMaxSingleFrameDLen) return 1;
+  return (d_len + kFragmentPayload - 1) / kFragmentPayload;
+}
+
+std::size_t encodeMessage(const Message& m, std::span<can_frame> out) noexcept {
+  const std::size_t n = framesFor(m.d_len);
+  if (n == 0 || out.size() < n) return 0;
+  const canid_t id = canIdOf(m.origin, m.module);
+  if (n == 1) {
+    can_frame& f = out[0];
+    std::memset(&f, 0, sizeof f);
+    f.can_id = id;
+    f.len = static_cast<std::uint8_t>(m.d_len + 1);
+    f.data[0] = m.d_len;
+    std::memcpy(f.data + 1, m.body.data(), m.d_len);
+    return 1;
+  }
+  std::size_t sent = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t remaining = m.d_len - sent;
+    const std::size_t chunk = std::min(remaining, kFragmentPayload);
+    can_frame& f = out[k];
+    std::memset(&f, 0, sizeof f);
+    f.can_id = id;
+    f.len = static_cast<std::uint8_t>(2 + chunk);
+    f.data[0] = static_cast<std::uint8_t>(remaining);
+    f.data[1] = k == 0                ? code(Command::kFragStart)
+                : remaining <= kFragmentPayload ? code(Command::kFragEnd)
+                                                : code(Command::kFragMiddle);
+    std::memcpy(f.data + 2, m.body.data() + sent, chunk);
+    sent += chunk;
+  }
+  return n;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+FrameParser::FrameParser(Origin origin, std::uint8_t first_module, std::size_t count) noexcept
+    : origin_(origin),
+      first_(first_module),
+      count_(std::min({count, kMaxModules, std::size_t{256} - first_module})) {}
+
+void FrameParser::reset() noexcept {
+  for (Partial& p : partial_) p.active = false;
+}
+
+FeedResult FrameParser::feed(const can_frame& f, Message& out) noexcept {
+  ++counters_.frames;
+  if ((f.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG)) != 0 || f.len > CAN_MAX_DLEN) {
+    ++counters_.bad_frame;
+    return FeedResult::kDropped;
+  }
+  const canid_t id = f.can_id & CAN_SFF_MASK;
+  const canid_t base = id & 0x700u;
+  const auto module = static_cast<std::uint8_t>(id & 0xFFu);
+  Origin origin{};
+  if (origin_ == Origin::kHost && base == kHostToModuleBase) {
+    origin = Origin::kHost;
+  } else if (origin_ != Origin::kHost && base == kModuleToHostBase) {
+    origin = Origin::kModule;
+  } else if (origin_ != Origin::kHost && base == kDiagnosisBase) {
+    origin = Origin::kDiagnosis;
+  } else {
+    ++counters_.foreign_id;
+    return FeedResult::kDropped;
+  }
+  if (module < first_ || static_cast<std::size_t>(module - first_) >= count_) {
+    ++counters_.foreign_id;
+    return FeedResult::kDropped;
+  }
+  const std::size_t slot = static_cast<std::size_t>(module - first_);
+  if (f.len < 2 || f.data[0] == 0) {
+    ++counters_.bad_length;
+    return FeedResult::kDropped;
+  }
+  const std::uint8_t second = f.data[1];
+  const bool is_fragment = second == code(Command::kFragStart) ||
+                           second == code(Command::kFragMiddle) ||
+                           second == code(Command::kFragEnd);
+  // The fragment codes 0x84..0x86 are no command of their own, so the second byte tells a
+  // fragment from a single-frame message unambiguously.
+  if (is_fragment) return fragment(slot, origin, module, f, out);
+  if (f.data[0] > kMaxSingleFrameDLen || f.data[0] + 1u != f.len) {
+    ++counters_.bad_length;
+    return FeedResult::kDropped;
+  }
+  out.module = module;
+  out.origin = origin;
+  out.d_len = f.data[0];
+  out.body.fill(0);
+  std::memcpy(out.body.data(), f.data + 1, out.d_len);
+  ++counters_.messages;
+  return FeedResult::kMessage;
+}
+
+FeedResult FrameParser::fragment(std::size_t slot, Origin origin, std::uint8_t module,
+                                 const can_frame& f, Message& out) noexcept {
+  Partial& p = partial_[slot];
+  const std::uint8_t remaining = f.data[0];
+  const std::size_t carried = f.len - 2u;
+  const std::uint8_t kind = f.data[1];
+  if (kind == code(Command::kFragStart)) {
+    if (p.active) {
+      ++counters_.fragment_aborted;
+      p.active = false;
+    }
+    if (remaining > kMaxDLen) {
+      ++counters_.too_long;
+      return FeedResult::kDropped;
+    }
+    // A START exists only for D-Len > 7 and is always full (6 bytes).
+    if (remaining <= kMaxSingleFrameDLen || carried != kFragmentPayload) {
+      ++counters_.bad_length;
+      return FeedResult::kDropped;
+    }
+    p.active = true;
+    p.d_len = remaining;
+    p.received = 0;
+    p.body.fill(0);
+    std::memcpy(p.body.data(), f.data + 2, carried);
+    p.received = static_cast<std::uint8_t>(carried);
+    ++counters_.fragments;
+    return FeedResult::kFragment;
+  }
+  if (!p.active) {
+    ++counters_.fragment_orphan;
+    return FeedResult::kDropped;
+  }
+  const std::size_t left = p.d_len - p.received;
+  const bool is_end = kind == code(Command::kFragEnd);
+  // MIDDLE: exactly 6 bytes and more than 6 left; END: exactly what is left (1..6).
+  const bool fits = remaining == left &&
+                    (is_end ? (left <= kFragmentPayload && carried == left)
+                            : (left > kFragmentPayload && carried == kFragmentPayload));
+  if (!fits) {
+    ++counters_.fragment_broken;
+    p.active = false;
+    return FeedResult::kDropped;
+  }
+  std::memcpy(p.body.data() + p.received, f.data + 2, carried);
+  p.received = static_cast<std::uint8_t>(p.received + carried);
+  ++counters_.fragments;
+  if (!is_end) return FeedResult::kFragment;
+  p.active = false;
+  out.module = module;
+  out.origin = origin;
+  out.d_len = p.d_len;
+  out.body = p.body;
+  ++counters_.messages;
+  return FeedResult::kMessage;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+Message makeCommand(std::uint8_t module, Command command) noexcept {
+  return message(module, Origin::kHost, code(command), 1);
+}
+
+Message makeMovePos(std::uint8_t module, float position_deg) noexcept {
+  Message m = message(module, Origin::kHost, code(Command::kMovePos), 5);
+  putF32(&m.body[1], position_deg);
+  return m;
+}
+
+Message makeGetState(std::uint8_t module, float period_s, std::uint8_t mode) noexcept {
+  Message m = message(module, Origin::kHost, code(Command::kGetState), 6);
+  putF32(&m.body[1], period_s);
+  m.body[5] = mode;
+  return m;
+}
+
+Message makeOk(std::uint8_t module, Command command) noexcept {
+  Message m = message(module, Origin::kModule, code(command), 3);
+  m.body[1] = kO;
+  m.body[2] = kK;
+  return m;
+}
+
+Message makeFailure(std::uint8_t module, std::uint8_t command, ErrorCode c) noexcept {
+  Message m = message(module, Origin::kModule, command, 2);
+  m.body[1] = static_cast<std::uint8_t>(c);
+  return m;
+}
+
+Message makeErrorImpulse(std::uint8_t module, ErrorCode c) noexcept {
+  Message m = message(module, Origin::kDiagnosis, code(Command::kError), 2);
+  m.body[1] = static_cast<std::uint8_t>(c);
+  return m;
+}
+
+Message makeMovePosReply(std::uint8_t module, float time_s) noexcept {
+  Message m = message(module, Origin::kModule, code(Command::kMovePos), 5);
+  putF32(&m.body[1], time_s);
+  return m;
+}
+
+std::size_t stateDLen(std::uint8_t mode) noexcept {
+  return 1 + 4 * static_cast<std::size_t>(std::popcount(static_cast<unsigned>(mode & 0x07u))) + 2;
+}
+
+Message makeState(std::uint8_t module, std::uint8_t mode, const ModuleState& s) noexcept {
+  Message m = message(module, Origin::kModule, code(Command::kGetState),
+                      static_cast<std::uint8_t>(stateDLen(mode)));
+  std::size_t at = 1;
+  if ((mode & kStatePosition) != 0) { putF32(&m.body[at], s.position_deg); at += 4; }
+  if ((mode & kStateVelocity) != 0) { putF32(&m.body[at], s.velocity_deg_s); at += 4; }
+  if ((mode & kStateCurrent) != 0) { putF32(&m.body[at], s.current_A); at += 4; }
+  m.body[at] = s.flags;
+  m.body[at + 1] = s.error;
+  return m;
+}
+
+bool decodeMovePos(const Message& m, float& position_deg) noexcept {
+  if (m.d_len != 5 || m.body[0] != code(Command::kMovePos)) return false;
+  position_deg = getF32(&m.body[1]);
+  return true;
+}
+
+bool decodeGetState(const Message& m, float& period_s, std::uint8_t& mode) noexcept {
+  if (m.body[0] != code(Command::kGetState)) return false;
+  // The period and the mode are both optional on the wire (a bare GET_STATE asks for the
+  // module's default once); this implementation takes D-Len 1 as "once, position only".
+  if (m.d_len == 1) {
+    period_s = 0.0F;
+    mode = kStatePosition;
+    return true;
+  }
+  if (m.d_len != 6) return false;
+  period_s = getF32(&m.body[1]);
+  mode = m.body[5];
+  return true;
+}
+
+bool isOk(const Message& m, Command command) noexcept {
+  return m.d_len == 3 && m.body[0] == code(command) && m.body[1] == kO && m.body[2] == kK;
+}
+
+bool decodeFailure(const Message& m, std::uint8_t& command, std::uint8_t& c) noexcept {
+  if (m.d_len != 2) return false;
+  command = m.body[0];
+  c = m.body[1];
+  return true;
+}
+
+bool decodeMovePosReply(const Message& m, float& time_s) noexcept {
+  if (m.d_len != 5 || m.body[0] != code(Command::kMovePos)) return false;
+  time_s = getF32(&m.body[1]);
+  return true;
+}
+
+bool decodeState(const Message& m, std::uint8_t mode, ModuleState& s) noexcept {
+  if (m.body[0] != code(Command::kGetState) || m.d_len != stateDLen(mode)) return false;
+  ModuleState r;
+  std::size_t at = 1;
+  if ((mode & kStatePosition) != 0) { r.position_deg = getF32(&m.body[at]); at += 4; }
+  if ((mode & kStateVelocity) != 0) { r.velocity_deg_s = getF32(&m.body[at]); at += 4; }
+  if ((mode & kStateCurrent) != 0) { r.current_A = getF32(&m.body[at]); at += 4; }
+  r.flags = m.body[at];
+  r.error = m.body[at + 1];
+  s = r;
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+namespace {
+
+bool parseUnsigned(std::string_view text, std::uint32_t lo, std::uint32_t hi, std::uint32_t& out) {
+  std::uint32_t v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || end != text.data() + text.size() || v < lo || v > hi) return false;
+  out = v;
+  return true;
+}
+
+}  // namespace
+
+HandUriParse parseHandUri(std::string_view uri, std::size_t channels) {
+  HandUriParse r;
+  constexpr std::string_view kScheme = "smp+can://";
+  auto fail = [&](std::string why) {
+    r.ok = false;
+    r.error = "bad URI '" + std::string(uri) + "': " + std::move(why) +
+              " (expected smp+can://INTERFACE?module=ID, e.g. smp+can://can0?module=12)";
+    return r;
+  };
+  if (uri.substr(0, kScheme.size()) != kScheme) return fail("scheme is not smp+can://");
+  std::string_view rest = uri.substr(kScheme.size());
+  const std::size_t q = rest.find('?');
+  std::string_view name = rest.substr(0, q);
+  if (!name.empty() && name.back() == '/') name.remove_suffix(1);
+  if (name.empty() || name.size() > 15) return fail("interface name must be 1..15 characters");
+  for (const char c : name) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '-' || c == '.';
+    if (!ok) return fail("interface name has a character other than letters, digits, _ - .");
+  }
+  r.uri.interface = std::string(name);
+  bool have_module = false;
+  bool have_period = false;
+  bool have_timeout = false;
+  std::string_view query = q == std::string_view::npos ? std::string_view{} : rest.substr(q + 1);
+  while (!query.empty()) {
+    const std::size_t amp = query.find('&');
+    const std::string_view item = query.substr(0, amp);
+    query = amp == std::string_view::npos ? std::string_view{} : query.substr(amp + 1);
+    const std::size_t eq = item.find('=');
+    if (eq == std::string_view::npos) return fail("query item '" + std::string(item) + "' has no '='");
+    const std::string_view key = item.substr(0, eq);
+    const std::string_view value = item.substr(eq + 1);
+    std::uint32_t v = 0;
+    if (key == "module") {
+      if (have_module) return fail("module given twice");
+      const std::uint32_t last = 256u - static_cast<std::uint32_t>(std::max<std::size_t>(channels, 1));
+      if (!parseUnsigned(value, 1, last, v)) {
+        return fail("module must be an id 1.." + std::to_string(last) + " (channels are module .. module + " +
+                    std::to_string(channels == 0 ? 0 : channels - 1) + ")");
+      }
+      r.uri.first_module = static_cast<std::uint8_t>(v);
+      have_module = true;
+    } else if (key == "period_ms") {
+      if (have_period) return fail("period_ms given twice");
+      if (!parseUnsigned(value, 1, 1000, v)) return fail("period_ms must be 1..1000");
+      r.uri.period_ms = v;
+      have_period = true;
+    } else if (key == "timeout_ms") {
+      if (have_timeout) return fail("timeout_ms given twice");
+      if (!parseUnsigned(value, 1, 60000, v)) return fail("timeout_ms must be 1..60000");
+      r.uri.timeout_ms = v;
+      have_timeout = true;
+    } else {
+      return fail("unknown key '" + std::string(key) + "'");
+    }
+  }
+  if (!have_module) return fail("module=ID is required");
+  r.ok = true;
+  return r;
+}
+
+}  // namespace hil::drivers::smp

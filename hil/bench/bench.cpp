@@ -1,0 +1,338 @@
+#include "hil/bench/bench.hpp"
+
+#include <time.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <ostream>
+#include <string_view>
+
+#include "drivers/rdt/rdt_emulator.hpp"
+#include "drivers/rdt/rdt_ft_sensor.hpp"
+#include "drivers/smp/smp_emulator.hpp"
+#include "drivers/smp/smp_hand.hpp"
+#include "drivers/svh/svh_emulator.hpp"
+#include "drivers/svh/svh_hand.hpp"
+
+namespace hil::bench {
+
+namespace {
+
+using controllers::TimeNs;
+
+TimeNs monotonicNs() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<TimeNs>(ts.tv_sec) * controllers::kNsPerSecond + ts.tv_nsec;
+}
+
+void sleepUntil(TimeNs t) {
+  const timespec ts{static_cast<time_t>(t / controllers::kNsPerSecond),
+                    static_cast<long>(t % controllers::kNsPerSecond)};
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+bool startsWith(std::string_view s, std::string_view prefix) {
+  return s.substr(0, prefix.size()) == prefix;
+}
+
+std::string fixed(double v, int decimals) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
+/// Running mean and variance (Welford), so a long run keeps no samples.
+struct Running {
+  std::uint64_t n{0};
+  double mean{0};
+  double m2{0};
+  double max{-INFINITY};
+  void add(double x) {
+    ++n;
+    const double d = x - mean;
+    mean += d / static_cast<double>(n);
+    m2 += d * (x - mean);
+    max = std::max(max, x);
+  }
+  [[nodiscard]] double stddev() const { return n > 1 ? std::sqrt(m2 / static_cast<double>(n - 1)) : 0.0; }
+};
+
+// ---------------------------------------------------------------------------------------------
+// F/T
+
+int benchFt(const std::string& uri, const BenchOptions& o, std::ostream& out, std::ostream& err) {
+  const drivers::rdt::UriParse parsed = drivers::rdt::parseUri(uri);
+  if (!parsed.ok) {
+    err << "hil: bench: " << parsed.error << '\n';
+    return 2;
+  }
+  if (!(o.duration_s > 0.0) || o.duration_s > 3600.0) {
+    err << "hil: bench: --duration must be in (0, 3600] s\n";
+    return 2;
+  }
+  std::unique_ptr<drivers::rdt::RdtEmulator> emulator;
+  std::string device_uri = uri;
+  if (o.emulator) {
+    drivers::rdt::RdtEmulatorConfig ec;
+    ec.rate_hz = parsed.endpoint.rate_hz.value_or(500);
+    ec.scaling = parsed.endpoint.scaling;
+    ec.S_F_constant = o.emulator_wrench;
+    ec.force_noise_std = o.emulator_force_noise;
+    ec.torque_noise_std = o.emulator_torque_noise;
+    ec.seed = o.emulator_seed;
+    emulator = std::make_unique<drivers::rdt::RdtEmulator>(ec);
+    // Same scheme and query, the emulator's address.
+    const std::size_t scheme_end = uri.find("://") + 3;
+    const std::size_t query = uri.find('?', scheme_end);
+    device_uri = uri.substr(0, scheme_end) + "127.0.0.1:" + std::to_string(emulator->port()) +
+                 (query == std::string::npos ? std::string() : uri.substr(query));
+  }
+  out << "bench " << device_uri << '\n';
+  out << "device F/T sensor over RDT ("
+      << (parsed.endpoint.flavor == drivers::rdt::Flavor::kHexE ? "OnRobot HEX-E" : "ATI Net F/T")
+      << ")" << (o.emulator ? ", emulator on loopback" : "") << '\n';
+  if (o.emulator) {
+    out << "emulator wrench";
+    for (const double v : o.emulator_wrench) out << ' ' << fixed(v, 6);
+    out << " noise " << fixed(o.emulator_force_noise, 6) << ' '
+        << fixed(o.emulator_torque_noise, 6) << '\n';
+  }
+  drivers::RdtFtSensorConfig c;
+  c.uri = device_uri;
+  drivers::RdtFtSensor sensor("bench/ft", c);
+  try {
+    sensor.configure();
+    sensor.activate();
+  } catch (const std::exception& e) {
+    err << "hil: bench: " << device_uri << ": " << e.what() << '\n';
+    return 2;
+  }
+  std::array<Running, 6> axis{};
+  Running interval_ms;
+  std::uint64_t not_ok = 0;
+  std::uint64_t samples = 0;
+  bool have_last = false;
+  std::uint32_t last_sequence = 0;
+  TimeNs t_first = 0;
+  TimeNs t_last = 0;
+  const std::uint64_t received0 = sensor.counters().received;
+  const TimeNs t0 = monotonicNs();
+  const TimeNs t_end = t0 + static_cast<TimeNs>(o.duration_s * 1e9);
+  constexpr TimeNs kPoll = 200'000;  // [ns]: 10 polls per 500 Hz sample
+  drivers::WrenchSample s;
+  for (TimeNs t = t0; t < t_end; t += kPoll) {
+    sleepUntil(t);
+    const drivers::Status status = sensor.read(monotonicNs(), s);
+    if (!status.ok()) {
+      ++not_ok;
+      continue;
+    }
+    if (have_last && s.sequence == last_sequence) continue;
+    const TimeNs arrived = s.time;
+    if (have_last) interval_ms.add(static_cast<double>(arrived - t_last) * 1e-6);
+    if (!have_last) t_first = arrived;
+    have_last = true;
+    last_sequence = s.sequence;
+    t_last = arrived;
+    ++samples;
+    for (std::size_t k = 0; k < 6; ++k) axis[k].add(s.S_F[k]);
+  }
+  const TimeNs t_stop = monotonicNs();
+  const drivers::RdtCounters counters = sensor.counters();
+  sensor.deactivate();
+  sensor.shutdown();
+  // The rate is the records the driver received (every one is counted, even two that arrive
+  // between two polls, of which read() keeps the newest) per second of the run.
+  const double run_s = static_cast<double>(t_stop - t0) * 1e-9;
+  const double rate = run_s > 0 ? static_cast<double>(counters.received - received0) / run_s : 0.0;
+  (void)t_first;
+  out << "duration_s " << fixed(run_s, 3) << '\n';
+  out << "samples " << samples << " (distinct records seen by the 200 us polls; statistics below)\n";
+  out << "rate_hz " << fixed(rate, 2) << '\n';
+  out << "interval_ms mean " << fixed(interval_ms.mean, 4) << " jitter " << fixed(interval_ms.stddev(), 4)
+      << " max " << fixed(interval_ms.n > 0 ? interval_ms.max : 0.0, 4) << '\n';
+  out << "counters received " << counters.received << " gaps " << counters.gaps << " lost "
+      << counters.lost << " stale " << counters.stale << " malformed " << counters.malformed
+      << " status_errors " << counters.status_errors << '\n';
+  constexpr std::array<const char*, 6> kAxis{"Fx", "Fy", "Fz", "Tx", "Ty", "Tz"};
+  for (std::size_t k = 0; k < 6; ++k) {
+    out << "axis " << kAxis[k] << " mean " << fixed(axis[k].mean, 6) << " std "
+        << fixed(axis[k].stddev(), 6) << (k < 3 ? " N" : " Nm") << '\n';
+  }
+  out << "not_ok_reads " << not_ok << '\n';
+  // Reads before the first record are expected to be Ok (activate waited for it); any non-Ok
+  // read is a disconnect or a status fault during the run.
+  const bool ok = samples >= 2 && not_ok == 0;
+  out << "result " << (ok ? "ok" : "FAIL") << '\n';
+  if (!ok) err << "hil: bench: " << device_uri << ": " << (samples < 2 ? "no data" : "non-Ok reads during the run") << '\n';
+  return ok ? 0 : 1;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Hands
+
+int runHandRoutine(drivers::Hand& hand, const std::string& device_uri, const BenchOptions& o,
+                   std::ostream& out, std::ostream& err) {
+  const TimeNs t_config = monotonicNs();
+  try {
+    hand.configure();
+  } catch (const std::exception& e) {
+    err << "hil: bench: " << device_uri << ": " << e.what() << '\n';
+    return 2;
+  }
+  out << "homed_s " << fixed(static_cast<double>(monotonicNs() - t_config) * 1e-9, 3) << '\n';
+  try {
+    hand.activate();
+  } catch (const std::exception& e) {
+    err << "hil: bench: " << device_uri << ": " << e.what() << '\n';
+    return 2;
+  }
+  const std::size_t n = hand.channelCount();
+  controllers::HandState state;
+  if (!hand.read(monotonicNs(), state).ok()) {
+    err << "hil: bench: " << device_uri << ": no state after activation\n";
+    return 1;
+  }
+  controllers::HandCommand cmd;
+  for (std::size_t i = 0; i < n; ++i) {
+    cmd.position_d[i] = std::clamp(state.position[i], 0.0, hand.channel(i).position_max);
+  }
+  out << "channels " << n << '\n';
+  // The top move stops 1 % short of position_max: the SVH's URDF upper limits (what channel()
+  // reports) exceed its soft ranges by up to 0.5 %, and its driver saturates there.
+  constexpr std::array<double, 3> kFractions{0.5, 0.99, 0.0};
+  constexpr int kSettledCycles = 20;
+  constexpr TimeNs kCycle = 1'000'000;  // [ns]
+  const TimeNs move_timeout = static_cast<TimeNs>(o.hand_move_timeout_s * 1e9);
+  bool all_ok = true;
+  std::uint64_t not_ok = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const drivers::HandChannelInfo info = hand.channel(i);
+    int reached = 0;
+    double worst_settle_s = 0.0;
+    double worst_error = 0.0;
+    double peak_current = 0.0;
+    Running mean_current;
+    for (const double f : kFractions) {
+      cmd.position_d[i] = f * info.position_max;
+      const TimeNs t0 = monotonicNs();
+      TimeNs t = t0;
+      int streak = 0;
+      TimeNs streak_start = 0;
+      bool done = false;
+      while (t - t0 <= move_timeout) {
+        const drivers::Status w = hand.write(monotonicNs(), cmd);
+        const drivers::Status r = hand.read(monotonicNs(), state);
+        not_ok += !(w.ok() && r.ok());
+        const double error = std::fabs(state.position[i] - cmd.position_d[i]);
+        const double current = std::fabs(state.current[i]);
+        peak_current = std::max(peak_current, current);
+        if (streak == 0) mean_current.add(current);  // while moving
+        if (error <= o.hand_tolerance_rad) {
+          if (streak++ == 0) streak_start = monotonicNs();
+          if (streak >= kSettledCycles) {
+            done = true;
+            break;
+          }
+        } else {
+          streak = 0;
+        }
+        t += kCycle;
+        sleepUntil(t);
+      }
+      const double final_error = std::fabs(state.position[i] - cmd.position_d[i]);
+      worst_error = std::max(worst_error, final_error);
+      if (done) {
+        ++reached;
+        worst_settle_s = std::max(worst_settle_s, static_cast<double>(streak_start - t0) * 1e-9);
+      }
+    }
+    const bool ok = reached == static_cast<int>(kFractions.size());
+    all_ok = all_ok && ok;
+    out << "channel " << i << ' ' << info.name << " range_rad " << fixed(info.position_max, 4)
+        << " limit_A " << fixed(info.current_limit, 3) << " reached " << reached << '/'
+        << kFractions.size() << " settle_s_max " << fixed(worst_settle_s, 3) << " error_rad_max "
+        << fixed(worst_error, 6) << " peak_current_A " << fixed(peak_current, 4)
+        << " mean_current_A " << fixed(mean_current.mean, 4) << '\n';
+  }
+  out << "not_ok_cycles " << not_ok << '\n';
+  hand.deactivate();
+  hand.shutdown();
+  const bool ok = all_ok && not_ok == 0;
+  out << "result " << (ok ? "ok" : "FAIL") << '\n';
+  if (!ok) err << "hil: bench: " << device_uri << ": " << (all_ok ? "non-Ok cycles during the run" : "a move was not reached") << '\n';
+  return ok ? 0 : 1;
+}
+
+int benchSvh(const std::string& uri, const BenchOptions& o, std::ostream& out, std::ostream& err) {
+  if (uri.size() <= std::string_view("svh://").size()) {
+    err << "hil: bench: bad URI '" << uri << "': expected svh://<serial device path>\n";
+    return 2;
+  }
+  std::unique_ptr<drivers::svh::SvhEmulator> emulator;
+  std::string device_uri = uri;
+  if (o.emulator) {
+    emulator = std::make_unique<drivers::svh::SvhEmulator>();
+    device_uri = "svh://" + emulator->slavePath();
+  }
+  out << "bench " << device_uri << '\n';
+  out << "device Schunk SVH over serial" << (o.emulator ? ", emulator on a pty" : "") << '\n';
+  drivers::SvhHandConfig c;
+  c.uri = device_uri;
+  drivers::SvhHand hand("bench/svh", c);
+  return runHandRoutine(hand, device_uri, o, out, err);
+}
+
+int benchSmp(const std::string& uri, const BenchOptions& o, std::ostream& out, std::ostream& err) {
+  const drivers::smp::HandUriParse parsed =
+      drivers::smp::parseHandUri(uri, drivers::smp::kSihChannels);
+  if (!parsed.ok) {
+    err << "hil: bench: " << parsed.error << '\n';
+    return 2;
+  }
+  std::unique_ptr<drivers::smp::SmpEmulator> emulator;
+  drivers::SmpHandConfig c;
+  c.uri = uri;
+  if (o.emulator) {
+    drivers::smp::SmpEmulatorConfig ec;
+    ec.first_module = parsed.uri.first_module;
+    ec.modules = drivers::smp::kSihChannels;
+    emulator = std::make_unique<drivers::smp::SmpEmulator>(std::move(ec));
+    c.transport_fd = emulator->takeHostFd();
+  }
+  out << "bench " << uri << '\n';
+  out << "device Schunk SMP modules over CAN (SIH, modules " << int{parsed.uri.first_module} << ".."
+      << int{parsed.uri.first_module} + static_cast<int>(drivers::smp::kSihChannels) - 1 << ")"
+      << (o.emulator ? ", emulator on a socket pair" : "") << '\n';
+  drivers::SmpHand hand("bench/smp", c);
+  return runHandRoutine(hand, uri, o, out, err);
+}
+
+}  // namespace
+
+int runDeviceBench(const std::string& uri, const BenchOptions& options, std::ostream& out,
+                   std::ostream& err) {
+  try {
+    if (startsWith(uri, "hexe://") || startsWith(uri, "netft://")) return benchFt(uri, options, out, err);
+    if (startsWith(uri, "svh://")) return benchSvh(uri, options, out, err);
+    if (startsWith(uri, "smp+can://")) return benchSmp(uri, options, out, err);
+    if (startsWith(uri, "fci://")) {
+      err << "hil: bench: " << uri
+          << ": the FCI arm driver is not built (CMake did not find libfranka 0.9); nothing was "
+             "touched\n";
+      return 2;
+    }
+    err << "hil: bench: unknown device URI '" << uri
+        << "' (expected hexe://, netft://, svh://, smp+can:// or fci://)\n";
+    return 2;
+  } catch (const std::exception& e) {
+    err << "hil: bench: " << uri << ": " << e.what() << '\n';
+    return 2;
+  }
+}
+
+}  // namespace hil::bench

@@ -1,0 +1,53 @@
+// `hil bench DEVICE-URI`: one bench routine per device kind, run against a real device or, with
+// `--emulator`, against its wire-level emulator started in-process (loopback UDP for RDT, a pty
+// for the SVH, a socket pair for SMP/CAN), so the driver code that runs is the same and so is
+// the report.
+//
+//   F/T (hexe://, netft://): activate (start streaming), read every 200 us for `duration_s`,
+//     keep each new record (by sequence number); report samples, rate [Hz], inter-arrival mean,
+//     jitter (standard deviation) and max [ms], the driver's counters (gaps, lost, stale,
+//     malformed, status errors), and per axis the mean (the bias: nothing is subtracted) and the
+//     standard deviation (the noise) [N, Nm].
+//   hand (svh://, smp+can://): configure (which homes / references), activate, then channel by
+//     channel move to 50 %, 99 % and 0 % of the range (99: the SVH's URDF limits exceed its soft
+//     range by up to 0.5 %) while the others hold, in 1 ms cycles;
+//     a move is reached when the channel stays within `hand_tolerance_rad` for 20 cycles, within
+//     `hand_move_timeout_s`. Report per channel: range, current limit, moves reached, worst
+//     settle time [s], worst final error [rad], peak and mean |current| while moving [A].
+//   arm (fci://): the FCI driver is not built without libfranka 0.9: a message, exit 2.
+//
+// With `emulator`, the URI's address is replaced by the emulator's (hexe/netft: 127.0.0.1 and
+// the emulator's ephemeral port, query kept; svh: the pty's slave path; smp+can: the socket
+// pair, interface name kept as a label, module id kept). The F/T emulator streams the constant
+// wrench `emulator_wrench` plus Gaussian noise (`emulator_force_noise`, `emulator_torque_noise`,
+// seed `emulator_seed`), so its report can be checked against those numbers.
+//
+// Output: plain lines "key value..." (stable, for scripts). Exit codes: 0 every check passed,
+// 1 a check failed (no data, a disconnect during the run, a move not reached), 2 bad input (URI,
+// options) or a device that cannot be configured (message on `err`).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <iosfwd>
+#include <string>
+
+namespace hil::bench {
+
+struct BenchOptions {
+  double duration_s{5.0};  ///< F/T: streaming time [s]
+  bool emulator{false};    ///< start the matching emulator in-process
+  /// F/T emulator: true S_F [N, N, N, Nm, Nm, Nm] and noise per axis [N], [Nm].
+  std::array<double, 6> emulator_wrench{1.5, -2.0, 10.0, 0.1, -0.05, 0.2};
+  double emulator_force_noise{0.05};
+  double emulator_torque_noise{0.002};
+  std::uint64_t emulator_seed{1};
+  double hand_move_timeout_s{3.0};  ///< per move [s]
+  double hand_tolerance_rad{1e-3};  ///< a move is reached within this [rad]
+};
+
+/// Runs the bench routine for `uri`; returns the exit code.
+int runDeviceBench(const std::string& uri, const BenchOptions& options, std::ostream& out,
+                   std::ostream& err);
+
+}  // namespace hil::bench
