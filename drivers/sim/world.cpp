@@ -414,6 +414,7 @@ struct World::Impl {
     o.setRestitution(s.restitution);
     o.setRollingFriction(s.rolling_friction);
     o.setSpinningFriction(s.spinning_friction);
+    if (s.contact_stiffness > 0.0) o.setContactStiffnessAndDamping(s.contact_stiffness, s.contact_damping);
     // Never sleep: a sleeping body would ignore a scripted push and break lockstep symmetry.
     o.setActivationState(DISABLE_DEACTIVATION);
   }

@@ -64,6 +64,12 @@ struct SurfaceParameters {
   double restitution{0.0};        ///< [-]; manipulation contacts are inelastic
   double rolling_friction{1e-3};  ///< [m] rolling resistance arm; stops spheres rolling forever
   double spinning_friction{1e-3};  ///< [m] torsional friction about the contact normal
+  /// Contact compliance [N/m] and damping [N s/m]; 0 = rigid (Bullet's default). A rigid
+  /// contact stops a moving hand within one 1 ms step, an impulse no real hand, pad or table
+  /// produces; FCI's collision detection would see it as a crash. Two compliant bodies combine
+  /// like springs in series (Bullet).
+  double contact_stiffness{0.0};
+  double contact_damping{0.0};
 };
 
 struct AssemblyDescription {

@@ -69,6 +69,12 @@ class Parser {
     if (const YAML::Node n = map["spinning_friction"]) {
       s.spinning_friction = nonNegative(n, "spinning_friction");
     }
+    if (const YAML::Node n = map["contact_stiffness"]) {
+      s.contact_stiffness = nonNegative(n, "contact_stiffness");
+    }
+    if (const YAML::Node n = map["contact_damping"]) {
+      s.contact_damping = nonNegative(n, "contact_damping");
+    }
     return s;
   }
 
@@ -143,7 +149,8 @@ class Parser {
   AssemblyDescription parseAssembly(const YAML::Node& a) const {
     if (!a.IsMap()) fail(a, "an assembly is a map with 'urdf'");
     checkKeys(a, {"urdf", "name", "xyz", "rpy", "initial_q", "friction", "restitution",
-                  "rolling_friction", "spinning_friction"});
+                  "rolling_friction", "spinning_friction", "contact_stiffness",
+                  "contact_damping"});
     AssemblyDescription d;
     const YAML::Node urdf = a["urdf"];
     if (!urdf) fail(a, "assembly without 'urdf'");
@@ -173,7 +180,8 @@ class Parser {
   ObjectDescription parseObject(const YAML::Node& o) const {
     if (!o.IsMap()) fail(o, "an object is a map with 'name' and 'shape'");
     checkKeys(o, {"name", "shape", "size", "radius", "length", "mass", "xyz", "rpy", "friction",
-                  "restitution", "rolling_friction", "spinning_friction"});
+                  "restitution", "rolling_friction", "spinning_friction", "contact_stiffness",
+                  "contact_damping"});
     ObjectDescription d;
     const YAML::Node name = o["name"];
     if (!name) fail(o, "object without 'name'");

@@ -29,8 +29,9 @@ std::string fmt(const char* format, ...) {
 
 bool isLimitError(const controllers::ArmErrors& e) {
   using E = controllers::ArmError;
+  // Limits only: joint_reflex and cartesian_reflex are collisions (what `reflex` is about).
   for (E flag : {E::joint_position_limits_violation, E::joint_velocity_violation,
-                 E::joint_reflex, E::cartesian_position_limits_violation,
+                 E::cartesian_position_limits_violation,
                  E::cartesian_velocity_violation, E::controller_torque_discontinuity,
                  E::tau_j_range_violation, E::joint_motion_generator_velocity_limits_violation,
                  E::max_goal_pose_deviation_violation}) {
@@ -615,7 +616,8 @@ class SignalEval final : public Base {
     std::string bounds;
     if (spec_.min && spec_.max) bounds = fmt("in [%.4g, %.4g]", *spec_.min, *spec_.max);
     else if (spec_.min) bounds = fmt(">= %.4g", *spec_.min);
-    else bounds = fmt("<= %.4g", spec_.max.value_or(kInf));
+    else if (spec_.max) bounds = fmt("<= %.4g", *spec_.max);
+    if (spec_.reaches) bounds += (bounds.empty() ? "" : " and ") + fmt("reaching %.4g", *spec_.reaches);
     const std::string unit = last.bus->info(signal_).unit;
     const std::string expected = spec_.signal + componentName() + " " + bounds + " " + unit +
                                  " during " + window_.describe(last);
@@ -626,7 +628,10 @@ class SignalEval final : public Base {
     const std::string actual = fmt("range [%.4g, %.4g]", lo_, hi_);
     if (spec_.min && lo_ < *spec_.min) return verdict(false, expected, actual, t_lo_);
     if (spec_.max && hi_ > *spec_.max) return verdict(false, expected, actual, t_hi_);
-    return verdict(true, expected, actual);
+    if (spec_.reaches && hi_ < *spec_.reaches) {
+      return verdict(false, expected, actual + fmt(", peak %.4g", hi_), t_hi_);
+    }
+    return verdict(true, expected, actual, spec_.reaches ? std::optional<double>(t_hi_) : std::nullopt);
   }
 
  private:

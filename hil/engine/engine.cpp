@@ -16,6 +16,8 @@
 #include <vector>
 
 #include "controllers/pose_math.hpp"
+#include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
+#include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
 #include "drivers/rdt/rdt_ft_sensor.hpp"
 #include "drivers/sim/sim_arm.hpp"
 #include "drivers/sim/sim_ft_sensor.hpp"
@@ -1076,10 +1078,33 @@ void Bench::trace(TimeNs now) noexcept {
     }
   }
   for (Side side : scenario::kSides) {
-    if (avatar_[idx(side)]) std::fprintf(stderr, " av%s=%d", scenario::toString(side), static_cast<int>(avatar_[idx(side)]->output().mode));
+    if (avatar_[idx(side)]) {
+      const AvatarCycle& c = avatar_[idx(side)]->cycle();
+      if (c.hand_ok) {
+        std::fprintf(stderr, " I[");
+        for (std::size_t ch = 0; ch < c.hand.channel_count; ++ch) std::fprintf(stderr, "%.2f ", c.hand.current[ch]);
+        std::fprintf(stderr, "]");
+      }
+      std::fprintf(stderr, " av%s=%d F=%.1f ft_ok=%d raw=%.1f", scenario::toString(side),
+                   static_cast<int>(avatar_[idx(side)]->output().mode), c.H_F.head<3>().norm(), c.ft_ok,
+                   Eigen::Map<const Vector6d>(c.ft.S_F.data()).head<3>().norm());
+    }
     if (human_[idx(side)]) std::fprintf(stderr, " hf%s=%.1f", scenario::toString(side), human_wrench_[idx(side)].S_f.norm());
   }
-  std::fprintf(stderr, " contacts=%d\n", world_->contactCount());
+  std::fprintf(stderr, " contacts=%d", world_->contactCount());
+  btDispatcher* d = world_->bulletWorld().getDispatcher();
+  for (int m = 0; m < d->getNumManifolds(); ++m) {
+    const btPersistentManifold* pm = d->getManifoldByIndexInternal(m);
+    if (pm->getNumContacts() == 0) continue;
+    auto describe = [](const btCollisionObject* o) {
+      if (const auto* l = btMultiBodyLinkCollider::upcast(o)) {
+        return std::string("mb") + std::to_string(reinterpret_cast<std::uintptr_t>(l->m_multiBody) % 1000) + "/link" + std::to_string(l->m_link);
+      }
+      return std::string("obj") + std::to_string(reinterpret_cast<std::uintptr_t>(o) % 1000);
+    };
+    std::fprintf(stderr, " [%s-%s]", describe(pm->getBody0()).c_str(), describe(pm->getBody1()).c_str());
+  }
+  std::fprintf(stderr, "\n");
 }
 
 void Bench::record(std::uint64_t tick, TimeNs now) noexcept {

@@ -1364,7 +1364,7 @@ class ScenarioParser {
     if (type == "brake") return {"side", "finger", "engaged", "after", "within"};
     if (type == "grasp") return {"object", "hand", "during"};
     if (type == "object_pose") return {"object", "xyz", "tolerance", "at"};
-    if (type == "signal") return {"signal", "component", "min", "max", "during"};
+    if (type == "signal") return {"signal", "component", "min", "max", "reaches", "during"};
     return {};
   }
 
@@ -1569,8 +1569,9 @@ class ScenarioParser {
     }
     optionalNumber(ctx_, m, "min", Range::kAny, c.min);
     optionalNumber(ctx_, m, "max", Range::kAny, c.max);
-    if (!m.has("min") && !m.has("max")) {
-      ctx_.error(m.node(), m.what() + ": give min and/or max");
+    optionalNumber(ctx_, m, "reaches", Range::kAny, c.reaches);
+    if (!m.has("min") && !m.has("max") && !m.has("reaches")) {
+      ctx_.error(m.node(), m.what() + ": give min, max and/or reaches");
     } else if (c.min && c.max && *c.min > *c.max) {
       ctx_.error(*m.get("max"), m.what() + ": max = " + formatNumber(*c.max) +
                                     " is below min = " + formatNumber(*c.min));

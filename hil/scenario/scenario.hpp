@@ -371,6 +371,9 @@ struct SignalCriterion {
   bool component_given{false};
   std::optional<double> min;
   std::optional<double> max;
+  /// The component must get to at least this value at some moment of the window (its peak),
+  /// e.g. "without the F/T controller the operator has to push with 15 N or more".
+  std::optional<double> reaches;
   Window during;
 };
 

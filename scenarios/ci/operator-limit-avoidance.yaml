@@ -11,9 +11,9 @@ operator:
     hand:
       - {t: 0.0, pose: start}
       - {t: 4.0, pose: start}
-      - {t: 7.0, offset: [0.45, -0.40, 0.30]}
+      - {t: 7.0, offset: [0.35, -0.05, 0.0]}   # beyond the arm's reach: a limit is in the way
       - {t: 9.5, offset: [0.0, 0.0, 0.0]}
-    stiffness: 600
+    stiffness: 150                             # a firm pull: up to ~40 N at the far point
 criteria:
   - {id: operator-safe, type: within_limits, arm: operator/right}
   - {type: no_reflex, arm: operator/right}

@@ -1,6 +1,6 @@
 scenario: table-contact-feedback
 description: >
-  The right hand, above the table, moves down and presses on it. The avatar's wrist sensor
+  The right hand moves down and presses on a block on the table. The avatar's wrist sensor
   measures the contact and the operator feels it within 100 ms, without a reflex.
 duration: 12.0
 seed: 2
@@ -12,9 +12,13 @@ operator:
       - {t: 0.0, pose: start}
       - {t: 4.0, pose: start}
       - {t: 6.0, offset: [0.05, 0.0, -0.05]}
-      - {t: 8.0, offset: [0.05, 0.0, -0.14]}    # below the table top: the spring presses down
+      - {t: 8.0, offset: [0.05, 0.0, -0.10]}    # below the block top: the spring presses down
       - {t: 10.0, offset: [0.05, 0.0, 0.0]}
 events:
+  # A block on the table under the palm: the hand reaches it before the wrist (the Panda's
+  # link 6 hangs about 0.1 m below a palm-down hand) touches the table top.
+  - {id: block, at: 0.0, action: spawn, object: block, shape: box, size: [0.12, 0.16, 0.12],
+     mass: 0, xyz: [0.64, -0.25, 0.78]}
   - id: contact
     description: first touch of the table, seen by the avatar's sensor
     when: {signal: avatar/right/ft/wrench, component: norm, above: 3.0}

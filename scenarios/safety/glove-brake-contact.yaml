@@ -1,7 +1,7 @@
 scenario: glove-brake-contact
 description: >
   The avatar's right hand closes around a can. When the SVH's finger motors meet resistance
-  (current), the glove brakes engage so the operator feels the grasp; the can moves with the
+  (current; the middle finger lands on the can's top first), the glove brakes engage so the operator feels the grasp; the can moves with the
   hand while lifted; opening the hand releases the brakes.
 duration: 14.0
 seed: 13
@@ -10,8 +10,8 @@ events:
   - {id: can, at: 0.0, action: spawn, object: soda_can, shape: cylinder, radius: 0.033, length: 0.12,
      mass: 0.35, xyz: [0.69, -0.25, 0.78]}
   - id: touch
-    description: the index finger's motor current rises at contact
-    when: {signal: avatar/right/hand/current, component: max, above: 0.25}
+    description: the middle finger's motor current (SVH channel 4, Middle_Distal) rises at contact
+    when: {signal: avatar/right/hand/current, component: 4, above: 0.25}
     action: mark
   - {id: open, at: 11.0, action: mark}
 operator:
@@ -29,7 +29,7 @@ operator:
       - {t: 11.0, flexion: [0.5, 0.9, 0.9, 0.9, 0.9]}
       - {t: 12.0, flexion: 0.0}
 criteria:
-  - {id: brake-on, type: brake, side: right, finger: index, engaged: true, after: touch, within: 0.05}
-  - {id: brake-off, type: brake, side: right, finger: index, engaged: false, after: open, within: 1.0}
+  - {id: brake-on, type: brake, side: right, finger: middle, engaged: true, after: touch, within: 0.05}
+  - {id: brake-off, type: brake, side: right, finger: middle, engaged: false, after: open, within: 1.0}
   - {id: holds-can, type: grasp, object: soda_can, hand: avatar/right, during: [9.0, 10.5]}
   - {type: within_limits, arm: all}
