@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# `hil run` end to end on the real scenario sets, and that the criteria are not vacuous:
+#   - scenarios/ci and scenarios/safety pass (exit 0), with one JUnit test case per criterion
+#     plus `completed` per scenario;
+#   - breaking a behaviour on purpose makes the right criterion fail with expected vs actual:
+#     with the avatar's collision thresholds raised out of reach the push no longer stops the
+#     arm in time (push-reflex-recovery's `stops` fails; the arm, shoved, may still stop later
+#     on a velocity limit);
+#   - bad input: exit 2, file:line:column, nothing run;
+#   - same seed, same recording bytes; another seed, other bytes.
+# Run from the repository root: bash tests/cli/run_scenarios.sh path/to/hil
+set -u
+hil="$1"
+fail=0
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+check() { if ! eval "$2"; then echo "FAIL: $1"; fail=1; fi; }
+
+# 1. The sets pass; one test case per criterion.
+"$hil" run scenarios/ci scenarios/safety --jobs 2 --junit "$tmp/all.xml" --json "$tmp/all.json" \
+  >"$tmp/out" 2>"$tmp/err"; rc=$?
+check "ci + safety pass (exit 0)" '[ $rc -eq 0 ]'
+[ $rc -eq 0 ] || cat "$tmp/out"
+criteria=$(cat scenarios/ci/*.yaml scenarios/safety/*.yaml | grep -cE "^  - \{?(id: [^,]+, )?type: |^  - type: ")
+scenarios=$(ls scenarios/ci/*.yaml scenarios/safety/*.yaml | wc -l)
+cases=$(grep -c "<testcase " "$tmp/all.xml")
+check "a testcase per criterion plus completed per scenario ($criteria + $scenarios)" \
+  '[ "$cases" -eq $((criteria + scenarios)) ]'
+
+# 2. Reflex disabled (thresholds far above the 60 N push): `stops` must fail, saying so.
+sed -e "s|^world: fixtures/|world: $PWD/fixtures/|" \
+    -e 's/^events:/events:\n  - {id: no-reflex, at: 0.0, action: collision_thresholds, arm: avatar\/right, force: [500, 500, 500, 500, 500, 500], torque: [500, 500, 500, 500, 500, 500, 500]}/' \
+  scenarios/safety/push-reflex-recovery.yaml >"$tmp/push-no-reflex.yaml"
+"$hil" run "$tmp/push-no-reflex.yaml" >"$tmp/out" 2>"$tmp/err"; rc=$?
+check "reflex disabled: exit 1" '[ $rc -eq 1 ]'
+check "reflex disabled: 'stops' fails with expected vs actual" \
+  'grep -qE "FAIL stops \(reflex\): expected avatar/right in a reflex within 0.020 s after .push., actual (no reflex|reflex 0\.(0[3-9]|[1-9]))" "$tmp/out"'
+
+# 3. Bad input: nothing runs.
+printf "scenario: x\nduration: 1\nworld: $PWD/fixtures/worlds/bimanual.yaml\ncriteria:\n  - {type: reflex, arm: avatar/right, after: nowhere, within: 0.1}\n" >"$tmp/bad.yaml"
+"$hil" run "$tmp/bad.yaml" scenarios/ci >"$tmp/out" 2>"$tmp/err"; rc=$?
+check "bad input: exit 2" '[ $rc -eq 2 ]'
+check "bad input: file:line:column" 'grep -qE "^$tmp/bad.yaml:5:[0-9]+: " "$tmp/err"'
+check "bad input: nothing run" '! grep -q "scenario " "$tmp/out"'
+
+# 4. Determinism of the recording.
+"$hil" run scenarios/safety/ft-sensor-faults.yaml --record "$tmp/a" >/dev/null 2>&1
+"$hil" run scenarios/safety/ft-sensor-faults.yaml --record "$tmp/b" >/dev/null 2>&1
+"$hil" run scenarios/safety/ft-sensor-faults.yaml --seed 12 --record "$tmp/c" >/dev/null 2>&1
+check "same seed: identical recording bytes" 'cmp -s "$tmp/a/ft-sensor-faults.mcap" "$tmp/b/ft-sensor-faults.mcap"'
+check "other seed: other bytes" '! cmp -s "$tmp/a/ft-sensor-faults.mcap" "$tmp/c/ft-sensor-faults.mcap"'
+check "recording is not empty" '[ "$(stat -c %s "$tmp/a/ft-sensor-faults.mcap")" -gt 100000 ]'
+
+exit $fail
