@@ -27,6 +27,29 @@ target_include_directories(hil_runtime PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hil_runtime PUBLIC hil::drivers hil::sim Threads::Threads
   PRIVATE yaml-cpp hil_warnings)
 
+# ---- rendering and reports (hil/render, hil/report) ------------------------------------------
+# OSMesa draws offscreen (no display, no GPU); libpng writes the frames; uPlot (vendored in
+# third_party/uplot) is embedded into the binary so report pages work offline.
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+pkg_check_modules(LIBPNG REQUIRED IMPORTED_TARGET libpng)
+set(HIL_UPLOT_DIR ${PROJECT_SOURCE_DIR}/third_party/uplot)
+set(HIL_UPLOT_FILES ${HIL_UPLOT_DIR}/uPlot.iife.min.js ${HIL_UPLOT_DIR}/uPlot.min.css
+    ${HIL_UPLOT_DIR}/LICENSE)
+set(HIL_UPLOT_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/hil/report/uplot_assets.cpp)
+add_custom_command(OUTPUT ${HIL_UPLOT_CPP}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${HIL_UPLOT_CPP} -DNAMES=uplotJs|uplotCss|uplotLicense
+          "-DFILES=${HIL_UPLOT_DIR}/uPlot.iife.min.js|${HIL_UPLOT_DIR}/uPlot.min.css|${HIL_UPLOT_DIR}/LICENSE"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/report/embed.cmake
+  DEPENDS ${HIL_UPLOT_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/report/embed.cmake
+  COMMENT "Embedding uPlot into the report writer" VERBATIM)
+target_sources(hil_runtime PRIVATE
+  render/scene.cpp render/camera.cpp render/renderer.cpp render/png.cpp render/video.cpp
+  report/series.cpp report/report_observer.cpp report/report_page.cpp ${HIL_UPLOT_CPP})
+target_link_libraries(hil_runtime PRIVATE PkgConfig::OSMESA PkgConfig::LIBPNG)
+set_source_files_properties(report/report_page.cpp PROPERTIES
+  COMPILE_DEFINITIONS HIL_REPORT_VERSION="${PROJECT_VERSION}")
+# ---- end rendering and reports ------------------------------------------------------------------
+
 configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/hil/version.hpp @ONLY)
 
 add_executable(hil main.cpp)

@@ -51,6 +51,7 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--junit", run_opts.junit, "write JUnit XML (a suite per scenario, a case per criterion)");
   run_cmd->add_option("--json", run_opts.json, "write the same as JSON, with the figures");
   run_cmd->add_option("--record", run_opts.record_dir, "write every signal to DIR/<scenario>.mcap");
+  run_cmd->add_option("--report", run_opts.report_dir, "write an HTML report: DIR/<scenario>.html and DIR/index.html");
   run_cmd->add_option("--realtime", run_realtime,
                   "pace to the wall clock (FACTOR simulated s per wall s, default 1)")
       ->expected(0, 1);

@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # The main job: installs what is missing, builds, and runs the CI scenario set
-# (scenarios/ci) faster than real time, with JUnit and JSON results in build/results/ and a
-# summary table on stdout. Exit status: hil run's (0 all criteria passed, 1 some failed,
+# (scenarios/ci) faster than real time, with JUnit, JSON and an HTML report (index.html) in
+# build/results/ and a summary table on stdout. Exit status: hil run's (0 all criteria passed, 1 some failed,
 # 2 bad input). Extra arguments go to hil run (e.g. --jobs 2, --record build/results/mcap).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh
 mkdir -p build/results
 exec ./build/hil/hil run scenarios/ci --junit build/results/ci-junit.xml \
-  --json build/results/ci.json "$@"
+  --json build/results/ci.json --report build/results/report "$@"

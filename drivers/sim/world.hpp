@@ -27,6 +27,7 @@
 #pragma once
 
 #include <array>
+#include <span>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -182,6 +183,65 @@ class StepHook {
 /// share DefaultFilter with the objects). Bit 6: Bullet's predefined groups use bits 0-5.
 inline constexpr int kFingerSensorFilterGroup = 1 << 6;
 
+// --- shapes for rendering (hil/render): read-only ------------------------------------------
+// What a renderer needs to draw the world without seeing Bullet: every collision primitive with
+// its pose in W, and the contact points of the last step. Configuration-time code (allocates);
+// nothing here changes the world.
+
+/// One collision primitive: compounds are flattened into their children.
+struct ShapePrimitive {
+  enum class Kind { kBox, kCylinder, kSphere, kCapsule, kConvexMesh, kOther };
+  Kind kind{Kind::kBox};
+  /// The primitive's frame P in W: centred on the primitive; cylinders and capsules run along
+  /// P's `axis`; for kOther centred on the shape's local bounding box.
+  Isometry3d X_WP{Isometry3d::Identity()};
+  Vector3d half_extents{Vector3d::Zero()};  ///< box (kOther: its bounding box) [m]
+  double radius{0.0};       ///< cylinder, sphere, capsule [m]
+  double half_length{0.0};  ///< cylinder: half its length; capsule: half its straight part [m]
+  int axis{2};              ///< cylinder, capsule: 0 x, 1 y, 2 z of P
+  /// Convex mesh: its hull as triangles, 3 vertices each, in P; valid during the call only.
+  std::span<const Vector3d> triangles;
+};
+
+/// Whose primitive it is.
+struct ShapeOwner {
+  enum class Kind {
+    kStatic,   ///< a static URDF link or a static world-file object
+    kArmLink,  ///< a link of an arm (base, moving links, the hand beyond the sensor)
+    kObject,   ///< a dynamic or kinematic world-file object
+    kSensing,  ///< a shape without contact response that another part added (SimHand fingers)
+    kOther,    ///< a collision object the world does not know by name
+  };
+  Kind kind{Kind::kOther};
+  /// The name body() knows (an arm link's group is named by its first URDF link); "" if none.
+  std::string_view name;
+  int arm{-1};   ///< kArmLink: the arm's index
+  int link{-2};  ///< kArmLink: -1 the base, 0..6 the moving links, 7 the hand beyond the sensor
+  bool parked{false};  ///< an object waiting out of the way for spawnObject: not in the scene
+};
+
+class ShapeVisitor {
+ public:
+  virtual ~ShapeVisitor() = default;
+  virtual void shape(const ShapeOwner& owner, const ShapePrimitive& primitive) = 0;
+};
+
+/// One contact point of the last step.
+struct ContactPointInfo {
+  Vector3d p_W{Vector3d::Zero()};  ///< on body B [m]
+  Vector3d n_W{Vector3d::UnitZ()};  ///< contact normal on B, pointing toward A
+  double normal_force{0.0};  ///< the solver's normal impulse / step [N]; 0 for sensing contacts
+  double distance{0.0};      ///< signed separation, negative in penetration [m]
+  bool sensing{false};       ///< one of the two has no contact response (finger sensing)
+};
+
+class ContactVisitor {
+ public:
+  virtual ~ContactVisitor() = default;
+  virtual void contact(const ContactPointInfo& point) = 0;
+};
+// --- end shapes for rendering ----------------------------------------------------------------
+
 // --- the world ------------------------------------------------------------------------------
 
 class World {
@@ -289,6 +349,15 @@ class World {
 
   /// The Bullet world, for benchmarks that time the bare stepSimulation.
   [[nodiscard]] btMultiBodyDynamicsWorld& bulletWorld() noexcept;
+
+  // --- shapes for rendering (hil/render): read-only ---
+  /// Calls `visitor` once per collision primitive in the Bullet world, in the world's order
+  /// (arms and static links as built, objects, then shapes others added), at the poses after the
+  /// last step.
+  void visitShapes(ShapeVisitor& visitor) const;
+  /// Calls `visitor` once per contact point of the last step.
+  void visitContacts(ContactVisitor& visitor) const;
+  // --- end shapes for rendering ---
 
  private:
   struct Impl;

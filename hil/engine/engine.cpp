@@ -16,8 +16,6 @@
 #include <vector>
 
 #include "controllers/pose_math.hpp"
-#include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
-#include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
 #include "drivers/rdt/rdt_ft_sensor.hpp"
 #include "drivers/sim/sim_arm.hpp"
 #include "drivers/sim/sim_ft_sensor.hpp"
@@ -222,7 +220,6 @@ class Bench final : public Resolver {
   void checkConditions(TimeNs now) noexcept;
   void observe(TimeNs now) noexcept;
   void record(std::uint64_t tick, TimeNs now) noexcept;
-  void trace(TimeNs now) noexcept;
 
   template <typename F>
   void forArms(const scenario::ArmRef& ref, F&& f) {
@@ -1052,61 +1049,6 @@ void Bench::observe(TimeNs now) noexcept {
   for (auto& c : criteria_) c->observe(obs_);
 }
 
-void Bench::trace(TimeNs now) noexcept {
-  std::fprintf(stderr, "t=%.2f", static_cast<double>(now) * 1e-9);
-  for (std::size_t i = 0; i < 4; ++i) {
-    const ArmObservation& a = obs_.arms[i];
-    if (!a.present) continue;
-    std::fprintf(stderr, " | %s m%d err%.3f p(%.2f %.2f %.2f)", armName(i).c_str(), static_cast<int>(a.mode),
-                 (a.X_SH.translation() - a.X_SH_d.translation()).norm() * (a.has_goal ? 1 : 0),
-                 a.X_SH.translation().x(), a.X_SH.translation().y(), a.X_SH.translation().z());
-    int jmax = 0;
-    double rmax = 0;
-    for (int j = 0; j < 7; ++j) {
-      const double r = std::abs(a.state.dq[static_cast<std::size_t>(j)]) / a.limits.dq_max[j];
-      if (r > rmax) rmax = r, jmax = j;
-    }
-    double text = 0;
-    for (double x : a.state.tau_ext_hat_filtered) text = std::max(text, std::abs(x));
-    std::fprintf(stderr, " dq%d=%.2f text=%.1f", jmax + 1, rmax, text);
-    if (a.state.last_motion_errors.any()) {
-      for (std::size_t e = 0; e < controllers::kArmErrorCount; ++e) {
-        if (a.state.last_motion_errors.test(static_cast<controllers::ArmError>(e))) {
-          std::fprintf(stderr, " [%s]", std::string(controllers::toString(static_cast<controllers::ArmError>(e))).c_str());
-        }
-      }
-    }
-  }
-  for (Side side : scenario::kSides) {
-    if (avatar_[idx(side)]) {
-      const AvatarCycle& c = avatar_[idx(side)]->cycle();
-      if (c.hand_ok) {
-        std::fprintf(stderr, " I[");
-        for (std::size_t ch = 0; ch < c.hand.channel_count; ++ch) std::fprintf(stderr, "%.2f ", c.hand.current[ch]);
-        std::fprintf(stderr, "]");
-      }
-      std::fprintf(stderr, " av%s=%d F=%.1f ft_ok=%d raw=%.1f", scenario::toString(side),
-                   static_cast<int>(avatar_[idx(side)]->output().mode), c.H_F.head<3>().norm(), c.ft_ok,
-                   Eigen::Map<const Vector6d>(c.ft.S_F.data()).head<3>().norm());
-    }
-    if (human_[idx(side)]) std::fprintf(stderr, " hf%s=%.1f", scenario::toString(side), human_wrench_[idx(side)].S_f.norm());
-  }
-  std::fprintf(stderr, " contacts=%d", world_->contactCount());
-  btDispatcher* d = world_->bulletWorld().getDispatcher();
-  for (int m = 0; m < d->getNumManifolds(); ++m) {
-    const btPersistentManifold* pm = d->getManifoldByIndexInternal(m);
-    if (pm->getNumContacts() == 0) continue;
-    auto describe = [](const btCollisionObject* o) {
-      if (const auto* l = btMultiBodyLinkCollider::upcast(o)) {
-        return std::string("mb") + std::to_string(reinterpret_cast<std::uintptr_t>(l->m_multiBody) % 1000) + "/link" + std::to_string(l->m_link);
-      }
-      return std::string("obj") + std::to_string(reinterpret_cast<std::uintptr_t>(o) % 1000);
-    };
-    std::fprintf(stderr, " [%s-%s]", describe(pm->getBody0()).c_str(), describe(pm->getBody1()).c_str());
-  }
-  std::fprintf(stderr, "\n");
-}
-
 void Bench::record(std::uint64_t tick, TimeNs now) noexcept {
   if (!recorder_) return;
   for (std::size_t i = 0; i < record_handles_.size(); ++i) {
@@ -1150,7 +1092,6 @@ void Bench::run(const RunOptions& options, ScenarioResult& result) {
     const TimeNs now = world_->time();
     cycle(now);
     if (observer_) observer_->onCycle(static_cast<double>(now) * 1e-9, bus_);
-    if (std::getenv("HIL_TRACE") && k % 100 == 0) trace(now);
     record(k, now);
     world_->step();
     result.simulated_s = static_cast<double>(k + 1) * 1e-3;

@@ -8,6 +8,8 @@
 #include "hil/engine/json_report.hpp"
 #include "hil/engine/junit.hpp"
 #include "hil/engine/summary.hpp"
+#include "hil/report/report_observer.hpp"
+#include "hil/report/report_page.hpp"
 #include "hil/scenario/commands.hpp"
 #include "hil/scenario/parser.hpp"
 
@@ -57,7 +59,7 @@ int runCommand(const RunCommandOptions& options, std::ostream& out, std::ostream
   run_options.realtime = options.realtime;
   run_options.seed = options.seed;
   run_options.stop = &stopRequested;
-  const RunOne run_one = [&run_options](const fs::path& file) {
+  const RunOne run_one = [&run_options, &options](const fs::path& file) {
     scenario::ParseResult parsed = scenario::parseScenarioFile(file);
     if (!parsed.ok()) {
       ScenarioResult r;
@@ -66,7 +68,13 @@ int runCommand(const RunCommandOptions& options, std::ostream& out, std::ostream
       r.error = parsed.errors.empty() ? "could not be read" : parsed.errors.front().str();
       return r;
     }
-    return runScenario(*parsed.scenario, run_options);
+    if (options.report_dir.empty()) return runScenario(*parsed.scenario, run_options);
+    // One observer per scenario, made here so that it lives in the process that runs it (a
+    // child with --jobs > 1); it writes the scenario's page when the run ends.
+    report::ReportObserver observer(report::ReportOptions{options.report_dir});
+    RunOptions with_report = run_options;
+    with_report.observer = &observer;
+    return runScenario(*parsed.scenario, with_report);
   };
   BatchOptions batch;
   batch.jobs = options.jobs;
@@ -75,6 +83,7 @@ int runCommand(const RunCommandOptions& options, std::ostream& out, std::ostream
 
   if (!options.junit.empty()) writeJunit(options.junit, results.results);
   if (!options.json.empty()) writeJsonReport(options.json, results.results);
+  if (!options.report_dir.empty()) report::writeReportIndex(options.report_dir, results.results);
   printSummary(out, results.results);
   for (const ScenarioResult& r : results.results) {
     if (!r.passed()) return 1;

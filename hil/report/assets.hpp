@@ -1,0 +1,13 @@
+// The vendored uPlot (third_party/uplot, its version and licence there), embedded at build time
+// by hil/report/embed.cmake.
+#pragma once
+
+#include <string_view>
+
+namespace hil::report {
+
+[[nodiscard]] std::string_view uplotJs() noexcept;   ///< uPlot.iife.min.js
+[[nodiscard]] std::string_view uplotCss() noexcept;  ///< uPlot.min.css
+[[nodiscard]] std::string_view uplotLicense() noexcept;  ///< its MIT licence text
+
+}  // namespace hil::report
