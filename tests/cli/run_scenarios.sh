@@ -51,4 +51,15 @@ check "same seed: identical recording bytes" 'cmp -s "$tmp/a/ft-sensor-faults.mc
 check "other seed: other bytes" '! cmp -s "$tmp/a/ft-sensor-faults.mcap" "$tmp/c/ft-sensor-faults.mcap"'
 check "recording is not empty" '[ "$(stat -c %s "$tmp/a/ft-sensor-faults.mcap")" -gt 100000 ]'
 
+# 5. --realtime paces to the wall clock and reports the pacing jitter.
+printf "scenario: short\nduration: 0.5\nworld: $PWD/fixtures/worlds/bimanual.yaml\ncriteria:\n  - {type: no_reflex, arm: all}\n" >"$tmp/short.yaml"
+"$hil" run "$tmp/short.yaml" --realtime --json "$tmp/rt.json" >/dev/null 2>&1
+check "--realtime: a 0.5 s run takes at least 0.49 s and reports its pacing" \
+  'python3 -c "
+import json, sys
+s = json.load(open(sys.argv[1]))[\"scenarios\"][0]
+names = [f[\"name\"] for f in s[\"figures\"]]
+sys.exit(0 if s[\"wall_s\"] >= 0.49 and \"pacing_max_late\" in names else 1)
+" "$tmp/rt.json"'
+
 exit $fail

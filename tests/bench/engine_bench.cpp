@@ -1,0 +1,59 @@
+// A 20 s bimanual scenario with contacts (table-contact-feedback, stretched to 20 s: both
+// stations, 4 arms, 4 F/T sensors, 2 hands, 2 gloves, the link, the modelled human, every
+// criterion), against the bare physics of the same world (World::step without devices or
+// gravity, the same 20 000 steps) in the same run, so the engine's share shows as a ratio.
+// Target (issue #5): at least 20x faster than real time on one core.
+// Run: engine_bench --benchmark_repetitions=3
+#include <benchmark/benchmark.h>
+
+#include <string>
+
+#include "drivers/sim/world.hpp"
+#include "hil/engine/engine.hpp"
+#include "hil/scenario/parser.hpp"
+
+namespace {
+
+hil::scenario::Scenario load() {
+  hil::scenario::ParseResult r = hil::scenario::parseScenarioFile(
+      std::string(HIL_SOURCE_DIR) + "/scenarios/ci/table-contact-feedback.yaml");
+  hil::scenario::Scenario s = *r.scenario;
+  s.duration = 20.0;
+  return s;
+}
+
+void BM_Scenario20s(benchmark::State& st) {
+  const hil::scenario::Scenario s = load();
+  double simulated = 0.0;
+  for (auto _ : st) {
+    const hil::engine::ScenarioResult r = hil::engine::runScenario(s);
+    simulated += r.simulated_s;
+    benchmark::DoNotOptimize(r.criteria.size());
+  }
+  st.counters["realtime_factor"] =
+      benchmark::Counter(simulated, benchmark::Counter::kIsRate);  // simulated s per wall s
+}
+BENCHMARK(BM_Scenario20s)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_BarePhysics20s(benchmark::State& st) {
+  const hil::scenario::Scenario s = load();
+  double simulated = 0.0;
+  for (auto _ : st) {
+    st.PauseTiming();
+    // Without devices nothing holds the arms, so gravity is off (as in sim_world_bench): the
+    // solver steps the same bodies and contact pairs, only the devices' and the engine's work
+    // is missing.
+    hil::sim::WorldDescription d = hil::sim::loadWorldFile(s.world.string());
+    d.gravity_W.setZero();
+    hil::sim::World world(d);
+    st.ResumeTiming();
+    for (int k = 0; k < 20000; ++k) world.step();
+    simulated += 20.0;
+  }
+  st.counters["realtime_factor"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_BarePhysics20s)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
