@@ -1068,7 +1068,12 @@ void Bench::run(const RunOptions& options, ScenarioResult& result) {
   if (!options.record_dir.empty()) {
     fs::create_directories(options.record_dir);
     const std::string path = (fs::path(options.record_dir) / (sc_.name + ".mcap")).string();
-    recorder_ = record::Recorder::toFile(path);
+    // 4 MiB chunks (about 0.5 s of a bimanual run): the summary keeps one index entry per
+    // chunk until the file is closed, so bigger chunks keep a 10-minute run's memory within a
+    // few percent of a 20 s one's; a crash loses at most the last chunk.
+    record::RecorderOptions recorder_options;
+    recorder_options.mcap.chunk_size = std::size_t{4} << 20U;
+    recorder_ = record::Recorder::toFile(path, recorder_options);
     for (std::size_t i = 0; i < bus_.size(); ++i) {
       const scenario::SignalInfo& info = bus_.info(SignalId{static_cast<int>(i)});
       record_handles_.push_back(recorder_->addSignal(info.name, info.size, info.unit, info.description));
