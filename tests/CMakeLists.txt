@@ -41,6 +41,8 @@ foreach(script IN LISTS HIL_CLI_TESTS)
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.${name} PROPERTIES LABELS cli)
 endforeach()
+# Both install and read tests/mcap/node_modules (npm ci replaces the folder): never at once.
+set_tests_properties(cli.mcap_reader cli.mcap_run PROPERTIES RESOURCE_LOCK mcap_node_modules)
 
 if(HIL_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
