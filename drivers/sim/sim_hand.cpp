@@ -6,7 +6,6 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <stdexcept>
 #include <vector>
 
@@ -199,42 +198,13 @@ HandSpec sihSpec() {
   return h;
 }
 
-/// One phalanx: a finger link of the arm's multibody (World::addFingerLinks).
+/// One phalanx's sensing capsule.
 struct Phalanx {
   int finger{0};
-  int index{0};          ///< 0 proximal .. flex_count-1 distal
-  int world_joint{-1};   ///< its joint in the World's finger joints
-  const btCollisionObject* collider{nullptr};
+  int index{0};  ///< 0 proximal .. flex_count-1 distal
+  std::unique_ptr<btCapsuleShapeX> shape;
+  std::unique_ptr<btCollisionObject> object;
 };
-
-/// A joint that has a body: the channel drives it through a servo.
-struct DrivenJoint {
-  int world_joint{-1};
-  double multiplier{1.0};
-  double max_torque{0.0};  ///< [Nm] its share of the channel's torque at the current limit
-};
-
-// Drive torque at each channel's current limit [Nm] (the motor constant is this / the limit):
-// not published for either hand. Chosen for fingertip forces of a few newtons at the fingers'
-// lengths (index: 0.5 Nm / 0.096 m = 5 N), which is what holds a 0.2 kg bar with margin
-// (drivers/sim/README.md, "Grasping").
-constexpr std::array<double, drivers::svh::kChannels> kSvhTorqueAtLimit{
-    0.6, 0.6, 0.25, 0.5, 0.25, 0.5, 0.4, 0.3, 0.4};
-constexpr double kSihTorqueAtLimit = 0.5;  // [Nm], every channel
-// Phalanx mass: a solid cylinder of the capsule's radius and length at 500 kg/m^3 (hollow
-// aluminium and plastic shells, the motors sit in the palm: 6 g for a proximal phalanx, 75 g
-// for the SVH's fingers). Heavier fingers need more than the pinky's share of its channel's
-// torque (0.08 Nm) to start at full speed within one step.
-constexpr double kPhalanxDensity = 500.0;  // [kg/m^3]
-// Spread and opposition links have no length: 2 g, and a small inertia [kg m^2].
-constexpr double kBaseLinkMass = 0.002;
-constexpr double kBaseLinkInertia = 1e-7;
-// Reflected rotor inertia of a finger drive (motor inertia x gear ratio^2) [kg m^2]: not
-// published; a small DC motor's 1e-8 kg m^2 through a 1:45 gear (2e-5). It also conditions the
-// solver: gram-light phalanges alone left Gauss-Seidel unconverged (a pressed finger bent back).
-constexpr double kArmature = 2e-5;
-// Fingers are rubber-padded: friction 1.0 (x the object's 0.8 = 0.8 for aluminium).
-constexpr double kFingerFriction = 1.0;
 
 /// A finger's chain at the current channel positions, in the anatomical frame.
 struct FingerPose {
@@ -256,22 +226,16 @@ struct SimHand::Impl {
 
   // Lookups (configure).
   BodyId hand_frame;
-  ArmId arm;
   btMultiBodyDynamicsWorld* bt{nullptr};
   std::vector<Phalanx> phalanges;
-  std::array<std::vector<DrivenJoint>, kMaxHandChannels> driven;  ///< per channel
-  std::array<double, kMaxHandChannels> sum_m2{};  ///< sum of the driven multipliers squared
-  std::array<double, kMaxHandChannels> torque_limit{};  ///< [Nm] at the current limit
   bool hooked{false};
-  bool fingers_added{false};
+  bool capsules_in_world{false};
 
   // Channel state.
   std::array<double, kMaxHandChannels> target{};    ///< commanded [rad]
   std::array<double, kMaxHandChannels> w{};         ///< ramped set point [rad]
   std::array<double, kMaxHandChannels> q{};         ///< position [rad]
   std::array<double, kMaxHandChannels> current{};   ///< [A], noiseless
-  std::array<double, kMaxHandChannels> q_step{};    ///< where this step drives the channel [rad]
-  std::array<bool, kMaxHandChannels> lagging{};     ///< the fingers did not get there last step
   std::array<bool, kMaxHandChannels> blocked_plus{};
   std::array<bool, kMaxHandChannels> blocked_minus{};
 
@@ -314,6 +278,31 @@ struct SimHand::Impl {
     }
   }
 
+  void placeCapsules() noexcept {
+    for (Phalanx& ph : phalanges) {
+      const FingerPose& p = pose[static_cast<std::size_t>(ph.finger)];
+      const auto k = static_cast<std::size_t>(ph.index);
+      const Vector3d a_H = mirror(p.point[k]);
+      const Vector3d b_H = mirror(p.point[k + 1]);
+      const Vector3d x = (b_H - a_H).normalized();
+      Vector3d y = mirror(p.flex_axis);
+      y = (y - y.dot(x) * x).normalized();
+      Isometry3d X_HC = Isometry3d::Identity();
+      X_HC.linear().col(0) = x;
+      X_HC.linear().col(1) = y;
+      X_HC.linear().col(2) = x.cross(y);
+      X_HC.translation() = 0.5 * (a_H + b_H);
+      const Isometry3d X_WC = X_WH * X_HC;
+      const Matrix3d& R = X_WC.linear();
+      const Vector3d& t = X_WC.translation();
+      btTransform T;
+      T.setBasis(btMatrix3x3(R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0),
+                             R(2, 1), R(2, 2)));
+      T.setOrigin(btVector3(t.x(), t.y(), t.z()));
+      ph.object->setWorldTransform(T);
+    }
+  }
+
   /// A contact at c (anatomical frame) on phalanx k of finger f whose normal into the object is
   /// n: which channels' motion pushes c into the object.
   void block(std::size_t f, int k, const Vector3d& c, const Vector3d& n) noexcept {
@@ -335,13 +324,6 @@ struct SimHand::Impl {
     }
   }
 
-  [[nodiscard]] int phalanxOf(const btCollisionObject* o) const noexcept {
-    for (std::size_t k = 0; k < phalanges.size(); ++k) {
-      if (phalanges[k].collider == o) return static_cast<int>(k);
-    }
-    return -1;
-  }
-
   void senseContacts(double touch_distance) noexcept {
     blocked_plus.fill(false);
     blocked_minus.fill(false);
@@ -352,10 +334,11 @@ struct SimHand::Impl {
       const btPersistentManifold* manifold = dispatcher->getManifoldByIndexInternal(m);
       const btCollisionObject* a = manifold->getBody0();
       const btCollisionObject* b = manifold->getBody1();
-      const int pa = phalanxOf(a), pb = phalanxOf(b);
-      if ((pa < 0) == (pb < 0)) continue;  // not ours (two of ours never pair: World filters it)
-      const bool mine_a = pa >= 0;
-      const Phalanx& ph = phalanges[static_cast<std::size_t>(mine_a ? pa : pb)];
+      const bool mine_a = a->getUserPointer() == this;
+      const bool mine_b = b->getUserPointer() == this;
+      if (mine_a == mine_b) continue;  // not ours (both ours cannot pair: the group masks it)
+      const btCollisionObject* finger_object = mine_a ? a : b;
+      const Phalanx& ph = phalanges[static_cast<std::size_t>(finger_object->getUserIndex())];
       for (int i = 0; i < manifold->getNumContacts(); ++i) {
         const btManifoldPoint& pt = manifold->getContactPoint(i);
         if (pt.getDistance() >= touch_distance) continue;
@@ -370,151 +353,20 @@ struct SimHand::Impl {
     }
   }
 
-  /// Before the step: the set point ramps toward the target (the firmware's limiter), and each
-  /// channel's joints are driven to where the channel goes in this step, q + (w - q) limited
-  /// to the speed, with at most the torque of the current limit.
-  void driveChannels(World& world) noexcept {
+  void stepChannels(const SimHandConfig& cfg) noexcept {
     for (std::size_t i = 0; i < channels; ++i) {
       const SimHandChannelModel& m = model[i];
       const double dmax = m.speed_max * kStepS;
       w[i] += std::clamp(target[i] - w[i], -dmax, dmax);
-      q_step[i] = std::clamp(q[i] + std::clamp(w[i] - q[i], -dmax, dmax), 0.0, info[i].position_max);
-      for (const DrivenJoint& j : driven[i]) {
-        world.setFingerServo(arm, j.world_joint, j.multiplier * q_step[i], j.max_torque);
-      }
-    }
-  }
-
-  /// After the step: each channel's position from its joints (the least-squares fit of
-  /// q_c to theta_j = m_j q_c), taken as the step's target when the fingers got there (within
-  /// kFollowTolerance: the solver's residual, not a motion), else as measured: a finger stopped
-  /// by an object, or pushed back. The current is the position controller's kp (w - q) plus the
-  /// gear friction of the motion, saturated at the limit.
-  void measureChannels(const World& world, const SimHandConfig& cfg) noexcept {
-    for (std::size_t i = 0; i < channels; ++i) {
-      const SimHandChannelModel& m = model[i];
-      const double dmax = m.speed_max * kStepS;
-      // Lagging starts beyond 1.5 steps of travel (the solver may leave up to one step behind
-      // when a finger starts; an object stops it for good) and ends when the fingers are back
-      // within a quarter step of where they were sent.
-      const double enter = 1.5 * dmax, leave = 0.25 * dmax;
-      double q_new = q_step[i];
-      if (!driven[i].empty()) {
-        double fit = 0.0;
-        for (const DrivenJoint& j : driven[i]) {
-          fit += j.multiplier * world.fingerJointPosition(arm, j.world_joint);
-        }
-        fit /= sum_m2[i];
-        const double lag = q_step[i] - fit;
-        lagging[i] = std::abs(lag) > (lagging[i] ? leave : enter);
-        if (lagging[i]) {
-          if (lag > 0.0) blocked_plus[i] = true;
-          if (lag < 0.0) blocked_minus[i] = true;
-          q_new = std::clamp(fit, 0.0, info[i].position_max);
-        }
-      }
-      const double d = q_new - q[i];
-      q[i] = q_new;
-      const double speed_fraction = std::min(std::abs(d) / dmax, 1.0);
+      double d = std::clamp(w[i] - q[i], -dmax, dmax);
+      if ((d > 0.0 && blocked_plus[i]) || (d < 0.0 && blocked_minus[i])) d = 0.0;
+      q[i] = std::clamp(q[i] + d, 0.0, info[i].position_max);
+      const double speed_fraction = std::abs(d) / dmax;
       const double friction =
           d == 0.0 ? 0.0
                    : std::copysign(cfg.current_coulomb + cfg.current_viscous * speed_fraction, d);
       const double limit = info[i].current_limit;
       current[i] = std::clamp(m.kp * (w[i] - q[i]) + friction, -limit, limit);
-    }
-  }
-
-  /// The finger links (World::addFingerLinks): per finger, the spread / opposition joint (a
-  /// short link at the finger's base) if it has one, then one link per phalanx, each a capsule.
-  /// Built in the hand frame: a left hand's geometry is the right one's mirror image (y -> -y),
-  /// so each link frame is the mirrored finger frame made right-handed again (x along the
-  /// finger, z palmar, y = z x x) and a mirrored joint axis changes sign (an axis is a pseudo-
-  /// vector); in those frames the flexion axis is -y for both hands.
-  void addFingers(World& world) {
-    std::vector<FingerLinkDescription> links;
-    std::vector<int> link_joint;  // spec joint of each link
-    phalanges.clear();
-    const Matrix3d M = Vector3d(1.0, side, 1.0).asDiagonal();
-    for (std::size_t f = 0; f < kFingers; ++f) {
-      const FingerSpec& s = spec.fingers[f];
-      Matrix3d R_L;
-      R_L.col(0) = M * s.R0.col(0);
-      R_L.col(2) = M * s.R0.col(2);
-      R_L.col(1) = R_L.col(2).cross(R_L.col(0));
-      Isometry3d X_HJ = Isometry3d::Identity();
-      X_HJ.linear() = R_L;
-      X_HJ.translation() = M * s.base;
-      int parent = -1;
-      Isometry3d X_PJ = X_HJ;
-      if (s.base_joint >= 0) {
-        FingerLinkDescription d;
-        d.parent = -1;
-        d.X_PJ = X_HJ;
-        const Vector3d axis_H = side > 0 ? Vector3d(s.base_axis) : Vector3d(-(M * s.base_axis));
-        d.axis_J = (R_L.transpose() * axis_H).normalized();
-        d.mass = kBaseLinkMass;
-        d.inertia_J = Vector3d::Constant(kBaseLinkInertia);
-        d.q0 = jointAngle(s.base_joint);
-        parent = static_cast<int>(links.size());
-        links.push_back(d);
-        link_joint.push_back(s.base_joint);
-        X_PJ = Isometry3d::Identity();
-      }
-      for (int k = 0; k < s.flex_count; ++k) {
-        const auto ku = static_cast<std::size_t>(k);
-        FingerLinkDescription d;
-        d.parent = parent;
-        d.X_PJ = X_PJ;
-        d.axis_J = -Vector3d::UnitY();
-        const double r = s.radius, l = s.length[ku];
-        d.mass = kPhalanxDensity * std::numbers::pi * r * r * l;
-        // Solid cylinder along x [kg m^2].
-        // Plus the drive's reflected rotor inertia (kArmature) about the flexion axis (y).
-        d.inertia_J = Vector3d(0.5 * d.mass * r * r, d.mass * (3 * r * r + l * l) / 12.0 + kArmature,
-                               d.mass * (3 * r * r + l * l) / 12.0);
-        d.capsule_radius = r;
-        d.capsule_length = l;
-        d.q0 = jointAngle(s.flex[ku]);
-        parent = static_cast<int>(links.size());
-        Phalanx ph;
-        ph.finger = static_cast<int>(f);
-        ph.index = k;
-        ph.world_joint = parent;  // World's finger joints are numbered in this order
-        phalanges.push_back(ph);
-        links.push_back(d);
-        link_joint.push_back(s.flex[ku]);
-        X_PJ = Isometry3d::Identity();
-        X_PJ.translation() = Vector3d(l, 0.0, 0.0);
-      }
-    }
-    SurfaceParameters surface;
-    surface.friction = kFingerFriction;
-    const int first = world.addFingerLinks(arm, links, surface);
-    fingers_added = true;
-    for (Phalanx& ph : phalanges) {
-      ph.world_joint += first;
-      ph.collider = world.fingerCollider(arm, ph.world_joint);
-    }
-    for (std::size_t i = 0; i < channels; ++i) {
-      driven[i].clear();
-      sum_m2[i] = 0.0;
-    }
-    for (std::size_t k = 0; k < links.size(); ++k) {
-      const JointSpec& j = spec.joints[static_cast<std::size_t>(link_joint[k])];
-      if (j.channel < 0) continue;
-      const auto c = static_cast<std::size_t>(j.channel);
-      driven[c].push_back({first + static_cast<int>(k), j.multiplier, 0.0});
-      sum_m2[c] += j.multiplier * j.multiplier;
-    }
-    // A channel's torque tau_c = sum m_j tau_j (virtual work through the couplings): each joint
-    // gets tau_c / sum m_j, so with every joint at its bound the channel delivers tau_c.
-    for (std::size_t i = 0; i < channels; ++i) {
-      double sum_m = 0.0;
-      for (const DrivenJoint& j : driven[i]) sum_m += j.multiplier;
-      for (DrivenJoint& j : driven[i]) j.max_torque = torque_limit[i] / sum_m;
-      for (const DrivenJoint& j : driven[i]) {
-        world.setFingerServo(arm, j.world_joint, j.multiplier * q[i], j.max_torque);
-      }
     }
   }
 
@@ -556,7 +408,6 @@ SimHand::SimHand(World& world, std::string name, SimHandConfig config)
       const svh::SoftLimits limits = svh::softLimitsFrom(0, c.home);
       h.model[i].idle = config_.start_at_idle ? svh::ticksToRad(limits.idle_ticks, limits, c.home)
                                               : 0.0;
-      h.torque_limit[i] = kSvhTorqueAtLimit[i];
     }
   } else {
     h.channels = kSihChannels;
@@ -564,7 +415,6 @@ SimHand::SimHand(World& world, std::string name, SimHandConfig config)
     for (std::size_t i = 0; i < kSihChannels; ++i) {
       h.info[i] = {kSihNames[i], kSihRange, kSihCurrentLimit};
       h.model[i] = {kSihSpeed, kSihKp, 0.0};
-      h.torque_limit[i] = kSihTorqueAtLimit;
     }
   }
   for (std::size_t i = 0; i < h.channels; ++i) {
@@ -620,10 +470,34 @@ void SimHand::onConfigure() {
   h.side = info.prefix.rfind("left", 0) == 0 ? -1.0 : 1.0;
   h.bt = &world_.bulletWorld();
 
-  h.arm = arm;
-  if (!h.fingers_added) h.addFingers(world_);
+  h.phalanges.clear();
+  for (std::size_t f = 0; f < kFingers; ++f) {
+    const FingerSpec& s = h.spec.fingers[f];
+    for (int k = 0; k < s.flex_count; ++k) {
+      Phalanx ph;
+      ph.finger = static_cast<int>(f);
+      ph.index = k;
+      ph.shape = std::make_unique<btCapsuleShapeX>(s.radius, s.length[static_cast<std::size_t>(k)]);
+      ph.object = std::make_unique<btCollisionObject>();
+      ph.object->setCollisionShape(ph.shape.get());
+      // Sensing only: contact manifolds, no solver rows (no force on anything), moved by us.
+      ph.object->setCollisionFlags(ph.object->getCollisionFlags() |
+                                   btCollisionObject::CF_NO_CONTACT_RESPONSE |
+                                   btCollisionObject::CF_KINEMATIC_OBJECT);
+      ph.object->setActivationState(DISABLE_DEACTIVATION);
+      ph.object->setUserPointer(&h);
+      ph.object->setUserIndex(static_cast<int>(h.phalanges.size()));
+      h.phalanges.push_back(std::move(ph));
+    }
+  }
   h.X_WH = world_.pose(h.hand_frame);
   h.computePoses();
+  h.placeCapsules();
+  for (Phalanx& ph : h.phalanges) {
+    h.bt->addCollisionObject(ph.object.get(), kFingerSensorFilterGroup,
+                             btBroadphaseProxy::DefaultFilter | btBroadphaseProxy::StaticFilter);
+  }
+  h.capsules_in_world = true;
   world_.addStepHook(*this);
   h.hooked = true;
   h.publish(world_.time(), config_);  // homed at once (see the header)
@@ -636,22 +510,25 @@ void SimHand::onActivate() {
 
 void SimHand::onShutdown() noexcept {
   Impl& h = *impl_;
-  // The fingers stay in the world, their servos holding the last set points.
   if (h.hooked) world_.removeStepHook(*this);
   h.hooked = false;
+  if (h.capsules_in_world) {
+    for (Phalanx& ph : h.phalanges) h.bt->removeCollisionObject(ph.object.get());
+  }
+  h.capsules_in_world = false;
 }
 
 void SimHand::beforeStep(TimeNs /*t_end*/) noexcept {
   Impl& h = *impl_;
   h.X_WH = world_.pose(h.hand_frame);
   h.computePoses();
-  h.driveChannels(world_);
+  h.placeCapsules();
 }
 
 void SimHand::afterStep(TimeNs t_end) noexcept {
   Impl& h = *impl_;
   h.senseContacts(config_.touch_distance);
-  h.measureChannels(world_, config_);
+  h.stepChannels(config_);
   if (connected_) h.publish(t_end, config_);
 }
 

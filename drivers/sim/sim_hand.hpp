@@ -68,11 +68,7 @@ struct SimHandConfig {
   double current_noise_std{0.002};    ///< [A] white noise on each reported current
   double current_coulomb{0.03};       ///< [A] gear friction while a channel moves
   double current_viscous{0.05};       ///< [A] extra current at the speed limit
-  /// [m] a phalanx closer than this to an object is blocked (the blockedClosing/-Opening
-  /// flags). About one step of the fastest fingertip's travel (index proximal 0.8 rad/s x
-  /// 96 mm = 0.077 mm per ms): the finger bodies really touch, so the flag comes within a
-  /// step of the stop; phase 1's 0.5 mm band (non-touching capsules) raised it 6 ms early.
-  double touch_distance{1e-4};
+  double touch_distance{5e-4};        ///< [m] a phalanx closer than this to an object is blocked
   TimeNs timeout{100'000'000};        ///< no fresh state -> kDisconnected [ns]
   bool start_at_idle{true};           ///< SVH: start homed at the idle positions (else at 0)
 };

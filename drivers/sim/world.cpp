@@ -9,13 +9,13 @@
 
 #include <Eigen/Eigenvalues>
 #include <btBulletDynamicsCommon.h>
+#include <BulletCollision/CollisionShapes/btShapeHull.h>  // visitShapes (rendering)
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 #include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 #include <BulletDynamics/Featherstone/btMultiBodyJointLimitConstraint.h>
 #include <BulletDynamics/Featherstone/btMultiBodyJointMotor.h>
 #include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
-#include <BulletCollision/CollisionShapes/btShapeHull.h>  // visitShapes (rendering)
 #include <urdf_parser/urdf_parser.h>
 
 static_assert(sizeof(btScalar) == 8, "hil::sim needs Bullet in double precision (bullet-float64)");
@@ -173,74 +173,6 @@ class Brake final : public btMultiBodyJointMotor {
   }
 };
 
-// --- hands' finger bodies (SimHand) ---
-/// A finger joint's drive: a velocity row that would take the joint to its target within the
-/// step, rhs = (q_target - q) / dt (btMultiBodyJointMotor with kp = kd = erp = 1:
-/// kp erp (q_d - q) / dt + dq + kd (0 - dq)), its impulse bounded by the drive's torque x dt.
-/// So the finger follows its set point exactly while the torque suffices and pushes with that
-/// bounded torque when blocked: a current-limited position controller, implicit in the solver
-/// (an explicit P torque at the SVH's stiffness would be unstable on gram-light phalanges at
-/// 1 ms).
-///
-/// A second row models the gears' self-locking: the joint must not run backward (against the
-/// drive's direction) unless a load exceeds kHoldFactor x the drive's torque. Without it a
-/// finger pressed onto an object by its proximal joint bends backward at its weaker distal
-/// joint instead of stopping.
-///
-/// The lock holds a position, not only a zero velocity: `hold_` ratchets along with the joint
-/// in the drive's direction (the furthest angle reached since the direction last changed) and
-/// the row pulls the joint back to it (deadbeat, one-sided, bounded). Why: 20 Gauss-Seidel
-/// iterations do not converge on a gram-light finger pressed between a kilogram hand and an
-/// object; a zero-velocity row leaves a residual velocity every step that integrates into a
-/// steady creep (measured: the index's distal joint bent back 25 mrad over 1.5 s against a
-/// plate, its proximal swinging 15 mrad past the touch), while a position row corrects each
-/// step's residual in the next one, so the error stays at one step's residual.
-class FingerServo final : public btMultiBodyJointMotor {
- public:
-  static constexpr double kHoldFactor = 4.0;
-  FingerServo(btMultiBody* body, int link) : btMultiBodyJointMotor(body, link, 0.0, 0.0) {
-    setVelocityTarget(0.0, 1.0);
-    setErp(1.0);
-  }
-  void set(double q_target, double max_torque) {
-    q_target_ = q_target;
-    setPositionTarget(q_target, 1.0);
-    setMaxAppliedImpulse(max_torque * kStepS);
-  }
-  void createConstraintRows(btMultiBodyConstraintArray& rows, btMultiBodyJacobianData& data,
-                            const btContactSolverInfo& info) override {
-    const double drive = getMaxAppliedImpulse();
-    if (drive <= 0.0) return;  // limp
-    btMultiBodyJointMotor::createConstraintRows(rows, data, info);
-    // The lock, one-sided against the drive's direction, at the ratcheted hold angle.
-    const double q = m_bodyA->getJointPos(m_linkA);
-    const double error = q_target_ - q;
-    const int dir = error > 0.0 ? 1 : (error < 0.0 ? -1 : 0);
-    if (dir != dir_) {
-      hold_ = dir == 0 ? q_target_ : q;
-      dir_ = dir;
-    }
-    if (dir > 0) hold_ = std::max(hold_, q);
-    if (dir < 0) hold_ = std::min(hold_, q);
-    const int lock = rows.size();
-    m_desiredPosition = hold_;
-    m_maxAppliedImpulse = kHoldFactor * drive;
-    btMultiBodyJointMotor::createConstraintRows(rows, data, info);
-    m_desiredPosition = q_target_;
-    m_maxAppliedImpulse = drive;
-    for (int r = lock; r < rows.size(); ++r) {
-      if (dir > 0) rows[r].m_lowerLimit = 0.0;  // closing: only stop it running back
-      if (dir < 0) rows[r].m_upperLimit = 0.0;
-    }
-  }
-
- private:
-  double q_target_{0.0};
-  double hold_{0.0};  ///< [rad] the angle the lock holds
-  int dir_{2};        ///< the drive's direction when hold_ was set: +1, -1, 0 (at the target); 2 none yet
-};
-// --- end hands' finger bodies ---
-
 /// Broadphase filter: the usual group/mask test, and within one arm only links at least three
 /// joints apart may collide. Closer pairs either touch by construction (adjacent links overlap
 /// at the joint) or cannot reach each other (franka_description's SRDF marks them Adjacent or
@@ -264,10 +196,6 @@ class ArmPairFilter final : public btOverlapFilterCallback {
     // --- end hands' contact sensing ---
     if (!c0 || !c1 || c0->m_multiBody != c1->m_multiBody) return true;
     if (!c0->m_multiBody->hasSelfCollision()) return false;
-    // --- hands' finger bodies (SimHand): fingers never collide with their own arm or hand, nor
-    // with each other (the SVH's fingers pass each other; the stand-in hand overlaps them) ---
-    if (std::max(c0->m_link, c1->m_link) > kArmJoints) return false;
-    // --- end hands' finger bodies ---
     return std::abs(c0->m_link - c1->m_link) >= 3;
   }
 };
@@ -313,9 +241,8 @@ class SensingSolver final : public btMultiBodyConstraintSolver {
       const btMultiBodySolverConstraint& c = rows[r];
       for (Watch& w : watches) {
         if (!w.on) continue;
-        // Links beyond the sensor: the hand and, after it, its finger links (SimHand).
-        if (c.m_multiBodyA == w.mb && c.m_linkA >= w.link) add(w, c, true);
-        if (c.m_multiBodyB == w.mb && c.m_linkB >= w.link) add(w, c, false);
+        if (c.m_multiBodyA == w.mb && c.m_linkA == w.link) add(w, c, true);
+        if (c.m_multiBodyB == w.mb && c.m_linkB == w.link) add(w, c, false);
       }
     }
   }
@@ -386,19 +313,6 @@ struct World::Impl {
     World::SensorWrenchTerms sensor_terms;
     Vector7d tau_next{Vector7d::Zero()};
     Vector7d brake_max{Vector7d::Zero()};
-    // --- hands' finger bodies (SimHand): links hand_link + 1 .. of the multibody ---
-    struct Finger {
-      int link{-1};
-      FingerServo* servo{nullptr};
-      btMultiBodyLinkCollider* collider{nullptr};
-      Isometry3d X_CJ{Isometry3d::Identity()};  ///< joint frame J in the link's Bullet frame
-      // At the start of a step the sensor asked for: COM frame in W, velocities in W.
-      Isometry3d X_WC0{Isometry3d::Identity()};
-      Vector3d v0_W{Vector3d::Zero()}, w0_W{Vector3d::Zero()};
-      Vector3d v1_W{Vector3d::Zero()}, w1_W{Vector3d::Zero()};  ///< after that step
-    };
-    std::vector<Finger> fingers;
-    // --- end hands' finger bodies ---
   };
 
   WorldDescription desc;
@@ -856,224 +770,6 @@ struct World::Impl {
     arm.mb->updateCollisionObjectWorldTransforms(world_to_local, local_origin);
   }
 
-  // --- hands' finger bodies (SimHand, issue #6 phase 2) ---
-  /// Rebuilds arm `a`'s multibody with the finger links appended beyond the hand (World::
-  /// addFingerLinks). Bullet cannot add links to a finalized multibody, so a new one is set up
-  /// from the old one's links (same masses, inertias, joint frames, limits, state), the colliders
-  /// are moved over, and the stops, caps and brakes are made anew for it.
-  int addFingerLinks(ArmEntry& a, const std::vector<FingerLinkDescription>& links,
-                     const SurfaceParameters& surface) {
-    const std::string who = "world: fingers on arm '" + a.info.scope + a.info.base_link + "'";
-    if (a.hand_link < 0) throw WorldError(who + ": the arm has no hand beyond an F/T sensor");
-    if (!a.fingers.empty()) throw WorldError(who + ": the arm has fingers already");
-    if (links.empty()) throw WorldError(who + ": no links");
-    btMultiBody& old = *a.mb;
-    const int n_old = old.getNumLinks();
-    const int n_new = n_old + static_cast<int>(links.size());
-    if (n_new > kMaxArmLinks) throw WorldError(who + ": too many links");
-    const int hand = a.hand_link;
-
-    // The hand frame (`*hand_frame`) in the hand link's Bullet frame C.
-    Isometry3d X_CF = Isometry3d::Identity();
-    bool found = false;
-    for (const BodyEntry& b : bodies) {
-      if (b.kind == BodyKind::kArmLink && b.arm == armIndex(a) && b.name == a.info.scope + a.info.ee_link) {
-        X_CF = b.X_CL;
-        found = true;
-      }
-    }
-    if (!found) throw WorldError(who + ": the hand has no '" + a.info.ee_link + "'");
-
-    // Each link's joint frame J at q0 in C, and its COM and inertia there.
-    const std::size_t n = links.size();
-    std::vector<Isometry3d> X_CJ0(n);  // at zero angles
-    std::vector<Isometry3d> X_CJq(n);  // at q0
-    double m_fingers = 0.0;
-    Vector3d mc_fingers = Vector3d::Zero();
-    for (std::size_t k = 0; k < n; ++k) {
-      const FingerLinkDescription& d = links[k];
-      if (d.parent >= static_cast<int>(k) || d.parent < -1) throw WorldError(who + ": link " + std::to_string(k) + " has a bad parent");
-      if (!(d.mass > 0.0) || !(d.inertia_J.minCoeff() > 0.0) || std::abs(d.axis_J.norm() - 1.0) > 1e-9) {
-        throw WorldError(who + ": link " + std::to_string(k) + " needs a mass, an inertia and a unit axis");
-      }
-      const Isometry3d& P0 = d.parent < 0 ? X_CF : X_CJ0[static_cast<std::size_t>(d.parent)];
-      const Isometry3d& Pq = d.parent < 0 ? X_CF : X_CJq[static_cast<std::size_t>(d.parent)];
-      X_CJ0[k] = P0 * d.X_PJ;
-      X_CJq[k] = Pq * d.X_PJ;
-      X_CJq[k].linear() = X_CJq[k].linear() * Eigen::AngleAxisd(d.q0, d.axis_J).toRotationMatrix();
-      m_fingers += d.mass;
-      mc_fingers += d.mass * (X_CJq[k] * Vector3d(0.5 * d.capsule_length, 0, 0));
-    }
-    // The hand link gives up the fingers' mass where they are at q0: new mass, COM c' and
-    // inertia about c' such that hand' + fingers = hand (mass, COM, inertia tensor).
-    const double M = old.getLinkMass(hand);
-    const double m_rest = M - m_fingers;
-    if (!(m_rest > 0.1 * M)) throw WorldError(who + ": the fingers weigh more than 90 % of the hand");
-    const Vector3d c_rest = -mc_fingers / m_rest;  // the old COM (C's origin) stays the total's
-    const auto shift = [](double m, const Vector3d& d) {
-      return Matrix3d(m * (d.squaredNorm() * Matrix3d::Identity() - d * d.transpose()));
-    };
-    Matrix3d I_rest = Matrix3d(toEigen(old.getLinkInertia(hand)).asDiagonal()) + shift(M, c_rest);
-    for (std::size_t k = 0; k < n; ++k) {
-      const FingerLinkDescription& d = links[k];
-      const Vector3d c = X_CJq[k] * Vector3d(0.5 * d.capsule_length, 0, 0);
-      const Matrix3d& R = X_CJq[k].linear();
-      I_rest -= R * d.inertia_J.asDiagonal() * R.transpose() + shift(d.mass, c - c_rest);
-    }
-    const Eigen::SelfAdjointEigenSolver<Matrix3d> eig(I_rest);
-    if (eig.eigenvalues().minCoeff() <= 0.0) throw WorldError(who + ": the fingers' inertia exceeds the hand's");
-    Matrix3d V = eig.eigenvectors();
-    if (V.determinant() < 0.0) V.col(2) = -V.col(2);
-    Isometry3d X_CC2 = Isometry3d::Identity();  // the hand's new Bullet frame C2 in C
-    X_CC2.linear() = V;
-    X_CC2.translation() = c_rest;
-    const Isometry3d X_C2C = X_CC2.inverse();
-
-    auto mb = std::make_unique<btMultiBody>(n_new, old.getBaseMass(), old.getBaseInertia(), true, false);
-    mb->setBaseWorldTransform(old.getBaseWorldTransform());
-    for (int i = 0; i < n_old; ++i) {
-      const btMultibodyLink& l = old.getLink(i);
-      if (i == hand) {
-        const Matrix3d R_CCp = toEigen(btMatrix3x3(l.m_zeroRotParentToThis));
-        const Matrix3d R_C2Cp = V.transpose() * R_CCp;
-        // Pivot -> COM: the pivot sits at -d from the old COM (C's origin), the new COM at c'.
-        const Vector3d d_C2 = V.transpose() * (toEigen(l.m_dVector) + c_rest);
-        mb->setupFixed(i, m_rest, toBt(Vector3d(eig.eigenvalues())), l.m_parent,
-                       toBtQuaternion(R_C2Cp), l.m_eVector, toBt(d_C2), true);
-      } else {
-        mb->setupRevolute(i, l.m_mass, l.m_inertiaLocal, l.m_parent, l.m_zeroRotParentToThis,
-                          l.getAxisTop(0), l.m_eVector, l.m_dVector, true);
-        mb->getLink(i).m_jointLowerLimit = l.m_jointLowerLimit;
-        mb->getLink(i).m_jointUpperLimit = l.m_jointUpperLimit;
-      }
-    }
-    // Finger links: Bullet frame at the COM (middle of the phalanx) with J's axes.
-    std::vector<Isometry3d> X_JC(n);
-    for (std::size_t k = 0; k < n; ++k) {
-      const FingerLinkDescription& d = links[k];
-      X_JC[k] = Isometry3d::Identity();
-      X_JC[k].translation() = Vector3d(0.5 * d.capsule_length, 0, 0);
-      // Joint frame in the parent's Bullet frame.
-      const Isometry3d X_PcJ = d.parent < 0 ? X_C2C * X_CF * d.X_PJ
-                                            : X_JC[static_cast<std::size_t>(d.parent)].inverse() * d.X_PJ;
-      const Matrix3d R_CPc = X_PcJ.linear().transpose();  // this (J axes) <- parent
-      mb->setupRevolute(n_old + static_cast<int>(k), d.mass, toBt(d.inertia_J),
-                        d.parent < 0 ? hand : n_old + d.parent, toBtQuaternion(R_CPc),
-                        toBt(d.axis_J), toBt(Vector3d(X_PcJ.translation())),
-                        toBt(Vector3d(X_JC[k].translation())), true);
-    }
-    mb->finalizeMultiDof();
-    mb->setLinearDamping(0.0);
-    mb->setAngularDamping(0.0);
-    mb->setCanSleep(false);
-    mb->setHasSelfCollision(old.hasSelfCollision());
-    mb->setUseGyroTerm(true);
-    for (int i = 0; i < n_old; ++i) {
-      if (i == hand) continue;
-      mb->setJointPos(i, old.getJointPos(i));
-      mb->setJointVel(i, old.getJointVel(i));
-    }
-    for (std::size_t k = 0; k < n; ++k) mb->setJointPos(n_old + static_cast<int>(k), links[k].q0);
-
-    // Swap the multibodies: constraints first (they point at the old one), then colliders.
-    for (std::size_t j = 0; j < static_cast<std::size_t>(kArmJoints); ++j) {
-      world.removeMultiBodyConstraint(a.limits[j]);
-      world.removeMultiBodyConstraint(a.caps[j]);
-      world.removeMultiBodyConstraint(a.brakes[j]);
-    }
-    world.removeMultiBody(&old);
-    world.addMultiBody(mb.get());
-    for (auto& o : objects) {
-      auto* col = btMultiBodyLinkCollider::upcast(o.get());
-      if (!col || col->m_multiBody != &old) continue;
-      col->m_multiBody = mb.get();
-      if (col->m_link < 0) {
-        mb->setBaseCollider(col);
-      } else {
-        mb->getLink(col->m_link).m_collider = col;
-      }
-      if (col->m_link == hand) {
-        // The hand's shapes were placed in C; now they are in C2.
-        auto* compound = static_cast<btCompoundShape*>(col->getCollisionShape());
-        for (int c = 0; c < compound->getNumChildShapes(); ++c) {
-          compound->updateChildTransform(c, toBt(Isometry3d(X_C2C * toEigen(compound->getChildTransform(c)))), false);
-        }
-        compound->recalculateLocalAabb();
-      }
-    }
-    for (BodyEntry& b : bodies) {
-      if (b.kind == BodyKind::kArmLink && b.arm == armIndex(a) && b.link == hand) b.X_CL = X_C2C * b.X_CL;
-    }
-    a.X_HS = X_C2C * a.X_HS;
-    auto replace = [&](btMultiBodyConstraint* old_c, std::unique_ptr<btMultiBodyConstraint> c) {
-      for (auto& owned : constraints) {
-        if (owned.get() == old_c) owned = std::move(c);
-      }
-    };
-    for (int i = 0; i < kArmJoints; ++i) {
-      const auto j = static_cast<std::size_t>(i);
-      auto limit = std::make_unique<HardStop>(mb.get(), i, a.info.q_min[i], a.info.q_max[i]);
-      limit->setMaxAppliedImpulse(1e3);
-      auto cap = std::make_unique<VelocityCap>(mb.get(), i, a.info.dq_max[i], 2.0 * a.info.tau_max[i] * kStepS);
-      auto brake = std::make_unique<Brake>(mb.get(), i, 0.0, 0.0);
-      brake->setMaxAppliedImpulse(a.brakes[j]->getMaxAppliedImpulse());
-      brake->engaged = a.brakes[j]->engaged;
-      HardStop* l = limit.get();
-      VelocityCap* cp = cap.get();
-      Brake* br = brake.get();
-      replace(a.limits[j], std::move(limit));
-      replace(a.caps[j], std::move(cap));
-      replace(a.brakes[j], std::move(brake));
-      a.limits[j] = l;
-      a.caps[j] = cp;
-      a.brakes[j] = br;
-      world.addMultiBodyConstraint(l);
-      world.addMultiBodyConstraint(cp);
-      world.addMultiBodyConstraint(br);
-      a.limit_listed[j] = a.cap_listed[j] = a.brake_listed[j] = true;
-    }
-    solver.watches[static_cast<std::size_t>(a.watch)].mb = mb.get();
-    a.mb = mb.get();
-    for (auto& owned : multibodies) {
-      if (owned.get() == &old) owned = std::move(mb);  // the old multibody is destroyed here
-    }
-
-    // Finger colliders and servos.
-    a.fingers.resize(n);
-    for (std::size_t k = 0; k < n; ++k) {
-      const FingerLinkDescription& d = links[k];
-      ArmEntry::Finger& f = a.fingers[k];
-      f.link = n_old + static_cast<int>(k);
-      f.X_CJ = X_JC[k].inverse();
-      if (d.capsule_radius > 0.0) {
-        // Centred on the COM: the link's Bullet frame, so no compound is needed.
-        auto shape = std::make_unique<btCapsuleShapeX>(d.capsule_radius, d.capsule_length);
-        shape->setMargin(desc.solver.collision_margin);
-        auto col = std::make_unique<btMultiBodyLinkCollider>(a.mb, f.link);
-        col->setCollisionShape(shape.get());
-        setSurface(*col, surface);
-        world.addCollisionObject(col.get(), btBroadphaseProxy::DefaultFilter, btBroadphaseProxy::AllFilter);
-        a.mb->getLink(f.link).m_collider = col.get();
-        f.collider = col.get();
-        shapes.push_back(std::move(shape));
-        objects.push_back(std::move(col));
-      }
-      auto servo = std::make_unique<FingerServo>(a.mb, f.link);
-      servo->set(d.q0, 0.0);
-      world.addMultiBodyConstraint(servo.get());
-      f.servo = servo.get();
-      constraints.push_back(std::move(servo));
-    }
-    syncColliders(a);
-    sizeSolverArrays();  // the servo rows and finger contacts join the worst case
-    return 0;
-  }
-
-  [[nodiscard]] int armIndex(const ArmEntry& a) const noexcept {
-    return static_cast<int>(&a - arms.data());
-  }
-  // --- end hands' finger bodies ---
-
   // --- objects ---
 
   void addObject(const ObjectDescription& o) {
@@ -1153,19 +849,12 @@ struct World::Impl {
   void sizeSolverArrays() {
     struct Saved {
       std::array<double, kArmJoints> q, dq;
-      std::array<bool, kArmJoints> engaged;
-      std::vector<double> finger_q, finger_dq;  // hands' finger bodies (SimHand)
     };
     std::vector<Saved> saved(arms.size());
     for (std::size_t a = 0; a < arms.size(); ++a) {
-      for (const ArmEntry::Finger& f : arms[a].fingers) {  // hands' finger bodies (SimHand)
-        saved[a].finger_q.push_back(arms[a].mb->getJointPos(f.link));
-        saved[a].finger_dq.push_back(arms[a].mb->getJointVel(f.link));
-      }
       for (int i = 0; i < kArmJoints; ++i) {
         saved[a].q[static_cast<std::size_t>(i)] = arms[a].mb->getJointPos(i);
         saved[a].dq[static_cast<std::size_t>(i)] = arms[a].mb->getJointVel(i);
-        saved[a].engaged[static_cast<std::size_t>(i)] = arms[a].brakes[static_cast<std::size_t>(i)]->engaged;
         arms[a].limits[static_cast<std::size_t>(i)]->near = true;
         arms[a].caps[static_cast<std::size_t>(i)]->near = true;
         arms[a].brakes[static_cast<std::size_t>(i)]->engaged = true;
@@ -1180,11 +869,6 @@ struct World::Impl {
       for (int i = 0; i < kArmJoints; ++i) {
         arms[a].mb->setJointPos(i, saved[a].q[static_cast<std::size_t>(i)]);
         arms[a].mb->setJointVel(i, saved[a].dq[static_cast<std::size_t>(i)]);
-        arms[a].brakes[static_cast<std::size_t>(i)]->engaged = saved[a].engaged[static_cast<std::size_t>(i)];
-      }
-      for (std::size_t k = 0; k < arms[a].fingers.size(); ++k) {  // hands' finger bodies
-        arms[a].mb->setJointPos(arms[a].fingers[k].link, saved[a].finger_q[k]);
-        arms[a].mb->setJointVel(arms[a].fingers[k].link, saved[a].finger_dq[k]);
       }
       syncColliders(arms[a]);
     }
@@ -1199,7 +883,7 @@ struct World::Impl {
   /// The hand's COM velocity and angular velocity in W, from Bullet's own link velocities.
   void handVelocity_W(const ArmEntry& arm, const Matrix3d& R_WH, Vector3d& v_W,
                       Vector3d& w_W) const noexcept {
-    std::array<btVector3, kMaxArmLinks + 1> omega, vel;  // base + 7 links + hand + fingers, link frames
+    std::array<btVector3, kArmJoints + 2> omega, vel;  // base + 7 links + hand, in link frames
     arm.mb->compTreeLinkVelocities(omega.data(), vel.data());
     const auto i = static_cast<std::size_t>(arm.hand_link + 1);
     v_W = R_WH * toEigen(vel[i]);
@@ -1215,7 +899,6 @@ struct World::Impl {
     if (!a.sensor_wanted) return;
     a.X_WH0 = linkFrame_W(a, a.hand_link);
     handVelocity_W(a, a.X_WH0.linear(), a.v0_W, a.w0_W);
-    if (!a.fingers.empty()) fingerVelocities_W(a, true);  // hands' finger bodies (SimHand)
     SensingSolver::Watch& w = solver.watches[static_cast<std::size_t>(a.watch)];
     w.on = true;
     w.f.setZero();
@@ -1262,51 +945,7 @@ struct World::Impl {
     a.sensor_W_F.head<3>() = mg_minus_ma + t.f_contact_W + t.f_external_W;
     a.sensor_W_F.tail<3>() = (t.com_W - s).cross(mg_minus_ma) + t.m_contact_W + t.m_external_W -
                              (I_W * t.alpha_W + t.omega_W.cross(I_W * t.omega_W));
-    // --- hands' finger bodies (SimHand): every finger link is beyond the sensor too. Their
-    // contacts are already in f_c, m_c (the solver watches every link from the hand on); the
-    // servos are internal (joint torques between finger and hand), so what is left is each
-    // link's m (g - a) at its COM and its Euler couple. ---
-    t.f_fingers_W.setZero();
-    t.m_fingers_W.setZero();
-    if (!a.fingers.empty()) {
-      fingerVelocities_W(a, false);
-      for (ArmEntry::Finger& f : a.fingers) {
-        const double mf = a.mb->getLinkMass(f.link);
-        const Vector3d af = (f.v1_W - f.v0_W) / kStepS;
-        const Vector3d alpha = (f.w1_W - f.w0_W) / kStepS;
-        const Matrix3d& Rf = f.X_WC0.linear();
-        const Matrix3d If = Rf * toEigen(a.mb->getLinkInertia(f.link)).asDiagonal() * Rf.transpose();
-        const Vector3d gf = mf * (desc.gravity_W - af);
-        t.f_fingers_W += gf;
-        t.m_fingers_W += (f.X_WC0.translation() - s).cross(gf) - (If * alpha + f.w0_W.cross(If * f.w0_W));
-      }
-      a.sensor_W_F.head<3>() += t.f_fingers_W;
-      a.sensor_W_F.tail<3>() += t.m_fingers_W;
-    }
-    // --- end hands' finger bodies ---
   }
-
-  // --- hands' finger bodies (SimHand) ---
-  /// The finger links' COM velocities in W (before the step: with their COM frames; after it:
-  /// v1, w1), from Bullet's own link velocities as for the hand.
-  void fingerVelocities_W(ArmEntry& a, bool before) const noexcept {
-    std::array<btVector3, kMaxArmLinks + 1> omega, vel;
-    a.mb->compTreeLinkVelocities(omega.data(), vel.data());
-    for (ArmEntry::Finger& f : a.fingers) {
-      const Isometry3d X_WC = linkFrame_W(a, f.link);
-      const auto i = static_cast<std::size_t>(f.link + 1);
-      const Vector3d v = X_WC.linear() * toEigen(vel[i]), w = X_WC.linear() * toEigen(omega[i]);
-      if (before) {
-        f.X_WC0 = X_WC;
-        f.v0_W = v;
-        f.w0_W = w;
-      } else {
-        f.v1_W = v;
-        f.w1_W = w;
-      }
-    }
-  }
-  // --- end hands' finger bodies ---
 
   [[nodiscard]] Isometry3d linkFrame_W(const ArmEntry& arm, int link) const noexcept {
     if (link < 0) return arm.info.X_WO;
@@ -1539,7 +1178,7 @@ Vector3d World::velocity(BodyId body) const noexcept {
   }
   if (b.kind != Impl::BodyKind::kArmLink) return Vector3d::Zero();
   const Impl::ArmEntry& a = impl_->arms[static_cast<std::size_t>(b.arm)];
-  std::array<btVector3, kMaxArmLinks + 1> omega, vel;  // base + links, in link frames
+  std::array<btVector3, kArmJoints + 2> omega, vel;  // base + links, in link frames
   if (a.mb->getNumLinks() + 1 > static_cast<int>(omega.size())) return Vector3d::Zero();
   a.mb->compTreeLinkVelocities(omega.data(), vel.data());
   const Isometry3d X_WC = impl_->linkFrame_W(a, b.link);  // the Bullet body frame at its COM
@@ -1553,7 +1192,7 @@ Vector3d World::angularVelocity(BodyId body) const noexcept {
   if (b.kind == Impl::BodyKind::kObject) return toEigen(b.rigid->getAngularVelocity());
   if (b.kind != Impl::BodyKind::kArmLink) return Vector3d::Zero();
   const Impl::ArmEntry& a = impl_->arms[static_cast<std::size_t>(b.arm)];
-  std::array<btVector3, kMaxArmLinks + 1> omega, vel;
+  std::array<btVector3, kArmJoints + 2> omega, vel;
   if (a.mb->getNumLinks() + 1 > static_cast<int>(omega.size())) return Vector3d::Zero();
   a.mb->compTreeLinkVelocities(omega.data(), vel.data());
   return impl_->linkFrame_W(a, b.link).linear() * toEigen(omega[static_cast<std::size_t>(b.link + 1)]);
@@ -1616,51 +1255,6 @@ int World::contactCount() const noexcept {
 }
 
 btMultiBodyDynamicsWorld& World::bulletWorld() noexcept { return impl_->world; }
-
-// --- hands' finger bodies (SimHand, issue #6 phase 2) ----------------------------------------
-
-int World::addFingerLinks(ArmId arm, const std::vector<FingerLinkDescription>& links,
-                          const SurfaceParameters& surface) {
-  (void)armInfo(arm);
-  return impl_->addFingerLinks(impl_->arms[static_cast<std::size_t>(arm.index)], links, surface);
-}
-
-int World::fingerJointCount(ArmId arm) const noexcept {
-  if (arm.index < 0 || arm.index >= armCount()) return 0;
-  return static_cast<int>(impl_->arms[static_cast<std::size_t>(arm.index)].fingers.size());
-}
-
-double World::fingerJointPosition(ArmId arm, int joint) const noexcept {
-  const Impl::ArmEntry& a = impl_->arms[static_cast<std::size_t>(arm.index)];
-  return a.mb->getJointPos(a.fingers[static_cast<std::size_t>(joint)].link);
-}
-
-double World::fingerJointVelocity(ArmId arm, int joint) const noexcept {
-  const Impl::ArmEntry& a = impl_->arms[static_cast<std::size_t>(arm.index)];
-  return a.mb->getJointVel(a.fingers[static_cast<std::size_t>(joint)].link);
-}
-
-void World::setFingerServo(ArmId arm, int joint, double q_target, double max_torque) noexcept {
-  impl_->arms[static_cast<std::size_t>(arm.index)].fingers[static_cast<std::size_t>(joint)].servo->set(
-      q_target, std::abs(max_torque));
-}
-
-double World::fingerServoTorque(ArmId arm, int joint) const noexcept {
-  const Impl::ArmEntry& a = impl_->arms[static_cast<std::size_t>(arm.index)];
-  return a.fingers[static_cast<std::size_t>(joint)].servo->getAppliedImpulse(0) / kStepS;
-}
-
-const btCollisionObject* World::fingerCollider(ArmId arm, int joint) const noexcept {
-  return impl_->arms[static_cast<std::size_t>(arm.index)].fingers[static_cast<std::size_t>(joint)].collider;
-}
-
-Isometry3d World::fingerLinkPose(ArmId arm, int joint) const noexcept {
-  const Impl::ArmEntry& a = impl_->arms[static_cast<std::size_t>(arm.index)];
-  const Impl::ArmEntry::Finger& f = a.fingers[static_cast<std::size_t>(joint)];
-  return impl_->linkFrame_W(a, f.link) * f.X_CJ;
-}
-
-// --- end hands' finger bodies ------------------------------------------------------------------
 
 // --- shapes for rendering (hil/render): read-only ------------------------------------------
 

@@ -27,8 +27,8 @@
 #pragma once
 
 #include <array>
-#include <memory>
 #include <span>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -38,7 +38,6 @@
 #include "controllers/types.hpp"
 
 class btMultiBodyDynamicsWorld;  // for benchmarks that time the bare stepSimulation
-class btCollisionObject;         // a finger link's collider (SimHand reads its contacts)
 
 namespace hil::sim {
 
@@ -243,28 +242,6 @@ class ContactVisitor {
 };
 // --- end shapes for rendering ----------------------------------------------------------------
 
-// --- hands' finger bodies (SimHand, issue #6 phase 2) ----------------------------------------
-
-/// One finger link beyond an arm's hand: a revolute joint and a rigid phalanx, added to the arm's
-/// btMultiBody by World::addFingerLinks. Frames: J is the joint frame at zero angle, given in
-/// the parent's J (or, for a link on the hand, in the arm's `*hand_frame`); the link turns
-/// about `axis_J` through J's origin.
-struct FingerLinkDescription {
-  int parent{-1};  ///< an earlier entry of the same list; -1: the hand (the body beyond the sensor)
-  Isometry3d X_PJ{Isometry3d::Identity()};  ///< J in the parent's J (or the hand frame) [m]
-  Vector3d axis_J{Vector3d::UnitZ()};       ///< joint axis in J, unit
-  double mass{0.0};                         ///< [kg], > 0
-  /// Principal moments of inertia about the COM, along J's axes [kg m^2]. The COM lies on J's x
-  /// axis, `capsule_length` / 2 from the joint (the middle of the phalanx).
-  Vector3d inertia_J{Vector3d::Constant(1e-7)};
-  double capsule_radius{0.0};  ///< [m]; 0: the link has no collision shape
-  double capsule_length{0.0};  ///< [m] straight part of the capsule, along J's x from J's origin
-  double q0{0.0};              ///< [rad] angle at which the link starts
-};
-
-/// Maximum number of links of an arm's multibody: 7 joints, the hand, up to 40 finger links.
-inline constexpr int kMaxArmLinks = kArmJoints + 1 + 40;
-
 // --- the world ------------------------------------------------------------------------------
 
 class World {
@@ -365,11 +342,6 @@ class World {
     Vector3d f_external_W{Vector3d::Zero()};  ///< applyExternalForce on the hand [N]
     Vector3d m_external_W{Vector3d::Zero()};  ///< its moment about S [Nm]
     int contact_rows{0};  ///< solver rows (normal, friction, rolling, spinning) acting on H
-    /// Finger links beyond the sensor (SimHand; 0 without): sum of m_i (g - a_i) [N] and of
-    /// (c_i - s) x m_i (g - a_i) - (I_i alpha_i + omega_i x I_i omega_i) [Nm]; their contacts
-    /// are in f_contact_W / m_contact_W. Part of sensorWrench_W.
-    Vector3d f_fingers_W{Vector3d::Zero()};
-    Vector3d m_fingers_W{Vector3d::Zero()};
   };
   void sensorWrenchTerms(ArmId arm, SensorWrenchTerms& terms) const noexcept;
   /// Number of contact points in the last step (diagnostics, tests).
@@ -377,33 +349,6 @@ class World {
 
   /// The Bullet world, for benchmarks that time the bare stepSimulation.
   [[nodiscard]] btMultiBodyDynamicsWorld& bulletWorld() noexcept;
-
-  // --- hands' finger bodies (SimHand, issue #6 phase 2) ---
-  /// Configuration time. Adds finger links beyond the arm's F/T sensor (the arm's multibody is
-  /// rebuilt with them: same arm links, state, brakes and stops). The hand link gives up the
-  /// fingers' mass at their positions at q0, so hand + fingers keep the URDF's mass, centre of
-  /// mass and inertia there (the arm model and the sensor's calibration stay right). Each link
-  /// gets a servo (setFingerServo). The fingers collide with everything but their own arm.
-  /// Returns the world index of the first new finger joint (entry k is first + k).
-  /// @throws WorldError for an arm without a sensor, a bad description or too many links.
-  int addFingerLinks(ArmId arm, const std::vector<FingerLinkDescription>& links,
-                     const SurfaceParameters& surface);
-  /// Number of finger joints of the arm (0 without fingers).
-  [[nodiscard]] int fingerJointCount(ArmId arm) const noexcept;
-  /// Real-time. Angle [rad] and rate [rad/s] of finger joint `joint` after the last step.
-  [[nodiscard]] double fingerJointPosition(ArmId arm, int joint) const noexcept;
-  [[nodiscard]] double fingerJointVelocity(ArmId arm, int joint) const noexcept;
-  /// Real-time. For the next step (and on, until changed): drive the joint to `q_target` [rad]
-  /// within that step (a deadbeat velocity row, (q_target - q) / dt), with at most
-  /// `max_torque` [Nm] (0: limp).
-  void setFingerServo(ArmId arm, int joint, double q_target, double max_torque) noexcept;
-  /// Real-time. Torque [Nm] the joint's servo applied in the last step.
-  [[nodiscard]] double fingerServoTorque(ArmId arm, int joint) const noexcept;
-  /// The collider of the joint's link (nullptr if it has no shape), to read its contacts.
-  [[nodiscard]] const btCollisionObject* fingerCollider(ArmId arm, int joint) const noexcept;
-  /// Real-time. X_WJ: the joint's link frame (J turned by the angle) in W.
-  [[nodiscard]] Isometry3d fingerLinkPose(ArmId arm, int joint) const noexcept;
-  // --- end hands' finger bodies ---
 
   // --- shapes for rendering (hil/render): read-only ---
   /// Calls `visitor` once per collision primitive in the Bullet world, in the world's order
