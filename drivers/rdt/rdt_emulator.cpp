@@ -1,3 +1,4 @@
+#include "drivers/monotonic_clock.hpp"
 #include "drivers/rdt/rdt_emulator.hpp"
 
 #include <arpa/inet.h>
@@ -18,20 +19,6 @@
 namespace hil::drivers::rdt {
 
 namespace {
-
-TimeNs monotonicNs() noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<TimeNs>(ts.tv_sec) * controllers::kNsPerSecond + ts.tv_nsec;
-}
-
-void sleepUntil(TimeNs t) noexcept {
-  timespec ts{};
-  ts.tv_sec = static_cast<time_t>(t / controllers::kNsPerSecond);
-  ts.tv_nsec = static_cast<long>(t % controllers::kNsPerSecond);
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-  }
-}
 
 // Requests are answered within this [ns] even while nothing streams.
 constexpr TimeNs kServicePeriod = 1'000'000;
@@ -147,7 +134,7 @@ void RdtEmulator::run(std::stop_token stop) {
       }
       wake = stats_.streaming ? std::min(next_send_, t + kServicePeriod) : t + kServicePeriod;
     }
-    sleepUntil(wake);
+    sleepUntilNs(wake);
   }
 }
 

@@ -1,3 +1,4 @@
+#include "drivers/monotonic_clock.hpp"
 #include "drivers/rdt/rdt_ft_sensor.hpp"
 
 #include <netdb.h>
@@ -15,12 +16,6 @@
 namespace hil::drivers {
 
 namespace {
-
-TimeNs monotonicNs() noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<TimeNs>(ts.tv_sec) * controllers::kNsPerSecond + ts.tv_nsec;
-}
 
 constexpr const char* kNoData = "no data from sensor";
 constexpr const char* kInactive = "sensor is not streaming (inactive)";

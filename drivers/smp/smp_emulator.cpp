@@ -1,3 +1,4 @@
+#include "drivers/monotonic_clock.hpp"
 #include "drivers/smp/smp_emulator.hpp"
 
 #include <poll.h>
@@ -28,11 +29,6 @@ constexpr double kReferenceTargetDeg = -1000.0;
 // A target is "reached" within this [deg].
 constexpr double kReachedDeg = 0.01;
 
-std::int64_t monotonicNs() noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
 
 }  // namespace
 

@@ -1,3 +1,4 @@
+#include "drivers/monotonic_clock.hpp"
 #include "drivers/svh/svh_emulator.hpp"
 
 #include <fcntl.h>
@@ -23,11 +24,6 @@ constexpr std::size_t kMaxReceivedLog = 4096;
 // Most physics steps one wake-up catches up on (a stalled emulator does not spin for long).
 constexpr std::int64_t kMaxCatchUpSteps = 100;
 
-std::int64_t monotonicNs() noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
 
 [[noreturn]] void fail(const char* what) {
   throw std::runtime_error(std::string("SvhEmulator: ") + what + ": " + std::strerror(errno));

@@ -1,3 +1,4 @@
+#include "drivers/monotonic_clock.hpp"
 #include "drivers/svh/svh_hand.hpp"
 
 #include <fcntl.h>
@@ -17,19 +18,6 @@
 namespace hil::drivers {
 
 namespace {
-
-TimeNs monotonicNs() noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<TimeNs>(ts.tv_sec) * controllers::kNsPerSecond + ts.tv_nsec;
-}
-
-void sleepNs(TimeNs dt) noexcept {
-  if (dt <= 0) return;
-  const timespec ts{static_cast<time_t>(dt / controllers::kNsPerSecond),
-                    static_cast<long>(dt % controllers::kNsPerSecond)};
-  nanosleep(&ts, nullptr);
-}
 
 int pollMs(TimeNs remaining) noexcept {
   if (remaining <= 0) return 0;
