@@ -1,6 +1,7 @@
 #include "drivers/sim/sim_hand.hpp"
 
 #include <btBulletCollisionCommon.h>
+#include <BulletDynamics/Dynamics/btRigidBody.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 
 #include <Eigen/Geometry>
@@ -47,6 +48,14 @@ constexpr double kSihRange = 1.5708;          // [rad]
 constexpr double kSihCurrentLimit = 0.5;      // [A]
 constexpr double kSihSpeed = kSihRange / 1.0;  // [rad/s]
 constexpr double kSihKp = 25.0;               // [A/rad]
+
+// Channel torque per motor current, both hands [Nm/A]: the bench's figure (the SVH driver's
+// effort constants, N per mA, were not in our references). 2 Nm/A puts 0.6-1.0 Nm on a channel
+// at its current limit (0.3-0.5 A): 7-11 N at a 90 mm finger's tip, a firm grip, and keeps the
+// controller's stiffness k_tau kp (34-175 Nm/rad) well above a pad's rotational stiffness
+// (k_pad L^2, 30 Nm/rad at 3 kN/m and 0.1 m), which the finger's quasi-static step needs to
+// settle (stepChannels).
+constexpr double kTorquePerAmpere = 2.0;
 
 // ---------------------------------------------------------------------------------------------
 // Finger kinematics, in the anatomical frame of a right hand: origin and axes of `*hand_frame`
@@ -198,12 +207,14 @@ HandSpec sihSpec() {
   return h;
 }
 
-/// One phalanx's sensing capsule.
+/// One phalanx: a capsule pad, a kinematic rigid body placed every step.
 struct Phalanx {
   int finger{0};
   int index{0};  ///< 0 proximal .. flex_count-1 distal
   std::unique_ptr<btCapsuleShapeX> shape;
-  std::unique_ptr<btCollisionObject> object;
+  std::unique_ptr<btRigidBody> object;
+  PadId pad;
+  Vector3d c_W{Vector3d::Zero()};  ///< capsule centre where the step started [m]
 };
 
 /// A finger's chain at the current channel positions, in the anatomical frame.
@@ -238,6 +249,12 @@ struct SimHand::Impl {
   std::array<double, kMaxHandChannels> current{};   ///< [A], noiseless
   std::array<bool, kMaxHandChannels> blocked_plus{};
   std::array<bool, kMaxHandChannels> blocked_minus{};
+  /// Torque [Nm] that the contacts on dynamic objects exert on each channel in its closing
+  /// direction during the last step (negative: the object resists closing).
+  std::array<double, kMaxHandChannels> tau_ext{};
+  /// The same contacts' wrench on the hand, to pass on to the arm in the next step [N, Nm]:
+  /// force, and moment about the hand frame origin, in W.
+  Vector3d f_hand_W{Vector3d::Zero()}, m_hand_W{Vector3d::Zero()};
 
   // Geometry at the start of the step (beforeStep).
   Isometry3d X_WH{Isometry3d::Identity()};
@@ -300,6 +317,7 @@ struct SimHand::Impl {
                              R(2, 1), R(2, 2)));
       T.setOrigin(btVector3(t.x(), t.y(), t.z()));
       ph.object->setWorldTransform(T);
+      ph.c_W = t;
     }
   }
 
@@ -338,6 +356,9 @@ struct SimHand::Impl {
       const bool mine_b = b->getUserPointer() == this;
       if (mine_a == mine_b) continue;  // not ours (both ours cannot pair: the group masks it)
       const btCollisionObject* finger_object = mine_a ? a : b;
+      // Dynamic objects push back through the solver (contactLoad); only what cannot move
+      // (static parts, kinematic movers) blocks geometrically.
+      if (!(mine_a ? b : a)->isStaticOrKinematicObject()) continue;
       const Phalanx& ph = phalanges[static_cast<std::size_t>(finger_object->getUserIndex())];
       for (int i = 0; i < manifold->getNumContacts(); ++i) {
         const btManifoldPoint& pt = manifold->getContactPoint(i);
@@ -353,12 +374,64 @@ struct SimHand::Impl {
     }
   }
 
+  /// The pads' contact impulses of the last step (geometry of its start, where the solver
+  /// applied them): each channel's torque by the principle of virtual work (a channel
+  /// velocity moves the phalanx's centre at multiplier * axis x (c - origin) and turns it at
+  /// multiplier * axis per joint), and the wrench the pads pass on to the hand.
+  void contactLoad(const World& world) noexcept {
+    tau_ext.fill(0.0);
+    f_hand_W.setZero();
+    m_hand_W.setZero();
+    const Matrix3d R_HW = X_WH.linear().transpose();
+    const Vector3d& o_W = X_WH.translation();
+    for (const Phalanx& ph : phalanges) {
+      Vector3d p_W, L_W;
+      world.padImpulse(ph.pad, p_W, L_W);
+      if (p_W.isZero(0.0) && L_W.isZero(0.0)) continue;
+      const Vector3d f_W = p_W / kStepS;
+      const Vector3d m_W = L_W / kStepS;  // about the capsule centre
+      f_hand_W += f_W;
+      m_hand_W += m_W + (ph.c_W - o_W).cross(f_W);
+      // Into the anatomical frame: forces and points mirror, moments (axial vectors) mirror and
+      // change sign with the mirror's determinant.
+      const Vector3d f_A = mirror(R_HW * f_W);
+      const Vector3d m_A = side * mirror(R_HW * m_W);
+      const Vector3d c_A = mirror(R_HW * (ph.c_W - o_W));
+      const std::size_t f = static_cast<std::size_t>(ph.finger);
+      const FingerSpec& spec_f = spec.fingers[f];
+      const FingerPose& pf = pose[f];
+      auto add = [&](int joint, const Vector3d& axis, const Vector3d& origin) {
+        const JointSpec& j = spec.joints[static_cast<std::size_t>(joint)];
+        if (j.channel < 0) return;
+        tau_ext[static_cast<std::size_t>(j.channel)] +=
+            j.multiplier * (f_A.dot(axis.cross(c_A - origin)) + m_A.dot(axis));
+      };
+      if (spec_f.base_joint >= 0) add(spec_f.base_joint, spec_f.base_axis, spec_f.base);
+      for (int i = 0; i <= ph.index; ++i) {
+        const auto iu = static_cast<std::size_t>(i);
+        add(spec_f.flex[iu], pf.flex_axis, pf.point[iu]);
+      }
+    }
+  }
+
   void stepChannels(const SimHandConfig& cfg) noexcept {
     for (std::size_t i = 0; i < channels; ++i) {
       const SimHandChannelModel& m = model[i];
       const double dmax = m.speed_max * kStepS;
       w[i] += std::clamp(target[i] - w[i], -dmax, dmax);
-      double d = std::clamp(w[i] - q[i], -dmax, dmax);
+      // The position controller's current drives the finger against the contact load: the step
+      // that balances the motor torque k_tau i (i = kp (w - q), at most the limit) with the load
+      // tau_ext over the controller's stiffness k_tau kp. Free, it is w - q (the finger follows
+      // its set point); on an object it stops where k_tau i = -tau_ext, so the current reads
+      // the load; a load beyond the limit stalls it. The gears are self-locking: a load never
+      // drives a finger back (d keeps the sign of w - q).
+      const double e = w[i] - q[i];
+      const double i_motor = std::clamp(m.kp * e, -info[i].current_limit, info[i].current_limit);
+      double d = tau_ext[i] == 0.0 ? e : (m.k_tau * i_motor + tau_ext[i]) / (m.k_tau * m.kp);
+      if (d * e <= 0.0) d = 0.0;
+      if (std::abs(d) > std::abs(e)) d = e;  // a load may slow a finger, never push it past w
+      d = std::clamp(d, -dmax, dmax);
+      if (tau_ext[i] != 0.0 && d == 0.0 && e != 0.0) (e > 0.0 ? blocked_plus : blocked_minus)[i] = true;
       if ((d > 0.0 && blocked_plus[i]) || (d < 0.0 && blocked_minus[i])) d = 0.0;
       q[i] = std::clamp(q[i] + d, 0.0, info[i].position_max);
       const double speed_fraction = std::abs(d) / dmax;
@@ -404,6 +477,7 @@ SimHand::SimHand(World& world, std::string name, SimHandConfig config)
       h.info[i] = {c.name, c.position_max_rad, 1e-3 * c.current_limit_mA};
       h.model[i].speed_max = kSvhDwmxTicksPerS[i] * rad_per_tick;
       h.model[i].kp = 1e-3 * kSvhKpMilliAmpPerTick[i] / rad_per_tick;
+      h.model[i].k_tau = kTorquePerAmpere;
       // Idle: the home settings' idle offset from the hard stop, as the driver reports it.
       const svh::SoftLimits limits = svh::softLimitsFrom(0, c.home);
       h.model[i].idle = config_.start_at_idle ? svh::ticksToRad(limits.idle_ticks, limits, c.home)
@@ -414,7 +488,7 @@ SimHand::SimHand(World& world, std::string name, SimHandConfig config)
     h.spec = sihSpec();
     for (std::size_t i = 0; i < kSihChannels; ++i) {
       h.info[i] = {kSihNames[i], kSihRange, kSihCurrentLimit};
-      h.model[i] = {kSihSpeed, kSihKp, 0.0};
+      h.model[i] = {kSihSpeed, kSihKp, 0.0, kTorquePerAmpere};
     }
   }
   for (std::size_t i = 0; i < h.channels; ++i) {
@@ -478,12 +552,16 @@ void SimHand::onConfigure() {
       ph.finger = static_cast<int>(f);
       ph.index = k;
       ph.shape = std::make_unique<btCapsuleShapeX>(s.radius, s.length[static_cast<std::size_t>(k)]);
-      ph.object = std::make_unique<btCollisionObject>();
-      ph.object->setCollisionShape(ph.shape.get());
-      // Sensing only: contact manifolds, no solver rows (no force on anything), moved by us.
+      // A kinematic pad (mass 0, placed by us every step; Bullet takes its velocity from the
+      // displacement): it presses on dynamic objects with the pad's compliance and friction.
+      btRigidBody::btRigidBodyConstructionInfo ci(0.0, nullptr, ph.shape.get());
+      ci.m_friction = config_.pad_friction;
+      ci.m_rollingFriction = 0.0;
+      ci.m_spinningFriction = 0.0;
+      ph.object = std::make_unique<btRigidBody>(ci);
       ph.object->setCollisionFlags(ph.object->getCollisionFlags() |
-                                   btCollisionObject::CF_NO_CONTACT_RESPONSE |
                                    btCollisionObject::CF_KINEMATIC_OBJECT);
+      ph.object->setContactStiffnessAndDamping(config_.pad_stiffness, config_.pad_damping);
       ph.object->setActivationState(DISABLE_DEACTIVATION);
       ph.object->setUserPointer(&h);
       ph.object->setUserIndex(static_cast<int>(h.phalanges.size()));
@@ -494,8 +572,11 @@ void SimHand::onConfigure() {
   h.computePoses();
   h.placeCapsules();
   for (Phalanx& ph : h.phalanges) {
-    h.bt->addCollisionObject(ph.object.get(), kFingerSensorFilterGroup,
-                             btBroadphaseProxy::DefaultFilter | btBroadphaseProxy::StaticFilter);
+    // At rest where it starts: no velocity from wherever the body was constructed.
+    ph.object->setInterpolationWorldTransform(ph.object->getWorldTransform());
+    h.bt->addRigidBody(ph.object.get(), kFingerSensorFilterGroup,
+                       btBroadphaseProxy::DefaultFilter | btBroadphaseProxy::StaticFilter);
+    ph.pad = world_.registerPad(*ph.object);
   }
   h.capsules_in_world = true;
   world_.addStepHook(*this);
@@ -513,13 +594,23 @@ void SimHand::onShutdown() noexcept {
   if (h.hooked) world_.removeStepHook(*this);
   h.hooked = false;
   if (h.capsules_in_world) {
-    for (Phalanx& ph : h.phalanges) h.bt->removeCollisionObject(ph.object.get());
+    for (Phalanx& ph : h.phalanges) {
+      world_.unregisterPad(ph.pad);
+      h.bt->removeRigidBody(ph.object.get());
+    }
   }
   h.capsules_in_world = false;
 }
 
 void SimHand::beforeStep(TimeNs /*t_end*/) noexcept {
   Impl& h = *impl_;
+  // What the objects did to the pads in the last step, the hand passes on to its arm in this
+  // one (one step late: the pads are placed, not simulated, so the arm only learns of the
+  // load through this force; the F/T sensor's balance counts it as an external force).
+  if (!h.f_hand_W.isZero(0.0) || !h.m_hand_W.isZero(0.0)) {
+    world_.applyExternalForce(h.hand_frame, h.f_hand_W, h.X_WH.translation());
+    world_.applyExternalTorque(h.hand_frame, h.m_hand_W);
+  }
   h.X_WH = world_.pose(h.hand_frame);
   h.computePoses();
   h.placeCapsules();
@@ -528,6 +619,7 @@ void SimHand::beforeStep(TimeNs /*t_end*/) noexcept {
 void SimHand::afterStep(TimeNs t_end) noexcept {
   Impl& h = *impl_;
   h.senseContacts(config_.touch_distance);
+  h.contactLoad(world_);
   h.stepChannels(config_);
   if (connected_) h.publish(t_end, config_);
 }

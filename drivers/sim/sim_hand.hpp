@@ -21,16 +21,22 @@
 //     current rises to the limit within kp^-1 i_limit of set-point travel and stays there.
 //   - plus seeded Gaussian current noise (sim::Rng).
 //
-// Contact: every phalanx is a capsule along the finger's kinematic chain (the hand's 20 joints
-// for the SVH with the published couplings, 15 for the SIH), placed in the world each step from
-// the hand frame's pose and the channel positions. The capsules are Bullet collision objects
-// without contact response (group kFingerSensorFilterGroup): they never push anything, but
-// Bullet's narrowphase keeps contact manifolds between them and world objects / static parts.
-// A contact closer than `touch_distance` on a phalanx blocks each channel that drives a joint
-// proximal to that phalanx in the direction that moves the contact point into the object
-// (the joint's axis x lever arm, dotted with the contact normal). The channel may still move
-// the other way (open). So a closing hand stops at the object and its currents rise; objects
-// are not squeezed or held by the fingers (no forces on them).
+// Contact: every phalanx is a capsule pad along the finger's kinematic chain (the hand's 20
+// joints for the SVH with the published couplings, 15 for the SIH), a kinematic rigid body
+// placed in the world each step from the hand frame's pose and the channel positions
+// (group kFingerSensorFilterGroup: never paired with arm links or other pads).
+//   - Dynamic objects: the pad presses on them through the solver (its compliance and
+//     friction from the config). The impulses on each pad give every channel its load torque
+//     (virtual work over the joints proximal to the pad) and the wrench the hand passes on to
+//     its arm in the next step (so the F/T sensor reads hand + held object). Under load the
+//     finger steps quasi-statically, d = (k_tau i + tau_ext) / (k_tau kp): it stops where the
+//     motor's k_tau i balances the load (the current reads the load) and stalls at the current
+//     limit; self-locking gears: a load never drives a finger back.
+//   - Static parts and kinematic movers (no solver rows against a kinematic pad): a contact
+//     closer than `touch_distance` on a phalanx blocks each channel that drives a joint
+//     proximal to it in the direction that moves the contact point into the part; the channel
+//     may still open. Blocked, the set point runs on, so the current rises to the limit.
+// drivers/sim/README.md ("Hands") has the numbers and what holds.
 //
 // Homing: configure() homes at once (the real hand's per-channel drive to the hard stop,
 // up to 10 s each, is not spent in simulated time): the hand reports homed and the SVH's
@@ -68,7 +74,11 @@ struct SimHandConfig {
   double current_noise_std{0.002};    ///< [A] white noise on each reported current
   double current_coulomb{0.03};       ///< [A] gear friction while a channel moves
   double current_viscous{0.05};       ///< [A] extra current at the speed limit
-  double touch_distance{5e-4};        ///< [m] a phalanx closer than this to an object is blocked
+  double touch_distance{5e-4};        ///< [m] a phalanx closer than a static part is blocked
+  /// The phalanges' pads (dynamic objects only; drivers/sim/README.md "Hands" has the reasons):
+  double pad_friction{1.0};           ///< [-] rubber-like; Bullet multiplies it with the object's
+  double pad_stiffness{3000.0};       ///< [N/m] contact compliance of a pad
+  double pad_damping{30.0};           ///< [N s/m]
   TimeNs timeout{100'000'000};        ///< no fresh state -> kDisconnected [ns]
   bool start_at_idle{true};           ///< SVH: start homed at the idle positions (else at 0)
 };
@@ -78,6 +88,7 @@ struct SimHandChannelModel {
   double speed_max{0.0};  ///< [rad/s] set-point and position rate limit
   double kp{0.0};         ///< [A/rad] position controller gain (current per rad of error)
   double idle{0.0};       ///< [rad] position after homing
+  double k_tau{0.0};      ///< [Nm/A] channel torque per motor current
 };
 
 class SimHand final : public drivers::Hand, private StepHook {

@@ -222,6 +222,21 @@ class SensingSolver final : public btMultiBodyConstraintSolver {
   std::vector<Watch> watches;  ///< one per arm with a hand; sized at construction
   bool any_on{false};
 
+  // --- hands' contact sensing (SimHand): finger pads ---
+  /// What the contacts applied to one finger pad (a kinematic rigid body a SimHand moves) in
+  /// this step: the pad is part of the hand, so the hand passes it on to the arm.
+  struct PadSum {
+    btRigidBody* body{nullptr};  ///< null: free slot
+    btVector3 p{0, 0, 0};        ///< impulse [N s], in W
+    btVector3 L{0, 0, 0};        ///< its moment about the pad's centre (body origin) [N m s]
+  };
+  std::vector<PadSum> pads;  ///< slot = the body's userIndex3 - 1
+  int pad_count{0};
+  void clearPads() noexcept {
+    for (PadSum& s : pads) s.p.setZero(), s.L.setZero();
+  }
+  // --- end hands' contact sensing ---
+
   btScalar solveGroupCacheFriendlyFinish(btCollisionObject** bodies, int num_bodies,
                                          const btContactSolverInfo& info) override {
     // Before the base class: it leaves the rows alone, but this way nothing it may do later
@@ -232,10 +247,43 @@ class SensingSolver final : public btMultiBodyConstraintSolver {
       collect(m_multiBodyTorsionalFrictionContactConstraints);
       collect(m_multiBodySpinningFrictionContactConstraints);
     }
+    if (pad_count > 0) {
+      collectPads(m_tmpSolverContactConstraintPool);
+      collectPads(m_tmpSolverContactFrictionConstraintPool);
+      collectPads(m_tmpSolverContactRollingFrictionConstraintPool);
+    }
     return btMultiBodyConstraintSolver::solveGroupCacheFriendlyFinish(bodies, num_bodies, info);
   }
 
  private:
+  // --- hands' contact sensing (SimHand): finger pads ---
+  /// Rigid-body rows (a pad never meets a multibody link: the pair filter drops those). A row
+  /// applies lambda m_contactNormal1 and the angular impulse lambda m_relpos1CrossNormal (about
+  /// the centre of mass) to body A, and the 2-terms to body B (setupContactConstraint,
+  /// setupFrictionConstraint, setupTorsionalFrictionConstraint: rolling rows have zero
+  /// normals and carry only the couple). Push impulses (split impulse) move positions, not
+  /// velocities: no force, not counted.
+  void collectPads(const btConstraintArray& rows) noexcept {
+    for (int r = 0; r < rows.size(); ++r) {
+      const btSolverConstraint& c = rows[r];
+      addPad(m_tmpSolverBodyPool[c.m_solverBodyIdA].m_originalBody, c.m_contactNormal1,
+             c.m_relpos1CrossNormal, c.m_appliedImpulse);
+      addPad(m_tmpSolverBodyPool[c.m_solverBodyIdB].m_originalBody, c.m_contactNormal2,
+             c.m_relpos2CrossNormal, c.m_appliedImpulse);
+    }
+  }
+  void addPad(const btRigidBody* body, const btVector3& n, const btVector3& r_x_n,
+              btScalar lambda) noexcept {
+    if (!body) return;
+    const int slot = body->getUserIndex3() - 1;
+    if (slot < 0 || slot >= static_cast<int>(pads.size())) return;
+    PadSum& s = pads[static_cast<std::size_t>(slot)];
+    if (s.body != body) return;
+    s.p += n * lambda;
+    s.L += r_x_n * lambda;
+  }
+  // --- end hands' contact sensing ---
+
   void collect(const btMultiBodyConstraintArray& rows) {
     for (int r = 0; r < rows.size(); ++r) {
       const btMultiBodySolverConstraint& c = rows[r];
@@ -1088,6 +1136,7 @@ void World::step() noexcept {
     // sensor samples (it asks in its beforeStep).
     if (a.hand_link >= 0) w.beginSensorStep(a);
   }
+  if (w.solver.pad_count > 0) w.solver.clearPads();
   // maxSubSteps = 0: exactly one step of kStepS, no interpolation, no accumulator.
   w.world.stepSimulation(kStepS, 0, kStepS);
   w.solver.any_on = false;
@@ -1361,12 +1410,50 @@ void World::visitShapes(ShapeVisitor& visitor) const {
                    : b.kind == Impl::BodyKind::kObject ? ShapeOwner::Kind::kObject
                                                        : ShapeOwner::Kind::kStatic;
     } else {
-      owner.kind = o->hasContactResponse() ? ShapeOwner::Kind::kOther
-                                           : ShapeOwner::Kind::kSensing;
+      const btBroadphaseProxy* proxy = o->getBroadphaseHandle();
+      const bool finger =
+          proxy && (proxy->m_collisionFilterGroup & kFingerSensorFilterGroup) != 0;
+      owner.kind = finger || !o->hasContactResponse() ? ShapeOwner::Kind::kSensing
+                                                      : ShapeOwner::Kind::kOther;
     }
     visitPrimitive(*o->getCollisionShape(), o->getWorldTransform(), owner, visitor, scratch);
   }
 }
+
+// --- hands' contact sensing (SimHand): finger pads ---
+PadId World::registerPad(btRigidBody& body) {
+  SensingSolver& solver = impl_->solver;
+  std::size_t slot = 0;
+  while (slot < solver.pads.size() && solver.pads[slot].body) ++slot;
+  if (slot == solver.pads.size()) solver.pads.emplace_back();
+  solver.pads[slot] = {&body, {0, 0, 0}, {0, 0, 0}};
+  body.setUserIndex3(static_cast<int>(slot) + 1);
+  ++solver.pad_count;
+  return PadId{static_cast<int>(slot)};
+}
+
+void World::unregisterPad(PadId pad) noexcept {
+  SensingSolver& solver = impl_->solver;
+  if (!pad.valid() || pad.index >= static_cast<int>(solver.pads.size())) return;
+  SensingSolver::PadSum& s = solver.pads[static_cast<std::size_t>(pad.index)];
+  if (!s.body) return;
+  s.body->setUserIndex3(-1);
+  s = {};
+  --solver.pad_count;
+}
+
+void World::padImpulse(PadId pad, Vector3d& p_W, Vector3d& L_W) const noexcept {
+  const SensingSolver& solver = impl_->solver;
+  if (!pad.valid() || pad.index >= static_cast<int>(solver.pads.size())) {
+    p_W.setZero();
+    L_W.setZero();
+    return;
+  }
+  const SensingSolver::PadSum& s = solver.pads[static_cast<std::size_t>(pad.index)];
+  p_W = toEigen(s.p);
+  L_W = toEigen(s.L);
+}
+// --- end hands' contact sensing ---
 
 void World::visitContacts(ContactVisitor& visitor) const {
   const btCollisionDispatcher& d = impl_->dispatcher;

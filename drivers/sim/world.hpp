@@ -38,6 +38,7 @@
 #include "controllers/types.hpp"
 
 class btMultiBodyDynamicsWorld;  // for benchmarks that time the bare stepSimulation
+class btRigidBody;               // a SimHand's finger pads
 
 namespace hil::sim {
 
@@ -183,6 +184,15 @@ class StepHook {
 /// share DefaultFilter with the objects). Bit 6: Bullet's predefined groups use bits 0-5.
 inline constexpr int kFingerSensorFilterGroup = 1 << 6;
 
+/// A finger pad: a kinematic rigid body of that group that a SimHand places every step. Unlike
+/// a sensing shape it has contact response: it presses on dynamic objects (never on static
+/// parts, kinematic against static makes no solver rows) and the solver's impulses on it are
+/// summed per step (World::padImpulse), so the hand can pass them on to its arm.
+struct PadId {
+  int index{-1};
+  [[nodiscard]] bool valid() const noexcept { return index >= 0; }
+};
+
 // --- shapes for rendering (hil/render): read-only ------------------------------------------
 // What a renderer needs to draw the world without seeing Bullet: every collision primitive with
 // its pose in W, and the contact points of the last step. Configuration-time code (allocates);
@@ -209,7 +219,7 @@ struct ShapeOwner {
     kStatic,   ///< a static URDF link or a static world-file object
     kArmLink,  ///< a link of an arm (base, moving links, the hand beyond the sensor)
     kObject,   ///< a dynamic or kinematic world-file object
-    kSensing,  ///< a shape without contact response that another part added (SimHand fingers)
+    kSensing,  ///< a SimHand finger phalanx (pad), or a shape without contact response
     kOther,    ///< a collision object the world does not know by name
   };
   Kind kind{Kind::kOther};
@@ -346,6 +356,18 @@ class World {
   void sensorWrenchTerms(ArmId arm, SensorWrenchTerms& terms) const noexcept;
   /// Number of contact points in the last step (diagnostics, tests).
   [[nodiscard]] int contactCount() const noexcept;
+
+  // --- hands' contact sensing (SimHand): finger pads ---
+  /// Registers `body` (kinematic, already in the Bullet world, in kFingerSensorFilterGroup) as
+  /// a pad; from the next step on the solver sums what its contact rows apply to it. Uses the
+  /// body's userIndex3. Configuration time; the World must outlive the registration.
+  PadId registerPad(btRigidBody& body);
+  void unregisterPad(PadId pad) noexcept;
+  /// The impulse p_W [N s] the contacts applied to the pad during the last step, and its
+  /// moment L_W [N m s] about the pad's centre (the body's origin), both in W: normal,
+  /// friction and rolling/spinning rows. Real-time.
+  void padImpulse(PadId pad, Vector3d& p_W, Vector3d& L_W) const noexcept;
+  // --- end hands' contact sensing ---
 
   /// The Bullet world, for benchmarks that time the bare stepSimulation.
   [[nodiscard]] btMultiBodyDynamicsWorld& bulletWorld() noexcept;
