@@ -605,6 +605,7 @@ TEST(ScenarioParser, FullFileReadsEveryValue) {
   EXPECT_EQ(s.controllers.operator_arm.predictive_model, false);
   EXPECT_EQ(s.controllers.operator_arm.limit_avoidance, true);
   EXPECT_EQ(s.controllers.operator_arm.feedback_gain, 0.5);
+  EXPECT_EQ(s.controllers.operator_arm.hand_feedback, false);
   ASSERT_TRUE(s.controllers.avatar_arm.stiffness.has_value());
   EXPECT_EQ((*s.controllers.avatar_arm.stiffness)[3], 40.0);
   EXPECT_EQ((*s.controllers.avatar_arm.damping)[0], 56.6);

@@ -853,9 +853,15 @@ struct World::Impl {
         X_WB0 = Isometry3d::Identity();
         X_WB0.translation() = Vector3d(1000.0 + 10.0 * static_cast<double>(bodies.size()), 0, -100);
       }
-      btRigidBody::btRigidBodyConstructionInfo ci(e.kinematic ? 0.0 : o.mass, nullptr,
-                                                  shape.get(),
-                                                  e.kinematic ? btVector3(0, 0, 0) : inertia);
+      // A parked object that will turn dynamic gets its mass now: Bullet files a body built
+      // with mass 0 as static (CF_STATIC_OBJECT) and leaves it out of the list of bodies it
+      // integrates for good, so a spawned object built massless would never move (its velocity
+      // would grow under contacts without ever reaching its pose). Kinematic while parked, the
+      // mass is idle: Bullet neither integrates nor applies gravity to a kinematic body, and
+      // nothing touches it down there.
+      const bool has_mass = o.mass > 0.0 && (!e.kinematic || o.parked);
+      btRigidBody::btRigidBodyConstructionInfo ci(has_mass ? o.mass : 0.0, nullptr, shape.get(),
+                                                  has_mass ? inertia : btVector3(0, 0, 0));
       ci.m_startWorldTransform = toBt(X_WB0);
       ci.m_linearDamping = 0.0;
       ci.m_angularDamping = 0.0;

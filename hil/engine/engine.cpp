@@ -518,6 +518,7 @@ void Bench::buildStations() {
       if (op_opts.predictive_model) cfg.arm.predictive_model = *op_opts.predictive_model;
       if (op_opts.force_gain) cfg.arm.force_gain = *op_opts.force_gain;
       if (op_opts.feedback_gain) cfg.arm.feedback_gain = *op_opts.feedback_gain;
+      if (op_opts.hand_feedback) cfg.hand_feedback = *op_opts.hand_feedback;
       if (op_opts.limit_avoidance && !*op_opts.limit_avoidance) {
         // Off: no avoidance torque and no scaling of tau_cmd (zero-width activation bands).
         cfg.arm.operator_limits.beta_p = cfg.arm.operator_limits.beta_v = 0.0;

@@ -81,7 +81,7 @@ bool OperatorSideStation::step(TimeNs now, const std::optional<link::DownMessage
   } else {
     hand_valid_ = false;
   }
-  if (c.avatar_fresh) {
+  if (c.avatar_fresh && config_.hand_feedback) {
     c.brakes = brakes_.update(down_->fingers);
   } else {
     brakes_.releaseAll();

@@ -55,6 +55,9 @@ struct OperatorSideConfig {
   controllers::HandMappingConfig hand_mapping;  ///< glove -> the avatar hand of this side
   double stale_timeout{0.1};  ///< [s] avatar data older than this is not rendered
   double ft_timeout{0.01};    ///< [s] no new F/T sample for this long: sensor not valid
+  /// The glove brakes from the avatar's finger currents; off, they stay released (the paper's
+  /// user study without haptic feedback).
+  bool hand_feedback{true};
 };
 
 /// What one operator cycle did (for signals and criteria).

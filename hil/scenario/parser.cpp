@@ -660,7 +660,8 @@ class ScenarioParser {
     if (const auto op = controllers.get("operator")) {
       MapReader map(ctx_, *op, "controllers: operator");
       if (map.valid()) {
-        map.allowOnly({"predictive_model", "limit_avoidance", "force_gain", "feedback_gain"});
+        map.allowOnly({"predictive_model", "limit_avoidance", "force_gain", "feedback_gain",
+                       "hand_feedback"});
         OperatorControllerOptions& o = s_.controllers.operator_arm;
         if (const auto v = map.get("predictive_model")) {
           o.predictive_model = readBool(ctx_, *v, keyWhat(map, "predictive_model"));
@@ -670,6 +671,9 @@ class ScenarioParser {
         }
         optionalNumber(ctx_, map, "force_gain", Range::kNonNegative, o.force_gain);
         optionalNumber(ctx_, map, "feedback_gain", Range::kNonNegative, o.feedback_gain);
+        if (const auto v = map.get("hand_feedback")) {
+          o.hand_feedback = readBool(ctx_, *v, keyWhat(map, "hand_feedback"));
+        }
       }
     }
     if (const auto av = controllers.get("avatar")) {

@@ -100,6 +100,7 @@ struct OperatorControllerOptions {
   std::optional<bool> limit_avoidance;   ///< the operator's joint-limit avoidance on or off
   std::optional<double> force_gain;      ///< scale of tau_cmd (1 = the paper's J^T F)
   std::optional<double> feedback_gain;   ///< scale of the rendered avatar wrench tau_h
+  std::optional<bool> hand_feedback;     ///< the glove brakes from the avatar's finger currents
 };
 
 struct AvatarControllerOptions {

@@ -1,19 +1,19 @@
 scenario: glove-brake-contact
 description: >
-  The avatar's right hand closes around a can standing on the table. When the SVH's finger
-  motors meet resistance (current: the middle finger's proximal phalanx stalls against the can,
-  its channel at the 0.35 A limit), the glove brakes engage so the operator feels the grasp;
-  opening the hand releases the brakes. (The fingers press on the can, which the table holds;
-  the distal channels push the arm up rather than stall. Lifting is peg-in-hole's business.)
+  The avatar's right hand closes on a can clamped to the table (static: it cannot be knocked
+  over, so the fingers stall on it). When the SVH's finger motors meet resistance (current;
+  the middle finger lands on the can's top first), the glove brakes engage so the operator
+  feels the contact; opening the hand releases the brakes. Grasping a free object is
+  grasp-carry-bar's business.
 duration: 14.0
 seed: 13
 world: fixtures/worlds/bimanual.yaml
 events:
   - {id: can, at: 0.0, action: spawn, object: soda_can, shape: cylinder, radius: 0.033, length: 0.12,
-     mass: 0.35, xyz: [0.69, -0.25, 0.78]}
+     mass: 0.0, xyz: [0.69, -0.25, 0.78]}
   - id: touch
-    description: the middle finger's proximal motor current (SVH channel 5) rises at contact
-    when: {signal: avatar/right/hand/current, component: 5, above: 0.25}
+    description: the middle finger's motor current (SVH channel 4, Middle_Distal) rises at contact
+    when: {signal: avatar/right/hand/current, component: 4, above: 0.25}
     action: mark
   - {id: open, at: 11.0, action: mark}
 operator:

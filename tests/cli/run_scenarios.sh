@@ -5,7 +5,7 @@
 #   - breaking a behaviour on purpose makes the right criterion fail with expected vs actual:
 #     with the avatar's collision thresholds raised out of reach the push no longer stops the
 #     arm in time (push-reflex-recovery's `stops` fails; the arm, shoved, may still stop later
-#     on a velocity limit);
+#     on a velocity limit); with hand feedback off grasp-carry-bar's glove brakes never engage;
 #   - bad input: exit 2, file:line:column, nothing run;
 #   - same seed, same recording bytes; another seed, other bytes.
 # Run from the repository root: bash tests/cli/run_scenarios.sh path/to/hil
@@ -35,6 +35,16 @@ sed -e "s|^world: fixtures/|world: $PWD/fixtures/|" \
 check "reflex disabled: exit 1" '[ $rc -eq 1 ]'
 check "reflex disabled: 'stops' fails with expected vs actual" \
   'grep -qE "FAIL stops \(reflex\): expected avatar/right in a reflex within 0.020 s after .push., actual (no reflex|reflex 0\.(0[3-9]|[1-9]))" "$tmp/out"'
+
+# 2b. Hand feedback off (the paper's study without haptic feedback): the brakes never engage,
+# so grasp-carry-bar's brakes-on fails while the grasp itself still holds.
+sed -e "s|^world: fixtures/|world: $PWD/fixtures/|" \
+    -e 's/^events:/controllers:\n  operator: {hand_feedback: false}\nevents:/' \
+  scenarios/ci/grasp-carry-bar.yaml >"$tmp/grasp-no-feedback.yaml"
+"$hil" run "$tmp/grasp-no-feedback.yaml" >"$tmp/out" 2>"$tmp/err"; rc=$?
+check "hand feedback off: exit 1" '[ $rc -eq 1 ]'
+check "hand feedback off: 'brakes-on' fails, 'held' passes" \
+  'grep -q "FAIL brakes-on (brake): expected right glove: index brake engaged" "$tmp/out" && ! grep -q "FAIL held" "$tmp/out"'
 
 # 3. Bad input: nothing runs.
 printf "scenario: x\nduration: 1\nworld: $PWD/fixtures/worlds/bimanual.yaml\ncriteria:\n  - {type: reflex, arm: avatar/right, after: nowhere, within: 0.1}\n" >"$tmp/bad.yaml"

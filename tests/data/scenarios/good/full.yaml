@@ -18,7 +18,8 @@ link:
   reorder: 0.001
   down: {latency: 0.004}
 controllers:
-  operator: {predictive_model: false, limit_avoidance: true, force_gain: 1.0, feedback_gain: 0.5}
+  operator: {predictive_model: false, limit_avoidance: true, force_gain: 1.0, feedback_gain: 0.5,
+             hand_feedback: false}
   avatar:
     stiffness: [800, 800, 800, 40, 40, 40]
     damping: [56.6, 56.6, 56.6, 12.6, 12.6, 12.6]

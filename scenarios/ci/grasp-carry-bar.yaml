@@ -1,0 +1,47 @@
+scenario: grasp-carry-bar
+description: >
+  The avatar's right hand (SVH) takes a 0.2 kg aluminium bar (r 10 mm, 240 mm) off two stands:
+  the operator lowers the palm over it, closes the hand (the four fingers cage the bar, the glove
+  brakes engage as the finger currents rise), lifts it 8 cm and carries it 9 cm sideways. The bar
+  moves with the hand without slipping. With hand feedback off (tests/cli/run_scenarios.sh) the
+  brakes never engage and `brakes-on` fails.
+duration: 13.0
+seed: 21
+world: fixtures/worlds/bimanual.yaml
+events:
+  # The stands hold the bar's ends clear of the fingers' cage (the fingers curl under the bar);
+  # 0.10 m high, so that the lowered palm keeps the wrist above the table.
+  - {id: stand-a, at: 0.0, action: spawn, object: stand_a, shape: box, size: [0.04, 0.03, 0.10],
+     mass: 0.0, xyz: [0.622, -0.33, 0.77]}
+  - {id: stand-b, at: 0.0, action: spawn, object: stand_b, shape: box, size: [0.04, 0.03, 0.10],
+     mass: 0.0, xyz: [0.622, -0.13, 0.77]}
+  # 2700 kg/m^3 x pi x 0.01^2 x 0.24 = 0.204 kg; lying along y, 72 mm ahead of the palm centre
+  # and 19 mm below the lowered palm: the middle of the closed fingers' cage.
+  - {id: bar, at: 0.0, action: spawn, object: bar, shape: cylinder, radius: 0.01, length: 0.24,
+     mass: 0.2, xyz: [0.622, -0.23, 0.83], rpy: [1.5708, 0, 0]}
+  - id: touch
+    description: the index finger's distal motor current (SVH channel 2) rises on the bar
+    when: {signal: avatar/right/hand/current, component: 2, above: 0.25}
+    action: mark
+operator:
+  right:
+    hand:
+      - {t: 0.0, pose: start}
+      - {t: 3.0, pose: start}
+      - {t: 5.0, offset: [0.0, 0.0, -0.071]}   # palm 19 mm above the bar's axis
+      - {t: 7.5, offset: [0.0, 0.0, -0.071]}
+      - {t: 9.5, offset: [0.0, 0.0, 0.01]}     # lift 8 cm
+      - {t: 11.0, offset: [0.0, 0.09, 0.01]}   # carry 9 cm toward the middle
+    fingers:
+      - {t: 0.0, flexion: 0.0}
+      - {t: 5.5, flexion: 0.0}
+      - {t: 7.0, flexion: [0.2, 1.0, 1.0, 1.0, 1.0]}
+criteria:
+  - {id: brakes-on, type: brake, side: right, finger: index, engaged: true, after: touch, within: 0.05}
+  - {id: held, type: grasp, object: bar, hand: avatar/right, during: [8.0, 13.0]}
+  # Lifted with the hand (palm from 0.849 to 0.93 m): 0.83 + 0.08, and carried 9 cm in y. The
+  # tolerance is the bar's diameter plus the cage's 1 cm of play: closing, the fingers roll the
+  # bar toward the palm before they hold it.
+  - {id: lifted, type: object_pose, object: bar, xyz: [0.622, -0.23, 0.91], tolerance: 0.03, at: 10.0}
+  - {id: carried, type: object_pose, object: bar, xyz: [0.622, -0.14, 0.91], tolerance: 0.03, at: 12.9}
+  - {type: within_limits, arm: all}
