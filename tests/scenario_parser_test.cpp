@@ -782,3 +782,27 @@ TEST(ScenarioParser, NeverCrashesOnOddShapes) {
 
 }  // namespace
 }  // namespace hil::scenario
+
+namespace hil::scenario {
+namespace {
+
+TEST(ScenarioParser, SpawnedBoxesMayHaveAHole) {
+  const std::string head = "scenario: t\nduration: 10\nworld: worlds/test-world.yaml\nevents:\n";
+  const std::string tail = "criteria:\n  - {type: within_limits, arm: all}\n";
+  const ParseResult ok = parseScenarioText(
+      head + "  - {id: p, at: 0, action: spawn, object: part, shape: box, size: [0.06, 0.06, 0.02], hole: [0.02, 0.03], xyz: [0, 0, 1]}\n" + tail,
+      kInlineFile);
+  ASSERT_TRUE(ok.ok()) << dump(ok.errors);
+  const auto& spawn = std::get<SpawnAction>(ok.scenario->events[0].action);
+  EXPECT_EQ(spawn.shape->hole, (std::array<double, 2>{0.02, 0.03}));
+  // `hole` starts in column 93 of the first line, the second's value in column 93.
+  EXPECT_TRUE(hasError(
+      errorsOf(head + "  - {id: p, at: 0, action: spawn, object: part, shape: cylinder, radius: 0.01, length: 0.1, hole: [0.01, 0.01], xyz: [0, 0, 1]}\n" + tail),
+      5, 93, "hole does not apply to a cylinder"));
+  EXPECT_TRUE(hasError(
+      errorsOf(head + "  - {id: p, at: 0, action: spawn, object: part, shape: box, size: [0.06, 0.06, 0.02], hole: [0.07, 0.01], xyz: [0, 0, 1]}\n" + tail),
+      5, 93, "must be smaller than the box's x and y"));
+}
+
+}  // namespace
+}  // namespace hil::scenario

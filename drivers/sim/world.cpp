@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fstream>
 #include <numbers>
+#include <optional>
 #include <sstream>
 #include <utility>
 
@@ -820,12 +821,60 @@ struct World::Impl {
 
   // --- objects ---
 
+  /// A box with a centred through-hole along z: two walls along x (full length in y) and two
+  /// between them along y. Its inertia about the centre is the walls' (each a solid box of the
+  /// compound's density, moved by the parallel-axis term): Bullet's compound estimate would
+  /// take the bounding box's.
+  std::unique_ptr<btCollisionShape> holedBox(const ObjectDescription& o, const std::string& where,
+                                             std::optional<btVector3>& inertia) {
+    const Vector3d& s = o.size;
+    const double hx = o.hole.x(), hy = o.hole.y();
+    if (!(hx > 0.0 && hy > 0.0 && hx < s.x() && hy < s.y())) {
+      throw WorldError(where + ": the hole must be positive and smaller than the box in x and y");
+    }
+    struct Wall {
+      Vector3d size, centre;
+    };
+    const double wx = 0.5 * (s.x() - hx), wy = 0.5 * (s.y() - hy);
+    const std::array<Wall, 4> walls{{
+        {{wx, s.y(), s.z()}, {+0.5 * (hx + wx), 0, 0}},
+        {{wx, s.y(), s.z()}, {-0.5 * (hx + wx), 0, 0}},
+        {{hx, wy, s.z()}, {0, +0.5 * (hy + wy), 0}},
+        {{hx, wy, s.z()}, {0, -0.5 * (hy + wy), 0}},
+    }};
+    auto compound = std::make_unique<btCompoundShape>(true, 4);
+    const double volume = s.prod() - hx * hy * s.z();
+    Vector3d I = Vector3d::Zero();
+    for (const Wall& w : walls) {
+      auto child = std::make_unique<btBoxShape>(toBt(Vector3d(w.size / 2)));
+      child->setMargin(desc.solver.collision_margin);
+      btTransform X;
+      X.setIdentity();
+      X.setOrigin(toBt(w.centre));
+      compound->addChildShape(X, child.get());
+      shapes.push_back(std::move(child));
+      const double m = o.mass * w.size.prod() / volume;
+      const Vector3d& a = w.size;
+      const Vector3d& c = w.centre;
+      I.x() += m / 12.0 * (a.y() * a.y() + a.z() * a.z()) + m * (c.y() * c.y() + c.z() * c.z());
+      I.y() += m / 12.0 * (a.x() * a.x() + a.z() * a.z()) + m * (c.x() * c.x() + c.z() * c.z());
+      I.z() += m / 12.0 * (a.x() * a.x() + a.y() * a.y()) + m * (c.x() * c.x() + c.y() * c.y());
+    }
+    inertia = toBt(I);
+    return compound;
+  }
+
   void addObject(const ObjectDescription& o) {
     const std::string where = desc.source + ": object '" + o.name + "'";
     std::unique_ptr<btCollisionShape> shape;
+    std::optional<btVector3> inertia_of_walls;  // [kg m^2] a holed box's, worked out exactly
     switch (o.shape) {
       case ShapeKind::kBox:
-        shape = std::make_unique<btBoxShape>(toBt(Vector3d(o.size / 2)));
+        if (o.hole.x() > 0.0 || o.hole.y() > 0.0) {
+          shape = holedBox(o, where, inertia_of_walls);
+        } else {
+          shape = std::make_unique<btBoxShape>(toBt(Vector3d(o.size / 2)));
+        }
         break;
       case ShapeKind::kCylinder:
         shape = std::make_unique<btCylinderShapeZ>(btVector3(o.size.x(), o.size.x(), o.size.y() / 2));
@@ -843,6 +892,7 @@ struct World::Impl {
     if (movable) {
       btVector3 inertia(0, 0, 0);
       if (o.mass > 0.0) shape->calculateLocalInertia(o.mass, inertia);
+      if (o.mass > 0.0 && inertia_of_walls) inertia = *inertia_of_walls;
       e.mass = o.mass;
       e.inertia = inertia;
       e.parked = o.parked;

@@ -91,6 +91,9 @@ struct ObjectDescription {
   ShapeKind shape{ShapeKind::kBox};
   Vector3d size{0.1, 0.1, 0.1};  ///< box: full extents [m]; cylinder: radius, length (along z),
                                  ///< -; sphere: radius, -, - [m]
+  /// Box only: a rectangular through-hole along the box's z, centred, full extents x, y [m]
+  /// (zero: solid). The box is then four walls (a compound), e.g. the part a peg goes into.
+  Eigen::Vector2d hole{Eigen::Vector2d::Zero()};
   double mass{0.0};              ///< [kg]; 0 makes the object static
   Isometry3d X_WB{Isometry3d::Identity()};  ///< initial pose of the object's centre in W
   SurfaceParameters surface;

@@ -202,6 +202,13 @@ class Parser {
       if (!size) fail(o, "box '" + d.name + "' needs 'size: [x, y, z]' (full extents, m)");
       d.size = vector3(size, "size");
       if (!(d.size.minCoeff() > 0.0)) fail(size, "box extents must be positive");
+      if (const YAML::Node hole = o["hole"]) {
+        const Vector3d h = vector3(hole, "hole");  // [x, y, 0]: a through-hole along z
+        if (!(h.x() > 0.0 && h.y() > 0.0 && h.x() < d.size.x() && h.y() < d.size.y())) {
+          fail(hole, "the hole [x, y, 0] must be positive and smaller than the box in x and y");
+        }
+        d.hole = h.head<2>();
+      }
     } else if (kind == "cylinder") {
       d.shape = ShapeKind::kCylinder;
       d.size = Vector3d(positive("radius"), positive("length"), 0.0);

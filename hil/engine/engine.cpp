@@ -310,6 +310,7 @@ void Bench::buildWorld() {
         case scenario::ObjectShape::Kind::kBox:
           o.shape = sim::ShapeKind::kBox;
           o.size = Vector3d(sh.size[0], sh.size[1], sh.size[2]);
+          o.hole = Eigen::Vector2d(sh.hole[0], sh.hole[1]);
           break;
         case scenario::ObjectShape::Kind::kCylinder:
           o.shape = sim::ShapeKind::kCylinder;

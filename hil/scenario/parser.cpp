@@ -1018,7 +1018,7 @@ class ScenarioParser {
   static std::vector<std::string_view> actionKeys(std::string_view action) {
     if (action == "push") return {"body", "force", "torque", "duration"};
     if (action == "spawn") {
-      return {"object", "fixture", "shape", "size", "radius", "length", "mass", "xyz", "rpy"};
+      return {"object", "fixture", "shape", "size", "radius", "length", "mass", "hole", "xyz", "rpy"};
     }
     if (action == "move") return {"object", "xyz", "rpy", "duration"};
     if (action == "link_outage") return {"direction", "duration"};
@@ -1234,7 +1234,7 @@ class ScenarioParser {
       return a;
     }
     if (fixture) {
-      for (const char* key : {"size", "radius", "length", "mass"}) {
+      for (const char* key : {"size", "radius", "length", "mass", "hole"}) {
         if (const auto k = map.keyNode(key)) {
           ctx_.error(*k, map.what() + ": " + key + " describes an inline shape; the fixture " +
                              "file gives the object's geometry");
@@ -1256,9 +1256,18 @@ class ScenarioParser {
         ctx_.error(*k, map.what() + ": " + key + " does not apply to a " + *kind);
       }
     };
+    if (*kind != "box") reject("hole");
     if (*kind == "box") {
       s.kind = ObjectShape::Kind::kBox;
       if (const auto n = map.required("size")) s.size = readArray<3>(ctx_, *n, keyWhat(map, "size"), Range::kPositive).value_or(Vec3{});
+      if (const auto n = map.get("hole")) {
+        if (auto h = readArray<2>(ctx_, *n, keyWhat(map, "hole"), Range::kPositive)) {
+          if ((*h)[0] >= s.size[0] || (*h)[1] >= s.size[1]) {
+            ctx_.error(*n, keyWhat(map, "hole") + " must be smaller than the box's x and y");
+          }
+          s.hole = *h;
+        }
+      }
       reject("radius");
       reject("length");
     } else if (*kind == "cylinder") {

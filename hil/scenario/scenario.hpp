@@ -202,6 +202,7 @@ struct ObjectShape {
   enum class Kind : std::uint8_t { kBox, kCylinder, kSphere };
   Kind kind{Kind::kBox};
   Vec3 size{};          ///< [m] box: full extents
+  std::array<double, 2> hole{};  ///< [m] box: a centred through-hole along its z, x y extents
   double radius{0.0};   ///< [m] cylinder, sphere
   double length{0.0};   ///< [m] cylinder, along its z
 };
