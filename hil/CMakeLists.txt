@@ -17,6 +17,7 @@ add_library(hil_runtime
   engine/stations.cpp
   engine/criteria.cpp
   engine/engine.cpp
+  engine/emulation.cpp
   engine/run_command.cpp
   engine/report_util.cpp engine/junit.cpp engine/json_report.cpp engine/summary.cpp
   engine/batch.cpp

@@ -60,6 +60,10 @@ int main(int argc, char** argv) {
   auto* seed_opt = run_cmd->add_option("--seed", run_seed, "replace every scenario's seed");
   run_cmd->add_flag("--progress,!--no-progress", run_progress,
                 "a progress line per scenario on stderr (default: when it is a terminal)");
+  run_cmd->add_flag("--emulate", run_opts.emulate,
+                "real-device URIs (hexe://, netft://, smp+can://) run against in-process wire "
+                "emulators backed by the simulated devices; the real drivers talk to them over "
+                "loopback UDP / a socket pair");
 
   // ---- bench: one device at a time (hil/bench/bench.hpp) ----
   std::string bench_uri;

@@ -45,7 +45,10 @@ RdtEmulator::RdtEmulator(RdtEmulatorConfig config)
     throw std::runtime_error(std::string("RdtEmulator: socket: ") + std::strerror(errno));
   }
   const int one = 1;
-  (void)::setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  // Pumped emulators stand in for a sensor at an address a scenario names: a port someone else
+  // holds must fail the bind (Linux lets UDP sockets that all set SO_REUSEADDR share a port, and
+  // two emulators on one port would silently split the stream).
+  if (!config_.pumped) (void)::setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
   addr.sin_port = htons(config_.port);
@@ -59,6 +62,10 @@ RdtEmulator::RdtEmulator(RdtEmulatorConfig config)
   socklen_t len = sizeof addr;
   (void)::getsockname(fd_, reinterpret_cast<sockaddr*>(&addr), &len);
   port_ = ntohs(addr.sin_port);
+  if (config_.pumped) {
+    t_start_ = 0;  // the caller's clock is the emulator's
+    return;
+  }
   t_start_ = monotonicNs();
   thread_ = std::jthread([this](std::stop_token stop) { run(std::move(stop)); });
 }
@@ -138,6 +145,20 @@ void RdtEmulator::run(std::stop_token stop) {
   }
 }
 
+void RdtEmulator::pump(TimeNs now) noexcept {
+  if (!config_.pumped) return;
+  std::lock_guard lock(mutex_);
+  if (fd_ < 0) return;  // stopped: the process is gone
+  serviceRequests(now);
+  if (!stats_.streaming || now < next_send_) return;
+  // Grid instants between the deadline and `now` that no pump() saw are not replayed.
+  if (now - next_send_ >= period_) {
+    stats_.skipped += static_cast<std::uint64_t>((now - next_send_) / period_);
+  }
+  sendRecord(now);
+  next_send_ = (now / period_ + 1) * period_;  // the next multiple of the period
+}
+
 void RdtEmulator::serviceRequests(TimeNs t) {
   std::array<std::uint8_t, 64> buffer{};
   for (int i = 0; i < 64; ++i) {  // bounded: a flood of requests cannot starve the stream
@@ -202,6 +223,11 @@ void RdtEmulator::handle(const Request& request, const void* from, unsigned from
   ++stats_.bad_requests;
 }
 
+RdtSample RdtEmulator::trueSample(TimeNs t) {
+  if (config_.sample_source) return config_.sample_source(t);
+  return {trueWrench(t), 0};
+}
+
 std::array<double, 6> RdtEmulator::trueWrench(TimeNs t) {
   if (config_.source) return config_.source(t);
   std::array<double, 6> S_F = S_F_constant_;
@@ -219,8 +245,10 @@ void RdtEmulator::sendRecord(TimeNs t) {
     return;
   }
   // The sensor samples and filters whether or not the datagram reaches anyone.
-  const std::array<double, 6> S_F_true = trueWrench(t - t_start_);
-  const double cutoff = cutoffHz(static_cast<Filter>(stats_.filter_code));
+  const RdtSample sample = trueSample(t - t_start_);
+  const std::array<double, 6>& S_F_true = sample.S_F;
+  const double cutoff =
+      config_.source_filters ? 0.0 : cutoffHz(static_cast<Filter>(stats_.filter_code));
   if (cutoff <= 0.0 || !filter_primed_) {
     S_F_filtered_ = S_F_true;
     filter_primed_ = true;
@@ -242,7 +270,7 @@ void RdtEmulator::sendRecord(TimeNs t) {
   Record record;
   record.rdt_sequence = sequence_++;
   record.ft_sequence = ft_sequence_++;
-  record.status = status_;
+  record.status = status_ | sample.status;
   record.counts = toCounts(S_F_wire, config_.scaling);
   // Behind a pulled cable the sensor keeps counting: the numbers are used up, the data is lost.
   if (!silent_) {

@@ -15,9 +15,23 @@
 // no effect). Buffered and multi-unit starts are not emulated (the HEX-E has neither); they and
 // malformed requests are counted and ignored.
 //
-// The true wrench comes from a WrenchSource called in the emulator's thread once per record
-// (later the Bullet sensor can back it). By default it is a constant (setWrench) plus seeded
-// Gaussian noise.
+// The true wrench comes from a WrenchSource called once per record (in the emulator's thread,
+// or in pump()). By default it is a constant (setWrench) plus seeded Gaussian noise. A
+// SampleSource (sample_source) replaces it with a value and a status word per record: that is how
+// the scenario engine backs the emulator with the Bullet sensor (hil/engine/emulation.hpp).
+//
+// Clocking (RdtEmulatorConfig::pumped):
+//   - false (default): the thread above, on the wall clock.
+//   - true: no thread. The caller's loop calls pump(now) with its own clock (the simulation's
+//     time, which runs faster or slower than the wall clock); each call answers every pending
+//     request and sends at most one record: the one due at `now`. Records are due on the sensor's
+//     own sampling grid, the multiples of the period on the caller's clock (a start request
+//     sends its first record at once, then the grid continues), so a 500 Hz sensor pumped by a
+//     1 kHz lockstep loop sends at the even milliseconds, where a simulated 500 Hz sensor
+//     samples. Deadlines the caller did not pump are skipped (stats().skipped), never replayed:
+//     the data of an instant nobody simulated does not exist. Loopback UDP delivers before
+//     sendto() returns, so a record sent by pump(t) is read by the driver's next read(): the
+//     run is deterministic. Requests are answered only inside pump().
 //
 // Faults: malformed datagrams, sequence gaps, a status word, silence ("unplugged": neither
 // answers nor sends, the socket stays bound), and stop() (the process is gone: socket closed).
@@ -45,6 +59,23 @@ using controllers::TimeNs;
 /// not call back into the emulator.
 using WrenchSource = std::function<std::array<double, 6>(TimeNs t)>;
 
+/// One sample of a SampleSource: the true wrench and the status word the sensor reports with it.
+struct RdtSample {
+  std::array<double, 6> S_F{};  ///< [N, N, N, Nm, Nm, Nm] in the sensor frame S
+  std::uint32_t status{0};      ///< 0 = healthy; ORed with setStatus()'s word
+};
+
+/// Returns the sample at emulator time `t` [ns] (pumped: the caller's clock). Same rules as
+/// WrenchSource; when set it replaces both WrenchSource and the default source.
+using SampleSource = std::function<RdtSample(TimeNs t)>;
+
+/// Status word bit 31, which the emulator's sources set while they have no valid sample (a
+/// simulated sensor before its first 500 Hz sample, or stopped): the driver then reports kFault
+/// and keeps no wrench, as a station treats a simulated sensor that reports kDisconnected. Real
+/// sensors use other bits of the word (ATI 0x80010000: monitor warning); any nonzero word is a
+/// fault to the driver.
+inline constexpr std::uint32_t kStatusNoSample = 0x8000'0000u;
+
 struct RdtEmulatorConfig {
   std::uint16_t port{0};          ///< UDP port on 127.0.0.1; 0 = ephemeral (see port())
   std::uint32_t rate_hz{500};     ///< output rate until a kSetRate request [Hz], 1..1000
@@ -56,6 +87,12 @@ struct RdtEmulatorConfig {
   double torque_noise_std{0.0};   ///< default source: white noise per axis [Nm]
   std::uint64_t seed{1};          ///< default source: std::mt19937_64 seed
   std::uint32_t first_sequence{1};  ///< rdt_sequence of the first record of the emulator's life
+  SampleSource sample_source;     ///< when set: replaces `source` and the default source
+  /// The source already applies the sensor-side low-pass (a simulated sensor with its own
+  /// filter): filter requests are recorded (stats().filter_code) but not applied a second time.
+  bool source_filters{false};
+  /// No thread: the caller drives the emulator with pump(now) on its own clock (file comment).
+  bool pumped{false};
 };
 
 /// Malformed datagram kinds the emulator can send in place of a record.
@@ -75,7 +112,8 @@ struct RdtEmulatorStats {
   std::uint64_t stops{0};
   std::uint64_t bias_requests{0};
   std::uint64_t late_wakeups{0};      ///< wake-ups more than a period late (records sent late)
-  std::uint64_t skipped{0};           ///< records never sent: more than 16 periods late
+  std::uint64_t skipped{0};           ///< records never sent: more than 16 periods late (pumped:
+                                      ///< deadlines between two pump() calls)
   TimeNs max_late{0};                 ///< worst lateness of a record behind its deadline [ns]
   std::uint32_t rate_hz{0};           ///< output rate now [Hz]
   std::uint32_t filter_code{0};       ///< Filter code now
@@ -85,7 +123,8 @@ struct RdtEmulatorStats {
 
 class RdtEmulator {
  public:
-  /// Binds 127.0.0.1:port and starts the thread. @throws std::runtime_error if the bind fails.
+  /// Binds 127.0.0.1:port and starts the thread (not when pumped). @throws std::runtime_error if
+  /// the bind fails.
   explicit RdtEmulator(RdtEmulatorConfig config = {});
   /// Stops the thread and closes the socket.
   ~RdtEmulator();
@@ -93,6 +132,11 @@ class RdtEmulator {
   RdtEmulator& operator=(const RdtEmulator&) = delete;
 
   [[nodiscard]] std::uint16_t port() const noexcept { return port_; }
+
+  /// Pumped mode only (ignored otherwise): answers every pending request and sends the record
+  /// due at `now` [ns on the caller's clock; never decreasing]. Real-time: no allocation, no
+  /// blocking call (MSG_DONTWAIT), no exception; the source is called at most once.
+  void pump(TimeNs now) noexcept;
 
   /// Default source: the constant true wrench from now on [N, N, N, Nm, Nm, Nm].
   void setWrench(const std::array<double, 6>& S_F);
@@ -119,6 +163,7 @@ class RdtEmulator {
   void sendRecord(TimeNs t);
   void sendMalformed(Malformed kind);
   std::array<double, 6> trueWrench(TimeNs t);
+  RdtSample trueSample(TimeNs t);
 
   RdtEmulatorConfig config_;
   int fd_{-1};
@@ -141,7 +186,7 @@ class RdtEmulator {
   std::uint32_t sequence_;
   std::uint32_t ft_sequence_{0};
   TimeNs period_{2'000'000};                // [ns]
-  TimeNs next_send_{0};                     // absolute CLOCK_MONOTONIC deadline [ns]
+  TimeNs next_send_{0};                     // deadline [ns]: CLOCK_MONOTONIC, or pump()'s clock
   std::array<double, 6> S_F_bias_{};        // subtracted from the output while biased
   std::array<double, 6> S_F_output_{};      // the last value put on the wire, before bias
   std::array<double, 6> S_F_filtered_{};

@@ -110,6 +110,10 @@ SmpEmulator::SmpEmulator(SmpEmulatorConfig config)
   const auto [host, module] = makeSocketPair();
   host_fd_ = host;
   module_fd_ = module;
+  if (config_.pumped) {
+    pump_rx_ = CanTransport::adopt(::dup(module_fd_));  // as the thread receives: its own dup
+    return;
+  }
   thread_ = std::jthread([this](std::stop_token stop) { run(std::move(stop)); });
 }
 
@@ -129,10 +133,49 @@ void SmpEmulator::stop() {
     thread_.join();
   }
   std::lock_guard lock(mutex_);
+  pump_rx_.close();  // the last descriptor of the modules' end goes too: the host sees EOF
   if (module_fd_ >= 0) {
     ::close(module_fd_);
     module_fd_ = -1;
   }
+}
+
+void SmpEmulator::pump(std::int64_t now) noexcept {
+  if (!config_.pumped) return;
+  std::lock_guard lock(mutex_);
+  if (module_fd_ < 0) return;  // stopped: the modules are gone
+  receiveAll(pump_rx_, kMaxFramesPerPump);
+  if (drive_changed_) {
+    physics_->command(drive_);
+    drive_changed_ = false;
+  }
+  const std::int64_t now_ms = now / kNsPerMs;
+  const std::int64_t due = now_ms - tick_ms_;
+  if (due <= 0) return;
+  // Ticks nobody pumped are skipped (the mechanics are the caller's): the tick counter always
+  // ends at now_ms, so the stream grid stays on the caller's clock.
+  const std::int64_t n = std::min(due, kMaxCatchUpTicks);
+  tick_ms_ = now_ms - n;
+  for (std::int64_t k = 0; k < n; ++k) step();
+}
+
+void SmpEmulator::receiveAll(CanTransport& transport, std::size_t max_frames) {
+  can_frame frame{};
+  Message message;
+  for (std::size_t k = 0; k < max_frames; ++k) {
+    const IoResult r = transport.receive(frame);
+    if (r == IoResult::kBadSize) {
+      ++stats_.bad_size;
+      continue;
+    }
+    if (r != IoResult::kOk) return;  // nothing pending, or the host closed its end
+    if (parser_.feed(frame, message) == FeedResult::kMessage) handle(message);
+  }
+}
+
+std::int64_t SmpEmulator::nextStateTick(std::int64_t period_ms) const {
+  // Pumped: the next multiple of the period (the caller's grid); threaded: one period from now.
+  return config_.pumped ? (tick_ms_ / period_ms + 1) * period_ms : tick_ms_ + period_ms;
 }
 
 void SmpEmulator::injectMalformed(std::uint32_t count) {
@@ -146,6 +189,7 @@ void SmpEmulator::injectError(std::size_t index, ErrorCode code) {
   modules_[index].error = static_cast<std::uint8_t>(code);
   modules_[index].referencing = false;
   drive_[index].target_deg = measure_[index].position_deg;  // an error stops the motion
+  drive_changed_ = true;
   reply(makeErrorImpulse(static_cast<std::uint8_t>(config_.first_module + index), code));
   ++stats_.impulses_sent;
 }
@@ -234,6 +278,7 @@ void SmpEmulator::run(std::stop_token stop) {
 
 void SmpEmulator::step() {
   physics_->step(drive_);
+  drive_changed_ = false;
   physics_->measure(measure_);
   ++tick_ms_;
   for (std::size_t i = 0; i < modules_.size(); ++i) {
@@ -251,7 +296,7 @@ void SmpEmulator::step() {
                     std::fabs(measure_[i].position_deg - drive_[i].target_deg) <= kReachedDeg;
     if (m.period_s > 0.0 && tick_ms_ >= m.next_state_ms) {
       const auto period_ms = std::max<std::int64_t>(1, std::llround(m.period_s * 1000.0));
-      m.next_state_ms = tick_ms_ + period_ms;
+      m.next_state_ms = nextStateTick(period_ms);
       if (!silent_) {
         reply(makeState(static_cast<std::uint8_t>(config_.first_module + i), m.mode, stateOf(i)));
         ++stats_.states_sent;
@@ -294,11 +339,13 @@ void SmpEmulator::handle(const Message& message) {
       if (!bare) return failure(ErrorCode::kMessageLength);
       m.referencing = false;
       drive_[i].target_deg = measure_[i].position_deg;
+      drive_changed_ = true;
       return ok(Command::kStop);
     case Command::kFastStop:
       if (!bare) return failure(ErrorCode::kMessageLength);
       m.referencing = false;
       drive_[i].target_deg = measure_[i].position_deg;
+      drive_changed_ = true;
       m.error = static_cast<std::uint8_t>(ErrorCode::kFastStop);
       ok(Command::kFastStop);
       reply(makeErrorImpulse(id, ErrorCode::kFastStop));
@@ -310,6 +357,7 @@ void SmpEmulator::handle(const Message& message) {
       m.referencing = true;
       drive_[i].target_deg = kReferenceTargetDeg;
       drive_[i].speed_deg_s = config_.reference_speed_deg_s;
+      drive_changed_ = true;
       return ok(Command::kReference);
     case Command::kMovePos: {
       float p = 0;
@@ -323,6 +371,7 @@ void SmpEmulator::handle(const Message& message) {
       const double target = m.zero_deg + std::clamp(static_cast<double>(p), 0.0, config_.soft_max_deg);
       const double distance = std::fabs(target - measure_[i].position_deg);
       drive_[i].target_deg = target;
+      drive_changed_ = true;
       reply(makeMovePosReply(id, static_cast<float>(distance / config_.speed_deg_s)));
       return;
     }
@@ -333,7 +382,7 @@ void SmpEmulator::handle(const Message& message) {
       if (!std::isfinite(period) || period < 0.0F) return failure(ErrorCode::kWrongParameter);
       m.mode = mode;
       m.period_s = static_cast<double>(period);
-      m.next_state_ms = tick_ms_ + std::max<std::int64_t>(1, std::llround(m.period_s * 1000.0));
+      m.next_state_ms = nextStateTick(std::max<std::int64_t>(1, std::llround(m.period_s * 1000.0)));
       reply(makeState(id, mode, stateOf(i)));
       ++stats_.states_sent;
       return;

@@ -29,6 +29,18 @@
 // travel_deg = the closed stop; a module powers on at power_on_deg (its encoder then reads 0,
 // until the reference run sets the zero at the open stop).
 //
+// Clocking (SmpEmulatorConfig::pumped):
+//   - false (default): the thread above, on the wall clock.
+//   - true: no thread. The caller's loop calls pump(now) with its own clock (the simulation's
+//     time). Each call receives and answers every pending frame (at most kMaxFramesPerPump),
+//     hands a changed drive to the physics at once (ModulePhysics::command), and runs the 1 ms
+//     ticks that elapsed up to `now` (at most kMaxCatchUpTicks; older ones are skipped, not
+//     replayed: tick_ms = now / 1 ms after every call). Streamed states are due on the grid of
+//     their period (tick multiples of the period, a module's own stream clock), so a 10 ms
+//     stream pumped by a 1 kHz lockstep loop reports at the instants where a 100 Hz loop reads
+//     the hand. A socket pair delivers before send() returns: a state sent by pump(t) is read by
+//     the driver's next read(), deterministically.
+//
 // Faults: injectMalformed(n) sends n malformed frames (cycling through: wrong length, an orphan
 // fragment END, a foreign identifier, an RTR frame, a D-Len mismatch, a fragment sequence cut
 // short) before the next reply; injectError(i, code) latches an error in module i and sends the
@@ -46,6 +58,7 @@
 #include <thread>
 #include <vector>
 
+#include "drivers/smp/can_transport.hpp"
 #include "drivers/smp/smp_protocol.hpp"
 
 namespace hil::drivers::smp {
@@ -71,6 +84,11 @@ class ModulePhysics {
   /// Advances 1 ms; drive.size() is the module count.
   virtual void step(std::span<const ModuleDrive> drive) = 0;
   virtual void measure(std::span<ModuleMeasure> out) const = 0;
+  /// Pumped emulator: a message changed the drive (MOVE_POS, STOP, ...) between ticks. Physics
+  /// that the caller advances itself (a simulated hand stepped with the world) take the new
+  /// targets now, so a command reaches them before the caller's next physics step. Default:
+  /// nothing (the next step() sees the drive).
+  virtual void command(std::span<const ModuleDrive> /*drive*/) {}
 };
 
 /// The default model; see the file comment.
@@ -102,6 +120,8 @@ struct SmpEmulatorConfig {
   double power_on_deg{20.0};            ///< default physics: position at power-on [deg]
   bool referenced_at_start{false};      ///< modules start referenced (zero at the open stop)
   std::unique_ptr<ModulePhysics> physics;  ///< replaces the default physics; owned
+  /// No thread: the caller drives the emulator with pump(now) on its own clock (file comment).
+  bool pumped{false};
 };
 
 struct SmpEmulatorStats {
@@ -125,8 +145,16 @@ struct ReceivedMessage {
 
 class SmpEmulator {
  public:
-  /// Creates the socket pair and starts the thread. @throws std::runtime_error.
+  /// Creates the socket pair and starts the thread (not when pumped). @throws std::runtime_error.
   explicit SmpEmulator(SmpEmulatorConfig config = {});
+
+  static constexpr std::size_t kMaxFramesPerPump = 256;
+  static constexpr std::int64_t kMaxCatchUpTicks = 100;
+
+  /// Pumped mode only (ignored otherwise): answers what the host sent and runs the ticks due up
+  /// to `now` [ns on the caller's clock; never decreasing]. Real-time: no blocking call, no
+  /// exception; no allocation except the first few non-MOVE_POS messages' log (received()).
+  void pump(std::int64_t now) noexcept;
   ~SmpEmulator();
   SmpEmulator(const SmpEmulator&) = delete;
   SmpEmulator& operator=(const SmpEmulator&) = delete;
@@ -168,6 +196,8 @@ class SmpEmulator {
   void reply(const Message& message);    // mutex_ held
   void sendMalformed();                  // mutex_ held
   void step();                           // mutex_ held: 1 ms
+  void receiveAll(CanTransport& transport, std::size_t max_frames);  // mutex_ held
+  std::int64_t nextStateTick(std::int64_t period_ms) const;  // mutex_ held
   ModuleState stateOf(std::size_t index) const;  // mutex_ held
 
   SmpEmulatorConfig config_;
@@ -186,6 +216,8 @@ class SmpEmulator {
   SmpEmulatorStats stats_;
   std::vector<ReceivedMessage> received_;
   FrameParser parser_;
+  bool drive_changed_{false};   // handle() changed drive_ since the physics last saw it
+  CanTransport pump_rx_;        // pumped: the receiving end (a dup of module_fd_)
 
   std::jthread thread_;  // last: started after everything it uses exists
 };

@@ -16,14 +16,27 @@
 #include <vector>
 
 #include "controllers/pose_math.hpp"
+#include <linux/can.h>
+#include <net/if.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include "drivers/rdt/rdt_emulator.hpp"
 #include "drivers/rdt/rdt_ft_sensor.hpp"
+#include "drivers/rdt/rdt_protocol.hpp"
 #include "drivers/sim/sim_arm.hpp"
 #include "drivers/sim/sim_ft_sensor.hpp"
 #include "drivers/sim/sim_glove.hpp"
 #include "drivers/sim/sim_hand.hpp"
 #include "drivers/sim/world.hpp"
+#include "drivers/smp/smp_emulator.hpp"
+#include "drivers/smp/smp_hand.hpp"
 #include "drivers/svh/svh_hand.hpp"
 #include "hil/engine/criteria.hpp"
+#include "hil/engine/emulation.hpp"
 #include "hil/engine/faults.hpp"
 #include "hil/engine/human.hpp"
 #include "hil/engine/signal_bus.hpp"
@@ -151,6 +164,12 @@ struct ArmSlot {
   std::unique_ptr<drivers::Hand> real_hand;
   std::unique_ptr<sim::SimHand> sim_hand;
   std::unique_ptr<sim::SimGlove> sim_glove;
+  // --emulate: the simulated device behind a real driver's wire, and the emulator (declared
+  // after it: destroyed first, since its source reads the simulated device).
+  std::unique_ptr<sim::SimFtSensor> emulated_ft_sim;
+  std::unique_ptr<drivers::rdt::RdtEmulator> ft_emulator;
+  std::unique_ptr<sim::SimHand> emulated_hand_sim;
+  std::unique_ptr<drivers::smp::SmpEmulator> hand_emulator;
   std::unique_ptr<FaultState> arm_faults, ft_faults, hand_faults, glove_faults;
   std::unique_ptr<FaultyArm> arm;
   std::unique_ptr<FaultyFtSensor> ft;
@@ -176,9 +195,15 @@ struct EventState {
   bool restore_pending{false};
 };
 
+/// kCheck: build without opening any real device or starting an emulator (checkRunnable).
+enum class BenchMode : std::uint8_t { kRun, kCheck };
+
 class Bench final : public Resolver {
  public:
-  Bench(const scenario::Scenario& s, std::uint64_t seed) : sc_(s), seed_(seed) { build(); }
+  Bench(const scenario::Scenario& s, std::uint64_t seed, BenchMode mode, bool emulate)
+      : sc_(s), seed_(seed), mode_(mode), emulate_(emulate) {
+    build();
+  }
   ~Bench() override { shutdownDevices(); }
 
   void run(const RunOptions& options, ScenarioResult& result);
@@ -211,6 +236,12 @@ class Bench final : public Resolver {
   void buildEvents();
   void buildCriteria();
   void shutdownDevices() noexcept;
+  /// Configures and activates a real driver; behind an emulator, while the emulators are pumped.
+  void openReal(drivers::Device& device, bool emulated);
+  /// smp+can:// without --emulate: SocketCAN must exist here, and the interface.
+  void checkSocketCan(const std::string& what, const std::string& uri,
+                      const std::string& interface) const;
+  void wireFigures(ScenarioResult& result) const;
 
   void cycle(TimeNs now) noexcept;
   void fire(EventState& e, TimeNs now) noexcept;
@@ -234,6 +265,9 @@ class Bench final : public Resolver {
 
   const scenario::Scenario& sc_;
   std::uint64_t seed_;
+  BenchMode mode_;
+  bool emulate_;
+  EmulatorSet emulators_;
   sim::WorldDescription world_desc_;
   std::unique_ptr<sim::World> world_;
   std::array<std::unique_ptr<ArmSlot>, 4> slots_;
@@ -408,15 +442,50 @@ void Bench::buildSlot(Station station, Side side) {
     throw SetupError(sc_.file.string() + ": " + name + " has an arm but no F/T sensor; the "
                      "controllers need the wrist sensor");
   }
+  // The simulated sensor of this slot, as `sim` has it (an emulator's truth uses the same).
+  sim::SimFtSensorConfig sim_ft_cfg;
+  sim_ft_cfg.arm_base_link = base;
+  sim_ft_cfg.seed =
+      runtime::Rng::stream(seed_, kStreamFtSensor + dev).uniform() * 9.007199254740992e15;
+  const bool run_mode = mode_ == BenchMode::kRun;
   if (ft_b.simulated()) {
-    sim::SimFtSensorConfig cfg;
-    cfg.arm_base_link = base;
-    cfg.seed = runtime::Rng::stream(seed_, kStreamFtSensor + dev).uniform() * 9.007199254740992e15;
-    s->sim_ft = std::make_unique<sim::SimFtSensor>(*world_, name + "/ft", cfg);
+    s->sim_ft = std::make_unique<sim::SimFtSensor>(*world_, name + "/ft", sim_ft_cfg);
     ft = s->sim_ft.get();
   } else if (ft_b.scheme() == "hexe" || ft_b.scheme() == "netft") {
+    const drivers::rdt::UriParse parsed = drivers::rdt::parseUri(ft_b.uri);
+    if (!parsed.ok) {
+      throw SetupError(sc_.file.string() + ": " + name + " ft '" + ft_b.uri + "': " + parsed.error);
+    }
     drivers::RdtFtSensorConfig cfg;
     cfg.uri = ft_b.uri;
+    if (emulate_ && run_mode) {
+      const drivers::rdt::Endpoint& ep = parsed.endpoint;
+      // The URI's rate and filter are the sensor's settings: the simulated sensor samples and
+      // filters so, and the emulator passes its samples through (one filter, not two).
+      if (ep.rate_hz) sim_ft_cfg.period = controllers::kNsPerSecond / *ep.rate_hz;
+      if (ep.filter) {
+        const double fc = drivers::rdt::cutoffHz(*ep.filter);
+        sim_ft_cfg.cutoff_hz = fc > 0.0 ? fc : 1e12;  // "none": no low-pass (alpha = 1 - 1e-10)
+      }
+      s->emulated_ft_sim =
+          std::make_unique<sim::SimFtSensor>(*world_, name + "/ft (emulated)", sim_ft_cfg);
+      drivers::rdt::RdtEmulatorConfig ec;
+      ec.pumped = true;
+      ec.scaling = ep.scaling;
+      ec.rate_hz = static_cast<std::uint32_t>(controllers::kNsPerSecond / sim_ft_cfg.period);
+      ec.source_filters = true;
+      ec.sample_source = SimFtSampleSource(*s->emulated_ft_sim, *world_);
+      const bool literal = isLiteralLoopback(ep.host);
+      ec.port = literal ? ep.port : 0;
+      try {
+        s->ft_emulator = std::make_unique<drivers::rdt::RdtEmulator>(std::move(ec));
+      } catch (const std::exception& e) {
+        throw SetupError(sc_.file.string() + ": " + name + " ft '" + ft_b.uri +
+                         "': --emulate: " + e.what());
+      }
+      if (!literal) cfg.uri = withLoopbackAuthority(ft_b.uri, s->ft_emulator->port());
+      emulators_.add(*s->ft_emulator);
+    }
     s->real_ft = std::make_unique<drivers::RdtFtSensor>(name + "/ft", cfg);
     ft = s->real_ft.get();
   } else {
@@ -430,18 +499,56 @@ void Bench::buildSlot(Station station, Side side) {
   if (station == Station::kAvatar) {
     const DeviceBinding& hb = sc_.stations.binding(station, side, DeviceKind::kHand);
     drivers::Hand* hand = nullptr;
+    sim::SimHandConfig sim_hand_cfg;
+    sim_hand_cfg.kind =
+        side == Side::kRight ? sim::SimHandConfig::Kind::kSvh : sim::SimHandConfig::Kind::kSih;
+    sim_hand_cfg.arm_base_link = base;
+    sim_hand_cfg.seed =
+        runtime::Rng::stream(seed_, kStreamHand + dev).uniform() * 9.007199254740992e15;
+    const std::string what = name + " hand '" + hb.uri + "'";
     if (hb.simulated()) {
-      sim::SimHandConfig cfg;
-      cfg.kind = side == Side::kRight ? sim::SimHandConfig::Kind::kSvh : sim::SimHandConfig::Kind::kSih;
-      cfg.arm_base_link = base;
-      cfg.seed = runtime::Rng::stream(seed_, kStreamHand + dev).uniform() * 9.007199254740992e15;
-      s->sim_hand = std::make_unique<sim::SimHand>(*world_, name + "/hand", cfg);
+      s->sim_hand = std::make_unique<sim::SimHand>(*world_, name + "/hand", sim_hand_cfg);
       hand = s->sim_hand.get();
     } else if (hb.present()) {
       if (hb.scheme() == "svh") {
+        if (emulate_) {
+          throw SetupError(sc_.file.string() + ": " + what +
+                           ": --emulate has no simulation-backed SVH emulator (the SVH driver "
+                           "homes every channel against its hard stop at configure, which the "
+                           "simulated hand cannot do while the world stands still); use sim for "
+                           "this hand");
+        }
         drivers::SvhHandConfig cfg;
         cfg.uri = hb.uri;
         s->real_hand = std::make_unique<drivers::SvhHand>(name + "/hand", cfg);
+      } else if (hb.scheme() == "smp+can") {
+        const drivers::smp::HandUriParse parsed =
+            drivers::smp::parseHandUri(hb.uri, drivers::smp::kSihChannels);
+        if (!parsed.ok) throw SetupError(sc_.file.string() + ": " + what + ": " + parsed.error);
+        drivers::SmpHandConfig cfg;
+        cfg.uri = hb.uri;
+        if (!emulate_) {
+          checkSocketCan(what, hb.uri, parsed.uri.interface);
+        } else if (run_mode) {
+          // An SMP hand is an SIH (5 modules) whichever side it is on.
+          sim_hand_cfg.kind = sim::SimHandConfig::Kind::kSih;
+          s->emulated_hand_sim =
+              std::make_unique<sim::SimHand>(*world_, name + "/hand (emulated)", sim_hand_cfg);
+          drivers::smp::SmpEmulatorConfig ec;
+          ec.pumped = true;
+          ec.first_module = parsed.uri.first_module;
+          ec.modules = drivers::smp::kSihChannels;
+          ec.referenced_at_start = true;  // the simulated hand homes at configure
+          ec.current_limit_A = drivers::smp::kSihChannelSpecs[0].current_limit_A;
+          ec.physics = std::make_unique<SimHandModulePhysics>(*s->emulated_hand_sim, *world_);
+          s->hand_emulator = std::make_unique<drivers::smp::SmpEmulator>(std::move(ec));
+          cfg.transport_fd = s->hand_emulator->takeHostFd();
+          // The driver's rate limit runs on the wall clock (emulation.hpp): the station's 100 Hz
+          // hand period keeps the bus budget in simulated time.
+          cfg.min_command_interval = 0;
+          emulators_.add(*s->hand_emulator);
+        }
+        s->real_hand = std::make_unique<drivers::SmpHand>(name + "/hand", cfg);
       } else {
         throw SetupError(sc_.file.string() + ": " + name + " hand '" + hb.uri +
                          "': no driver for this URI scheme in this build");
@@ -462,15 +569,61 @@ void Bench::buildSlot(Station station, Side side) {
     }
   }
 
+  // Simulated devices (and the simulated devices behind emulators) first, in the order the
+  // world's step hooks are to run; then the real drivers, only to run (checkRunnable never
+  // opens one).
   s->arm->configure();
-  s->ft->configure();
-  if (s->hand) s->hand->configure();
+  if (s->sim_ft) s->ft->configure();
+  if (s->emulated_ft_sim) s->emulated_ft_sim->configure();
+  if (s->sim_hand) s->hand->configure();
+  if (s->emulated_hand_sim) s->emulated_hand_sim->configure();
   if (s->glove) s->glove->configure();
   s->arm->activate();
-  s->ft->activate();
-  if (s->hand) s->hand->activate();
+  if (s->sim_ft) s->ft->activate();
+  if (s->emulated_ft_sim) s->emulated_ft_sim->activate();
+  if (s->sim_hand) s->hand->activate();
+  if (s->emulated_hand_sim) s->emulated_hand_sim->activate();
   if (s->glove) s->glove->activate();
+  if (run_mode && s->real_ft) openReal(*s->ft, s->ft_emulator != nullptr);
+  if (run_mode && s->real_hand) openReal(*s->hand, s->hand_emulator != nullptr);
   slots_[armIndex(station, side)] = std::move(s);
+}
+
+void Bench::openReal(drivers::Device& device, bool emulated) {
+  const auto open = [&device] {
+    device.configure();
+    device.activate();
+  };
+  try {
+    if (emulated) {
+      emulators_.runWhilePumping(open);
+    } else {
+      open();
+    }
+  } catch (const std::exception& e) {
+    // The driver's message names the device and quotes its URI.
+    throw SetupError(sc_.file.string() + ": " + e.what() +
+                     (emulated ? " (against its --emulate emulator)" : ""));
+  }
+}
+
+void Bench::checkSocketCan(const std::string& what, const std::string& uri,
+                           const std::string& interface) const {
+  // A probe, not the device: an unbound CAN_RAW socket, closed at once.
+  const int fd = ::socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC, CAN_RAW);
+  if (fd < 0) {
+    const int err = errno;
+    throw SetupError(sc_.file.string() + ": " + what + ": this kernel has no CAN sockets "
+                     "(socket(PF_CAN, SOCK_RAW, CAN_RAW): " + std::strerror(err) +
+                     "), so '" + uri + "' cannot reach a bus here; run with `hil run --emulate` "
+                     "to put the SMP emulator, backed by the simulated hand, behind the driver "
+                     "on a socket pair, or use sim for this hand");
+  }
+  ::close(fd);
+  if (::if_nametoindex(interface.c_str()) == 0) {
+    throw SetupError(sc_.file.string() + ": " + what + ": no CAN interface '" + interface +
+                     "' on this machine (bring it up, or run with `hil run --emulate`)");
+  }
 }
 
 /// The arm's joint positions as the world starts them [rad].
@@ -1090,6 +1243,34 @@ void Bench::run(const RunOptions& options, ScenarioResult& result) {
     pacer = std::make_unique<runtime::Pacer>(kCycleNs, options.realtime);
     pacer->start();
   }
+  // Emulator faults (tests): resolved to the emulators of this run before it starts.
+  struct PendingFault {
+    drivers::rdt::RdtEmulator* rdt{nullptr};
+    drivers::smp::SmpEmulator* smp{nullptr};
+    RunOptions::EmulatorFault::Kind kind{};
+    TimeNs at{0};
+    bool done{false};
+  };
+  std::vector<PendingFault> faults;
+  for (const RunOptions::EmulatorFault& f : options.emulator_faults) {
+    PendingFault p{nullptr, nullptr, f.kind, toNs(f.at_s), false};
+    for (const auto& sp : slots_) {
+      if (!sp) continue;
+      const std::string prefix =
+          std::string(scenario::toString(sp->station)) + "/" + scenario::toString(sp->side) + "/";
+      if (f.device == prefix + "ft") p.rdt = sp->ft_emulator.get();
+      if (f.device == prefix + "hand") p.smp = sp->hand_emulator.get();
+    }
+    if (!p.rdt && !p.smp) {
+      throw SetupError("emulator fault: '" + f.device + "' is not emulated in this run");
+    }
+    faults.push_back(p);
+  }
+  // The emulators' clock follows the simulation from here on; records and states of t = 0 go
+  // out before the first cycle reads them.
+  const bool emulated = !emulators_.empty();
+  emulators_.startRun();
+  if (emulated) emulators_.pump(world_->time());
   for (std::uint64_t k = 0; k < ticks; ++k) {
     if (options.stop && options.stop()) {
       result.error = "interrupted by a signal at t = " + std::to_string(static_cast<double>(k) * 1e-3) + " s";
@@ -1097,10 +1278,19 @@ void Bench::run(const RunOptions& options, ScenarioResult& result) {
     }
     if (pacer) (void)pacer->waitNext();
     const TimeNs now = world_->time();
+    for (PendingFault& f : faults) {
+      if (f.done || now < f.at) continue;
+      f.done = true;
+      const bool silent = f.kind == RunOptions::EmulatorFault::Kind::kSilent;
+      if (f.rdt) silent ? f.rdt->setSilent(true) : f.rdt->stop();
+      if (f.smp) silent ? f.smp->setSilent(true) : f.smp->stop();
+    }
     cycle(now);
     if (observer_) observer_->onCycle(static_cast<double>(now) * 1e-9, bus_);
     record(k, now);
+    if (emulated) emulators_.pumpCommands(now);  // the cycle's commands reach the sim devices
     world_->step();
+    if (emulated) emulators_.pump(world_->time());  // the new instant's records and states
     result.simulated_s = static_cast<double>(k + 1) * 1e-3;
     if (options.progress && (k + 1) % 1000 == 0) options.progress(result.simulated_s);
   }
@@ -1113,12 +1303,37 @@ void Bench::run(const RunOptions& options, ScenarioResult& result) {
   if (recorder_ && !recorder_->close()) {
     if (result.error.empty()) result.error = "recording: " + recorder_->error();
   }
+  wireFigures(result);
   for (Side side : scenario::kSides) {
     const auto& u = up_[idx(side)]->counters();
     const auto& d = down_[idx(side)]->counters();
     const std::string sd = scenario::toString(side);
     result.figures.push_back({"link_up_" + sd + "_delivered", static_cast<double>(u.delivered), "messages"});
     result.figures.push_back({"link_down_" + sd + "_delivered", static_cast<double>(d.delivered), "messages"});
+  }
+}
+
+void Bench::wireFigures(ScenarioResult& result) const {
+  // What went over the real wires (real or emulated devices): proof that the driver ran, and
+  // any trouble it counted.
+  for (const auto& sp : slots_) {
+    if (!sp) continue;
+    const std::string p =
+        "wire_" + std::string(scenario::toString(sp->station)) + "_" + scenario::toString(sp->side);
+    if (const auto* rdt = dynamic_cast<const drivers::RdtFtSensor*>(sp->real_ft.get())) {
+      const drivers::RdtCounters& c = rdt->counters();
+      result.figures.push_back({p + "_ft_records", static_cast<double>(c.received), "records"});
+      result.figures.push_back({p + "_ft_lost", static_cast<double>(c.lost), "records"});
+      result.figures.push_back(
+          {p + "_ft_malformed", static_cast<double>(c.malformed + c.stale), "datagrams"});
+      result.figures.push_back({p + "_ft_restarts", static_cast<double>(c.restarts), "requests"});
+    }
+    if (const auto* smp = dynamic_cast<const drivers::SmpHand*>(sp->real_hand.get())) {
+      const drivers::SmpCounters& c = smp->counters();
+      result.figures.push_back({p + "_hand_states", static_cast<double>(c.states), "states"});
+      result.figures.push_back({p + "_hand_moves", static_cast<double>(c.move_replies), "replies"});
+      result.figures.push_back({p + "_hand_restarts", static_cast<double>(c.restarts), "requests"});
+    }
   }
 }
 
@@ -1133,7 +1348,7 @@ ScenarioResult runScenario(const scenario::Scenario& scenario, const RunOptions&
   const auto t0 = std::chrono::steady_clock::now();
   std::unique_ptr<Bench> bench;
   try {
-    bench = std::make_unique<Bench>(scenario, result.seed);
+    bench = std::make_unique<Bench>(scenario, result.seed, BenchMode::kRun, options.emulate);
     bench->run(options, result);
     result.completed = result.error.empty();
   } catch (const std::exception& e) {
@@ -1161,9 +1376,9 @@ ScenarioResult runScenario(const scenario::Scenario& scenario, const RunOptions&
   return result;
 }
 
-void checkRunnable(const scenario::Scenario& scenario) {
+void checkRunnable(const scenario::Scenario& scenario, const RunOptions& options) {
   try {
-    Bench bench(scenario, scenario.seed);
+    Bench bench(scenario, options.seed.value_or(scenario.seed), BenchMode::kCheck, options.emulate);
   } catch (const SetupError&) {
     throw;
   } catch (const std::exception& e) {

@@ -10,10 +10,40 @@
 //   4. each avatar side: newest operator message -> station step -> message down the link
 //   5. the signals are updated; condition triggers see them (rising edge, then `delay`); the
 //      criteria observe; signals due at their rate are recorded
-//   6. one physics step (1 ms)
+//   6. one physics step (1 ms); with --emulate the wire emulators are pumped before it
+//      (commands) and after it (the new instant's records and states): emulation.hpp
 //
 // Bad input (SetupError) is found before anything runs: checkRunnable builds the bench and
-// resolves every name without stepping it.
+// resolves every name without stepping it. It never opens a real device (a real driver is
+// constructed and its URI parsed, but not configured; no emulator is started), so `hil run`
+// opens each real device once, for the run. What it can check without opening one, it does: an
+// unknown scheme, a malformed URI, a driver that is not built, smp+can:// on a kernel without
+// CAN sockets or with no such interface (SocketCAN is probed, the bus is not opened).
+//
+// Real devices and `--emulate` (RunOptions::emulate). A scenario names real devices by their
+// real URIs (SCENARIOS.md), e.g. `ft: {right: "hexe://127.0.0.1:30151"}`,
+// `hands: {left: "smp+can://can0?module=12"}`. Without --emulate the engine opens them: the
+// driver talks to the device at that address. With --emulate, each real device of a kind that
+// has a simulation-backed wire emulator gets one, in-process, backed by a simulated device of
+// the same slot (same world, same seed stream as `sim` would use), and the real driver talks to
+// it over the real wire (emulation.hpp has the timing):
+//   hexe:// netft://  an RdtEmulator on UDP. Host 127.0.0.1: bound at exactly the URI's port
+//                     (the URI is where the emulator listens; a port in use is a SetupError);
+//                     any other host (a real sensor's address, a name): bound at a free port on
+//                     127.0.0.1, and the driver's URI is rewritten to it, query kept. The
+//                     URI's rate and filter configure the simulated sensor (sampling period,
+//                     low-pass), so the wire carries one filter, not two; its counts per unit
+//                     are the wire's scaling on both ends.
+//   smp+can://        an SmpEmulator on a SOCK_SEQPACKET socket pair (this kernel has no
+//                     AF_CAN; the interface is then a label), modules URI module..module+4
+//                     backed by a simulated SIH, started referenced. SmpHand's wall-clock
+//                     command interval is set to 0 (emulation.hpp says why).
+//   svh://            refused (SetupError): the SVH driver homes each channel against its hard
+//                     stop at configure, which a simulated hand cannot do while the world
+//                     stands still; use `sim`.
+//   fci://, senseglove://  not built here, with or without --emulate.
+// Without --emulate, smp+can:// on this kernel is a SetupError that says so and points at
+// --emulate; with a CAN interface the same scenario runs on the bus.
 #pragma once
 
 #include <cstdint>
@@ -21,6 +51,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "hil/engine/result.hpp"
 #include "hil/engine/run_observer.hpp"
@@ -50,6 +81,23 @@ struct RunOptions {
   std::function<void(double)> progress;
   /// Sees the run (report, viewer); may be null. Must outlive runScenario.
   RunObserver* observer{nullptr};
+  /// Put a simulation-backed wire emulator behind every real device that has one (see the file
+  /// comment); `hil run --emulate`.
+  bool emulate{false};
+
+  /// A wire fault of an emulator at a simulated time, for tests of what the stations do when a
+  /// real device's wire breaks mid-run (not on the command line). `device` is the slot's
+  /// device, e.g. "avatar/right/ft" or "avatar/left/hand"; it must be emulated in this run.
+  struct EmulatorFault {
+    enum class Kind : std::uint8_t {
+      kSilent,  ///< cable pulled: the emulator reads and drops everything, sends nothing
+      kStop,    ///< the emulator is gone: its socket closed (SMP: the driver sees EOF)
+    };
+    std::string device;
+    Kind kind{Kind::kSilent};
+    double at_s{0.0};  ///< [s] simulated time
+  };
+  std::vector<EmulatorFault> emulator_faults;
 };
 
 /// Runs one scenario to its end (or until it breaks off). Never throws: a failure to set up
@@ -57,7 +105,9 @@ struct RunOptions {
 [[nodiscard]] ScenarioResult runScenario(const scenario::Scenario& scenario,
                                          const RunOptions& options = {});
 
-/// Builds the bench without stepping it. @throws SetupError naming the file and position.
-void checkRunnable(const scenario::Scenario& scenario);
+/// Builds the bench without stepping it and without opening a real device or starting an
+/// emulator; `options.emulate` says which URIs will be emulated. @throws SetupError naming the
+/// file and position.
+void checkRunnable(const scenario::Scenario& scenario, const RunOptions& options = {});
 
 }  // namespace hil::engine

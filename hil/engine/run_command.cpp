@@ -35,8 +35,16 @@ int runCommand(const RunCommandOptions& options, std::ostream& out, std::ostream
     return 2;
   }
 
-  // Everything is validated, and every bench built once, before anything runs: a mistake in
-  // the last file must not cost the time of the first ones.
+  RunOptions run_options;
+  run_options.record_dir = options.record_dir;
+  run_options.realtime = options.realtime;
+  run_options.seed = options.seed;
+  run_options.stop = &stopRequested;
+  run_options.emulate = options.emulate;
+
+  // Everything is validated, and every bench built once without its real devices, before
+  // anything runs: a mistake in the last file must not cost the time of the first ones, and a
+  // real device is opened once, by the run (checkRunnable never opens one).
   bool bad = false;
   for (const fs::path& f : files) {
     scenario::ParseResult parsed = scenario::parseScenarioFile(f);
@@ -46,7 +54,7 @@ int runCommand(const RunCommandOptions& options, std::ostream& out, std::ostream
       continue;
     }
     try {
-      checkRunnable(*parsed.scenario);
+      checkRunnable(*parsed.scenario, run_options);
     } catch (const SetupError& e) {
       err << e.what() << '\n';
       bad = true;
@@ -54,11 +62,6 @@ int runCommand(const RunCommandOptions& options, std::ostream& out, std::ostream
   }
   if (bad) return 2;
 
-  RunOptions run_options;
-  run_options.record_dir = options.record_dir;
-  run_options.realtime = options.realtime;
-  run_options.seed = options.seed;
-  run_options.stop = &stopRequested;
   const RunOne run_one = [&run_options, &options](const fs::path& file) {
     scenario::ParseResult parsed = scenario::parseScenarioFile(file);
     if (!parsed.ok()) {

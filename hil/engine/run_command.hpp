@@ -22,6 +22,9 @@ struct RunCommandOptions {
   std::string shard;               ///< "K/N" or empty
   std::optional<std::uint64_t> seed;
   bool progress{false};  ///< progress lines on stderr (default: when stderr is a terminal)
+  /// Real-device URIs of emulatable kinds run against in-process wire emulators backed by the
+  /// simulated devices (engine.hpp, RunOptions::emulate).
+  bool emulate{false};
 };
 
 [[nodiscard]] int runCommand(const RunCommandOptions& options, std::ostream& out,

@@ -1,0 +1,249 @@
+// The scenario engine with real-device URIs: what `hil run` opens, when, and what --emulate does.
+//   - validation (checkRunnable) opens no real device: an RDT "sensor" (a plain UDP socket)
+//     hears nothing from it, and `hil run` then opens the sensor once (one driver socket);
+//   - smp+can:// without --emulate fails validation with a message that names the file, says
+//     there are no CAN sockets here and points at --emulate; svh:// with --emulate is refused;
+//   - --emulate with a sensor's real (non-loopback) address runs against an emulator on a free
+//     loopback port, through the real driver (its records are counted);
+//   - a wire that breaks mid-run (the emulator stopped or silent) ends in the expected failed
+//     criteria and a completed run, promptly: never a hang.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <fstream>
+#include <iostream>
+#include <set>
+#include <sstream>
+#include <string>
+
+#include "hil/engine/engine.hpp"
+#include "hil/engine/run_command.hpp"
+#include "hil/scenario/parser.hpp"
+
+namespace hil::engine {
+namespace {
+
+const std::string kRoot = HIL_SOURCE_DIR;
+
+scenario::Scenario parse(const std::string& text, const std::string& name = "test.yaml") {
+  const scenario::ParseResult r =
+      scenario::parseScenarioText(text, std::filesystem::path(kRoot) / "scenarios" / name);
+  EXPECT_TRUE(r.ok()) << (r.errors.empty() ? "" : r.errors.front().str());
+  return *r.scenario;
+}
+
+std::string shortScenario(const std::string& stations, double duration = 1.0) {
+  return "scenario: short\nduration: " + std::to_string(duration) +
+         "\nworld: fixtures/worlds/bimanual.yaml\nstations:\n  " + stations +
+         "\ncriteria:\n  - {id: calm, type: no_reflex, arm: all}\n";
+}
+
+scenario::Scenario load(const std::string& relative) {
+  const scenario::ParseResult r = scenario::parseScenarioFile(kRoot + "/" + relative);
+  EXPECT_TRUE(r.ok()) << (r.errors.empty() ? "" : r.errors.front().str());
+  return *r.scenario;
+}
+
+const CriterionResult* criterion(const ScenarioResult& r, const std::string& id) {
+  for (const CriterionResult& c : r.criteria) {
+    if (c.id == id) return &c;
+  }
+  return nullptr;
+}
+
+double figure(const ScenarioResult& r, const std::string& name) {
+  for (const Figure& f : r.figures) {
+    if (f.name == name) return f.value;
+  }
+  return -1.0;
+}
+
+/// A UDP socket on 127.0.0.1 that plays a sensor which never answers: it only listens.
+struct SilentSensor {
+  SilentSensor() {
+    fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    EXPECT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+    socklen_t len = sizeof a;
+    ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+    port = ntohs(a.sin_port);
+  }
+  ~SilentSensor() { ::close(fd); }
+  /// Every datagram until `quiet_ms` pass without one: the source ports it came from.
+  std::multiset<std::uint16_t> drain(int quiet_ms) const {
+    std::multiset<std::uint16_t> from;
+    while (true) {
+      pollfd p{fd, POLLIN, 0};
+      if (::poll(&p, 1, quiet_ms) <= 0) return from;
+      std::uint8_t buf[64];
+      sockaddr_in src{};
+      socklen_t len = sizeof src;
+      if (::recvfrom(fd, buf, sizeof buf, 0, reinterpret_cast<sockaddr*>(&src), &len) >= 0) {
+        from.insert(ntohs(src.sin_port));
+      }
+    }
+  }
+  int fd{-1};
+  std::uint16_t port{0};
+};
+
+TEST(EngineRealDevices, ValidationOpensNoRealDeviceAndRunOpensItOnce) {
+  SilentSensor sensor;
+  const std::string uri = "hexe://127.0.0.1:" + std::to_string(sensor.port);
+  const scenario::Scenario s = parse(shortScenario("avatar: {ft: {right: \"" + uri + "\"}}"));
+  EXPECT_NO_THROW(checkRunnable(s));
+  EXPECT_TRUE(sensor.drain(200).empty()) << "validation sent something to the sensor";
+
+  // `hil run`: validation, then the run. The driver asks for the stream and waits 500 ms for
+  // a record; the silent sensor sends none, so the run breaks off saying so.
+  const std::string file = ::testing::TempDir() + "engine_emulation_silent.yaml";
+  {
+    std::ofstream out(file);
+    out << "scenario: short\nduration: 1.0\nworld: " << kRoot
+        << "/fixtures/worlds/bimanual.yaml\nstations:\n  avatar: {ft: {right: \"" << uri
+        << "\"}}\ncriteria:\n  - {id: calm, type: no_reflex, arm: all}\n";
+  }
+  RunCommandOptions options;
+  options.paths = {file};
+  std::ostringstream out;
+  std::ostringstream err;
+  EXPECT_EQ(runCommand(options, out, err), 1) << err.str();
+  const std::string said = out.str() + err.str();
+  EXPECT_NE(said.find("no record from the sensor"), std::string::npos) << said;
+  const std::multiset<std::uint16_t> from = sensor.drain(200);
+  ASSERT_FALSE(from.empty());
+  // One driver socket, i.e. one configure: every request came from the same port.
+  EXPECT_EQ(std::set<std::uint16_t>(from.begin(), from.end()).size(), 1u);
+}
+
+TEST(EngineRealDevices, SmpCanWithoutEmulateExplainsItselfBeforeAnythingRuns) {
+  const scenario::Scenario s =
+      parse(shortScenario("avatar: {hands: {left: \"smp+can://can0?module=12\"}}"), "smp.yaml");
+  const int probe = ::socket(PF_CAN, SOCK_RAW, 1 /* CAN_RAW */);
+  if (probe >= 0) ::close(probe);
+  try {
+    checkRunnable(s);
+    if (probe < 0) FAIL() << "no SetupError on a kernel without CAN sockets";
+  } catch (const SetupError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("scenarios/smp.yaml: avatar/left hand 'smp+can://can0?module=12'"),
+              std::string::npos) << m;
+    if (probe < 0) {
+      EXPECT_NE(m.find("this kernel has no CAN sockets"), std::string::npos) << m;
+    } else {
+      EXPECT_NE(m.find("no CAN interface 'can0'"), std::string::npos) << m;
+    }
+    EXPECT_NE(m.find("--emulate"), std::string::npos) << m;
+  }
+  // With --emulate the same scenario validates (the emulator is not started for it).
+  RunOptions emulate;
+  emulate.emulate = true;
+  EXPECT_NO_THROW(checkRunnable(s, emulate));
+}
+
+TEST(EngineRealDevices, EmulateRefusesTheSvhAndBadUris) {
+  RunOptions emulate;
+  emulate.emulate = true;
+  const scenario::Scenario svh =
+      parse(shortScenario("avatar: {hands: {right: \"svh:///dev/ttyUSB0\"}}"));
+  try {
+    checkRunnable(svh, emulate);
+    FAIL() << "svh:// with --emulate validated";
+  } catch (const SetupError& e) {
+    EXPECT_NE(std::string(e.what()).find("no simulation-backed SVH emulator"), std::string::npos)
+        << e.what();
+  }
+  const scenario::Scenario bad_rate =
+      parse(shortScenario("avatar: {ft: {right: \"hexe://127.0.0.1:30199?rate=300\"}}"));
+  EXPECT_THROW(checkRunnable(bad_rate, emulate), SetupError);
+  EXPECT_THROW(checkRunnable(bad_rate), SetupError);
+}
+
+TEST(EngineRealDevices, EmulateRedirectsARealSensorAddressToALoopbackEmulator) {
+  // 192.0.2.10 is TEST-NET-1: nothing answers there; --emulate puts the emulator on a free
+  // loopback port and the driver's URI follows it (rate and filter kept: 1 kHz, 15 Hz).
+  const scenario::Scenario s = parse(shortScenario(
+      "avatar: {ft: {right: \"hexe://192.0.2.10?rate=1000&filter=15\"}, hands: {left: "
+      "\"smp+can://can0?module=20\"}}",
+      1.5));
+  RunOptions options;
+  options.emulate = true;
+  const ScenarioResult r = runScenario(s, options);
+  ASSERT_TRUE(r.completed) << r.error;
+  EXPECT_TRUE(r.passed());
+  // 1 kHz for 1.5 s (+ the records before the first cycle), none lost, no restart.
+  EXPECT_GE(figure(r, "wire_avatar_right_ft_records"), 1500.0);
+  EXPECT_EQ(figure(r, "wire_avatar_right_ft_lost"), 0.0);
+  EXPECT_EQ(figure(r, "wire_avatar_right_ft_restarts"), 0.0);
+  // 5 modules at 100 Hz for 1.5 s.
+  EXPECT_GE(figure(r, "wire_avatar_left_hand_states"), 5.0 * 150.0);
+  EXPECT_EQ(figure(r, "wire_avatar_left_hand_restarts"), 0.0);
+}
+
+TEST(EngineRealDevices, AStoppedFtEmulatorMidRunFailsTheFeedbackNotTheRun) {
+  scenario::Scenario s = load("scenarios/emulated/table-contact-feedback.yaml");
+  RunOptions options;
+  options.emulate = true;
+  options.emulator_faults.push_back(
+      {"avatar/right/ft", RunOptions::EmulatorFault::Kind::kStop, 3.0});
+  const auto t0 = std::chrono::steady_clock::now();
+  const ScenarioResult r = runScenario(s, options);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_TRUE(r.completed) << r.error;  // the stations carry on without the sensor
+  EXPECT_LT(wall, 120.0);
+  // Gone before the touch at 7.4 s: the avatar's sensor reports nothing, so the contact is
+  // neither marked nor felt; the arm still does not reflex.
+  const CriterionResult* felt = criterion(r, "felt");
+  ASSERT_NE(felt, nullptr);
+  EXPECT_FALSE(felt->passed) << felt->actual;
+  std::cout << "felt: expected " << felt->expected << ", actual " << felt->actual << '\n';
+  const CriterionResult* gentle = criterion(r, "gentle");
+  ASSERT_NE(gentle, nullptr);
+  EXPECT_TRUE(gentle->passed) << gentle->actual;
+  // 3 s at 500 Hz reached the driver, nothing after.
+  EXPECT_NEAR(figure(r, "wire_avatar_right_ft_records"), 1500.0, 3.0);
+}
+
+TEST(EngineRealDevices, ASilentHandEmulatorMidRunLeavesTheHandClosed) {
+  scenario::Scenario s = load("scenarios/emulated/hands-follow-gloves.yaml");
+  RunOptions options;
+  options.emulate = true;
+  // Pulled at 5 s, while the hand is closed: no command reaches the modules any more and no
+  // state comes back, so the hand never reports open.
+  options.emulator_faults.push_back(
+      {"avatar/left/hand", RunOptions::EmulatorFault::Kind::kSilent, 5.0});
+  const ScenarioResult r = runScenario(s, options);
+  EXPECT_TRUE(r.completed) << r.error;
+  const CriterionResult* closed = criterion(r, "left-closed");
+  const CriterionResult* open = criterion(r, "left-open");
+  ASSERT_NE(closed, nullptr);
+  ASSERT_NE(open, nullptr);
+  EXPECT_FALSE(open->passed) << open->actual;
+  std::cout << "left-open: expected " << open->expected << ", actual " << open->actual << '\n';
+  // The other hand is simulated and unaffected.
+  const CriterionResult* right_open = criterion(r, "right-open");
+  ASSERT_NE(right_open, nullptr);
+  EXPECT_TRUE(right_open->passed) << right_open->actual;
+}
+
+TEST(EngineRealDevices, AFaultOnADeviceThatIsNotEmulatedIsAnError) {
+  scenario::Scenario s = parse(shortScenario("avatar: {ft: sim}", 0.1));
+  RunOptions options;
+  options.emulate = true;
+  options.emulator_faults.push_back(
+      {"avatar/right/ft", RunOptions::EmulatorFault::Kind::kStop, 0.0});
+  const ScenarioResult r = runScenario(s, options);
+  EXPECT_FALSE(r.completed);
+  EXPECT_NE(r.error.find("'avatar/right/ft' is not emulated"), std::string::npos) << r.error;
+}
+
+}  // namespace
+}  // namespace hil::engine
