@@ -12,12 +12,7 @@
 #     on this kernel: exit 2, the file named, nothing run) and hexe:// with nothing listening
 #     (the run breaks off after the driver's 500 ms wait for a first record, exit 1).
 # Run from the repository root: bash tests/cli/emulated_scenarios.sh path/to/hil
-set -u
-hil="$1"
-fail=0
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-check() { if ! eval "$2"; then echo "FAIL: $1"; fail=1; fi; }
+source "$(dirname "$0")/lib/harness.bash" "$@"
 
 # 1. Both sets pass.
 timeout 600 "$hil" run scenarios/emulated --emulate --jobs 2 --json "$tmp/emu.json" \

@@ -6,12 +6,7 @@
 #     exactly the samples of the simulated time reached (from the JSON result).
 # Node.js and npm are required (tests/cli/mcap_reader.sh installs the pinned @mcap/core).
 # Run from the repository root: bash tests/cli/mcap_run.sh path/to/hil
-set -u
-hil="$1"
-fail=0
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-check() { if ! eval "$2"; then echo "FAIL: $1"; fail=1; fi; }
+source "$(dirname "$0")/lib/harness.bash" "$@"
 if [ ! -d tests/mcap/node_modules/@mcap/core ]; then
   (cd tests/mcap && npm ci --prefer-offline --no-audit --no-fund --loglevel=error) || {
     echo "FAIL: npm ci in tests/mcap failed"; exit 1; }

@@ -9,12 +9,7 @@
 #   - bad input: exit 2, file:line:column, nothing run;
 #   - same seed, same recording bytes; another seed, other bytes.
 # Run from the repository root: bash tests/cli/run_scenarios.sh path/to/hil
-set -u
-hil="$1"
-fail=0
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-check() { if ! eval "$2"; then echo "FAIL: $1"; fail=1; fi; }
+source "$(dirname "$0")/lib/harness.bash" "$@"
 
 # 1. The sets pass; one test case per criterion.
 "$hil" run scenarios/ci scenarios/safety --jobs 2 --junit "$tmp/all.xml" --json "$tmp/all.json" \
