@@ -1,18 +1,20 @@
 #include "controllers/arm_model.hpp"
 
 #include <array>
+#include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
+#include <string>
 #include <utility>
 #include <vector>
 
 #include <Eigen/Cholesky>
 #include <kdl/chaindynparam.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
-#include <kdl/chainjnttojacsolver.hpp>
-#include <kdl/jacobian.hpp>
 #include <kdl/jntarray.hpp>
 #include <kdl/jntspaceinertiamatrix.hpp>
+#include <kdl/rigidbodyinertia.hpp>
 
 #include "controllers/urdf_to_kdl.hpp"
 
@@ -25,6 +27,22 @@ constexpr double kStandardGravity = 9.81;
 
 // KDL stores a rotation row-major in Rotation::data.
 using RowMajorMatrix3d = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+
+// 3x3 products written out: at -O2 Eigen leaves some of its small fixed-size products as calls
+// into generic kernels, and the loops below do little else.
+inline Vector3d mul(const Eigen::Matrix3d& R, const Vector3d& x) noexcept {
+  return {R(0, 0) * x.x() + R(0, 1) * x.y() + R(0, 2) * x.z(),
+          R(1, 0) * x.x() + R(1, 1) * x.y() + R(1, 2) * x.z(),
+          R(2, 0) * x.x() + R(2, 1) * x.y() + R(2, 2) * x.z()};
+}
+inline Vector3d mulT(const Eigen::Matrix3d& R, const Vector3d& x) noexcept {  // R^T x
+  return {R(0, 0) * x.x() + R(1, 0) * x.y() + R(2, 0) * x.z(),
+          R(0, 1) * x.x() + R(1, 1) * x.y() + R(2, 1) * x.z(),
+          R(0, 2) * x.x() + R(1, 2) * x.y() + R(2, 2) * x.z()};
+}
+inline void mul(const Eigen::Matrix3d& A, const Eigen::Matrix3d& B, Eigen::Matrix3d& C) noexcept {
+  for (int c = 0; c < 3; ++c) C.col(c) = mul(A, Vector3d(B.col(c)));
+}
 
 Isometry3d toIsometry(const KDL::Frame& X) noexcept {
   Isometry3d out = Isometry3d::Identity();
@@ -45,10 +63,122 @@ Isometry3d nanPose() noexcept {
   return X;
 }
 
+// A rigid transform as R, p (frame in its parent); KDL::Frame and Isometry3d carry more than the
+// loops below need.
+struct Pose {
+  Eigen::Matrix3d R{Eigen::Matrix3d::Identity()};
+  Vector3d p{Vector3d::Zero()};
+  [[nodiscard]] Pose operator*(const Pose& b) const noexcept {
+    Pose c;
+    c.R.noalias() = R * b.R;
+    c.p = p + R * b.p;
+    return c;
+  }
+};
+
+Pose toPose(const KDL::Frame& X) {
+  Pose out;
+  out.R = Eigen::Map<const RowMajorMatrix3d>(X.M.data);
+  out.p = Eigen::Map<const Vector3d>(X.p.data);
+  return out;
+}
+
+// A rotation taking z to the unit vector a.
+Eigen::Matrix3d frameAlong(const Vector3d& a) {
+  const Vector3d helper = std::abs(a.x()) < 0.9 ? Vector3d::UnitX() : Vector3d::UnitY();
+  const Vector3d x = (helper - helper.dot(a) * a).normalized();
+  Eigen::Matrix3d Q;
+  Q.col(0) = x;
+  Q.col(1) = a.cross(x);
+  Q.col(2) = a;
+  return Q;
+}
+
+// A chain in joint-frame form. Each moving joint gets a frame J on its axis with z along it
+// (revolute: z is the axis through the frame's origin; prismatic: the direction of travel), and
+// its body frame B is J turned (or slid) by q about (along) z:
+//   B_j = B_{j-1} K_{j-1} Rz(q_j)   (prismatic: Tz(q_j)),
+// with K constant: everything between two joints (the parent's child-link offset, fixed
+// segments, the next joint's origin) folded into one transform. A link frame on the chain is
+// B of the last joint before it times a constant offset E. This is KDL's Segment::pose(q) =
+// Joint::pose(q) * f_tip for each segment, regrouped: per joint a product with K and the two
+// columns Rz changes, where KDL composes every segment, fixed ones too, with a full rotation.
+struct JointChain {
+  enum class Type : std::uint8_t { kRevolute, kPrismatic };
+  std::array<Type, kArmDof> type{};
+  std::array<Pose, kArmDof> K;  // B_{j-1} -> J_j (B_0 = the base O)
+  std::array<Pose, kArmDof> C;  // B_j -> the child link frame of joint j's segment
+
+  /// Builds it from a KDL chain with exactly kArmDof moving segments. `frame_body` and
+  /// `frame_offset` (one per frame: base, then after each segment) get, for each frame, the
+  /// body it rides on (0 the base, j after joint j) and its offset E in that body's frame.
+  void build(const KDL::Chain& chain, std::vector<int>* frame_body,
+             std::vector<Pose>* frame_offset) {
+    Pose E;  // current chain frame in the current body frame
+    int body = 0;
+    if (frame_body) frame_body->push_back(0);
+    if (frame_offset) frame_offset->push_back(E);
+    for (unsigned int s = 0; s < chain.getNrOfSegments(); ++s) {
+      const KDL::Segment& seg = chain.getSegment(s);
+      const KDL::Joint& joint = seg.getJoint();
+      const Pose X0 = toPose(seg.pose(0.0));
+      if (joint.getType() == KDL::Joint::Fixed) {
+        E = E * X0;
+      } else {
+        const auto j = static_cast<std::size_t>(body);
+        const KDL::Vector a_kdl = joint.JointAxis();
+        const KDL::Vector o_kdl = joint.JointOrigin();
+        const Vector3d a = Vector3d(a_kdl.x(), a_kdl.y(), a_kdl.z()).normalized();
+        Pose J;
+        J.R = frameAlong(a);
+        J.p = Vector3d(o_kdl.x(), o_kdl.y(), o_kdl.z());
+        K[j] = E * J;
+        // X(q) = J Rz(q) C: rotating about the axis through o (or sliding along it) moves the
+        // child frame X0 = J C as Rz(q) (Tz(q)) between J and C.
+        C[j].R.noalias() = J.R.transpose() * X0.R;
+        C[j].p = J.R.transpose() * (X0.p - J.p);
+        const bool prismatic = joint.getType() == KDL::Joint::TransAxis ||
+                               joint.getType() == KDL::Joint::TransX ||
+                               joint.getType() == KDL::Joint::TransY ||
+                               joint.getType() == KDL::Joint::TransZ;
+        type[j] = prismatic ? Type::kPrismatic : Type::kRevolute;
+        E = C[j];
+        ++body;
+      }
+      if (frame_body) frame_body->push_back(body);
+      if (frame_offset) frame_offset->push_back(E);
+    }
+  }
+
+  /// X_{j-1,j}: body j in body j-1, from cos q, sin q (revolute) or q (prismatic).
+  void step(std::size_t j, double q, double cq, double sq, Eigen::Matrix3d& R,
+            Vector3d& p) const noexcept {
+    const Pose& k = K[j];
+    if (type[j] == Type::kRevolute) {
+      R.col(0) = cq * k.R.col(0) + sq * k.R.col(1);
+      R.col(1) = cq * k.R.col(1) - sq * k.R.col(0);
+      R.col(2) = k.R.col(2);
+      p = k.p;
+    } else {
+      R = k.R;
+      p = k.p + q * k.R.col(2);
+    }
+  }
+};
+
+// Inertia of one body in its body frame B, as KDL's RigidBodyInertia keeps it: mass, h = m c,
+// rotational inertia about B's origin.
+struct BodyInertia {
+  double m{0.0};
+  Vector3d c{Vector3d::Zero()};
+  Vector3d h{Vector3d::Zero()};
+  Eigen::Matrix3d I{Eigen::Matrix3d::Zero()};
+};
+
 }  // namespace
 
-// Everything one arm's real-time calls need, allocated once. The KDL solvers keep a reference to
-// `chain`, so an Impl never moves: it lives on the heap and ArmModel moves the pointer.
+// Everything one arm's real-time calls need, allocated once. The KDL solver keeps a reference to
+// `dyn_chain`, so an Impl never moves: it lives on the heap and ArmModel moves the pointer.
 struct ArmModel::Impl {
   Impl(UrdfChain&& urdf_chain, std::string source)
       : source_name(std::move(source)),
@@ -57,30 +187,49 @@ struct ArmModel::Impl {
         link_names(std::move(urdf_chain.link_names)),
         limits{toVector7(urdf_chain.q_min), toVector7(urdf_chain.q_max),
                toVector7(urdf_chain.dq_max), toVector7(urdf_chain.tau_max)},
-        fk_solver(chain),
-        jac_solver(chain),
-        // Gravity zero: ChainDynParam's gravity cannot be changed after construction, and
-        // setGravity_O must not allocate, so gravity() is computed below instead; Coriolis and
-        // mass do not depend on it.
+        // Gravity zero: mass does not depend on it.
         dyn_param(dyn_chain, KDL::Vector::Zero()),
         q_kdl(chain.getNrOfJoints()),
-        dq_kdl(chain.getNrOfJoints()),
-        c_kdl(chain.getNrOfJoints()),
-        J_kdl(chain.getNrOfJoints()),
         M_kdl(chain.getNrOfJoints()) {
     const KDL::Vector g_O_kdl = urdf_chain.X_RO.M.Inverse(KDL::Vector(0.0, 0.0, -kStandardGravity));
     g_O = Eigen::Map<const Vector3d>(g_O_kdl.data);
 
-    // mergeFixedSegments leaves one segment per moving joint; gravity() relies on it.
+    // mergeFixedSegments leaves one segment per moving joint; the dynamics rely on it.
     if (dyn_chain.getNrOfSegments() != static_cast<unsigned int>(kArmDof)) {
       throw ModelError(source_name + ": internal error: the merged chain has " +
                        std::to_string(dyn_chain.getNrOfSegments()) + " segments");
     }
-    for (int j = 0; j < kArmDof; ++j) {
-      prismatic[static_cast<std::size_t>(j)] =
-          dyn_chain.getSegment(static_cast<unsigned int>(j)).getJoint().getType() ==
-          KDL::Joint::TransAxis;
+    kin.build(chain, &frame_body, &frame_offset);
+    for (const Pose& E : frame_offset) {
+      frame_plain.push_back(E.R.isIdentity(0.0) && E.p.isZero(0.0));
     }
+    dyn.build(dyn_chain, nullptr, nullptr);
+    // Merging fixed segments changes only the tips of the merged segments, not where the joints
+    // are: then both chains have the same body frames and gravity() can use the kinematics.
+    shared_bodies = true;
+    for (std::size_t j = 0; j < static_cast<std::size_t>(kArmDof); ++j) {
+      shared_bodies = shared_bodies && dyn.type[j] == kin.type[j] && dyn.K[j].R == kin.K[j].R &&
+                      dyn.K[j].p == kin.K[j].p;
+    }
+    for (unsigned int s = 0; s < dyn_chain.getNrOfSegments(); ++s) {
+      const KDL::Segment& seg = dyn_chain.getSegment(s);
+      if (seg.getJoint().getType() == KDL::Joint::Fixed || seg.getJoint().getInertia() != 0.0) {
+        throw ModelError(source_name + ": internal error: unexpected segment in the merged chain");
+      }
+      // The segment's inertia is stated in its tip frame, the child link frame C in B.
+      const Pose& Cj = dyn.C[s];
+      KDL::Frame C_kdl;
+      Eigen::Map<RowMajorMatrix3d>(C_kdl.M.data) = Cj.R;
+      Eigen::Map<Vector3d>(C_kdl.p.data) = Cj.p;
+      const KDL::RigidBodyInertia I_B = C_kdl * seg.getInertia();
+      BodyInertia& b = inertia[s];
+      b.m = I_B.getMass();
+      const KDL::Vector cog = I_B.getCOG();
+      b.c = Vector3d(cog.x(), cog.y(), cog.z());
+      b.h = b.m * b.c;
+      b.I = Eigen::Map<const Eigen::Matrix3d>(I_B.getRotationalInertia().data);
+    }
+    selfCheck();
   }
   Impl(const Impl&) = delete;
   Impl& operator=(const Impl&) = delete;
@@ -91,35 +240,192 @@ struct ArmModel::Impl {
   [[nodiscard]] bool valid(FrameId frame) const noexcept {
     return frame.index >= 0 && static_cast<std::size_t>(frame.index) < link_names.size();
   }
-  // The KDL workspaces have kArmDof rows since construction, so these assignments copy and never
-  // reallocate.
-  void load(const Vector7d& q) noexcept { q_kdl.data = q; }
+
+  /// cos q and sin q of every joint, kept until q changes: kinematics, gravity and Newton-Euler
+  /// at one q (a device's model terms, a controller's) share them.
+  void trig(const Vector7d& q) noexcept {
+    if (trig_valid && trig_q == q) return;
+    for (int j = 0; j < kArmDof; ++j) ::sincos(q(j), &sin_q(j), &cos_q(j));  // glibc, one call
+    trig_q = q;
+    trig_valid = true;
+  }
+
+  /// Every body frame in O at q, kept until q changes: a controller asking for a pose, a
+  /// Jacobian and another pose at one q pays for one pass.
+  void kinematics(const Vector7d& q) noexcept {
+    if (fk_valid && fk_q == q) return;
+    trig(q);
+    Eigen::Matrix3d R;
+    Vector3d p;
+    for (std::size_t j = 0; j < static_cast<std::size_t>(kArmDof); ++j) {
+      const auto ji = static_cast<Eigen::Index>(j);
+      kin.step(j, q(ji), cos_q(ji), sin_q(ji), R, p);
+      B[j + 1].p = B[j].p + mul(B[j].R, p);
+      mul(B[j].R, R, B[j + 1].R);
+    }
+    fk_q = q;
+    // A NaN in q fails the comparison above, so such a q is simply evaluated again next time.
+    fk_valid = true;
+  }
+
+  /// Frame k in O (after kinematics()).
+  void framePose(std::size_t k, Eigen::Matrix3d& R, Vector3d& p) const noexcept {
+    const Pose& b = B[static_cast<std::size_t>(frame_body[k])];
+    if (frame_plain[k]) {
+      R = b.R;
+      p = b.p;
+      return;
+    }
+    const Pose& E = frame_offset[k];
+    mul(b.R, E.R, R);
+    p = b.p + mul(b.R, E.p);
+  }
+
+  /// Zero Jacobian at frame k with frame k's origin p_k (after kinematics()).
+  void zeroJacobian(std::size_t k, const Vector3d& p_k, Jacobian& J) const noexcept {
+    const int moved_by = frame_body[k];  // joints 1..moved_by move frame k
+    for (int j = 0; j < kArmDof; ++j) {
+      const auto ju = static_cast<std::size_t>(j);
+      if (j >= moved_by) {
+        J.col(j).setZero();
+        continue;
+      }
+      const Pose& b = B[ju + 1];  // joint j's frame, turned: z and origin as the joint's
+      if (kin.type[ju] == JointChain::Type::kPrismatic) {
+        J.col(j).head<3>() = b.R.col(2);
+        J.col(j).tail<3>().setZero();
+      } else {
+        J.col(j).head<3>() = b.R.col(2).cross(p_k - b.p);
+        J.col(j).tail<3>() = b.R.col(2);
+      }
+    }
+  }
+
+  /// Recursive Newton-Euler on the merged chain in its body frames (KDL's ChainIdSolver_RNE
+  /// algorithm: same spatial algebra, other frames, so the same torques): M(q) ddq + C(q, dq) dq
+  /// + the torque holding the arm against `gravity` (zero: no gravity term). `ddq` null: zero.
+  void rne(const Vector7d& q, const Vector7d& dq, const Vector7d* ddq, const Vector3d& gravity,
+           Vector7d& tau) noexcept {
+    trig(q);
+    std::array<Eigen::Matrix3d, kArmDof> R;
+    std::array<Vector3d, kArmDof> p, f, n;
+    Vector3d v_lin = Vector3d::Zero(), v_ang = Vector3d::Zero();
+    Vector3d a_lin = -gravity, a_ang = Vector3d::Zero();  // KDL's ag = -gravity
+    for (std::size_t i = 0; i < static_cast<std::size_t>(kArmDof); ++i) {
+      const auto ii = static_cast<Eigen::Index>(i);
+      dyn.step(i, q(ii), cos_q(ii), sin_q(ii), R[i], p[i]);
+      // Into this body's frame (KDL Frame::Inverse(Twist): rot' = R^T rot,
+      // vel' = R^T (vel - p x rot)).
+      Vector3d w = mulT(R[i], v_ang);
+      Vector3d v = mulT(R[i], v_lin - p[i].cross(v_ang));
+      Vector3d aw = mulT(R[i], a_ang);
+      Vector3d al = mulT(R[i], a_lin - p[i].cross(a_ang));
+      const double qd = dq(ii);
+      const double qdd = ddq != nullptr ? (*ddq)(ii) : 0.0;
+      // S = z (angular) or z (linear); vj = S qd; a = X^-1 a_parent + S qdd + v x vj.
+      if (dyn.type[i] == JointChain::Type::kRevolute) {
+        w.z() += qd;
+        // v x vj with vj = [0; qd z]: angular w x qd z, linear v x qd z.
+        aw += Vector3d(w.y() * qd, -w.x() * qd, qdd);
+        al += Vector3d(v.y() * qd, -v.x() * qd, 0.0);
+      } else {
+        v.z() += qd;
+        // vj = [qd z; 0]: angular 0, linear w x qd z.
+        al += Vector3d(w.y() * qd, -w.x() * qd, qdd);
+      }
+      v_ang = w;
+      v_lin = v;
+      a_ang = aw;
+      a_lin = al;
+      // f = I a + v x* (I v), with I t = [m t_lin - h x t_ang; I t_ang + h x t_lin].
+      const BodyInertia& b = inertia[i];
+      const Vector3d Ia_f = b.m * a_lin - b.h.cross(a_ang);
+      const Vector3d Ia_n = mul(b.I, a_ang) + b.h.cross(a_lin);
+      const Vector3d Iv_f = b.m * v_lin - b.h.cross(v_ang);
+      const Vector3d Iv_n = mul(b.I, v_ang) + b.h.cross(v_lin);
+      f[i] = Ia_f + v_ang.cross(Iv_f);
+      n[i] = Ia_n + (v_ang.cross(Iv_n) + v_lin.cross(Iv_f));
+    }
+    for (std::size_t i = static_cast<std::size_t>(kArmDof); i-- > 0;) {
+      tau(static_cast<Eigen::Index>(i)) =
+          dyn.type[i] == JointChain::Type::kRevolute ? n[i].z() : f[i].z();
+      if (i > 0) {
+        // Onto the parent (KDL Frame * Wrench): force' = R f, moment' = R n + p x force'.
+        const Vector3d F = mul(R[i], f[i]);
+        f[i - 1] += F;
+        n[i - 1] += mul(R[i], n[i]) + p[i].cross(F);
+      }
+    }
+  }
+
+  /// Construction only: poses and Newton-Euler must agree with KDL's.
+  void selfCheck() {
+    KDL::ChainFkSolverPos_recursive fk(chain);
+    KDL::ChainDynParam coriolis_kdl(dyn_chain, KDL::Vector::Zero());
+    KDL::JntArray q(chain.getNrOfJoints()), dq(chain.getNrOfJoints()), c(chain.getNrOfJoints());
+    for (int trial = 0; trial < 3; ++trial) {
+      Vector7d qe, dqe;
+      for (int j = 0; j < kArmDof; ++j) {
+        qe(j) = 0.3 * (trial + 1) * (j % 2 == 0 ? 1.0 : -1.0) + 0.1 * j;
+        dqe(j) = 0.5 - 0.2 * j + 0.1 * trial;
+      }
+      q.data = qe;
+      dq.data = dqe;
+      fk_valid = false;
+      trig_valid = false;
+      kinematics(qe);
+      for (std::size_t k = 0; k < link_names.size(); ++k) {
+        KDL::Frame X;
+        (void)fk.JntToCart(q, X, static_cast<int>(k));
+        const Isometry3d Xe = toIsometry(X);
+        Eigen::Matrix3d R;
+        Vector3d p;
+        framePose(k, R, p);
+        if ((Xe.linear() - R).cwiseAbs().maxCoeff() > 1e-9 ||
+            (Xe.translation() - p).cwiseAbs().maxCoeff() > 1e-9) {
+          throw ModelError(source_name +
+                           ": internal error: forward kinematics disagree with KDL at '" +
+                           link_names[k] + "'");
+        }
+      }
+      Vector7d c_ours;
+      rne(qe, dqe, nullptr, Vector3d::Zero(), c_ours);
+      (void)coriolis_kdl.JntToCoriolis(q, dq, c);
+      if ((c_ours - c.data).cwiseAbs().maxCoeff() > 1e-9 * (1.0 + c.data.cwiseAbs().maxCoeff())) {
+        throw ModelError(source_name + ": internal error: Newton-Euler disagrees with KDL");
+      }
+      fk_valid = false;
+    }
+  }
 
   std::string source_name;
-  // The solvers below hold references to these two, so they come first.
+  // The KDL solver below holds a reference to dyn_chain, so the chains come first.
   KDL::Chain chain;      // every link: poses and Jacobians of any frame
   KDL::Chain dyn_chain;  // one segment per moving joint, fixed ones folded in: M, C, g
   std::vector<std::string> link_names;
   JointLimits limits;
   Vector3d g_O{0.0, 0.0, -kStandardGravity};
 
-  KDL::ChainFkSolverPos_recursive fk_solver;
-  KDL::ChainJntToJacSolver jac_solver;
-  KDL::ChainDynParam dyn_param;
-
+  KDL::ChainDynParam dyn_param;  // mass() only
   KDL::JntArray q_kdl;
-  KDL::JntArray dq_kdl;
-  KDL::JntArray c_kdl;
-  KDL::Jacobian J_kdl;
   KDL::JntSpaceInertiaMatrix M_kdl;
-  KDL::Frame X_kdl;
 
-  // gravity(): dyn_chain's segment j carries joint j.
-  std::array<bool, kArmDof> prismatic{};
-  std::array<double, kArmDof> mass_j{};        // segment j's mass [kg]
-  std::array<KDL::Vector, kArmDof> mc_O{};     // its mass times COM position in O [kg m]
-  std::array<KDL::Vector, kArmDof> axis_O{};   // joint j's unit axis in O
-  std::array<KDL::Vector, kArmDof> point_O{};  // a point on joint j's axis, in O [m]
+  JointChain kin;                    // of `chain`
+  std::vector<int> frame_body;       // per frame: the body it rides on
+  std::vector<Pose> frame_offset;    // per frame: its offset in that body's frame
+  std::vector<bool> frame_plain;     // per frame: offset is the identity
+  JointChain dyn;                    // of `dyn_chain`
+  bool shared_bodies{false};         // dyn's body frames are kin's
+  std::array<BodyInertia, kArmDof> inertia;  // of dyn's bodies, in their body frames
+
+  bool trig_valid{false};
+  Vector7d trig_q{Vector7d::Zero()};
+  Vector7d cos_q{Vector7d::Ones()}, sin_q{Vector7d::Zero()};
+
+  // kinematics(): body frames in O, B[0] = O.
+  bool fk_valid{false};
+  Vector7d fk_q{Vector7d::Zero()};
+  std::array<Pose, kArmDof + 1> B;
 };
 
 ArmModel::ArmModel(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -133,9 +439,31 @@ ArmModel ArmModel::fromFile(const std::string& urdf_path, const std::string& bas
   return fromString(readUrdfFile(urdf_path), urdf_path, base_link, tip_link);
 }
 
+namespace {
+
+/// parseUrdf, remembering the last few texts parsed: a bench builds a model per arm and per
+/// controller from the same two or three files, and parsing is most of what building one costs.
+/// Keyed by the whole text, so an edited file is parsed again; failures are not kept. Models
+/// are built from one thread at a time (see the header), which covers this cache too.
+urdf::ModelInterfaceSharedPtr parseUrdfCached(std::string_view urdf_xml,
+                                              std::string_view source_name) {
+  static std::vector<std::pair<std::string, urdf::ModelInterfaceSharedPtr>> cache;
+  constexpr std::size_t kKept = 4;
+  for (const auto& [text, model] : cache) {
+    if (text == urdf_xml) return model;
+  }
+  urdf::ModelInterfaceSharedPtr model = parseUrdf(urdf_xml, source_name);
+  cache.emplace_back(std::string(urdf_xml), model);
+  if (cache.size() > kKept) cache.erase(cache.begin());
+  return model;
+}
+
+}  // namespace
+
 ArmModel ArmModel::fromString(std::string_view urdf_xml, std::string_view source_name,
                               const std::string& base_link, const std::string& tip_link) {
-  const urdf::ModelInterfaceSharedPtr model = parseUrdf(urdf_xml, source_name);
+  // Only read from here on: urdfToKdlChain takes the model as const.
+  const urdf::ModelInterfaceSharedPtr model = parseUrdfCached(urdf_xml, source_name);
   UrdfChain urdf_chain = urdfToKdlChain(*model, source_name, base_link, tip_link);
   const unsigned int dof = urdf_chain.chain.getNrOfJoints();
   if (dof != static_cast<unsigned int>(kArmDof)) {
@@ -186,41 +514,59 @@ void ArmModel::setGravity_O(const Vector3d& g_O) noexcept { impl_->g_O = g_O; }
 // caller's finiteness check stops the arm rather than a plausible wrong number moving it. (KDL's
 // own solvers would read a negative segment number as "the whole chain", hence the check first.)
 
-// Real-time. KDL's FK with segmentNr = frame.index walks exactly the segments up to that link.
+// Real-time. The pose of the frame after `frame.index` segments (KDL's segmentNr).
 Isometry3d ArmModel::pose(const Vector7d& q, FrameId frame) noexcept {
   Impl& m = *impl_;
   if (!m.valid(frame)) return nanPose();
-  m.load(q);
-  if (m.fk_solver.JntToCart(m.q_kdl, m.X_kdl, frame.index) < 0) return nanPose();
-  return toIsometry(m.X_kdl);
+  m.kinematics(q);
+  Eigen::Matrix3d R;
+  Vector3d p;
+  m.framePose(static_cast<std::size_t>(frame.index), R, p);
+  Isometry3d X = Isometry3d::Identity();
+  X.linear() = R;
+  X.translation() = p;
+  return X;
 }
 
-// Real-time. KDL's Jacobian has its reference point at the end frame's origin and is expressed in
-// the base, which is libfranka's zero Jacobian; columns of joints beyond `frame` are zero.
+// Real-time. Reference point at the frame's origin, expressed in the base: libfranka's zero
+// Jacobian (and KDL's ChainJntToJacSolver's); columns of joints beyond `frame` are zero.
 void ArmModel::zeroJacobian(const Vector7d& q, FrameId frame, Jacobian& O_J_F) noexcept {
   Impl& m = *impl_;
-  m.load(q);
-  if (!m.valid(frame) || m.jac_solver.JntToJac(m.q_kdl, m.J_kdl, frame.index) < 0) {
+  if (!m.valid(frame)) {
     O_J_F.setConstant(kNaN);
     return;
   }
-  O_J_F = m.J_kdl.data;
+  m.kinematics(q);
+  const auto k = static_cast<std::size_t>(frame.index);
+  Eigen::Matrix3d R;
+  Vector3d p;
+  m.framePose(k, R, p);
+  m.zeroJacobian(k, p, O_J_F);
 }
 
 // Real-time. F_J_F = blockdiag(R_OF^T, R_OF^T) O_J_F: same reference point, axes of F.
 void ArmModel::bodyJacobian(const Vector7d& q, FrameId frame, Jacobian& F_J_F) noexcept {
+  Impl& m = *impl_;
+  if (!m.valid(frame)) {
+    F_J_F.setConstant(kNaN);
+    return;
+  }
+  m.kinematics(q);
+  const auto k = static_cast<std::size_t>(frame.index);
+  Eigen::Matrix3d R;
+  Vector3d p;
+  m.framePose(k, R, p);
   Jacobian O_J_F;
-  zeroJacobian(q, frame, O_J_F);
-  const Isometry3d X_OF = pose(q, frame);
-  const Eigen::Matrix3d R_FO = X_OF.linear().transpose();
-  F_J_F.topRows<3>() = R_FO * O_J_F.topRows<3>();
-  F_J_F.bottomRows<3>() = R_FO * O_J_F.bottomRows<3>();
+  m.zeroJacobian(k, p, O_J_F);
+  const Eigen::Matrix3d R_FO = R.transpose();
+  F_J_F.topRows<3>().noalias() = R_FO * O_J_F.topRows<3>();
+  F_J_F.bottomRows<3>().noalias() = R_FO * O_J_F.bottomRows<3>();
 }
 
 // Real-time. Composite-rigid-body M(q) from KDL, folded branch inertia included.
 void ArmModel::mass(const Vector7d& q, Matrix7d& M) noexcept {
   Impl& m = *impl_;
-  m.load(q);
+  m.q_kdl.data = q;
   if (m.dyn_param.JntToMass(m.q_kdl, m.M_kdl) < 0) {
     M.setConstant(kNaN);
     return;
@@ -228,73 +574,114 @@ void ArmModel::mass(const Vector7d& q, Matrix7d& M) noexcept {
   M = m.M_kdl.data;
 }
 
-// Real-time. KDL runs RNE with zero gravity and zero acceleration, which leaves C(q, dq) dq.
+// Real-time. Newton-Euler with zero gravity and zero acceleration leaves C(q, dq) dq (what
+// KDL's ChainDynParam::JntToCoriolis computes).
 void ArmModel::coriolis(const Vector7d& q, const Vector7d& dq, Vector7d& c) noexcept {
-  Impl& m = *impl_;
-  m.load(q);
-  m.dq_kdl.data = dq;
-  if (m.dyn_param.JntToCoriolis(m.q_kdl, m.dq_kdl, m.c_kdl) < 0) {
-    c.setConstant(kNaN);
-    return;
-  }
-  c = m.c_kdl.data;
+  impl_->rne(q, dq, nullptr, Vector3d::Zero(), c);
 }
 
-// Real-time. tau_g = dV/dq with V = -sum_i m_i g_O^T p_Ci(q): one pass out to get each segment's
+// Real-time. One Newton-Euler pass with the model's gravity.
+void ArmModel::inverseDynamics(const Vector7d& q, const Vector7d& dq, const Vector7d& ddq,
+                               Vector7d& tau) noexcept {
+  impl_->rne(q, dq, &ddq, impl_->g_O, tau);
+}
+
+// Real-time. tau_g = dV/dq with V = -sum_i m_i g_O^T p_Ci(q): one pass out to get each body's
 // mass moment m_i p_Ci and each joint axis in O, one pass back accumulating the subtree beyond
-// each joint. Our own rather than KDL's RNE because KDL fixes gravity when a solver is built, and
-// building a new one in setGravity_O would allocate.
+// each joint. Our own rather than a KDL solver's because KDL fixes gravity when a solver is
+// built, and building a new one in setGravity_O would allocate.
 void ArmModel::gravity(const Vector7d& q, Vector7d& tau_g) noexcept {
   Impl& m = *impl_;
-  const KDL::Vector g(m.g_O.x(), m.g_O.y(), m.g_O.z());
-
-  KDL::Frame X_OS = KDL::Frame::Identity();  // tip frame of the segment before j, in O
+  m.trig(q);
+  std::array<Vector3d, kArmDof> mc_O{};     // body j's mass times COM position in O [kg m]
+  std::array<Vector3d, kArmDof> axis_O{};   // joint j's unit axis in O
+  std::array<Vector3d, kArmDof> point_O{};  // a point on joint j's axis, in O [m]
+  Pose X;  // body j in O
+  Eigen::Matrix3d R;
+  Vector3d p;
+  if (m.shared_bodies) m.kinematics(q);  // the body frames a pose or Jacobian at q computed
   for (std::size_t j = 0; j < static_cast<std::size_t>(kArmDof); ++j) {
-    const KDL::Segment& segment = m.dyn_chain.getSegment(static_cast<unsigned int>(j));
-    const KDL::Joint& joint = segment.getJoint();
-    // The joint's axis and origin are stated in its parent's frame, the previous tip.
-    m.axis_O[j] = X_OS.M * joint.JointAxis();
-    m.point_O[j] = X_OS * joint.JointOrigin();
-    X_OS = X_OS * segment.pose(q(static_cast<Eigen::Index>(j)));
-    const KDL::RigidBodyInertia& I = segment.getInertia();
-    m.mass_j[j] = I.getMass();
-    m.mc_O[j] = I.getMass() * (X_OS * I.getCOG());
+    if (m.shared_bodies) {
+      X = m.B[j + 1];
+    } else {
+      const auto ji = static_cast<Eigen::Index>(j);
+      m.dyn.step(j, q(ji), m.cos_q(ji), m.sin_q(ji), R, p);
+      X.p += mul(X.R, p);
+      const Eigen::Matrix3d R_prev = X.R;
+      mul(R_prev, R, X.R);
+    }
+    axis_O[j] = X.R.col(2);  // z of the (turned) joint frame
+    point_O[j] = X.p;        // its origin, on the axis (prismatic: any point will do)
+    const BodyInertia& b = m.inertia[j];
+    mc_O[j] = b.m * (X.p + mul(X.R, b.c));
   }
 
-  double mass_sub = 0.0;                     // mass beyond joint j [kg]
-  KDL::Vector mc_sub = KDL::Vector::Zero();  // its mass moment in O [kg m]
+  double mass_sub = 0.0;                   // mass beyond joint j [kg]
+  Vector3d mc_sub = Vector3d::Zero();      // its mass moment in O [kg m]
   for (std::size_t j = kArmDof; j-- > 0;) {
-    mass_sub += m.mass_j[j];
-    mc_sub += m.mc_O[j];
+    mass_sub += m.inertia[j].m;
+    mc_sub += mc_O[j];
     const double tau_j =
-        m.prismatic[j]
+        m.dyn.type[j] == JointChain::Type::kPrismatic
             // Gravity's force along the axis, which the motor must cancel.
-            ? -KDL::dot(m.axis_O[j], mass_sub * g)
+            ? -axis_O[j].dot(mass_sub * m.g_O)
             // Gravity's moment about the axis: sum_i (p_Ci - p) x m_i g = (mc_sub - M_sub p) x g.
-            : -KDL::dot(m.axis_O[j], (mc_sub - mass_sub * m.point_O[j]) * g);
+            : -axis_O[j].dot((mc_sub - mass_sub * point_O[j]).cross(m.g_O));
     tau_g(static_cast<Eigen::Index>(j)) = tau_j;
   }
 }
 
 // Real-time. Damped least squares on the zero Jacobian; all sizes fixed, so the LDLT of the 6x6
-// lives on the stack.
+// lives on the stack. Pose and Jacobian come from one kinematics pass.
 Vector7d ArmModel::ikStep(const Vector7d& q, const Isometry3d& X_OF_d, FrameId frame,
                           double lambda) noexcept {
-  if (!impl_->valid(frame)) return Vector7d::Constant(kNaN);
-  const Isometry3d X_OF = pose(q, frame);
+  Impl& m = *impl_;
+  if (!m.valid(frame)) return Vector7d::Constant(kNaN);
+  m.kinematics(q);
+  const auto k = static_cast<std::size_t>(frame.index);
+  Eigen::Matrix3d R;
+  Vector3d p;
+  m.framePose(k, R, p);
   Jacobian O_J_F;
-  zeroJacobian(q, frame, O_J_F);
+  m.zeroJacobian(k, p, O_J_F);
 
   Vector6d e;  // [m; rad], in O
-  e.head<3>() = X_OF_d.translation() - X_OF.translation();
-  const Eigen::Matrix3d R_err = X_OF_d.linear() * X_OF.linear().transpose();
+  e.head<3>() = X_OF_d.translation() - p;
+  const Eigen::Matrix3d R_err = X_OF_d.linear() * R.transpose();
   const Eigen::AngleAxisd log_R_err(R_err);  // angle in [0, pi]
   e.tail<3>() = log_R_err.angle() * log_R_err.axis();
 
-  Matrix6d A = O_J_F * O_J_F.transpose();
-  A.diagonal().array() += lambda * lambda;
-  const Eigen::LDLT<Matrix6d> ldlt(A);
-  return O_J_F.transpose() * ldlt.solve(e);
+  if (lambda == 0.0) {  // J J^T may be singular: pivoted LDLT
+    Matrix6d A;
+    A.noalias() = O_J_F * O_J_F.transpose();
+    const Eigen::LDLT<Matrix6d> ldlt(A);
+    return O_J_F.transpose() * ldlt.solve(e);
+  }
+  // J J^T + lambda^2 I is positive definite: its Cholesky factor L (lower triangle of L below),
+  // then L L^T x = e and dq = J^T x. Written out for the 6x6: Eigen's LLT is the same
+  // arithmetic with several times the instructions at this size.
+  std::array<std::array<double, 6>, 6> L{};
+  for (int r = 0; r < 6; ++r) {
+    for (int c = 0; c <= r; ++c) {
+      double a = O_J_F.row(r).dot(O_J_F.row(c));
+      if (r == c) a += lambda * lambda;
+      const auto ru = static_cast<std::size_t>(r), cu = static_cast<std::size_t>(c);
+      for (std::size_t t = 0; t < cu; ++t) a -= L[ru][t] * L[cu][t];
+      L[ru][cu] = r == c ? std::sqrt(a) : a / L[cu][cu];
+    }
+  }
+  Vector6d x;
+  for (std::size_t r = 0; r < 6; ++r) {  // L y = e
+    double y = e(static_cast<Eigen::Index>(r));
+    for (std::size_t t = 0; t < r; ++t) y -= L[r][t] * x(static_cast<Eigen::Index>(t));
+    x(static_cast<Eigen::Index>(r)) = y / L[r][r];
+  }
+  for (std::size_t r = 6; r-- > 0;) {  // L^T x = y
+    double y = x(static_cast<Eigen::Index>(r));
+    for (std::size_t t = r + 1; t < 6; ++t) y -= L[t][r] * x(static_cast<Eigen::Index>(t));
+    x(static_cast<Eigen::Index>(r)) = y / L[r][r];
+  }
+  return O_J_F.transpose() * x;
 }
 
 }  // namespace hil::controllers

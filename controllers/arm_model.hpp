@@ -6,9 +6,13 @@
 //
 // Construction is off the loop and throws ModelError (naming the file and the link). Every other
 // member function is real-time: noexcept and allocation-free (tests/arm_model_alloc_test.cpp
-// proves it). Construct models from one thread at a time (URDF parsing swaps a process-wide log
-// handler). An ArmModel holds its own solver workspaces, so it is not shared between threads:
-// each controller owns its model (pinocchio's Model/Data habit, folded into one object).
+// proves it). Poses and Jacobians come from one forward-kinematics pass over the chain, kept
+// until q changes, so several of them at one q cost one pass; Coriolis, gravity and inverse
+// dynamics are our own Newton-Euler and gravity passes on the merged chain (KDL's algorithm,
+// without its intermediate frames), M is KDL's. Construct models from one thread at a time
+// (URDF parsing swaps a process-wide log handler). An ArmModel holds its own workspaces, so it
+// is not shared between threads: each controller owns its model (pinocchio's Model/Data habit,
+// folded into one object).
 #pragma once
 
 #include <memory>
@@ -87,6 +91,10 @@ class ArmModel {
   void mass(const Vector7d& q, Matrix7d& M) noexcept;
   /// C(q, dq) dq [Nm] (libfranka coriolis()).
   void coriolis(const Vector7d& q, const Vector7d& dq, Vector7d& c) noexcept;
+  /// M(q) ddq + C(q, dq) dq + tau_g(q) [Nm] in one Newton-Euler pass (inverse dynamics with the
+  /// model's gravity): what a joint-torque estimator subtracts from the measured torque.
+  void inverseDynamics(const Vector7d& q, const Vector7d& dq, const Vector7d& ddq,
+                       Vector7d& tau) noexcept;
   /// tau_g(q) [Nm]: the torque that holds the arm still against gravity (libfranka gravity()).
   void gravity(const Vector7d& q, Vector7d& tau_g) noexcept;
   /// One damped-least-squares step toward X_OF_d at `frame`:

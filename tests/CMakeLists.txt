@@ -29,8 +29,12 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
     # references them by name.
     target_link_libraries(${name} PRIVATE "$<LINK_LIBRARY:WHOLE_ARCHIVE,hil_alloc_counter>")
   endif()
+  set(locks "")
+  if(name STREQUAL "engine_emulation_test")
+    set(locks RESOURCE_LOCK emulated_scenario_ports)
+  endif()
   gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                       PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+                       PROPERTIES LABELS unit ${locks} DISCOVERY_TIMEOUT 60)
 endforeach()
 
 # Shell-level tests of the hil command (exit codes, --help, --version).
@@ -43,6 +47,9 @@ foreach(script IN LISTS HIL_CLI_TESTS)
 endforeach()
 # Both install and read tests/mcap/node_modules (npm ci replaces the folder): never at once.
 set_tests_properties(cli.mcap_reader cli.mcap_run PROPERTIES RESOURCE_LOCK mcap_node_modules)
+# scenarios/emulated put their emulators on fixed loopback UDP ports (30151, 30152): the tests
+# that run those scenarios must not run at once, or one of them finds its port taken.
+set_tests_properties(cli.emulated_scenarios PROPERTIES RESOURCE_LOCK emulated_scenario_ports)
 
 if(HIL_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

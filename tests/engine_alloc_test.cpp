@@ -1,16 +1,15 @@
-// KNOWN FAILURE, disabled: the engine's own code allocates nothing per cycle, but Bullet does
-// when a broadphase pair of two compound shapes (URDF links are compounds) appears or goes:
-// btCompoundCompoundCollisionAlgorithm frees and regrows its child-pair cache
-// (btHashedSimplePairCache::removeAllPairs/growTables). Measured: 6 (hands-follow-gloves),
-// 48 (missed-cycles), 69 (push-reflex-recovery), 325 (free-space-tracking) allocations over
-// the run. Enable when single-child link compounds are replaced by their child shape (or the
-// caches are sized once); run with --gtest_also_run_disabled_tests to see the figures.
-//
 // The scenario engine's loop allocates nothing once warmed up: a whole bimanual cycle (events,
 // the modelled human, both stations with the paper's controllers, faults, the link, signals,
 // conditions, criteria, physics) runs without touching the heap. An observer opens the
 // counting window after a warm-up second and reads it after every cycle, so it sees exactly
 // the cycles from then to the last one, including a reflex, an automatic recovery and a sensor fault.
+//
+// Bullet itself allocates when a compound pair (URDF links are compounds) appears or goes, and
+// whenever a list (overlapping pairs, manifolds, islands, contact rows) grows past its largest
+// size so far: World registers its own allocation-free compound algorithm and sizes those lists
+// at construction (drivers/sim/world.cpp: CompoundPairAlgorithm, sizeSolverArrays).
+// HIL_ALLOC_SCENARIO=<set>/<file>.yaml runs the second test on another scenario (every file of
+// scenarios/ci and scenarios/safety passed when this was written).
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -51,7 +50,7 @@ scenario::Scenario load(const std::string& name) {
   return *r.scenario;
 }
 
-TEST(EngineAlloc, DISABLED_PushReflexRecoveryRunsWithoutAllocating) {
+TEST(EngineAlloc, PushReflexRecoveryRunsWithoutAllocating) {
   ASSERT_TRUE(test::allocationCountingActive());
   scenario::Scenario s = load("safety/push-reflex-recovery.yaml");
   s.duration = 12.0;  // push at 5 s, reflex, recovery, fade: all inside the window
@@ -64,7 +63,7 @@ TEST(EngineAlloc, DISABLED_PushReflexRecoveryRunsWithoutAllocating) {
   EXPECT_EQ(observer.allocations_, 0u);
 }
 
-TEST(EngineAlloc, DISABLED_SensorFaultsAndLinkOutageRunWithoutAllocating) {
+TEST(EngineAlloc, SensorFaultsAndLinkOutageRunWithoutAllocating) {
   ASSERT_TRUE(test::allocationCountingActive());
   scenario::Scenario s = load(std::getenv("HIL_ALLOC_SCENARIO") ? std::getenv("HIL_ALLOC_SCENARIO")
                                                    : "safety/ft-sensor-faults.yaml");

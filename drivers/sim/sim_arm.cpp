@@ -6,9 +6,6 @@
 #include <stdexcept>
 
 #include <Eigen/Cholesky>
-#include <kdl/chainidsolver_recursive_newton_euler.hpp>
-
-#include "controllers/urdf_to_kdl.hpp"
 
 namespace hil::sim {
 
@@ -52,16 +49,6 @@ void checkThresholds(const controllers::CollisionThresholds& t) {
 
 }  // namespace
 
-/// Inverse dynamics of the same chain as the model, for the estimator: one recursive
-/// Newton-Euler pass gives M ddq + C dq + g at once, where the mass matrix and the Coriolis
-/// vector separately would cost two. Built once, sized once: CartToJnt does not allocate.
-struct SimArm::Dynamics {
-  KDL::Chain chain;  // ChainIdSolver_RNE keeps a reference: this object must not move
-  std::unique_ptr<KDL::ChainIdSolver_RNE> rne;
-  KDL::JntArray q{kArmJoints}, dq{kArmJoints}, ddq{kArmJoints}, tau{kArmJoints};
-  KDL::Wrenches f_ext;
-};
-
 SimArm::SimArm(World& world, std::string name, SimArmConfig config)
     : Arm(std::move(name)), world_(world), config_(std::move(config)) {
   checkThresholds(config_.thresholds);
@@ -103,16 +90,6 @@ void SimArm::onConfigure() {
   // assembly placed rotated in the world file) is still compensated exactly.
   const Vector3d g_O = info.X_WO.linear().transpose() * world_.gravity_W();
   model_->setGravity_O(g_O);
-  dynamics_ = std::make_unique<Dynamics>();
-  {
-    const urdf::ModelInterfaceSharedPtr urdf = controllers::parseUrdfFile(info.urdf_path);
-    dynamics_->chain = controllers::urdfToKdlChain(*urdf, info.urdf_path, info.base_link,
-                                                   info.flange_link)
-                           .chain;
-    dynamics_->rne = std::make_unique<KDL::ChainIdSolver_RNE>(
-        dynamics_->chain, KDL::Vector(g_O.x(), g_O.y(), g_O.z()));
-    dynamics_->f_ext.assign(dynamics_->chain.getNrOfSegments(), KDL::Wrench::Zero());
-  }
   q_min_ = info.q_min;
   q_max_ = info.q_max;
   dq_max_ = info.dq_max;
@@ -313,15 +290,11 @@ void SimArm::afterStep(TimeNs t_end) noexcept {
   // prediction, evaluated where this step started.
   const Vector7d ddq = (dq_ - dq_prev_) / kStepS;
   ddq_filtered_ += lowpassGain(config_.ddq_cutoff_hz) * (ddq - ddq_filtered_);
-  Dynamics& d = *dynamics_;
-  for (int i = 0; i < kArmJoints; ++i) {
-    const auto j = static_cast<unsigned int>(i);
-    d.q(j) = q_prev_[i];
-    d.dq(j) = dq_prev_[i];
-    d.ddq(j) = ddq_filtered_[i];
-  }
-  (void)d.rne->CartToJnt(d.q, d.dq, d.ddq, d.f_ext, d.tau);  // M ddq + C dq + g
-  const Vector7d tau_ext = tau_J_ - Eigen::Map<const Vector7d>(d.tau.data.data());
+  // One Newton-Euler pass of the model's chain gives M ddq + C dq + g at once, where the mass
+  // matrix and the Coriolis vector separately would cost two.
+  Vector7d tau_model;
+  model_->inverseDynamics(q_prev_, dq_prev_, ddq_filtered_, tau_model);
+  const Vector7d tau_ext = tau_J_ - tau_model;
   tau_ext_filtered_ += lowpassGain(config_.tau_ext_cutoff_hz) * (tau_ext - tau_ext_filtered_);
 
   updateModel();

@@ -130,8 +130,6 @@ class SimArm final : public drivers::Arm, private StepHook {
   // Where the step just taken began: it integrated from there (semi-implicit Euler), so that
   // is where M ddq + C dq + g must be evaluated.
   Vector7d q_prev_, dq_prev_;
-  struct Dynamics;
-  std::unique_ptr<Dynamics> dynamics_;
   Vector7d ddq_filtered_{Vector7d::Zero()};
   Vector7d tau_ext_filtered_{Vector7d::Zero()};
   Vector6d O_F_ext_{Vector6d::Zero()}, K_F_ext_{Vector6d::Zero()};

@@ -11,6 +11,10 @@
 #include <Eigen/Eigenvalues>
 #include <btBulletDynamicsCommon.h>
 #include <BulletCollision/CollisionShapes/btShapeHull.h>  // visitShapes (rendering)
+#include <BulletCollision/CollisionDispatch/btCompoundCollisionAlgorithm.h>
+#include <BulletCollision/CollisionDispatch/btCompoundCompoundCollisionAlgorithm.h>
+#include <BulletCollision/CollisionDispatch/btManifoldResult.h>
+#include <LinearMath/btAabbUtil2.h>
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 #include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
@@ -174,6 +178,366 @@ class Brake final : public btMultiBodyJointMotor {
   }
 };
 
+/// Collision of compound shapes (URDF links are compounds of their collision elements) without
+/// touching the heap. Bullet's btCompoundCollisionAlgorithm and btCompoundCompoundCollision-
+/// Algorithm allocate whenever a pair appears or goes (an array of child algorithms, a hashed
+/// child-pair cache freed and regrown, a manifold array), i.e. whenever two links come near each
+/// other on the loop. This one keeps its child algorithms in a fixed array inside itself (the
+/// dispatcher's pool holds it) and otherwise does what Bullet's pair of algorithms does for
+/// compounds without a dynamic AABB tree, in the same order: refresh the children's manifolds;
+/// for a compound against a convex shape, each child whose box overlaps the other's is run
+/// against it (child first) and children that stopped overlapping lose their algorithm; for two
+/// compounds A, B, each child a of A overlapping B's box runs B's children b whose boxes overlap
+/// a's (b first, then a), as Bullet's nested compound algorithm does. So the contacts are those
+/// Bullet's own algorithms make, without one level of recursion and without the allocations.
+/// A compound with an AABB tree over its children (a holed box's four walls) is taken as a list
+/// too: Bullet would first cull children whose local boxes miss the other shape's, which with
+/// so few children only decides which separated child pairs get a narrowphase run. Compounds
+/// with more children than fit fall back to Bullet's algorithms.
+class CompoundPairAlgorithm final : public btActivatingCollisionAlgorithm {
+ public:
+  static constexpr int kMaxChildPairs = 16;
+
+  CompoundPairAlgorithm(const btCollisionAlgorithmConstructionInfo& ci,
+                        const btCollisionObjectWrapper* w0, const btCollisionObjectWrapper* w1)
+      : btActivatingCollisionAlgorithm(ci, w0, w1) {
+    children_.fill(nullptr);
+    revision0_ = revision(w0->getCollisionShape());
+    revision1_ = revision(w1->getCollisionShape());
+  }
+  ~CompoundPairAlgorithm() override { removeAll(); }
+  CompoundPairAlgorithm(const CompoundPairAlgorithm&) = delete;
+  CompoundPairAlgorithm& operator=(const CompoundPairAlgorithm&) = delete;
+
+  /// Children of `shape` as this algorithm counts them (a convex shape is one).
+  static int childCount(const btCollisionShape* shape) {
+    return shape->isCompound() ? static_cast<const btCompoundShape*>(shape)->getNumChildShapes()
+                               : 1;
+  }
+  static bool fits(const btCollisionShape* s0, const btCollisionShape* s1) {
+    return childCount(s0) * childCount(s1) <= kMaxChildPairs;
+  }
+
+  void processCollision(const btCollisionObjectWrapper* w0, const btCollisionObjectWrapper* w1,
+                        const btDispatcherInfo& info, btManifoldResult* out) override {
+    const btCollisionShape* s0 = w0->getCollisionShape();
+    const btCollisionShape* s1 = w1->getCollisionShape();
+    if (revision(s0) != revision0_ || revision(s1) != revision1_) {
+      removeAll();  // a compound changed its children: start again, as Bullet does
+      revision0_ = revision(s0);
+      revision1_ = revision(s1);
+    }
+    const int n0 = childCount(s0), n1 = childCount(s1);
+    if (n0 * n1 > kMaxChildPairs) return;  // cannot happen: fits() was asked first
+    n1_ = n1;
+    refreshManifolds(out);
+    if (s0->isCompound() && s1->isCompound()) {
+      processCompoundCompound(w0, w1, info, out);
+    } else if (s0->isCompound()) {
+      processCompoundConvex(w0, w1, /*compound_is_0=*/true, info, out);
+    } else {
+      processCompoundConvex(w1, w0, /*compound_is_0=*/false, info, out);
+    }
+  }
+
+  btScalar calculateTimeOfImpact(btCollisionObject*, btCollisionObject*, const btDispatcherInfo&,
+                                 btManifoldResult*) override {
+    return 1.0;  // no continuous collision detection in this world
+  }
+
+  void getAllContactManifolds(btManifoldArray& manifolds) override {
+    for (btCollisionAlgorithm* a : children_) {
+      if (a) a->getAllContactManifolds(manifolds);
+    }
+  }
+
+  struct CreateFunc final : btCollisionAlgorithmCreateFunc {
+    btCompoundCollisionAlgorithm::CreateFunc bullet_compound;
+    btCompoundCollisionAlgorithm::SwappedCreateFunc bullet_swapped;
+    btCompoundCompoundCollisionAlgorithm::CreateFunc bullet_compound_compound;
+    btCollisionAlgorithm* CreateCollisionAlgorithm(btCollisionAlgorithmConstructionInfo& ci,
+                                                   const btCollisionObjectWrapper* w0,
+                                                   const btCollisionObjectWrapper* w1) override {
+      const btCollisionShape* s0 = w0->getCollisionShape();
+      const btCollisionShape* s1 = w1->getCollisionShape();
+      if (!fits(s0, s1)) {
+        if (s0->isCompound() && s1->isCompound()) {
+          return bullet_compound_compound.CreateCollisionAlgorithm(ci, w0, w1);
+        }
+        return s0->isCompound() ? bullet_compound.CreateCollisionAlgorithm(ci, w0, w1)
+                                : bullet_swapped.CreateCollisionAlgorithm(ci, w0, w1);
+      }
+      void* mem = ci.m_dispatcher1->allocateCollisionAlgorithm(sizeof(CompoundPairAlgorithm));
+      return new (mem) CompoundPairAlgorithm(ci, w0, w1);
+    }
+  };
+
+ private:
+  /// A box holding w's shape: the broadphase's (World keeps every box updated each step, at
+  /// the shape's box grown by the contact threshold, or more for a moving rigid body) with
+  /// that threshold taken off again, or the shape's own for a child shape or a stale one.
+  static void outerBox(const btCollisionObjectWrapper* w, btVector3& lo, btVector3& hi) {
+    const btCollisionObject* o = w->getCollisionObject();
+    const btBroadphaseProxy* proxy = o->getBroadphaseHandle();
+    if (proxy && &w->getWorldTransform() == &o->getWorldTransform() &&
+        w->getCollisionShape() == o->getCollisionShape()) {
+      const btVector3 grown(gContactBreakingThreshold, gContactBreakingThreshold,
+                            gContactBreakingThreshold);
+      lo = proxy->m_aabbMin + grown;
+      hi = proxy->m_aabbMax - grown;
+      return;
+    }
+    w->getCollisionShape()->getAabb(w->getWorldTransform(), lo, hi);
+  }
+  /// True if no child of w0 (grown by thr) can overlap w1.
+  static bool apart(const btCollisionObjectWrapper* w0, const btCollisionObjectWrapper* w1,
+                    const btVector3& thr) {
+    btVector3 lo0, hi0, lo1, hi1;
+    outerBox(w0, lo0, hi0);
+    outerBox(w1, lo1, hi1);
+    return !TestAabbAgainstAabb2(lo0 - thr, hi0 + thr, lo1, hi1);
+  }
+  static int revision(const btCollisionShape* s) {
+    return s->isCompound() ? static_cast<const btCompoundShape*>(s)->getUpdateRevision() : 0;
+  }
+  static void childWorld(const btCollisionObjectWrapper* w, int i, btTransform& X,
+                         const btCollisionShape*& shape) {
+    const auto* c = static_cast<const btCompoundShape*>(w->getCollisionShape());
+    X = w->getWorldTransform() * c->getChildTransform(i);
+    shape = c->getChildShape(i);
+  }
+  btCollisionAlgorithm*& child(int i0, int i1) {
+    return children_[static_cast<std::size_t>(i0 * n1_ + i1)];
+  }
+  void destroy(btCollisionAlgorithm*& a) {
+    if (!a) return;
+    a->~btCollisionAlgorithm();
+    m_dispatcher->freeCollisionAlgorithm(a);
+    a = nullptr;
+    --live_;
+  }
+  btCollisionAlgorithm* create(const btCollisionObjectWrapper* first,
+                               const btCollisionObjectWrapper* second) {
+    ++live_;
+    return m_dispatcher->findAlgorithm(first, second, nullptr, BT_CONTACT_POINT_ALGORITHMS);
+  }
+  void removeAll() {
+    if (live_ == 0) return;
+    for (btCollisionAlgorithm*& a : children_) destroy(a);
+  }
+  /// Bullet's compound algorithms refresh every child manifold with contacts before the
+  /// children run (btManifoldResult::refreshContactPoints), so points of a child pair that is
+  /// not run this step still follow the bodies and break off.
+  void refreshManifolds(btManifoldResult* out) {
+    if (live_ == 0) return;
+    btPersistentManifold* buffer[4];
+    btManifoldArray manifolds;
+    manifolds.initializeFromBuffer(buffer, 0, 4);
+    for (btCollisionAlgorithm* a : children_) {
+      if (!a) continue;
+      a->getAllContactManifolds(manifolds);
+      for (int m = 0; m < manifolds.size(); ++m) {
+        if (manifolds[m]->getNumContacts()) {
+          out->setPersistentManifold(manifolds[m]);
+          out->refreshContactPoints();
+          out->setPersistentManifold(nullptr);
+        }
+      }
+      manifolds.resize(0);
+    }
+  }
+  /// Runs `a` on (first, second) with the result's wrapper of `child`'s object replaced by
+  /// `child` (and its child index recorded), as btCompoundLeafCallback::ProcessChildShape does.
+  static void run(btCollisionAlgorithm* a, const btCollisionObjectWrapper* first,
+                  const btCollisionObjectWrapper* second, const btCollisionObjectWrapper* child,
+                  int index, const btDispatcherInfo& info, btManifoldResult* out) {
+    const btCollisionObjectWrapper* saved = nullptr;
+    const bool is0 = out->getBody0Internal() == child->getCollisionObject();
+    if (is0) {
+      saved = out->getBody0Wrap();
+      out->setBody0Wrap(child);
+      out->setShapeIdentifiersA(-1, index);
+    } else {
+      saved = out->getBody1Wrap();
+      out->setBody1Wrap(child);
+      out->setShapeIdentifiersB(-1, index);
+    }
+    a->processCollision(first, second, info, out);
+    if (is0) {
+      out->setBody0Wrap(saved);
+    } else {
+      out->setBody1Wrap(saved);
+    }
+  }
+
+  void processCompoundConvex(const btCollisionObjectWrapper* cw,
+                             const btCollisionObjectWrapper* ow, bool compound_is_0,
+                             const btDispatcherInfo& info, btManifoldResult* out) {
+    const int n = childCount(cw->getCollisionShape());
+    const btVector3 thr(out->m_closestPointDistanceThreshold, out->m_closestPointDistanceThreshold,
+                        out->m_closestPointDistanceThreshold);
+    if (apart(cw, ow, thr)) {  // as in processCompoundCompound
+      removeAll();
+      return;
+    }
+    btVector3 o_min, o_max;
+    ow->getCollisionShape()->getAabb(ow->getWorldTransform(), o_min, o_max);
+    std::array<btVector3, kMaxChildPairs> c_min, c_max;
+    for (int i = 0; i < n; ++i) {
+      btTransform X;
+      const btCollisionShape* shape = nullptr;
+      childWorld(cw, i, X, shape);
+      const auto iu = static_cast<std::size_t>(i);
+      shape->getAabb(X, c_min[iu], c_max[iu]);
+      if (!TestAabbAgainstAabb2(c_min[iu] - thr, c_max[iu] + thr, o_min, o_max)) continue;
+      btCollisionObjectWrapper cwrap(cw, shape, cw->getCollisionObject(), X, -1, i);
+      btCollisionAlgorithm*& a = compound_is_0 ? child(i, 0) : child(0, i);
+      if (!a) a = create(&cwrap, ow);
+      run(a, &cwrap, ow, &cwrap, i, info, out);
+    }
+    for (int i = 0; i < n; ++i) {
+      btCollisionAlgorithm*& a = compound_is_0 ? child(i, 0) : child(0, i);
+      const auto iu = static_cast<std::size_t>(i);
+      if (a && !TestAabbAgainstAabb2(c_min[iu], c_max[iu], o_min, o_max)) destroy(a);
+    }
+  }
+
+  void processCompoundCompound(const btCollisionObjectWrapper* wa,
+                               const btCollisionObjectWrapper* wb, const btDispatcherInfo& info,
+                               btManifoldResult* out) {
+    const int na = childCount(wa->getCollisionShape());
+    const int nb = childCount(wb->getCollisionShape());
+    const btVector3 thr(out->m_closestPointDistanceThreshold, out->m_closestPointDistanceThreshold,
+                        out->m_closestPointDistanceThreshold);
+    // A compound's box holds every child's box, so with the two boxes apart no child pair
+    // overlaps: Bullet would run none of them and drop the ones it has. Most pairs the
+    // broadphase reports (its boxes are grown by the contact threshold) end here.
+    if (apart(wa, wb, thr)) {
+      removeAll();
+      return;
+    }
+    btVector3 b_min, b_max;  // B as a whole
+    wb->getCollisionShape()->getAabb(wb->getWorldTransform(), b_min, b_max);
+    std::array<btTransform, kMaxChildPairs> Xb;
+    std::array<const btCollisionShape*, kMaxChildPairs> sb{};
+    std::array<btVector3, kMaxChildPairs> bmin, bmax;
+    for (int j = 0; j < nb; ++j) {
+      const auto ju = static_cast<std::size_t>(j);
+      childWorld(wb, j, Xb[ju], sb[ju]);
+      sb[ju]->getAabb(Xb[ju], bmin[ju], bmax[ju]);
+    }
+    std::array<bool, kMaxChildPairs> a_near{};
+    for (int i = 0; i < na; ++i) {
+      btTransform Xa;
+      const btCollisionShape* sa = nullptr;
+      childWorld(wa, i, Xa, sa);
+      btVector3 amin, amax;
+      sa->getAabb(Xa, amin, amax);
+      const auto iu = static_cast<std::size_t>(i);
+      a_near[iu] = TestAabbAgainstAabb2(amin - thr, amax + thr, b_min, b_max);
+      if (!a_near[iu]) continue;
+      // Bullet: a's child algorithm is a (swapped) compound algorithm of B against a.
+      btCollisionObjectWrapper awrap(wa, sa, wa->getCollisionObject(), Xa, -1, i);
+      const btCollisionObjectWrapper* saved = nullptr;
+      const bool a_is0 = out->getBody0Internal() == wa->getCollisionObject();
+      if (a_is0) {
+        saved = out->getBody0Wrap();
+        out->setBody0Wrap(&awrap);
+        out->setShapeIdentifiersA(-1, i);
+      } else {
+        saved = out->getBody1Wrap();
+        out->setBody1Wrap(&awrap);
+        out->setShapeIdentifiersB(-1, i);
+      }
+      for (int j = 0; j < nb; ++j) {
+        const auto ju = static_cast<std::size_t>(j);
+        if (!TestAabbAgainstAabb2(bmin[ju] - thr, bmax[ju] + thr, amin, amax)) continue;
+        btCollisionObjectWrapper bwrap(wb, sb[ju], wb->getCollisionObject(), Xb[ju], -1, j);
+        btCollisionAlgorithm*& a = child(i, j);
+        if (!a) a = create(&bwrap, &awrap);
+        run(a, &bwrap, &awrap, &bwrap, j, info, out);
+      }
+      for (int j = 0; j < nb; ++j) {
+        const auto ju = static_cast<std::size_t>(j);
+        btCollisionAlgorithm*& a = child(i, j);
+        if (a && !TestAabbAgainstAabb2(bmin[ju], bmax[ju], amin, amax)) destroy(a);
+      }
+      if (a_is0) {
+        out->setBody0Wrap(saved);
+      } else {
+        out->setBody1Wrap(saved);
+      }
+    }
+    for (int i = 0; i < na; ++i) {
+      if (a_near[static_cast<std::size_t>(i)]) continue;
+      for (int j = 0; j < nb; ++j) destroy(child(i, j));
+    }
+  }
+
+  std::array<btCollisionAlgorithm*, kMaxChildPairs> children_{};
+  int n1_{1};
+  int live_{0};  // child algorithms in children_
+  int revision0_{0}, revision1_{0};
+};
+
+/// Joins the islands of two collision objects and adds no rows: World's constructor uses it to
+/// size Bullet's island arrays (sizeSolverArrays).
+class IslandJoin final : public btMultiBodyConstraint {
+ public:
+  IslandJoin(btMultiBody* mb, const btCollisionObject& a, const btCollisionObject& b)
+      : btMultiBodyConstraint(mb, nullptr, -1, -1, 0, false, MULTIBODY_CONSTRAINT_FIXED),
+        a_(a),
+        b_(b) {}
+  void finalizeMultiDof() override {}
+  int getIslandIdA() const override { return a_.getIslandTag(); }
+  int getIslandIdB() const override { return b_.getIslandTag(); }
+  void createConstraintRows(btMultiBodyConstraintArray&, btMultiBodyJacobianData&,
+                            const btContactSolverInfo&) override {}
+  void debugDraw(btIDebugDraw*) override {}
+
+ private:
+  const btCollisionObject& a_;
+  const btCollisionObject& b_;
+};
+
+/// Bullet's multibody world without one pass per step that nothing here reads: predicting the
+/// multibodies' link transforms for the step ahead (btMultiBodyDynamicsWorld::
+/// predictMultiBodyTransforms, a full position integration and collider update per arm). They
+/// only go to the colliders' interpolation transforms, which continuous collision detection
+/// uses (this world runs the discrete one; the broadphase grows boxes by them for rigid bodies
+/// only). Rigid bodies are still predicted as Bullet does.
+class MultiBodyWorld final : public btMultiBodyDynamicsWorld {
+ public:
+  using btMultiBodyDynamicsWorld::btMultiBodyDynamicsWorld;
+
+ protected:
+  void predictUnconstraintMotion(btScalar time_step) override {
+    btDiscreteDynamicsWorld::predictUnconstraintMotion(time_step);
+  }
+};
+
+/// The collision dispatcher, able to drop a set of manifolds without reordering the others (its
+/// releaseManifold moves the last manifold into the freed slot). Used at construction only.
+class Dispatcher final : public btCollisionDispatcher {
+ public:
+  using btCollisionDispatcher::btCollisionDispatcher;
+  void releaseKeepingOrder(const std::vector<btPersistentManifold*>& drop) {
+    btPersistentManifold** first = getInternalManifoldPointer();
+    if (first == nullptr) return;
+    const auto dropped = [&](const btPersistentManifold* m) {
+      return std::find(drop.begin(), drop.end(), m) != drop.end();
+    };
+    // The kept ones first, in their order, then the dropped ones, which go from the back: a
+    // release at the end swaps nothing.
+    std::stable_partition(first, first + getNumManifolds(),
+                          [&](const btPersistentManifold* m) { return !dropped(m); });
+    for (int i = 0; i < getNumManifolds(); ++i) m_manifoldsPtr[i]->m_index1a = i;
+    while (getNumManifolds() > 0 && dropped(m_manifoldsPtr[getNumManifolds() - 1])) {
+      releaseManifold(m_manifoldsPtr[getNumManifolds() - 1]);
+    }
+  }
+};
+
 /// Broadphase filter: the usual group/mask test, and within one arm only links at least three
 /// joints apart may collide. Closer pairs either touch by construction (adjacent links overlap
 /// at the joint) or cannot reach each other (franka_description's SRDF marks them Adjacent or
@@ -237,6 +601,34 @@ class SensingSolver final : public btMultiBodyConstraintSolver {
     for (PadSum& s : pads) s.p.setZero(), s.L.setZero();
   }
   // --- end hands' contact sensing ---
+
+  /// Bullet's row arrays only grow (exactly to what a step needs, copying everything each
+  /// time), to the most rows a step ever had: a contact on the loop would allocate. Sizes them
+  /// for `points` contact points (multibody and rigid each: a normal, two friction, a spinning
+  /// and two rolling rows per point) and kJointRows rows of limits, caps and brakes, each
+  /// multibody row's Jacobian `dofs` long on both sides, `multibodies` multibodies and `bodies`
+  /// rigid bodies. Construction only.
+  static constexpr int kJointRows = 256;
+  void reserveRows(int points, int dofs, int multibodies, int bodies) {
+    m_multiBodyNonContactConstraints.reserve(kJointRows);
+    m_multiBodyNormalContactConstraints.reserve(points);
+    m_multiBodyFrictionContactConstraints.reserve(2 * points);
+    m_multiBodyTorsionalFrictionContactConstraints.reserve(2 * points);
+    m_multiBodySpinningFrictionContactConstraints.reserve(points);
+    const int rows = kJointRows + 6 * points;
+    m_data.m_jacobians.reserve(2 * dofs * rows);
+    m_data.m_deltaVelocitiesUnitImpulse.reserve(2 * dofs * rows);
+    m_data.m_deltaVelocities.reserve(dofs * (multibodies + 1));
+    m_data.scratch_r.reserve(4 * dofs);
+    m_data.scratch_v.reserve(4 * dofs);
+    m_data.scratch_m.reserve(4 * dofs);
+    m_tmpSolverBodyPool.reserve(bodies + 1);
+    m_tmpSolverContactConstraintPool.reserve(points);
+    m_tmpSolverContactFrictionConstraintPool.reserve(2 * points);
+    m_tmpSolverContactRollingFrictionConstraintPool.reserve(3 * points);
+    m_orderTmpConstraintPool.reserve(points);
+    m_orderFrictionConstraintPool.reserve(2 * points);
+  }
 
   btScalar solveGroupCacheFriendlyFinish(btCollisionObject** bodies, int num_bodies,
                                          const btContactSolverInfo& info) override {
@@ -333,6 +725,7 @@ struct World::Impl {
     btCollisionObject* object{nullptr};  ///< static or object
     btRigidBody* rigid{nullptr};         ///< dynamic object
     Isometry3d X_CL{Isometry3d::Identity()};  ///< URDF link frame in the Bullet body frame
+    btTransform bt_X_CL{btTransform::getIdentity()};  ///< the same, for pose()
     Isometry3d X_WL_static{Isometry3d::Identity()};
     // Objects: mass properties kept for spawnObject; kinematic while parked or if mass 0.
     double mass{0.0};
@@ -364,12 +757,21 @@ struct World::Impl {
     Vector7d brake_max{Vector7d::Zero()};
   };
 
+  static btDefaultCollisionConstructionInfo collisionConstructionInfo() {
+    btDefaultCollisionConstructionInfo info;
+    // The pool the dispatcher takes collision algorithms from must hold ours too, or each one
+    // would come from the heap.
+    info.m_customCollisionAlgorithmMaxElementSize = sizeof(CompoundPairAlgorithm);
+    return info;
+  }
+
   WorldDescription desc;
-  btDefaultCollisionConfiguration collision_config;
-  btCollisionDispatcher dispatcher{&collision_config};
+  btDefaultCollisionConfiguration collision_config{collisionConstructionInfo()};
+  CompoundPairAlgorithm::CreateFunc compound_create;  // registered in configureSolver()
+  Dispatcher dispatcher{&collision_config};
   btDbvtBroadphase broadphase;
   SensingSolver solver;
-  btMultiBodyDynamicsWorld world{&dispatcher, &broadphase, &solver, &collision_config};
+  MultiBodyWorld world{&dispatcher, &broadphase, &solver, &collision_config};
   ArmPairFilter pair_filter;
 
   std::vector<std::unique_ptr<btCollisionShape>> shapes;
@@ -407,6 +809,10 @@ struct World::Impl {
     info.m_splitImpulsePenetrationThreshold = p.split_impulse_penetration_threshold;
     world.setGravity(toBt(desc.gravity_W));
     world.getPairCache()->setOverlapFilterCallback(&pair_filter);
+    for (int t = 0; t < MAX_BROADPHASE_COLLISION_TYPES; ++t) {
+      dispatcher.registerCollisionCreateFunc(COMPOUND_SHAPE_PROXYTYPE, t, &compound_create);
+      dispatcher.registerCollisionCreateFunc(t, COMPOUND_SHAPE_PROXYTYPE, &compound_create);
+    }
     // Pair order: btHashedOverlappingPairCache hashes proxies by their unique ids, which follow
     // the insertion order, so the processing order is the same in every run without
     // m_deterministicOverlappingPairs (whose per-step sort copies the pairs into a fresh array,
@@ -465,9 +871,27 @@ struct World::Impl {
     o.setRollingFriction(s.rolling_friction);
     o.setSpinningFriction(s.spinning_friction);
     if (s.contact_stiffness > 0.0) o.setContactStiffnessAndDamping(s.contact_stiffness, s.contact_damping);
-    // Never sleep: a sleeping body would ignore a scripted push and break lockstep symmetry.
+    // Arm links and kinematic bodies never sleep (a multibody whose base collider slept would
+    // stop being simulated; a kinematic body is moved by us). Static parts and dynamic objects
+    // are set apart below (allowSleep, staticAsleep).
     o.setActivationState(DISABLE_DEACTIVATION);
   }
+
+  /// Sleeping thresholds of a dynamic object [m/s], [rad/s]: an object slower than both for
+  /// Bullet's 2 s (gDeactivationTime) goes to sleep, and costs nothing until something wakes it
+  /// (contact with an arm link, another object or a kinematic body; a push, a move or a spawn
+  /// through World). Far below Bullet's defaults (0.8 m/s, 1 rad/s), which would stop a slow
+  /// slide: a resting object jitters at ~1e-5 m/s.
+  static constexpr double kSleepLinear = 1e-3;
+  static constexpr double kSleepAngular = 1e-2;
+  static void allowSleep(btRigidBody& rb) {
+    rb.setSleepingThresholds(kSleepLinear, kSleepAngular);
+    rb.setDeactivationTime(0.0);
+    rb.forceActivationState(ACTIVE_TAG);
+  }
+  /// A static part counts as asleep (as Bullet's own static rigid bodies do), so a sleeping
+  /// object resting on it needs no narrowphase; anything awake still collides with it.
+  static void staticAsleep(btCollisionObject& o) { o.forceActivationState(ISLAND_SLEEPING); }
 
   void addBodyName(BodyEntry e, std::string_view src) {
     for (const BodyEntry& b : bodies) {
@@ -538,6 +962,7 @@ struct World::Impl {
       o->setWorldTransform(toBt(X_WL));
       o->setCollisionFlags(o->getCollisionFlags() | btCollisionObject::CF_STATIC_OBJECT);
       setSurface(*o, a.surface);
+      staticAsleep(*o);
       world.addCollisionObject(o.get(), btBroadphaseProxy::StaticFilter,
                                btBroadphaseProxy::AllFilter ^ btBroadphaseProxy::StaticFilter);
       e.object = o.get();
@@ -749,6 +1174,7 @@ struct World::Impl {
         e.arm = arm_index;
         e.link = link;
         e.X_CL = X_GCg.inverse() * gl.X_GL;
+        e.bt_X_CL = toBt(e.X_CL);
         addBodyName(std::move(e), src);
       }
     };
@@ -920,6 +1346,7 @@ struct World::Impl {
         rb->setCollisionFlags(rb->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
       }
       setSurface(*rb, o.surface);
+      if (!e.kinematic) allowSleep(*rb);
       if (o.parked && o.mass > 0.0) {
         // Will turn dynamic: give it a dynamic body's filter now (Bullet picks the static one
         // for a kinematic body), so that once spawned it rests on the table.
@@ -937,6 +1364,7 @@ struct World::Impl {
       co->setWorldTransform(toBt(o.X_WB));
       co->setCollisionFlags(co->getCollisionFlags() | btCollisionObject::CF_STATIC_OBJECT);
       setSurface(*co, o.surface);
+      staticAsleep(*co);
       world.addCollisionObject(co.get(), btBroadphaseProxy::StaticFilter,
                                btBroadphaseProxy::AllFilter ^ btBroadphaseProxy::StaticFilter);
       e.object = co.get();
@@ -950,6 +1378,73 @@ struct World::Impl {
   /// throwaway step with every brake engaged and every hard stop active sizes them for the
   /// worst case (all arms in a reflex at their limits), so that a reflex later does not
   /// allocate on the loop. The world's state is put back afterwards; time stays 0.
+  static constexpr int kReservedManifolds = 512;
+  /// Contact points the solver's row arrays hold without growing, multibody and rigid each.
+  static constexpr int kReservedContactPoints = 512;
+  static constexpr int kReservedPairs = 512;
+
+  /// The overlapping-pair cache grows (array and hash table) to the most pairs it ever held.
+  /// Adding kReservedPairs more pairs than it has and removing them again, last first, sizes it
+  /// without touching the pairs it holds or their order (the order the narrowphase runs in).
+  void reservePairs() {
+    btOverlappingPairCache* cache = world.getPairCache();
+    const btCollisionObjectArray& all = world.getCollisionObjectArray();
+    std::vector<std::pair<btBroadphaseProxy*, btBroadphaseProxy*>> added;
+    for (int i = 0; i < all.size() && static_cast<int>(added.size()) < kReservedPairs; ++i) {
+      for (int j = i + 1; j < all.size() && static_cast<int>(added.size()) < kReservedPairs;
+           ++j) {
+        btBroadphaseProxy* p0 = all[i]->getBroadphaseHandle();
+        btBroadphaseProxy* p1 = all[j]->getBroadphaseHandle();
+        if (!p0 || !p1 || cache->findPair(p0, p1) || !cache->needsBroadphaseCollision(p0, p1)) {
+          continue;
+        }
+        if (cache->addOverlappingPair(p0, p1)) added.emplace_back(p0, p1);
+      }
+    }
+    for (auto it = added.rbegin(); it != added.rend(); ++it) {
+      cache->removeOverlappingPair(it->first, it->second, &dispatcher);
+    }
+  }
+
+  /// The island manager's list of an island's bodies grows to the biggest island there ever was
+  /// (an arm touching an object, two arms touching each other). Constraints without rows that
+  /// join every arm and every dynamic object make one island of them all for the throwaway
+  /// step; the caller removes them after it, last first.
+  std::vector<std::unique_ptr<btMultiBodyConstraint>> joinIslands() {
+    std::vector<std::unique_ptr<btMultiBodyConstraint>> joins;
+    // The joins are multibody constraints and need an arm; a world of objects only (tests,
+    // tools) keeps Bullet's growing arrays: no loop runs allocation-free over such a world.
+    if (arms.empty()) return joins;
+    std::vector<const btCollisionObject*> members;
+    for (const ArmEntry& a : arms) {
+      if (a.mb->getNumLinks() > 0 && a.mb->getLink(0).m_collider) {
+        members.push_back(a.mb->getLink(0).m_collider);
+      }
+    }
+    for (const BodyEntry& b : bodies) {
+      if (b.rigid && b.mass > 0.0) members.push_back(b.rigid);  // parked ones are dynamic now
+    }
+    for (std::size_t i = 1; i < members.size(); ++i) {
+      joins.push_back(std::make_unique<IslandJoin>(arms[0].mb, *members[0], *members[i]));
+      world.addMultiBodyConstraint(joins.back().get());
+    }
+    return joins;
+  }
+
+  /// Empty manifolds for the throwaway step only (no contact, no rows). The lists of manifolds
+  /// (the dispatcher's, the island manager's, the island callback's) only grow, to the most
+  /// manifolds there ever were, and a link pair coming near makes a new one: these take them to
+  /// kReservedManifolds in that step. The caller releases them after it.
+  std::vector<btPersistentManifold*> addEmptyManifolds() {
+    std::vector<btPersistentManifold*> out;
+    if (arms.empty() || arms[0].mb->getNumLinks() < 2) return out;
+    btCollisionObject* a = arms[0].mb->getLink(0).m_collider;
+    btCollisionObject* b = arms[0].mb->getLink(1).m_collider;
+    if (!a || !b) return out;
+    for (int k = 0; k < kReservedManifolds; ++k) out.push_back(dispatcher.getNewManifold(a, b));
+    return out;
+  }
+
   void sizeSolverArrays() {
     struct Saved {
       std::array<double, kArmJoints> q, dq;
@@ -968,7 +1463,23 @@ struct World::Impl {
     for (const BodyEntry& b : bodies) {
       if (b.rigid) rigid.emplace_back(b.rigid, b.rigid->getWorldTransform());
     }
+    reservePairs();
+    // Parked objects that will be dynamic once spawned count as dynamic for this step, so that
+    // the island arrays (union-find elements included) already hold them.
+    for (BodyEntry& b : bodies) {
+      if (b.rigid && b.parked && b.mass > 0.0) setDynamic(b, true);
+    }
+    const auto joined = joinIslands();
+    const std::vector<btPersistentManifold*> dummies = addEmptyManifolds();
+    int max_dofs = 0;
+    for (const ArmEntry& a : arms) max_dofs = std::max(max_dofs, a.mb->getNumDofs());
+    solver.reserveRows(kReservedContactPoints, max_dofs + 6, static_cast<int>(arms.size()),
+                       static_cast<int>(bodies.size() + objects.size()));
     world.stepSimulation(kStepS, 0, kStepS);
+    for (auto it = joined.rbegin(); it != joined.rend(); ++it) {
+      world.removeMultiBodyConstraint(it->get());
+    }
+    dispatcher.releaseKeepingOrder(dummies);
     for (std::size_t a = 0; a < arms.size(); ++a) {
       for (int i = 0; i < kArmJoints; ++i) {
         arms[a].mb->setJointPos(i, saved[a].q[static_cast<std::size_t>(i)]);
@@ -976,12 +1487,34 @@ struct World::Impl {
       }
       syncColliders(arms[a]);
     }
+    for (BodyEntry& b : bodies) {
+      if (b.rigid && b.parked && b.mass > 0.0) setDynamic(b, false);
+    }
     for (auto& [rb, X] : rigid) {
       rb->setWorldTransform(X);
+      rb->setInterpolationWorldTransform(X);
       rb->setLinearVelocity(btVector3(0, 0, 0));
       rb->setAngularVelocity(btVector3(0, 0, 0));
     }
+    for (BodyEntry& b : bodies) {
+      if (b.rigid && !b.kinematic) allowSleep(*b.rigid);  // the throwaway step does not count
+    }
+    // (Every box stays updated every step, sleeping or static ones too: a box Bullet stops
+    // updating moves to the broadphase's static tree, which allocates a node.)
     world.updateAabbs();
+  }
+
+  /// Makes an object with mass dynamic (true) or kinematic (false); its mass properties follow.
+  void setDynamic(BodyEntry& b, bool dynamic) {
+    btRigidBody& rb = *b.rigid;
+    if (dynamic) {
+      rb.setCollisionFlags(rb.getCollisionFlags() & ~btCollisionObject::CF_KINEMATIC_OBJECT);
+      rb.setMassProps(b.mass, b.inertia);
+    } else {
+      rb.setCollisionFlags(rb.getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+      rb.setMassProps(0.0, btVector3(0, 0, 0));
+    }
+    rb.updateInertiaTensor();
   }
 
   /// The hand's COM velocity and angular velocity in W, from Bullet's own link velocities.
@@ -1147,6 +1680,7 @@ void World::setObjectPose(BodyId object, const Isometry3d& X_WB) {
   if (b.kinematic) return;  // Bullet derives its velocity from the displacement
   b.rigid->setLinearVelocity(btVector3(0, 0, 0));
   b.rigid->setAngularVelocity(btVector3(0, 0, 0));
+  b.rigid->activate(true);  // a sleeping object would not be moved
 }
 
 void World::spawnObject(BodyId object, const Isometry3d& X_WB) noexcept {
@@ -1165,6 +1699,7 @@ void World::spawnObject(BodyId object, const Isometry3d& X_WB) noexcept {
     b.rigid->setMassProps(b.mass, b.inertia);
     b.rigid->updateInertiaTensor();
     b.rigid->setGravity(impl_->world.getGravity());  // Bullet skips kinematic bodies' gravity
+    Impl::allowSleep(*b.rigid);
   }
 }
 
@@ -1261,8 +1796,16 @@ Isometry3d World::pose(BodyId body) const noexcept {
   switch (b.kind) {
     case Impl::BodyKind::kStatic: return b.X_WL_static;
     case Impl::BodyKind::kObject: return toEigen(b.rigid->getWorldTransform());
-    case Impl::BodyKind::kArmLink:
-      return impl_->linkFrame_W(impl_->arms[static_cast<std::size_t>(b.arm)], b.link) * b.X_CL;
+    case Impl::BodyKind::kArmLink: {
+      const Impl::ArmEntry& a = impl_->arms[static_cast<std::size_t>(b.arm)];
+      // Composed in Bullet's 3x4 form and converted once (engine and devices ask every cycle).
+      if (b.link >= 0) {
+        if (const btMultiBodyLinkCollider* col = a.mb->getLink(b.link).m_collider) {
+          return toEigen(col->getWorldTransform() * b.bt_X_CL);
+        }
+      }
+      return impl_->linkFrame_W(a, b.link) * b.X_CL;
+    }
   }
   return Isometry3d::Identity();
 }
@@ -1307,6 +1850,7 @@ void World::applyExternalTorque(BodyId body, const Vector3d& m_W) noexcept {
   const Impl::BodyEntry& b = impl_->bodies[static_cast<std::size_t>(body.index)];
   if (b.kind == Impl::BodyKind::kObject) {
     b.rigid->applyTorque(toBt(m_W));
+    b.rigid->activate(true);  // a sleeping object would ignore it
     return;
   }
   if (b.kind != Impl::BodyKind::kArmLink || b.link < 0) return;
@@ -1320,6 +1864,7 @@ void World::applyExternalForce(BodyId body, const Vector3d& f_W, const Vector3d&
   if (b.kind == Impl::BodyKind::kObject) {
     const btVector3 com = b.rigid->getCenterOfMassPosition();
     b.rigid->applyForce(toBt(f_W), toBt(p_W) - com);
+    b.rigid->activate(true);  // a sleeping object would ignore it
     return;
   }
   if (b.kind != Impl::BodyKind::kArmLink || b.link < 0) return;  // static: nothing moves

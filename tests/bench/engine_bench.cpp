@@ -1,7 +1,8 @@
 // A 20 s bimanual scenario with contacts (table-contact-feedback, stretched to 20 s: both
 // stations, 4 arms, 4 F/T sensors, 2 hands, 2 gloves, the link, the modelled human, every
 // criterion), against the bare physics of the same world (World::step without devices or
-// gravity, the same 20 000 steps) in the same run, so the engine's share shows as a ratio.
+// gravity, the same 20 000 steps, braked as an undriven world is, and once more with the brakes
+// released) in the same run, so the engine's share shows as a ratio.
 // Target (issue #5): at least 20x faster than real time on one core.
 // Run: engine_bench --benchmark_repetitions=3
 #include <benchmark/benchmark.h>
@@ -53,6 +54,28 @@ void BM_BarePhysics20s(benchmark::State& st) {
   st.counters["realtime_factor"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_BarePhysics20s)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// As BM_BarePhysics20s, with the brakes released as the scenario's devices keep them while the
+// arms move (sim_world_bench does the same): the braked world above solves 28 brake rows (7
+// per arm) every step that the scenario does not, so this is the closer baseline for its physics.
+void BM_BarePhysicsReleased20s(benchmark::State& st) {
+  const hil::scenario::Scenario s = load();
+  double simulated = 0.0;
+  for (auto _ : st) {
+    st.PauseTiming();
+    hil::sim::WorldDescription d = hil::sim::loadWorldFile(s.world.string());
+    d.gravity_W.setZero();
+    hil::sim::World world(d);
+    for (int k = 0; k < world.armCount(); ++k) {
+      world.setArmBrakes(hil::sim::ArmId{k}, hil::sim::Vector7d::Zero());
+    }
+    st.ResumeTiming();
+    for (int k = 0; k < 20000; ++k) world.step();
+    simulated += 20.0;
+  }
+  st.counters["realtime_factor"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_BarePhysicsReleased20s)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

@@ -25,7 +25,11 @@ check "the official reader accepts it, with 2 s of every signal" \
 scenario interrupted 120.0
 "$hil" run "$tmp/interrupted.yaml" --record "$tmp/rec" --json "$tmp/i.json" >/dev/null 2>&1 &
 pid=$!
-sleep 3
+# Interrupt once the run is under way (its first chunks are on disk), however slow the start-up.
+for _ in $(seq 300); do
+  [ "$(stat -c %s "$tmp/rec/interrupted.mcap" 2>/dev/null || echo 0)" -gt 200000 ] && break
+  sleep 0.1
+done
 kill -TERM $pid  # a script's background job ignores SIGINT; SIGTERM takes the same path
 wait $pid; rc=$?
 check "SIGTERM: exit 1 (the run broke off)" '[ $rc -eq 1 ]'
