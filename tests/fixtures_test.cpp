@@ -446,4 +446,27 @@ TEST(Fixtures, GeneratorOutputMatchesTheCommittedFiles) {
   fs::remove_all(out_dir);
 }
 
+TEST(Fixtures, MotionGeneratorOutputMatchesTheCommittedMotions) {
+  if (std::system("command -v python3 > /dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "python3 is not on the PATH";
+  }
+  const fs::path out_dir = fs::temp_directory_path() /
+                           ("hil_motions_test_" + std::to_string(::getpid()));
+  fs::remove_all(out_dir);
+  const fs::path generator =
+      fs::path(HIL_SOURCE_DIR) / "fixtures" / "tools" / "make_peg_in_hole_motion.py";
+  const std::string command =
+      "python3 \"" + generator.string() + "\" --out \"" + out_dir.string() + "\"";
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  for (const char* file : {"peg-in-hole-left.csv", "peg-in-hole-right.csv"}) {
+    const std::string committed =
+        read_bytes(fs::path(HIL_SOURCE_DIR) / "fixtures" / "motions" / file);
+    const std::string generated = read_bytes(out_dir / file);
+    EXPECT_FALSE(generated.empty()) << file;
+    EXPECT_TRUE(committed == generated)
+        << file << " differs from the generator's output: run fixtures/tools/make_peg_in_hole_motion.py";
+  }
+  fs::remove_all(out_dir);
+}
+
 }  // namespace

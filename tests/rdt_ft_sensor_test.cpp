@@ -232,25 +232,44 @@ TEST(RdtFtSensor, MalformedDatagramsAreCountedAndDropped) {
 
 TEST(RdtFtSensor, EmulatorKilledIsDisconnectedAfterTheTimeout) {
   Bench b;
-  Poller p{b.sensor};
-  p.run(50 * kMs);
-  ASSERT_TRUE(p.last_status.ok());
-  b.emulator.reset();  // the process is gone
-  const TimeNs t0 = monotonicNs();
+  // Poll as a loop would, noting when the driver last took in a new record: its timeout runs
+  // from there (on a loaded machine the emulator's last record may be several ms older than
+  // the kill, so the kill is the wrong origin for the lower bound).
   WrenchSample s;
-  Status status = b.sensor.read(monotonicNs(), s);
-  while (status.code != StatusCode::kDisconnected && monotonicNs() - t0 < 1000 * kMs) {
+  std::uint32_t sequence = 0;
+  TimeNs t_record = 0;
+  auto poll = [&]() {
+    const TimeNs now = monotonicNs();
+    const Status status = b.sensor.read(now, s);
+    if (status.ok() && s.sequence != sequence) {
+      sequence = s.sequence;
+      t_record = now;
+    }
+    return status;
+  };
+  const TimeNs t_start = monotonicNs();
+  while (monotonicNs() - t_start < 50 * kMs) {
+    ASSERT_TRUE(poll().ok());
     sleepNs(kMs / 2);
-    status = b.sensor.read(monotonicNs(), s);
   }
-  const TimeNs elapsed = monotonicNs() - t0;
+  b.emulator.reset();  // the process is gone
+  const TimeNs t_kill = monotonicNs();
+  Status status = poll();
+  while (status.code != StatusCode::kDisconnected && monotonicNs() - t_kill < 1000 * kMs) {
+    sleepNs(kMs / 2);
+    status = poll();
+  }
+  const TimeNs t_disconnected = monotonicNs();
+  const TimeNs elapsed = t_disconnected - t_kill;
   RecordProperty("disconnected_after_us", static_cast<int>(elapsed / 1000));
-  std::printf("disconnected %.1f ms after the emulator was killed\n", elapsed / 1e6);
+  std::printf("disconnected %.1f ms after the emulator was killed, %.1f ms after its last record\n",
+              elapsed / 1e6, (t_disconnected - t_record) / 1e6);
   ASSERT_EQ(status.code, StatusCode::kDisconnected);
   EXPECT_STREQ(status.reason, "no data from sensor");
-  // The timeout runs from the last record (at most one 2 ms period before the kill): not
-  // before 100 - 2 ms, and not later than 100 ms plus scheduling slack.
-  EXPECT_GE(elapsed, 97 * kMs) << elapsed / 1e6 << " ms";
+  // Not before the 100 ms timeout has run from the last record (one 0.5 ms poll of slack: the
+  // record's arrival is known to within the poll that took it in), and reported no later than
+  // 100 ms plus scheduling slack after the kill.
+  EXPECT_GE(t_disconnected - t_record, 99 * kMs) << (t_disconnected - t_record) / 1e6 << " ms";
   EXPECT_LE(elapsed, 115 * kMs) << elapsed / 1e6 << " ms";
   EXPECT_EQ(b.sensor.timeout(), 100 * kMs);
 }

@@ -162,8 +162,11 @@ HandSpec svhSpec() {
 }
 
 // The SIH (Prensilia IH2-like: 5 degrees of actuation, tendon-coupled fingers): no joint data
-// was found, so the bench's model: each finger's channel flexes MCP, PIP and DIP by 0.6, 0.6 and
-// 0.4 of the channel position (a fist at pi/2: 0.94, 0.94, 0.63 rad); the thumb's flexion
+// was found, so the bench's model: each finger's channel flexes MCP, PIP and DIP by 0.5, 0.85 and
+// 0.9 of the channel position (at pi/2: 0.79, 1.34, 1.41 rad, the SVH index's closed posture:
+// proximal 0.8, distal 1.33 and 1.39 rad). The first model (0.6, 0.6, 0.4: a flat fist) swept
+// its proximal phalanges through the space a hooked part needs and pushed every part out; this
+// one hooks a 26 mm square tube at its current limit (scenarios/ci/peg-in-hole). The thumb's flexion
 // channel its MCP and IP by 0.5 each; thumb opposition rotates the thumb's base. Ring and little
 // finger share channel 4. Human-sized phalanges on the same palm as the SVH's.
 HandSpec sihSpec() {
@@ -172,18 +175,18 @@ HandSpec sihSpec() {
       {"thumb_opposition", 0, 1.0},  // 0
       {"thumb_mcp", 1, 0.5},         // 1
       {"thumb_ip", 1, 0.5},          // 2
-      {"index_mcp", 2, 0.6},         // 3
-      {"index_pip", 2, 0.6},         // 4
-      {"index_dip", 2, 0.4},         // 5
-      {"middle_mcp", 3, 0.6},        // 6
-      {"middle_pip", 3, 0.6},        // 7
-      {"middle_dip", 3, 0.4},        // 8
-      {"ring_mcp", 4, 0.6},          // 9
-      {"ring_pip", 4, 0.6},          // 10
-      {"ring_dip", 4, 0.4},          // 11
-      {"little_mcp", 4, 0.6},        // 12
-      {"little_pip", 4, 0.6},        // 13
-      {"little_dip", 4, 0.4},        // 14
+      {"index_mcp", 2, 0.5},         // 3
+      {"index_pip", 2, 0.85},        // 4
+      {"index_dip", 2, 0.9},         // 5
+      {"middle_mcp", 3, 0.5},        // 6
+      {"middle_pip", 3, 0.85},       // 7
+      {"middle_dip", 3, 0.9},        // 8
+      {"ring_mcp", 4, 0.5},          // 9
+      {"ring_pip", 4, 0.85},         // 10
+      {"ring_dip", 4, 0.9},          // 11
+      {"little_mcp", 4, 0.5},        // 12
+      {"little_pip", 4, 0.85},       // 13
+      {"little_dip", 4, 0.9},        // 14
   };
   FingerSpec& thumb = h.fingers[0];
   thumb.base = Vector3d(-0.02, -0.04, -0.015);

@@ -5,7 +5,8 @@
 #   - breaking a behaviour on purpose makes the right criterion fail with expected vs actual:
 #     with the avatar's collision thresholds raised out of reach the push no longer stops the
 #     arm in time (push-reflex-recovery's `stops` fails; the arm, shoved, may still stop later
-#     on a velocity limit); with hand feedback off grasp-carry-bar's glove brakes never engage;
+#     on a velocity limit); with hand feedback off grasp-carry-bar's and peg-in-hole's glove brakes
+#     never engage;
 #   - bad input: exit 2, file:line:column, nothing run;
 #   - same seed, same recording bytes; another seed, other bytes.
 # Run from the repository root: bash tests/cli/run_scenarios.sh path/to/hil
@@ -40,6 +41,14 @@ sed -e "s|^world: fixtures/|world: $PWD/fixtures/|" \
 check "hand feedback off: exit 1" '[ $rc -eq 1 ]'
 check "hand feedback off: 'brakes-on' fails, 'held' passes" \
   'grep -q "FAIL brakes-on (brake): expected right glove: index brake engaged" "$tmp/out" && ! grep -q "FAIL held" "$tmp/out"'
+# The same for the peg-in-hole task (motion files are found from the copy's absolute path).
+sed -e "s|^world: fixtures/|world: $PWD/fixtures/|" -e "s|motion: fixtures/|motion: $PWD/fixtures/|" \
+    -e 's/^events:/controllers:\n  operator: {hand_feedback: false}\nevents:/' \
+  scenarios/ci/peg-in-hole.yaml >"$tmp/peg-no-feedback.yaml"
+"$hil" run "$tmp/peg-no-feedback.yaml" >"$tmp/out" 2>"$tmp/err"; rc=$?
+check "peg-in-hole, hand feedback off: exit 1" '[ $rc -eq 1 ]'
+check "peg-in-hole, hand feedback off: only 'brakes-on' fails" \
+  'grep -q "FAIL brakes-on (brake): expected left glove: index brake engaged" "$tmp/out" && [ "$(grep -c "FAIL" "$tmp/out")" -eq 2 ]'
 
 # 3. Bad input: nothing runs.
 printf "scenario: x\nduration: 1\nworld: $PWD/fixtures/worlds/bimanual.yaml\ncriteria:\n  - {type: reflex, arm: avatar/right, after: nowhere, within: 0.1}\n" >"$tmp/bad.yaml"

@@ -1,0 +1,55 @@
+scenario: peg-in-hole
+description: >
+  The paper's user-study task: the avatar's hands take two parts off their stands, an aluminium
+  peg (the right hand's SVH) and a 3D-printed square tube (the left hand's SIH), lift them,
+  bring them together 10 cm higher (lower, the arms' elbows meet the torso) and slide the peg
+  4 cm into the tube's hole. The operator's motion is a recording
+  (fixtures/motions/peg-in-hole-*.csv, synthesized by fixtures/tools/make_peg_in_hole_motion.py,
+  which says how each waypoint was found). With hand feedback off (tests/cli/run_scenarios.sh)
+  the glove brakes never engage and `brakes-on` fails.
+duration: 18.0
+seed: 23
+world: fixtures/worlds/bimanual.yaml
+events:
+  # Each part lies along y on two stands under its hand, 20 mm below the lowered palm and 67 mm
+  # ahead of its centre (the hooked fingers' cage); the stands hold the parts' ends clear of
+  # the fingers.
+  - {id: peg-stand-a, at: 0.0, action: spawn, object: peg_stand_a, shape: box,
+     size: [0.04, 0.03, 0.10], mass: 0.0, xyz: [0.622, -0.33, 0.772]}
+  - {id: peg-stand-b, at: 0.0, action: spawn, object: peg_stand_b, shape: box,
+     size: [0.04, 0.03, 0.10], mass: 0.0, xyz: [0.622, -0.12, 0.772]}
+  # Aluminium, r 8 mm, 240 mm (2700 kg/m^3 x pi x 0.008^2 x 0.24 = 0.130 kg), 3 cm off the
+  # palm's centre toward the middle, so that 15 cm of it reach out of the hand.
+  - {id: peg, at: 0.0, action: spawn, object: peg, shape: cylinder, radius: 0.008, length: 0.24,
+     mass: 0.13, xyz: [0.622, -0.22, 0.83], rpy: [1.5708, 0, 0]}
+  - {id: part-stand-a, at: 0.0, action: spawn, object: part_stand_a, shape: box,
+     size: [0.04, 0.03, 0.10], mass: 0.0, xyz: [0.622, 0.33, 0.771]}
+  - {id: part-stand-b, at: 0.0, action: spawn, object: part_stand_b, shape: box,
+     size: [0.04, 0.03, 0.10], mass: 0.0, xyz: [0.622, 0.17, 0.771]}
+  # A square tube, 26 mm outside, 20 mm hole (2 mm of clearance around the peg), 180 mm long,
+  # its hole along y; PLA (1240 kg/m^3 x (0.026^2 - 0.020^2) x 0.18 = 0.062 kg). The SIH's
+  # hooked fingers hold it at their current limit; a 32 mm tube they push out of the hook.
+  - {id: part, at: 0.0, action: spawn, object: part, shape: box, size: [0.026, 0.026, 0.18],
+     hole: [0.020, 0.020], mass: 0.062, xyz: [0.622, 0.25, 0.834], rpy: [1.5708, 0, 0]}
+  - id: touch
+    description: the left index finger's motor current (SIH channel 2) rises on the tube
+    when: {signal: avatar/left/hand/current, component: 2, above: 0.25}
+    action: mark
+operator:
+  right: {motion: fixtures/motions/peg-in-hole-right.csv}
+  left: {motion: fixtures/motions/peg-in-hole-left.csv}
+criteria:
+  - {id: brakes-on, type: brake, side: left, finger: index, engaged: true, after: touch, within: 0.05}
+  - {id: peg-held, type: grasp, object: peg, hand: avatar/right, during: [8.0, 18.0]}
+  - {id: part-held, type: grasp, object: part, hand: avatar/left, during: [8.0, 18.0]}
+  # Inserted. Expected: the tube where the left palm's final target puts it (avatar palm
+  # (0.5583, 0.10, 1.0245) m) with the tube's offset in the hand measured at 9.4 s, after the
+  # lift and before anything touched it (+0.051 m ahead, 0.021 m below); the peg coaxial with
+  # it and its tip 4 cm past the tube's end (y 0.10 - 0.09 + 0.04 - 0.12). A peg beside the tube
+  # would be >= 21 mm off that axis (13 mm wall + 8 mm radius) and one stopped at the tube's end
+  # 40 mm short of it; the peg may pivot in the SVH's hook by up to ~8 degrees about the hole's
+  # mouth, which moves its centre up to 1.2 cm: hence 15 mm for the peg.
+  - {id: part-placed, type: object_pose, object: part, xyz: [0.609, 0.100, 1.0035], tolerance: 0.01, at: 17.5}
+  - {id: peg-inserted, type: object_pose, object: peg, xyz: [0.609, -0.070, 1.0035], tolerance: 0.015, at: 17.5}
+  - {type: no_reflex, arm: all}
+  - {type: within_limits, arm: all}
