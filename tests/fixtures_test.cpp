@@ -27,7 +27,7 @@ fs::path fixture_dir() { return fs::path(HIL_SOURCE_DIR) / "fixtures" / "urdf"; 
 
 const std::vector<std::string> kFixtureFiles = {
     "panda.urdf", "panda_ft_hand.urdf", "avatar.urdf", "operator_initial.urdf",
-    "operator_optimized.urdf"};
+    "operator_optimized.urdf", "svh.urdf", "sih.urdf"};
 
 urdf::ModelInterfaceSharedPtr load(const std::string& file) {
   auto model = urdf::parseURDFFile((fixture_dir() / file).string());
@@ -182,7 +182,7 @@ std::string panda_link(const std::string& prefix, int i) {
 
 TEST(Fixtures, EveryFixtureParsesWithTheExpectedRoot) {
   const std::vector<std::string> roots = {"panda_link0", "panda_link0", "world", "world",
-                                          "world"};
+                                          "world", "hand_frame", "hand_frame"};
   for (std::size_t i = 0; i < kFixtureFiles.size(); ++i) {
     const auto model = load(kFixtureFiles[i]);
     ASSERT_TRUE(model) << kFixtureFiles[i];
