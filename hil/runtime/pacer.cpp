@@ -1,10 +1,9 @@
 #include "hil/runtime/pacer.hpp"
 
-#include <time.h>
-
-#include <cerrno>
 #include <cmath>
 #include <stdexcept>
+
+#include "drivers/monotonic_clock.hpp"
 
 namespace hil::runtime {
 
@@ -37,11 +36,9 @@ TimeNs JitterStats::percentileUpperBound(double fraction) const noexcept {
   return max_late;
 }
 
-TimeNs monotonicNow() noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<TimeNs>(ts.tv_sec) * controllers::kNsPerSecond + ts.tv_nsec;
-}
+// The drivers' clock: the pacer's deadlines and the drivers' timeouts and sample stamps are on
+// the same CLOCK_MONOTONIC.
+TimeNs monotonicNow() noexcept { return drivers::monotonicNs(); }
 
 Pacer::Pacer(TimeNs period, double factor) : wall_period_(0) {
   if (period <= 0) throw std::invalid_argument("Pacer: period must be positive");
@@ -58,11 +55,7 @@ void Pacer::start() noexcept {
 
 TimeNs Pacer::waitNext() noexcept {
   const TimeNs deadline = start_ + static_cast<TimeNs>(k_) * wall_period_;
-  timespec ts{};
-  ts.tv_sec = static_cast<time_t>(deadline / controllers::kNsPerSecond);
-  ts.tv_nsec = static_cast<long>(deadline % controllers::kNsPerSecond);
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-  }
+  drivers::sleepUntilNs(deadline);
   const TimeNs woke = monotonicNow();
   const TimeNs late = woke - deadline;
   stats_.record(late, wall_period_);
