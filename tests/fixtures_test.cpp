@@ -418,55 +418,47 @@ TEST(Fixtures, TwoArmFixturesAreMirrorImages) {
   }
 }
 
-TEST(Fixtures, GeneratorOutputMatchesTheCommittedFiles) {
+/// Runs `generator` (python3, fixtures/tools) with --out into a scratch folder and expects
+/// exactly `files` there, each byte for byte the committed one in `committed_dir`.
+void expectGeneratorWritesTheCommittedFiles(const std::string& generator,
+                                            const fs::path& committed_dir,
+                                            const std::vector<std::string>& files) {
   if (std::system("command -v python3 > /dev/null 2>&1") != 0) {
     GTEST_SKIP() << "python3 is not on the PATH";
   }
   const fs::path out_dir = fs::temp_directory_path() /
-                           ("hil_fixtures_test_" + std::to_string(::getpid()));
+                           ("hil_" + fs::path(generator).stem().string() + "_" +
+                            std::to_string(::getpid()));
   fs::remove_all(out_dir);
   fs::create_directories(out_dir);
-  const fs::path generator = fs::path(HIL_SOURCE_DIR) / "fixtures" / "tools" / "make_urdf.py";
+  const fs::path script = fs::path(HIL_SOURCE_DIR) / "fixtures" / "tools" / generator;
   const std::string command =
-      "python3 \"" + generator.string() + "\" --out \"" + out_dir.string() + "\"";
+      "python3 \"" + script.string() + "\" --out \"" + out_dir.string() + "\"";
   ASSERT_EQ(std::system(command.c_str()), 0) << command;
-  for (const auto& file : kFixtureFiles) {
-    const std::string committed = read_bytes(fixture_dir() / file);
+  for (const auto& file : files) {
+    const std::string committed = read_bytes(committed_dir / file);
     const std::string generated = read_bytes(out_dir / file);
     EXPECT_FALSE(generated.empty()) << file;
     EXPECT_TRUE(committed == generated)
-        << file << " differs from the generator's output: run fixtures/tools/make_urdf.py";
+        << file << " differs from the generator's output: run fixtures/tools/" << generator;
   }
   // No stray outputs: the generator writes exactly the committed set.
   std::size_t count = 0;
   for ([[maybe_unused]] const auto& entry : fs::directory_iterator(out_dir)) {
     ++count;
   }
-  EXPECT_EQ(count, kFixtureFiles.size());
+  EXPECT_EQ(count, files.size());
   fs::remove_all(out_dir);
 }
 
+TEST(Fixtures, GeneratorOutputMatchesTheCommittedFiles) {
+  expectGeneratorWritesTheCommittedFiles("make_urdf.py", fixture_dir(), kFixtureFiles);
+}
+
 TEST(Fixtures, MotionGeneratorOutputMatchesTheCommittedMotions) {
-  if (std::system("command -v python3 > /dev/null 2>&1") != 0) {
-    GTEST_SKIP() << "python3 is not on the PATH";
-  }
-  const fs::path out_dir = fs::temp_directory_path() /
-                           ("hil_motions_test_" + std::to_string(::getpid()));
-  fs::remove_all(out_dir);
-  const fs::path generator =
-      fs::path(HIL_SOURCE_DIR) / "fixtures" / "tools" / "make_peg_in_hole_motion.py";
-  const std::string command =
-      "python3 \"" + generator.string() + "\" --out \"" + out_dir.string() + "\"";
-  ASSERT_EQ(std::system(command.c_str()), 0) << command;
-  for (const char* file : {"peg-in-hole-left.csv", "peg-in-hole-right.csv"}) {
-    const std::string committed =
-        read_bytes(fs::path(HIL_SOURCE_DIR) / "fixtures" / "motions" / file);
-    const std::string generated = read_bytes(out_dir / file);
-    EXPECT_FALSE(generated.empty()) << file;
-    EXPECT_TRUE(committed == generated)
-        << file << " differs from the generator's output: run fixtures/tools/make_peg_in_hole_motion.py";
-  }
-  fs::remove_all(out_dir);
+  expectGeneratorWritesTheCommittedFiles("make_peg_in_hole_motion.py",
+                                         fs::path(HIL_SOURCE_DIR) / "fixtures" / "motions",
+                                         {"peg-in-hole-left.csv", "peg-in-hole-right.csv"});
 }
 
 }  // namespace

@@ -187,9 +187,6 @@ struct HeldBar {
     }
     for (int k = 0; k < 500; ++k) rig.cycle(close);  // settle on the hand alone
   }
-  [[nodiscard]] Vector3d bar_H() const {
-    return rig.palm_W().inverse() * rig.world.pose(bar_id).translation();
-  }
   [[nodiscard]] double sensorForce() const {
     return Eigen::Map<const Vector3d>(rig.wrench.S_F.data()).norm();
   }
@@ -210,21 +207,32 @@ TEST(SimGrasp, TheSensorReadsTheHandAloneThenTheHandPlusTheBar) {
   EXPECT_NEAR(h.sensorForce(), expected, 0.02 * expected);
 }
 
+/// Runs 10 s of strokeSpeed() with `close` held; the largest drift of the object's centre in the
+/// palm frame [m] and the palm's peak speed [m/s].
+struct Strokes {
+  double slip{0.0}, peak_speed{0.0};
+};
+Strokes runStrokes(GraspRig& rig, const HandCommand& close, BodyId object) {
+  const BodyId palm = rig.world.body("avatar/" + rig.prefix + "hand_frame");
+  auto object_H = [&] { return rig.palm_W().inverse() * rig.world.pose(object).translation(); };
+  const Vector3d start_H = object_H();
+  Strokes out;
+  for (int k = 0; k < 10'000; ++k) {
+    rig.cycle(close, Vector3d(0, 0, strokeSpeed(k * kStepS)));
+    out.peak_speed = std::max(out.peak_speed, rig.world.velocity(palm).norm());
+    out.slip = std::max(out.slip, (object_H() - start_H).norm());
+  }
+  return out;
+}
+
 TEST(SimGrasp, ABarMovedAtHalfAMetrePerSecondSlipsLessThanFiveMillimetresInTenSeconds) {
   HeldBar h;
-  const Vector3d start_H = h.bar_H();
-  const BodyId palm = h.rig.world.body("avatar/right_hand_frame");
-  double peak_speed = 0.0, slip = 0.0;
-  for (int k = 0; k < 10'000; ++k) {
-    h.rig.cycle(h.close, Vector3d(0, 0, strokeSpeed(k * kStepS)));
-    peak_speed = std::max(peak_speed, h.rig.world.velocity(palm).norm());
-    slip = std::max(slip, (h.bar_H() - start_H).norm());
-  }
+  const Strokes r = runStrokes(h.rig, h.close, h.bar_id);
   ASSERT_EQ(h.rig.state.robot_mode, controllers::RobotMode::kMove) << h.rig.refusal;
-  EXPECT_GE(peak_speed, 0.5);  // the strokes really ran at 0.5 m/s
-  EXPECT_LT(slip, 0.005);
-  RecordProperty("slip_mm", std::to_string(1e3 * slip));
-  RecordProperty("peak_speed_m_per_s", std::to_string(peak_speed));
+  EXPECT_GE(r.peak_speed, 0.5);  // the strokes really ran at 0.5 m/s
+  EXPECT_LT(r.slip, 0.005);
+  RecordProperty("slip_mm", std::to_string(1e3 * r.slip));
+  RecordProperty("peak_speed_m_per_s", std::to_string(r.peak_speed));
 }
 
 TEST(SimGrasp, TheChannelsPressingOnTheBarDrawCurrentWithinTheirLimits) {
@@ -344,22 +352,15 @@ TEST(SimGrasp, TheHoledTubeInTheOpposedThumbsGraspSlipsLessThanFiveMillimetresAt
   // The hook alone lets the tube go under the strokes' 5 m/s^2 (the fingers cannot hold it
   // against 1.5 g); the thumb opposed under it (opposition fully, flexion half) holds it.
   HeldTube h(1.5708, 0.8);
-  const Vector3d start_H = h.tube_H();
-  const BodyId palm = h.rig.world.body("avatar/left_hand_frame");
-  double peak_speed = 0.0, slip = 0.0;
-  for (int k = 0; k < 10'000; ++k) {
-    h.rig.cycle(h.close, Vector3d(0, 0, strokeSpeed(k * kStepS)));
-    peak_speed = std::max(peak_speed, h.rig.world.velocity(palm).norm());
-    slip = std::max(slip, (h.tube_H() - start_H).norm());
-  }
+  const Strokes r = runStrokes(h.rig, h.close, h.tube_id);
   ASSERT_EQ(h.rig.state.robot_mode, controllers::RobotMode::kMove) << h.rig.refusal;
-  EXPECT_GE(peak_speed, 0.5);
-  EXPECT_LT(slip, 0.005);
+  EXPECT_GE(r.peak_speed, 0.5);
+  EXPECT_LT(r.slip, 0.005);
+  RecordProperty("slip_mm", std::to_string(1e3 * r.slip));
+  std::printf("tube slip %.2f mm, peak palm speed %.2f m/s\n", 1e3 * r.slip, r.peak_speed);
   for (std::size_t i = 0; i < 5; ++i) {
     EXPECT_LE(std::abs(h.rig.hand_state.current[i]), 0.5 + 1e-9) << "channel " << i;
   }
-  RecordProperty("slip_mm", std::to_string(1e3 * slip));
-  std::printf("tube slip %.2f mm, peak palm speed %.2f m/s\n", 1e3 * slip, peak_speed);
 }
 
 }  // namespace

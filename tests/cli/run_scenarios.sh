@@ -23,29 +23,30 @@ cases=$(grep -c "<testcase " "$tmp/all.xml")
 check "a testcase per criterion plus completed per scenario ($criteria + $scenarios)" \
   '[ "$cases" -eq $((criteria + scenarios)) ]'
 
+# A copy of a scenario with the sed expression $2 applied, its fixture paths made absolute
+# (the copy lives in $tmp), run; its output in $tmp/out, its exit code in $rc.
+run_variant() {  # scenario sed-expression name
+  sed -e "s|^world: fixtures/|world: $PWD/fixtures/|" -e "s|motion: fixtures/|motion: $PWD/fixtures/|" \
+      -e "$2" "$1" >"$tmp/$3.yaml"
+  "$hil" run "$tmp/$3.yaml" >"$tmp/out" 2>"$tmp/err"; rc=$?
+}
+
 # 2. Reflex disabled (thresholds far above the 60 N push): `stops` must fail, saying so.
-sed -e "s|^world: fixtures/|world: $PWD/fixtures/|" \
-    -e 's/^events:/events:\n  - {id: no-reflex, at: 0.0, action: collision_thresholds, arm: avatar\/right, force: [500, 500, 500, 500, 500, 500], torque: [500, 500, 500, 500, 500, 500, 500]}/' \
-  scenarios/safety/push-reflex-recovery.yaml >"$tmp/push-no-reflex.yaml"
-"$hil" run "$tmp/push-no-reflex.yaml" >"$tmp/out" 2>"$tmp/err"; rc=$?
+run_variant scenarios/safety/push-reflex-recovery.yaml \
+  's/^events:/events:\n  - {id: no-reflex, at: 0.0, action: collision_thresholds, arm: avatar\/right, force: [500, 500, 500, 500, 500, 500], torque: [500, 500, 500, 500, 500, 500, 500]}/' \
+  push-no-reflex
 check "reflex disabled: exit 1" '[ $rc -eq 1 ]'
 check "reflex disabled: 'stops' fails with expected vs actual" \
   'grep -qE "FAIL stops \(reflex\): expected avatar/right in a reflex within 0.020 s after .push., actual (no reflex|reflex 0\.(0[3-9]|[1-9]))" "$tmp/out"'
 
 # 2b. Hand feedback off (the paper's study without haptic feedback): the brakes never engage,
-# so grasp-carry-bar's brakes-on fails while the grasp itself still holds.
-sed -e "s|^world: fixtures/|world: $PWD/fixtures/|" \
-    -e 's/^events:/controllers:\n  operator: {hand_feedback: false}\nevents:/' \
-  scenarios/ci/grasp-carry-bar.yaml >"$tmp/grasp-no-feedback.yaml"
-"$hil" run "$tmp/grasp-no-feedback.yaml" >"$tmp/out" 2>"$tmp/err"; rc=$?
+# so grasp-carry-bar's and peg-in-hole's brakes-on fail while their grasps still hold.
+no_feedback='s/^events:/controllers:\n  operator: {hand_feedback: false}\nevents:/'
+run_variant scenarios/ci/grasp-carry-bar.yaml "$no_feedback" grasp-no-feedback
 check "hand feedback off: exit 1" '[ $rc -eq 1 ]'
 check "hand feedback off: 'brakes-on' fails, 'held' passes" \
   'grep -q "FAIL brakes-on (brake): expected right glove: index brake engaged" "$tmp/out" && ! grep -q "FAIL held" "$tmp/out"'
-# The same for the peg-in-hole task (motion files are found from the copy's absolute path).
-sed -e "s|^world: fixtures/|world: $PWD/fixtures/|" -e "s|motion: fixtures/|motion: $PWD/fixtures/|" \
-    -e 's/^events:/controllers:\n  operator: {hand_feedback: false}\nevents:/' \
-  scenarios/ci/peg-in-hole.yaml >"$tmp/peg-no-feedback.yaml"
-"$hil" run "$tmp/peg-no-feedback.yaml" >"$tmp/out" 2>"$tmp/err"; rc=$?
+run_variant scenarios/ci/peg-in-hole.yaml "$no_feedback" peg-no-feedback
 check "peg-in-hole, hand feedback off: exit 1" '[ $rc -eq 1 ]'
 check "peg-in-hole, hand feedback off: only 'brakes-on' fails" \
   'grep -q "FAIL brakes-on (brake): expected left glove: index brake engaged" "$tmp/out" && [ "$(grep -c "FAIL" "$tmp/out")" -eq 2 ]'
