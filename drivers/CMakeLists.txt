@@ -3,6 +3,7 @@
 add_library(hil_drivers
   device.cpp
   arm.cpp
+  fci/fci_uri.cpp
 )
 add_library(hil::drivers ALIAS hil_drivers)
 target_include_directories(hil_drivers PUBLIC ${PROJECT_SOURCE_DIR})
@@ -14,3 +15,5 @@ add_subdirectory(svh)
 target_link_libraries(hil_drivers PUBLIC hil_svh)
 add_subdirectory(smp)
 target_link_libraries(hil_drivers PUBLIC hil_smp)
+add_subdirectory(fci)
+set(HIL_HAVE_FRANKA ${HIL_HAVE_FRANKA} PARENT_SCOPE)

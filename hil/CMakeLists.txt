@@ -27,6 +27,12 @@ add_library(hil::runtime ALIAS hil_runtime)
 target_include_directories(hil_runtime PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hil_runtime PUBLIC hil::drivers hil::sim Threads::Threads
   PRIVATE yaml-cpp hil_warnings)
+# The real FCI driver, where libfranka 0.9 was found (drivers/fci/CMakeLists.txt). Linked here
+# and nowhere below hil/, so tests that compile the driver against the libfranka stand-in link
+# hil::sim only and never meet the real library.
+if(HIL_HAVE_FRANKA)
+  target_link_libraries(hil_runtime PUBLIC hil::fci)
+endif()
 
 # ---- rendering and reports (hil/render, hil/report) ------------------------------------------
 # OSMesa draws offscreen (no display, no GPU); libpng writes the frames; uPlot (vendored in

@@ -16,6 +16,22 @@ add_library(hil_alloc_counter STATIC support/alloc_counter.cpp)
 target_include_directories(hil_alloc_counter PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hil_alloc_counter PRIVATE hil_warnings)
 
+# Stand-ins for the vendor SDKs that are not in Debian (libfranka 0.9, SGCore): API-shaped
+# headers under support/*_shim/ backed by the simulated devices. Only the tests named fci_* and
+# senseglove_* see them, and those tests link hil::sim, not hil::runtime, so that on a machine
+# with the real SDK (where hil::runtime links it) no test binary holds both.
+add_library(hil_test_support_drivers INTERFACE)
+target_include_directories(hil_test_support_drivers INTERFACE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(hil_test_support_drivers INTERFACE
+  HIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(hil_test_support_drivers INTERFACE hil::sim GTest::gtest GTest::gtest_main
+  hil_warnings)
+
+add_library(hil_franka_shim STATIC support/franka_shim/franka_shim.cpp)
+target_include_directories(hil_franka_shim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support/franka_shim
+  ${PROJECT_SOURCE_DIR})
+target_link_libraries(hil_franka_shim PUBLIC hil::sim Threads::Threads PRIVATE hil_warnings)
+
 file(GLOB HIL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(src IN LISTS HIL_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)
@@ -23,7 +39,13 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
     continue()
   endif()
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE hil_test_support)
+  if(name MATCHES "^fci_")
+    target_link_libraries(${name} PRIVATE hil_test_support_drivers hil_franka_shim)
+  elseif(name MATCHES "^senseglove_")
+    target_link_libraries(${name} PRIVATE hil_test_support_drivers hil_sgcore_shim)
+  else()
+    target_link_libraries(${name} PRIVATE hil_test_support)
+  endif()
   if(name MATCHES "_alloc_test$")
     # Whole archive so the malloc/operator new replacements are linked even though nothing
     # references them by name.

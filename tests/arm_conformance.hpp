@@ -1,6 +1,12 @@
 // The arm conformance suite: the contract of drivers/arm.hpp that every implementation keeps,
-// typed over a rig factory so the Bullet arm and (later) the FCI driver against its wire
-// emulator run the same tests.
+// typed over a rig factory so the Bullet arm and the FCI driver (over the libfranka stand-in,
+// tests/fci_arm_conformance_test.cpp) run the same tests.
+//
+// The suite is written bench-clocked (read, write, cycle). A self-clocked arm runs it through a
+// rig that parks the arm's loop thread inside each callback and lets one cycle pass per
+// cycle() (tests/support/fci_rig.hpp), so the test thread's calls land where a controller's
+// would. One contract differs by clocking and says so: a self-clocked arm cannot miss a
+// command (its callback always answers), so TwentyMissedCommands skips for it.
 //
 // A factory is a type F with
 //     static std::unique_ptr<hil::test::ArmRig> make();
@@ -168,6 +174,14 @@ TYPED_TEST_P(ArmConformance, ReflexRefusesUntilRecoveryEnds) {
 }
 
 TYPED_TEST_P(ArmConformance, TwentyMissedCommandsAreACommunicationViolation) {
+  if (this->arm().clocking() == drivers::Clocking::kSelf) {
+    // A self-clocked arm asks for its command inside its own callback, which always returns
+    // one: a cycle without write() resends the last torque (what FCI does with a lost packet)
+    // and cannot reach the device as a missing command. Lost packets on the wire, and the
+    // driver ending a motion after 20 cycles without write(), are tested per driver
+    // (tests/fci_arm_test.cpp).
+    GTEST_SKIP() << "a self-clocked arm always answers its callback";
+  }
   this->start();
   for (int i = 0; i < 50; ++i) {
     ASSERT_TRUE(this->writeZero().ok());

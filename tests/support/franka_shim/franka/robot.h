@@ -1,0 +1,65 @@
+// STAND-IN FOR LIBFRANKA, FOR TESTS ONLY. libfranka is not in Debian and cannot be installed on
+// the machines this bench is developed and tested on, so the tests compile the FCI driver
+// against this header set instead. It declares the subset of libfranka 0.9's API that
+// drivers/fci uses, with libfranka's namespaces, names, signatures, field names and types
+// (checked against include/franka/*.h of libfranka 0.9.x), and nothing else. It carries
+// libfranka's C++ API, not FCI's wire format: behind it is a test double backed by the
+// bench's simulated Panda (tests/support/franka_shim/franka_shim.cpp). It is on the include
+// path of the tests that use it only, never of the real build.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include <franka/control_types.h>
+#include <franka/duration.h>
+#include <franka/lowpass_filter.h>
+#include <franka/robot_state.h>
+
+namespace franka {
+
+class Robot {
+ public:
+  /// @throw NetworkException if no (simulated) robot answers at franka_address. The shim does
+  /// not check the real-time setup, whatever realtime_config says.
+  explicit Robot(const std::string& franka_address,
+                 RealtimeConfig realtime_config = RealtimeConfig::kEnforce,
+                 size_t log_size = 50);
+  Robot(Robot&& other) noexcept;
+  Robot& operator=(Robot&& other) noexcept;
+  ~Robot() noexcept;
+
+  /// Torque control at 1 kHz until the callback returns MotionFinished.
+  /// @throw ControlException when the motion is aborted (reflex, discontinuity, 20 lost
+  ///        commands, user stop); InvalidOperationException if another loop runs;
+  ///        std::invalid_argument for non-finite torques.
+  void control(std::function<Torques(const RobotState&, franka::Duration)> control_callback,
+               bool limit_rate = true,
+               double cutoff_frequency = kDefaultCutoffFrequency);
+
+  /// Reads states at 1 kHz until the callback returns false.
+  void read(std::function<bool(const RobotState&)> read_callback);
+  RobotState readOnce();
+
+  /// @throw CommandException while a motion runs (FCI refuses it then).
+  void setCollisionBehavior(const std::array<double, 7>& lower_torque_thresholds,
+                            const std::array<double, 7>& upper_torque_thresholds,
+                            const std::array<double, 6>& lower_force_thresholds,
+                            const std::array<double, 6>& upper_force_thresholds);
+
+  /// Blocks until the recovery is done. @throw CommandException if the robot refuses it.
+  void automaticErrorRecovery();
+
+  Robot(const Robot&) = delete;
+  Robot& operator=(const Robot&) = delete;
+
+  class Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace franka

@@ -1,0 +1,285 @@
+// The libfranka stand-in's implementation (see franka/robot.h here for what it is, and
+// sim_robot.hpp for how it behaves). Test support only.
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <mutex>
+#include <stdexcept>
+#include <utility>
+
+#include <franka/control_types.h>
+#include <franka/exception.h>
+#include <franka/lowpass_filter.h>
+#include <franka/robot.h>
+#include <franka/robot_state.h>
+
+#include "drivers/fci/fci_mapping.hpp"
+#include "tests/support/franka_shim/sim_robot.hpp"
+
+namespace {
+
+std::mutex& registryMutex() {
+  static std::mutex m;
+  return m;
+}
+std::map<std::string, franka_shim::SimRobot*>& registry() {
+  static std::map<std::string, franka_shim::SimRobot*> r;
+  return r;
+}
+
+constexpr double kDeltaT = 1e-3;             // [s]
+constexpr double kMaxTorqueRate = 1000.0 - 1e-9;  // [Nm/s], libfranka's limiter value
+
+}  // namespace
+
+namespace franka_shim {
+
+SimRobot::SimRobot(hil::sim::World& world, hil::sim::SimArm& arm) : world_(world), arm_(arm) {
+  arm_.configure();
+  arm_.activate();
+}
+
+SimRobot::~SimRobot() { unregister(); }
+
+void SimRobot::registerAt(const std::string& address) {
+  std::lock_guard lock(registryMutex());
+  address_ = address;
+  registry()[address] = this;
+}
+
+void SimRobot::unregister() {
+  std::lock_guard lock(registryMutex());
+  if (!address_.empty()) registry().erase(address_);
+  address_.clear();
+}
+
+}  // namespace franka_shim
+
+namespace franka {
+
+// ---- Errors --------------------------------------------------------------------------------
+
+#define HIL_SHIM_BIND(name) \
+  , name(errors_[static_cast<std::size_t>(hil::controllers::ArmError::name)])
+Errors::Errors() : errors_{} HIL_FRANKA_ERROR_FLAGS(HIL_SHIM_BIND) {}
+Errors::Errors(const Errors& other) : errors_(other.errors_) HIL_FRANKA_ERROR_FLAGS(HIL_SHIM_BIND) {}
+Errors::Errors(const std::array<bool, 41>& errors)
+    : errors_(errors) HIL_FRANKA_ERROR_FLAGS(HIL_SHIM_BIND) {}
+#undef HIL_SHIM_BIND
+
+Errors& Errors::operator=(Errors other) {
+  errors_ = other.errors_;  // the references keep pointing into this->errors_
+  return *this;
+}
+
+Errors::operator bool() const noexcept {
+  for (bool e : errors_) {
+    if (e) return true;
+  }
+  return false;
+}
+
+Errors::operator std::string() const {
+  std::string s = "[";
+  for (std::size_t i = 0; i < errors_.size(); ++i) {
+    if (!errors_[i]) continue;
+    if (s.size() > 1) s += ", ";
+    s += std::string(hil::controllers::toString(static_cast<hil::controllers::ArmError>(i)));
+  }
+  return s + "]";
+}
+
+// ---- control types, filter, exceptions ------------------------------------------------------
+
+Torques::Torques(const std::array<double, 7>& torques) noexcept : tau_J(torques) {}
+Torques::Torques(std::initializer_list<double> torques) {
+  if (torques.size() != tau_J.size()) throw std::invalid_argument("Invalid number of elements in tau_J.");
+  std::copy(torques.begin(), torques.end(), tau_J.begin());
+}
+Torques MotionFinished(const Torques& command) {
+  Torques finished(command);
+  finished.motion_finished = true;
+  return finished;
+}
+
+double lowpassFilter(double sample_time, double y, double y_last, double cutoff_frequency) {
+  const double gain = sample_time / (sample_time + 1.0 / (2.0 * std::numbers::pi * cutoff_frequency));
+  return gain * y + (1.0 - gain) * y_last;
+}
+
+ControlException::ControlException(const std::string& what) noexcept : Exception(what) {}
+
+// ---- Robot ----------------------------------------------------------------------------------
+
+class Robot::Impl {
+ public:
+  explicit Impl(franka_shim::SimRobot& r) : robot(r) {}
+
+  /// One 1 ms packet: the world moves on, then the state it ends in.
+  RobotState nextState() {
+    robot.world().step();
+    return currentState();
+  }
+
+  RobotState currentState() {
+    hil::controllers::ArmState a;
+    (void)robot.arm().read(robot.world().time(), a);
+    RobotState s;
+    s.q = a.q;
+    s.dq = a.dq;
+    s.tau_J = a.tau_J;
+    s.dtau_J = a.dtau_J;
+    s.tau_J_d = a.tau_J_d;
+    s.tau_ext_hat_filtered = a.tau_ext_hat_filtered;
+    s.O_T_EE = a.O_T_EE;
+    s.O_F_ext_hat_K = a.O_F_ext_hat_K;
+    s.K_F_ext_hat_K = a.K_F_ext_hat_K;
+    for (std::size_t i = 0; i < 7; ++i) {
+      s.joint_contact[i] = a.joint_contact[i] ? 1.0 : 0.0;
+      s.joint_collision[i] = a.joint_collision[i] ? 1.0 : 0.0;
+    }
+    for (std::size_t i = 0; i < 6; ++i) {
+      s.cartesian_contact[i] = a.cartesian_contact[i] ? 1.0 : 0.0;
+      s.cartesian_collision[i] = a.cartesian_collision[i] ? 1.0 : 0.0;
+    }
+    s.O_ddP_O = {0.0, 0.0, -9.81};
+    std::array<bool, 41> current{}, last{};
+    for (std::size_t i = 0; i < 41; ++i) {
+      current[i] = a.current_errors.test(static_cast<hil::controllers::ArmError>(i));
+      last[i] = a.last_motion_errors.test(static_cast<hil::controllers::ArmError>(i));
+    }
+    s.current_errors = Errors(current);
+    s.last_motion_errors = Errors(last);
+    s.control_command_success_rate = a.control_command_success_rate;
+    s.robot_mode = static_cast<RobotMode>(static_cast<int>(a.robot_mode));  // same order
+    s.time = Duration(static_cast<uint64_t>(a.time / 1'000'000));
+    return s;
+  }
+
+  [[noreturn]] void abort(const RobotState& s) {
+    throw ControlException("libfranka: Move command aborted: motion aborted by reflex! " +
+                           std::string(s.last_motion_errors) + " (robot mode " +
+                           std::to_string(static_cast<int>(s.robot_mode)) + ")");
+  }
+
+  franka_shim::SimRobot& robot;
+};
+
+Robot::Robot(const std::string& franka_address, RealtimeConfig /*realtime_config*/,
+             size_t /*log_size*/) {
+  std::lock_guard lock(registryMutex());
+  const auto it = registry().find(franka_address);
+  if (it == registry().end()) {
+    throw NetworkException("libfranka: Connection timeout (no simulated robot at '" +
+                           franka_address + "')");
+  }
+  impl_ = std::make_unique<Impl>(*it->second);
+}
+
+Robot::Robot(Robot&& other) noexcept = default;
+Robot& Robot::operator=(Robot&& other) noexcept = default;
+Robot::~Robot() noexcept = default;
+
+RobotState Robot::readOnce() {
+  if (impl_->robot.loop_running) throw InvalidOperationException("libfranka: a loop is running");
+  return impl_->nextState();
+}
+
+void Robot::read(std::function<bool(const RobotState&)> read_callback) {
+  if (impl_->robot.loop_running) throw InvalidOperationException("libfranka: a loop is running");
+  impl_->robot.loop_running = true;
+  struct Guard {
+    bool& flag;
+    ~Guard() { flag = false; }
+  } guard{impl_->robot.loop_running};
+  while (read_callback(impl_->nextState())) {
+  }
+}
+
+void Robot::control(std::function<Torques(const RobotState&, franka::Duration)> control_callback,
+                    bool limit_rate, double cutoff_frequency) {
+  Impl& r = *impl_;
+  if (r.robot.loop_running) throw InvalidOperationException("libfranka: a loop is running");
+  r.robot.loop_running = true;
+  struct Guard {
+    bool& flag;
+    ~Guard() { flag = false; }
+  } guard{r.robot.loop_running};
+  hil::sim::SimArm& arm = r.robot.arm();
+  hil::sim::World& world = r.robot.world();
+
+  // The Move command: the motion starts at zero torque; one cycle passes until it runs.
+  if (!arm.write(world.time(), hil::controllers::ArmCommand{}).ok()) {
+    throw ControlException("libfranka: Move command rejected: command not possible in the "
+                           "current mode");
+  }
+  RobotState state = r.nextState();
+  if (state.robot_mode != RobotMode::kMove) r.abort(state);  // a reflex as it started
+  Duration previous = state.time;
+  bool first = true;
+  for (;;) {
+    Torques torques = control_callback(state, first ? Duration(0) : state.time - previous);
+    first = false;
+    previous = state.time;
+    for (std::size_t i = 0; i < 7; ++i) {
+      double& tau = torques.tau_J[i];
+      if (cutoff_frequency < kMaxCutoffFrequency) {
+        tau = lowpassFilter(kDeltaT, tau, state.tau_J_d[i], cutoff_frequency);
+      }
+      if (limit_rate) {
+        const double step = kMaxTorqueRate * kDeltaT;
+        tau = std::clamp(tau, state.tau_J_d[i] - step, state.tau_J_d[i] + step);
+      }
+      if (!std::isfinite(tau)) throw std::invalid_argument("Commanding value is infinite or NaN.");
+    }
+    if (r.robot.losing() == 0) {
+      hil::controllers::ArmCommand command;
+      command.tau_J = torques.tau_J;
+      command.motion_finished = torques.motion_finished;
+      (void)arm.write(world.time(), command);  // a refusal shows as the next state's mode
+    }
+    state = r.nextState();
+    if (torques.motion_finished && state.robot_mode != RobotMode::kReflex) return;
+    if (state.robot_mode != RobotMode::kMove) r.abort(state);
+  }
+}
+
+void Robot::setCollisionBehavior(const std::array<double, 7>& lower_torque_thresholds,
+                                 const std::array<double, 7>& upper_torque_thresholds,
+                                 const std::array<double, 6>& lower_force_thresholds,
+                                 const std::array<double, 6>& upper_force_thresholds) {
+  if (impl_->robot.loop_running) {
+    throw CommandException("libfranka: Set Collision Behavior command rejected: command not "
+                           "possible in the current mode");
+  }
+  hil::controllers::CollisionThresholds t;
+  t.lower_torque = lower_torque_thresholds;
+  t.upper_torque = upper_torque_thresholds;
+  t.lower_force = lower_force_thresholds;
+  t.upper_force = upper_force_thresholds;
+  try {
+    impl_->robot.arm().setCollisionBehavior(t);
+  } catch (const std::invalid_argument& e) {
+    throw CommandException(std::string("libfranka: Set Collision Behavior command rejected: ") +
+                           e.what());
+  }
+}
+
+void Robot::automaticErrorRecovery() {
+  Impl& r = *impl_;
+  if (r.robot.loop_running) throw InvalidOperationException("libfranka: a loop is running");
+  if (!r.robot.arm().requestAutomaticErrorRecovery().ok()) {
+    throw CommandException("libfranka: Automatic Error Recovery command rejected");
+  }
+  // The command returns when the robot has recovered (at most 10 s of simulated time here).
+  for (int i = 0; i < 10'000; ++i) {
+    if (r.currentState().robot_mode != RobotMode::kAutomaticErrorRecovery) break;
+    r.robot.world().step();
+  }
+  if (r.currentState().robot_mode != RobotMode::kIdle) {
+    throw CommandException("libfranka: Automatic Error Recovery command aborted");
+  }
+}
+
+}  // namespace franka
