@@ -4,6 +4,7 @@ add_library(hil_drivers
   device.cpp
   arm.cpp
   fci/fci_uri.cpp
+  senseglove/senseglove_uri.cpp
 )
 add_library(hil::drivers ALIAS hil_drivers)
 target_include_directories(hil_drivers PUBLIC ${PROJECT_SOURCE_DIR})
@@ -17,3 +18,5 @@ add_subdirectory(smp)
 target_link_libraries(hil_drivers PUBLIC hil_smp)
 add_subdirectory(fci)
 set(HIL_HAVE_FRANKA ${HIL_HAVE_FRANKA} PARENT_SCOPE)
+add_subdirectory(senseglove)
+set(HIL_HAVE_SGCORE ${HIL_HAVE_SGCORE} PARENT_SCOPE)

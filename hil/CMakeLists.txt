@@ -33,6 +33,9 @@ target_link_libraries(hil_runtime PUBLIC hil::drivers hil::sim Threads::Threads
 if(HIL_HAVE_FRANKA)
   target_link_libraries(hil_runtime PUBLIC hil::fci)
 endif()
+if(HIL_HAVE_SGCORE)
+  target_link_libraries(hil_runtime PUBLIC hil::senseglove)
+endif()
 
 # ---- rendering and reports (hil/render, hil/report) ------------------------------------------
 # OSMesa draws offscreen (no display, no GPU); libpng writes the frames; uPlot (vendored in

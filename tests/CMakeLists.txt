@@ -32,6 +32,11 @@ target_include_directories(hil_franka_shim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/su
   ${PROJECT_SOURCE_DIR})
 target_link_libraries(hil_franka_shim PUBLIC hil::sim Threads::Threads PRIVATE hil_warnings)
 
+add_library(hil_sgcore_shim STATIC support/sgcore_shim/sgcore_shim.cpp)
+target_include_directories(hil_sgcore_shim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support/sgcore_shim
+  ${PROJECT_SOURCE_DIR})
+target_link_libraries(hil_sgcore_shim PUBLIC hil::sim Threads::Threads PRIVATE hil_warnings)
+
 file(GLOB HIL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(src IN LISTS HIL_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)
