@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "drivers/optional_drivers.hpp"
 #include "hil/bench/bench.hpp"
 #include "hil/calibration/calibrate_sim.hpp"
 #include "hil/calibration/calibration_file.hpp"
@@ -143,8 +144,11 @@ int main(int argc, char** argv) {
           std::cerr << "hil: calibrate-ft: a real sensor (" << cal_ft
                     << ") needs the real arm it is mounted on; --arm sim drives a simulated one\n";
         } else if (cal_arm.rfind("fci://", 0) == 0) {
-          std::cerr << "hil: calibrate-ft: " << cal_arm
-                    << ": the FCI arm driver is not built (CMake did not find libfranka 0.9)\n";
+          std::cerr << "hil: calibrate-ft: " << cal_arm << ": "
+                    << (hil::drivers::kFciDriverBuilt
+                            ? "the calibration runner does not drive a self-clocked arm yet"
+                            : hil::drivers::kFciNotBuilt)
+                    << '\n';
         } else {
           std::cerr << "hil: calibrate-ft: " << cal_arm << ": unknown arm URI (expected fci://HOST)\n";
         }

@@ -9,6 +9,8 @@
 #include <ostream>
 #include <string_view>
 
+#include "drivers/fci/fci_uri.hpp"
+#include "drivers/optional_drivers.hpp"
 #include "drivers/rdt/rdt_emulator.hpp"
 #include "drivers/rdt/rdt_ft_sensor.hpp"
 #include "drivers/smp/smp_emulator.hpp"
@@ -321,9 +323,14 @@ int runDeviceBench(const std::string& uri, const BenchOptions& options, std::ost
     if (startsWith(uri, "svh://")) return benchSvh(uri, options, out, err);
     if (startsWith(uri, "smp+can://")) return benchSmp(uri, options, out, err);
     if (startsWith(uri, "fci://")) {
-      err << "hil: bench: " << uri
-          << ": the FCI arm driver is not built (CMake did not find libfranka 0.9); nothing was "
-             "touched\n";
+      const drivers::fci::FciUriParse parsed = drivers::fci::parseFciUri(uri);
+      if (!parsed.ok) {
+        err << "hil: bench: bad URI '" << uri << "': " << parsed.error << '\n';
+      } else if (!drivers::kFciDriverBuilt) {
+        err << "hil: bench: " << uri << ": " << drivers::kFciNotBuilt << "; nothing was touched\n";
+      } else {
+        err << "hil: bench: " << uri << ": there is no arm bench routine yet; nothing was touched\n";
+      }
       return 2;
     }
     err << "hil: bench: unknown device URI '" << uri

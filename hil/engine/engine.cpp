@@ -24,7 +24,10 @@
 #include <cerrno>
 #include <cstring>
 
+#include "drivers/fci/fci_uri.hpp"
+#include "drivers/optional_drivers.hpp"
 #include "drivers/rdt/rdt_emulator.hpp"
+#include "drivers/senseglove/senseglove_uri.hpp"
 #include "drivers/rdt/rdt_ft_sensor.hpp"
 #include "drivers/rdt/rdt_protocol.hpp"
 #include "drivers/sim/sim_arm.hpp"
@@ -427,8 +430,14 @@ void Bench::buildSlot(Station station, Side side) {
     arm = s->sim_arm.get();
     s->thresholds = cfg.thresholds;
   } else if (arm_b.scheme() == "fci") {
-    throw SetupError(sc_.file.string() + ": " + name + " arm '" + arm_b.uri +
-                     "': the FCI arm driver is not built (CMake did not find libfranka 0.9)");
+    const std::string what = sc_.file.string() + ": " + name + " arm '" + arm_b.uri + "': ";
+    const drivers::fci::FciUriParse parsed = drivers::fci::parseFciUri(arm_b.uri);
+    if (!parsed.ok) throw SetupError(what + parsed.error);
+    if (!drivers::kFciDriverBuilt) throw SetupError(what + drivers::kFciNotBuilt);
+    // The FCI arm clocks itself (libfranka's control loop calls the bench), while a scenario
+    // runs in lockstep with the simulated world, which no real arm can follow.
+    throw SetupError(what + "a real FCI arm cannot run in lockstep with the simulated world; "
+                     "bench it with `hil bench " + arm_b.uri + "`");
   } else {
     throw SetupError(sc_.file.string() + ": " + name + " arm '" + arm_b.uri +
                      "': unknown arm URI scheme (expected sim or fci://HOST)");
@@ -564,8 +573,12 @@ void Bench::buildSlot(Station station, Side side) {
       s->sim_glove = std::make_unique<sim::SimGlove>(*world_, name + "/glove", cfg);
       s->glove = std::make_unique<FaultyGlove>(*s->sim_glove, *s->glove_faults);
     } else if (gb.present()) {
-      throw SetupError(sc_.file.string() + ": " + name + " glove '" + gb.uri +
-                       "': the SenseGlove driver is not built (SGCore was not found)");
+      const std::string what = sc_.file.string() + ": " + name + " glove '" + gb.uri + "': ";
+      const drivers::senseglove::GloveUriParse parsed = drivers::senseglove::parseGloveUri(gb.uri);
+      if (!parsed.ok) throw SetupError(what + parsed.error);
+      if (!drivers::kSenseGloveDriverBuilt) throw SetupError(what + drivers::kSenseGloveNotBuilt);
+      throw SetupError(what + "the SenseGlove driver is not wired into hil run yet (its samples "
+                       "run on the wall clock); use sim for this glove");
     }
   }
 

@@ -41,7 +41,10 @@
 //   svh://            refused (SetupError): the SVH driver homes each channel against its hard
 //                     stop at configure, which a simulated hand cannot do while the world
 //                     stands still; use `sim`.
-//   fci://, senseglove://  not built here, with or without --emulate.
+//   fci://, senseglove://  refused (SetupError), with or without --emulate: without libfranka
+//                     / SGCore the message says hil was built without them; with them, a
+//                     self-clocked FCI arm cannot follow the lockstep world, and the glove
+//                     driver is not wired in yet. A malformed URI is refused for what is wrong.
 // Without --emulate, smp+can:// on this kernel is a SetupError that says so and points at
 // --emulate; with a CAN interface the same scenario runs on the bus.
 #pragma once

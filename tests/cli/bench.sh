@@ -73,7 +73,8 @@ expect2() {  # pattern args...
 expect2 "unknown device URI" foo://bar
 expect2 "module=ID is required" "smp+can://can0"
 expect2 "host" --emulator hexe://
-expect2 "libfranka" fci://robot.invalid
+expect2 "built without libfranka" fci://robot.invalid
+expect2 "fixed ports" fci://robot.invalid:1337
 # No --emulator: the real CAN socket. This kernel has none; elsewhere can0 may be missing.
 expect2 "CAN" "smp+can://hilnocan0?module=12"
 exit $fail
