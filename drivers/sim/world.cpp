@@ -518,9 +518,73 @@ class MultiBodyWorld final : public btMultiBodyDynamicsWorld {
 
 /// The collision dispatcher, able to drop a set of manifolds without reordering the others (its
 /// releaseManifold moves the last manifold into the freed slot). Used at construction only.
+/// Its near callback (padNearCallback) skips the closest-point query of finger-pad pairs whose
+/// boxes are apart.
 class Dispatcher final : public btCollisionDispatcher {
  public:
-  using btCollisionDispatcher::btCollisionDispatcher;
+  explicit Dispatcher(btCollisionConfiguration* config) : btCollisionDispatcher(config) {
+    setNearCallback(&padNearCallback);
+  }
+
+  /// Bullet's defaultNearCallback, except for a SimHand finger pad (a capsule of group
+  /// kFingerSensorFilterGroup) against a box, cylinder or sphere (btConvexConvexAlgorithm),
+  /// once its algorithm and manifold exist: if the two shapes' boxes are further apart than the
+  /// manifold's contact-breaking threshold (+1 mm), the closest-point query is not run, only
+  /// the manifold's refresh. That is exactly what the query would have done: GJK's distance
+  /// never undercuts the true one, which is at least the boxes' gap, and btManifoldResult drops
+  /// every point beyond the threshold; after the query the algorithm refreshes the manifold
+  /// (points follow the bodies and break off), as here. The pair cache, the algorithms and the
+  /// manifolds stay as they were, so no other contact changes order. The broadphase pairs a pad
+  /// with everything within several centimetres (its boxes are grown by the contact threshold
+  /// and the tree's margin), most of all with the table under the hand: most of those queries
+  /// (a GJK each, every step) end here.
+  static void padNearCallback(btBroadphasePair& pair, btCollisionDispatcher& dispatcher,
+                              const btDispatcherInfo& info) {
+    if (pair.m_algorithm && info.m_dispatchFunc == btDispatcherInfo::DISPATCH_DISCRETE &&
+        padApart(pair, dispatcher)) {
+      return;
+    }
+    btCollisionDispatcher::defaultNearCallback(pair, dispatcher, info);
+  }
+
+ private:
+  static bool padApart(btBroadphasePair& pair, btCollisionDispatcher& dispatcher) {
+    const btBroadphaseProxy* p0 = pair.m_pProxy0;
+    const btBroadphaseProxy* p1 = pair.m_pProxy1;
+    const bool pad0 = (p0->m_collisionFilterGroup & kFingerSensorFilterGroup) != 0;
+    const bool pad1 = (p1->m_collisionFilterGroup & kFingerSensorFilterGroup) != 0;
+    if (pad0 == pad1) return false;
+    const auto* o0 = static_cast<const btCollisionObject*>(p0->m_clientObject);
+    const auto* o1 = static_cast<const btCollisionObject*>(p1->m_clientObject);
+    const btCollisionShape* pad_shape = (pad0 ? o0 : o1)->getCollisionShape();
+    const int other = (pad0 ? o1 : o0)->getCollisionShape()->getShapeType();
+    if (pad_shape->getShapeType() != CAPSULE_SHAPE_PROXYTYPE ||
+        (other != BOX_SHAPE_PROXYTYPE && other != CYLINDER_SHAPE_PROXYTYPE &&
+         other != SPHERE_SHAPE_PROXYTYPE)) {
+      return false;
+    }
+    if (!dispatcher.needsCollision(o0, o1)) return true;  // Bullet would do nothing either
+    btPersistentManifold* buffer[2];
+    btManifoldArray manifolds;
+    manifolds.initializeFromBuffer(buffer, 0, 2);
+    pair.m_algorithm->getAllContactManifolds(manifolds);
+    if (manifolds.size() != 1) return false;
+    btPersistentManifold* m = manifolds[0];
+    constexpr btScalar kSlack = 1e-3;  // [m]
+    const btScalar thr = m->getContactBreakingThreshold() + kSlack;
+    btVector3 lo0, hi0, lo1, hi1;
+    o0->getCollisionShape()->getAabb(o0->getWorldTransform(), lo0, hi0);
+    o1->getCollisionShape()->getAabb(o1->getWorldTransform(), lo1, hi1);
+    const btVector3 grown(thr, thr, thr);
+    if (TestAabbAgainstAabb2(lo0 - grown, hi0 + grown, lo1, hi1)) return false;
+    if (m->getNumContacts() > 0) {
+      m->refreshContactPoints(m->getBody0()->getWorldTransform(),
+                              m->getBody1()->getWorldTransform());
+    }
+    return true;
+  }
+
+ public:
   void releaseKeepingOrder(const std::vector<btPersistentManifold*>& drop) {
     btPersistentManifold** first = getInternalManifoldPointer();
     if (first == nullptr) return;
