@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 #include <vector>
 
@@ -215,6 +216,7 @@ struct Phalanx {
   std::unique_ptr<btRigidBody> object;
   PadId pad;
   Vector3d c_W{Vector3d::Zero()};  ///< capsule centre where the step started [m]
+  Isometry3d X_HC{Isometry3d::Identity()};  ///< the capsule in the hand frame (placeCapsules)
 };
 
 /// A finger's chain at the current channel positions, in the anatomical frame.
@@ -259,6 +261,11 @@ struct SimHand::Impl {
   // Geometry at the start of the step (beforeStep).
   Isometry3d X_WH{Isometry3d::Identity()};
   std::array<FingerPose, kFingers> pose{};
+  /// The channel positions `pose` and the phalanges' X_HC were computed for: they are a
+  /// function of q alone, so they are recomputed only when q changes (bit for bit the same).
+  std::array<double, kMaxHandChannels> posed_q{};
+  bool poses_valid{false};    ///< pose matches posed_q
+  bool capsules_stale{true};  ///< the phalanges' X_HC are older than pose
 
   HandState state{};
   TimeNs last_fresh{0};
@@ -275,6 +282,10 @@ struct SimHand::Impl {
   }
 
   void computePoses() noexcept {
+    if (poses_valid && std::memcmp(posed_q.data(), q.data(), sizeof(q)) == 0) return;
+    posed_q = q;
+    poses_valid = true;
+    capsules_stale = true;
     for (std::size_t f = 0; f < kFingers; ++f) {
       const FingerSpec& s = spec.fingers[f];
       FingerPose& p = pose[f];
@@ -295,21 +306,26 @@ struct SimHand::Impl {
     }
   }
 
+  /// Places every pad: X_WC = X_WH X_HC, with each capsule's X_HC (from `pose`) recomputed
+  /// only after computePoses changed `pose`.
   void placeCapsules() noexcept {
     for (Phalanx& ph : phalanges) {
-      const FingerPose& p = pose[static_cast<std::size_t>(ph.finger)];
-      const auto k = static_cast<std::size_t>(ph.index);
-      const Vector3d a_H = mirror(p.point[k]);
-      const Vector3d b_H = mirror(p.point[k + 1]);
-      const Vector3d x = (b_H - a_H).normalized();
-      Vector3d y = mirror(p.flex_axis);
-      y = (y - y.dot(x) * x).normalized();
-      Isometry3d X_HC = Isometry3d::Identity();
-      X_HC.linear().col(0) = x;
-      X_HC.linear().col(1) = y;
-      X_HC.linear().col(2) = x.cross(y);
-      X_HC.translation() = 0.5 * (a_H + b_H);
-      const Isometry3d X_WC = X_WH * X_HC;
+      if (capsules_stale) {
+        const FingerPose& p = pose[static_cast<std::size_t>(ph.finger)];
+        const auto k = static_cast<std::size_t>(ph.index);
+        const Vector3d a_H = mirror(p.point[k]);
+        const Vector3d b_H = mirror(p.point[k + 1]);
+        const Vector3d x = (b_H - a_H).normalized();
+        Vector3d y = mirror(p.flex_axis);
+        y = (y - y.dot(x) * x).normalized();
+        Isometry3d X_HC = Isometry3d::Identity();
+        X_HC.linear().col(0) = x;
+        X_HC.linear().col(1) = y;
+        X_HC.linear().col(2) = x.cross(y);
+        X_HC.translation() = 0.5 * (a_H + b_H);
+        ph.X_HC = X_HC;
+      }
+      const Isometry3d X_WC = X_WH * ph.X_HC;
       const Matrix3d& R = X_WC.linear();
       const Vector3d& t = X_WC.translation();
       btTransform T;
@@ -319,6 +335,7 @@ struct SimHand::Impl {
       ph.object->setWorldTransform(T);
       ph.c_W = t;
     }
+    capsules_stale = false;
   }
 
   /// A contact at c (anatomical frame) on phalanx k of finger f whose normal into the object is
@@ -545,6 +562,8 @@ void SimHand::onConfigure() {
   h.bt = &world_.bulletWorld();
 
   h.phalanges.clear();
+  h.poses_valid = false;
+  h.capsules_stale = true;
   for (std::size_t f = 0; f < kFingers; ++f) {
     const FingerSpec& s = h.spec.fingers[f];
     for (int k = 0; k < s.flex_count; ++k) {
