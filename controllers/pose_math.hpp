@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 
 #include <Eigen/Cholesky>
 
@@ -77,8 +78,35 @@ namespace hil::controllers {
 /// elbow pulls tau_no and tau_na.
 [[nodiscard]] inline Vector7d projectToNullspace(const Jacobian& J, const Vector7d& tau_0,
                                                  double lambda) noexcept {
-  const Matrix6d JJt = J * J.transpose() + lambda * lambda * Matrix6d::Identity();
-  return tau_0 - J.transpose() * JJt.ldlt().solve(J * tau_0);
+  if (lambda == 0.0) {  // J J^T may be singular: pivoted LDLT
+    const Matrix6d JJt = J * J.transpose();
+    return tau_0 - J.transpose() * JJt.ldlt().solve(J * tau_0);
+  }
+  // J J^T + lambda^2 I is positive definite: its Cholesky factor L, then L L^T x = J tau_0.
+  // Written out for the 6x6 as ArmModel::ikStep does: Eigen's pivoted LDLT took ~3.6k
+  // instructions per call here, a tenth of a bimanual cycle's controller time.
+  std::array<std::array<double, 6>, 6> L{};
+  for (int r = 0; r < 6; ++r) {
+    for (int c = 0; c <= r; ++c) {
+      double a = J.row(r).dot(J.row(c));
+      if (r == c) a += lambda * lambda;
+      const auto ru = static_cast<std::size_t>(r), cu = static_cast<std::size_t>(c);
+      for (std::size_t t = 0; t < cu; ++t) a -= L[ru][t] * L[cu][t];
+      L[ru][cu] = r == c ? std::sqrt(a) : a / L[cu][cu];
+    }
+  }
+  Vector6d x = J * tau_0;
+  for (std::size_t r = 0; r < 6; ++r) {  // L y = J tau_0
+    double y = x(static_cast<Eigen::Index>(r));
+    for (std::size_t t = 0; t < r; ++t) y -= L[r][t] * x(static_cast<Eigen::Index>(t));
+    x(static_cast<Eigen::Index>(r)) = y / L[r][r];
+  }
+  for (std::size_t r = 6; r-- > 0;) {  // L^T x = y
+    double y = x(static_cast<Eigen::Index>(r));
+    for (std::size_t t = r + 1; t < 6; ++t) y -= L[t][r] * x(static_cast<Eigen::Index>(t));
+    x(static_cast<Eigen::Index>(r)) = y / L[r][r];
+  }
+  return tau_0 - J.transpose() * x;
 }
 
 }  // namespace hil::controllers

@@ -126,6 +126,34 @@ TEST_F(AvatarArm, NullspacePullDoesNotPushTheHand) {
   EXPECT_LT(F_na.norm(), 0.01 * F_0.norm());
 }
 
+// projectToNullspace's written-out Cholesky against the formula solved by Eigen's pivoted LDLT,
+// for well-conditioned and nearly singular Jacobians (two rows 1e-6 apart) and for lambda = 0.
+TEST(PoseMath, NullspaceProjectorMatchesTheDampedPseudoInverse) {
+  unsigned state = 12345u;
+  auto uniform = [&state] {
+    state = state * 1664525u + 1013904223u;
+    return static_cast<double>(state >> 8) / static_cast<double>(1u << 24) - 0.5;
+  };
+  for (int trial = 0; trial < 200; ++trial) {
+    Jacobian J;
+    for (int r = 0; r < 6; ++r) {
+      for (int c = 0; c < 7; ++c) J(r, c) = uniform();
+    }
+    if (trial % 2 == 1) J.row(5) = J.row(4) * (1.0 + 1e-6);
+    Vector7d tau_0;
+    for (int c = 0; c < 7; ++c) tau_0[c] = 20.0 * uniform();
+    for (const double lambda : {0.01, 0.1}) {
+      const Matrix6d A = J * J.transpose() + lambda * lambda * Matrix6d::Identity();
+      const Vector7d expected = tau_0 - J.transpose() * A.ldlt().solve(J * tau_0);
+      EXPECT_LT((projectToNullspace(J, tau_0, lambda) - expected).norm(), 1e-9 * tau_0.norm())
+          << "trial " << trial << ", lambda " << lambda;
+    }
+    if (trial % 2 == 0) {  // lambda = 0 (full rank): the exact projector, J tau = 0
+      EXPECT_LT((J * projectToNullspace(J, tau_0, 0.0)).norm(), 1e-9 * tau_0.norm());
+    }
+  }
+}
+
 TEST_F(AvatarArm, StaleCommandHoldsWhereTheArmIsAndFadesInAgain) {
   run({});
   Isometry3d X_goal = reference.pose(q, hand);
