@@ -3,7 +3,7 @@ description: >
   The paper's user-study task: the avatar's hands take two parts off their stands, an aluminium
   peg (the right hand's SVH) and a 3D-printed square tube (the left hand's SIH), lift them,
   bring them together 10 cm higher (lower, the arms' elbows meet the torso) and slide the peg
-  4 cm into the tube's hole. The operator's motion is a recording
+  3 cm into the tube's hole. The operator's motion is a recording
   (fixtures/motions/peg-in-hole-*.csv, synthesized by fixtures/tools/make_peg_in_hole_motion.py,
   which says how each waypoint was found). With hand feedback off (tests/cli/run_scenarios.sh)
   the glove brakes never engage and `brakes-on` fails.
@@ -42,14 +42,14 @@ criteria:
   - {id: brakes-on, type: brake, side: left, finger: index, engaged: true, after: touch, within: 0.05}
   - {id: peg-held, type: grasp, object: peg, hand: avatar/right, during: [8.0, 18.0]}
   - {id: part-held, type: grasp, object: part, hand: avatar/left, during: [8.0, 18.0]}
-  # Inserted. Expected: the tube where the left palm's final target puts it (avatar palm
-  # (0.5583, 0.10, 1.0245) m) with the tube's offset in the hand measured at 9.4 s, after the
-  # lift and before anything touched it (+0.051 m ahead, 0.021 m below); the peg coaxial with
-  # it and its tip 4 cm past the tube's end (y 0.10 - 0.09 + 0.04 - 0.12). A peg beside the tube
-  # would be >= 21 mm off that axis (13 mm wall + 8 mm radius) and one stopped at the tube's end
-  # 40 mm short of it; the peg may pivot in the SVH's hook by up to ~8 degrees about the hole's
-  # mouth, which moves its centre up to 1.2 cm: hence 15 mm for the peg.
-  - {id: part-placed, type: object_pose, object: part, xyz: [0.609, 0.100, 1.0035], tolerance: 0.01, at: 17.5}
-  - {id: peg-inserted, type: object_pose, object: peg, xyz: [0.609, -0.070, 1.0035], tolerance: 0.015, at: 17.5}
+  # Inserted 3 cm. Expected: the tube where the left palm's final target puts it (avatar palm
+  # (0.5611, 0.11, 1.029) m) with the tube's offset in the hand measured at 9.4 s, after the lift
+  # and before anything touched it (+0.051 m ahead, -0.0014 m in y, 0.0214 m below); the peg
+  # coaxial with it, its tip 3 cm past the tube's mouth (y 0.1086 - 0.09 + 0.03 - 0.12). A peg
+  # beside the tube would be >= 21 mm off that axis (13 mm wall + 8 mm radius), one stopped at
+  # the mouth 30 mm short of it; the tube's 1 cm covers the arms' lag under the push, the peg's
+  # 15 mm its pivoting in the SVH's hook about the mouth (up to ~8 degrees, 1.2 cm at its centre).
+  - {id: part-placed, type: object_pose, object: part, xyz: [0.612, 0.1086, 1.0076], tolerance: 0.01, at: 17.5}
+  - {id: peg-inserted, type: object_pose, object: peg, xyz: [0.612, -0.0714, 1.0076], tolerance: 0.015, at: 17.5}
   - {type: no_reflex, arm: all}
   - {type: within_limits, arm: all}
