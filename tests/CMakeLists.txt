@@ -77,6 +77,10 @@ set_tests_properties(cli.mcap_reader cli.mcap_run PROPERTIES RESOURCE_LOCK mcap_
 # scenarios/emulated put their emulators on fixed loopback UDP ports (30151, 30152): the tests
 # that run those scenarios must not run at once, or one of them finds its port taken.
 set_tests_properties(cli.emulated_scenarios PROPERTIES RESOURCE_LOCK emulated_scenario_ports)
+# hil bench runs the real drivers against emulator threads with the drivers' 100 ms no-reply
+# timeout on the wall clock; next to another test on a 2-core machine the emulator thread can
+# be starved that long (seen: 51 cycles reported disconnected). It runs alone.
+set_tests_properties(cli.bench PROPERTIES RUN_SERIAL TRUE)
 
 if(HIL_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
