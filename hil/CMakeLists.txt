@@ -1,3 +1,10 @@
+# The arm bench routine (hil/bench/arm_bench.hpp) on its own: it needs only the driver
+# interfaces, so the tests that compile the FCI driver against the libfranka stand-in (which
+# must not link hil::runtime) can run the very routine `hil bench fci://` runs.
+add_library(hil_arm_bench STATIC bench/arm_bench.cpp)
+target_include_directories(hil_arm_bench PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(hil_arm_bench PUBLIC hil::drivers PRIVATE hil_warnings)
+
 # hil::runtime: loops and clocks, and (later) stations, link, scenario engine, recorder.
 add_library(hil_runtime
   runtime/sim_clock.cpp
@@ -25,7 +32,7 @@ add_library(hil_runtime
 )
 add_library(hil::runtime ALIAS hil_runtime)
 target_include_directories(hil_runtime PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(hil_runtime PUBLIC hil::drivers hil::sim Threads::Threads
+target_link_libraries(hil_runtime PUBLIC hil::drivers hil::sim hil_arm_bench Threads::Threads
   PRIVATE yaml-cpp hil_warnings)
 # The real FCI driver, where libfranka 0.9 was found (drivers/fci/CMakeLists.txt). Linked here
 # and nowhere below hil/, so tests that compile the driver against the libfranka stand-in link

@@ -75,10 +75,13 @@ int main(int argc, char** argv) {
       "bench",
       "Bench one device through its real driver: F/T (hexe://, netft://) streams and reports "
       "rate, jitter, bias and noise; hands (svh://, smp+can://) home and move every channel "
-      "through its range, reporting tracking and currents. Exit 0 ok, 1 a check failed, 2 bad "
-      "input or the device cannot be configured.");
+      "through its range, reporting tracking and currents; arms (fci://) stream the state "
+      "read-only (rate, jitter, limit margins, tau_ext, mode, collision thresholds) and move "
+      "only with --move. Exit 0 ok, 1 a check failed, 2 bad input or the device cannot be "
+      "configured.");
   bench->add_option("uri", bench_uri, "device URI")->required();
-  bench->add_option("--duration", bench_opts.duration_s, "F/T: seconds of streaming (default 5)");
+  bench->add_option("--duration", bench_opts.duration_s,
+                    "F/T, arm: seconds of streaming (default 5)");
   bench->add_flag("--emulator", bench_opts.emulator,
                   "start the device's wire emulator in-process and bench the driver against it "
                   "(loopback UDP, pty, socket pair; for CI)");
@@ -89,6 +92,16 @@ int main(int argc, char** argv) {
                     "F/T emulator: noise std dev, force [N] and torque [Nm]")
       ->expected(2);
   bench->add_option("--emulator-seed", bench_opts.emulator_seed, "F/T emulator: noise seed");
+  bench->add_flag("--move", bench_opts.arm_move,
+                  "arm: after the read-only stream, swing joint 7 by +-0.05 rad at <= 0.1 rad/s "
+                  "under joint impedance (the only motion hil bench makes, and only on request)");
+  std::vector<double> bench_push;
+  bench->add_option("--emulator-push", bench_push,
+                    "arm emulator: push the hand with Fx Fy Fz [N, base frame] from 1 s into the "
+                    "move (shows the move stopping on a reflex)")
+      ->expected(3);
+  bench->add_option("--emulator-urdf", bench_opts.emulator_arm_urdf,
+                    "arm emulator: single-Panda URDF (default fixtures/urdf/panda_ft_hand.urdf)");
   // ---- end bench ----
 
   std::vector<std::string> check_paths;
@@ -178,6 +191,9 @@ int main(int argc, char** argv) {
     if (*bench) {
       for (std::size_t i = 0; i < bench_wrench.size() && i < 6; ++i) {
         bench_opts.emulator_wrench[i] = bench_wrench[i];
+      }
+      for (std::size_t i = 0; i < bench_push.size() && i < 3; ++i) {
+        bench_opts.emulator_push_N[i] = bench_push[i];
       }
       if (bench_noise.size() == 2) {
         bench_opts.emulator_force_noise = bench_noise[0];

@@ -10,13 +10,20 @@
 #include <string_view>
 
 #include "drivers/fci/fci_uri.hpp"
+#ifdef HIL_HAVE_FRANKA
+#include "drivers/fci/franka_api.hpp"
+#endif
+#include "drivers/monotonic_clock.hpp"
 #include "drivers/optional_drivers.hpp"
 #include "drivers/rdt/rdt_emulator.hpp"
 #include "drivers/rdt/rdt_ft_sensor.hpp"
+#include "drivers/sim/sim_arm.hpp"
+#include "drivers/sim/world.hpp"
 #include "drivers/smp/smp_emulator.hpp"
 #include "drivers/smp/smp_hand.hpp"
 #include "drivers/svh/svh_emulator.hpp"
 #include "drivers/svh/svh_hand.hpp"
+#include "hil/bench/arm_bench.hpp"
 
 namespace hil::bench {
 
@@ -314,25 +321,99 @@ int benchSmp(const std::string& uri, const BenchOptions& o, std::ostream& out, s
   return runHandRoutine(hand, uri, o, out, err);
 }
 
+// ---------------------------------------------------------------------------------------------
+// Arm
+
+int benchArm(const std::string& uri, const BenchOptions& o, std::ostream& out, std::ostream& err) {
+  const drivers::fci::FciUriParse parsed = drivers::fci::parseFciUri(uri);
+  if (!parsed.ok) {
+    err << "hil: bench: bad URI '" << uri << "': " << parsed.error << '\n';
+    return 2;
+  }
+  if (!(o.duration_s > 0.0) || o.duration_s > 3600.0) {
+    err << "hil: bench: --duration must be in (0, 3600] s\n";
+    return 2;
+  }
+  const bool push = o.emulator_push_N != std::array<double, 3>{0.0, 0.0, 0.0};
+  if (push && !(o.emulator && o.arm_move)) {
+    err << "hil: bench: --emulator-push needs --emulator and --move (it pushes the simulated "
+           "arm during the move)\n";
+    return 2;
+  }
+  ArmBenchOptions ao;
+  ao.duration_s = o.duration_s;
+  ao.move = o.arm_move;
+  if (!o.emulator) {
+#ifdef HIL_HAVE_FRANKA
+    // The real arm: FciArm is self-clocked, so the routine runs inside libfranka's loop and
+    // needs no tick. Not exercised on the build machine (no libfranka there).
+    drivers::fci::FciArm arm("bench/fci", drivers::fci::FciArmConfig{uri, std::nullopt});
+    return runArmBench(arm, uri, ao, 0, {}, {}, out, err);
+#else
+    err << "hil: bench: " << uri << ": " << drivers::kFciNotBuilt << "; nothing was touched\n";
+    return 2;
+#endif
+  }
+  std::unique_ptr<sim::World> world;
+  try {
+    sim::WorldDescription d;
+    d.source = o.emulator_arm_urdf;
+    sim::AssemblyDescription a;
+    a.urdf_path = o.emulator_arm_urdf;
+    d.assemblies.push_back(a);
+    world = std::make_unique<sim::World>(d);
+  } catch (const std::exception& e) {
+    err << "hil: bench: " << uri << ": the arm emulator needs its fixture (run from the source "
+           "tree): "
+        << e.what() << '\n';
+    return 2;
+  }
+  sim::SimArm arm(*world, "bench/sim_arm", sim::SimArmConfig{});
+  ao.device_description =
+      "simulated Panda (SimArm in a Bullet world from " + o.emulator_arm_urdf +
+      ", 1 kHz paced to the wall clock) standing in for " + parsed.endpoint.host +
+      ": FCI's protocol is not emulated (that needs libfranka); same drivers::Arm interface and "
+      "routine as the FCI driver";
+  // The push acts on the hand, at the EE frame (where FCI's estimate puts the wrench).
+  const sim::ArmInfo& info = world->armInfo(world->arm("panda_link0"));
+  const sim::BodyId ee = world->body(info.scope + info.ee_link);
+  const Eigen::Matrix3d R_WO = info.X_WO.linear();
+  const sim::Vector3d f_W = R_WO * sim::Vector3d(o.emulator_push_N[0], o.emulator_push_N[1],
+                                                 o.emulator_push_N[2]);
+  sim::World& w = *world;
+  const ArmMoveHook hook = [&w, ee, f_W, push, at = o.emulator_push_at_s](double t_move_s) {
+    if (push && t_move_s >= at) w.applyExternalForce(ee, f_W, w.pose(ee).translation());
+  };
+  if (push) {
+    out << "emulator push_N " << fixed(o.emulator_push_N[0], 3) << ' '
+        << fixed(o.emulator_push_N[1], 3) << ' ' << fixed(o.emulator_push_N[2], 3) << " from_s "
+        << fixed(o.emulator_push_at_s, 3) << " into the move\n";
+  }
+  // Bench-clocked: one world step per cycle, paced on absolute 1 ms deadlines, as a real
+  // arm's stream would arrive.
+  TimeNs deadline = drivers::monotonicNs();
+  const ArmTick tick = [&w, &deadline] {
+    w.step();
+    deadline += sim::kStepNs;
+    drivers::sleepUntilNs(deadline);
+    return w.time();
+  };
+  return runArmBench(arm, uri, ao, w.time(), tick, hook, out, err);
+}
+
 }  // namespace
 
 int runDeviceBench(const std::string& uri, const BenchOptions& options, std::ostream& out,
                    std::ostream& err) {
   try {
+    if (options.arm_move && !startsWith(uri, "fci://")) {
+      err << "hil: bench: --move is for arms (fci://); '" << uri << "' is not one\n";
+      return 2;
+    }
     if (startsWith(uri, "hexe://") || startsWith(uri, "netft://")) return benchFt(uri, options, out, err);
     if (startsWith(uri, "svh://")) return benchSvh(uri, options, out, err);
     if (startsWith(uri, "smp+can://")) return benchSmp(uri, options, out, err);
-    if (startsWith(uri, "fci://")) {
-      const drivers::fci::FciUriParse parsed = drivers::fci::parseFciUri(uri);
-      if (!parsed.ok) {
-        err << "hil: bench: bad URI '" << uri << "': " << parsed.error << '\n';
-      } else if (!drivers::kFciDriverBuilt) {
-        err << "hil: bench: " << uri << ": " << drivers::kFciNotBuilt << "; nothing was touched\n";
-      } else {
-        err << "hil: bench: " << uri << ": there is no arm bench routine yet; nothing was touched\n";
-      }
-      return 2;
-    }
+    if (startsWith(uri, "fci://")) return benchArm(uri, options, out, err);
     err << "hil: bench: unknown device URI '" << uri
         << "' (expected hexe://, netft://, svh://, smp+can:// or fci://)\n";
     return 2;

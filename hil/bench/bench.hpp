@@ -14,7 +14,15 @@
 //     a move is reached when the channel stays within `hand_tolerance_rad` for 20 cycles, within
 //     `hand_move_timeout_s`. Report per channel: range, current limit, moves reached, worst
 //     settle time [s], worst final error [rad], peak and mean |current| while moving [A].
-//   arm (fci://): the FCI driver is not built without libfranka 0.9: a message, exit 2.
+//   arm (fci://): the arm routine of arm_bench.hpp (read-only stream: stamp rate and jitter,
+//     joint limit margins, tau_ext bias and noise, robot mode, the collision thresholds; with
+//     `arm_move`, a +-0.05 rad swing of joint 7 under joint impedance with tracking error and
+//     peak torque). Over the FCI driver where hil was built with libfranka 0.9; without it, a
+//     message and exit 2 (nothing is touched).
+//     `--emulator` runs the same routine on a simulated Panda (SimArm, Bullet, bench-clocked and
+//     paced to the wall clock at 1 kHz) standing in for the robot at HOST. That is not an
+//     emulation of FCI's wire protocol (which needs libfranka, not available here): the
+//     emulator for the arm is the simulated arm behind the same drivers::Arm interface.
 //
 // With `emulator`, the URI's address is replaced by the emulator's (hexe/netft: 127.0.0.1 and
 // the emulator's ephemeral port, query kept; svh: the pty's slave path; smp+can: the socket
@@ -44,6 +52,13 @@ struct BenchOptions {
   std::uint64_t emulator_seed{1};
   double hand_move_timeout_s{3.0};  ///< per move [s]
   double hand_tolerance_rad{1e-3};  ///< a move is reached within this [rad]
+  bool arm_move{false};             ///< arm: the gentle move after the read-only stream
+  /// Arm emulator: the single-Panda fixture it simulates (relative to the working directory).
+  std::string emulator_arm_urdf{"fixtures/urdf/panda_ft_hand.urdf"};
+  /// Arm emulator: a force on the end effector [N, in the arm's base frame] from
+  /// `emulator_push_at_s` into the move on, to show that the move stops on a reflex.
+  std::array<double, 3> emulator_push_N{0.0, 0.0, 0.0};
+  double emulator_push_at_s{1.0};
 };
 
 /// Runs the bench routine for `uri`; returns the exit code.
