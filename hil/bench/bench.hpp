@@ -43,7 +43,7 @@
 namespace hil::bench {
 
 struct BenchOptions {
-  double duration_s{5.0};  ///< F/T: streaming time [s]
+  double duration_s{5.0};  ///< F/T, arm: streaming time [s]
   bool emulator{false};    ///< start the matching emulator in-process
   /// F/T emulator: true S_F [N, N, N, Nm, Nm, Nm] and noise per axis [N], [Nm].
   std::array<double, 6> emulator_wrench{1.5, -2.0, 10.0, 0.1, -0.05, 0.2};
