@@ -7,6 +7,7 @@
 #include <cstring>
 #include <iostream>
 
+#include "controllers/pose_math.hpp"
 #include "drivers/fci/fci_mapping.hpp"
 #include "drivers/fci/fci_uri.hpp"
 #include "tests/support/fci_rig.hpp"
@@ -21,6 +22,7 @@ using controllers::ArmCommand;
 using controllers::ArmError;
 using controllers::ArmState;
 using controllers::RobotMode;
+using controllers::Vector3d;
 using drivers::StatusCode;
 using drivers::fci::parseFciUri;
 
@@ -223,6 +225,51 @@ TEST(FciArm, TheCommandedTorqueReachesTheArm) {
   }
   EXPECT_NEAR(b.read().tau_J_d[0], 0.5, 1e-12);
   EXPECT_EQ(b.read().robot_mode, RobotMode::kMove);
+}
+
+TEST(FciArm, TheRobotsOwnModelAtTheNewestState) {
+  // franka::Model through the driver: the zero Jacobian's linear rows times dq must be the
+  // flange's velocity, which the test takes by central differences of O_T_EE from three
+  // consecutive states (the simulated arm's Bullet kinematics, not the model); the Coriolis
+  // vector vanishes at rest (quadratic in dq) and is the model's C(q, dq) dq while moving.
+  Started b;
+  b.rig.cycle();
+  controllers::Vector7d c;
+  controllers::Jacobian O_J_EE;
+  ASSERT_TRUE(b.rig.fci().robotModel(c, O_J_EE));
+  EXPECT_LT(c.norm(), 1e-9) << "at rest";
+  ASSERT_TRUE(b.write().ok());
+  b.rig.cycle();
+  // 1 Nm on joints 1 and 4 beyond gravity, ramped at 100 Nm/s: the arm swings.
+  std::array<double, 7> tau{};
+  for (int i = 1; i <= 10; ++i) {
+    tau[0] = tau[3] = 0.1 * i;
+    ASSERT_TRUE(b.write(tau).ok());
+    b.rig.cycle();
+  }
+  for (int i = 0; i < 150; ++i) {
+    ASSERT_TRUE(b.write(tau).ok());
+    b.rig.cycle();
+  }
+  auto flange = [](const ArmState& s) { return Vector3d(s.O_T_EE[12], s.O_T_EE[13], s.O_T_EE[14]); };
+  const Vector3d p_before = flange(b.read());
+  ASSERT_TRUE(b.write(tau).ok());
+  b.rig.cycle();
+  const ArmState now = b.read();
+  ASSERT_TRUE(b.rig.fci().robotModel(c, O_J_EE));
+  ASSERT_TRUE(b.write(tau).ok());
+  b.rig.cycle();
+  const Vector3d p_after = flange(b.read());
+  const Vector3d v_fd = (p_after - p_before) / 2e-3;
+  const Vector3d v_model = O_J_EE.topRows<3>() * controllers::toVector(now.dq);
+  ASSERT_GT(v_fd.norm(), 0.01) << "the arm should be moving";
+  EXPECT_LT((v_model - v_fd).norm(), 0.02 * v_fd.norm())
+      << "J dq " << v_model.transpose() << " vs finite differences " << v_fd.transpose();
+  controllers::Vector7d c_expected;
+  b.rig.simArm().model().coriolis(controllers::toVector(now.q), controllers::toVector(now.dq),
+                                  c_expected);
+  EXPECT_GT(c.norm(), 1e-6);
+  EXPECT_LT((c - c_expected).norm(), 1e-12);
 }
 
 TEST(FciArm, DeactivateAndMotionFinishedEndTheMotion) {

@@ -65,6 +65,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "controllers/types.hpp"
 #include "drivers/arm.hpp"
 #include "drivers/fci/fci_mapping.hpp"
 #include "drivers/fci/fci_uri.hpp"
@@ -102,6 +103,7 @@ class FciArmT final : public Arm {
   using RobotState = typename Franka::RobotState;
   using Torques = typename Franka::Torques;
   using Duration = typename Franka::Duration;
+  using Model = typename Franka::Model;
 
   /// @throws ConfigurationError for a malformed URI (nothing is contacted before configure()).
   FciArmT(std::string name, FciArmConfig config) : Arm(std::move(name)), config_(std::move(config)) {
@@ -116,6 +118,32 @@ class FciArmT final : public Arm {
   [[nodiscard]] const FciDiagnostics& diagnostics() const noexcept { return diag_; }
   /// what() of the last libfranka exception the loop caught ("" if none); static buffer.
   [[nodiscard]] const char* lastException() const noexcept { return last_exception_.data(); }
+
+  /// The robot's own dynamic model (franka::Model, loaded at configure()) at the newest state:
+  /// the Coriolis vector c = C(q, dq) dq [Nm] with the load the robot reports (I_total,
+  /// m_total, F_x_Ctotal), and the end effector's zero Jacobian O_J_EE (O axes, reference point
+  /// at EE; libfranka's column-major 6x7 unpacked). What it is for: checking the bench's URDF
+  /// model (controllers::ArmModel, which the controllers use) against the robot's. Call it from
+  /// the cycle (the loop thread, where the state is written). False before configure(), or if
+  /// libfranka refuses.
+  [[nodiscard]] bool robotModel(controllers::Vector7d& c,
+                                controllers::Jacobian& O_J_EE) const noexcept {
+    if (!model_) return false;
+    try {
+      const std::array<double, 7> c_a =
+          model_->coriolis(raw_state_, raw_state_.I_total, raw_state_.m_total,
+                           raw_state_.F_x_Ctotal);
+      const std::array<double, 42> J_a =
+          model_->zeroJacobian(Franka::Frame::kEndEffector, raw_state_);
+      for (int j = 0; j < 7; ++j) {
+        c[j] = c_a[static_cast<std::size_t>(j)];
+        for (int i = 0; i < 6; ++i) O_J_EE(i, j) = J_a[static_cast<std::size_t>(6 * j + i)];
+      }
+      return true;
+    } catch (...) {
+      return false;
+    }
+  }
 
   [[nodiscard]] Status requestAutomaticErrorRecovery() noexcept override {
     if (!robot_) return Status::Refused(kRefusedUnconfigured);
@@ -210,8 +238,16 @@ class FciArmT final : public Arm {
       throw ConfigurationError("cannot connect to the robot at " + endpoint_.host + " (" +
                                config_.uri + "): " + e.what());
     }
+    std::unique_ptr<Model> model;
+    try {
+      model = std::make_unique<Model>(robot->loadModel());
+    } catch (const typename Franka::Exception& e) {
+      throw ConfigurationError("cannot load the robot's model from " + endpoint_.host + ": " +
+                               e.what());
+    }
     std::unique_lock lock(mutex_);
     robot_ = std::move(robot);
+    model_ = std::move(model);
     disconnected_ = false;
     if (config_.thresholds) sendThresholds(*config_.thresholds);
     publish(robot_->readOnce());
@@ -321,6 +357,7 @@ class FciArmT final : public Arm {
   }
 
   void publish(const RobotState& s) noexcept {
+    raw_state_ = s;  // for robotModel(): libfranka's model takes its own state type
     const controllers::RobotMode before = state_.robot_mode;
     toArmState(s, state_);
     // A recovery asked for but not yet begun: the loop leaves read() at the end of this cycle.
@@ -391,6 +428,8 @@ class FciArmT final : public Arm {
   FciArmConfig config_;
   FciEndpoint endpoint_;
   std::unique_ptr<Robot> robot_;
+  std::unique_ptr<Model> model_;
+  RobotState raw_state_{};
 
   // Shared with other threads.
   std::mutex mutex_;  ///< robot_'s lifetime, loop_running_, finalized_, pending_thresholds_

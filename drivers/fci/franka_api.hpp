@@ -10,6 +10,7 @@
 #include <franka/duration.h>
 #include <franka/exception.h>
 #include <franka/lowpass_filter.h>
+#include <franka/model.h>
 #include <franka/robot.h>
 #include <franka/robot_state.h>
 
@@ -21,6 +22,8 @@ struct FrankaApi {
   using Robot = franka::Robot;
   using RobotState = franka::RobotState;
   using Torques = franka::Torques;
+  using Model = franka::Model;
+  using Frame = franka::Frame;
   using Duration = franka::Duration;
   using RealtimeConfig = franka::RealtimeConfig;
   using Exception = franka::Exception;

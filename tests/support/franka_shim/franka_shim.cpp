@@ -11,9 +11,11 @@
 #include <franka/control_types.h>
 #include <franka/exception.h>
 #include <franka/lowpass_filter.h>
+#include <franka/model.h>
 #include <franka/robot.h>
 #include <franka/robot_state.h>
 
+#include "controllers/pose_math.hpp"
 #include "drivers/fci/fci_mapping.hpp"
 #include "tests/support/franka_shim/sim_robot.hpp"
 
@@ -280,6 +282,53 @@ void Robot::automaticErrorRecovery() {
   if (r.currentState().robot_mode != RobotMode::kIdle) {
     throw CommandException("libfranka: Automatic Error Recovery command aborted");
   }
+}
+
+// ---- Model ----------------------------------------------------------------------------------
+
+Model Robot::loadModel() { return Model(impl_->robot); }
+
+Model::Model(franka_shim::SimRobot& robot) : robot_(&robot) {}
+Model::Model(Model&& model) noexcept = default;
+Model& Model::operator=(Model&& model) noexcept = default;
+Model::~Model() noexcept = default;
+
+std::array<double, 42> Model::zeroJacobian(Frame frame, const RobotState& robot_state) const {
+  if (frame != Frame::kFlange && frame != Frame::kEndEffector) {
+    throw ModelException("libfranka stand-in: only kFlange and kEndEffector are modelled");
+  }
+  hil::controllers::ArmModel& m = robot_->arm().model();
+  const hil::controllers::Vector7d q = hil::controllers::toVector(robot_state.q);
+  hil::controllers::Jacobian O_J_F;
+  m.zeroJacobian(q, m.tipFrame(), O_J_F);
+  if (frame == Frame::kEndEffector) {
+    // EE is F_T_EE beyond the flange (as FCI's): its point moves with v_F + w x r, r from the
+    // flange's origin to EE's (the state's O_T_EE), both in O.
+    const Eigen::Vector3d r = Eigen::Vector3d(robot_state.O_T_EE[12], robot_state.O_T_EE[13],
+                                              robot_state.O_T_EE[14]) -
+                              m.pose(q, m.tipFrame()).translation();
+    for (int j = 0; j < 7; ++j) {
+      const Eigen::Vector3d w_j = O_J_F.block<3, 1>(3, j);
+      O_J_F.block<3, 1>(0, j) += w_j.cross(r);
+    }
+  }
+  std::array<double, 42> out{};
+  for (int j = 0; j < 7; ++j) {
+    for (int i = 0; i < 6; ++i) out[static_cast<std::size_t>(6 * j + i)] = O_J_F(i, j);
+  }
+  return out;
+}
+
+std::array<double, 7> Model::coriolis(const RobotState& robot_state,
+                                      const std::array<double, 9>& /*load_inertia*/,
+                                      double /*load_mass*/,
+                                      const std::array<double, 3>& /*F_x_Cload*/) const noexcept {
+  hil::controllers::Vector7d c;
+  robot_->arm().model().coriolis(hil::controllers::toVector(robot_state.q),
+                                 hil::controllers::toVector(robot_state.dq), c);
+  std::array<double, 7> out{};
+  for (std::size_t j = 0; j < 7; ++j) out[j] = c[static_cast<Eigen::Index>(j)];
+  return out;
 }
 
 }  // namespace franka

@@ -30,5 +30,8 @@ struct CommandException : public Exception {
 struct InvalidOperationException : public Exception {
   using Exception::Exception;
 };
+struct ModelException : public Exception {
+  using Exception::Exception;
+};
 
 }  // namespace franka

@@ -21,6 +21,8 @@
 
 namespace franka {
 
+class Model;
+
 class Robot {
  public:
   /// @throw NetworkException if no (simulated) robot answers at franka_address. The shim does
@@ -52,6 +54,9 @@ class Robot {
 
   /// Blocks until the recovery is done. @throw CommandException if the robot refuses it.
   void automaticErrorRecovery();
+
+  /// The robot's dynamic model (the stand-in: the simulated arm's own, see model.h).
+  Model loadModel();
 
   Robot(const Robot&) = delete;
   Robot& operator=(const Robot&) = delete;

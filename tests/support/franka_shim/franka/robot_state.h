@@ -42,6 +42,9 @@ struct RobotState {
   std::array<double, 6> O_F_ext_hat_K{};  // NOLINT(readability-identifier-naming)
   std::array<double, 6> K_F_ext_hat_K{};  // NOLINT(readability-identifier-naming)
   std::array<double, 3> O_ddP_O{};        // NOLINT(readability-identifier-naming)
+  std::array<double, 9> I_total{};        // NOLINT(readability-identifier-naming)
+  double m_total{};
+  std::array<double, 3> F_x_Ctotal{};     // NOLINT(readability-identifier-naming)
   Errors current_errors{};
   Errors last_motion_errors{};
   double control_command_success_rate{};
