@@ -1,5 +1,7 @@
 #include "controllers/arm_model.hpp"
 
+#include "controllers/pose_math.hpp"
+
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -651,37 +653,7 @@ Vector7d ArmModel::ikStep(const Vector7d& q, const Isometry3d& X_OF_d, FrameId f
   const Eigen::AngleAxisd log_R_err(R_err);  // angle in [0, pi]
   e.tail<3>() = log_R_err.angle() * log_R_err.axis();
 
-  if (lambda == 0.0) {  // J J^T may be singular: pivoted LDLT
-    Matrix6d A;
-    A.noalias() = O_J_F * O_J_F.transpose();
-    const Eigen::LDLT<Matrix6d> ldlt(A);
-    return O_J_F.transpose() * ldlt.solve(e);
-  }
-  // J J^T + lambda^2 I is positive definite: its Cholesky factor L (lower triangle of L below),
-  // then L L^T x = e and dq = J^T x. Written out for the 6x6: Eigen's LLT is the same
-  // arithmetic with several times the instructions at this size.
-  std::array<std::array<double, 6>, 6> L{};
-  for (int r = 0; r < 6; ++r) {
-    for (int c = 0; c <= r; ++c) {
-      double a = O_J_F.row(r).dot(O_J_F.row(c));
-      if (r == c) a += lambda * lambda;
-      const auto ru = static_cast<std::size_t>(r), cu = static_cast<std::size_t>(c);
-      for (std::size_t t = 0; t < cu; ++t) a -= L[ru][t] * L[cu][t];
-      L[ru][cu] = r == c ? std::sqrt(a) : a / L[cu][cu];
-    }
-  }
-  Vector6d x;
-  for (std::size_t r = 0; r < 6; ++r) {  // L y = e
-    double y = e(static_cast<Eigen::Index>(r));
-    for (std::size_t t = 0; t < r; ++t) y -= L[r][t] * x(static_cast<Eigen::Index>(t));
-    x(static_cast<Eigen::Index>(r)) = y / L[r][r];
-  }
-  for (std::size_t r = 6; r-- > 0;) {  // L^T x = y
-    double y = x(static_cast<Eigen::Index>(r));
-    for (std::size_t t = r + 1; t < 6; ++t) y -= L[t][r] * x(static_cast<Eigen::Index>(t));
-    x(static_cast<Eigen::Index>(r)) = y / L[r][r];
-  }
-  return O_J_F.transpose() * x;
+  return O_J_F.transpose() * solveDampedNormal(O_J_F, lambda, e);
 }
 
 }  // namespace hil::controllers

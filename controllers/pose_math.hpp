@@ -73,18 +73,18 @@ namespace hil::controllers {
   return tau_last + (tau_d - tau_last).cwiseMax(-step).cwiseMin(step);
 }
 
-/// Torque tau_0 projected into the null space of J: (I - J^T (J^T)^+) tau_0 with the damped
-/// (J^T)^+ = (J J^T + lambda^2 I)^-1 J, so the hand feels (almost) none of it. Used for the
-/// elbow pulls tau_no and tau_na.
-[[nodiscard]] inline Vector7d projectToNullspace(const Jacobian& J, const Vector7d& tau_0,
-                                                 double lambda) noexcept {
-  if (lambda == 0.0) {  // J J^T may be singular: pivoted LDLT
-    const Matrix6d JJt = J * J.transpose();
-    return tau_0 - J.transpose() * JJt.ldlt().solve(J * tau_0);
+/// x = (J J^T + lambda^2 I)^-1 b for a 6x7 J: the damped least-squares normal equations that
+/// ArmModel::ikStep and projectToNullspace solve. With lambda > 0 the matrix is positive
+/// definite: its 6x6 Cholesky factor L written out, then L y = b and L^T x = y (Eigen's pivoted
+/// LDLT took ~3.6k instructions per call, a tenth of a bimanual cycle's controller time).
+/// lambda = 0 may be singular: Eigen's pivoted LDLT.
+[[nodiscard]] inline Vector6d solveDampedNormal(const Jacobian& J, double lambda,
+                                                const Vector6d& b) noexcept {
+  if (lambda == 0.0) {
+    Matrix6d A;
+    A.noalias() = J * J.transpose();
+    return A.ldlt().solve(b);
   }
-  // J J^T + lambda^2 I is positive definite: its Cholesky factor L, then L L^T x = J tau_0.
-  // Written out for the 6x6 as ArmModel::ikStep does: Eigen's pivoted LDLT took ~3.6k
-  // instructions per call here, a tenth of a bimanual cycle's controller time.
   std::array<std::array<double, 6>, 6> L{};
   for (int r = 0; r < 6; ++r) {
     for (int c = 0; c <= r; ++c) {
@@ -95,9 +95,9 @@ namespace hil::controllers {
       L[ru][cu] = r == c ? std::sqrt(a) : a / L[cu][cu];
     }
   }
-  Vector6d x = J * tau_0;
-  for (std::size_t r = 0; r < 6; ++r) {  // L y = J tau_0
-    double y = x(static_cast<Eigen::Index>(r));
+  Vector6d x;
+  for (std::size_t r = 0; r < 6; ++r) {  // L y = b
+    double y = b(static_cast<Eigen::Index>(r));
     for (std::size_t t = 0; t < r; ++t) y -= L[r][t] * x(static_cast<Eigen::Index>(t));
     x(static_cast<Eigen::Index>(r)) = y / L[r][r];
   }
@@ -106,7 +106,15 @@ namespace hil::controllers {
     for (std::size_t t = r + 1; t < 6; ++t) y -= L[t][r] * x(static_cast<Eigen::Index>(t));
     x(static_cast<Eigen::Index>(r)) = y / L[r][r];
   }
-  return tau_0 - J.transpose() * x;
+  return x;
+}
+
+/// Torque tau_0 projected into the null space of J: (I - J^T (J^T)^+) tau_0 with the damped
+/// (J^T)^+ = (J J^T + lambda^2 I)^-1 J, so the hand feels (almost) none of it. Used for the
+/// elbow pulls tau_no and tau_na.
+[[nodiscard]] inline Vector7d projectToNullspace(const Jacobian& J, const Vector7d& tau_0,
+                                                 double lambda) noexcept {
+  return tau_0 - J.transpose() * solveDampedNormal(J, lambda, J * tau_0);
 }
 
 }  // namespace hil::controllers
