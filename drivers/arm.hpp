@@ -71,4 +71,8 @@ class Arm : public CommandedDevice<ArmState, ArmCommand> {
   [[nodiscard]] Status checkCommand(const ArmCommand& command) const noexcept override;
 };
 
+/// What every arm's setCollisionBehavior() accepts (FCI's rule): each threshold finite and
+/// 0 <= lower <= upper. Not real-time. @throws std::invalid_argument naming the first offender.
+void checkCollisionThresholds(const CollisionThresholds& t);
+
 }  // namespace hil::drivers

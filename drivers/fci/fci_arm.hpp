@@ -160,7 +160,7 @@ class FciArmT final : public Arm {
   /// Not real-time. @throws std::invalid_argument unless 0 <= lower <= upper, all finite;
   /// std::runtime_error if libfranka refuses (with no loop running).
   void setCollisionBehavior(const controllers::CollisionThresholds& t) override {
-    checkThresholds(t);
+    checkCollisionThresholds(t);
     std::unique_lock lock(mutex_);
     if (!robot_) throw ConfigurationError(name() + ": setCollisionBehavior before configure()");
     if (loop_running_) {
@@ -316,19 +316,6 @@ class FciArmT final : public Arm {
   }
 
  private:
-  static void checkThresholds(const controllers::CollisionThresholds& t) {
-    auto check = [](const auto& lower, const auto& upper, const char* what) {
-      for (std::size_t i = 0; i < lower.size(); ++i) {
-        if (!std::isfinite(lower[i]) || !std::isfinite(upper[i]) || lower[i] < 0.0 ||
-            upper[i] < lower[i]) {
-          throw std::invalid_argument(std::string("setCollisionBehavior: ") + what + "[" +
-                                      std::to_string(i) + "] needs 0 <= lower <= upper");
-        }
-      }
-    };
-    check(t.lower_torque, t.upper_torque, "torque");
-    check(t.lower_force, t.upper_force, "force");
-  }
 
   void sendThresholds(const controllers::CollisionThresholds& t) {
     try {

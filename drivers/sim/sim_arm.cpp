@@ -33,25 +33,11 @@ constexpr std::array<double, 7> kPhi2{5.1181, 9.0657, 10.136, 5.5903, 8.3469, 17
 constexpr std::array<double, 7> kPhi3{0.039533, 0.025882, -0.04607, 0.036194, 0.026226,
                                       -0.021047, 0.0035526};
 
-void checkThresholds(const controllers::CollisionThresholds& t) {
-  auto check = [](const auto& lower, const auto& upper, const char* what) {
-    for (std::size_t i = 0; i < lower.size(); ++i) {
-      if (!std::isfinite(lower[i]) || !std::isfinite(upper[i]) || lower[i] < 0.0 ||
-          upper[i] < lower[i]) {
-        throw std::invalid_argument(std::string("setCollisionBehavior: ") + what + "[" +
-                                    std::to_string(i) + "] needs 0 <= lower <= upper");
-      }
-    }
-  };
-  check(t.lower_torque, t.upper_torque, "torque");
-  check(t.lower_force, t.upper_force, "force");
-}
-
 }  // namespace
 
 SimArm::SimArm(World& world, std::string name, SimArmConfig config)
     : Arm(std::move(name)), world_(world), config_(std::move(config)) {
-  checkThresholds(config_.thresholds);
+  drivers::checkCollisionThresholds(config_.thresholds);
   q_.setZero();
   dq_.setZero();
   q_prev_.setZero();
@@ -186,7 +172,7 @@ Status SimArm::requestAutomaticErrorRecovery() noexcept {
 }
 
 void SimArm::setCollisionBehavior(const controllers::CollisionThresholds& thresholds) {
-  checkThresholds(thresholds);
+  drivers::checkCollisionThresholds(thresholds);
   config_.thresholds = thresholds;
 }
 
