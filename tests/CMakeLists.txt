@@ -37,6 +37,14 @@ target_include_directories(hil_sgcore_shim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/su
   ${PROJECT_SOURCE_DIR})
 target_link_libraries(hil_sgcore_shim PUBLIC hil::sim Threads::Threads PRIVATE hil_warnings)
 
+# The sanitizer build: LeakSanitizer reports leaks inside system libraries too; the ones we
+# cannot fix are suppressed, each with its reason, in sanitizers/lsan.supp.
+set(sanitizer_env "")
+if(HIL_SANITIZE)
+  set(sanitizer_env ENVIRONMENT
+      "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/lsan.supp")
+endif()
+
 file(GLOB HIL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(src IN LISTS HIL_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)
@@ -64,7 +72,7 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
     set(locks RESOURCE_LOCK emulated_scenario_ports)
   endif()
   gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                       PROPERTIES LABELS unit ${locks} DISCOVERY_TIMEOUT 60)
+                       PROPERTIES LABELS unit ${locks} ${sanitizer_env} DISCOVERY_TIMEOUT 60)
 endforeach()
 
 # Shell-level tests of the hil command (exit codes, --help, --version).
@@ -73,7 +81,7 @@ foreach(script IN LISTS HIL_CLI_TESTS)
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME cli.${name} COMMAND bash ${script} $<TARGET_FILE:hil>
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(cli.${name} PROPERTIES LABELS cli)
+  set_tests_properties(cli.${name} PROPERTIES LABELS cli ${sanitizer_env})
 endforeach()
 # Both install and read tests/mcap/node_modules (npm ci replaces the folder): never at once.
 set_tests_properties(cli.mcap_reader cli.mcap_run PROPERTIES RESOURCE_LOCK mcap_node_modules)
