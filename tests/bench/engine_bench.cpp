@@ -36,29 +36,12 @@ void BM_Scenario20s(benchmark::State& st) {
 }
 BENCHMARK(BM_Scenario20s)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-void BM_BarePhysics20s(benchmark::State& st) {
-  const hil::scenario::Scenario s = load();
-  double simulated = 0.0;
-  for (auto _ : st) {
-    st.PauseTiming();
-    // Without devices nothing holds the arms, so gravity is off (as in sim_world_bench): the
-    // solver steps the same bodies and contact pairs, only the devices' and the engine's work
-    // is missing.
-    hil::sim::WorldDescription d = hil::sim::loadWorldFile(s.world.string());
-    d.gravity_W.setZero();
-    hil::sim::World world(d);
-    st.ResumeTiming();
-    for (int k = 0; k < 20000; ++k) world.step();
-    simulated += 20.0;
-  }
-  st.counters["realtime_factor"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
-}
-BENCHMARK(BM_BarePhysics20s)->Unit(benchmark::kMillisecond)->UseRealTime();
-
-// As BM_BarePhysics20s, with the brakes released as the scenario's devices keep them while the
-// arms move (sim_world_bench does the same): the braked world above solves 28 brake rows (7
-// per arm) every step that the scenario does not, so this is the closer baseline for its physics.
-void BM_BarePhysicsReleased20s(benchmark::State& st) {
+// Bare physics of the scenario's world: without devices nothing holds the arms, so gravity is
+// off (as in sim_world_bench): the solver steps the same bodies and contact pairs, only the
+// devices' and the engine's work is missing. `release_brakes`: as the scenario's devices keep
+// them while the arms move; braked, the world solves 28 brake rows (7 per arm) every step that
+// the scenario does not, so the released world is the closer baseline for its physics.
+void barePhysics20s(benchmark::State& st, bool release_brakes) {
   const hil::scenario::Scenario s = load();
   double simulated = 0.0;
   for (auto _ : st) {
@@ -66,8 +49,10 @@ void BM_BarePhysicsReleased20s(benchmark::State& st) {
     hil::sim::WorldDescription d = hil::sim::loadWorldFile(s.world.string());
     d.gravity_W.setZero();
     hil::sim::World world(d);
-    for (int k = 0; k < world.armCount(); ++k) {
-      world.setArmBrakes(hil::sim::ArmId{k}, hil::sim::Vector7d::Zero());
+    if (release_brakes) {
+      for (int k = 0; k < world.armCount(); ++k) {
+        world.setArmBrakes(hil::sim::ArmId{k}, hil::sim::Vector7d::Zero());
+      }
     }
     st.ResumeTiming();
     for (int k = 0; k < 20000; ++k) world.step();
@@ -75,6 +60,9 @@ void BM_BarePhysicsReleased20s(benchmark::State& st) {
   }
   st.counters["realtime_factor"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
 }
+void BM_BarePhysics20s(benchmark::State& st) { barePhysics20s(st, false); }
+BENCHMARK(BM_BarePhysics20s)->Unit(benchmark::kMillisecond)->UseRealTime();
+void BM_BarePhysicsReleased20s(benchmark::State& st) { barePhysics20s(st, true); }
 BENCHMARK(BM_BarePhysicsReleased20s)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
