@@ -3,6 +3,7 @@
 add_library(hil_drivers
   device.cpp
   arm.cpp
+  device_uri.cpp
   fci/fci_uri.cpp
   senseglove/senseglove_uri.cpp
 )

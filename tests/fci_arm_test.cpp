@@ -58,7 +58,7 @@ TEST(FciUri, RejectionsSayWhy) {
   EXPECT_NE(error("fci://a?cutoff_hz=5").find("10..1000"), std::string::npos);
   EXPECT_NE(error("fci://a?cutoff_hz=1001").find("10..1000"), std::string::npos);
   EXPECT_NE(error("fci://a?limit_rate=on&limit_rate=off").find("twice"), std::string::npos);
-  EXPECT_NE(error("fci://a?speed=1").find("unknown key 'speed'"), std::string::npos);
+  EXPECT_NE(error("fci://a?speed=1").find("unknown query key 'speed'"), std::string::npos);
   EXPECT_NE(error("fci://a?").find("empty query"), std::string::npos);
 }
 

@@ -39,7 +39,7 @@ TEST(SenseGloveUri, HandAndPort) {
   EXPECT_NE(parseGloveUri("sg://right").error.find("expected senseglove://"), std::string::npos);
   EXPECT_NE(parseGloveUri("senseglove://right?port=ttyACM0").error.find("device path"),
             std::string::npos);
-  EXPECT_NE(parseGloveUri("senseglove://right?rate=5").error.find("unknown key"), std::string::npos);
+  EXPECT_NE(parseGloveUri("senseglove://right?rate=5").error.find("unknown query key 'rate'"), std::string::npos);
 }
 
 // ---- serial permissions ---------------------------------------------------------------------

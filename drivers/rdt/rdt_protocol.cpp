@@ -1,5 +1,7 @@
 #include "drivers/rdt/rdt_protocol.hpp"
 
+#include "drivers/device_uri.hpp"
+
 #include <charconv>
 #include <cmath>
 #include <limits>
@@ -184,46 +186,13 @@ std::array<std::int32_t, 6> toCounts(const std::array<double, 6>& S_F,
 
 namespace {
 
-bool isDigit(char c) noexcept { return c >= '0' && c <= '9'; }
-bool isAlpha(char c) noexcept { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z'); }
-bool isHex(char c) noexcept {
-  return isDigit(c) || (c >= 'a' && c <= 'f') || (c >= 'A' && c <= 'F');
-}
-char lower(char c) noexcept { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c + 32) : c; }
-
-bool equalsIgnoreCase(std::string_view a, std::string_view b) noexcept {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    if (lower(a[i]) != lower(b[i])) return false;
-  }
-  return true;
-}
-
-// Whole-string unsigned integer, digits only (no sign, no spaces), within [lo, hi].
-std::optional<std::uint32_t> parseUnsigned(std::string_view s, std::uint32_t lo,
-                                           std::uint32_t hi) noexcept {
-  if (s.empty() || s.size() > 10) return std::nullopt;
-  for (char c : s) {
-    if (!isDigit(c)) return std::nullopt;
-  }
-  std::uint64_t v = 0;
-  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc{} || end != s.data() + s.size() || v < lo || v > hi) return std::nullopt;
-  return static_cast<std::uint32_t>(v);
-}
-
-// Whole-string positive finite decimal ("10000", "1e6", "2.5"), no sign.
+// Positive finite decimal ("10000", "1e6", "2.5"), no sign.
 std::optional<double> parsePositive(std::string_view s) noexcept {
-  if (s.empty() || s.size() > 32 || !(isDigit(s[0]) || s[0] == '.')) return std::nullopt;
-  double v = 0.0;
-  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc{} || end != s.data() + s.size() || !std::isfinite(v) || v <= 0.0) {
-    return std::nullopt;
-  }
+  if (s.empty() || !((s[0] >= '0' && s[0] <= '9') || s[0] == '.')) return std::nullopt;
+  const auto v = parseUriNumber(s);
+  if (!v || *v <= 0.0) return std::nullopt;
   return v;
 }
-
-std::string quoted(std::string_view s) { return "'" + std::string(s) + "'"; }
 
 UriParse fail(std::string why) {
   UriParse r;
@@ -233,133 +202,66 @@ UriParse fail(std::string why) {
 
 }  // namespace
 
-UriParse parseUri(std::string_view uri) {
+UriParse parseUri(std::string_view text) {
   UriParse result;
   Endpoint& ep = result.endpoint;
-
-  const std::size_t sep = uri.find("://");
-  if (sep == std::string_view::npos) {
-    return fail("expected hexe://HOST[:PORT][?...] or netft://HOST[:PORT][?...]");
-  }
-  const std::string_view scheme = uri.substr(0, sep);
-  if (equalsIgnoreCase(scheme, "hexe")) {
+  const std::string scheme = uriScheme(text);
+  if (scheme.empty()) return fail("expected hexe://HOST[:PORT][?...] or netft://HOST[:PORT][?...]");
+  if (scheme == "hexe") {
     ep.flavor = Flavor::kHexE;
     ep.scaling = kHexEScaling;
-  } else if (equalsIgnoreCase(scheme, "netft")) {
+  } else if (scheme == "netft") {
     ep.flavor = Flavor::kNetFt;
     ep.scaling = kNetFtScaling;
   } else {
-    return fail("unknown scheme " + quoted(scheme) + " (expected hexe or netft)");
+    return fail("unknown scheme " + quotedPart(text.substr(0, text.find("://"))) +
+                " (expected hexe or netft)");
   }
-
-  std::string_view rest = uri.substr(sep + 3);
-  std::string_view query;
-  if (const std::size_t q = rest.find('?'); q != std::string_view::npos) {
-    query = rest.substr(q + 1);
-    if (query.empty()) return fail("empty query after '?'");
-    rest = rest.substr(0, q);
+  const DeviceUriParse parsed = parseDeviceUri(text);
+  if (!parsed.ok) return fail(parsed.error);
+  const DeviceUri& uri = parsed.uri;
+  for (const std::string& why : {checkHostName(uri), checkNoPath(uri),
+                                 checkQueryKeys(uri, {"rate", "filter", "counts_per_force",
+                                                      "counts_per_torque", "timeout_ms"})}) {
+    if (!why.empty()) return fail(why);
   }
-  if (!rest.empty() && rest.back() == '/') rest.remove_suffix(1);  // "hexe://host/" is fine
-  if (rest.find('/') != std::string_view::npos) return fail("unexpected path in " + quoted(rest));
+  ep.host = uri.host;
+  if (uri.port) ep.port = *uri.port;
 
-  // Host.
-  std::string_view host;
-  std::string_view after_host;
-  if (!rest.empty() && rest.front() == '[') {
-    const std::size_t close = rest.find(']');
-    if (close == std::string_view::npos) {
-      return fail("unterminated IPv6 literal in " + quoted(rest));
+  if (const std::string* v = uri.find("rate")) {
+    const auto hz = parseUriUnsigned(*v, 1, 1000);
+    if (!hz || !ratePeriodMs(*hz)) {
+      return fail("rate " + quotedPart(*v) +
+                  " is not a whole number of Hz that divides 1000 (the sensor takes its period "
+                  "in whole ms)");
     }
-    host = rest.substr(1, close - 1);
-    if (host.empty()) return fail("empty IPv6 literal");
-    for (char c : host) {
-      if (!isHex(c) && c != ':' && c != '.') {
-        return fail("invalid character in IPv6 literal " + quoted(host));
-      }
-    }
-    after_host = rest.substr(close + 1);
-  } else {
-    const std::size_t colon = rest.find(':');
-    host = rest.substr(0, colon);
-    after_host = colon == std::string_view::npos ? std::string_view{} : rest.substr(colon);
-    if (host.empty()) return fail("missing host");
-    for (char c : host) {
-      if (!isAlpha(c) && !isDigit(c) && c != '.' && c != '-') {
-        return fail("invalid character in host " + quoted(host));
-      }
-    }
+    ep.rate_hz = *hz;
   }
-  if (host.size() > 253) return fail("host name longer than 253 characters");
-  ep.host = std::string(host);
-
-  // Port.
-  if (!after_host.empty()) {
-    if (after_host.front() != ':') return fail("unexpected " + quoted(after_host) + " after host");
-    const std::string_view port_text = after_host.substr(1);
-    const auto port = parseUnsigned(port_text, 1, 65535);
-    if (!port) return fail("port " + quoted(port_text) + " is not a number in 1..65535");
-    ep.port = static_cast<std::uint16_t>(*port);
-  }
-
-  // Query.
-  bool seen_rate = false, seen_filter = false, seen_cpf = false, seen_cpt = false,
-       seen_timeout = false;
-  while (!query.empty()) {
-    const std::size_t amp = query.find('&');
-    const std::string_view pair = query.substr(0, amp);
-    query = amp == std::string_view::npos ? std::string_view{} : query.substr(amp + 1);
-    if (amp != std::string_view::npos && query.empty()) return fail("trailing '&' in query");
-    const std::size_t eq = pair.find('=');
-    if (pair.empty() || eq == std::string_view::npos || eq == 0) {
-      return fail("query item " + quoted(pair) + " is not key=value");
-    }
-    const std::string_view key = pair.substr(0, eq);
-    const std::string_view value = pair.substr(eq + 1);
-    auto once = [&](bool& seen) {
-      const bool first = !seen;
-      seen = true;
-      return first;
-    };
-    if (key == "rate") {
-      if (!once(seen_rate)) return fail("rate given twice");
-      const auto hz = parseUnsigned(value, 1, 1000);
-      if (!hz || !ratePeriodMs(*hz)) {
-        return fail("rate " + quoted(value) +
-                    " is not a whole number of Hz that divides 1000 (the sensor takes its period "
-                    "in whole ms)");
-      }
-      ep.rate_hz = *hz;
-    } else if (key == "filter") {
-      if (!once(seen_filter)) return fail("filter given twice");
-      if (value == "none" || value == "0") {
-        ep.filter = Filter::kNone;
-      } else {
-        const auto hz = parsePositive(value);
-        const auto f = hz ? filterFromCutoff(*hz) : std::nullopt;
-        if (!f) return fail("filter " + quoted(value) + " is not none, 500, 150, 50, 15, 5 or 1.5");
-        ep.filter = *f;
-      }
-    } else if (key == "counts_per_force") {
-      if (!once(seen_cpf)) return fail("counts_per_force given twice");
-      const auto c = parsePositive(value);
-      if (!c) return fail("counts_per_force " + quoted(value) + " is not a positive number");
-      ep.scaling.counts_per_force = *c;
-    } else if (key == "counts_per_torque") {
-      if (!once(seen_cpt)) return fail("counts_per_torque given twice");
-      const auto c = parsePositive(value);
-      if (!c) return fail("counts_per_torque " + quoted(value) + " is not a positive number");
-      ep.scaling.counts_per_torque = *c;
-    } else if (key == "timeout_ms") {
-      if (!once(seen_timeout)) return fail("timeout_ms given twice");
-      const auto ms = parseUnsigned(value, 1, 60000);
-      if (!ms) return fail("timeout_ms " + quoted(value) + " is not a number in 1..60000");
-      ep.timeout_ms = *ms;
+  if (const std::string* v = uri.find("filter")) {
+    if (*v == "none" || *v == "0") {
+      ep.filter = Filter::kNone;
     } else {
-      return fail("unknown query key " + quoted(key) +
-                  " (known: rate, filter, counts_per_force, counts_per_torque, timeout_ms)");
+      const auto hz = parsePositive(*v);
+      const auto f = hz ? filterFromCutoff(*hz) : std::nullopt;
+      if (!f) return fail("filter " + quotedPart(*v) + " is not none, 500, 150, 50, 15, 5 or 1.5");
+      ep.filter = *f;
     }
   }
-
+  if (const std::string* v = uri.find("counts_per_force")) {
+    const auto c = parsePositive(*v);
+    if (!c) return fail("counts_per_force " + quotedPart(*v) + " is not a positive number");
+    ep.scaling.counts_per_force = *c;
+  }
+  if (const std::string* v = uri.find("counts_per_torque")) {
+    const auto c = parsePositive(*v);
+    if (!c) return fail("counts_per_torque " + quotedPart(*v) + " is not a positive number");
+    ep.scaling.counts_per_torque = *c;
+  }
+  if (const std::string* v = uri.find("timeout_ms")) {
+    const auto ms = parseUriUnsigned(*v, 1, 60000);
+    if (!ms) return fail("timeout_ms " + quotedPart(*v) + " is not a number in 1..60000");
+    ep.timeout_ms = *ms;
+  }
   result.ok = true;
   return result;
 }

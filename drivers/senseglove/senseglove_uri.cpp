@@ -1,5 +1,7 @@
 #include "drivers/senseglove/senseglove_uri.hpp"
 
+#include "drivers/device_uri.hpp"
+
 #include <glob.h>
 #include <grp.h>
 #include <sys/stat.h>
@@ -28,43 +30,30 @@ std::string ownerGroup(const std::string& path) {
 
 }  // namespace
 
-GloveUriParse parseGloveUri(std::string_view uri) {
-  constexpr std::string_view kScheme = "senseglove://";
-  if (uri.substr(0, kScheme.size()) != kScheme) {
+GloveUriParse parseGloveUri(std::string_view text) {
+  if (uriScheme(text) != "senseglove") {
     return fail("expected senseglove://right or senseglove://left");
   }
-  std::string_view rest = uri.substr(kScheme.size());
-  std::string_view query;
-  if (const std::size_t q = rest.find('?'); q != std::string_view::npos) {
-    query = rest.substr(q + 1);
-    if (query.empty()) return fail("empty query after '?'");
-    rest = rest.substr(0, q);
-  }
-  if (!rest.empty() && rest.back() == '/') rest.remove_suffix(1);
+  const DeviceUriParse parsed = parseDeviceUri(text);
+  if (!parsed.ok) return fail(parsed.error);
+  const DeviceUri& uri = parsed.uri;
   GloveUriParse result;
-  if (rest == "right") {
+  if (uri.host == "right" && !uri.port) {
     result.endpoint.right_handed = true;
-  } else if (rest == "left") {
+  } else if (uri.host == "left" && !uri.port) {
     result.endpoint.right_handed = false;
   } else {
-    return fail("expected right or left after senseglove://, got '" + std::string(rest) + "'");
+    return fail("host: expected right or left after senseglove://, got " +
+                quotedPart(text.substr(13, text.find_first_of("/?", 13) - 13)));
   }
-  bool seen_port = false;
-  while (!query.empty()) {
-    const std::size_t amp = query.find('&');
-    const std::string_view pair = query.substr(0, amp);
-    query = amp == std::string_view::npos ? std::string_view{} : query.substr(amp + 1);
-    const std::size_t eq = pair.find('=');
-    if (eq == std::string_view::npos) return fail("expected key=value, got '" + std::string(pair) + "'");
-    const std::string_view key = pair.substr(0, eq);
-    const std::string_view value = pair.substr(eq + 1);
-    if (key != "port") return fail("unknown key '" + std::string(key) + "' (expected port)");
-    if (seen_port) return fail("port given twice");
-    seen_port = true;
-    if (value.substr(0, 5) != "/dev/" || value.size() == 5) {
-      return fail("port=" + std::string(value) + ": expected a device path such as /dev/ttyACM0");
+  for (const std::string& why : {checkNoPath(uri), checkQueryKeys(uri, {"port"})}) {
+    if (!why.empty()) return fail(why);
+  }
+  if (const std::string* port = uri.find("port")) {
+    if (port->substr(0, 5) != "/dev/" || port->size() == 5) {
+      return fail("port=" + *port + ": expected a device path such as /dev/ttyACM0");
     }
-    result.endpoint.port = std::string(value);
+    result.endpoint.port = *port;
   }
   result.ok = true;
   return result;

@@ -1,5 +1,7 @@
 #include "drivers/smp/smp_protocol.hpp"
 
+#include "drivers/device_uri.hpp"
+
 #include <algorithm>
 #include <bit>
 #include <charconv>
@@ -352,76 +354,47 @@ bool decodeState(const Message& m, std::uint8_t mode, ModuleState& s) noexcept {
 
 // ---------------------------------------------------------------------------------------------
 
-namespace {
-
-bool parseUnsigned(std::string_view text, std::uint32_t lo, std::uint32_t hi, std::uint32_t& out) {
-  std::uint32_t v = 0;
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-  if (ec != std::errc() || end != text.data() + text.size() || v < lo || v > hi) return false;
-  out = v;
-  return true;
-}
-
-}  // namespace
-
-HandUriParse parseHandUri(std::string_view uri, std::size_t channels) {
+HandUriParse parseHandUri(std::string_view text, std::size_t channels) {
   HandUriParse r;
-  constexpr std::string_view kScheme = "smp+can://";
   auto fail = [&](std::string why) {
     r.ok = false;
-    r.error = "bad URI '" + std::string(uri) + "': " + std::move(why) +
+    r.error = "bad URI '" + std::string(text) + "': " + std::move(why) +
               " (expected smp+can://INTERFACE?module=ID, e.g. smp+can://can0?module=12)";
     return r;
   };
-  if (uri.substr(0, kScheme.size()) != kScheme) return fail("scheme is not smp+can://");
-  std::string_view rest = uri.substr(kScheme.size());
-  const std::size_t q = rest.find('?');
-  std::string_view name = rest.substr(0, q);
-  if (!name.empty() && name.back() == '/') name.remove_suffix(1);
-  if (name.empty() || name.size() > 15) return fail("interface name must be 1..15 characters");
-  for (const char c : name) {
-    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                    c == '_' || c == '-' || c == '.';
-    if (!ok) return fail("interface name has a character other than letters, digits, _ - .");
+  if (uriScheme(text) != "smp+can") return fail("scheme is not smp+can://");
+  const DeviceUriParse parsed = parseDeviceUri(text);
+  if (!parsed.ok) return fail(parsed.error);
+  const DeviceUri& uri = parsed.uri;
+  // The authority is the SocketCAN interface: IFNAMSIZ allows 15 characters.
+  if (uri.host.empty() || uri.host.size() > 15 || uri.host_is_ipv6 || uri.port) {
+    return fail("host: the interface name must be 1..15 characters (letters, digits, _ - .)");
   }
-  r.uri.interface = std::string(name);
-  bool have_module = false;
-  bool have_period = false;
-  bool have_timeout = false;
-  std::string_view query = q == std::string_view::npos ? std::string_view{} : rest.substr(q + 1);
-  while (!query.empty()) {
-    const std::size_t amp = query.find('&');
-    const std::string_view item = query.substr(0, amp);
-    query = amp == std::string_view::npos ? std::string_view{} : query.substr(amp + 1);
-    const std::size_t eq = item.find('=');
-    if (eq == std::string_view::npos) return fail("query item '" + std::string(item) + "' has no '='");
-    const std::string_view key = item.substr(0, eq);
-    const std::string_view value = item.substr(eq + 1);
-    std::uint32_t v = 0;
-    if (key == "module") {
-      if (have_module) return fail("module given twice");
-      const std::uint32_t last = 256u - static_cast<std::uint32_t>(std::max<std::size_t>(channels, 1));
-      if (!parseUnsigned(value, 1, last, v)) {
-        return fail("module must be an id 1.." + std::to_string(last) + " (channels are module .. module + " +
-                    std::to_string(channels == 0 ? 0 : channels - 1) + ")");
-      }
-      r.uri.first_module = static_cast<std::uint8_t>(v);
-      have_module = true;
-    } else if (key == "period_ms") {
-      if (have_period) return fail("period_ms given twice");
-      if (!parseUnsigned(value, 1, 1000, v)) return fail("period_ms must be 1..1000");
-      r.uri.period_ms = v;
-      have_period = true;
-    } else if (key == "timeout_ms") {
-      if (have_timeout) return fail("timeout_ms given twice");
-      if (!parseUnsigned(value, 1, 60000, v)) return fail("timeout_ms must be 1..60000");
-      r.uri.timeout_ms = v;
-      have_timeout = true;
-    } else {
-      return fail("unknown key '" + std::string(key) + "'");
-    }
+  for (const std::string& why :
+       {checkNoPath(uri), checkQueryKeys(uri, {"module", "period_ms", "timeout_ms"})}) {
+    if (!why.empty()) return fail(why);
   }
-  if (!have_module) return fail("module=ID is required");
+  r.uri.interface = uri.host;
+  const std::string* module = uri.find("module");
+  if (module == nullptr) return fail("module=ID is required");
+  const std::uint32_t last = 256u - static_cast<std::uint32_t>(std::max<std::size_t>(channels, 1));
+  const auto id = parseUriUnsigned(*module, 1, last);
+  if (!id) {
+    return fail("module must be an id 1.." + std::to_string(last) +
+                " (channels are module .. module + " +
+                std::to_string(channels == 0 ? 0 : channels - 1) + ")");
+  }
+  r.uri.first_module = static_cast<std::uint8_t>(*id);
+  if (const std::string* v = uri.find("period_ms")) {
+    const auto ms = parseUriUnsigned(*v, 1, 1000);
+    if (!ms) return fail("period_ms must be 1..1000");
+    r.uri.period_ms = *ms;
+  }
+  if (const std::string* v = uri.find("timeout_ms")) {
+    const auto ms = parseUriUnsigned(*v, 1, 60000);
+    if (!ms) return fail("timeout_ms must be 1..60000");
+    r.uri.timeout_ms = *ms;
+  }
   r.ok = true;
   return r;
 }

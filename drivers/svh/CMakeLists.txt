@@ -6,6 +6,7 @@
 # terminal API and threads only.
 add_library(hil_svh OBJECT
   svh_protocol.cpp
+  svh_uri.cpp
   svh_hand.cpp
   svh_emulator.cpp
 )

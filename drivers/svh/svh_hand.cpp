@@ -1,6 +1,8 @@
 #include "drivers/monotonic_clock.hpp"
 #include "drivers/svh/svh_hand.hpp"
 
+#include "drivers/svh/svh_uri.hpp"
+
 #include <fcntl.h>
 #include <poll.h>
 #include <termios.h>
@@ -24,7 +26,6 @@ int pollMs(TimeNs remaining) noexcept {
   return static_cast<int>(std::min<TimeNs>((remaining + 999'999) / 1'000'000, 1000));
 }
 
-constexpr std::string_view kScheme = "svh://";
 constexpr const char* kNoReply = "no reply from hand";
 constexpr const char* kHungUp = "serial device hung up";
 constexpr const char* kClosed = "serial device is not open";
@@ -57,15 +58,12 @@ const SvhCounters& SvhHand::counters() const noexcept {
 // Off the loop
 
 void SvhHand::onConfigure() {
-  const std::string_view uri = config_.uri;
-  if (uri.substr(0, kScheme.size()) != kScheme || uri.size() == kScheme.size()) {
-    throw ConfigurationError("bad URI '" + config_.uri +
-                             "': expected svh://<serial device path>, e.g. svh:///dev/ttyUSB0");
-  }
+  const svh::SvhUriParse parsed = svh::parseSvhUri(config_.uri);
+  if (!parsed.ok) throw ConfigurationError(parsed.error);
   if (config_.timeout <= 0 || config_.reply_wait <= 0 || config_.retries < 1) {
     throw ConfigurationError("timeout, reply_wait and retries must be positive");
   }
-  path_ = std::string(uri.substr(kScheme.size()));
+  path_ = parsed.path;
   try {
     openDevice();
     const svh::Frame info =
