@@ -61,6 +61,18 @@ class Arm : public CommandedDevice<ArmState, ArmCommand> {
   /// Not real-time (a blocking call on the real arm). setCollisionBehavior's meaning.
   virtual void setCollisionBehavior(const CollisionThresholds& thresholds) = 0;
 
+  /// The user stop (the external activation device's button): pressed, the arm brakes and
+  /// reports kUserStopped, commands are refused; released, it returns to idle (or to its
+  /// reflex). On a real Panda a person presses it and no program can, so the default refuses;
+  /// a simulated arm presses it for a scenario's user_stop. Real-time, non-blocking.
+  [[nodiscard]] virtual Status pressUserStop(bool /*pressed*/) noexcept {
+    return Status::Refused(kUserStopNotScriptable);
+  }
+  /// Whether pressUserStop() can press this arm's button (so a scenario may script it).
+  [[nodiscard]] virtual bool userStopScriptable() const noexcept { return false; }
+  static constexpr const char* kUserStopNotScriptable =
+      "the user stop of this arm is a button a person presses";
+
   /// Only for Clocking::kSelf. Runs the device's own loop, calling `sink` every cycle, until
   /// stopSelfClocked() or a fatal error. Blocks the calling (loop) thread.
   virtual void runSelfClocked(CycleSink& /*sink*/) {}

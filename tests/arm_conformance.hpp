@@ -198,10 +198,36 @@ TYPED_TEST_P(ArmConformance, TwentyMissedCommandsAreACommunicationViolation) {
   EXPECT_LT(s.control_command_success_rate, 1.0);
 }
 
+// An arm whose user stop a program can press (a simulated one) brakes, reports kUserStopped
+// and refuses commands until it is released; one whose button only a person can press (a real
+// Panda) refuses the request and carries on.
+TYPED_TEST_P(ArmConformance, UserStopPressedOnlyWhereScriptable) {
+  this->start();
+  ASSERT_TRUE(this->writeZero().ok());
+  this->rig_->cycle();
+  const drivers::Status pressed = this->arm().pressUserStop(true);
+  if (!this->arm().userStopScriptable()) {
+    EXPECT_EQ(pressed.code, drivers::StatusCode::kRefused);
+    EXPECT_TRUE(this->writeZero().ok());
+    this->rig_->cycle();
+    EXPECT_EQ(this->read().robot_mode, controllers::RobotMode::kMove);
+    return;
+  }
+  ASSERT_TRUE(pressed.ok());
+  this->rig_->cycle();
+  EXPECT_EQ(this->read().robot_mode, controllers::RobotMode::kUserStopped);
+  EXPECT_EQ(this->writeZero().code, drivers::StatusCode::kRefused);
+  ASSERT_TRUE(this->arm().pressUserStop(false).ok());
+  this->rig_->cycle();
+  EXPECT_EQ(this->read().robot_mode, controllers::RobotMode::kIdle);
+  EXPECT_TRUE(this->writeZero().ok());
+}
+
 REGISTER_TYPED_TEST_SUITE_P(ArmConformance, LifecycleAndRefusalsWhileInactive,
                             NonFiniteTorqueIsRefused, TorqueWithoutGravityHoldsStill,
                             TimeIsStrictlyIncreasing, TorqueDiscontinuityAbortsTheMotion,
                             ReflexRefusesUntilRecoveryEnds,
-                            TwentyMissedCommandsAreACommunicationViolation);
+                            TwentyMissedCommandsAreACommunicationViolation,
+                            UserStopPressedOnlyWhereScriptable);
 
 }  // namespace hil::test

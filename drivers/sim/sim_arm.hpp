@@ -69,6 +69,12 @@ class SimArm final : public drivers::Arm, private StepHook {
   /// Real-time. The user-stop button: kUserStopped and brakes while pressed; released -> kIdle
   /// (or kReflex if errors are pending).
   void setUserStop(bool pressed) noexcept;
+  /// The Arm interface's user stop: setUserStop().
+  [[nodiscard]] drivers::Status pressUserStop(bool pressed) noexcept override {
+    setUserStop(pressed);
+    return drivers::Status::Ok();
+  }
+  [[nodiscard]] bool userStopScriptable() const noexcept override { return true; }
 
   [[nodiscard]] ArmId armId() const noexcept { return arm_; }
   [[nodiscard]] const SimArmConfig& config() const noexcept { return config_; }

@@ -191,6 +191,12 @@ class FaultyArm final : public FaultWrapper<drivers::Arm, drivers::Arm> {
   void setCollisionBehavior(const controllers::CollisionThresholds& thresholds) override {
     inner_.setCollisionBehavior(thresholds);
   }
+  [[nodiscard]] drivers::Status pressUserStop(bool pressed) noexcept override {
+    return inner_.pressUserStop(pressed);
+  }
+  [[nodiscard]] bool userStopScriptable() const noexcept override {
+    return inner_.userStopScriptable();
+  }
 
  protected:
   drivers::Status doRead(TimeNs now, controllers::ArmState& state) override {
