@@ -1,48 +1,86 @@
+# hil/: one target per job, each linking only the ones below it (tests/cli/layering.sh checks
+# that no file includes from a target above its own):
+#
+#   hil::util      text helpers (UTF-8, numbers, atomic files)                      util/
+#   hil::runtime   clocks and loops (lockstep clock, absolute-deadline pacer, RNG)  runtime/
+#   hil::bench     the one-device bench routines of `hil bench`                     bench/
+#   hil::devices   the device registry and the simulation-backed wire emulators     devices/
+#   hil::scenario  the scenario model, parser and signal table                      scenario/
+#   hil::record    MCAP writer and signal recorder                                  record/
+#   hil::calibration  the F/T calibration routine, runner and file                  calibration/
+#   hil::engine    the bench of a scenario, stations, actions, criteria, the loop   engine/, link/
+#   hil::report    JUnit, JSON, summary, report pages and the renderer              report/, render/
+#   hil::cli       the hil command: run (batch, shards), check, signals, inspect    cli/
+#
+# The engine knows reports only through RunObserver (engine/run_observer.hpp).
+
+function(hil_library name alias)
+  add_library(${name} ${ARGN})
+  add_library(hil::${alias} ALIAS ${name})
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE hil_warnings)
+endfunction()
+
+configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/hil/version.hpp @ONLY)
+
+hil_library(hil_util util util/text.cpp)
+
+hil_library(hil_runtime runtime runtime/sim_clock.cpp runtime/pacer.cpp)
+target_link_libraries(hil_runtime PUBLIC hil::controllers Threads::Threads)
+
 # The arm bench routine (hil/bench/arm_bench.hpp) on its own: it needs only the driver
 # interfaces, so the tests that compile the FCI driver against the libfranka stand-in (which
-# must not link hil::runtime) can run the very routine `hil bench fci://` runs.
+# must not link the real driver) can run the very routine `hil bench fci://` runs.
 add_library(hil_arm_bench STATIC bench/arm_bench.cpp)
 target_include_directories(hil_arm_bench PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hil_arm_bench PUBLIC hil::drivers PRIVATE hil_warnings)
 
-# hil::runtime: loops and clocks, and (later) stations, link, scenario engine, recorder.
-add_library(hil_runtime
-  runtime/sim_clock.cpp
-  runtime/pacer.cpp
-  inspect.cpp
+hil_library(hil_bench bench bench/bench.cpp)
+target_link_libraries(hil_bench PUBLIC hil_arm_bench hil::drivers hil::sim)
+# The real FCI and SenseGlove drivers, where their SDKs were found (drivers/fci/CMakeLists.txt,
+# drivers/senseglove/CMakeLists.txt). Linked here and nowhere below hil/, so tests that compile
+# the drivers against the SDK stand-ins link hil::sim only and never meet the real libraries.
+if(HIL_HAVE_FRANKA)
+  target_link_libraries(hil_bench PUBLIC hil::fci)
+endif()
+if(HIL_HAVE_SGCORE)
+  target_link_libraries(hil_bench PUBLIC hil::senseglove)
+endif()
+
+hil_library(hil_devices devices devices/registry.cpp devices/emulation.cpp)
+target_link_libraries(hil_devices PUBLIC hil::bench hil::sim hil::drivers Threads::Threads)
+
+hil_library(hil_scenario scenario
+  scenario/scenario.cpp
+  scenario/signals.cpp
+  scenario/parser.cpp
+)
+target_link_libraries(hil_scenario PUBLIC hil::devices PRIVATE yaml-cpp)
+
+hil_library(hil_record record record/mcap_writer.cpp record/recorder.cpp)
+target_link_libraries(hil_record PUBLIC hil::scenario hil::util)
+
+hil_library(hil_calibration calibration
   calibration/calibration_file.cpp
   calibration/ft_calibration_routine.cpp
   calibration/calibrate_sim.cpp
   calibration/calibration_runner.cpp
-  scenario/scenario.cpp
-  scenario/signals.cpp
-  scenario/parser.cpp
-  scenario/commands.cpp
-  bench/bench.cpp
+)
+target_link_libraries(hil_calibration PUBLIC hil::drivers hil::sim PRIVATE yaml-cpp)
+
+hil_library(hil_engine engine
   engine/result.cpp
   engine/human.cpp
   engine/stations.cpp
   engine/criteria.cpp
+  engine/bench_build.cpp
+  engine/bench_devices.cpp
+  engine/bench_signals.cpp
+  engine/actions.cpp
   engine/engine.cpp
-  engine/emulation.cpp
-  engine/run_command.cpp
-  engine/report_util.cpp engine/junit.cpp engine/json_report.cpp engine/summary.cpp
-  engine/batch.cpp
-  record/mcap_writer.cpp record/recorder.cpp
 )
-add_library(hil::runtime ALIAS hil_runtime)
-target_include_directories(hil_runtime PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(hil_runtime PUBLIC hil::drivers hil::sim hil_arm_bench Threads::Threads
-  PRIVATE yaml-cpp hil_warnings)
-# The real FCI driver, where libfranka 0.9 was found (drivers/fci/CMakeLists.txt). Linked here
-# and nowhere below hil/, so tests that compile the driver against the libfranka stand-in link
-# hil::sim only and never meet the real library.
-if(HIL_HAVE_FRANKA)
-  target_link_libraries(hil_runtime PUBLIC hil::fci)
-endif()
-if(HIL_HAVE_SGCORE)
-  target_link_libraries(hil_runtime PUBLIC hil::senseglove)
-endif()
+target_link_libraries(hil_engine
+  PUBLIC hil::scenario hil::devices hil::record hil::runtime hil::calibration)
 
 # ---- rendering and reports (hil/render, hil/report) ------------------------------------------
 # OSMesa draws offscreen (no display, no GPU); libpng writes the frames; uPlot (vendored in
@@ -59,17 +97,20 @@ add_custom_command(OUTPUT ${HIL_UPLOT_CPP}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/report/embed.cmake
   DEPENDS ${HIL_UPLOT_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/report/embed.cmake
   COMMENT "Embedding uPlot into the report writer" VERBATIM)
-target_sources(hil_runtime PRIVATE
-  render/scene.cpp render/camera.cpp render/renderer.cpp render/png.cpp render/video.cpp
-  report/series.cpp report/report_observer.cpp report/report_page.cpp ${HIL_UPLOT_CPP})
-target_link_libraries(hil_runtime PRIVATE PkgConfig::OSMESA PkgConfig::LIBPNG)
+hil_library(hil_report report
+  report/junit.cpp report/json_report.cpp report/summary.cpp
+  report/series.cpp report/report_observer.cpp report/report_page.cpp ${HIL_UPLOT_CPP}
+  render/scene.cpp render/camera.cpp render/renderer.cpp render/png.cpp render/video.cpp)
+target_link_libraries(hil_report PUBLIC hil::engine hil::util
+  PRIVATE PkgConfig::OSMESA PkgConfig::LIBPNG)
 set_source_files_properties(report/report_page.cpp PROPERTIES
   COMPILE_DEFINITIONS HIL_REPORT_VERSION="${PROJECT_VERSION}")
 # ---- end rendering and reports ------------------------------------------------------------------
 
-configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/hil/version.hpp @ONLY)
+hil_library(hil_cli cli cli/run_command.cpp cli/batch.cpp cli/commands.cpp cli/inspect.cpp)
+target_link_libraries(hil_cli PUBLIC hil::report hil::engine hil::calibration hil::devices)
 
-add_executable(hil main.cpp)
+add_executable(hil cli/main.cpp)
 target_include_directories(hil PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(hil PRIVATE hil::runtime CLI11::CLI11 hil_warnings)
+target_link_libraries(hil PRIVATE hil::cli CLI11::CLI11 hil_warnings)
 target_compile_definitions(hil PRIVATE HIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -9,7 +9,7 @@ add_library(hil_test_support INTERFACE)
 target_include_directories(hil_test_support INTERFACE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(hil_test_support INTERFACE
   HIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(hil_test_support INTERFACE hil::runtime GTest::gtest GTest::gtest_main
+target_link_libraries(hil_test_support INTERFACE hil::cli GTest::gtest GTest::gtest_main
   hil_warnings)
 
 add_library(hil_alloc_counter STATIC support/alloc_counter.cpp)
@@ -18,8 +18,8 @@ target_link_libraries(hil_alloc_counter PRIVATE hil_warnings)
 
 # Stand-ins for the vendor SDKs that are not in Debian (libfranka 0.9, SGCore): API-shaped
 # headers under support/*_shim/ backed by the simulated devices. Only the tests named fci_* and
-# senseglove_* see them, and those tests link hil::sim, not hil::runtime, so that on a machine
-# with the real SDK (where hil::runtime links it) no test binary holds both.
+# senseglove_* see them, and those tests link hil::sim, not hil::cli, so that on a machine
+# with the real SDK (where hil::bench links it) no test binary holds both.
 add_library(hil_test_support_drivers INTERFACE)
 target_include_directories(hil_test_support_drivers INTERFACE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(hil_test_support_drivers INTERFACE
@@ -55,7 +55,7 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
   if(name MATCHES "^fci_")
     target_link_libraries(${name} PRIVATE hil_test_support_drivers hil_franka_shim)
     if(name STREQUAL "fci_arm_bench_test")
-      target_link_libraries(${name} PRIVATE hil_arm_bench)  # the routine, without hil::runtime
+      target_link_libraries(${name} PRIVATE hil_arm_bench)  # the routine, without the real drivers
     endif()
   elseif(name MATCHES "^senseglove_")
     target_link_libraries(${name} PRIVATE hil_test_support_drivers hil_sgcore_shim)
@@ -99,7 +99,7 @@ if(HIL_BUILD_BENCHMARKS)
   foreach(src IN LISTS HIL_BENCH_SOURCES)
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
-    target_link_libraries(${name} PRIVATE hil::runtime benchmark::benchmark hil_warnings)
+    target_link_libraries(${name} PRIVATE hil::cli benchmark::benchmark hil_warnings)
     target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
     target_compile_definitions(${name} PRIVATE HIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     add_test(NAME bench_smoke.${name}
@@ -113,6 +113,6 @@ endif()
 # record_sample_writer writes a known MCAP file; tests/cli/mcap_reader.sh reads it back with
 # @mcap/core (tests/mcap/check.mjs). It sees the generated version header for "hil <version>".
 add_executable(record_sample_writer mcap/record_sample_writer.cpp)
-target_link_libraries(record_sample_writer PRIVATE hil::runtime hil_warnings)
+target_link_libraries(record_sample_writer PRIVATE hil::cli hil_warnings)
 target_include_directories(record_sample_writer PRIVATE ${PROJECT_BINARY_DIR}/hil/generated)
 # ---- end recorder ---------------------------------------------------------------------------

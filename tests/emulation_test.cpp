@@ -1,5 +1,5 @@
 // The wire emulators pumped in lockstep with the Bullet world, backed by the simulated devices
-// (hil/engine/emulation.hpp), with the real drivers on the other end of the real wire:
+// (hil/devices/emulation.hpp), with the real drivers on the other end of the real wire:
 //   - RdtEmulator + SimFtSensor -> UDP on loopback -> RdtFtSensor: the driver reads, at every
 //     cycle, the simulated sensor's sample of that cycle (no delay), within the HEX-E scaling's
 //     quantisation (10000 counts/N, 100000 counts/Nm: half a count is 5e-5 N, 5e-6 Nm), and
@@ -26,10 +26,10 @@
 #include "drivers/sim/world.hpp"
 #include "drivers/smp/smp_emulator.hpp"
 #include "drivers/smp/smp_hand.hpp"
-#include "hil/engine/emulation.hpp"
+#include "hil/devices/emulation.hpp"
 #include "tests/support/emulation_rig.hpp"
 
-namespace hil::engine {
+namespace hil::devices {
 namespace {
 
 using test::FtRig;
@@ -260,4 +260,4 @@ TEST(EmulatorUri, LoopbackIsLiteralOtherHostsAreRedirected) {
 }
 
 }  // namespace
-}  // namespace hil::engine
+}  // namespace hil::devices

@@ -20,11 +20,11 @@
 #include <thread>
 #include <vector>
 
-#include "hil/engine/batch.hpp"
+#include "hil/cli/batch.hpp"
 
 namespace fs = std::filesystem;
-using hil::engine::BatchOptions;
-using hil::engine::BatchResult;
+using hil::cli::BatchOptions;
+using hil::cli::BatchResult;
 using hil::engine::CriterionResult;
 using hil::engine::Figure;
 using hil::engine::ScenarioResult;
@@ -110,18 +110,18 @@ bool dispositionIsDefault(int sig) {
 // ---- shard ------------------------------------------------------------------------------
 
 TEST(Shard, ParsesKOverN) {
-  const auto s = hil::engine::parseShard("3/4");
+  const auto s = hil::cli::parseShard("3/4");
   EXPECT_EQ(s.index, 3u);
   EXPECT_EQ(s.count, 4u);
-  EXPECT_EQ(hil::engine::parseShard("1/1").index, 1u);
-  EXPECT_EQ(hil::engine::parseShard("12/12").count, 12u);
-  EXPECT_EQ(hil::engine::parseShard("007/10").index, 7u);
+  EXPECT_EQ(hil::cli::parseShard("1/1").index, 1u);
+  EXPECT_EQ(hil::cli::parseShard("12/12").count, 12u);
+  EXPECT_EQ(hil::cli::parseShard("007/10").index, 7u);
 }
 
 TEST(Shard, ParseErrorsSayWhatIsWrong) {
   const auto message = [](const std::string& text) -> std::string {
     try {
-      (void)hil::engine::parseShard(text);
+      (void)hil::cli::parseShard(text);
     } catch (const std::invalid_argument& e) {
       return e.what();
     }
@@ -145,17 +145,17 @@ TEST(Shard, ParseErrorsSayWhatIsWrong) {
 TEST(Shard, RoundRobinOverTheSortedList) {
   // Given in a scrambled order; sorted they are a0 .. a9, dealt out 0,1,2,0,1,2,...
   const auto files = paths({"a7", "a2", "a9", "a0", "a4", "a1", "a8", "a3", "a6", "a5"});
-  EXPECT_EQ(strings(hil::engine::shard(files, 1, 3)), (std::vector<std::string>{"a0", "a3", "a6", "a9"}));
-  EXPECT_EQ(strings(hil::engine::shard(files, 2, 3)), (std::vector<std::string>{"a1", "a4", "a7"}));
-  EXPECT_EQ(strings(hil::engine::shard(files, 3, 3)), (std::vector<std::string>{"a2", "a5", "a8"}));
-  EXPECT_EQ(strings(hil::engine::shard(files, 1, 1)).size(), 10u);
+  EXPECT_EQ(strings(hil::cli::shard(files, 1, 3)), (std::vector<std::string>{"a0", "a3", "a6", "a9"}));
+  EXPECT_EQ(strings(hil::cli::shard(files, 2, 3)), (std::vector<std::string>{"a1", "a4", "a7"}));
+  EXPECT_EQ(strings(hil::cli::shard(files, 3, 3)), (std::vector<std::string>{"a2", "a5", "a8"}));
+  EXPECT_EQ(strings(hil::cli::shard(files, 1, 1)).size(), 10u);
   // Paths order by component: "ci/b.yaml" ("ci" < "ci-x") before "ci-x/a.yaml", though the
   // plain strings would order the other way ('-' is 0x2D, '/' is 0x2F).
-  EXPECT_EQ(strings(hil::engine::shard(paths({"ci-x/a.yaml", "ci/b.yaml"}), 1, 2)),
+  EXPECT_EQ(strings(hil::cli::shard(paths({"ci-x/a.yaml", "ci/b.yaml"}), 1, 2)),
             (std::vector<std::string>{"ci/b.yaml"}));
-  EXPECT_THROW((void)hil::engine::shard(files, 0, 3), std::invalid_argument);
-  EXPECT_THROW((void)hil::engine::shard(files, 4, 3), std::invalid_argument);
-  EXPECT_THROW((void)hil::engine::shard(files, 1, 0), std::invalid_argument);
+  EXPECT_THROW((void)hil::cli::shard(files, 0, 3), std::invalid_argument);
+  EXPECT_THROW((void)hil::cli::shard(files, 4, 3), std::invalid_argument);
+  EXPECT_THROW((void)hil::cli::shard(files, 1, 0), std::invalid_argument);
 }
 
 TEST(Shard, EveryFileInExactlyOneShardWhateverTheInputOrder) {
@@ -167,7 +167,7 @@ TEST(Shard, EveryFileInExactlyOneShardWhateverTheInputOrder) {
   std::mt19937 rng(1234);
   for (std::size_t n : {1u, 2u, 3u, 5u, 7u, 37u, 50u}) {
     std::vector<std::vector<std::string>> reference;
-    for (std::size_t k = 1; k <= n; ++k) reference.push_back(strings(hil::engine::shard(files, k, n)));
+    for (std::size_t k = 1; k <= n; ++k) reference.push_back(strings(hil::cli::shard(files, k, n)));
     std::multiset<std::string> all;
     std::size_t smallest = files.size();
     std::size_t largest = 0;
@@ -183,7 +183,7 @@ TEST(Shard, EveryFileInExactlyOneShardWhateverTheInputOrder) {
       auto shuffled = files;
       std::shuffle(shuffled.begin(), shuffled.end(), rng);
       for (std::size_t k = 1; k <= n; ++k) {
-        EXPECT_EQ(strings(hil::engine::shard(shuffled, k, n)), reference[k - 1]) << k << "/" << n;
+        EXPECT_EQ(strings(hil::cli::shard(shuffled, k, n)), reference[k - 1]) << k << "/" << n;
       }
     }
   }
@@ -230,7 +230,7 @@ ScenarioResult richResult() {
 TEST(ResultWire, EmptyResultLayoutByHand) {
   // Payload: name, file (8 + 8: empty strings), seed (8), completed (1), error (8), three
   // doubles (24), criteria count (8), figures count (8), recording (8) = 81 bytes.
-  const std::string bytes = hil::engine::serializeResult(ScenarioResult{});
+  const std::string bytes = hil::cli::serializeResult(ScenarioResult{});
   ASSERT_EQ(bytes.size(), 8u + 8u + 81u);
   EXPECT_EQ(bytes.substr(0, 8), "HILRES01");
   EXPECT_EQ(bytes.substr(8, 8), std::string("\x51\0\0\0\0\0\0\0", 8));  // 81, little-endian
@@ -238,7 +238,7 @@ TEST(ResultWire, EmptyResultLayoutByHand) {
   ScenarioResult seeded;
   seeded.seed = 0x0102030405060708ull;
   seeded.completed = true;
-  EXPECT_EQ(hil::engine::serializeResult(seeded).substr(16 + 16, 9), "\x08\x07\x06\x05\x04\x03\x02\x01\x01");
+  EXPECT_EQ(hil::cli::serializeResult(seeded).substr(16 + 16, 9), "\x08\x07\x06\x05\x04\x03\x02\x01\x01");
 }
 
 TEST(ResultWire, ManySmallestCriteriaFitTheSizeBound) {
@@ -247,39 +247,39 @@ TEST(ResultWire, ManySmallestCriteriaFitTheSizeBound) {
   // nothing but such criteria must pass the decoder's "count fits in the rest" check.
   ScenarioResult r;
   r.criteria.resize(1000);
-  const std::string bytes = hil::engine::serializeResult(r);
+  const std::string bytes = hil::cli::serializeResult(r);
   EXPECT_EQ(bytes.size(), 8u + 8u + 81u + 1000u * 58u);
-  EXPECT_EQ(hil::engine::deserializeResult(bytes).criteria.size(), 1000u);
+  EXPECT_EQ(hil::cli::deserializeResult(bytes).criteria.size(), 1000u);
 }
 
 TEST(ResultWire, RoundTripIsExact) {
   const ScenarioResult r = richResult();
-  expectSameResult(hil::engine::deserializeResult(hil::engine::serializeResult(r)), r);
-  expectSameResult(hil::engine::deserializeResult(hil::engine::serializeResult(ScenarioResult{})), ScenarioResult{});
+  expectSameResult(hil::cli::deserializeResult(hil::cli::serializeResult(r)), r);
+  expectSameResult(hil::cli::deserializeResult(hil::cli::serializeResult(ScenarioResult{})), ScenarioResult{});
 }
 
 TEST(ResultWire, EveryTruncationAndCorruptionIsRefused) {
-  const std::string bytes = hil::engine::serializeResult(richResult());
+  const std::string bytes = hil::cli::serializeResult(richResult());
   for (std::size_t n = 0; n < bytes.size(); ++n) {
-    EXPECT_THROW((void)hil::engine::deserializeResult(bytes.substr(0, n)), std::runtime_error) << n;
+    EXPECT_THROW((void)hil::cli::deserializeResult(bytes.substr(0, n)), std::runtime_error) << n;
   }
-  EXPECT_THROW((void)hil::engine::deserializeResult(bytes + "x"), std::runtime_error);
+  EXPECT_THROW((void)hil::cli::deserializeResult(bytes + "x"), std::runtime_error);
   std::string magic = bytes;
   magic[0] = 'X';
-  EXPECT_THROW((void)hil::engine::deserializeResult(magic), std::runtime_error);
+  EXPECT_THROW((void)hil::cli::deserializeResult(magic), std::runtime_error);
   // completed is the byte after name, file and seed of an empty result (offset 16 + 24).
-  std::string flag = hil::engine::serializeResult(ScenarioResult{});
+  std::string flag = hil::cli::serializeResult(ScenarioResult{});
   flag[16 + 24] = 2;
   try {
-    (void)hil::engine::deserializeResult(flag);
+    (void)hil::cli::deserializeResult(flag);
     FAIL() << "a boolean of 2 was accepted";
   } catch (const std::runtime_error& e) {
     EXPECT_EQ(std::string(e.what()), "malformed result record at byte 24: a boolean is 2");
   }
   // A name length of 2^63 must not make the reader allocate: refused as longer than the rest.
-  std::string huge = hil::engine::serializeResult(ScenarioResult{});
+  std::string huge = hil::cli::serializeResult(ScenarioResult{});
   huge[16 + 7] = '\x80';
-  EXPECT_THROW((void)hil::engine::deserializeResult(huge), std::runtime_error);
+  EXPECT_THROW((void)hil::cli::deserializeResult(huge), std::runtime_error);
 }
 
 // ---- runBatch -----------------------------------------------------------------------------
@@ -320,15 +320,15 @@ ScenarioResult fakeRun(const fs::path& file) {
 TEST(RunBatch, JobsOneAndThreeAndIsolatedGiveTheSameResultsInInputOrder) {
   const auto files = paths({"dir/s1.yaml", "dir/s2.yaml", "dir/s3.yaml", "dir/s4.yaml", "dir/s5.yaml"});
   BatchOptions one;
-  const BatchResult a = hil::engine::runBatch(files, fakeRun, one);
+  const BatchResult a = hil::cli::runBatch(files, fakeRun, one);
   BatchOptions isolated;
   isolated.isolate = true;
-  const BatchResult b = hil::engine::runBatch(files, fakeRun, isolated);
+  const BatchResult b = hil::cli::runBatch(files, fakeRun, isolated);
   std::ostringstream progress;
   BatchOptions three;
   three.jobs = 3;
   three.progress = &progress;
-  const BatchResult c = hil::engine::runBatch(files, fakeRun, three);
+  const BatchResult c = hil::cli::runBatch(files, fakeRun, three);
   ASSERT_EQ(a.results.size(), files.size());
   ASSERT_EQ(b.results.size(), files.size());
   ASSERT_EQ(c.results.size(), files.size());
@@ -367,7 +367,7 @@ TEST(RunBatch, ResultsLargerThanAPipeBufferArriveWhole) {
     for (std::size_t i = 0; i < r.criteria.size(); ++i) r.criteria[i].id = std::to_string(i);
     return r;
   };
-  const BatchResult b = hil::engine::runBatch(paths({"a.yaml", "b.yaml"}), 2, big);
+  const BatchResult b = hil::cli::runBatch(paths({"a.yaml", "b.yaml"}), 2, big);
   ASSERT_EQ(b.results.size(), 2u);
   for (const auto& r : b.results) {
     EXPECT_EQ(r.error.size(), 3'000'000u);
@@ -391,7 +391,7 @@ TEST(RunBatch, ChildrenThatDieOrThrowGiveNotCompletedResultsWithTheReason) {
     r.completed = true;
     return r;
   };
-  const BatchResult b = hil::engine::runBatch(files, 3, run);
+  const BatchResult b = hil::cli::runBatch(files, 3, run);
   ASSERT_EQ(b.results.size(), 6u);
   EXPECT_EQ(b.results[0].name, "scenario ok-1");
   EXPECT_TRUE(b.results[0].passed());
@@ -414,7 +414,7 @@ TEST(RunBatch, ChildrenThatDieOrThrowGiveNotCompletedResultsWithTheReason) {
   EXPECT_TRUE(dispositionIsDefault(SIGCHLD));  // restored
 
   // In process, an exception is caught the same way (a crash would end this test).
-  const BatchResult in = hil::engine::runBatch(paths({"x/throw.yaml", "x/ok.yaml"}), 1, run);
+  const BatchResult in = hil::cli::runBatch(paths({"x/throw.yaml", "x/ok.yaml"}), 1, run);
   EXPECT_EQ(in.results[0].error, "exception: world file vanished");
   EXPECT_EQ(in.results[0].name, "throw");
   EXPECT_TRUE(in.results[1].passed());
@@ -425,22 +425,22 @@ TEST(RunBatch, ProgressLineFormat) {
   r.name = "push-reflex";
   r.completed = true;
   r.wall_s = 2.06;
-  EXPECT_EQ(hil::engine::progressLine(3, 15, r), "[3/15] push-reflex PASS 2.1 s");
+  EXPECT_EQ(hil::cli::progressLine(3, 15, r), "[3/15] push-reflex PASS 2.1 s");
   r.criteria.resize(3);
   r.criteria[0].passed = true;
-  EXPECT_EQ(hil::engine::progressLine(4, 15, r), "[4/15] push-reflex FAIL 2.1 s (2 of 3 criteria failed)");
+  EXPECT_EQ(hil::cli::progressLine(4, 15, r), "[4/15] push-reflex FAIL 2.1 s (2 of 3 criteria failed)");
   r.completed = false;
   r.error = "killed by signal 11 (SIGSEGV)";
   r.name = "bad\x1b";
-  EXPECT_EQ(hil::engine::progressLine(5, 15, r), "[5/15] bad\\x1b FAIL 2.1 s (broke off: killed by signal 11 (SIGSEGV))");
-  EXPECT_EQ(hil::engine::describeSignal(SIGTERM), "signal 15 (SIGTERM)");
-  EXPECT_EQ(hil::engine::describeSignal(77), "signal 77");
+  EXPECT_EQ(hil::cli::progressLine(5, 15, r), "[5/15] bad\\x1b FAIL 2.1 s (broke off: killed by signal 11 (SIGSEGV))");
+  EXPECT_EQ(hil::cli::describeSignal(SIGTERM), "signal 15 (SIGTERM)");
+  EXPECT_EQ(hil::cli::describeSignal(77), "signal 77");
 }
 
 TEST(RunBatch, RefusesZeroJobsAndAcceptsNoFiles) {
-  EXPECT_THROW((void)hil::engine::runBatch(paths({"a"}), 0, fakeRun), std::invalid_argument);
-  EXPECT_TRUE(hil::engine::runBatch({}, 1, fakeRun).results.empty());
-  EXPECT_TRUE(hil::engine::runBatch({}, 4, fakeRun).results.empty());
+  EXPECT_THROW((void)hil::cli::runBatch(paths({"a"}), 0, fakeRun), std::invalid_argument);
+  EXPECT_TRUE(hil::cli::runBatch({}, 1, fakeRun).results.empty());
+  EXPECT_TRUE(hil::cli::runBatch({}, 4, fakeRun).results.empty());
 }
 
 // ---- signals ------------------------------------------------------------------------------
@@ -471,9 +471,9 @@ ScenarioResult signalRole(const fs::path& file, double deadline_s) {
     return r;
   }
   // Cooperative: break off when asked, as the engine is meant to.
-  while (!hil::engine::stopRequested() && elapsed() < deadline_s) sleepFor(0.005);
-  r.completed = !hil::engine::stopRequested();
-  r.error = r.completed ? "" : "stopped by signal " + std::to_string(hil::engine::stopSignal());
+  while (!hil::cli::stopRequested() && elapsed() < deadline_s) sleepFor(0.005);
+  r.completed = !hil::cli::stopRequested();
+  r.error = r.completed ? "" : "stopped by signal " + std::to_string(hil::cli::stopSignal());
   return r;
 }
 
@@ -487,7 +487,7 @@ TEST(RunBatch, SigintIsForwardedAndEveryResultStillReturned) {
   options.jobs = 3;
   options.grace_s = 0.5;
   const auto start = std::chrono::steady_clock::now();
-  const BatchResult b = hil::engine::runBatch(files, [](const fs::path& f) { return signalRole(f, 20.0); }, options);
+  const BatchResult b = hil::cli::runBatch(files, [](const fs::path& f) { return signalRole(f, 20.0); }, options);
   const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   ASSERT_EQ(b.results.size(), 4u);
   EXPECT_EQ(b.interrupted_by, SIGINT);
@@ -512,7 +512,7 @@ TEST(RunBatch, SecondSigtermKillsAtOnce) {
   options.jobs = 2;
   options.grace_s = 60.0;  // so only the second signal can explain a quick end
   const auto start = std::chrono::steady_clock::now();
-  const BatchResult b = hil::engine::runBatch(files, [](const fs::path& f) { return signalRole(f, 30.0); }, options);
+  const BatchResult b = hil::cli::runBatch(files, [](const fs::path& f) { return signalRole(f, 30.0); }, options);
   const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_EQ(b.interrupted_by, SIGTERM);
   EXPECT_EQ(b.results[0].error,
@@ -530,12 +530,12 @@ TEST(RunBatch, InProcessStopsBetweenFilesAndReportsTheRest) {
       ScenarioResult r;
       r.name = "self";
       r.completed = false;
-      r.error = hil::engine::stopRequested() ? "saw the stop" : "no stop seen";
+      r.error = hil::cli::stopRequested() ? "saw the stop" : "no stop seen";
       return r;
     }
     return fakeRun(file);
   };
-  const BatchResult b = hil::engine::runBatch(files, 1, run);
+  const BatchResult b = hil::cli::runBatch(files, 1, run);
   EXPECT_EQ(b.interrupted_by, SIGINT);
   expectSameResult(b.results[0], fakeRun(files[0]));
   EXPECT_EQ(b.results[1].error, "saw the stop");
@@ -543,7 +543,7 @@ TEST(RunBatch, InProcessStopsBetweenFilesAndReportsTheRest) {
   EXPECT_EQ(b.results[2].name, "s2");
   EXPECT_TRUE(dispositionIsDefault(SIGINT));
   // A new batch starts with the flag cleared.
-  const BatchResult again = hil::engine::runBatch(paths({"s3.yaml"}), 1, fakeRun);
+  const BatchResult again = hil::cli::runBatch(paths({"s3.yaml"}), 1, fakeRun);
   EXPECT_EQ(again.interrupted_by, 0);
   EXPECT_TRUE(again.results[0].completed);
 }
@@ -559,10 +559,10 @@ TEST(RunBatch, AnIgnoredSigintStaysIgnored) {
     ::raise(SIGINT);
     ScenarioResult r;
     r.name = file.stem().string();
-    r.completed = !hil::engine::stopRequested();
+    r.completed = !hil::cli::stopRequested();
     return r;
   };
-  const BatchResult b = hil::engine::runBatch(paths({"a.yaml", "b.yaml"}), 1, run);
+  const BatchResult b = hil::cli::runBatch(paths({"a.yaml", "b.yaml"}), 1, run);
   struct sigaction now {};
   ::sigaction(SIGINT, &old, &now);
   EXPECT_EQ(now.sa_handler, SIG_IGN);

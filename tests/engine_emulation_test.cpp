@@ -23,7 +23,7 @@
 #include <string>
 
 #include "hil/engine/engine.hpp"
-#include "hil/engine/run_command.hpp"
+#include "hil/cli/run_command.hpp"
 #include "hil/scenario/parser.hpp"
 
 namespace hil::engine {

@@ -21,11 +21,11 @@
 #include <string>
 #include <vector>
 
-#include "hil/engine/json_report.hpp"
-#include "hil/engine/junit.hpp"
-#include "hil/engine/report_util.hpp"
+#include "hil/report/json_report.hpp"
+#include "hil/report/junit.hpp"
+#include "hil/util/text.hpp"
 #include "hil/engine/result.hpp"
-#include "hil/engine/summary.hpp"
+#include "hil/report/summary.hpp"
 
 namespace fs = std::filesystem;
 using hil::engine::CriterionResult;
@@ -490,7 +490,7 @@ std::vector<ScenarioResult> sampleResults() {
 // ---- helpers ------------------------------------------------------------------------------
 
 TEST(ReportUtil, ShortestNumberRoundTripsAndIgnoresLocale) {
-  using hil::engine::shortestNumber;
+  using hil::util::shortestNumber;
   EXPECT_EQ(shortestNumber(0.1), "0.1");
   EXPECT_EQ(shortestNumber(20.0), "20");
   EXPECT_EQ(shortestNumber(-0.0), "-0");
@@ -501,19 +501,19 @@ TEST(ReportUtil, ShortestNumberRoundTripsAndIgnoresLocale) {
   EXPECT_EQ(shortestNumber(std::numeric_limits<double>::max()), "1.7976931348623157e+308");
   EXPECT_EQ(shortestNumber(std::nan("")), "nan");
   EXPECT_EQ(shortestNumber(-HUGE_VAL), "-inf");
-  EXPECT_EQ(hil::engine::fixedNumber(2.0 / 3.0, 3), "0.667");
-  EXPECT_EQ(hil::engine::fixedNumber(1e300, 1).size(), 303u);  // 301 digits, '.', one decimal
+  EXPECT_EQ(hil::util::fixedNumber(2.0 / 3.0, 3), "0.667");
+  EXPECT_EQ(hil::util::fixedNumber(1e300, 1).size(), 303u);  // 301 digits, '.', one decimal
 }
 
 TEST(ReportUtil, DecodeUtf8RejectsEveryIllFormedKind) {
   std::size_t n = 0;
-  EXPECT_EQ(hil::engine::decodeUtf8("\xC3\xA9", 0, n), 0xE9);  // é
+  EXPECT_EQ(hil::util::decodeUtf8("\xC3\xA9", 0, n), 0xE9);  // é
   EXPECT_EQ(n, 2u);
-  EXPECT_EQ(hil::engine::decodeUtf8("\xF0\x9F\x98\x80", 0, n), 0x1F600);
+  EXPECT_EQ(hil::util::decodeUtf8("\xF0\x9F\x98\x80", 0, n), 0x1F600);
   EXPECT_EQ(n, 4u);
   for (const char* bad : {"\x80", "\xC0\xAF", "\xE0\x80\xAF", "\xED\xA0\x80", "\xF4\x90\x80\x80",
                           "\xF5\x80\x80\x80", "\xC3", "\xE2\x82", "\xFF"}) {
-    EXPECT_EQ(hil::engine::decodeUtf8(bad, 0, n), -1) << "for bytes of " << std::strlen(bad);
+    EXPECT_EQ(hil::util::decodeUtf8(bad, 0, n), -1) << "for bytes of " << std::strlen(bad);
     EXPECT_EQ(n, 1u);
   }
 }
@@ -521,14 +521,14 @@ TEST(ReportUtil, DecodeUtf8RejectsEveryIllFormedKind) {
 TEST(ReportUtil, AtomicWriteReplacesTheFileAsAWhole) {
   TempDir dir;
   const fs::path file = dir.path / "new" / "folder" / "junit.xml";
-  hil::engine::writeFileAtomically(file, "old contents\n");  // creates the folders
+  hil::util::writeFileAtomically(file, "old contents\n");  // creates the folders
   EXPECT_EQ(readFile(file), "old contents\n");
 
   // A reader that opened the old file keeps reading the old file in full: the new one is a
   // different file renamed over the name, never the old one truncated and rewritten.
   const int reader = ::open(file.c_str(), O_RDONLY);
   ASSERT_GE(reader, 0);
-  hil::engine::writeFileAtomically(file, "new\n");
+  hil::util::writeFileAtomically(file, "new\n");
   char buf[64] = {};
   const ssize_t n = ::read(reader, buf, sizeof buf);
   ::close(reader);
@@ -553,7 +553,7 @@ TEST(ReportUtil, AtomicWriteFailureNamesThePathAndLeavesNothing) {
   TempDir dir;
   fs::create_directory(dir.path / "taken");  // a folder where the file should go
   try {
-    hil::engine::writeFileAtomically(dir.path / "taken", "x");
+    hil::util::writeFileAtomically(dir.path / "taken", "x");
     FAIL() << "expected an exception";
   } catch (const std::runtime_error& e) {
     EXPECT_EQ(std::string(e.what()), "cannot write " + (dir.path / "taken").string() + ": Is a directory");
@@ -566,16 +566,16 @@ TEST(ReportUtil, AtomicWriteFailureNamesThePathAndLeavesNothing) {
   EXPECT_EQ(entries, 1u);  // only the folder itself: the temporary file was removed
 
   std::ofstream(dir.path / "file") << "x";
-  EXPECT_THROW(hil::engine::writeFileAtomically(dir.path / "file" / "below.xml", "x"), std::runtime_error);
+  EXPECT_THROW(hil::util::writeFileAtomically(dir.path / "file" / "below.xml", "x"), std::runtime_error);
 }
 
 // ---- XML escaping ---------------------------------------------------------------------------
 
 TEST(JunitEscape, EntitiesReferencesAndBytesXmlCannotCarry) {
-  using hil::engine::xmlEscape;
+  using hil::report::xmlEscape;
   EXPECT_EQ(xmlEscape("a<b>&\"c'd"), "a&lt;b&gt;&amp;&quot;c&apos;d");
   EXPECT_EQ(xmlEscape("tab\tlf\ncr\r"), "tab&#9;lf&#10;cr&#13;");
-  EXPECT_EQ(xmlEscape("tab\tlf\ncr\r<'", hil::engine::XmlContext::text), "tab\tlf\ncr&#13;&lt;&apos;");
+  EXPECT_EQ(xmlEscape("tab\tlf\ncr\r<'", hil::report::XmlContext::text), "tab\tlf\ncr&#13;&lt;&apos;");
   EXPECT_EQ(xmlEscape(std::string("nul\0.", 5)), "nul\\x00.");
   EXPECT_EQ(xmlEscape("\x01\x1b[31m\x1f"), "\\x01\\x1b[31m\\x1f");
   EXPECT_EQ(xmlEscape("]]>"), "]]&gt;");
@@ -635,11 +635,11 @@ TEST(Junit, DocumentForTwoScenarios) {
       "    </testcase>\n"
       "  </testsuite>\n"
       "</testsuites>\n";
-  EXPECT_EQ(hil::engine::junitXml(sampleResults()), expected);
+  EXPECT_EQ(hil::report::junitXml(sampleResults()), expected);
 }
 
 TEST(Junit, NoScenariosIsStillAValidDocument) {
-  const std::string doc = hil::engine::junitXml({});
+  const std::string doc = hil::report::junitXml({});
   EXPECT_EQ(doc,
             "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
             "<testsuites name=\"hil\" tests=\"0\" failures=\"0\" errors=\"0\" time=\"0.000\">\n"
@@ -678,7 +678,7 @@ TEST(Junit, NastyStringsParseBackToWhatWasWritten) {
   c.figures = {{spaced, 0.1, unicode}};
   r.criteria = {c};
 
-  const std::string doc = hil::engine::junitXml({r});
+  const std::string doc = hil::report::junitXml({r});
   XmlElement root;
   ASSERT_NO_THROW(root = XmlParser(doc).parse()) << doc;
 
@@ -743,13 +743,13 @@ TEST(Junit, WrittenFileIsWellFormedForXmllint) {
   results[1].error = "nasty <&\"'> \x01\x1b \xFF \xC3\xA9 \xE5\x8A\x9B\r\n";
   results[1].criteria[0].id = "]]> & \x7f";
   const fs::path file = dir.path / "results.xml";
-  hil::engine::writeJunit(file, results);
+  hil::report::writeJunit(file, results);
   EXPECT_EQ(std::system(("xmllint --noout '" + file.string() + "'").c_str()), 0);
   // Our layout's schema (also used by tests/cli/junit_schema.sh on `hil run` output).
   const std::string xsd = std::string(HIL_SOURCE_DIR) + "/tests/cli/junit_schema.xsd";
   EXPECT_EQ(std::system(("xmllint --noout --schema '" + xsd + "' '" + file.string() + "' 2>/dev/null").c_str()), 0);
   const fs::path empty = dir.path / "empty.xml";
-  hil::engine::writeJunit(empty, {});
+  hil::report::writeJunit(empty, {});
   EXPECT_EQ(std::system(("xmllint --noout --schema '" + xsd + "' '" + empty.string() + "' 2>/dev/null").c_str()), 0);
   // And xmllint does reject a broken file, so the check above can fail.
   std::ofstream(dir.path / "bad.xml") << "<?xml version=\"1.0\"?><a>\x01</a>";
@@ -759,7 +759,7 @@ TEST(Junit, WrittenFileIsWellFormedForXmllint) {
 // ---- JSON -----------------------------------------------------------------------------------
 
 TEST(JsonReport, StringEscaping) {
-  using hil::engine::jsonString;
+  using hil::report::jsonString;
   EXPECT_EQ(jsonString(""), "\"\"");
   EXPECT_EQ(jsonString("a\"b\\c/d"), "\"a\\\"b\\\\c/d\"");
   EXPECT_EQ(jsonString("\n\t\r\b\f"), "\"\\n\\t\\r\\b\\f\"");
@@ -770,7 +770,7 @@ TEST(JsonReport, StringEscaping) {
 }
 
 TEST(JsonReport, Numbers) {
-  using hil::engine::jsonNumber;
+  using hil::report::jsonNumber;
   EXPECT_EQ(jsonNumber(0.1), "0.1");
   EXPECT_EQ(jsonNumber(0.1 + 0.2), "0.30000000000000004");
   EXPECT_EQ(jsonNumber(-0.0), "-0");
@@ -781,7 +781,7 @@ TEST(JsonReport, Numbers) {
 }
 
 TEST(JsonReport, DocumentWithoutScenarios) {
-  EXPECT_EQ(hil::engine::jsonReport({}),
+  EXPECT_EQ(hil::report::jsonReport({}),
             "{\n"
             "  \"format\": \"hil-run\",\n"
             "  \"version\": 1,\n"
@@ -796,7 +796,7 @@ TEST(JsonReport, DocumentWithoutScenarios) {
 TEST(JsonReport, DocumentForOneScenario) {
   auto results = sampleResults();
   results.resize(1);
-  EXPECT_EQ(hil::engine::jsonReport(results),
+  EXPECT_EQ(hil::report::jsonReport(results),
             "{\n"
             "  \"format\": \"hil-run\",\n"
             "  \"version\": 1,\n"
@@ -870,7 +870,7 @@ ScenarioResult nastyJsonScenario() {
 }  // namespace
 
 TEST(JsonReport, NastyValuesParseBack) {
-  const std::string doc = hil::engine::jsonReport({nastyJsonScenario()});
+  const std::string doc = hil::report::jsonReport({nastyJsonScenario()});
   Json root;
   ASSERT_NO_THROW(root = JsonParser(doc).parse()) << doc;
   EXPECT_FALSE(root["passed"].b);
@@ -908,7 +908,7 @@ TEST(JsonReport, WrittenFileParsesInNode) {
   if (!haveTool("node")) GTEST_SKIP() << "node is not installed";
   TempDir dir;
   const fs::path file = dir.path / "results.json";
-  hil::engine::writeJsonReport(file, {nastyJsonScenario()});
+  hil::report::writeJsonReport(file, {nastyJsonScenario()});
   // JavaScript's own parser; it prints back a few values to compare with what we wrote.
   const fs::path out = dir.path / "node.txt";
   const std::string script =
@@ -926,7 +926,7 @@ TEST(JsonReport, WrittenFileParsesInNode) {
 
 TEST(Summary, TableForTwoScenarios) {
   // RTF: 20 / 1.25 = 16.0 and 2.5 / 0.5 = 5.0; totals 22.5 s simulated in 1.75 s.
-  EXPECT_EQ(hil::engine::summaryTable(sampleResults()),
+  EXPECT_EQ(hil::report::summaryTable(sampleResults()),
             "scenario     criteria  simulated s    wall s     RTF  result\n"
             "push-reflex       1/1       20.000     1.250    16.0  PASS\n"
             "link-outage       0/1        2.500     0.500     5.0  FAIL\n"
@@ -941,9 +941,9 @@ TEST(Summary, WideNamesZeroWallTimeAndTerminalSafety) {
   r.completed = true;
   r.simulated_s = 1.0;
   r.wall_s = 0.0;
-  EXPECT_EQ(hil::engine::summaryTable({r}),
+  EXPECT_EQ(hil::report::summaryTable({r}),
             "scenario" + std::string(22 + 2, ' ') + "criteria  simulated s    wall s     RTF  result\n"
             "\xC3\xA9t\xC3\xA9-\\x1b[2J-long-scenario-name       0/0        1.000     0.000       -  PASS\n"
             "1 scenario: 1 passed, 0 failed; 0/0 criteria passed; 1.000 s simulated in 0.000 s\n");
-  EXPECT_EQ(hil::engine::terminalSafe("a\nb\x7f\xC2\x9B" "c\xFF"), "a\\x0ab\\x7f\\xc2\\x9bc\\xff");
+  EXPECT_EQ(hil::report::terminalSafe("a\nb\x7f\xC2\x9B" "c\xFF"), "a\\x0ab\\x7f\\xc2\\x9bc\\xff");
 }

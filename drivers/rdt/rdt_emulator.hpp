@@ -18,7 +18,7 @@
 // The true wrench comes from a WrenchSource called once per record (in the emulator's thread,
 // or in pump()). By default it is a constant (setWrench) plus seeded Gaussian noise. A
 // SampleSource (sample_source) replaces it with a value and a status word per record: that is how
-// the scenario engine backs the emulator with the Bullet sensor (hil/engine/emulation.hpp).
+// the scenario engine backs the emulator with the Bullet sensor (hil/devices/emulation.hpp).
 //
 // Clocking (RdtEmulatorConfig::pumped):
 //   - false (default): the thread above, on the wall clock.

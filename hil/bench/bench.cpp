@@ -23,6 +23,7 @@
 #include "drivers/smp/smp_hand.hpp"
 #include "drivers/svh/svh_emulator.hpp"
 #include "drivers/svh/svh_hand.hpp"
+#include "drivers/svh/svh_uri.hpp"
 #include "hil/bench/arm_bench.hpp"
 
 namespace hil::bench {
@@ -42,10 +43,6 @@ void sleepUntil(TimeNs t) {
                     static_cast<long>(t % controllers::kNsPerSecond)};
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
   }
-}
-
-bool startsWith(std::string_view s, std::string_view prefix) {
-  return s.substr(0, prefix.size()) == prefix;
 }
 
 std::string fixed(double v, int decimals) {
@@ -69,6 +66,8 @@ struct Running {
   }
   [[nodiscard]] double stddev() const { return n > 1 ? std::sqrt(m2 / static_cast<double>(n - 1)) : 0.0; }
 };
+
+}  // namespace
 
 // ---------------------------------------------------------------------------------------------
 // F/T
@@ -184,6 +183,8 @@ int benchFt(const std::string& uri, const BenchOptions& o, std::ostream& out, st
 // ---------------------------------------------------------------------------------------------
 // Hands
 
+namespace {
+
 int runHandRoutine(drivers::Hand& hand, const std::string& device_uri, const BenchOptions& o,
                    std::ostream& out, std::ostream& err) {
   const TimeNs t_config = monotonicNs();
@@ -277,9 +278,12 @@ int runHandRoutine(drivers::Hand& hand, const std::string& device_uri, const Ben
   return ok ? 0 : 1;
 }
 
+}  // namespace
+
 int benchSvh(const std::string& uri, const BenchOptions& o, std::ostream& out, std::ostream& err) {
-  if (uri.size() <= std::string_view("svh://").size()) {
-    err << "hil: bench: bad URI '" << uri << "': expected svh://<serial device path>\n";
+  const drivers::svh::SvhUriParse parsed = drivers::svh::parseSvhUri(uri);
+  if (!parsed.ok) {
+    err << "hil: bench: " << parsed.error << '\n';
     return 2;
   }
   std::unique_ptr<drivers::svh::SvhEmulator> emulator;
@@ -401,26 +405,5 @@ int benchArm(const std::string& uri, const BenchOptions& o, std::ostream& out, s
   return runArmBench(arm, uri, ao, w.time(), tick, hook, out, err);
 }
 
-}  // namespace
-
-int runDeviceBench(const std::string& uri, const BenchOptions& options, std::ostream& out,
-                   std::ostream& err) {
-  try {
-    if (options.arm_move && !startsWith(uri, "fci://")) {
-      err << "hil: bench: --move is for arms (fci://); '" << uri << "' is not one\n";
-      return 2;
-    }
-    if (startsWith(uri, "hexe://") || startsWith(uri, "netft://")) return benchFt(uri, options, out, err);
-    if (startsWith(uri, "svh://")) return benchSvh(uri, options, out, err);
-    if (startsWith(uri, "smp+can://")) return benchSmp(uri, options, out, err);
-    if (startsWith(uri, "fci://")) return benchArm(uri, options, out, err);
-    err << "hil: bench: unknown device URI '" << uri
-        << "' (expected hexe://, netft://, svh://, smp+can:// or fci://)\n";
-    return 2;
-  } catch (const std::exception& e) {
-    err << "hil: bench: " << uri << ": " << e.what() << '\n';
-    return 2;
-  }
-}
 
 }  // namespace hil::bench

@@ -3,18 +3,18 @@
 // for the SVH, a socket pair for SMP/CAN), so the driver code that runs is the same and so is
 // the report.
 //
-//   F/T (hexe://, netft://): activate (start streaming), read every 200 us for `duration_s`,
+//   F/T (benchFt): activate (start streaming), read every 200 us for `duration_s`,
 //     keep each new record (by sequence number); report samples, rate [Hz], inter-arrival mean,
 //     jitter (standard deviation) and max [ms], the driver's counters (gaps, lost, stale,
 //     malformed, status errors), and per axis the mean (the bias: nothing is subtracted) and the
 //     standard deviation (the noise) [N, Nm].
-//   hand (svh://, smp+can://): configure (which homes / references), activate, then channel by
+//   hand (benchSvh, benchSmp): configure (which homes / references), activate, then channel by
 //     channel move to 50 %, 99 % and 0 % of the range (99: the SVH's URDF limits exceed its soft
 //     range by up to 0.5 %) while the others hold, in 1 ms cycles;
 //     a move is reached when the channel stays within `hand_tolerance_rad` for 20 cycles, within
 //     `hand_move_timeout_s`. Report per channel: range, current limit, moves reached, worst
 //     settle time [s], worst final error [rad], peak and mean |current| while moving [A].
-//   arm (fci://): the arm routine of arm_bench.hpp (read-only stream: stamp rate and jitter,
+//   arm (benchArm): the arm routine of arm_bench.hpp (read-only stream: stamp rate and jitter,
 //     joint limit margins, tau_ext bias and noise, robot mode, the collision thresholds; with
 //     `arm_move`, a +-0.05 rad swing of joint 7 under joint impedance with tracking error and
 //     peak torque). Over the FCI driver where hil was built with libfranka 0.9; without it, a
@@ -61,8 +61,16 @@ struct BenchOptions {
   double emulator_push_at_s{1.0};
 };
 
-/// Runs the bench routine for `uri`; returns the exit code.
-int runDeviceBench(const std::string& uri, const BenchOptions& options, std::ostream& out,
-                   std::ostream& err);
+// The routines, one per device family; each returns the exit code. `hil bench` finds the one
+// for a URI in the device registry (hil/devices/registry.hpp).
+
+/// F/T sensors over RDT (hexe://, netft://).
+int benchFt(const std::string& uri, const BenchOptions& o, std::ostream& out, std::ostream& err);
+/// The SVH over serial (svh://).
+int benchSvh(const std::string& uri, const BenchOptions& o, std::ostream& out, std::ostream& err);
+/// Hands of SMP modules over SocketCAN (smp+can://).
+int benchSmp(const std::string& uri, const BenchOptions& o, std::ostream& out, std::ostream& err);
+/// FCI arms (fci://): arm_bench.hpp's routine.
+int benchArm(const std::string& uri, const BenchOptions& o, std::ostream& out, std::ostream& err);
 
 }  // namespace hil::bench

@@ -21,32 +21,13 @@
 // CAN sockets or with no such interface (SocketCAN is probed, the bus is not opened).
 //
 // Real devices and `--emulate` (RunOptions::emulate). A scenario names real devices by their
-// real URIs (SCENARIOS.md), e.g. `ft: {right: "hexe://127.0.0.1:30151"}`,
-// `hands: {left: "smp+can://can0?module=12"}`. Without --emulate the engine opens them: the
-// driver talks to the device at that address. With --emulate, each real device of a kind that
-// has a simulation-backed wire emulator gets one, in-process, backed by a simulated device of
-// the same slot (same world, same seed stream as `sim` would use), and the real driver talks to
-// it over the real wire (emulation.hpp has the timing):
-//   hexe:// netft://  an RdtEmulator on UDP. Host 127.0.0.1: bound at exactly the URI's port
-//                     (the URI is where the emulator listens; a port in use is a SetupError);
-//                     any other host (a real sensor's address, a name): bound at a free port on
-//                     127.0.0.1, and the driver's URI is rewritten to it, query kept. The
-//                     URI's rate and filter configure the simulated sensor (sampling period,
-//                     low-pass), so the wire carries one filter, not two; its counts per unit
-//                     are the wire's scaling on both ends.
-//   smp+can://        an SmpEmulator on a SOCK_SEQPACKET socket pair (this kernel has no
-//                     AF_CAN; the interface is then a label), modules URI module..module+4
-//                     backed by a simulated SIH, started referenced. SmpHand's wall-clock
-//                     command interval is set to 0 (emulation.hpp says why).
-//   svh://            refused (SetupError): the SVH driver homes each channel against its hard
-//                     stop at configure, which a simulated hand cannot do while the world
-//                     stands still; use `sim`.
-//   fci://, senseglove://  refused (SetupError), with or without --emulate: without libfranka
-//                     / SGCore the message says hil was built without them; with them, a
-//                     self-clocked FCI arm cannot follow the lockstep world, and the glove
-//                     driver is not wired in yet. A malformed URI is refused for what is wrong.
-// Without --emulate, smp+can:// on this kernel is a SetupError that says so and points at
-// --emulate; with a CAN interface the same scenario runs on the bus.
+// real URIs (SCENARIOS.md). The engine builds each through the device registry
+// (hil/devices/registry.hpp, which says per scheme what happens): without --emulate the real
+// driver on its real wire; with --emulate the real driver against an in-process wire emulator
+// backed by a simulated twin of the same slot (same world, same seed stream as `sim` would use;
+// hil/devices/emulation.hpp has the timing), or a SetupError saying why a kind has none. A
+// malformed URI, a driver that is not built, or a device this kernel cannot reach (SocketCAN) is
+// a SetupError found by checkRunnable, before anything runs.
 #pragma once
 
 #include <cstdint>

@@ -5,7 +5,7 @@
 
 #include <png.h>
 
-#include "hil/engine/report_util.hpp"
+#include "hil/util/text.hpp"
 
 namespace hil::render {
 
@@ -153,7 +153,7 @@ Image decodePng(std::string_view bytes) {
 }
 
 void writePng(const std::filesystem::path& path, const Image& image) {
-  engine::writeFileAtomically(path, encodePng(image));
+  util::writeFileAtomically(path, encodePng(image));
 }
 
 std::string base64(std::string_view bytes) {

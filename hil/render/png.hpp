@@ -14,7 +14,7 @@ namespace hil::render {
 [[nodiscard]] std::string encodePng(const Image& image, int compression = 3);
 /// Reads an 8-bit RGB or RGBA PNG (alpha dropped). @throws RenderError on anything else.
 [[nodiscard]] Image decodePng(std::string_view bytes);
-/// encodePng, written atomically (hil/engine/report_util.hpp).
+/// encodePng, written atomically (hil/util/text.hpp).
 void writePng(const std::filesystem::path& path, const Image& image);
 /// RFC 4648 base64 (for data: URIs).
 [[nodiscard]] std::string base64(std::string_view bytes);

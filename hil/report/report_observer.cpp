@@ -7,7 +7,7 @@
 #include <utility>
 
 #include "drivers/sim/world.hpp"
-#include "hil/engine/report_util.hpp"
+#include "hil/util/text.hpp"
 #include "hil/render/camera.hpp"
 #include "hil/render/png.hpp"
 #include "hil/render/renderer.hpp"
@@ -250,7 +250,7 @@ struct ReportObserver::Impl {
         if (c.passed || !c.t) continue;
         if (const Snapshot* s = nearest(*c.t)) {
           frames.push_back({s->t, "criterion " + c.id + " failed (at t = " +
-                                      engine::fixedNumber(*c.t, 3) + " s)",
+                                      util::fixedNumber(*c.t, 3) + " s)",
                             true, false, s->scene});
         }
       }
@@ -268,7 +268,7 @@ struct ReportObserver::Impl {
     if (options.render) renderFrames(frames, page_data);
     if (options.render && options.video) makeVideo(stem, page_data);
     page = options.dir / (stem + ".html");
-    engine::writeFileAtomically(page, scenarioPageHtml(page_data));
+    util::writeFileAtomically(page, scenarioPageHtml(page_data));
   }
 
   void renderFrames(const std::vector<PendingFrame>& frames, PageData& page_data) {

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <system_error>
 
-#include "hil/engine/report_util.hpp"
+#include "hil/util/text.hpp"
 #include "hil/render/png.hpp"
 #include "hil/report/assets.hpp"
 
@@ -177,7 +177,7 @@ void appendJsonString(std::string& out, std::string_view s) {
       out += hex[c & 15U];
     } else if (c < 0x80) {
       out += static_cast<char>(c);
-    } else if (engine::decodeUtf8(s, i, len) >= 0) {
+    } else if (util::decodeUtf8(s, i, len) >= 0) {
       out.append(s.substr(i, len));
     } else {
       out += "\\ufffd";  // JSON cannot carry the raw byte; the text is ours, so this is rare
@@ -266,7 +266,7 @@ std::string dataJson(const PageData& p) {
   return j;
 }
 
-std::string seconds(double t) { return engine::fixedNumber(t, 3) + " s"; }
+std::string seconds(double t) { return util::fixedNumber(t, 3) + " s"; }
 
 void appendHead(std::string& h, std::string_view title, bool with_uplot) {
   h += "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";
@@ -306,13 +306,13 @@ std::string htmlEscape(std::string_view text) {
         if (c == '\n' || c == '\t') {
           out += static_cast<char>(c);
         } else if (c < 0x20 || c == 0x7f) {
-          engine::appendByteEscape(out, c);
+          util::appendByteEscape(out, c);
         } else if (c < 0x80) {
           out += static_cast<char>(c);
-        } else if (engine::decodeUtf8(text, i, len) >= 0) {
+        } else if (util::decodeUtf8(text, i, len) >= 0) {
           out.append(text.substr(i, len));
         } else {
-          engine::appendByteEscape(out, c);
+          util::appendByteEscape(out, c);
           len = 1;
         }
     }
@@ -361,7 +361,7 @@ std::string scenarioPageHtml(const PageData& p) {
     h += "</td><td>" + htmlEscape(c.type) + "</td><td>" + htmlEscape(c.expected) + "</td><td>" +
          htmlEscape(c.actual) + "</td><td class=\"num\">";
     if (c.t) {
-      h += "<a href=\"#charts\" data-zoom-t=\"" + engine::shortestNumber(*c.t) + "\">" +
+      h += "<a href=\"#charts\" data-zoom-t=\"" + util::shortestNumber(*c.t) + "\">" +
            seconds(*c.t) + "</a>";
     }
     h += std::string("</td><td><span class=\"verdict ") + (c.passed ? "pass" : "fail") + "\">" +
@@ -374,7 +374,7 @@ std::string scenarioPageHtml(const PageData& p) {
        "span; <button id=\"reset-zoom\" type=\"button\">show all</button> or double-click to go "
        "back. Dashed lines: events; red lines: where a criterion failed.";
   if (p.series) {
-    h += " Decimated to one point per " + engine::fixedNumber(p.series->interval() * 1e3, 0) +
+    h += " Decimated to one point per " + util::fixedNumber(p.series->interval() * 1e3, 0) +
          " ms (peaks of errors, forces and delays kept).";
   }
   h += "</p>\n<div id=\"charts\"></div>\n";
@@ -404,7 +404,7 @@ std::string scenarioPageHtml(const PageData& p) {
     h += "<h2>Figures</h2>\n<table>\n";
     for (const engine::Figure& f : r.figures) {
       h += "<tr><td>" + htmlEscape(f.name) + "</td><td class=\"num\">" +
-           htmlEscape(engine::shortestNumber(f.value)) + "</td><td>" + htmlEscape(f.unit) +
+           htmlEscape(util::shortestNumber(f.value)) + "</td><td>" + htmlEscape(f.unit) +
            "</td></tr>\n";
     }
     h += "</table>\n";
@@ -460,7 +460,7 @@ std::string reportIndexHtml(const fs::path& dir, const std::vector<engine::Scena
 }
 
 void writeReportIndex(const fs::path& dir, const std::vector<engine::ScenarioResult>& results) {
-  engine::writeFileAtomically(dir / "index.html", reportIndexHtml(dir, results));
+  util::writeFileAtomically(dir / "index.html", reportIndexHtml(dir, results));
 }
 
 }  // namespace hil::report

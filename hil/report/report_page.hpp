@@ -75,7 +75,7 @@ void writeReportIndex(const std::filesystem::path& dir,
                       const std::vector<engine::ScenarioResult>& results);
 
 /// Text for HTML content and attribute values: & < > " ' escaped, invalid UTF-8 and control
-/// bytes written as \xNN (hil/engine/report_util.hpp).
+/// bytes written as \xNN (hil/util/text.hpp).
 [[nodiscard]] std::string htmlEscape(std::string_view text);
 
 }  // namespace hil::report

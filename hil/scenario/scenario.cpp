@@ -1,5 +1,7 @@
 #include "hil/scenario/scenario.hpp"
 
+#include "drivers/device_uri.hpp"
+
 #include <type_traits>
 
 namespace hil::scenario {
@@ -22,8 +24,7 @@ const char* toString(DeviceKind kind) noexcept {
 
 std::string DeviceBinding::scheme() const {
   if (kind != Kind::kReal) return {};
-  const auto colon = uri.find("://");
-  return colon == std::string::npos ? std::string{} : uri.substr(0, colon);
+  return drivers::uriScheme(uri);
 }
 
 const DeviceBinding& Stations::binding(Station station, Side side,

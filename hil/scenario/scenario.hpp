@@ -17,6 +17,8 @@
 #include <variant>
 #include <vector>
 
+#include "hil/devices/device_kind.hpp"
+
 namespace hil::scenario {
 
 using Vec3 = std::array<double, 3>;
@@ -34,7 +36,7 @@ enum class Station : std::uint8_t { kOperator, kAvatar };
 enum class Side : std::uint8_t { kLeft, kRight };
 /// Device kinds as signal and device references name them (singular): `arm`, `ft`, `glove`
 /// (operator only), `hand` (avatar only). The stations block uses the plural keys.
-enum class DeviceKind : std::uint8_t { kArm, kFt, kGlove, kHand };
+using devices::DeviceKind;  // the registry's kinds (hil/devices/device_kind.hpp)
 
 [[nodiscard]] const char* toString(Station station) noexcept;
 [[nodiscard]] const char* toString(Side side) noexcept;

@@ -1,5 +1,7 @@
 #include "hil/scenario/signals.hpp"
 
+#include "hil/devices/registry.hpp"
+
 #include <algorithm>
 #include <array>
 
@@ -104,7 +106,10 @@ std::string quantitiesOf(std::string_view device) {
 std::span<const SignalSpec> signalTable() noexcept { return kTable; }
 
 std::size_t handChannels(const DeviceBinding& binding, Side side) {
-  if (binding.kind == DeviceBinding::Kind::kReal) return binding.scheme() == "svh" ? 9 : 5;
+  if (binding.kind == DeviceBinding::Kind::kReal) {
+    const devices::DeviceEntry* entry = devices::findDeviceForUri(binding.uri);
+    return entry ? entry->channels : 0;
+  }
   return side == Side::kRight ? 9 : 5;
 }
 

@@ -67,7 +67,7 @@ for name in sorted(sim):
            f"{name}: {states} SMP states over the socket pair (5 modules, 100 Hz)")
     for f in ("wire_avatar_right_ft_lost", "wire_avatar_right_ft_malformed"):
         expect(sfig(e, f) == 0, f"{name}: {f} = 0")
-    # The drivers' 100 ms no-data timeouts run on the wall clock (hil/engine/emulation.hpp): a
+    # The drivers' 100 ms no-data timeouts run on the wall clock (hil/devices/emulation.hpp): a
     # process descheduled for 100 ms on a loaded machine may see one, and the driver then asks
     # for the stream again (harmless: the emulator answers with the same state). Reported only.
     print(f"     {name}: restarts ft {sfig(e, 'wire_avatar_right_ft_restarts')}, "

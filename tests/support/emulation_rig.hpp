@@ -1,4 +1,4 @@
-// Rigs for the emulators pumped in lockstep with a world (hil/engine/emulation.hpp), opened the
+// Rigs for the emulators pumped in lockstep with a world (hil/devices/emulation.hpp), opened the
 // way the scenario engine opens them: the simulated device, its pumped wire emulator, the real
 // driver configured and activated while the emulators are pumped, then the run's clock.
 #pragma once
@@ -13,14 +13,14 @@
 #include "drivers/sim/world.hpp"
 #include "drivers/smp/smp_emulator.hpp"
 #include "drivers/smp/smp_hand.hpp"
-#include "hil/engine/emulation.hpp"
+#include "hil/devices/emulation.hpp"
 #include "tests/support/sim_hand_rig.hpp"
 
 namespace hil::test {
 
-using engine::EmulatorSet;
-using engine::SimFtSampleSource;
-using engine::SimHandModulePhysics;
+using devices::EmulatorSet;
+using devices::SimFtSampleSource;
+using devices::SimHandModulePhysics;
 using sim::Vector7d;
 
 inline const std::string kPandaFtHand =

@@ -9,7 +9,7 @@
 #include <string>
 #include <string_view>
 
-namespace hil::engine {
+namespace hil::util {
 
 /// Decodes the UTF-8 sequence starting at s[i]. Returns the code point and sets `length` to
 /// its byte count, or returns -1 (length 1) when s[i] does not start a well-formed sequence:
@@ -38,4 +38,4 @@ void appendByteEscape(std::string& out, unsigned char byte);
 /// removed on failure.
 void writeFileAtomically(const std::filesystem::path& path, std::string_view content);
 
-}  // namespace hil::engine
+}  // namespace hil::util

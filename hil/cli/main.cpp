@@ -12,13 +12,13 @@
 #include <string>
 #include <vector>
 
-#include "drivers/optional_drivers.hpp"
 #include "hil/bench/bench.hpp"
 #include "hil/calibration/calibrate_sim.hpp"
 #include "hil/calibration/calibration_file.hpp"
-#include "hil/engine/run_command.hpp"
-#include "hil/inspect.hpp"
-#include "hil/scenario/commands.hpp"
+#include "hil/cli/run_command.hpp"
+#include "hil/cli/inspect.hpp"
+#include "hil/cli/commands.hpp"
+#include "hil/devices/registry.hpp"
 #include "hil/version.hpp"
 
 int main(int argc, char** argv) {
@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
   inspect->add_option("--base", inspect_base, "base link of the chain (default: every *panda_link0)");
   inspect->add_option("--tip", inspect_tip, "tip link of the chain (default: *hand_frame, else *panda_link8)");
 
-  hil::engine::RunCommandOptions run_opts;
+  hil::cli::RunCommandOptions run_opts;
   std::string run_realtime;
   std::uint64_t run_seed = 0;
   bool run_progress = isatty(STDERR_FILENO) != 0;
@@ -61,24 +61,29 @@ int main(int argc, char** argv) {
   auto* seed_opt = run_cmd->add_option("--seed", run_seed, "replace every scenario's seed");
   run_cmd->add_flag("--progress,!--no-progress", run_progress,
                 "a progress line per scenario on stderr (default: when it is a terminal)");
-  run_cmd->add_flag("--emulate", run_opts.emulate,
-                "real-device URIs (hexe://, netft://, smp+can://) run against in-process wire "
-                "emulators backed by the simulated devices; the real drivers talk to them over "
-                "loopback UDP / a socket pair");
+  const std::string emulate_help =
+      "real-device URIs (" + hil::devices::schemeList(nullptr, true) +
+      ") run against in-process wire emulators backed by the simulated devices; the real "
+      "drivers talk to them over their real wire (loopback UDP, a socket pair)";
+  run_cmd->add_flag("--emulate", run_opts.emulate, emulate_help);
 
   // ---- bench: one device at a time (hil/bench/bench.hpp) ----
   std::string bench_uri;
   hil::bench::BenchOptions bench_opts;
   std::vector<double> bench_wrench;
   std::vector<double> bench_noise;
+  using hil::devices::DeviceKind;
+  const DeviceKind kFt = DeviceKind::kFt, kHand = DeviceKind::kHand, kArm = DeviceKind::kArm;
   auto* bench = app.add_subcommand(
       "bench",
-      "Bench one device through its real driver: F/T (hexe://, netft://) streams and reports "
-      "rate, jitter, bias and noise; hands (svh://, smp+can://) home and move every channel "
-      "through its range, reporting tracking and currents; arms (fci://) stream the state "
-      "read-only (rate, jitter, limit margins, tau_ext, mode, collision thresholds) and move "
-      "only with --move. Exit 0 ok, 1 a check failed, 2 bad input or the device cannot be "
-      "configured.");
+      "Bench one device through its real driver: F/T (" + hil::devices::schemeList(&kFt) +
+          ") streams and reports rate, jitter, bias and noise; hands (" +
+          hil::devices::schemeList(&kHand) +
+          ") home and move every channel through its range, reporting tracking and currents; "
+          "arms (" + hil::devices::schemeList(&kArm) +
+          ") stream the state read-only (rate, jitter, limit margins, tau_ext, mode, collision "
+          "thresholds) and move only with --move. Exit 0 ok, 1 a check failed, 2 bad input or "
+          "the device cannot be configured.");
   bench->add_option("uri", bench_uri, "device URI")->required();
   bench->add_option("--duration", bench_opts.duration_s,
                     "F/T, arm: seconds of streaming (default 5)");
@@ -136,8 +141,10 @@ int main(int argc, char** argv) {
   calibrate->add_option("--out", cal_out, "calibration file to write")->required();
   std::string cal_arm = "sim";
   std::string cal_ft = "sim";
-  calibrate->add_option("--arm", cal_arm, "arm: sim (default) or a device URI (fci://HOST)");
-  calibrate->add_option("--ft", cal_ft, "F/T sensor: sim (default) or a device URI (hexe://HOST)");
+  calibrate->add_option("--arm", cal_arm,
+                        "arm: sim (default) or a device URI (" + hil::devices::schemeList(&kArm) + ")");
+  calibrate->add_option("--ft", cal_ft,
+                        "F/T sensor: sim (default) or a device URI (" + hil::devices::schemeList(&kFt) + ")");
 
   try {
     app.parse(argc, argv);
@@ -147,7 +154,7 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (*inspect) return hil::inspectFixtures(inspect_files, inspect_base, inspect_tip, std::cout);
+    if (*inspect) return hil::cli::inspectFixtures(inspect_files, inspect_base, inspect_tip, std::cout);
     if (*calibrate) {
       if (cal_arm != "sim" || cal_ft != "sim") {
         // The routine and its runner work on any Arm and FtSensor (hil/calibration/
@@ -156,14 +163,15 @@ int main(int argc, char** argv) {
         if (cal_arm == "sim") {
           std::cerr << "hil: calibrate-ft: a real sensor (" << cal_ft
                     << ") needs the real arm it is mounted on; --arm sim drives a simulated one\n";
-        } else if (cal_arm.rfind("fci://", 0) == 0) {
+        } else if (const hil::devices::DeviceEntry* arm = hil::devices::findDeviceForUri(cal_arm);
+                   arm && arm->kind == DeviceKind::kArm) {
           std::cerr << "hil: calibrate-ft: " << cal_arm << ": "
-                    << (hil::drivers::kFciDriverBuilt
-                            ? "the calibration runner does not drive a self-clocked arm yet"
-                            : hil::drivers::kFciNotBuilt)
+                    << (arm->built ? "the calibration runner does not drive a self-clocked arm yet"
+                                   : arm->not_built)
                     << '\n';
         } else {
-          std::cerr << "hil: calibrate-ft: " << cal_arm << ": unknown arm URI (expected fci://HOST)\n";
+          std::cerr << "hil: calibrate-ft: " << cal_arm << ": unknown arm URI (expected "
+                    << hil::devices::schemeList(&kArm) << ")\n";
         }
         return 2;
       }
@@ -186,7 +194,7 @@ int main(int argc, char** argv) {
       }
       if (seed_opt->count() > 0) run_opts.seed = run_seed;
       run_opts.progress = run_progress;
-      return hil::engine::runCommand(run_opts, std::cout, std::cerr);
+      return hil::cli::runCommand(run_opts, std::cout, std::cerr);
     }
     if (*bench) {
       for (std::size_t i = 0; i < bench_wrench.size() && i < 6; ++i) {
@@ -199,11 +207,11 @@ int main(int argc, char** argv) {
         bench_opts.emulator_force_noise = bench_noise[0];
         bench_opts.emulator_torque_noise = bench_noise[1];
       }
-      return hil::bench::runDeviceBench(bench_uri, bench_opts, std::cout, std::cerr);
+      return hil::devices::runDeviceBench(bench_uri, bench_opts, std::cout, std::cerr);
     }
-    if (*check) return hil::scenario::runCheck(check_paths, std::cout, std::cerr);
+    if (*check) return hil::cli::runCheck(check_paths, std::cout, std::cerr);
     if (*signals) {
-      return hil::scenario::runSignals(signals_file, signals_names_only, std::cout, std::cerr);
+      return hil::cli::runSignals(signals_file, signals_names_only, std::cout, std::cerr);
     }
   } catch (const std::exception& e) {
     std::cerr << "hil: " << e.what() << '\n';

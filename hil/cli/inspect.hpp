@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-namespace hil {
+namespace hil::cli {
 
 /// One arm found in a URDF: the chain from `base_link` to `tip_link`.
 struct ArmChain {
@@ -23,4 +23,4 @@ struct ArmChain {
 int inspectFixtures(const std::vector<std::string>& files, const std::string& base,
                     const std::string& tip, std::ostream& out);
 
-}  // namespace hil
+}  // namespace hil::cli

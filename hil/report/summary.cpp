@@ -1,13 +1,17 @@
-#include "hil/engine/summary.hpp"
+#include "hil/report/summary.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <ostream>
 
-#include "hil/engine/report_util.hpp"
+#include "hil/util/text.hpp"
 
-namespace hil::engine {
+namespace hil::report {
+
+using util::decodeUtf8;
+using util::appendByteEscape;
+using util::fixedNumber;
 
 std::string terminalSafe(std::string_view text) {
   std::string out;
@@ -104,4 +108,4 @@ void printSummary(std::ostream& out, const std::vector<ScenarioResult>& results)
   out << summaryTable(results);
 }
 
-}  // namespace hil::engine
+}  // namespace hil::report

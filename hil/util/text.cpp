@@ -1,4 +1,4 @@
-#include "hil/engine/report_util.hpp"
+#include "hil/util/text.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -11,7 +11,7 @@
 #include <stdexcept>
 #include <system_error>
 
-namespace hil::engine {
+namespace hil::util {
 
 std::int32_t decodeUtf8(std::string_view s, std::size_t i, std::size_t& length) noexcept {
   length = 1;
@@ -136,4 +136,4 @@ void writeFileAtomically(const std::filesystem::path& path, std::string_view con
   }
 }
 
-}  // namespace hil::engine
+}  // namespace hil::util

@@ -29,7 +29,12 @@
 
 #include "hil/engine/result.hpp"
 
-namespace hil::engine {
+namespace hil::report {
+
+using engine::CriterionResult;
+using engine::Figure;
+using engine::ScenarioResult;
+
 
 /// Where escaped text goes: attribute values, or character data between tags.
 enum class XmlContext { attribute, text };
@@ -50,4 +55,4 @@ enum class XmlContext { attribute, text };
 /// std::runtime_error naming the path when it cannot.
 void writeJunit(const std::filesystem::path& path, const std::vector<ScenarioResult>& results);
 
-}  // namespace hil::engine
+}  // namespace hil::report

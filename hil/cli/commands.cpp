@@ -1,4 +1,4 @@
-#include "hil/scenario/commands.hpp"
+#include "hil/cli/commands.hpp"
 
 #include <algorithm>
 #include <iomanip>
@@ -8,9 +8,14 @@
 #include "hil/scenario/parser.hpp"
 #include "hil/scenario/signals.hpp"
 
-namespace hil::scenario {
+namespace hil::cli {
 
 namespace fs = std::filesystem;
+using scenario::Diagnostic;
+using scenario::listSignals;
+using scenario::ParseResult;
+using scenario::parseScenarioFile;
+using scenario::SignalInfo;
 
 std::vector<fs::path> collectScenarioFiles(const std::vector<std::string>& paths,
                                            std::vector<std::string>& errors) {
@@ -86,4 +91,4 @@ int runSignals(const std::string& file, bool names_only, std::ostream& out, std:
   return 0;
 }
 
-}  // namespace hil::scenario
+}  // namespace hil::cli

@@ -1,4 +1,4 @@
-#include "hil/inspect.hpp"
+#include "hil/cli/inspect.hpp"
 
 #include <urdf_parser/urdf_parser.h>
 
@@ -10,7 +10,7 @@
 
 #include "controllers/arm_model.hpp"
 
-namespace hil {
+namespace hil::cli {
 
 namespace {
 constexpr std::string_view kBaseSuffix = "panda_link0";
@@ -95,4 +95,4 @@ int inspectFixtures(const std::vector<std::string>& files, const std::string& ba
   return 0;
 }
 
-}  // namespace hil
+}  // namespace hil::cli

@@ -1,4 +1,4 @@
-#include "hil/engine/batch.hpp"
+#include "hil/cli/batch.hpp"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -21,12 +21,15 @@
 #include <ostream>
 #include <stdexcept>
 
-#include "hil/engine/report_util.hpp"
-#include "hil/engine/summary.hpp"
+#include "hil/util/text.hpp"
+#include "hil/report/summary.hpp"
 
-namespace hil::engine {
+namespace hil::cli {
+
+using util::fixedNumber;
 
 namespace fs = std::filesystem;
+using report::terminalSafe;
 
 // ---- sharding ---------------------------------------------------------------------------
 
@@ -792,4 +795,4 @@ BatchResult runBatch(const std::vector<fs::path>& files, unsigned jobs, const Ru
   return runBatch(files, run_one, options);
 }
 
-}  // namespace hil::engine
+}  // namespace hil::cli

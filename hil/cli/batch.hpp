@@ -14,7 +14,12 @@
 
 #include "hil/engine/result.hpp"
 
-namespace hil::engine {
+namespace hil::cli {
+
+using engine::CriterionResult;
+using engine::Figure;
+using engine::ScenarioResult;
+
 
 // ---- sharding ---------------------------------------------------------------------------
 
@@ -120,4 +125,4 @@ struct BatchResult {
 /// (wrong magic, truncated, a length beyond the data, a bool other than 0/1, bytes left over).
 [[nodiscard]] ScenarioResult deserializeResult(std::string_view bytes);
 
-}  // namespace hil::engine
+}  // namespace hil::cli

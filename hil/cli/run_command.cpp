@@ -1,25 +1,30 @@
-#include "hil/engine/run_command.hpp"
+#include "hil/cli/run_command.hpp"
 
 #include <iostream>
 #include <stdexcept>
 
-#include "hil/engine/batch.hpp"
+#include "hil/cli/batch.hpp"
 #include "hil/engine/engine.hpp"
-#include "hil/engine/json_report.hpp"
-#include "hil/engine/junit.hpp"
-#include "hil/engine/summary.hpp"
+#include "hil/report/json_report.hpp"
+#include "hil/report/junit.hpp"
+#include "hil/report/summary.hpp"
 #include "hil/report/report_observer.hpp"
 #include "hil/report/report_page.hpp"
-#include "hil/scenario/commands.hpp"
+#include "hil/cli/commands.hpp"
 #include "hil/scenario/parser.hpp"
 
-namespace hil::engine {
+namespace hil::cli {
 
 namespace fs = std::filesystem;
+using engine::RunOptions;
+using engine::SetupError;
+using report::printSummary;
+using report::writeJsonReport;
+using report::writeJunit;
 
 int runCommand(const RunCommandOptions& options, std::ostream& out, std::ostream& err) {
   std::vector<std::string> errors;
-  std::vector<fs::path> files = scenario::collectScenarioFiles(options.paths, errors);
+  std::vector<fs::path> files = cli::collectScenarioFiles(options.paths, errors);
   for (const std::string& e : errors) err << e << '\n';
   if (!errors.empty()) return 2;
   if (!options.shard.empty()) {
@@ -54,7 +59,7 @@ int runCommand(const RunCommandOptions& options, std::ostream& out, std::ostream
       continue;
     }
     try {
-      checkRunnable(*parsed.scenario, run_options);
+      engine::checkRunnable(*parsed.scenario, run_options);
     } catch (const SetupError& e) {
       err << e.what() << '\n';
       bad = true;
@@ -71,13 +76,13 @@ int runCommand(const RunCommandOptions& options, std::ostream& out, std::ostream
       r.error = parsed.errors.empty() ? "could not be read" : parsed.errors.front().str();
       return r;
     }
-    if (options.report_dir.empty()) return runScenario(*parsed.scenario, run_options);
+    if (options.report_dir.empty()) return engine::runScenario(*parsed.scenario, run_options);
     // One observer per scenario, made here so that it lives in the process that runs it (a
     // child with --jobs > 1); it writes the scenario's page when the run ends.
     report::ReportObserver observer(report::ReportOptions{options.report_dir});
     RunOptions with_report = run_options;
     with_report.observer = &observer;
-    return runScenario(*parsed.scenario, with_report);
+    return engine::runScenario(*parsed.scenario, with_report);
   };
   BatchOptions batch;
   batch.jobs = options.jobs;
@@ -94,4 +99,4 @@ int runCommand(const RunCommandOptions& options, std::ostream& out, std::ostream
   return results.interrupted_by != 0 ? 1 : 0;
 }
 
-}  // namespace hil::engine
+}  // namespace hil::cli

@@ -27,7 +27,12 @@
 
 #include "hil/engine/result.hpp"
 
-namespace hil::engine {
+namespace hil::report {
+
+using engine::CriterionResult;
+using engine::Figure;
+using engine::ScenarioResult;
+
 
 /// `text` as a JSON string literal, quotes included: " and \ escaped, control characters as
 /// \n \t \r \b \f or \u00XX, U+2028/U+2029 as \u2028/\u2029 (so the text is also valid
@@ -45,4 +50,4 @@ namespace hil::engine {
 void writeJsonReport(const std::filesystem::path& path,
                      const std::vector<ScenarioResult>& results);
 
-}  // namespace hil::engine
+}  // namespace hil::report

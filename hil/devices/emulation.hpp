@@ -68,7 +68,7 @@
 #include "drivers/sim/world.hpp"
 #include "drivers/smp/smp_emulator.hpp"
 
-namespace hil::engine {
+namespace hil::devices {
 
 using controllers::TimeNs;
 
@@ -107,6 +107,29 @@ class SimHandModulePhysics final : public drivers::smp::ModulePhysics {
   const sim::World* world_;
   std::array<drivers::smp::ModuleMeasure, controllers::kMaxHandChannels> measured_{};
   TimeNs t_measured_{-1};  // world time of measured_ [ns]; -1: none yet
+};
+
+/// An emulator as a bench owns it: pumped through the EmulatorSet it was added to, and
+/// faultable by the tests' emulator faults (RunOptions::emulator_faults). Off the loop.
+class EmulatorHandle {
+ public:
+  virtual ~EmulatorHandle() = default;
+  /// Stops answering and streaming, as a device that hangs does; the socket stays open.
+  virtual void setSilent(bool silent) = 0;
+  /// Closes the emulator's end, as a device that is unplugged.
+  virtual void stop() = 0;
+};
+
+template <typename Emulator>
+class OwnedEmulator final : public EmulatorHandle {
+ public:
+  explicit OwnedEmulator(std::unique_ptr<Emulator> emulator) : emulator_(std::move(emulator)) {}
+  [[nodiscard]] Emulator& get() noexcept { return *emulator_; }
+  void setSilent(bool silent) override { emulator_->setSilent(silent); }
+  void stop() override { emulator_->stop(); }
+
+ private:
+  std::unique_ptr<Emulator> emulator_;
 };
 
 /// The emulators of one bench and their clock (see the file comment).
@@ -150,4 +173,4 @@ class EmulatorSet {
 /// `uri` with its authority (host[:port]) replaced by 127.0.0.1:port, scheme and query kept.
 [[nodiscard]] std::string withLoopbackAuthority(const std::string& uri, std::uint16_t port);
 
-}  // namespace hil::engine
+}  // namespace hil::devices

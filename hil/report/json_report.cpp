@@ -1,11 +1,16 @@
-#include "hil/engine/json_report.hpp"
+#include "hil/report/json_report.hpp"
 
 #include <cmath>
 #include <cstddef>
 
-#include "hil/engine/report_util.hpp"
+#include "hil/util/text.hpp"
 
-namespace hil::engine {
+namespace hil::report {
+
+using util::decodeUtf8;
+using util::appendByteEscape;
+using util::shortestNumber;
+using util::writeFileAtomically;
 
 std::string jsonString(std::string_view text) {
   static constexpr char kHex[] = "0123456789abcdef";
@@ -169,4 +174,4 @@ void writeJsonReport(const std::filesystem::path& path,
   writeFileAtomically(path, jsonReport(results));
 }
 
-}  // namespace hil::engine
+}  // namespace hil::report

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-namespace hil::engine {
+namespace hil::cli {
 
 struct RunCommandOptions {
   std::vector<std::string> paths;  ///< files and folders (every *.yaml below a folder)
@@ -30,4 +30,4 @@ struct RunCommandOptions {
 [[nodiscard]] int runCommand(const RunCommandOptions& options, std::ostream& out,
                              std::ostream& err);
 
-}  // namespace hil::engine
+}  // namespace hil::cli

@@ -1,11 +1,17 @@
-#include "hil/engine/junit.hpp"
+#include "hil/report/junit.hpp"
 
 #include <cmath>
 #include <cstddef>
 
-#include "hil/engine/report_util.hpp"
+#include "hil/util/text.hpp"
 
-namespace hil::engine {
+namespace hil::report {
+
+using util::decodeUtf8;
+using util::appendByteEscape;
+using util::shortestNumber;
+using util::fixedNumber;
+using util::writeFileAtomically;
 
 std::string xmlEscape(std::string_view text, XmlContext context) {
   const bool attribute = context == XmlContext::attribute;
@@ -181,4 +187,4 @@ void writeJunit(const std::filesystem::path& path, const std::vector<ScenarioRes
   writeFileAtomically(path, junitXml(results));
 }
 
-}  // namespace hil::engine
+}  // namespace hil::report

@@ -19,7 +19,12 @@
 
 #include "hil/engine/result.hpp"
 
-namespace hil::engine {
+namespace hil::report {
+
+using engine::CriterionResult;
+using engine::Figure;
+using engine::ScenarioResult;
+
 
 /// `text` with every control character (C0, DEL, C1) and every byte of invalid UTF-8
 /// replaced by `\xNN`.
@@ -31,4 +36,4 @@ namespace hil::engine {
 /// Writes summaryTable(results) to `out`.
 void printSummary(std::ostream& out, const std::vector<ScenarioResult>& results);
 
-}  // namespace hil::engine
+}  // namespace hil::report

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-namespace hil::scenario {
+namespace hil::cli {
 
 /// The scenario files named by `paths`: files as given, folders as every `*.yaml` below them,
 /// sorted. Paths that do not exist, and folders without any scenario, are reported in `errors`
@@ -23,4 +23,4 @@ namespace hil::scenario {
 [[nodiscard]] int runSignals(const std::string& file, bool names_only, std::ostream& out,
                              std::ostream& err);
 
-}  // namespace hil::scenario
+}  // namespace hil::cli

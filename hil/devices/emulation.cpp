@@ -1,4 +1,4 @@
-#include "hil/engine/emulation.hpp"
+#include "hil/devices/emulation.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -8,7 +8,7 @@
 #include "drivers/monotonic_clock.hpp"
 #include "drivers/smp/smp_hand.hpp"
 
-namespace hil::engine {
+namespace hil::devices {
 
 using drivers::smp::kDegPerRad;
 using drivers::smp::ModuleDrive;
@@ -110,4 +110,4 @@ std::string withLoopbackAuthority(const std::string& uri, std::uint16_t port) {
   return uri.substr(0, start) + "127.0.0.1:" + std::to_string(port) + rest;
 }
 
-}  // namespace hil::engine
+}  // namespace hil::devices

@@ -1,0 +1,199 @@
+// The bench's signals: the handles of every signal a run records (hil signals lists them),
+// their values after each cycle, what the criteria observe, and the recording at each signal's
+// rate. Real-time after buildSignals: no allocation.
+#include <Eigen/Geometry>
+#include <cmath>
+#include <limits>
+
+#include "hil/engine/bench.hpp"
+
+namespace hil::engine {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::array<double, 7> poseVector(const Isometry3d& X) {
+  const Eigen::Quaterniond q(X.linear());
+  return {X.translation().x(), X.translation().y(), X.translation().z(), q.x(), q.y(), q.z(),
+          q.w()};
+}
+
+}  // namespace
+
+void Bench::buildSignals() {
+  for (const scenario::SignalInfo& info : scenario::listSignals(sc_.stations)) {
+    bus_.add(info);
+    record_period_.push_back(std::max<std::uint64_t>(
+        1, static_cast<std::uint64_t>(std::llround(1000.0 / std::max(info.rate_hz, 1e-3)))));
+  }
+  for (auto& s : slots_) {
+    if (!s) continue;
+    const std::string p =
+        std::string(scenario::toString(s->station)) + "/" + scenario::toString(s->side) + "/";
+    SideSignals& g = s->sig;
+    g.q = bus_.find(p + "arm/q");
+    g.dq = bus_.find(p + "arm/dq");
+    g.tau_J = bus_.find(p + "arm/tau_J");
+    g.tau_c = bus_.find(p + "arm/tau_c");
+    g.tau_ext = bus_.find(p + "arm/tau_ext");
+    g.mode = bus_.find(p + "arm/mode");
+    g.palm_pose = bus_.find(p + "arm/palm_pose");
+    g.palm_pose_d = bus_.find(p + "arm/palm_pose_d");
+    g.controller_mode = bus_.find(p + "arm/controller_mode");
+    g.wrench = bus_.find(p + "ft/wrench");
+    g.wrench_raw = bus_.find(p + "ft/wrench_raw");
+    g.hand_position = bus_.find(p + "hand/position");
+    g.hand_position_c = bus_.find(p + "hand/position_c");
+    g.hand_current = bus_.find(p + "hand/current");
+    g.glove_angle = bus_.find(p + "glove/angle");
+    g.glove_flexion = bus_.find(p + "glove/flexion");
+    g.glove_brake = bus_.find(p + "glove/brake");
+    g.glove_brake_engaged = bus_.find(p + "glove/brake_engaged");
+    g.human_force = bus_.find(p + "human/force");
+    g.human_torque = bus_.find(p + "human/torque");
+    g.human_target = bus_.find(p + "human/target");
+    g.human_flexion = bus_.find(p + "human/flexion");
+  }
+  for (int up = 0; up < 2; ++up) {
+    LinkSignals& l = up ? link_up_sig_ : link_down_sig_;
+    const std::string p = up ? "link/up/" : "link/down/";
+    l.delay = bus_.find(p + "delay");
+    l.outage = bus_.find(p + "outage");
+    l.sent = bus_.find(p + "sent");
+    l.delivered = bus_.find(p + "delivered");
+    l.lost = bus_.find(p + "lost");
+  }
+}
+
+void Bench::updateSignals(TimeNs now) noexcept {
+  for (auto& sp : slots_) {
+    if (!sp) continue;
+    ArmSlot& s = *sp;
+    const SideSignals& g = s.sig;
+    const bool is_op = s.station == Station::kOperator;
+    const controllers::ArmState* arm = nullptr;
+    bool arm_ok = false;
+    if (is_op && operator_[idx(s.side)]) {
+      const OperatorCycle& c = operator_[idx(s.side)]->cycle();
+      arm = &c.arm, arm_ok = c.arm_ok;
+      bus_.set(g.tau_c, c.command.tau_J);
+      bus_.set(g.wrench_raw, c.ft.S_F);
+      bus_.set(g.wrench, operator_[idx(s.side)]->output().H_F_human);
+      if (c.glove_ok) {
+        bus_.set(g.glove_angle, c.glove.angle);
+        std::array<double, 5> engaged{};
+        for (std::size_t f = 0; f < 5; ++f) engaged[f] = c.glove.brake_engaged[f] ? 1.0 : 0.0;
+        bus_.set(g.glove_brake_engaged, engaged);
+      }
+      if (s.sim_glove) bus_.set(g.glove_flexion, s.sim_glove->flexion());
+      std::array<double, 5> brake{};
+      for (std::size_t f = 0; f < 5; ++f) brake[f] = c.brakes.brake[f] ? 1.0 : 0.0;
+      bus_.set(g.glove_brake, brake);
+      if (human_[idx(s.side)]) {
+        const HumanWrench& w = human_wrench_[idx(s.side)];
+        bus_.set(g.human_force, w.S_f);
+        bus_.set(g.human_torque, w.S_m);
+        bus_.set(g.human_target, poseVector(human_target_[idx(s.side)].X_SH_d));
+        bus_.set(g.human_flexion, human_target_[idx(s.side)].flexion);
+      }
+    } else if (!is_op && avatar_[idx(s.side)]) {
+      const AvatarSideStation& st = *avatar_[idx(s.side)];
+      const AvatarCycle& c = st.cycle();
+      arm = &c.arm, arm_ok = c.arm_ok;
+      bus_.set(g.tau_c, c.command.tau_J);
+      bus_.set(g.wrench_raw, c.ft.S_F);
+      bus_.set(g.wrench, c.H_F);
+      bus_.set(g.controller_mode, static_cast<double>(st.output().mode));
+      if (c.command_received) {
+        bus_.set(g.palm_pose_d, poseVector(s.X_WS.inverse() * s.X_WR * c.X_RH_d));
+      }
+      if (c.hand_ok) {
+        const std::size_t n = c.hand.channel_count;
+        bus_.set(g.hand_position, std::span<const double>(c.hand.position.data(), n));
+        bus_.set(g.hand_current, std::span<const double>(c.hand.current.data(), n));
+        bus_.set(g.hand_position_c, std::span<const double>(c.hand_command.position_d.data(), n));
+      }
+    }
+    if (arm && arm_ok) {
+      bus_.set(g.q, arm->q);
+      bus_.set(g.dq, arm->dq);
+      bus_.set(g.tau_J, arm->tau_J);
+      bus_.set(g.tau_ext, arm->tau_ext_hat_filtered);
+      bus_.set(g.mode, static_cast<double>(arm->robot_mode));
+    }
+    bus_.set(g.palm_pose, poseVector(s.X_WS.inverse() * world_->pose(s.hand_body)));
+  }
+  for (int up = 0; up < 2; ++up) {
+    const LinkSignals& l = up ? link_up_sig_ : link_down_sig_;
+    double sent = 0, delivered = 0, lost = 0, delay = 0;
+    for (Side side : scenario::kSides) {
+      const link::LinkCounters& c = up ? up_[idx(side)]->counters() : down_[idx(side)]->counters();
+      sent += static_cast<double>(c.sent);
+      delivered += static_cast<double>(c.delivered);
+      lost += static_cast<double>(c.lost + c.blocked);
+      double age = kNaN;
+      if (up && avatar_[idx(side)]) age = avatar_[idx(side)]->cycle().command_age;
+      if (!up && operator_[idx(side)]) age = operator_[idx(side)]->cycle().down_age;
+      if (std::isfinite(age)) delay = std::max(delay, age);
+    }
+    bus_.set(l.sent, sent);
+    bus_.set(l.delivered, delivered);
+    bus_.set(l.lost, lost);
+    bus_.set(l.delay, delay);
+    const std::size_t u = static_cast<std::size_t>(up);
+    bus_.set(l.outage, now >= outage_from_[u] && now < outage_until_[u] ? 1.0 : 0.0);
+  }
+}
+
+void Bench::observe(TimeNs now) noexcept {
+  obs_.t = static_cast<double>(now) * 1e-9;
+  for (std::size_t i = 0; i < 4; ++i) {
+    ArmObservation& a = obs_.arms[i];
+    const ArmSlot* s = slots_[i].get();
+    a.present = s != nullptr;
+    if (!s) continue;
+    a.limits = s->limits;
+    a.X_SH = s->X_WS.inverse() * world_->pose(s->hand_body);
+    if (s->station == Station::kOperator && operator_[idx(s->side)]) {
+      const OperatorCycle& c = operator_[idx(s->side)]->cycle();
+      a.state_valid = c.arm_ok;
+      a.state = c.arm;
+      a.mode = c.arm.robot_mode;
+      a.teleop = c.arm.robot_mode == controllers::RobotMode::kMove;
+      a.tau_d = c.command.tau_J;
+      a.wrote = c.arm_ok && c.arm.robot_mode == controllers::RobotMode::kMove;
+      // The rendered force: the force part of the avatar wrench that tau_h = J^T F renders.
+      const double gain = operator_[idx(s->side)]->config().arm.feedback_gain;
+      obs_.rendered_force[idx(s->side)] =
+          c.rendering ? gain * c.H_F_avatar.head<3>().norm() : 0.0;
+      obs_.glove_present[idx(s->side)] = c.glove_ok;
+      obs_.brake_engaged[idx(s->side)] = c.glove.brake_engaged;
+    } else if (s->station == Station::kAvatar && avatar_[idx(s->side)]) {
+      const AvatarSideStation& st = *avatar_[idx(s->side)];
+      const AvatarCycle& c = st.cycle();
+      a.state_valid = c.arm_ok;
+      a.state = c.arm;
+      a.mode = c.arm.robot_mode;
+      a.teleop = st.output().mode == controllers::AvatarArmMode::kTeleop;
+      a.has_goal = c.command_received;
+      a.X_SH_d = s->X_WS.inverse() * s->X_WR * c.X_RH_d;
+      a.tau_d = c.command.tau_J;
+      a.wrote = c.wrote;
+      obs_.avatar_palm_W[idx(s->side)] = world_->pose(s->hand_body);
+    }
+  }
+  for (std::size_t i = 0; i < object_ids_.size(); ++i) obs_.objects_W[i] = world_->pose(object_ids_[i]);
+  for (auto& c : criteria_) c->observe(obs_);
+}
+
+void Bench::record(std::uint64_t tick, TimeNs now) noexcept {
+  if (!recorder_) return;
+  for (std::size_t i = 0; i < record_handles_.size(); ++i) {
+    if (tick % record_period_[i] != 0) continue;
+    (void)recorder_->record(record_handles_[i], now,
+                            bus_.values(SignalId{static_cast<int>(i)}));
+  }
+}
+
+}  // namespace hil::engine
