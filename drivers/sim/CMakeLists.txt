@@ -8,6 +8,10 @@
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 
 add_library(hil_sim
+  bullet/compound_pair_algorithm.cpp
+  bullet/dispatch.cpp
+  bullet/joint_constraints.cpp
+  bullet/sensing_solver.cpp
   world.cpp
   world_file.cpp
   sim_arm.cpp
