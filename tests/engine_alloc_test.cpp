@@ -7,7 +7,8 @@
 // Bullet itself allocates when a compound pair (URDF links are compounds) appears or goes, and
 // whenever a list (overlapping pairs, manifolds, islands, contact rows) grows past its largest
 // size so far: World registers its own allocation-free compound algorithm and sizes those lists
-// at construction (drivers/sim/world.cpp: CompoundPairAlgorithm, sizeSolverArrays).
+// at construction (drivers/sim/bullet/compound_pair_algorithm.hpp: CompoundPairAlgorithm;
+// drivers/sim/world_build.cpp: sizeSolverArrays).
 // HIL_ALLOC_SCENARIO=<set>/<file>.yaml runs the second test on another scenario (every file of
 // scenarios/ci and scenarios/safety passed when this was written).
 #include <gtest/gtest.h>

@@ -13,7 +13,10 @@ add_library(hil_sim
   bullet/joint_constraints.cpp
   bullet/sensing_solver.cpp
   world.cpp
+  world_build.cpp
   world_file.cpp
+  world_urdf.cpp
+  world_visit.cpp
   sim_arm.cpp
   sim_ft_sensor.cpp
   sim_hand.cpp
