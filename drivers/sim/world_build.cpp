@@ -95,6 +95,20 @@ void World::Impl::addBodyName(BodyEntry e, std::string_view src) {
   bodies.push_back(std::move(e));
 }
 
+btCollisionObject* World::Impl::addStaticObject(btCollisionShape* shape, const Isometry3d& X_WB,
+                                                const SurfaceParameters& surface) {
+  auto o = std::make_unique<btCollisionObject>();
+  o->setCollisionShape(shape);
+  o->setWorldTransform(toBt(X_WB));
+  o->setCollisionFlags(o->getCollisionFlags() | btCollisionObject::CF_STATIC_OBJECT);
+  setSurface(*o, surface);
+  staticAsleep(*o);
+  world.addCollisionObject(o.get(), btBroadphaseProxy::StaticFilter,
+                           btBroadphaseProxy::AllFilter ^ btBroadphaseProxy::StaticFilter);
+  objects.push_back(std::move(o));
+  return objects.back().get();
+}
+
 // --- objects ---
 
 std::unique_ptr<btCollisionShape> World::Impl::holedBox(const ObjectDescription& o,
@@ -206,16 +220,7 @@ void World::Impl::addObject(const ObjectDescription& o) {
     e.object = rb.get();
     objects.push_back(std::move(rb));
   } else {
-    auto co = std::make_unique<btCollisionObject>();
-    co->setCollisionShape(shape.get());
-    co->setWorldTransform(toBt(o.X_WB));
-    co->setCollisionFlags(co->getCollisionFlags() | btCollisionObject::CF_STATIC_OBJECT);
-    setSurface(*co, o.surface);
-    staticAsleep(*co);
-    world.addCollisionObject(co.get(), btBroadphaseProxy::StaticFilter,
-                             btBroadphaseProxy::AllFilter ^ btBroadphaseProxy::StaticFilter);
-    e.object = co.get();
-    objects.push_back(std::move(co));
+    e.object = addStaticObject(shape.get(), o.X_WB, o.surface);
   }
   shapes.push_back(std::move(shape));
   addBodyName(std::move(e), where);

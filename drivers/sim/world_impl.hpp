@@ -136,6 +136,10 @@ struct World::Impl {
   static void staticAsleep(btCollisionObject& o);
 
   void addBodyName(BodyEntry e, std::string_view src);
+  /// A static collision object (a static URDF link, a static world-file object): `shape` at
+  /// X_WB, asleep, in the static broadphase group, owned by `objects`.
+  btCollisionObject* addStaticObject(btCollisionShape* shape, const Isometry3d& X_WB,
+                                     const SurfaceParameters& surface);
 
   /// A box with a centred through-hole along z: two walls along x (full length in y) and two
   /// between them along y. Its inertia about the centre is the walls' (each a solid box of the

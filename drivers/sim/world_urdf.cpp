@@ -192,16 +192,7 @@ void World::Impl::addStaticLink(const urdf::Link& link, const Isometry3d& X_WL,
   e.kind = BodyKind::kStatic;
   e.X_WL_static = X_WL;
   if (btCollisionShape* shape = makeGroupShape(g, Isometry3d::Identity(), src)) {
-    auto o = std::make_unique<btCollisionObject>();
-    o->setCollisionShape(shape);
-    o->setWorldTransform(toBt(X_WL));
-    o->setCollisionFlags(o->getCollisionFlags() | btCollisionObject::CF_STATIC_OBJECT);
-    setSurface(*o, a.surface);
-    staticAsleep(*o);
-    world.addCollisionObject(o.get(), btBroadphaseProxy::StaticFilter,
-                             btBroadphaseProxy::AllFilter ^ btBroadphaseProxy::StaticFilter);
-    e.object = o.get();
-    objects.push_back(std::move(o));
+    e.object = addStaticObject(shape, X_WL, a.surface);
   }
   addBodyName(std::move(e), src);
 }
