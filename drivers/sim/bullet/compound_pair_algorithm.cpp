@@ -12,7 +12,99 @@
 
 namespace hil::sim::bullet {
 
-// The constructor and the private helpers are `inline` as they were when defined in the class:
+namespace {
+
+// File-local and inline, as they were as members defined in the class when it lived in
+// world.cpp's anonymous namespace: the compiler inlines them as it did then.
+
+/// A box holding w's shape: the broadphase's (World keeps every box updated each step, at
+/// the shape's box grown by the contact threshold, or more for a moving rigid body) with
+/// that threshold taken off again, or the shape's own for a child shape or a stale one.
+inline void outerBox(const btCollisionObjectWrapper* w, btVector3& lo, btVector3& hi) {
+  const btCollisionObject* o = w->getCollisionObject();
+  const btBroadphaseProxy* proxy = o->getBroadphaseHandle();
+  if (proxy && &w->getWorldTransform() == &o->getWorldTransform() &&
+      w->getCollisionShape() == o->getCollisionShape()) {
+    const btVector3 grown(gContactBreakingThreshold, gContactBreakingThreshold,
+                          gContactBreakingThreshold);
+    lo = proxy->m_aabbMin + grown;
+    hi = proxy->m_aabbMax - grown;
+    return;
+  }
+  w->getCollisionShape()->getAabb(w->getWorldTransform(), lo, hi);
+}
+
+/// True if no child of w0 (grown by thr) can overlap w1.
+inline bool apart(const btCollisionObjectWrapper* w0, const btCollisionObjectWrapper* w1,
+                  const btVector3& thr) {
+  btVector3 lo0, hi0, lo1, hi1;
+  outerBox(w0, lo0, hi0);
+  outerBox(w1, lo1, hi1);
+  return !TestAabbAgainstAabb2(lo0 - thr, hi0 + thr, lo1, hi1);
+}
+
+inline int revision(const btCollisionShape* s) {
+  return s->isCompound() ? static_cast<const btCompoundShape*>(s)->getUpdateRevision() : 0;
+}
+
+inline void childWorld(const btCollisionObjectWrapper* w, int i, btTransform& X,
+                       const btCollisionShape*& shape) {
+  const auto* c = static_cast<const btCompoundShape*>(w->getCollisionShape());
+  X = w->getWorldTransform() * c->getChildTransform(i);
+  shape = c->getChildShape(i);
+}
+
+using ChildAlgorithms = std::array<btCollisionAlgorithm*, CompoundPairAlgorithm::kMaxChildPairs>;
+
+/// Bullet's compound algorithms refresh every child manifold with contacts before the
+/// children run (btManifoldResult::refreshContactPoints), so points of a child pair that is
+/// not run this step still follow the bodies and break off.
+inline void refreshManifolds(const ChildAlgorithms& children, int live, btManifoldResult* out) {
+  if (live == 0) return;
+  btPersistentManifold* buffer[4];
+  btManifoldArray manifolds;
+  manifolds.initializeFromBuffer(buffer, 0, 4);
+  for (btCollisionAlgorithm* a : children) {
+    if (!a) continue;
+    a->getAllContactManifolds(manifolds);
+    for (int m = 0; m < manifolds.size(); ++m) {
+      if (manifolds[m]->getNumContacts()) {
+        out->setPersistentManifold(manifolds[m]);
+        out->refreshContactPoints();
+        out->setPersistentManifold(nullptr);
+      }
+    }
+    manifolds.resize(0);
+  }
+}
+
+/// Runs `a` on (first, second) with the result's wrapper of `child`'s object replaced by
+/// `child` (and its child index recorded), as btCompoundLeafCallback::ProcessChildShape does.
+inline void run(btCollisionAlgorithm* a, const btCollisionObjectWrapper* first,
+                const btCollisionObjectWrapper* second, const btCollisionObjectWrapper* child,
+                int index, const btDispatcherInfo& info, btManifoldResult* out) {
+  const btCollisionObjectWrapper* saved = nullptr;
+  const bool is0 = out->getBody0Internal() == child->getCollisionObject();
+  if (is0) {
+    saved = out->getBody0Wrap();
+    out->setBody0Wrap(child);
+    out->setShapeIdentifiersA(-1, index);
+  } else {
+    saved = out->getBody1Wrap();
+    out->setBody1Wrap(child);
+    out->setShapeIdentifiersB(-1, index);
+  }
+  a->processCollision(first, second, info, out);
+  if (is0) {
+    out->setBody0Wrap(saved);
+  } else {
+    out->setBody1Wrap(saved);
+  }
+}
+
+}  // namespace
+
+// The constructor and the private members are `inline` as they were when defined in the class:
 // the compiler inlines them into the collision callbacks as it did then.
 
 inline CompoundPairAlgorithm::CompoundPairAlgorithm(const btCollisionAlgorithmConstructionInfo& ci,
@@ -40,7 +132,7 @@ void CompoundPairAlgorithm::processCollision(const btCollisionObjectWrapper* w0,
   const int n0 = childCount(s0), n1 = childCount(s1);
   if (n0 * n1 > kMaxChildPairs) return;  // cannot happen: fits() was asked first
   n1_ = n1;
-  refreshManifolds(out);
+  refreshManifolds(children_, live_, out);
   if (s0->isCompound() && s1->isCompound()) {
     processCompoundCompound(w0, w1, info, out);
   } else if (s0->isCompound()) {
@@ -78,45 +170,6 @@ btCollisionAlgorithm* CompoundPairAlgorithm::CreateFunc::CreateCollisionAlgorith
   return new (mem) CompoundPairAlgorithm(ci, w0, w1);
 }
 
-/// A box holding w's shape: the broadphase's (World keeps every box updated each step, at
-/// the shape's box grown by the contact threshold, or more for a moving rigid body) with
-/// that threshold taken off again, or the shape's own for a child shape or a stale one.
-inline void CompoundPairAlgorithm::outerBox(const btCollisionObjectWrapper* w, btVector3& lo,
-                                            btVector3& hi) {
-  const btCollisionObject* o = w->getCollisionObject();
-  const btBroadphaseProxy* proxy = o->getBroadphaseHandle();
-  if (proxy && &w->getWorldTransform() == &o->getWorldTransform() &&
-      w->getCollisionShape() == o->getCollisionShape()) {
-    const btVector3 grown(gContactBreakingThreshold, gContactBreakingThreshold,
-                          gContactBreakingThreshold);
-    lo = proxy->m_aabbMin + grown;
-    hi = proxy->m_aabbMax - grown;
-    return;
-  }
-  w->getCollisionShape()->getAabb(w->getWorldTransform(), lo, hi);
-}
-
-/// True if no child of w0 (grown by thr) can overlap w1.
-inline bool CompoundPairAlgorithm::apart(const btCollisionObjectWrapper* w0,
-                                         const btCollisionObjectWrapper* w1,
-                                         const btVector3& thr) {
-  btVector3 lo0, hi0, lo1, hi1;
-  outerBox(w0, lo0, hi0);
-  outerBox(w1, lo1, hi1);
-  return !TestAabbAgainstAabb2(lo0 - thr, hi0 + thr, lo1, hi1);
-}
-
-inline int CompoundPairAlgorithm::revision(const btCollisionShape* s) {
-  return s->isCompound() ? static_cast<const btCompoundShape*>(s)->getUpdateRevision() : 0;
-}
-
-inline void CompoundPairAlgorithm::childWorld(const btCollisionObjectWrapper* w, int i,
-                                              btTransform& X, const btCollisionShape*& shape) {
-  const auto* c = static_cast<const btCompoundShape*>(w->getCollisionShape());
-  X = w->getWorldTransform() * c->getChildTransform(i);
-  shape = c->getChildShape(i);
-}
-
 inline btCollisionAlgorithm*& CompoundPairAlgorithm::child(int i0, int i1) {
   return children_[static_cast<std::size_t>(i0 * n1_ + i1)];
 }
@@ -138,54 +191,6 @@ inline btCollisionAlgorithm* CompoundPairAlgorithm::create(
 inline void CompoundPairAlgorithm::removeAll() {
   if (live_ == 0) return;
   for (btCollisionAlgorithm*& a : children_) destroy(a);
-}
-
-/// Bullet's compound algorithms refresh every child manifold with contacts before the
-/// children run (btManifoldResult::refreshContactPoints), so points of a child pair that is
-/// not run this step still follow the bodies and break off.
-inline void CompoundPairAlgorithm::refreshManifolds(btManifoldResult* out) {
-  if (live_ == 0) return;
-  btPersistentManifold* buffer[4];
-  btManifoldArray manifolds;
-  manifolds.initializeFromBuffer(buffer, 0, 4);
-  for (btCollisionAlgorithm* a : children_) {
-    if (!a) continue;
-    a->getAllContactManifolds(manifolds);
-    for (int m = 0; m < manifolds.size(); ++m) {
-      if (manifolds[m]->getNumContacts()) {
-        out->setPersistentManifold(manifolds[m]);
-        out->refreshContactPoints();
-        out->setPersistentManifold(nullptr);
-      }
-    }
-    manifolds.resize(0);
-  }
-}
-
-/// Runs `a` on (first, second) with the result's wrapper of `child`'s object replaced by
-/// `child` (and its child index recorded), as btCompoundLeafCallback::ProcessChildShape does.
-inline void CompoundPairAlgorithm::run(btCollisionAlgorithm* a,
-                                       const btCollisionObjectWrapper* first,
-                                       const btCollisionObjectWrapper* second,
-                                       const btCollisionObjectWrapper* child, int index,
-                                       const btDispatcherInfo& info, btManifoldResult* out) {
-  const btCollisionObjectWrapper* saved = nullptr;
-  const bool is0 = out->getBody0Internal() == child->getCollisionObject();
-  if (is0) {
-    saved = out->getBody0Wrap();
-    out->setBody0Wrap(child);
-    out->setShapeIdentifiersA(-1, index);
-  } else {
-    saved = out->getBody1Wrap();
-    out->setBody1Wrap(child);
-    out->setShapeIdentifiersB(-1, index);
-  }
-  a->processCollision(first, second, info, out);
-  if (is0) {
-    out->setBody0Wrap(saved);
-  } else {
-    out->setBody1Wrap(saved);
-  }
 }
 
 inline void CompoundPairAlgorithm::processCompoundConvex(const btCollisionObjectWrapper* cw,

@@ -63,21 +63,11 @@ class CompoundPairAlgorithm final : public btActivatingCollisionAlgorithm {
   };
 
  private:
-  static void outerBox(const btCollisionObjectWrapper* w, btVector3& lo, btVector3& hi);
-  static bool apart(const btCollisionObjectWrapper* w0, const btCollisionObjectWrapper* w1,
-                    const btVector3& thr);
-  static int revision(const btCollisionShape* s);
-  static void childWorld(const btCollisionObjectWrapper* w, int i, btTransform& X,
-                         const btCollisionShape*& shape);
   btCollisionAlgorithm*& child(int i0, int i1);
   void destroy(btCollisionAlgorithm*& a);
   btCollisionAlgorithm* create(const btCollisionObjectWrapper* first,
                                const btCollisionObjectWrapper* second);
   void removeAll();
-  void refreshManifolds(btManifoldResult* out);
-  static void run(btCollisionAlgorithm* a, const btCollisionObjectWrapper* first,
-                  const btCollisionObjectWrapper* second, const btCollisionObjectWrapper* child,
-                  int index, const btDispatcherInfo& info, btManifoldResult* out);
   void processCompoundConvex(const btCollisionObjectWrapper* cw,
                              const btCollisionObjectWrapper* ow, bool compound_is_0,
                              const btDispatcherInfo& info, btManifoldResult* out);

@@ -15,17 +15,11 @@
 
 namespace hil::sim::bullet {
 
-void Dispatcher::padNearCallback(btBroadphasePair& pair, btCollisionDispatcher& dispatcher,
-                                 const btDispatcherInfo& info) {
-  if (pair.m_algorithm && info.m_dispatchFunc == btDispatcherInfo::DISPATCH_DISCRETE &&
-      padApart(pair, dispatcher)) {
-    return;
-  }
-  btCollisionDispatcher::defaultNearCallback(pair, dispatcher, info);
-}
+namespace {
 
-// `inline` as when it was defined in the class: inlined into padNearCallback as then.
-inline bool Dispatcher::padApart(btBroadphasePair& pair, btCollisionDispatcher& dispatcher) {
+// File-local and inline, as it was as a member defined in the class when the dispatcher lived
+// in world.cpp's anonymous namespace: the compiler inlines it into padNearCallback as then.
+inline bool padApart(btBroadphasePair& pair, btCollisionDispatcher& dispatcher) {
   const btBroadphaseProxy* p0 = pair.m_pProxy0;
   const btBroadphaseProxy* p1 = pair.m_pProxy1;
   const bool pad0 = (p0->m_collisionFilterGroup & kFingerSensorFilterGroup) != 0;
@@ -59,6 +53,17 @@ inline bool Dispatcher::padApart(btBroadphasePair& pair, btCollisionDispatcher& 
                             m->getBody1()->getWorldTransform());
   }
   return true;
+}
+
+}  // namespace
+
+void Dispatcher::padNearCallback(btBroadphasePair& pair, btCollisionDispatcher& dispatcher,
+                                 const btDispatcherInfo& info) {
+  if (pair.m_algorithm && info.m_dispatchFunc == btDispatcherInfo::DISPATCH_DISCRETE &&
+      padApart(pair, dispatcher)) {
+    return;
+  }
+  btCollisionDispatcher::defaultNearCallback(pair, dispatcher, info);
 }
 
 void Dispatcher::releaseKeepingOrder(const std::vector<btPersistentManifold*>& drop) {

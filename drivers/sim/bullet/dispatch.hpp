@@ -35,9 +35,6 @@ class Dispatcher final : public btCollisionDispatcher {
                               const btDispatcherInfo& info);
 
   void releaseKeepingOrder(const std::vector<btPersistentManifold*>& drop);
-
- private:
-  static bool padApart(btBroadphasePair& pair, btCollisionDispatcher& dispatcher);
 };
 
 /// Broadphase filter: the usual group/mask test, and within one arm only links at least three
