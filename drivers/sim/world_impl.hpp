@@ -184,7 +184,7 @@ struct World::Impl {
   void addArm(const urdf::ModelInterface& model, const urdf::Link& base, const Isometry3d& X_WO,
               const AssemblyDescription& a, const std::string& src, const std::string& scope);
 
-  // --- used while building and on the loop ---
+  // --- in the class: setListed on every step, syncColliders wherever joints were set ---
 
   /// Keeps a constraint in Bullet's list only while it can act: the solver visits every
   /// listed constraint several times per step (islands, rows) even when it adds no rows. The
