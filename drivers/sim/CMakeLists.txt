@@ -8,8 +8,15 @@
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 
 add_library(hil_sim
+  bullet/compound_pair_algorithm.cpp
+  bullet/dispatch.cpp
+  bullet/joint_constraints.cpp
+  bullet/sensing_solver.cpp
   world.cpp
+  world_build.cpp
   world_file.cpp
+  world_urdf.cpp
+  world_visit.cpp
   sim_arm.cpp
   sim_ft_sensor.cpp
   sim_hand.cpp
