@@ -16,7 +16,8 @@ add_library(hil_runtime
   calibration/calibration_runner.cpp
   scenario/scenario.cpp
   scenario/signals.cpp
-  scenario/parser.cpp
+  scenario/parser.cpp scenario/yaml_reader.cpp scenario/parser_stations.cpp
+  scenario/parser_operator.cpp scenario/parser_events.cpp scenario/parser_criteria.cpp
   scenario/commands.cpp
   bench/bench.cpp
   engine/result.cpp
