@@ -1,13 +1,17 @@
-// The scenario parser: every kind of mistake is reported at the right file:line:column (the
-// positions in the comments are counted by hand from the YAML above them, 1-based), good files
-// read to the values written in them, and what a file leaves out takes the documented default.
+// The scenario parser: every kind of mistake is reported at the right file:line:column (one
+// table of bad files; the positions in the comments are counted by hand from the YAML beside
+// them, 1-based, with the frame's three lines on top), good files read to the values written in
+// them, and what a file leaves out takes the documented default.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <optional>
+#include <ostream>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -56,116 +60,321 @@ const T& as(const V& variant) {
   return *value;
 }
 
-// --- top level ---------------------------------------------------------------------------------
+// --- bad files: every mistake at its line and column -------------------------------------------
 
-TEST(ScenarioParser, UnknownTopLevelKeyIsAnErrorWithASuggestion) {
-  const auto errors = errorsOf(R"(scenario: t
-duration: 10
-wrold: worlds/test-world.yaml
-criteria:
-  - {type: within_limits, arm: all}
-)");
-  ASSERT_EQ(errors.size(), 2U) << dump(errors);
-  EXPECT_TRUE(hasError(errors, 3, 1, "unknown key 'wrold' (did you mean 'world'?)"));
-  // The mapping starts at its first key: 1:1.
-  EXPECT_TRUE(hasError(errors, 1, 1, "missing required key 'world'"));
-}
+// Most documents are the three required keys (lines 1-3), the blocks under test from line 4 on,
+// and one criterion: framed() writes that frame. headed() writes the keys alone, for documents
+// with criteria of their own.
+const std::string kHead = "scenario: t\nduration: 10\nworld: worlds/test-world.yaml\n";
+const std::string kTail = "criteria:\n  - {type: within_limits, arm: all}\n";
 
-TEST(ScenarioParser, WrongTypeIsReportedAtTheValue) {
-  // "duration: " is 10 characters: the value starts in column 11.
-  EXPECT_TRUE(hasError(errorsOf("scenario: t\nduration: ten\nworld: worlds/test-world.yaml\n"
-                                "criteria:\n  - {type: within_limits, arm: all}\n"),
-                       2, 11, "duration must be a number, got 'ten'"));
-  // A quoted number is text, not a number (its mark is the opening quote).
-  EXPECT_TRUE(hasError(errorsOf("scenario: t\nduration: \"10\"\nworld: worlds/test-world.yaml\n"
-                                "criteria:\n  - {type: within_limits, arm: all}\n"),
-                       2, 11, "must be a number"));
-}
+std::string framed(std::string_view blocks) { return kHead + std::string(blocks) + kTail; }
+std::string headed(std::string_view rest) { return kHead + std::string(rest); }
 
-TEST(ScenarioParser, OutOfRangeValues) {
-  EXPECT_TRUE(hasError(errorsOf("scenario: t\nduration: -1\nworld: worlds/test-world.yaml\n"
-                                "criteria:\n  - {type: within_limits, arm: all}\n"),
-                       2, 11, "duration must be greater than 0, got -1 s"));
-  // "link: {latency: 0.002, loss: " is 29 characters: 1.5 starts in column 30.
-  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-link: {latency: 0.002, loss: 1.5}
-criteria:
-  - {type: within_limits, arm: all}
-)"),
-                       4, 30, "loss is a probability: it must lie in [0, 1], got 1.5"));
-}
+/// One error a document must report: at exactly line:column, its message containing `fragment`.
+struct ExpectedError {
+  int line;
+  int column;
+  std::string_view fragment;
+};
 
-TEST(ScenarioParser, EmptyValueIsReportedAtItsKey) {
-  const auto errors = errorsOf("scenario: t\nduration:\nworld: worlds/test-world.yaml\n"
-                               "criteria:\n  - {type: within_limits, arm: all}\n");
-  ASSERT_EQ(errors.size(), 1U) << dump(errors);
-  EXPECT_TRUE(hasError(errors, 2, 1, "'duration' has no value"));
-}
+struct BadFile {
+  std::string_view name;  ///< the test's name
+  std::string yaml;
+  /// The exact number of errors where the case pins it; otherwise other errors may come too.
+  std::optional<std::size_t> count;
+  std::vector<ExpectedError> errors;
+};
 
-TEST(ScenarioParser, ReportsEveryErrorOfAFileInOrder) {
-  const auto errors = errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-link: {latency: -0.1, jitter: 0.001, loss: 2}
+/// gtest names a failing case by this.
+void PrintTo(const BadFile& bad, std::ostream* out) { *out << bad.name; }
+
+const std::vector<BadFile>& badFiles() {
+  static const std::vector<BadFile> kCases{
+      // --- top level
+      {"UnknownTopLevelKeyIsAnErrorWithASuggestion",
+       "scenario: t\nduration: 10\nwrold: worlds/test-world.yaml\n" + kTail,
+       2,
+       {{3, 1, "unknown key 'wrold' (did you mean 'world'?)"},
+        // The mapping starts at its first key: 1:1.
+        {1, 1, "missing required key 'world'"}}},
+      // "duration: " is 10 characters: the value starts in column 11.
+      {"WrongTypeIsReportedAtTheValue",
+       "scenario: t\nduration: ten\nworld: worlds/test-world.yaml\n" + kTail,
+       std::nullopt, {{2, 11, "duration must be a number, got 'ten'"}}},
+      // A quoted number is text, not a number (its mark is the opening quote).
+      {"QuotedNumberIsText",
+       "scenario: t\nduration: \"10\"\nworld: worlds/test-world.yaml\n" + kTail,
+       std::nullopt, {{2, 11, "must be a number"}}},
+      {"OutOfRangeDuration",
+       "scenario: t\nduration: -1\nworld: worlds/test-world.yaml\n" + kTail,
+       std::nullopt, {{2, 11, "duration must be greater than 0, got -1 s"}}},
+      // "link: {latency: 0.002, loss: " is 29 characters: 1.5 starts in column 30.
+      {"OutOfRangeProbability",
+       framed("link: {latency: 0.002, loss: 1.5}\n"),
+       std::nullopt, {{4, 30, "loss is a probability: it must lie in [0, 1], got 1.5"}}},
+      {"EmptyValueIsReportedAtItsKey",
+       "scenario: t\nduration:\nworld: worlds/test-world.yaml\n" + kTail,
+       1, {{2, 1, "'duration' has no value"}}},
+      {"ReportsEveryErrorOfAFile",
+       headed(R"(link: {latency: -0.1, jitter: 0.001, loss: 2}
 criteria:
   - {type: within_limits, arm: all, during: [5, 1]}
   - {type: tracking, arm: avatar/right, max_eror: 0.01}
-)");
-  ASSERT_EQ(errors.size(), 5U) << dump(errors);
-  EXPECT_TRUE(hasError(errors, 4, 17, "latency must not be negative"));  // "link: {latency: " = 16
-  EXPECT_TRUE(hasError(errors, 4, 44, "loss is a probability"));  // after "..., loss: " = 43
-  EXPECT_TRUE(hasError(errors, 6, 45, "must end after it starts"));  // '[' after "during: "
-  EXPECT_TRUE(hasError(errors, 7, 5, "missing required key 'max_error'"));  // the '{'
-  EXPECT_TRUE(hasError(errors, 7, 41, "unknown key 'max_eror' (did you mean 'max_error'?)"));
+)"),
+       5,
+       {{4, 17, "latency must not be negative"},  // "link: {latency: " = 16
+        {4, 44, "loss is a probability"},         // after "..., loss: " = 43
+        {6, 45, "must end after it starts"},      // '[' after "during: "
+        {7, 5, "missing required key 'max_error'"},  // the '{'
+        {7, 41, "unknown key 'max_eror' (did you mean 'max_error'?)"}}},
+      {"DuplicateKey",
+       "scenario: t\nduration: 10\nduration: 20\nworld: worlds/test-world.yaml\n" + kTail,
+       1, {{3, 1, "duplicate key 'duration' (first at line 2)"}}},
+      // "controllers: {operator: {predictive_model: " is 43 characters.
+      {"BooleansAreTrueOrFalseOnly",
+       framed("controllers: {operator: {predictive_model: yes}}\n"),
+       std::nullopt, {{4, 44, "must be true or false, got 'yes'"}}},
+      // A tab where indentation is looked for: line 2, column 1.
+      {"TabIndentationIsMalformedYaml", "scenario: t\n\tduration: 10\n", 1,
+       {{2, 1, "YAML syntax error"}}},
+      // An alias to an anchor that was never defined: the '*' after "duration: ".
+      {"UndefinedAliasIsMalformedYaml", "scenario: t\nduration: *nope\n", 1,
+       {{2, 11, "YAML syntax error"}}},
+      {"EmptyFile", "", std::nullopt, {{1, 1, "the file is empty"}}},
+      {"ListIsNotAScenario", "- a\n- b\n", std::nullopt,
+       {{1, 1, "scenario file must be a mapping"}}},
+      // The second document starts at its "---" on line 2.
+      {"SecondDocument", "scenario: t\n---\nscenario: u\n", std::nullopt,
+       {{2, 1, "one YAML document"}}},
+      // A stray ',' outside any collection: yaml-cpp's LoadAll loops forever on it (the fuzzer
+      // found it); the parser reports it at the comma (line 2, column 1) and returns.
+      {"StrayComma", "scenario: t\n, duration: 10\n", std::nullopt,
+       {{2, 1, "YAML syntax error"}}},
+      {"StrayCommaAlone", ",", std::nullopt, {{1, 1, "YAML syntax error"}}},
+
+      // --- stations
+      // '"' of the first URI after "  avatar: {arms: {right: " (25 characters); the second
+      // after that URI (19 characters, columns 26-44) and "}, hands: " (columns 45-54).
+      {"DeviceUris",
+       framed(R"(stations:
+  avatar: {arms: {right: "fcii://172.16.0.2"}, hands: "svh:///dev/ttyUSB0"}
+)"),
+       2,
+       {{5, 26, "no driver for URI scheme 'fcii' (did you mean 'fci'?)"},
+        {5, 55, "a device URI names one device"}}},
+      // Gloves are the operator's: on the avatar the key is unknown ('{' in column 11).
+      {"DeviceKindsBelongToTheirStation",
+       framed(R"(stations:
+  avatar: {gloves: sim}
+)"),
+       std::nullopt, {{5, 12, "unknown key 'gloves'"}}},
+      // "  - {type: holds_pose, arm: " is 28 characters.
+      {"ReferenceToAnAbsentArm",
+       headed(R"(stations:
+  avatar: {arms: {left: none}, ft: {left: none}}
+criteria:
+  - {type: holds_pose, arm: avatar/left, during: [1, 2], max_drift: 0.01}
+)"),
+       1, {{7, 29, "the avatar/left arm is none in stations"}}},
+      // The F/T sensor has nothing to sit on without its arm: reported at the station's mapping.
+      {"SensorWithoutItsArm",
+       framed(R"(stations:
+  avatar: {arms: {left: none}}
+)"),
+       std::nullopt, {{5, 11, "the left ft sensor needs the left arm"}}},
+
+      // --- events
+      {"TwoTriggers",
+       framed(R"(events:
+  - id: e
+    at: 1.0
+    when: {signal: link/up/delay, above: 0.1}
+    action: user_stop
+    arm: all
+)"),
+       std::nullopt, {{7, 5, "event 'e' has two triggers"}}},
+      {"NoTrigger",
+       framed(R"(events:
+  - id: e
+    action: user_stop
+    arm: all
+)"),
+       std::nullopt, {{5, 5, "event 'e' has no trigger"}}},
+      {"DelayWithATime",
+       framed(R"(events:
+  - id: e
+    at: 1.0
+    delay: 0.5
+    action: user_stop
+    arm: all
+)"),
+       std::nullopt, {{7, 5, "delay belongs to a when trigger"}}},
+      // "    action: " is 12 characters.
+      {"UnknownAction",
+       framed(R"(events:
+  - id: e
+    at: 1.0
+    action: jump
+)"),
+       std::nullopt, {{7, 13, "unknown value 'jump'"}}},
+      {"MissingArgument",
+       framed(R"(events:
+  - id: p
+    at: 1
+    action: push
+    body: avatar/right/palm
+    force: [0, 0]
+)"),
+       2,
+       {{5, 5, "event 'p': missing required key 'duration'"},
+        {9, 12, "force must have 3 numbers, got 2"}}},  // "    force: " = 11
+      // The second id's value: "  - {id: " is 9 characters.
+      {"EventIdUsedTwice",
+       framed(R"(events:
+  - {id: e, at: 1, action: user_stop, arm: all}
+  - {id: e, at: 2, action: user_release, arm: all}
+)"),
+       std::nullopt, {{6, 10, "event id 'e' is used twice (first at line 5)"}}},
+      // "  - {id: e, at: " is 16 characters.
+      {"EventTimeAfterTheEnd",
+       framed(R"(events:
+  - {id: e, at: 11, action: user_stop, arm: all}
+)"),
+       std::nullopt, {{5, 17, "after the end of the run (duration 10 s)"}}},
+      // Each signal value follows "  - {id: a, when: {signal: " (27 characters).
+      {"SignalNames",
+       framed(R"(events:
+  - {id: a, when: {signal: avatar/right/q, above: 1}, action: user_stop, arm: all}
+  - {id: b, when: {signal: avatar/right/arm/qq, component: 0, above: 1}, action: user_stop, arm: all}
+  - {id: c, when: {signal: avatar/right/glove/flexion, component: 0, above: 1}, action: user_stop, arm: all}
+  - {id: d, when: {signal: link/sideways/delay, above: 1}, action: user_stop, arm: all}
+)"),
+       4,
+       {{5, 28, "a signal is named <station>/<side>/<device>/<quantity>"},
+        {6, 28, "unknown arm quantity 'qq'"},
+        {7, 28, "is not recorded in this scenario"},
+        {8, 28, "link/up/<quantity> or link/down/<quantity>"}}},
+      // The `when` mapping's '{' is in column 19; the index after "..., component: " in 59.
+      {"SignalComponents",
+       framed(R"(events:
+  - {id: a, when: {signal: avatar/right/arm/q, above: 1}, action: user_stop, arm: all}
+  - {id: b, when: {signal: avatar/right/arm/q, component: 7, above: 1}, action: user_stop, arm: all}
+)"),
+       2,
+       {{5, 19, "avatar/right/arm/q has 7 values; give a component"},
+        {6, 59, "index 7 is out of range"}}},
+      // Row 5: "  - {id: f, at: 1, action: sensor_fault, sensor: avatar/right/ft, kind: bias, value: "
+      // is 85 characters; row 6 has "dropout" (3 more than "bias"), so its `value` key is in 82.
+      {"SensorFaultValues",
+       framed(R"(events:
+  - {id: f, at: 1, action: sensor_fault, sensor: avatar/right/ft, kind: bias, value: [1, 2, 3]}
+  - {id: g, at: 1, action: sensor_fault, sensor: avatar/right/ft, kind: dropout, value: 1}
+)"),
+       2,
+       {{5, 86, "value must have 6 numbers, got 3"}, {6, 82, "a dropout fault takes no value"}}},
+      // `hole` starts in column 93 of the first line, the second's value in column 93.
+      {"HoleOfACylinder",
+       framed("events:\n  - {id: p, at: 0, action: spawn, object: part, shape: cylinder, radius: 0.01, length: 0.1, hole: [0.01, 0.01], xyz: [0, 0, 1]}\n"),
+       std::nullopt, {{5, 93, "hole does not apply to a cylinder"}}},
+      {"HoleWiderThanTheBox",
+       framed("events:\n  - {id: p, at: 0, action: spawn, object: part, shape: box, size: [0.06, 0.06, 0.02], hole: [0.07, 0.01], xyz: [0, 0, 1]}\n"),
+       std::nullopt, {{5, 93, "must be smaller than the box's x and y"}}},
+
+      // --- the modelled human
+      // Keyframe mappings open in column 9 ("      - {"); the t value is in column 13.
+      {"HandKeyframes",
+       framed(R"(operator:
+  right:
+    hand:
+      - {t: 0.0, pose: start}
+      - {t: 2.0, xyz: [0.5, 0, 0.1]}
+      - {t: 1.0, offset: [0.1, 0, 0]}
+      - {t: 3.0, pose: start, offset: [0, 0, 0]}
+)"),
+       3,
+       {{8, 9, "missing required key 'rpy'"},
+        {9, 13, "must be later than the keyframe before (t = 2 s)"},
+        {10, 9, "give exactly one target"}}},
+      // "      - {t: 1, flexion: [0.2, 0.2, " is 35 characters: 1.2 is in column 36.
+      {"FingerFlexionInUnitRange",
+       framed(R"(operator:
+  left:
+    fingers:
+      - {t: 1, flexion: [0.2, 0.2, 1.2, 0.2, 0.2]}
+)"),
+       std::nullopt, {{7, 36, "flexion[2] must lie in [0, 1], got 1.2"}}},
+
+      // --- fixtures
+      {"MissingWorld",
+       "scenario: t\nduration: 10\nworld: worlds/missing.yaml\n" + kTail,
+       std::nullopt, {{3, 8, "world file 'worlds/missing.yaml' not found"}}},
+      // "  left: {motion: " is 17 characters.
+      {"MissingMotion",
+       framed(R"(operator:
+  left: {motion: motions/missing.csv}
+)"),
+       std::nullopt, {{5, 18, "motion file 'motions/missing.csv' not found"}}},
+
+      // --- criteria
+      // "  - {type: holds_pose, arm: avatar/right, during: " is 50 characters; "  - {type: reflex,
+      // arm: avatar/right, after: " is 45.
+      {"CriteriaNamingUnknownEvents",
+       headed(R"(events:
+  - {id: push, at: 1, action: push, body: avatar/right/palm, force: [0, 0, -10], duration: 0.1}
+criteria:
+  - {type: holds_pose, arm: avatar/right, during: pusj, max_drift: 0.01}
+  - {type: reflex, arm: avatar/right, after: nope, within: 0.1}
+)"),
+       2,
+       {{7, 51, "no event has the id 'pusj' (did you mean 'push'?)"},
+        {8, 46, "no event has the id 'nope'"}}},
+      {"UnknownCriterionType",
+       headed("criteria:\n  - {type: reflx, arm: all}\n"),
+       std::nullopt, {{5, 12, "unknown value 'reflx' (did you mean 'reflex'?)"}}},
+      // The default id of the first is within_limits-1; the second takes it explicitly.
+      {"CriterionIdUsedTwice",
+       headed(R"(criteria:
+  - {type: within_limits, arm: all}
+  - {id: within_limits-1, type: no_reflex, arm: all}
+)"),
+       std::nullopt, {{6, 10, "criterion id 'within_limits-1' is used twice (first at line 5)"}}},
+      {"EmptyCriteria", headed("criteria: []\n"), std::nullopt, {{4, 11, "criteria is empty"}}},
+      // "  - {type: brake, side: " is 24 characters.
+      {"BrakeNeedsTheGlove",
+       headed(R"(stations: {operator: {gloves: {left: none}}}
+events: [{id: e, at: 1, action: mark}]
+criteria:
+  - {type: brake, side: left, finger: all, engaged: true, after: e, within: 0.1}
+)"),
+       std::nullopt, {{7, 25, "the operator's left glove is none in stations"}}},
+  };
+  return kCases;
+}
+
+class BadScenario : public ::testing::TestWithParam<BadFile> {};
+
+TEST_P(BadScenario, ReportsItsErrors) {
+  const BadFile& bad = GetParam();
+  const auto errors = errorsOf(bad.yaml);
+  if (bad.count) {
+    ASSERT_EQ(errors.size(), *bad.count) << dump(errors);
+  }
+  for (const ExpectedError& expected : bad.errors) {
+    EXPECT_TRUE(hasError(errors, expected.line, expected.column, expected.fragment));
+  }
   // Sorted by position.
   EXPECT_TRUE(std::is_sorted(errors.begin(), errors.end(), [](const auto& a, const auto& b) {
     return std::pair(a.line, a.column) < std::pair(b.line, b.column);
   }));
 }
 
-TEST(ScenarioParser, DuplicateKey) {
-  const auto errors = errorsOf("scenario: t\nduration: 10\nduration: 20\n"
-                               "world: worlds/test-world.yaml\n"
-                               "criteria:\n  - {type: within_limits, arm: all}\n");
-  ASSERT_EQ(errors.size(), 1U) << dump(errors);
-  EXPECT_TRUE(hasError(errors, 3, 1, "duplicate key 'duration' (first at line 2)"));
-}
+INSTANTIATE_TEST_SUITE_P(ScenarioParser, BadScenario, ::testing::ValuesIn(badFiles()),
+                         [](const ::testing::TestParamInfo<BadFile>& bad) {
+                           return std::string(bad.param.name);
+                         });
 
-TEST(ScenarioParser, BooleansAreTrueOrFalseOnly) {
-  // "controllers: {operator: {predictive_model: " is 43 characters.
-  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-controllers: {operator: {predictive_model: yes}}
-criteria:
-  - {type: within_limits, arm: all}
-)"),
-                       4, 44, "must be true or false, got 'yes'"));
-}
-
-TEST(ScenarioParser, MalformedYamlHasAPosition) {
-  // A tab where indentation is looked for: line 2, column 1.
-  auto errors = errorsOf("scenario: t\n\tduration: 10\n");
-  ASSERT_EQ(errors.size(), 1U) << dump(errors);
-  EXPECT_TRUE(hasError(errors, 2, 1, "YAML syntax error"));
-  // An alias to an anchor that was never defined: the '*' after "duration: ".
-  errors = errorsOf("scenario: t\nduration: *nope\n");
-  ASSERT_EQ(errors.size(), 1U) << dump(errors);
-  EXPECT_TRUE(hasError(errors, 2, 11, "YAML syntax error"));
-}
-
-TEST(ScenarioParser, NotAScenario) {
-  EXPECT_TRUE(hasError(errorsOf(""), 1, 1, "the file is empty"));
-  EXPECT_TRUE(hasError(errorsOf("- a\n- b\n"), 1, 1, "scenario file must be a mapping"));
-  // The second document starts at its "---" on line 2.
-  EXPECT_TRUE(hasError(errorsOf("scenario: t\n---\nscenario: u\n"), 2, 1,
-                       "one YAML document"));
-  // A stray ',' outside any collection: yaml-cpp's LoadAll loops forever on it (the fuzzer
-  // found it); the parser reports it at the comma (line 2, column 1) and returns.
-  EXPECT_TRUE(hasError(errorsOf("scenario: t\n, duration: 10\n"), 2, 1, "YAML syntax error"));
-  EXPECT_TRUE(hasError(errorsOf(","), 1, 1, "YAML syntax error"));
+TEST(ScenarioParser, MissingFileHasNoPosition) {
   const auto missing = parseScenarioFile(kDataDir / "no-such-file.yaml");
   ASSERT_EQ(missing.errors.size(), 1U);
   EXPECT_EQ(missing.errors[0].line, 0);
@@ -174,268 +383,7 @@ TEST(ScenarioParser, NotAScenario) {
                 ": cannot open the file (missing or not readable)");
 }
 
-// --- stations ----------------------------------------------------------------------------------
-
-TEST(ScenarioParser, DeviceUris) {
-  // '"' of the first URI after "  avatar: {arms: {right: " (25 characters); the second after
-  // that URI (19 characters, columns 26-44) and "}, hands: " (columns 45-54).
-  const auto errors = errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-stations:
-  avatar: {arms: {right: "fcii://172.16.0.2"}, hands: "svh:///dev/ttyUSB0"}
-criteria:
-  - {type: within_limits, arm: all}
-)");
-  ASSERT_EQ(errors.size(), 2U) << dump(errors);
-  EXPECT_TRUE(hasError(errors, 5, 26, "no driver for URI scheme 'fcii' (did you mean 'fci'?)"));
-  EXPECT_TRUE(hasError(errors, 5, 55, "a device URI names one device"));
-}
-
-TEST(ScenarioParser, DeviceKindsBelongToTheirStation) {
-  // Gloves are the operator's: on the avatar the key is unknown ('{' in column 11).
-  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-stations:
-  avatar: {gloves: sim}
-criteria:
-  - {type: within_limits, arm: all}
-)"),
-                       5, 12, "unknown key 'gloves'"));
-}
-
-TEST(ScenarioParser, ReferencesToAbsentDevices) {
-  const auto errors = errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-stations:
-  avatar: {arms: {left: none}, ft: {left: none}}
-criteria:
-  - {type: holds_pose, arm: avatar/left, during: [1, 2], max_drift: 0.01}
-)");
-  ASSERT_EQ(errors.size(), 1U) << dump(errors);
-  // "  - {type: holds_pose, arm: " is 28 characters.
-  EXPECT_TRUE(hasError(errors, 7, 29, "the avatar/left arm is none in stations"));
-  // The F/T sensor has nothing to sit on without its arm: reported at the station's mapping.
-  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-stations:
-  avatar: {arms: {left: none}}
-criteria:
-  - {type: within_limits, arm: all}
-)"),
-                       5, 11, "the left ft sensor needs the left arm"));
-}
-
-// --- events ------------------------------------------------------------------------------------
-
-TEST(ScenarioParser, TwoTriggersOrNone) {
-  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-events:
-  - id: e
-    at: 1.0
-    when: {signal: link/up/delay, above: 0.1}
-    action: user_stop
-    arm: all
-criteria:
-  - {type: within_limits, arm: all}
-)"),
-                       7, 5, "event 'e' has two triggers"));
-  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-events:
-  - id: e
-    action: user_stop
-    arm: all
-criteria:
-  - {type: within_limits, arm: all}
-)"),
-                       5, 5, "event 'e' has no trigger"));
-  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-events:
-  - id: e
-    at: 1.0
-    delay: 0.5
-    action: user_stop
-    arm: all
-criteria:
-  - {type: within_limits, arm: all}
-)"),
-                       7, 5, "delay belongs to a when trigger"));
-}
-
-TEST(ScenarioParser, UnknownActionAndMissingArgument) {
-  // "    action: " is 12 characters.
-  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-events:
-  - id: e
-    at: 1.0
-    action: jump
-criteria:
-  - {type: within_limits, arm: all}
-)"),
-                       7, 13, "unknown value 'jump'"));
-  const auto errors = errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-events:
-  - id: p
-    at: 1
-    action: push
-    body: avatar/right/palm
-    force: [0, 0]
-criteria:
-  - {type: within_limits, arm: all}
-)");
-  ASSERT_EQ(errors.size(), 2U) << dump(errors);
-  EXPECT_TRUE(hasError(errors, 5, 5, "event 'p': missing required key 'duration'"));
-  EXPECT_TRUE(hasError(errors, 9, 12, "force must have 3 numbers, got 2"));  // "    force: " = 11
-}
-
-TEST(ScenarioParser, EventIdUsedTwice) {
-  // The second id's value: "  - {id: " is 9 characters.
-  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-events:
-  - {id: e, at: 1, action: user_stop, arm: all}
-  - {id: e, at: 2, action: user_release, arm: all}
-criteria:
-  - {type: within_limits, arm: all}
-)"),
-                       6, 10, "event id 'e' is used twice (first at line 5)"));
-}
-
-TEST(ScenarioParser, EventTimeAfterTheEnd) {
-  // "  - {id: e, at: " is 16 characters.
-  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-events:
-  - {id: e, at: 11, action: user_stop, arm: all}
-criteria:
-  - {type: within_limits, arm: all}
-)"),
-                       5, 17, "after the end of the run (duration 10 s)"));
-}
-
-TEST(ScenarioParser, SignalNames) {
-  // Each signal value follows "  - {id: a, when: {signal: " (27 characters).
-  const auto errors = errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-events:
-  - {id: a, when: {signal: avatar/right/q, above: 1}, action: user_stop, arm: all}
-  - {id: b, when: {signal: avatar/right/arm/qq, component: 0, above: 1}, action: user_stop, arm: all}
-  - {id: c, when: {signal: avatar/right/glove/flexion, component: 0, above: 1}, action: user_stop, arm: all}
-  - {id: d, when: {signal: link/sideways/delay, above: 1}, action: user_stop, arm: all}
-criteria:
-  - {type: within_limits, arm: all}
-)");
-  ASSERT_EQ(errors.size(), 4U) << dump(errors);
-  EXPECT_TRUE(hasError(errors, 5, 28, "a signal is named <station>/<side>/<device>/<quantity>"));
-  EXPECT_TRUE(hasError(errors, 6, 28, "unknown arm quantity 'qq'"));
-  EXPECT_TRUE(hasError(errors, 7, 28, "is not recorded in this scenario"));
-  EXPECT_TRUE(hasError(errors, 8, 28, "link/up/<quantity> or link/down/<quantity>"));
-}
-
-TEST(ScenarioParser, SignalComponents) {
-  const auto errors = errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-events:
-  - {id: a, when: {signal: avatar/right/arm/q, above: 1}, action: user_stop, arm: all}
-  - {id: b, when: {signal: avatar/right/arm/q, component: 7, above: 1}, action: user_stop, arm: all}
-criteria:
-  - {type: within_limits, arm: all}
-)");
-  ASSERT_EQ(errors.size(), 2U) << dump(errors);
-  // The `when` mapping's '{' is in column 19; the index after "..., component: " in 59.
-  EXPECT_TRUE(hasError(errors, 5, 19, "avatar/right/arm/q has 7 values; give a component"));
-  EXPECT_TRUE(hasError(errors, 6, 59, "index 7 is out of range"));
-}
-
-TEST(ScenarioParser, SensorFaultValues) {
-  // Row 5: "  - {id: f, at: 1, action: sensor_fault, sensor: avatar/right/ft, kind: bias, value: "
-  // is 85 characters; row 6 has "dropout" (3 more than "bias"), so its `value` key is in 82.
-  const auto errors = errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-events:
-  - {id: f, at: 1, action: sensor_fault, sensor: avatar/right/ft, kind: bias, value: [1, 2, 3]}
-  - {id: g, at: 1, action: sensor_fault, sensor: avatar/right/ft, kind: dropout, value: 1}
-criteria:
-  - {type: within_limits, arm: all}
-)");
-  ASSERT_EQ(errors.size(), 2U) << dump(errors);
-  EXPECT_TRUE(hasError(errors, 5, 86, "value must have 6 numbers, got 3"));
-  EXPECT_TRUE(hasError(errors, 6, 82, "a dropout fault takes no value"));
-}
-
-// --- the modelled human ------------------------------------------------------------------------
-
-TEST(ScenarioParser, HandKeyframes) {
-  const auto errors = errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-operator:
-  right:
-    hand:
-      - {t: 0.0, pose: start}
-      - {t: 2.0, xyz: [0.5, 0, 0.1]}
-      - {t: 1.0, offset: [0.1, 0, 0]}
-      - {t: 3.0, pose: start, offset: [0, 0, 0]}
-criteria:
-  - {type: within_limits, arm: all}
-)");
-  ASSERT_EQ(errors.size(), 3U) << dump(errors);
-  // Keyframe mappings open in column 9 ("      - {"); the t value is in column 13.
-  EXPECT_TRUE(hasError(errors, 8, 9, "missing required key 'rpy'"));
-  EXPECT_TRUE(hasError(errors, 9, 13, "must be later than the keyframe before (t = 2 s)"));
-  EXPECT_TRUE(hasError(errors, 10, 9, "give exactly one target"));
-}
-
-TEST(ScenarioParser, FingerFlexionInUnitRange) {
-  // "      - {t: 1, flexion: [0.2, 0.2, " is 35 characters: 1.2 is in column 36.
-  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-operator:
-  left:
-    fingers:
-      - {t: 1, flexion: [0.2, 0.2, 1.2, 0.2, 0.2]}
-criteria:
-  - {type: within_limits, arm: all}
-)"),
-                       7, 36, "flexion[2] must lie in [0, 1], got 1.2"));
-}
-
-// --- fixtures ----------------------------------------------------------------------------------
-
-TEST(ScenarioParser, MissingFixtures) {
-  EXPECT_TRUE(hasError(errorsOf("scenario: t\nduration: 10\nworld: worlds/missing.yaml\n"
-                                "criteria:\n  - {type: within_limits, arm: all}\n"),
-                       3, 8, "world file 'worlds/missing.yaml' not found"));
-  // "  left: {motion: " is 17 characters.
-  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-operator:
-  left: {motion: motions/missing.csv}
-criteria:
-  - {type: within_limits, arm: all}
-)"),
-                       5, 18, "motion file 'motions/missing.csv' not found"));
-}
+// --- fixture lookup ----------------------------------------------------------------------------
 
 class FixtureRoot : public ::testing::Test {
  protected:
@@ -486,43 +434,6 @@ TEST_F(FixtureRoot, WithoutARootTheErrorSaysSo) {
   EXPECT_EQ(result.errors[0].line, 3);
   EXPECT_EQ(result.errors[0].column, 8);
   EXPECT_NE(result.errors[0].message.find("no repository root"), std::string::npos);
-}
-
-// --- criteria ----------------------------------------------------------------------------------
-
-TEST(ScenarioParser, CriteriaNamingUnknownEvents) {
-  const auto errors = errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-events:
-  - {id: push, at: 1, action: push, body: avatar/right/palm, force: [0, 0, -10], duration: 0.1}
-criteria:
-  - {type: holds_pose, arm: avatar/right, during: pusj, max_drift: 0.01}
-  - {type: reflex, arm: avatar/right, after: nope, within: 0.1}
-)");
-  ASSERT_EQ(errors.size(), 2U) << dump(errors);
-  // "  - {type: holds_pose, arm: avatar/right, during: " is 50 characters; "  - {type: reflex,
-  // arm: avatar/right, after: " is 45.
-  EXPECT_TRUE(hasError(errors, 7, 51, "no event has the id 'pusj' (did you mean 'push'?)"));
-  EXPECT_TRUE(hasError(errors, 8, 46, "no event has the id 'nope'"));
-}
-
-TEST(ScenarioParser, UnknownCriterionTypeAndDuplicateIds) {
-  EXPECT_TRUE(hasError(errorsOf("scenario: t\nduration: 10\nworld: worlds/test-world.yaml\n"
-                                "criteria:\n  - {type: reflx, arm: all}\n"),
-                       5, 12, "unknown value 'reflx' (did you mean 'reflex'?)"));
-  // The default id of the first is within_limits-1; the second takes it explicitly.
-  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-criteria:
-  - {type: within_limits, arm: all}
-  - {id: within_limits-1, type: no_reflex, arm: all}
-)"),
-                       6, 10, "criterion id 'within_limits-1' is used twice (first at line 5)"));
-  EXPECT_TRUE(hasError(errorsOf("scenario: t\nduration: 10\nworld: worlds/test-world.yaml\n"
-                                "criteria: []\n"),
-                       4, 11, "criteria is empty"));
 }
 
 // --- good files --------------------------------------------------------------------------------
@@ -740,17 +651,13 @@ criteria:
   EXPECT_EQ(signal.during.event, "window");
 }
 
-TEST(ScenarioParser, BrakeNeedsTheGlove) {
-  // "  - {type: brake, side: " is 24 characters.
-  EXPECT_TRUE(hasError(errorsOf(R"(scenario: t
-duration: 10
-world: worlds/test-world.yaml
-stations: {operator: {gloves: {left: none}}}
-events: [{id: e, at: 1, action: mark}]
-criteria:
-  - {type: brake, side: left, finger: all, engaged: true, after: e, within: 0.1}
-)"),
-                       7, 25, "the operator's left glove is none in stations"));
+TEST(ScenarioParser, SpawnedBoxesMayHaveAHole) {
+  const ParseResult ok = parseScenarioText(
+      kHead + "events:\n  - {id: p, at: 0, action: spawn, object: part, shape: box, size: [0.06, 0.06, 0.02], hole: [0.02, 0.03], xyz: [0, 0, 1]}\n" + kTail,
+      kInlineFile);
+  ASSERT_TRUE(ok.ok()) << dump(ok.errors);
+  const auto& spawn = std::get<SpawnAction>(ok.scenario->events[0].action);
+  EXPECT_EQ(spawn.shape->hole, (std::array<double, 2>{0.02, 0.03}));
 }
 
 TEST(ScenarioParser, TooDeepNesting) {
@@ -778,30 +685,6 @@ TEST(ScenarioParser, NeverCrashesOnOddShapes) {
     EXPECT_FALSE(result.ok()) << input;
     EXPECT_FALSE(result.errors.empty()) << input;
   }
-}
-
-}  // namespace
-}  // namespace hil::scenario
-
-namespace hil::scenario {
-namespace {
-
-TEST(ScenarioParser, SpawnedBoxesMayHaveAHole) {
-  const std::string head = "scenario: t\nduration: 10\nworld: worlds/test-world.yaml\nevents:\n";
-  const std::string tail = "criteria:\n  - {type: within_limits, arm: all}\n";
-  const ParseResult ok = parseScenarioText(
-      head + "  - {id: p, at: 0, action: spawn, object: part, shape: box, size: [0.06, 0.06, 0.02], hole: [0.02, 0.03], xyz: [0, 0, 1]}\n" + tail,
-      kInlineFile);
-  ASSERT_TRUE(ok.ok()) << dump(ok.errors);
-  const auto& spawn = std::get<SpawnAction>(ok.scenario->events[0].action);
-  EXPECT_EQ(spawn.shape->hole, (std::array<double, 2>{0.02, 0.03}));
-  // `hole` starts in column 93 of the first line, the second's value in column 93.
-  EXPECT_TRUE(hasError(
-      errorsOf(head + "  - {id: p, at: 0, action: spawn, object: part, shape: cylinder, radius: 0.01, length: 0.1, hole: [0.01, 0.01], xyz: [0, 0, 1]}\n" + tail),
-      5, 93, "hole does not apply to a cylinder"));
-  EXPECT_TRUE(hasError(
-      errorsOf(head + "  - {id: p, at: 0, action: spawn, object: part, shape: box, size: [0.06, 0.06, 0.02], hole: [0.07, 0.01], xyz: [0, 0, 1]}\n" + tail),
-      5, 93, "must be smaller than the box's x and y"));
 }
 
 }  // namespace
