@@ -54,6 +54,11 @@ hil_library(hil_scenario scenario
   scenario/scenario.cpp
   scenario/signals.cpp
   scenario/parser.cpp
+  scenario/yaml_reader.cpp
+  scenario/parser_stations.cpp
+  scenario/parser_operator.cpp
+  scenario/parser_events.cpp
+  scenario/parser_criteria.cpp
 )
 target_link_libraries(hil_scenario PUBLIC hil::devices PRIVATE yaml-cpp)
 
