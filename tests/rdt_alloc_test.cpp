@@ -2,14 +2,13 @@
 // error paths (malformed datagrams and their log line, gaps, status faults, the timeout and the
 // re-sent start command). The counting allocator sees this thread only, so the emulator's own
 // thread does not count.
-#include <time.h>
-
 #include <array>
 #include <cstddef>
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include "drivers/monotonic_clock.hpp"
 #include "drivers/rdt/rdt_emulator.hpp"
 #include "drivers/rdt/rdt_ft_sensor.hpp"
 #include "tests/support/alloc_counter.hpp"
@@ -19,20 +18,13 @@ namespace {
 
 constexpr TimeNs kMs = 1'000'000;
 
-TimeNs monotonicNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<TimeNs>(ts.tv_sec) * controllers::kNsPerSecond + ts.tv_nsec;
-}
-
 // Reads every 0.5 ms for `ms` milliseconds; returns the number of non-Ok reads.
 int readFor(RdtFtSensor& sensor, int ms) {
   int not_ok = 0;
   WrenchSample s;
-  const timespec half_ms{0, 500'000};
   for (int i = 0; i < 2 * ms; ++i) {
     not_ok += !sensor.read(monotonicNs(), s).ok();
-    nanosleep(&half_ms, nullptr);
+    sleepNs(kMs / 2);
   }
   return not_ok;
 }

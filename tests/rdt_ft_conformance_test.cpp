@@ -1,9 +1,8 @@
 // The F/T conformance suite for RdtFtSensor against RdtEmulator on loopback, in wall time.
-#include <time.h>
-
 #include <memory>
 #include <string>
 
+#include "drivers/monotonic_clock.hpp"
 #include "drivers/rdt/rdt_emulator.hpp"
 #include "drivers/rdt/rdt_ft_sensor.hpp"
 #include "tests/ft_conformance.hpp"
@@ -13,12 +12,6 @@ namespace {
 
 using drivers::rdt::RdtEmulator;
 using drivers::rdt::RdtEmulatorConfig;
-
-controllers::TimeNs monotonicNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<controllers::TimeNs>(ts.tv_sec) * controllers::kNsPerSecond + ts.tv_nsec;
-}
 
 /// An emulated HEX-E at 500 Hz with 0.05 N / 0.002 Nm noise, and the driver pointed at it.
 class RdtRig final : public FtRig {
@@ -36,12 +29,8 @@ class RdtRig final : public FtRig {
   ~RdtRig() override { sensor_.reset(); }  // stop the stream before the emulator goes
 
   drivers::FtSensor& sensor() override { return *sensor_; }
-  controllers::TimeNs now() override { return monotonicNs(); }
-  void advance(controllers::TimeNs dt) override {
-    const timespec ts{static_cast<time_t>(dt / controllers::kNsPerSecond),
-                      static_cast<long>(dt % controllers::kNsPerSecond)};
-    nanosleep(&ts, nullptr);
-  }
+  controllers::TimeNs now() override { return drivers::monotonicNs(); }
+  void advance(controllers::TimeNs dt) override { drivers::sleepNs(dt); }
   Wrench apply(const Wrench& S_F) override {
     config_.S_F_constant = S_F;
     if (emulator_) emulator_->setWrench(S_F);

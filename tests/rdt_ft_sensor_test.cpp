@@ -5,7 +5,6 @@
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -18,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include "drivers/monotonic_clock.hpp"
 #include "drivers/rdt/rdt_emulator.hpp"
 #include "drivers/rdt/rdt_ft_sensor.hpp"
 
@@ -30,18 +30,6 @@ using rdt::RdtEmulator;
 using rdt::RdtEmulatorConfig;
 
 constexpr TimeNs kMs = 1'000'000;
-
-TimeNs monotonicNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<TimeNs>(ts.tv_sec) * controllers::kNsPerSecond + ts.tv_nsec;
-}
-
-void sleepNs(TimeNs dt) {
-  const timespec ts{static_cast<time_t>(dt / controllers::kNsPerSecond),
-                    static_cast<long>(dt % controllers::kNsPerSecond)};
-  nanosleep(&ts, nullptr);
-}
 
 std::string uriFor(std::uint16_t port, const std::string& query = "") {
   return "hexe://127.0.0.1:" + std::to_string(port) + query;

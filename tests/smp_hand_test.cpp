@@ -2,13 +2,13 @@
 // conversion, command rate limiting, error replies and impulses, fast stop, malformed frames,
 // silence and a vanished peer; and what opening a real CAN_RAW socket says on this kernel.
 #include <gtest/gtest.h>
-#include <time.h>
 
 #include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "drivers/monotonic_clock.hpp"
 #include "drivers/smp/smp_emulator.hpp"
 #include "drivers/smp/smp_hand.hpp"
 
@@ -19,16 +19,7 @@ using smp::Command;
 using smp::SmpEmulator;
 using smp::SmpEmulatorConfig;
 
-TimeNs monotonicNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<TimeNs>(ts.tv_sec) * controllers::kNsPerSecond + ts.tv_nsec;
-}
-
-void sleepMs(int ms) {
-  const timespec ts{ms / 1000, static_cast<long>(ms % 1000) * 1'000'000};
-  nanosleep(&ts, nullptr);
-}
+void sleepMs(int ms) { sleepNs(TimeNs{ms} * 1'000'000); }
 
 struct Bench {
   explicit Bench(SmpEmulatorConfig ec = {}, SmpHandConfig hc = {})

@@ -1,8 +1,6 @@
 // SvhHand against SvhEmulator over a pseudo-terminal, in wall time: the enable sequence the
 // emulator sees, homing against the emulator's hard stops, tick/rad conversion against numbers
 // worked out by hand, tracking, faults on the line and the emulator going away.
-#include <time.h>
-
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -15,6 +13,7 @@
 
 #include <gtest/gtest.h>
 
+#include "drivers/monotonic_clock.hpp"
 #include "drivers/svh/svh_emulator.hpp"
 #include "drivers/svh/svh_hand.hpp"
 
@@ -26,16 +25,7 @@ using svh::SvhEmulatorConfig;
 
 constexpr TimeNs kMs = 1'000'000;
 
-TimeNs monotonicNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<TimeNs>(ts.tv_sec) * controllers::kNsPerSecond + ts.tv_nsec;
-}
-
-void sleepMs(int ms) {
-  const timespec ts{0, static_cast<long>(ms) * 1'000'000};
-  nanosleep(&ts, nullptr);
-}
+void sleepMs(int ms) { sleepNs(ms * kMs); }
 
 std::unique_ptr<SvhHand> makeHand(const SvhEmulator& e, SvhHandConfig c = {}) {
   c.uri = "svh://" + e.slavePath();

@@ -1,7 +1,5 @@
 #include "hil/bench/bench.hpp"
 
-#include <time.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -31,18 +29,8 @@ namespace {
 
 using controllers::TimeNs;
 
-TimeNs monotonicNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<TimeNs>(ts.tv_sec) * controllers::kNsPerSecond + ts.tv_nsec;
-}
-
-void sleepUntil(TimeNs t) {
-  const timespec ts{static_cast<time_t>(t / controllers::kNsPerSecond),
-                    static_cast<long>(t % controllers::kNsPerSecond)};
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-  }
-}
+using drivers::monotonicNs;
+using drivers::sleepUntilNs;
 
 bool startsWith(std::string_view s, std::string_view prefix) {
   return s.substr(0, prefix.size()) == prefix;
@@ -134,7 +122,7 @@ int benchFt(const std::string& uri, const BenchOptions& o, std::ostream& out, st
   constexpr TimeNs kPoll = 200'000;  // [ns]: 10 polls per 500 Hz sample
   drivers::WrenchSample s;
   for (TimeNs t = t0; t < t_end; t += kPoll) {
-    sleepUntil(t);
+    sleepUntilNs(t);
     const drivers::Status status = sensor.read(monotonicNs(), s);
     if (!status.ok()) {
       ++not_ok;
@@ -251,7 +239,7 @@ int runHandRoutine(drivers::Hand& hand, const std::string& device_uri, const Ben
           streak = 0;
         }
         t += kCycle;
-        sleepUntil(t);
+        sleepUntilNs(t);
       }
       const double final_error = std::fabs(state.position[i] - cmd.position_d[i]);
       worst_error = std::max(worst_error, final_error);

@@ -10,24 +10,17 @@
 //                            reports achieved_hz; late_wakeups are emulator wake-ups more than
 //                            a period late (their records sent late), skipped the records it
 //                            never sent (more than 16 periods late).
-#include <time.h>
-
 #include <cstdint>
 #include <string>
 
 #include <benchmark/benchmark.h>
 
+#include "drivers/monotonic_clock.hpp"
 #include "drivers/rdt/rdt_emulator.hpp"
 #include "drivers/rdt/rdt_ft_sensor.hpp"
 
 namespace hil::drivers {
 namespace {
-
-TimeNs monotonicNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<TimeNs>(ts.tv_sec) * controllers::kNsPerSecond + ts.tv_nsec;
-}
 
 std::string uriFor(const rdt::RdtEmulator& e, const char* query) {
   return "hexe://127.0.0.1:" + std::to_string(e.port()) + query;
@@ -47,8 +40,7 @@ void BM_ReadOneRecordPending(benchmark::State& state) {
     state.PauseTiming();
     // Untimed: let one 1 ms period pass, so about one record is pending, as at a loop deadline.
     const std::uint64_t before = sensor.counters().received;
-    const timespec period{0, 1'000'000};
-    nanosleep(&period, nullptr);
+    sleepNs(1'000'000);
     state.ResumeTiming();
     const Status st = sensor.read(monotonicNs(), s);
     benchmark::DoNotOptimize(st);
@@ -91,8 +83,7 @@ void BM_EmulatorRateAt1kHz(benchmark::State& state) {
     const TimeNs window = 2'000'000'000;  // [ns]
     while (monotonicNs() - t0 < window) {
       (void)sensor.read(monotonicNs(), s);
-      const timespec tick{0, 500'000};
-      nanosleep(&tick, nullptr);
+      sleepNs(500'000);
     }
     (void)sensor.read(monotonicNs(), s);
     const double seconds = static_cast<double>(monotonicNs() - t0) * 1e-9;

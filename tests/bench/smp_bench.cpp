@@ -10,24 +10,17 @@
 //   BM_StateStream/<period_ms>  2 s of read() every 1 ms with the modules streaming at that
 //                          period; reports states per second received (5 modules x 1000 /
 //                          period expected) against the emulator's sent count.
-#include <time.h>
-
 #include <cstdint>
 #include <memory>
 
 #include <benchmark/benchmark.h>
 
+#include "drivers/monotonic_clock.hpp"
 #include "drivers/smp/smp_emulator.hpp"
 #include "drivers/smp/smp_hand.hpp"
 
 namespace hil::drivers {
 namespace {
-
-TimeNs monotonicNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<TimeNs>(ts.tv_sec) * controllers::kNsPerSecond + ts.tv_nsec;
-}
 
 struct Bench {
   explicit Bench(const char* uri = "smp+can://bench?module=12") {
@@ -55,8 +48,7 @@ void BM_ReadWriteRound(benchmark::State& st) {
     for (std::size_t i = 0; i < 5; ++i)
       b.cmd.position_d[i] = 0.2 + 0.6 * static_cast<double>((k % 100)) / 100.0;
     ++k;
-    const timespec period{0, 1'000'000};
-    nanosleep(&period, nullptr);
+    sleepNs(1'000'000);
     st.ResumeTiming();
     const Status w = b.hand->write(monotonicNs(), b.cmd);
     const Status r = b.hand->read(monotonicNs(), b.state);
@@ -90,8 +82,7 @@ void BM_StateStream(benchmark::State& st) {
     int not_ok = 0;
     for (int k = 0; k < 2000; ++k) {
       not_ok += !b.hand->read(monotonicNs(), b.state).ok();
-      const timespec ms{0, 1'000'000};
-      nanosleep(&ms, nullptr);
+      sleepNs(1'000'000);
     }
     const double s = static_cast<double>(monotonicNs() - t0) * 1e-9;
     st.counters["states_per_s"] = static_cast<double>(b.hand->counters().states - s0) / s;

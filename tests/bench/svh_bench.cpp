@@ -14,32 +14,17 @@
 //                          (8000 us = the ROS 2 driver's 125 Hz; 782 us = one frame's wire
 //                          time, the most the serial line carries), reports the replies per
 //                          second the driver received (achieved_hz) against the commands sent.
-#include <time.h>
-
-#include <cerrno>
 #include <cstdint>
 #include <string>
 
 #include <benchmark/benchmark.h>
 
+#include "drivers/monotonic_clock.hpp"
 #include "drivers/svh/svh_emulator.hpp"
 #include "drivers/svh/svh_hand.hpp"
 
 namespace hil::drivers {
 namespace {
-
-TimeNs monotonicNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<TimeNs>(ts.tv_sec) * controllers::kNsPerSecond + ts.tv_nsec;
-}
-
-void sleepUntil(TimeNs t) {
-  const timespec ts{static_cast<time_t>(t / controllers::kNsPerSecond),
-                    static_cast<long>(t % controllers::kNsPerSecond)};
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-  }
-}
 
 struct Bench {
   explicit Bench(TimeNs min_command_interval = svh::kFrameWireTimeNs) {
@@ -67,8 +52,7 @@ void BM_ReadWriteRound(benchmark::State& st) {
   for (auto _ : st) {
     st.PauseTiming();
     const std::uint64_t before = b.hand->counters().feedback_received;
-    const timespec period{0, 1'000'000};
-    nanosleep(&period, nullptr);
+    sleepNs(1'000'000);
     st.ResumeTiming();
     const Status w = b.hand->write(monotonicNs(), b.cmd);
     const Status r = b.hand->read(monotonicNs(), b.state);
@@ -128,12 +112,12 @@ void BM_EmulatorCommandRate(benchmark::State& st) {
       not_ok += !b.hand->write(monotonicNs(), b.cmd).ok();
       not_ok += !b.hand->read(monotonicNs(), b.state).ok();
       next += period;
-      sleepUntil(next);
+      sleepUntilNs(next);
     }
     const double seconds = static_cast<double>(monotonicNs() - t0) * 1e-9;
     const std::uint64_t sent = b.hand->counters().frames_sent - sent0;
     // Collect the last replies (this read may also send a feedback poll; it is not counted).
-    sleepUntil(monotonicNs() + 5'000'000);
+    sleepUntilNs(monotonicNs() + 5'000'000);
     (void)b.hand->read(monotonicNs(), b.state);
     const SvhCounters& c = b.hand->counters();
     st.counters["commanded_hz"] = static_cast<double>(sent) / seconds;
