@@ -2,8 +2,6 @@
 // the error paths (malformed frames, an error impulse, fast stop and the refused moves after
 // it, silence with its timeout and stream restarts, the emulator gone). The counting allocator
 // sees this thread only, so the emulator's thread does not count.
-#include <time.h>
-
 #include <cstddef>
 
 #include <gtest/gtest.h>
@@ -11,28 +9,12 @@
 #include "drivers/smp/smp_emulator.hpp"
 #include "drivers/smp/smp_hand.hpp"
 #include "tests/support/alloc_counter.hpp"
+#include "tests/support/hand_loop.hpp"
 
 namespace hil::drivers {
 namespace {
 
-TimeNs monotonicNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<TimeNs>(ts.tv_sec) * controllers::kNsPerSecond + ts.tv_nsec;
-}
-
-int loopFor(SmpHand& hand, HandCommand& cmd, int ms) {
-  int not_ok = 0;
-  HandState s;
-  const timespec one_ms{0, 1'000'000};
-  for (int i = 0; i < ms; ++i) {
-    (void)hand.write(monotonicNs(), cmd);
-    not_ok += !hand.read(monotonicNs(), s).ok();
-    cmd.position_d[2] = 0.5 + 0.4 * ((i / 100) % 2);  // keep something moving
-    nanosleep(&one_ms, nullptr);
-  }
-  return not_ok;
-}
+using test::loopHandFor;
 
 TEST(SmpAlloc, ReadAndWriteAllocateNothingAfterActivation) {
   ASSERT_TRUE(hil::test::allocationCountingActive());
@@ -45,7 +27,7 @@ TEST(SmpAlloc, ReadAndWriteAllocateNothingAfterActivation) {
   hand.activate();
   HandCommand cmd;
   for (std::size_t i = 0; i < 5; ++i) cmd.position_d[i] = 0.3;
-  (void)loopFor(hand, cmd, 20);
+  (void)loopHandFor(hand, cmd, 20);
 
   std::size_t allocations = 0;
   int not_ok_tracking = 0;
@@ -54,18 +36,18 @@ TEST(SmpAlloc, ReadAndWriteAllocateNothingAfterActivation) {
   int not_ok_gone = 0;
   {
     hil::test::AllocationCounter counter;
-    not_ok_tracking = loopFor(hand, cmd, 200);
+    not_ok_tracking = loopHandFor(hand, cmd, 200);
     emulator.injectMalformed(30);
-    (void)loopFor(hand, cmd, 20);
+    (void)loopHandFor(hand, cmd, 20);
     emulator.injectError(1, smp::ErrorCode::kTow);
-    not_ok_error = loopFor(hand, cmd, 20);
+    not_ok_error = loopHandFor(hand, cmd, 20);
     (void)hand.fastStop();
     for (std::size_t i = 0; i < 5; ++i) cmd.position_d[i] = 0.7;  // new targets: refused
-    (void)loopFor(hand, cmd, 20);
+    (void)loopHandFor(hand, cmd, 20);
     emulator.setSilent(true);
-    not_ok_silent = loopFor(hand, cmd, 250);  // timeout and restarts
+    not_ok_silent = loopHandFor(hand, cmd, 250);  // timeout and restarts
     emulator.stop();
-    not_ok_gone = loopFor(hand, cmd, 20);
+    not_ok_gone = loopHandFor(hand, cmd, 20);
     allocations = counter.allocations();
   }
   EXPECT_EQ(allocations, 0u);

@@ -2,8 +2,6 @@
 // the error paths (garbage and bad checksums on the line, a silent hand and its timeout, the
 // feedback polls, the emulator gone). The counting allocator sees this thread only, so the
 // emulator's own thread does not count.
-#include <time.h>
-
 #include <cstddef>
 #include <string>
 
@@ -12,29 +10,12 @@
 #include "drivers/svh/svh_emulator.hpp"
 #include "drivers/svh/svh_hand.hpp"
 #include "tests/support/alloc_counter.hpp"
+#include "tests/support/hand_loop.hpp"
 
 namespace hil::drivers {
 namespace {
 
-TimeNs monotonicNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<TimeNs>(ts.tv_sec) * controllers::kNsPerSecond + ts.tv_nsec;
-}
-
-// write + read every 1 ms for `ms` ms; returns the number of non-Ok reads.
-int loopFor(SvhHand& hand, HandCommand& cmd, int ms, bool write = true) {
-  int not_ok = 0;
-  HandState s;
-  const timespec one_ms{0, 1'000'000};
-  for (int i = 0; i < ms; ++i) {
-    if (write) (void)hand.write(monotonicNs(), cmd);
-    not_ok += !hand.read(monotonicNs(), s).ok();
-    cmd.position_d[2] = 0.5 + 0.4 * ((i / 100) % 2);  // keep something moving
-    nanosleep(&one_ms, nullptr);
-  }
-  return not_ok;
-}
+using test::loopHandFor;
 
 TEST(SvhAlloc, ReadAndWriteAllocateNothingAfterActivation) {
   ASSERT_TRUE(hil::test::allocationCountingActive());
@@ -46,7 +27,7 @@ TEST(SvhAlloc, ReadAndWriteAllocateNothingAfterActivation) {
   hand.activate();
   HandCommand cmd;
   for (std::size_t i = 0; i < 9; ++i) cmd.position_d[i] = 0.3 * hand.channel(i).position_max;
-  (void)loopFor(hand, cmd, 20);  // warm-up
+  (void)loopHandFor(hand, cmd, 20);  // warm-up
 
   std::size_t allocations = 0;
   int not_ok_tracking = 0;
@@ -54,17 +35,17 @@ TEST(SvhAlloc, ReadAndWriteAllocateNothingAfterActivation) {
   int not_ok_gone = 0;
   {
     hil::test::AllocationCounter counter;
-    not_ok_tracking = loopFor(hand, cmd, 200);
+    not_ok_tracking = loopHandFor(hand, cmd, 200);
     emulator.injectGarbage(200);
     emulator.injectBadChecksum(3);
-    (void)loopFor(hand, cmd, 20);
-    (void)loopFor(hand, cmd, 30, false);  // read only: feedback polls
+    (void)loopHandFor(hand, cmd, 20);
+    (void)loopHandFor(hand, cmd, 30, false);  // read only: feedback polls
     emulator.setSilent(true);
-    not_ok_silent = loopFor(hand, cmd, 150);
+    not_ok_silent = loopHandFor(hand, cmd, 150);
     emulator.setSilent(false);
-    (void)loopFor(hand, cmd, 30);
+    (void)loopHandFor(hand, cmd, 30);
     emulator.stop();
-    not_ok_gone = loopFor(hand, cmd, 150);
+    not_ok_gone = loopHandFor(hand, cmd, 150);
     allocations = counter.allocations();
   }
   EXPECT_EQ(allocations, 0u);
