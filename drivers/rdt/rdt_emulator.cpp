@@ -67,16 +67,13 @@ RdtEmulator::RdtEmulator(RdtEmulatorConfig config)
     return;
   }
   t_start_ = monotonicNs();
-  thread_ = std::jthread([this](std::stop_token stop) { run(std::move(stop)); });
+  thread_.start([this](std::stop_token stop) { run(std::move(stop)); });
 }
 
 RdtEmulator::~RdtEmulator() { stop(); }
 
 void RdtEmulator::stop() {
-  if (thread_.joinable()) {
-    thread_.request_stop();
-    thread_.join();
-  }
+  thread_.stop();
   std::lock_guard lock(mutex_);
   if (fd_ >= 0) ::close(fd_);
   fd_ = -1;
@@ -116,33 +113,29 @@ RdtEmulatorStats RdtEmulator::stats() const {
 
 void RdtEmulator::run(std::stop_token stop) {
   next_send_ = monotonicNs();
-  while (!stop.stop_requested()) {
-    TimeNs wake = 0;
-    {
-      // One lock per wake-up: the control methods are rare, so this never contends for long.
-      std::lock_guard lock(mutex_);
-      const TimeNs t = monotonicNs();
-      serviceRequests(t);
-      // A sensor has its own clock: a late wake-up sends the records that fell due meanwhile
-      // (as datagrams queued in a switch arrive late, in a burst), up to kMaxBurst; beyond that
-      // the deadlines are skipped and counted, so a stalled emulator never floods the driver.
-      if (stats_.streaming && t >= next_send_) {
-        stats_.max_late = std::max(stats_.max_late, t - next_send_);
-        if (t - next_send_ >= period_) ++stats_.late_wakeups;
-      }
-      for (int burst = 0; stats_.streaming && t >= next_send_ && burst < kMaxBurst; ++burst) {
-        sendRecord(next_send_);
-        next_send_ += period_;
-      }
-      if (stats_.streaming && t >= next_send_) {
-        const TimeNs missed = (t - next_send_) / period_ + 1;
-        stats_.skipped += static_cast<std::uint64_t>(missed);
-        next_send_ += missed * period_;
-      }
-      wake = stats_.streaming ? std::min(next_send_, t + kServicePeriod) : t + kServicePeriod;
+  runDeadlines(stop, [this] {
+    // One lock per wake-up: the control methods are rare, so this never contends for long.
+    std::lock_guard lock(mutex_);
+    const TimeNs t = monotonicNs();
+    serviceRequests(t);
+    // A sensor has its own clock: a late wake-up sends the records that fell due meanwhile
+    // (as datagrams queued in a switch arrive late, in a burst), up to kMaxBurst; beyond that
+    // the deadlines are skipped and counted, so a stalled emulator never floods the driver.
+    if (stats_.streaming && t >= next_send_) {
+      stats_.max_late = std::max(stats_.max_late, t - next_send_);
+      if (t - next_send_ >= period_) ++stats_.late_wakeups;
     }
-    sleepUntilNs(wake);
-  }
+    for (int burst = 0; stats_.streaming && t >= next_send_ && burst < kMaxBurst; ++burst) {
+      sendRecord(next_send_);
+      next_send_ += period_;
+    }
+    if (stats_.streaming && t >= next_send_) {
+      const TimeNs missed = (t - next_send_) / period_ + 1;
+      stats_.skipped += static_cast<std::uint64_t>(missed);
+      next_send_ += missed * period_;
+    }
+    return stats_.streaming ? std::min(next_send_, t + kServicePeriod) : t + kServicePeriod;
+  });
 }
 
 void RdtEmulator::pump(TimeNs now) noexcept {

@@ -45,9 +45,9 @@
 #include <mutex>
 #include <random>
 #include <stop_token>
-#include <thread>
 
 #include "controllers/device_types.hpp"
+#include "drivers/emulator_pump.hpp"
 #include "drivers/rdt/rdt_protocol.hpp"
 
 namespace hil::drivers::rdt {
@@ -194,7 +194,7 @@ class RdtEmulator {
   std::mt19937_64 rng_;
   std::normal_distribution<double> unit_normal_{0.0, 1.0};
 
-  std::jthread thread_;  // last: started after everything it uses exists
+  EmulatorThread thread_;  // last: started after everything it uses exists
 };
 
 }  // namespace hil::drivers::rdt

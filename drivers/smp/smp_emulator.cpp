@@ -1,9 +1,6 @@
-#include "drivers/monotonic_clock.hpp"
 #include "drivers/smp/smp_emulator.hpp"
 
-#include <poll.h>
 #include <sys/socket.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -21,7 +18,6 @@ namespace {
 
 constexpr std::int64_t kNsPerMs = 1'000'000;
 constexpr std::size_t kMaxReceivedLog = 4096;
-constexpr std::int64_t kMaxCatchUpSteps = 100;
 // The reference run ends when |current| reaches this fraction of the limit (the stop).
 constexpr double kReferenceCurrentFraction = 0.9;
 // Beyond the open stop: where the reference run aims [deg].
@@ -114,7 +110,7 @@ SmpEmulator::SmpEmulator(SmpEmulatorConfig config)
     pump_rx_ = CanTransport::adopt(::dup(module_fd_));  // as the thread receives: its own dup
     return;
   }
-  thread_ = std::jthread([this](std::stop_token stop) { run(std::move(stop)); });
+  thread_.start([this](std::stop_token stop) { run(std::move(stop)); });
 }
 
 SmpEmulator::~SmpEmulator() {
@@ -128,10 +124,7 @@ int SmpEmulator::takeHostFd() {
 }
 
 void SmpEmulator::stop() {
-  if (thread_.joinable()) {
-    thread_.request_stop();
-    thread_.join();
-  }
+  thread_.stop();
   std::lock_guard lock(mutex_);
   pump_rx_.close();  // the last descriptor of the modules' end goes too: the host sees EOF
   if (module_fd_ >= 0) {
@@ -238,42 +231,28 @@ ModuleState SmpEmulator::stateOf(std::size_t i) const {
 }
 
 void SmpEmulator::run(std::stop_token stop) {
-  std::int64_t t_step = monotonicNs();
   CanTransport transport = CanTransport::adopt(::dup(module_fd_));
-  while (!stop.stop_requested()) {
-    const std::int64_t wait =
-        std::clamp<std::int64_t>(t_step + kNsPerMs - monotonicNs(), 0, kNsPerMs);
-    pollfd p{transport.fd(), POLLIN, 0};
-    const timespec timeout{0, static_cast<long>(wait)};
-    const int rc = ::ppoll(&p, 1, &timeout, nullptr);
-    if (rc > 0 && (p.revents & POLLIN) != 0) {
-      can_frame frame{};
-      Message message;
-      // Bounded: at most 64 frames per wake-up, so the mechanics keep stepping under a flood.
-      for (int k = 0; k < 64; ++k) {
-        const IoResult r = transport.receive(frame);
-        if (r == IoResult::kBadSize) {
-          std::lock_guard lock(mutex_);
-          ++stats_.bad_size;
-          continue;
-        }
-        if (r != IoResult::kOk) break;
+  const auto receive = [&] {
+    can_frame frame{};
+    Message message;
+    // Bounded: at most 64 frames per wake-up, so the mechanics keep stepping under a flood.
+    for (int k = 0; k < 64; ++k) {
+      const IoResult r = transport.receive(frame);
+      if (r == IoResult::kBadSize) {
         std::lock_guard lock(mutex_);
-        if (parser_.feed(frame, message) == FeedResult::kMessage) handle(message);
+        ++stats_.bad_size;
+        continue;
       }
-    } else if (rc > 0) {
-      // The host closed its end: nothing more to read; keep the mechanics running.
-      const timespec ms{0, kNsPerMs};
-      nanosleep(&ms, nullptr);
-    }
-    const std::int64_t now = monotonicNs();
-    const std::int64_t steps = (now - t_step) / kNsPerMs;
-    if (steps > 0) {
+      if (r != IoResult::kOk) break;
       std::lock_guard lock(mutex_);
-      for (std::int64_t s = 0; s < std::min(steps, kMaxCatchUpSteps); ++s) step();
-      t_step += steps * kNsPerMs;
+      if (parser_.feed(frame, message) == FeedResult::kMessage) handle(message);
     }
-  }
+  };
+  // A hang-up is the host closing its end: nothing more to read; the mechanics keep running.
+  runStepGrid(stop, transport.fd(), receive, [this](std::int64_t steps) {
+    std::lock_guard lock(mutex_);
+    for (std::int64_t s = 0; s < steps; ++s) step();
+  });
 }
 
 void SmpEmulator::step() {

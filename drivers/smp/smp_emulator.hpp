@@ -55,9 +55,9 @@
 #include <mutex>
 #include <span>
 #include <stop_token>
-#include <thread>
 #include <vector>
 
+#include "drivers/emulator_pump.hpp"
 #include "drivers/smp/can_transport.hpp"
 #include "drivers/smp/smp_protocol.hpp"
 
@@ -219,7 +219,7 @@ class SmpEmulator {
   bool drive_changed_{false};   // handle() changed drive_ since the physics last saw it
   CanTransport pump_rx_;        // pumped: the receiving end (a dup of module_fd_)
 
-  std::jthread thread_;  // last: started after everything it uses exists
+  EmulatorThread thread_;  // last: started after everything it uses exists
 };
 
 }  // namespace hil::drivers::smp

@@ -1,11 +1,8 @@
-#include "drivers/monotonic_clock.hpp"
 #include "drivers/svh/svh_emulator.hpp"
 
 #include <fcntl.h>
-#include <poll.h>
 #include <stdlib.h>
 #include <termios.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -19,10 +16,7 @@ namespace hil::drivers::svh {
 
 namespace {
 
-constexpr std::int64_t kNsPerMs = 1'000'000;
 constexpr std::size_t kMaxReceivedLog = 4096;
-// Most physics steps one wake-up catches up on (a stalled emulator does not spin for long).
-constexpr std::int64_t kMaxCatchUpSteps = 100;
 
 
 [[noreturn]] void fail(const char* what) {
@@ -138,16 +132,13 @@ SvhEmulator::SvhEmulator(SvhEmulatorConfig config) : config_(std::move(config)) 
     ::cfmakeraw(&tio);
     (void)::tcsetattr(slave_keepalive_fd_, TCSANOW, &tio);
   }
-  thread_ = std::jthread([this](std::stop_token stop) { run(std::move(stop)); });
+  thread_.start([this](std::stop_token stop) { run(std::move(stop)); });
 }
 
 SvhEmulator::~SvhEmulator() { stop(); }
 
 void SvhEmulator::stop() {
-  if (thread_.joinable()) {
-    thread_.request_stop();
-    thread_.join();
-  }
+  thread_.stop();
   std::lock_guard lock(mutex_);
   if (master_fd_ >= 0) {
     ::close(master_fd_);
@@ -198,35 +189,19 @@ std::array<std::int32_t, kChannels> SvhEmulator::targets() const {
 
 void SvhEmulator::run(std::stop_token stop) {
   std::array<std::uint8_t, 4096> buffer{};
-  std::int64_t t_step = monotonicNs();  // time of the last physics step [ns]
-  while (!stop.stop_requested()) {
-    const std::int64_t wait = std::clamp<std::int64_t>(t_step + kNsPerMs - monotonicNs(), 0,
-                                                       kNsPerMs);
-    pollfd p{master_fd_, POLLIN, 0};
-    const timespec timeout{0, static_cast<long>(wait)};
-    const int rc = ::ppoll(&p, 1, &timeout, nullptr);
-    if (rc > 0 && (p.revents & POLLIN) != 0) {
-      // Bounded: at most 16 reads per wake-up, so physics keep stepping under a flood.
-      for (int k = 0; k < 16; ++k) {
-        const ssize_t n = ::read(master_fd_, buffer.data(), buffer.size());
-        if (n <= 0) break;
-        parser_.feed(std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n)),
-                     [this](const Frame& f) { handle(f); });
-        std::lock_guard lock(mutex_);
-        stats_.parser = parser_.counters();
-      }
-    } else if (rc > 0) {
-      // Hang-up or error without data (cannot happen while the keep-alive fd is open).
-      const timespec ms{0, kNsPerMs};
-      nanosleep(&ms, nullptr);
+  const auto receive = [&] {
+    // Bounded: at most 16 reads per wake-up, so physics keep stepping under a flood.
+    for (int k = 0; k < 16; ++k) {
+      const ssize_t n = ::read(master_fd_, buffer.data(), buffer.size());
+      if (n <= 0) break;
+      parser_.feed(std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n)),
+                   [this](const Frame& f) { handle(f); });
+      std::lock_guard lock(mutex_);
+      stats_.parser = parser_.counters();
     }
-    const std::int64_t now = monotonicNs();
-    const std::int64_t steps = (now - t_step) / kNsPerMs;
-    if (steps > 0) {
-      stepPhysics(std::min(steps, kMaxCatchUpSteps));
-      t_step += steps * kNsPerMs;
-    }
-  }
+  };
+  // A hang-up cannot happen while the keep-alive fd is open.
+  runStepGrid(stop, master_fd_, receive, [this](std::int64_t steps) { stepPhysics(steps); });
 }
 
 void SvhEmulator::stepPhysics(std::int64_t steps) {

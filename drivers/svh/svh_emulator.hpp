@@ -26,9 +26,9 @@
 #include <mutex>
 #include <stop_token>
 #include <string>
-#include <thread>
 #include <vector>
 
+#include "drivers/emulator_pump.hpp"
 #include "drivers/svh/svh_protocol.hpp"
 
 namespace hil::drivers::svh {
@@ -160,7 +160,7 @@ class SvhEmulator {
   std::vector<ReceivedFrame> received_;
   StreamParser parser_;  // emulator thread only (stats_.parser copies its counters)
 
-  std::jthread thread_;  // last: started after everything it uses exists
+  EmulatorThread thread_;  // last: started after everything it uses exists
 };
 
 }  // namespace hil::drivers::svh
