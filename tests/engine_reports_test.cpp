@@ -584,6 +584,8 @@ TEST(JunitEscape, EntitiesReferencesAndBytesXmlCannotCarry) {
   EXPECT_EQ(xmlEscape("\xFF\xC3("), "\\xff\\xc3(");           // invalid UTF-8, byte by byte
   EXPECT_EQ(xmlEscape("\xED\xA0\x80"), "\\xed\\xa0\\x80");    // an encoded surrogate
   EXPECT_EQ(xmlEscape("\xEF\xBF\xBE!"), "\\xef\\xbf\\xbe!");  // U+FFFE is no XML Char
+  EXPECT_EQ(xmlEscape("\xEF\xBF\xBF"), "\\xef\\xbf\\xbf");    // nor is U+FFFF
+  EXPECT_EQ(xmlEscape("\xE5\x8A"), "\\xe5\\x8a");              // a truncated sequence
   EXPECT_EQ(xmlEscape("\x7F"), "\x7F");                       // DEL is a Char in XML 1.0
 }
 
@@ -946,4 +948,6 @@ TEST(Summary, WideNamesZeroWallTimeAndTerminalSafety) {
             "\xC3\xA9t\xC3\xA9-\\x1b[2J-long-scenario-name       0/0        1.000     0.000       -  PASS\n"
             "1 scenario: 1 passed, 0 failed; 0/0 criteria passed; 1.000 s simulated in 0.000 s\n");
   EXPECT_EQ(hil::engine::terminalSafe("a\nb\x7f\xC2\x9B" "c\xFF"), "a\\x0ab\\x7f\\xc2\\x9bc\\xff");
+  // A tab is a control too; UTF-8 text is kept, a truncated sequence escaped byte by byte.
+  EXPECT_EQ(hil::engine::terminalSafe("\t\xC3\xA9\xE5\x8A"), "\\x09\xC3\xA9\\xe5\\x8a");
 }

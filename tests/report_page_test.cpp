@@ -92,6 +92,8 @@ TEST(ReportPage, FileStemsAndEscaping) {
             "&lt;a href=&#39;x&#39;&gt;&amp;&quot;&lt;/a&gt;");
   EXPECT_EQ(htmlEscape("caf\xc3\xa9"), "caf\xc3\xa9");
   EXPECT_EQ(htmlEscape("bad\xff\x01"), "bad\\xff\\x01");
+  // Tab and newline are kept, DEL and a truncated sequence escaped byte by byte.
+  EXPECT_EQ(htmlEscape("a\tb\nc\x7f\xE5\x8A\x9B\xE5\x8A"), "a\tb\nc\\x7f\xE5\x8A\x9B\\xe5\\x8a");
 }
 
 engine::ScenarioResult sampleResult(const std::string& name, bool pass) {
@@ -122,6 +124,7 @@ TEST(ReportPage, PageCarriesCriteriaDataAndUplot) {
   p.series = &s;
   p.charts.push_back({"c1", "A chart", "x [m]", {0}, std::array<double, 2>{0.0, 1.0}, true, ""});
   p.markers.push_back({1.25, "felt failed", true});
+  p.markers.push_back({1.5, "q\"b\\ \x01 & <> \xC3\xA9 \xFF", false});
   const std::string h = scenarioPageHtml(p);
   EXPECT_NE(h.find("<h1>push &lt;1&gt; <span class=\"verdict fail\">FAIL</span></h1>"),
             std::string::npos);
@@ -134,6 +137,10 @@ TEST(ReportPage, PageCarriesCriteriaDataAndUplot) {
   EXPECT_NE(h.find("\"values\":[[0.5,null]]"), std::string::npos);
   EXPECT_NE(h.find("\"range\":[0,1]"), std::string::npos);
   EXPECT_NE(h.find("{\"t\":1.25,\"label\":\"felt failed\",\"failure\":true}"), std::string::npos);
+  // A JSON string in the data block: quote and backslash escaped, controls and & < > as \u00XX,
+  // UTF-8 kept, a byte that is not UTF-8 as U+FFFD.
+  EXPECT_NE(h.find("\"label\":\"q\\\"b\\\\ \\u0001 \\u0026 \\u003c\\u003e \xC3\xA9 \\ufffd\""),
+            std::string::npos);
   // uPlot inline (its banner names the version we vendored), no external resource.
   EXPECT_NE(h.find("uPlot (v1.6.32)"), std::string::npos);
   EXPECT_EQ(h.find("src=\"http"), std::string::npos);

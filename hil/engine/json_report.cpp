@@ -8,47 +8,34 @@
 namespace hil::engine {
 
 std::string jsonString(std::string_view text) {
-  static constexpr char kHex[] = "0123456789abcdef";
   std::string out;
   out.reserve(text.size() + 2);
   out += '"';
-  for (std::size_t i = 0; i < text.size();) {
-    const auto b = static_cast<unsigned char>(text[i]);
-    if (b < 0x80) {
-      switch (b) {
-        case '"': out += "\\\""; break;
-        case '\\': out += "\\\\"; break;
-        case '\n': out += "\\n"; break;
-        case '\t': out += "\\t"; break;
-        case '\r': out += "\\r"; break;
-        case '\b': out += "\\b"; break;
-        case '\f': out += "\\f"; break;
-        default:
-          if (b < 0x20) {
-            out += "\\u00";
-            out += kHex[b >> 4];
-            out += kHex[b & 0x0F];
-          } else {
-            out += static_cast<char>(b);
-          }
-      }
-      ++i;
-      continue;
+  appendEscaped(out, text, [](std::string& o, std::int32_t cp, std::string_view bytes) {
+    switch (cp) {
+      case '"': o += "\\\""; return true;
+      case '\\': o += "\\\\"; return true;
+      case '\n': o += "\\n"; return true;
+      case '\t': o += "\\t"; return true;
+      case '\r': o += "\\r"; return true;
+      case '\b': o += "\\b"; return true;
+      case '\f': o += "\\f"; return true;
+      // Valid JSON, but not in JavaScript string literals before ES2019.
+      case 0x2028:
+      case 0x2029: appendUnicodeEscape(o, cp); return true;
+      default: break;
     }
-    std::size_t n = 1;
-    const std::int32_t cp = decodeUtf8(text, i, n);
     if (cp < 0) {
-      out += '\\';  // the backslash of `\xNN`, itself escaped for JSON
-      appendByteEscape(out, b);
-    } else if (cp == 0x2028) {
-      out += "\\u2028";
-    } else if (cp == 0x2029) {
-      out += "\\u2029";
-    } else {
-      out.append(text.substr(i, n));
+      o += '\\';  // the backslash of `\xNN`, itself escaped for JSON
+      appendByteEscapes(o, bytes);
+      return true;
     }
-    i += n;
-  }
+    if (cp < 0x20) {
+      appendUnicodeEscape(o, cp);
+      return true;
+    }
+    return false;
+  });
   out += '"';
   return out;
 }

@@ -11,35 +11,27 @@ std::string xmlEscape(std::string_view text, XmlContext context) {
   const bool attribute = context == XmlContext::attribute;
   std::string out;
   out.reserve(text.size() + text.size() / 8);
-  for (std::size_t i = 0; i < text.size();) {
-    const char c = text[i];
-    switch (c) {
-      case '&': out += "&amp;"; ++i; continue;
-      case '<': out += "&lt;"; ++i; continue;
+  appendEscaped(out, text, [attribute](std::string& o, std::int32_t cp, std::string_view bytes) {
+    switch (cp) {
+      case '&': o += "&amp;"; return true;
+      case '<': o += "&lt;"; return true;
       // '>' only matters in "]]>", but escaping it always costs nothing.
-      case '>': out += "&gt;"; ++i; continue;
-      case '"': out += "&quot;"; ++i; continue;
-      case '\'': out += "&apos;"; ++i; continue;
-      case '\t': out += attribute ? "&#9;" : "\t"; ++i; continue;
-      case '\n': out += attribute ? "&#10;" : "\n"; ++i; continue;
-      case '\r': out += "&#13;"; ++i; continue;
+      case '>': o += "&gt;"; return true;
+      case '"': o += "&quot;"; return true;
+      case '\'': o += "&apos;"; return true;
+      case '\t': o += attribute ? "&#9;" : "\t"; return true;
+      case '\n': o += attribute ? "&#10;" : "\n"; return true;
+      case '\r': o += "&#13;"; return true;
       default: break;
     }
-    const auto b = static_cast<unsigned char>(c);
-    if (b < 0x20) {  // XML 1.0 has no way to write these, not even as &#N;
-      appendByteEscape(out, b);
-      ++i;
-      continue;
+    // Not a Char of XML 1.0, so no way to write them, not even as &#N;: the other C0 controls,
+    // U+FFFE, U+FFFF, and bytes that are not UTF-8.
+    if (cp < 0x20 || cp == 0xFFFE || cp == 0xFFFF) {
+      appendByteEscapes(o, bytes);
+      return true;
     }
-    std::size_t n = 1;
-    const std::int32_t cp = decodeUtf8(text, i, n);
-    if (cp < 0 || cp == 0xFFFE || cp == 0xFFFF) {  // not a Char of XML 1.0
-      for (std::size_t k = 0; k < n; ++k) appendByteEscape(out, static_cast<unsigned char>(text[i + k]));
-    } else {
-      out.append(text.substr(i, n));
-    }
-    i += n;
-  }
+    return false;
+  });
   return out;
 }
 

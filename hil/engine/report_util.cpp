@@ -47,11 +47,25 @@ std::int32_t decodeUtf8(std::string_view s, std::size_t i, std::size_t& length) 
   return cp;
 }
 
+namespace {
+
+constexpr char kHex[] = "0123456789abcdef";
+
+}  // namespace
+
 void appendByteEscape(std::string& out, unsigned char byte) {
-  static constexpr char kHex[] = "0123456789abcdef";
   out += "\\x";
   out += kHex[byte >> 4];
   out += kHex[byte & 0x0F];
+}
+
+void appendByteEscapes(std::string& out, std::string_view bytes) {
+  for (const char b : bytes) appendByteEscape(out, static_cast<unsigned char>(b));
+}
+
+void appendUnicodeEscape(std::string& out, std::int32_t code_point) {
+  out += "\\u";
+  for (int shift = 12; shift >= 0; shift -= 4) out += kHex[(code_point >> shift) & 0x0F];
 }
 
 namespace {

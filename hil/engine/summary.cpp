@@ -12,17 +12,14 @@ namespace hil::engine {
 std::string terminalSafe(std::string_view text) {
   std::string out;
   out.reserve(text.size());
-  for (std::size_t i = 0; i < text.size();) {
-    std::size_t n = 1;
-    const std::int32_t cp = decodeUtf8(text, i, n);
+  appendEscaped(out, text, [](std::string& o, std::int32_t cp, std::string_view bytes) {
     // C1 controls (U+0080..U+009F) matter too: some terminals take U+009B as CSI.
     if (cp < 0x20 || cp == 0x7F || (cp >= 0x80 && cp <= 0x9F)) {
-      for (std::size_t k = 0; k < n; ++k) appendByteEscape(out, static_cast<unsigned char>(text[i + k]));
-    } else {
-      out.append(text.substr(i, n));
+      appendByteEscapes(o, bytes);
+      return true;
     }
-    i += n;
-  }
+    return false;
+  });
   return out;
 }
 

@@ -164,27 +164,19 @@ void appendNumber(std::string& out, double v) {
 /// A JSON string; '<' is escaped too, so "</script>" can never end the data block early.
 void appendJsonString(std::string& out, std::string_view s) {
   out += '"';
-  for (std::size_t i = 0; i < s.size();) {
-    const auto c = static_cast<unsigned char>(s[i]);
-    std::size_t len = 1;
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += static_cast<char>(c);
-    } else if (c < 0x20 || c == '<' || c == '>' || c == '&') {
-      static constexpr char hex[] = "0123456789abcdef";
-      out += "\\u00";
-      out += hex[c >> 4U];
-      out += hex[c & 15U];
-    } else if (c < 0x80) {
-      out += static_cast<char>(c);
-    } else if (engine::decodeUtf8(s, i, len) >= 0) {
-      out.append(s.substr(i, len));
+  engine::appendEscaped(out, s, [](std::string& o, std::int32_t cp, std::string_view) {
+    if (cp == '"' || cp == '\\') {
+      o += '\\';
+      o += static_cast<char>(cp);
+    } else if ((cp >= 0 && cp < 0x20) || cp == '<' || cp == '>' || cp == '&') {
+      engine::appendUnicodeEscape(o, cp);
+    } else if (cp < 0) {
+      o += "\\ufffd";  // JSON cannot carry the raw byte; the text is ours, so this is rare
     } else {
-      out += "\\ufffd";  // JSON cannot carry the raw byte; the text is ours, so this is rare
-      len = 1;
+      return false;
     }
-    i += len;
-  }
+    return true;
+  });
   out += '"';
 }
 
@@ -293,31 +285,24 @@ void appendHead(std::string& h, std::string_view title, bool with_uplot) {
 std::string htmlEscape(std::string_view text) {
   std::string out;
   out.reserve(text.size());
-  for (std::size_t i = 0; i < text.size();) {
-    const auto c = static_cast<unsigned char>(text[i]);
-    std::size_t len = 1;
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default:
-        if (c == '\n' || c == '\t') {
-          out += static_cast<char>(c);
-        } else if (c < 0x20 || c == 0x7f) {
-          engine::appendByteEscape(out, c);
-        } else if (c < 0x80) {
-          out += static_cast<char>(c);
-        } else if (engine::decodeUtf8(text, i, len) >= 0) {
-          out.append(text.substr(i, len));
-        } else {
-          engine::appendByteEscape(out, c);
-          len = 1;
-        }
+  engine::appendEscaped(out, text, [](std::string& o, std::int32_t cp, std::string_view bytes) {
+    switch (cp) {
+      case '&': o += "&amp;"; return true;
+      case '<': o += "&lt;"; return true;
+      case '>': o += "&gt;"; return true;
+      case '"': o += "&quot;"; return true;
+      case '\'': o += "&#39;"; return true;
+      case '\n':
+      case '\t': return false;
+      default: break;
     }
-    i += len;
-  }
+    // Other controls and bytes that are not UTF-8.
+    if (cp < 0x20 || cp == 0x7F) {
+      engine::appendByteEscapes(o, bytes);
+      return true;
+    }
+    return false;
+  });
   return out;
 }
 
