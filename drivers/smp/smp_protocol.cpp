@@ -5,6 +5,8 @@
 #include <charconv>
 #include <cstring>
 
+#include "drivers/byte_io.hpp"
+
 namespace hil::drivers::smp {
 
 namespace {
@@ -12,20 +14,10 @@ namespace {
 constexpr std::uint8_t kO = 0x4F;  // 'O'
 constexpr std::uint8_t kK = 0x4B;  // 'K'
 
-void putF32(std::uint8_t* at, float value) noexcept {
-  const auto bits = std::bit_cast<std::uint32_t>(value);
-  at[0] = static_cast<std::uint8_t>(bits);
-  at[1] = static_cast<std::uint8_t>(bits >> 8);
-  at[2] = static_cast<std::uint8_t>(bits >> 16);
-  at[3] = static_cast<std::uint8_t>(bits >> 24);
-}
-
-float getF32(const std::uint8_t* at) noexcept {
-  const std::uint32_t bits = static_cast<std::uint32_t>(at[0]) |
-                             (static_cast<std::uint32_t>(at[1]) << 8) |
-                             (static_cast<std::uint32_t>(at[2]) << 16) |
-                             (static_cast<std::uint32_t>(at[3]) << 24);
-  return std::bit_cast<float>(bits);
+// The parameters after the command byte, little-endian (drivers/byte_io.hpp).
+ByteWriter params(Message& m) noexcept { return ByteWriter(std::span(m.body).subspan(1)); }
+ByteReader params(const Message& m) noexcept {
+  return ByteReader(std::span<const std::uint8_t>(m.body).subspan(1));
 }
 
 Message message(std::uint8_t module, Origin origin, std::uint8_t command, std::uint8_t d_len) noexcept {
@@ -247,14 +239,15 @@ Message makeCommand(std::uint8_t module, Command command) noexcept {
 
 Message makeMovePos(std::uint8_t module, float position_deg) noexcept {
   Message m = message(module, Origin::kHost, code(Command::kMovePos), 5);
-  putF32(&m.body[1], position_deg);
+  params(m).f32(position_deg);
   return m;
 }
 
 Message makeGetState(std::uint8_t module, float period_s, std::uint8_t mode) noexcept {
   Message m = message(module, Origin::kHost, code(Command::kGetState), 6);
-  putF32(&m.body[1], period_s);
-  m.body[5] = mode;
+  ByteWriter w = params(m);
+  w.f32(period_s);
+  w.u8(mode);
   return m;
 }
 
@@ -279,7 +272,7 @@ Message makeErrorImpulse(std::uint8_t module, ErrorCode c) noexcept {
 
 Message makeMovePosReply(std::uint8_t module, float time_s) noexcept {
   Message m = message(module, Origin::kModule, code(Command::kMovePos), 5);
-  putF32(&m.body[1], time_s);
+  params(m).f32(time_s);
   return m;
 }
 
@@ -290,18 +283,18 @@ std::size_t stateDLen(std::uint8_t mode) noexcept {
 Message makeState(std::uint8_t module, std::uint8_t mode, const ModuleState& s) noexcept {
   Message m = message(module, Origin::kModule, code(Command::kGetState),
                       static_cast<std::uint8_t>(stateDLen(mode)));
-  std::size_t at = 1;
-  if ((mode & kStatePosition) != 0) { putF32(&m.body[at], s.position_deg); at += 4; }
-  if ((mode & kStateVelocity) != 0) { putF32(&m.body[at], s.velocity_deg_s); at += 4; }
-  if ((mode & kStateCurrent) != 0) { putF32(&m.body[at], s.current_A); at += 4; }
-  m.body[at] = s.flags;
-  m.body[at + 1] = s.error;
+  ByteWriter w = params(m);
+  if ((mode & kStatePosition) != 0) w.f32(s.position_deg);
+  if ((mode & kStateVelocity) != 0) w.f32(s.velocity_deg_s);
+  if ((mode & kStateCurrent) != 0) w.f32(s.current_A);
+  w.u8(s.flags);
+  w.u8(s.error);
   return m;
 }
 
 bool decodeMovePos(const Message& m, float& position_deg) noexcept {
   if (m.d_len != 5 || m.body[0] != code(Command::kMovePos)) return false;
-  position_deg = getF32(&m.body[1]);
+  position_deg = params(m).f32();
   return true;
 }
 
@@ -315,8 +308,9 @@ bool decodeGetState(const Message& m, float& period_s, std::uint8_t& mode) noexc
     return true;
   }
   if (m.d_len != 6) return false;
-  period_s = getF32(&m.body[1]);
-  mode = m.body[5];
+  ByteReader r = params(m);
+  period_s = r.f32();
+  mode = r.u8();
   return true;
 }
 
@@ -333,19 +327,19 @@ bool decodeFailure(const Message& m, std::uint8_t& command, std::uint8_t& c) noe
 
 bool decodeMovePosReply(const Message& m, float& time_s) noexcept {
   if (m.d_len != 5 || m.body[0] != code(Command::kMovePos)) return false;
-  time_s = getF32(&m.body[1]);
+  time_s = params(m).f32();
   return true;
 }
 
 bool decodeState(const Message& m, std::uint8_t mode, ModuleState& s) noexcept {
   if (m.body[0] != code(Command::kGetState) || m.d_len != stateDLen(mode)) return false;
   ModuleState r;
-  std::size_t at = 1;
-  if ((mode & kStatePosition) != 0) { r.position_deg = getF32(&m.body[at]); at += 4; }
-  if ((mode & kStateVelocity) != 0) { r.velocity_deg_s = getF32(&m.body[at]); at += 4; }
-  if ((mode & kStateCurrent) != 0) { r.current_A = getF32(&m.body[at]); at += 4; }
-  r.flags = m.body[at];
-  r.error = m.body[at + 1];
+  ByteReader in = params(m);
+  if ((mode & kStatePosition) != 0) r.position_deg = in.f32();
+  if ((mode & kStateVelocity) != 0) r.velocity_deg_s = in.f32();
+  if ((mode & kStateCurrent) != 0) r.current_A = in.f32();
+  r.flags = in.u8();
+  r.error = in.u8();
   s = r;
   return true;
 }

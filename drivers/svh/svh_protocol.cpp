@@ -1,60 +1,18 @@
 #include "drivers/svh/svh_protocol.hpp"
 
-#include <bit>
 #include <cmath>
 #include <cstring>
 #include <limits>
+
+#include "drivers/byte_io.hpp"
 
 namespace hil::drivers::svh {
 
 namespace {
 
-// Little-endian writers/readers over a payload with a bounds check at every call site.
-class Writer {
- public:
-  explicit Writer(std::array<std::uint8_t, kMaxPayload>& p) noexcept : p_(p) {}
-  void u8(std::uint8_t v) noexcept {
-    if (at_ < p_.size()) p_[at_] = v;
-    ++at_;
-  }
-  void u16(std::uint16_t v) noexcept {
-    u8(static_cast<std::uint8_t>(v & 0xFFu));
-    u8(static_cast<std::uint8_t>(v >> 8));
-  }
-  void u32(std::uint32_t v) noexcept {
-    for (int i = 0; i < 4; ++i) u8(static_cast<std::uint8_t>((v >> (8 * i)) & 0xFFu));
-  }
-  void i16(std::int16_t v) noexcept { u16(static_cast<std::uint16_t>(v)); }
-  void i32(std::int32_t v) noexcept { u32(static_cast<std::uint32_t>(v)); }
-  void f32(float v) noexcept { u32(std::bit_cast<std::uint32_t>(v)); }
-
- private:
-  std::array<std::uint8_t, kMaxPayload>& p_;
-  std::size_t at_{0};
-};
-
-class Reader {
- public:
-  explicit Reader(const Frame& f) noexcept : f_(f) {}
-  std::uint8_t u8() noexcept { return at_ < f_.payload.size() ? f_.payload[at_++] : 0; }
-  std::uint16_t u16() noexcept {
-    const unsigned lo = u8();
-    const unsigned hi = u8();
-    return static_cast<std::uint16_t>(lo | (hi << 8));
-  }
-  std::uint32_t u32() noexcept {
-    std::uint32_t v = 0;
-    for (int i = 0; i < 4; ++i) v |= static_cast<std::uint32_t>(u8()) << (8 * i);
-    return v;
-  }
-  std::int16_t i16() noexcept { return static_cast<std::int16_t>(u16()); }
-  std::int32_t i32() noexcept { return static_cast<std::int32_t>(u32()); }
-  float f32() noexcept { return std::bit_cast<float>(u32()); }
-
- private:
-  const Frame& f_;
-  std::size_t at_{0};
-};
+// Payloads are little-endian (drivers/byte_io.hpp) over the fixed payload array: writes past
+// kMaxPayload are dropped, reads past it give 0, and every decoder checks the frame's length
+// first (hasPayload).
 
 Frame padded(std::uint8_t index, Command command, std::uint8_t channel) noexcept {
   Frame f;
@@ -74,14 +32,14 @@ using TenFloats = std::array<float, 10>;
 Frame encodeTen(std::uint8_t index, Command command, std::uint8_t channel,
                 const TenFloats& v) noexcept {
   Frame f = padded(index, command, channel);
-  Writer w(f.payload);
+  ByteWriter w(f.payload);
   for (const float x : v) w.f32(x);
   return f;
 }
 
 bool decodeTen(const Frame& f, TenFloats& v) noexcept {
   if (!hasPayload(f, kSettingsSize)) return false;
-  Reader r(f);
+  ByteReader r(f.payload);
   for (float& x : v) x = r.f32();
   return true;
 }
@@ -127,8 +85,7 @@ std::size_t encodeFrame(const Frame& frame, std::span<std::uint8_t> out) noexcep
   out[1] = kSync1;
   out[2] = frame.index;
   out[3] = frame.address;
-  out[4] = static_cast<std::uint8_t>(n & 0xFFu);
-  out[5] = static_cast<std::uint8_t>(n >> 8);
+  ByteWriter(out.subspan(4, 2)).u16(static_cast<std::uint16_t>(n));
   std::memcpy(out.data() + kHeaderSize, frame.payload.data(), n);
   const Checksums c = checksums(std::span<const std::uint8_t>(frame.payload.data(), n));
   out[kHeaderSize + n] = c.sum;
@@ -142,27 +99,27 @@ Frame makeRequest(std::uint8_t index, Command command, std::uint8_t channel) noe
 
 Frame encodeTarget(std::uint8_t index, std::uint8_t channel, std::int32_t target_ticks) noexcept {
   Frame f = padded(index, Command::kSetTarget, channel);
-  Writer(f.payload).i32(target_ticks);
+  ByteWriter(f.payload).i32(target_ticks);
   return f;
 }
 
 bool decodeTarget(const Frame& frame, std::int32_t& target_ticks) noexcept {
   if (!hasPayload(frame, 4)) return false;
-  target_ticks = Reader(frame).i32();
+  target_ticks = ByteReader(frame.payload).i32();
   return true;
 }
 
 Frame encodeTargetAll(std::uint8_t index,
                       const std::array<std::int32_t, kChannels>& ticks) noexcept {
   Frame f = padded(index, Command::kSetTargetAll, 0);
-  Writer w(f.payload);
+  ByteWriter w(f.payload);
   for (const std::int32_t t : ticks) w.i32(t);
   return f;
 }
 
 bool decodeTargetAll(const Frame& frame, std::array<std::int32_t, kChannels>& ticks) noexcept {
   if (!hasPayload(frame, kTargetAllSize)) return false;
-  Reader r(frame);
+  ByteReader r(frame.payload);
   for (std::int32_t& t : ticks) t = r.i32();
   return true;
 }
@@ -170,7 +127,7 @@ bool decodeTargetAll(const Frame& frame, std::array<std::int32_t, kChannels>& ti
 Frame encodeFeedback(std::uint8_t index, Command command, std::uint8_t channel,
                      const Feedback& feedback) noexcept {
   Frame f = padded(index, command, channel);
-  Writer w(f.payload);
+  ByteWriter w(f.payload);
   w.i32(feedback.position_ticks);
   w.i16(feedback.current_mA);
   return f;
@@ -178,7 +135,7 @@ Frame encodeFeedback(std::uint8_t index, Command command, std::uint8_t channel,
 
 bool decodeFeedback(const Frame& frame, Feedback& feedback) noexcept {
   if (!hasPayload(frame, kFeedbackSize)) return false;
-  Reader r(frame);
+  ByteReader r(frame.payload);
   feedback.position_ticks = r.i32();
   feedback.current_mA = r.i16();
   return true;
@@ -187,7 +144,7 @@ bool decodeFeedback(const Frame& frame, Feedback& feedback) noexcept {
 Frame encodeFeedbackAll(std::uint8_t index, Command command,
                         const FeedbackAll& feedback) noexcept {
   Frame f = padded(index, command, 0);
-  Writer w(f.payload);
+  ByteWriter w(f.payload);
   for (const std::int32_t p : feedback.position_ticks) w.i32(p);
   for (const std::int16_t c : feedback.current_mA) w.i16(c);
   return f;
@@ -195,7 +152,7 @@ Frame encodeFeedbackAll(std::uint8_t index, Command command,
 
 bool decodeFeedbackAll(const Frame& frame, FeedbackAll& feedback) noexcept {
   if (!hasPayload(frame, kFeedbackAllSize)) return false;
-  Reader r(frame);
+  ByteReader r(frame.payload);
   for (std::int32_t& p : feedback.position_ticks) p = r.i32();
   for (std::int16_t& c : feedback.current_mA) c = r.i16();
   return true;
@@ -230,7 +187,7 @@ bool decodeCurrentSettings(const Frame& frame, CurrentSettings& s) noexcept {
 Frame encodeControllerState(std::uint8_t index, Command command,
                             const ControllerState& s) noexcept {
   Frame f = padded(index, command, 0);
-  Writer w(f.payload);
+  ByteWriter w(f.payload);
   w.u16(s.pwm_fault);
   w.u16(s.pwm_otw);
   w.u16(s.pwm_reset);
@@ -242,7 +199,7 @@ Frame encodeControllerState(std::uint8_t index, Command command,
 
 bool decodeControllerState(const Frame& frame, ControllerState& s) noexcept {
   if (!hasPayload(frame, kControllerStateSize)) return false;
-  Reader r(frame);
+  ByteReader r(frame.payload);
   s.pwm_fault = r.u16();
   s.pwm_otw = r.u16();
   s.pwm_reset = r.u16();
@@ -255,21 +212,21 @@ bool decodeControllerState(const Frame& frame, ControllerState& s) noexcept {
 Frame encodeEncoderScalings(std::uint8_t index, Command command,
                             const EncoderScalings& scalings) noexcept {
   Frame f = padded(index, command, 0);
-  Writer w(f.payload);
+  ByteWriter w(f.payload);
   for (const std::uint32_t s : scalings.scaling) w.u32(s);
   return f;
 }
 
 bool decodeEncoderScalings(const Frame& frame, EncoderScalings& scalings) noexcept {
   if (!hasPayload(frame, kEncoderScalingsSize)) return false;
-  Reader r(frame);
+  ByteReader r(frame.payload);
   for (std::uint32_t& s : scalings.scaling) s = r.u32();
   return true;
 }
 
 Frame encodeFirmwareInfo(std::uint8_t index, const FirmwareInfo& info) noexcept {
   Frame f = padded(index, Command::kGetFirmwareInfo, 0);
-  Writer w(f.payload);
+  ByteWriter w(f.payload);
   for (const char c : info.svh) w.u8(static_cast<std::uint8_t>(c));
   w.u16(info.version_major);
   w.u16(info.version_minor);
@@ -279,7 +236,7 @@ Frame encodeFirmwareInfo(std::uint8_t index, const FirmwareInfo& info) noexcept 
 
 bool decodeFirmwareInfo(const Frame& frame, FirmwareInfo& info) noexcept {
   if (!hasPayload(frame, kFirmwareInfoSize)) return false;
-  Reader r(frame);
+  ByteReader r(frame.payload);
   for (char& c : info.svh) c = static_cast<char>(r.u8());
   info.version_major = r.u16();
   info.version_minor = r.u16();
@@ -321,7 +278,7 @@ bool StreamParser::scan(Frame& out) noexcept {
     }
     if (size_ < kHeaderSize) return false;
     const std::size_t length =
-        static_cast<std::size_t>(buffer_[4]) | (static_cast<std::size_t>(buffer_[5]) << 8);
+        ByteReader(std::span<const std::uint8_t>(buffer_).subspan(4, 2)).u16();
     if (length > kMaxPayload) {
       ++counters_.bad_length;
       drop(1);  // the sync byte; search again from the next one

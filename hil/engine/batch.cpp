@@ -10,7 +10,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <bit>
 #include <cerrno>
 #include <charconv>
 #include <chrono>
@@ -21,6 +20,7 @@
 #include <ostream>
 #include <stdexcept>
 
+#include "drivers/byte_io.hpp"
 #include "hil/engine/report_util.hpp"
 #include "hil/engine/summary.hpp"
 
@@ -247,21 +247,14 @@ static_assert(sizeof(ScenarioResult) == 216,
               "ScenarioResult changed: update the result serialization");
 #endif
 
-class Writer {
+// Little-endian (drivers/byte_io.hpp); a text is its length (u64) and its bytes, a list its
+// count (u64) and its elements.
+class Writer : public drivers::ByteAppender {
  public:
-  void u8(std::uint8_t v) { out_ += static_cast<char>(v); }
-  void u64(std::uint64_t v) {
-    for (int i = 0; i < 8; ++i) out_ += static_cast<char>((v >> (8 * i)) & 0xFF);
-  }
-  void i32(std::int32_t v) {
-    const auto u = static_cast<std::uint32_t>(v);
-    for (int i = 0; i < 4; ++i) out_ += static_cast<char>((u >> (8 * i)) & 0xFF);
-  }
-  void f64(double v) { u64(std::bit_cast<std::uint64_t>(v)); }
   void boolean(bool b) { u8(b ? 1 : 0); }
   void str(std::string_view s) {
     u64(s.size());
-    out_.append(s);
+    bytes(s);
   }
   void figures(const std::vector<Figure>& list) {
     u64(list.size());
@@ -271,47 +264,34 @@ class Writer {
       str(f.unit);
     }
   }
-  std::string take() { return std::move(out_); }
-
- private:
-  std::string out_;
 };
 
+// Every read is checked against the bytes left, and a short record fails naming the byte.
 class Reader {
  public:
   explicit Reader(std::string_view in) : in_(in) {}
-  std::uint8_t u8() { return static_cast<std::uint8_t>(take(1)[0]); }
-  std::uint64_t u64() {
-    const std::string_view b = take(8);
-    std::uint64_t v = 0;
-    for (int i = 7; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(b[static_cast<std::size_t>(i)]);
-    return v;
-  }
-  std::int32_t i32() {
-    const std::string_view b = take(4);
-    std::uint32_t v = 0;
-    for (int i = 3; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(b[static_cast<std::size_t>(i)]);
-    return static_cast<std::int32_t>(v);
-  }
-  double f64() { return std::bit_cast<double>(u64()); }
+  std::uint8_t u8() { return need(1).u8(); }
+  std::uint64_t u64() { return need(8).u64(); }
+  std::int32_t i32() { return need(4).i32(); }
+  double f64() { return need(8).f64(); }
   bool boolean() {
-    const std::size_t at = pos_;
+    const std::size_t at = in_.position();
     const std::uint8_t v = u8();
     if (v > 1) fail("a boolean is " + std::to_string(v), at);
     return v == 1;
   }
   std::string str() {
-    const std::size_t at = pos_;
+    const std::size_t at = in_.position();
     const std::uint64_t n = u64();
-    if (n > in_.size() - pos_) fail("a text of " + std::to_string(n) + " bytes is longer than the rest", at);
-    return std::string(take(static_cast<std::size_t>(n)));
+    if (n > in_.remaining()) fail("a text of " + std::to_string(n) + " bytes is longer than the rest", at);
+    return std::string(in_.chars(static_cast<std::size_t>(n)));
   }
   // A count is checked against the bytes left (each element takes at least `min_size`), so a
   // corrupt count cannot make us allocate gigabytes.
   std::size_t count(std::size_t min_size) {
-    const std::size_t at = pos_;
+    const std::size_t at = in_.position();
     const std::uint64_t n = u64();
-    if (n > (in_.size() - pos_) / min_size) fail("a count of " + std::to_string(n) + " is more than the rest can hold", at);
+    if (n > in_.remaining() / min_size) fail("a count of " + std::to_string(n) + " is more than the rest can hold", at);
     return static_cast<std::size_t>(n);
   }
   std::vector<Figure> figures() {
@@ -324,25 +304,22 @@ class Reader {
     return list;
   }
   void end() const {
-    if (pos_ != in_.size()) fail(std::to_string(in_.size() - pos_) + " bytes left over", pos_);
+    if (in_.remaining() != 0) fail(std::to_string(in_.remaining()) + " bytes left over", in_.position());
   }
   [[noreturn]] static void fail(const std::string& what, std::size_t at) {
     throw std::runtime_error("malformed result record at byte " + std::to_string(at) + ": " + what);
   }
 
  private:
-  std::string_view take(std::size_t n) {
-    if (n > in_.size() - pos_) {
+  drivers::ByteReader& need(std::size_t n) {
+    if (n > in_.remaining()) {
       fail("truncated (" + std::to_string(in_.size()) + " bytes, needed " +
-               std::to_string(pos_ + n) + ")",
-           pos_);
+               std::to_string(in_.position() + n) + ")",
+           in_.position());
     }
-    const std::string_view s = in_.substr(pos_, n);
-    pos_ += n;
-    return s;
+    return in_;
   }
-  std::string_view in_;
-  std::size_t pos_{0};
+  drivers::ByteReader in_;
 };
 
 }  // namespace
