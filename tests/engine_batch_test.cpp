@@ -1,4 +1,4 @@
-// hil/engine/batch: --shard K/N, the child -> parent result format, and runBatch in process
+// hil/cli/batch: --shard K/N, the child -> parent result format, and runBatch in process
 // and in child processes: input order, crashes, exceptions, SIGINT/SIGTERM.
 #include <signal.h>
 #include <sys/resource.h>
