@@ -111,11 +111,11 @@ TEST(EngineRealDevices, ValidationOpensNoRealDeviceAndRunOpensItOnce) {
         << "/fixtures/worlds/bimanual.yaml\nstations:\n  avatar: {ft: {right: \"" << uri
         << "\"}}\ncriteria:\n  - {id: calm, type: no_reflex, arm: all}\n";
   }
-  RunCommandOptions options;
+  cli::RunCommandOptions options;
   options.paths = {file};
   std::ostringstream out;
   std::ostringstream err;
-  EXPECT_EQ(runCommand(options, out, err), 1) << err.str();
+  EXPECT_EQ(cli::runCommand(options, out, err), 1) << err.str();
   const std::string said = out.str() + err.str();
   EXPECT_NE(said.find("no record from the sensor"), std::string::npos) << said;
   const std::multiset<std::uint16_t> from = sensor.drain(200);

@@ -48,6 +48,17 @@ check() {
     esac
   done
 
+  # Private headers: included only from their own folder.
+  local private folder
+  for private in drivers/sim/bullet/ drivers/sim/world_impl.hpp hil/scenario/parser_sections.hpp \
+                 hil/scenario/yaml_reader.hpp hil/engine/bench.hpp; do
+    folder=${private%/}
+    folder=${folder%/*}
+    bad=$(grep -rnE "#include *\"$private" "$root/controllers" "$root/drivers" "$root/hil" "$root/tests" 2>/dev/null \
+          | grep -v "^$root/$folder/" || true)
+    if [ -n "$bad" ]; then echo "FAIL: $private is private to $folder/:"; echo "$bad"; fail=1; fi
+  done
+
   # Every folder of hil/ with sources must have a row, so a new folder is placed on purpose.
   local dir name file line inc target
   for dir in "$root"/hil/*/; do
@@ -101,6 +112,8 @@ hil/render/png.cpp hil/engine/result.hpp
 hil/bench/bench.cpp hil/devices/registry.hpp
 drivers/rdt/rdt_protocol.cpp hil/util/text.hpp
 controllers/arm_model.cpp drivers/arm.hpp
+hil/engine/criteria.cpp drivers/sim/world_impl.hpp
+hil/report/report_observer.cpp hil/engine/bench.hpp
 EOF
   # A folder nobody placed.
   rm -rf "$scratch/tree"; mkdir -p "$scratch/tree"
