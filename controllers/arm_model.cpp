@@ -179,22 +179,54 @@ struct BodyInertia {
 
 }  // namespace
 
-// Everything one arm's real-time calls need, allocated once. The KDL solver keeps a reference to
-// `dyn_chain`, so an Impl never moves: it lives on the heap and ArmModel moves the pointer.
-struct ArmModel::Impl {
-  Impl(UrdfChain&& urdf_chain, std::string source)
+namespace detail {
+
+// One user's workspace: the per-q caches and the KDL solver behind mass(), allocated once by
+// makeData(). Nothing in it is shared, so two users of one model never write the same memory.
+struct ArmDataImpl {
+  // The solver keeps a reference to the model's `dyn_chain` (hence: no data outlives its model).
+  ArmDataImpl(const ArmModelImpl& owner_model, const KDL::Chain& dyn_chain)
+      : owner(&owner_model),
+        // Gravity zero: mass does not depend on it.
+        dyn_param(dyn_chain, KDL::Vector::Zero()),
+        q_kdl(dyn_chain.getNrOfJoints()),
+        M_kdl(dyn_chain.getNrOfJoints()) {}
+
+  const ArmModelImpl* owner;  // the model that made it: a data from another model gives NaN
+
+  KDL::ChainDynParam dyn_param;  // mass() only
+  KDL::JntArray q_kdl;
+  KDL::JntSpaceInertiaMatrix M_kdl;
+
+  // trig(): cos q and sin q of every joint at trig_q.
+  bool trig_valid{false};
+  Vector7d trig_q{Vector7d::Zero()};
+  Vector7d cos_q{Vector7d::Ones()}, sin_q{Vector7d::Zero()};
+
+  // kinematics(): body frames in O at fk_q, B[0] = O.
+  bool fk_valid{false};
+  Vector7d fk_q{Vector7d::Zero()};
+  std::array<Pose, kArmDof + 1> B;
+};
+
+// The description of one arm, immutable once built; every algorithm is const and writes only
+// to the ArmDataImpl it is given. The KDL solver in each data keeps a reference to `dyn_chain`,
+// so an ArmModelImpl never moves: it lives on the heap and ArmModel moves the pointer.
+struct ArmModelImpl {
+  ArmModelImpl(UrdfChain&& urdf_chain, std::string source, const ArmModelOptions& options)
       : source_name(std::move(source)),
         chain(urdf_chain.chain),
         dyn_chain(mergeFixedSegments(chain)),
         link_names(std::move(urdf_chain.link_names)),
         limits{toVector7(urdf_chain.q_min), toVector7(urdf_chain.q_max),
-               toVector7(urdf_chain.dq_max), toVector7(urdf_chain.tau_max)},
-        // Gravity zero: mass does not depend on it.
-        dyn_param(dyn_chain, KDL::Vector::Zero()),
-        q_kdl(chain.getNrOfJoints()),
-        M_kdl(chain.getNrOfJoints()) {
-    const KDL::Vector g_O_kdl = urdf_chain.X_RO.M.Inverse(KDL::Vector(0.0, 0.0, -kStandardGravity));
-    g_O = Eigen::Map<const Vector3d>(g_O_kdl.data);
+               toVector7(urdf_chain.dq_max), toVector7(urdf_chain.tau_max)} {
+    if (options.gravity_O) {
+      g_O = *options.gravity_O;
+    } else {
+      const KDL::Vector g_O_kdl =
+          urdf_chain.X_RO.M.Inverse(KDL::Vector(0.0, 0.0, -kStandardGravity));
+      g_O = Eigen::Map<const Vector3d>(g_O_kdl.data);
+    }
 
     // mergeFixedSegments leaves one segment per moving joint; the dynamics rely on it.
     if (dyn_chain.getNrOfSegments() != static_cast<unsigned int>(kArmDof)) {
@@ -233,46 +265,55 @@ struct ArmModel::Impl {
     }
     selfCheck();
   }
-  Impl(const Impl&) = delete;
-  Impl& operator=(const Impl&) = delete;
-  Impl(Impl&&) = delete;
-  Impl& operator=(Impl&&) = delete;
-  ~Impl() = default;
+  ArmModelImpl(const ArmModelImpl&) = delete;
+  ArmModelImpl& operator=(const ArmModelImpl&) = delete;
+  ArmModelImpl(ArmModelImpl&&) = delete;
+  ArmModelImpl& operator=(ArmModelImpl&&) = delete;
+  ~ArmModelImpl() = default;
 
+  [[nodiscard]] std::unique_ptr<ArmDataImpl> makeData() const {
+    return std::make_unique<ArmDataImpl>(*this, dyn_chain);
+  }
+
+  [[nodiscard]] bool owns(const ArmDataImpl* d) const noexcept {
+    return d != nullptr && d->owner == this;
+  }
   [[nodiscard]] bool valid(FrameId frame) const noexcept {
     return frame.index >= 0 && static_cast<std::size_t>(frame.index) < link_names.size();
   }
 
-  /// cos q and sin q of every joint, kept until q changes: kinematics, gravity and Newton-Euler
-  /// at one q (a device's model terms, a controller's) share them.
-  void trig(const Vector7d& q) noexcept {
-    if (trig_valid && trig_q == q) return;
-    for (int j = 0; j < kArmDof; ++j) ::sincos(q(j), &sin_q(j), &cos_q(j));  // glibc, one call
-    trig_q = q;
-    trig_valid = true;
+  /// cos q and sin q of every joint, kept in `d` until q changes: kinematics, gravity and
+  /// Newton-Euler at one q (a device's model terms, a controller's) share them.
+  static void trig(ArmDataImpl& d, const Vector7d& q) noexcept {
+    if (d.trig_valid && d.trig_q == q) return;
+    for (int j = 0; j < kArmDof; ++j) ::sincos(q(j), &d.sin_q(j), &d.cos_q(j));  // glibc
+    d.trig_q = q;
+    d.trig_valid = true;
   }
 
-  /// Every body frame in O at q, kept until q changes: a controller asking for a pose, a
+  /// Every body frame in O at q, kept in `d` until q changes: a controller asking for a pose, a
   /// Jacobian and another pose at one q pays for one pass.
-  void kinematics(const Vector7d& q) noexcept {
-    if (fk_valid && fk_q == q) return;
-    trig(q);
+  void kinematics(ArmDataImpl& d, const Vector7d& q) const noexcept {
+    if (d.fk_valid && d.fk_q == q) return;
+    trig(d, q);
     Eigen::Matrix3d R;
     Vector3d p;
+    std::array<Pose, kArmDof + 1>& B = d.B;
     for (std::size_t j = 0; j < static_cast<std::size_t>(kArmDof); ++j) {
       const auto ji = static_cast<Eigen::Index>(j);
-      kin.step(j, q(ji), cos_q(ji), sin_q(ji), R, p);
+      kin.step(j, q(ji), d.cos_q(ji), d.sin_q(ji), R, p);
       B[j + 1].p = B[j].p + mul(B[j].R, p);
       mul(B[j].R, R, B[j + 1].R);
     }
-    fk_q = q;
+    d.fk_q = q;
     // A NaN in q fails the comparison above, so such a q is simply evaluated again next time.
-    fk_valid = true;
+    d.fk_valid = true;
   }
 
   /// Frame k in O (after kinematics()).
-  void framePose(std::size_t k, Eigen::Matrix3d& R, Vector3d& p) const noexcept {
-    const Pose& b = B[static_cast<std::size_t>(frame_body[k])];
+  void framePose(const ArmDataImpl& d, std::size_t k, Eigen::Matrix3d& R,
+                 Vector3d& p) const noexcept {
+    const Pose& b = d.B[static_cast<std::size_t>(frame_body[k])];
     if (frame_plain[k]) {
       R = b.R;
       p = b.p;
@@ -284,7 +325,8 @@ struct ArmModel::Impl {
   }
 
   /// Zero Jacobian at frame k with frame k's origin p_k (after kinematics()).
-  void zeroJacobian(std::size_t k, const Vector3d& p_k, Jacobian& J) const noexcept {
+  void zeroJacobian(const ArmDataImpl& d, std::size_t k, const Vector3d& p_k,
+                    Jacobian& J) const noexcept {
     const int moved_by = frame_body[k];  // joints 1..moved_by move frame k
     for (int j = 0; j < kArmDof; ++j) {
       const auto ju = static_cast<std::size_t>(j);
@@ -292,7 +334,7 @@ struct ArmModel::Impl {
         J.col(j).setZero();
         continue;
       }
-      const Pose& b = B[ju + 1];  // joint j's frame, turned: z and origin as the joint's
+      const Pose& b = d.B[ju + 1];  // joint j's frame, turned: z and origin as the joint's
       if (kin.type[ju] == JointChain::Type::kPrismatic) {
         J.col(j).head<3>() = b.R.col(2);
         J.col(j).tail<3>().setZero();
@@ -303,19 +345,31 @@ struct ArmModel::Impl {
     }
   }
 
+  /// Frame `frame` at q: its pose R, p in O and its zero Jacobian, from one kinematics pass.
+  /// False (nothing written) for a frame not on the chain or a data of another model.
+  bool frameWithJacobian(ArmDataImpl* d, const Vector7d& q, FrameId frame, Eigen::Matrix3d& R,
+                         Vector3d& p, Jacobian& O_J_F) const noexcept {
+    if (!owns(d) || !valid(frame)) return false;
+    kinematics(*d, q);
+    const auto k = static_cast<std::size_t>(frame.index);
+    framePose(*d, k, R, p);
+    zeroJacobian(*d, k, p, O_J_F);
+    return true;
+  }
+
   /// Recursive Newton-Euler on the merged chain in its body frames (KDL's ChainIdSolver_RNE
   /// algorithm: same spatial algebra, other frames, so the same torques): M(q) ddq + C(q, dq) dq
   /// + the torque holding the arm against `gravity` (zero: no gravity term). `ddq` null: zero.
-  void rne(const Vector7d& q, const Vector7d& dq, const Vector7d* ddq, const Vector3d& gravity,
-           Vector7d& tau) noexcept {
-    trig(q);
+  void rne(ArmDataImpl& d, const Vector7d& q, const Vector7d& dq, const Vector7d* ddq,
+           const Vector3d& gravity, Vector7d& tau) const noexcept {
+    trig(d, q);
     std::array<Eigen::Matrix3d, kArmDof> R;
     std::array<Vector3d, kArmDof> p, f, n;
     Vector3d v_lin = Vector3d::Zero(), v_ang = Vector3d::Zero();
     Vector3d a_lin = -gravity, a_ang = Vector3d::Zero();  // KDL's ag = -gravity
     for (std::size_t i = 0; i < static_cast<std::size_t>(kArmDof); ++i) {
       const auto ii = static_cast<Eigen::Index>(i);
-      dyn.step(i, q(ii), cos_q(ii), sin_q(ii), R[i], p[i]);
+      dyn.step(i, q(ii), d.cos_q(ii), d.sin_q(ii), R[i], p[i]);
       // Into this body's frame (KDL Frame::Inverse(Twist): rot' = R^T rot,
       // vel' = R^T (vel - p x rot)).
       Vector3d w = mulT(R[i], v_ang);
@@ -360,11 +414,13 @@ struct ArmModel::Impl {
     }
   }
 
-  /// Construction only: poses and Newton-Euler must agree with KDL's.
-  void selfCheck() {
+  /// Construction only: poses and Newton-Euler must agree with KDL's (in a scratch data).
+  void selfCheck() const {
     KDL::ChainFkSolverPos_recursive fk(chain);
     KDL::ChainDynParam coriolis_kdl(dyn_chain, KDL::Vector::Zero());
     KDL::JntArray q(chain.getNrOfJoints()), dq(chain.getNrOfJoints()), c(chain.getNrOfJoints());
+    const std::unique_ptr<ArmDataImpl> scratch = makeData();
+    ArmDataImpl& d = *scratch;
     for (int trial = 0; trial < 3; ++trial) {
       Vector7d qe, dqe;
       for (int j = 0; j < kArmDof; ++j) {
@@ -373,16 +429,14 @@ struct ArmModel::Impl {
       }
       q.data = qe;
       dq.data = dqe;
-      fk_valid = false;
-      trig_valid = false;
-      kinematics(qe);
+      kinematics(d, qe);
       for (std::size_t k = 0; k < link_names.size(); ++k) {
         KDL::Frame X;
         (void)fk.JntToCart(q, X, static_cast<int>(k));
         const Isometry3d Xe = toIsometry(X);
         Eigen::Matrix3d R;
         Vector3d p;
-        framePose(k, R, p);
+        framePose(d, k, R, p);
         if ((Xe.linear() - R).cwiseAbs().maxCoeff() > 1e-9 ||
             (Xe.translation() - p).cwiseAbs().maxCoeff() > 1e-9) {
           throw ModelError(source_name +
@@ -391,26 +445,20 @@ struct ArmModel::Impl {
         }
       }
       Vector7d c_ours;
-      rne(qe, dqe, nullptr, Vector3d::Zero(), c_ours);
+      rne(d, qe, dqe, nullptr, Vector3d::Zero(), c_ours);
       (void)coriolis_kdl.JntToCoriolis(q, dq, c);
       if ((c_ours - c.data).cwiseAbs().maxCoeff() > 1e-9 * (1.0 + c.data.cwiseAbs().maxCoeff())) {
         throw ModelError(source_name + ": internal error: Newton-Euler disagrees with KDL");
       }
-      fk_valid = false;
     }
   }
 
   std::string source_name;
-  // The KDL solver below holds a reference to dyn_chain, so the chains come first.
   KDL::Chain chain;      // every link: poses and Jacobians of any frame
   KDL::Chain dyn_chain;  // one segment per moving joint, fixed ones folded in: M, C, g
   std::vector<std::string> link_names;
   JointLimits limits;
   Vector3d g_O{0.0, 0.0, -kStandardGravity};
-
-  KDL::ChainDynParam dyn_param;  // mass() only
-  KDL::JntArray q_kdl;
-  KDL::JntSpaceInertiaMatrix M_kdl;
 
   JointChain kin;                    // of `chain`
   std::vector<int> frame_body;       // per frame: the body it rides on
@@ -419,53 +467,47 @@ struct ArmModel::Impl {
   JointChain dyn;                    // of `dyn_chain`
   bool shared_bodies{false};         // dyn's body frames are kin's
   std::array<BodyInertia, kArmDof> inertia;  // of dyn's bodies, in their body frames
-
-  bool trig_valid{false};
-  Vector7d trig_q{Vector7d::Zero()};
-  Vector7d cos_q{Vector7d::Ones()}, sin_q{Vector7d::Zero()};
-
-  // kinematics(): body frames in O, B[0] = O.
-  bool fk_valid{false};
-  Vector7d fk_q{Vector7d::Zero()};
-  std::array<Pose, kArmDof + 1> B;
 };
 
-ArmModel::ArmModel(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
-// A moved-from ArmModel holds no Impl: it may only be destroyed or assigned to.
+}  // namespace detail
+
+using detail::ArmDataImpl;
+using detail::ArmModelImpl;
+
+namespace {
+
+/// `d` if `model` made it; otherwise null, with `out` set to NaN (see the real-time section).
+template <typename Out>
+ArmDataImpl* workspace(const ArmModelImpl& model, ArmDataImpl* d, Out& out) noexcept {
+  if (model.owns(d)) return d;
+  out.setConstant(kNaN);
+  return nullptr;
+}
+
+}  // namespace
+
+ArmData::ArmData(std::unique_ptr<ArmDataImpl> impl) : impl_(std::move(impl)) {}
+// A moved-from ArmData holds no workspace: every model call with it gives NaN.
+ArmData::ArmData(ArmData&&) noexcept = default;
+ArmData& ArmData::operator=(ArmData&&) noexcept = default;
+ArmData::~ArmData() = default;
+
+ArmModel::ArmModel(std::unique_ptr<ArmModelImpl> impl) : impl_(std::move(impl)) {}
+// A moved-from ArmModel holds no description: it may only be destroyed or assigned to.
 ArmModel::ArmModel(ArmModel&&) noexcept = default;
 ArmModel& ArmModel::operator=(ArmModel&&) noexcept = default;
 ArmModel::~ArmModel() = default;
 
 ArmModel ArmModel::fromFile(const std::string& urdf_path, const std::string& base_link,
-                            const std::string& tip_link) {
-  return fromString(readUrdfFile(urdf_path), urdf_path, base_link, tip_link);
+                            const std::string& tip_link, const ArmModelOptions& options) {
+  return fromString(readUrdfFile(urdf_path), urdf_path, base_link, tip_link, options);
 }
-
-namespace {
-
-/// parseUrdf, remembering the last few texts parsed: a bench builds a model per arm and per
-/// controller from the same two or three files, and parsing is most of what building one costs.
-/// Keyed by the whole text, so an edited file is parsed again; failures are not kept. Models
-/// are built from one thread at a time (see the header), which covers this cache too.
-urdf::ModelInterfaceSharedPtr parseUrdfCached(std::string_view urdf_xml,
-                                              std::string_view source_name) {
-  static std::vector<std::pair<std::string, urdf::ModelInterfaceSharedPtr>> cache;
-  constexpr std::size_t kKept = 4;
-  for (const auto& [text, model] : cache) {
-    if (text == urdf_xml) return model;
-  }
-  urdf::ModelInterfaceSharedPtr model = parseUrdf(urdf_xml, source_name);
-  cache.emplace_back(std::string(urdf_xml), model);
-  if (cache.size() > kKept) cache.erase(cache.begin());
-  return model;
-}
-
-}  // namespace
 
 ArmModel ArmModel::fromString(std::string_view urdf_xml, std::string_view source_name,
-                              const std::string& base_link, const std::string& tip_link) {
+                              const std::string& base_link, const std::string& tip_link,
+                              const ArmModelOptions& options) {
   // Only read from here on: urdfToKdlChain takes the model as const.
-  const urdf::ModelInterfaceSharedPtr model = parseUrdfCached(urdf_xml, source_name);
+  const urdf::ModelInterfaceSharedPtr model = parseUrdf(urdf_xml, source_name);
   UrdfChain urdf_chain = urdfToKdlChain(*model, source_name, base_link, tip_link);
   const unsigned int dof = urdf_chain.chain.getNrOfJoints();
   if (dof != static_cast<unsigned int>(kArmDof)) {
@@ -473,8 +515,12 @@ ArmModel ArmModel::fromString(std::string_view urdf_xml, std::string_view source
                      "' has " + std::to_string(dof) + " moving joints; an arm model needs " +
                      std::to_string(kArmDof));
   }
-  return ArmModel(std::make_unique<Impl>(std::move(urdf_chain), std::string(source_name)));
+  return ArmModel(
+      std::make_unique<ArmModelImpl>(std::move(urdf_chain), std::string(source_name), options));
 }
+
+// Not real-time: allocates the workspace (KDL's solver sizes its buffers here, once).
+ArmData ArmModel::makeData() const { return ArmData(impl_->makeData()); }
 
 // --- description ------------------------------------------------------------------------------
 
@@ -508,22 +554,21 @@ const JointLimits& ArmModel::limits() const noexcept { return impl_->limits; }
 
 const Vector3d& ArmModel::gravity_O() const noexcept { return impl_->g_O; }
 
-// Real-time (plain store).
-void ArmModel::setGravity_O(const Vector3d& g_O) noexcept { impl_->g_O = g_O; }
-
 // --- real-time --------------------------------------------------------------------------------
-// A FrameId that is not on this chain cannot throw here; the outputs are NaN instead, so that the
-// caller's finiteness check stops the arm rather than a plausible wrong number moving it. (KDL's
-// own solvers would read a negative segment number as "the whole chain", hence the check first.)
+// A FrameId that is not on this chain, or a data of another model, cannot throw here; the
+// outputs are NaN instead, so that the caller's finiteness check stops the arm rather than a
+// plausible wrong number moving it. (KDL's own solvers would read a negative segment number as
+// "the whole chain", hence the check first.)
 
 // Real-time. The pose of the frame after `frame.index` segments (KDL's segmentNr).
-Isometry3d ArmModel::pose(const Vector7d& q, FrameId frame) noexcept {
-  Impl& m = *impl_;
-  if (!m.valid(frame)) return nanPose();
-  m.kinematics(q);
+Isometry3d ArmModel::pose(ArmData& data, const Vector7d& q, FrameId frame) const noexcept {
+  const ArmModelImpl& m = *impl_;
+  ArmDataImpl* d = data.impl_.get();
+  if (!m.owns(d) || !m.valid(frame)) return nanPose();
+  m.kinematics(*d, q);
   Eigen::Matrix3d R;
   Vector3d p;
-  m.framePose(static_cast<std::size_t>(frame.index), R, p);
+  m.framePose(*d, static_cast<std::size_t>(frame.index), R, p);
   Isometry3d X = Isometry3d::Identity();
   X.linear() = R;
   X.translation() = p;
@@ -532,82 +577,78 @@ Isometry3d ArmModel::pose(const Vector7d& q, FrameId frame) noexcept {
 
 // Real-time. Reference point at the frame's origin, expressed in the base: libfranka's zero
 // Jacobian (and KDL's ChainJntToJacSolver's); columns of joints beyond `frame` are zero.
-void ArmModel::zeroJacobian(const Vector7d& q, FrameId frame, Jacobian& O_J_F) noexcept {
-  Impl& m = *impl_;
-  if (!m.valid(frame)) {
-    O_J_F.setConstant(kNaN);
-    return;
-  }
-  m.kinematics(q);
-  const auto k = static_cast<std::size_t>(frame.index);
+void ArmModel::zeroJacobian(ArmData& data, const Vector7d& q, FrameId frame,
+                            Jacobian& O_J_F) const noexcept {
   Eigen::Matrix3d R;
   Vector3d p;
-  m.framePose(k, R, p);
-  m.zeroJacobian(k, p, O_J_F);
+  if (!impl_->frameWithJacobian(data.impl_.get(), q, frame, R, p, O_J_F)) O_J_F.setConstant(kNaN);
 }
 
 // Real-time. F_J_F = blockdiag(R_OF^T, R_OF^T) O_J_F: same reference point, axes of F.
-void ArmModel::bodyJacobian(const Vector7d& q, FrameId frame, Jacobian& F_J_F) noexcept {
-  Impl& m = *impl_;
-  if (!m.valid(frame)) {
+void ArmModel::bodyJacobian(ArmData& data, const Vector7d& q, FrameId frame,
+                            Jacobian& F_J_F) const noexcept {
+  Eigen::Matrix3d R;
+  Vector3d p;
+  Jacobian O_J_F;
+  if (!impl_->frameWithJacobian(data.impl_.get(), q, frame, R, p, O_J_F)) {
     F_J_F.setConstant(kNaN);
     return;
   }
-  m.kinematics(q);
-  const auto k = static_cast<std::size_t>(frame.index);
-  Eigen::Matrix3d R;
-  Vector3d p;
-  m.framePose(k, R, p);
-  Jacobian O_J_F;
-  m.zeroJacobian(k, p, O_J_F);
   const Eigen::Matrix3d R_FO = R.transpose();
   F_J_F.topRows<3>().noalias() = R_FO * O_J_F.topRows<3>();
   F_J_F.bottomRows<3>().noalias() = R_FO * O_J_F.bottomRows<3>();
 }
 
 // Real-time. Composite-rigid-body M(q) from KDL, folded branch inertia included.
-void ArmModel::mass(const Vector7d& q, Matrix7d& M) noexcept {
-  Impl& m = *impl_;
-  m.q_kdl.data = q;
-  if (m.dyn_param.JntToMass(m.q_kdl, m.M_kdl) < 0) {
+void ArmModel::mass(ArmData& data, const Vector7d& q, Matrix7d& M) const noexcept {
+  ArmDataImpl* d = workspace(*impl_, data.impl_.get(), M);
+  if (d == nullptr) return;
+  d->q_kdl.data = q;
+  if (d->dyn_param.JntToMass(d->q_kdl, d->M_kdl) < 0) {
     M.setConstant(kNaN);
     return;
   }
-  M = m.M_kdl.data;
+  M = d->M_kdl.data;
 }
 
 // Real-time. Newton-Euler with zero gravity and zero acceleration leaves C(q, dq) dq (what
 // KDL's ChainDynParam::JntToCoriolis computes).
-void ArmModel::coriolis(const Vector7d& q, const Vector7d& dq, Vector7d& c) noexcept {
-  impl_->rne(q, dq, nullptr, Vector3d::Zero(), c);
+void ArmModel::coriolis(ArmData& data, const Vector7d& q, const Vector7d& dq,
+                        Vector7d& c) const noexcept {
+  ArmDataImpl* d = workspace(*impl_, data.impl_.get(), c);
+  if (d != nullptr) impl_->rne(*d, q, dq, nullptr, Vector3d::Zero(), c);
 }
 
 // Real-time. One Newton-Euler pass with the model's gravity.
-void ArmModel::inverseDynamics(const Vector7d& q, const Vector7d& dq, const Vector7d& ddq,
-                               Vector7d& tau) noexcept {
-  impl_->rne(q, dq, &ddq, impl_->g_O, tau);
+void ArmModel::inverseDynamics(ArmData& data, const Vector7d& q, const Vector7d& dq,
+                               const Vector7d& ddq, Vector7d& tau) const noexcept {
+  ArmDataImpl* d = workspace(*impl_, data.impl_.get(), tau);
+  if (d != nullptr) impl_->rne(*d, q, dq, &ddq, impl_->g_O, tau);
 }
 
 // Real-time. tau_g = dV/dq with V = -sum_i m_i g_O^T p_Ci(q): one pass out to get each body's
 // mass moment m_i p_Ci and each joint axis in O, one pass back accumulating the subtree beyond
 // each joint. Our own rather than a KDL solver's because KDL fixes gravity when a solver is
-// built, and building a new one in setGravity_O would allocate.
-void ArmModel::gravity(const Vector7d& q, Vector7d& tau_g) noexcept {
-  Impl& m = *impl_;
-  m.trig(q);
+// built, and a model given its gravity in ArmModelOptions would need a solver per data.
+void ArmModel::gravity(ArmData& data, const Vector7d& q, Vector7d& tau_g) const noexcept {
+  const ArmModelImpl& m = *impl_;
+  ArmDataImpl* dp = workspace(m, data.impl_.get(), tau_g);
+  if (dp == nullptr) return;
+  ArmDataImpl& d = *dp;
+  ArmModelImpl::trig(d, q);
   std::array<Vector3d, kArmDof> mc_O{};     // body j's mass times COM position in O [kg m]
   std::array<Vector3d, kArmDof> axis_O{};   // joint j's unit axis in O
   std::array<Vector3d, kArmDof> point_O{};  // a point on joint j's axis, in O [m]
   Pose X;  // body j in O
   Eigen::Matrix3d R;
   Vector3d p;
-  if (m.shared_bodies) m.kinematics(q);  // the body frames a pose or Jacobian at q computed
+  if (m.shared_bodies) m.kinematics(d, q);  // the body frames a pose or Jacobian at q computed
   for (std::size_t j = 0; j < static_cast<std::size_t>(kArmDof); ++j) {
     if (m.shared_bodies) {
-      X = m.B[j + 1];
+      X = d.B[j + 1];
     } else {
       const auto ji = static_cast<Eigen::Index>(j);
-      m.dyn.step(j, q(ji), m.cos_q(ji), m.sin_q(ji), R, p);
+      m.dyn.step(j, q(ji), d.cos_q(ji), d.sin_q(ji), R, p);
       X.p += mul(X.R, p);
       const Eigen::Matrix3d R_prev = X.R;
       mul(R_prev, R, X.R);
@@ -635,17 +676,14 @@ void ArmModel::gravity(const Vector7d& q, Vector7d& tau_g) noexcept {
 
 // Real-time. Damped least squares on the zero Jacobian; all sizes fixed, so the LDLT of the 6x6
 // lives on the stack. Pose and Jacobian come from one kinematics pass.
-Vector7d ArmModel::ikStep(const Vector7d& q, const Isometry3d& X_OF_d, FrameId frame,
-                          double lambda) noexcept {
-  Impl& m = *impl_;
-  if (!m.valid(frame)) return Vector7d::Constant(kNaN);
-  m.kinematics(q);
-  const auto k = static_cast<std::size_t>(frame.index);
+Vector7d ArmModel::ikStep(ArmData& data, const Vector7d& q, const Isometry3d& X_OF_d,
+                          FrameId frame, double lambda) const noexcept {
   Eigen::Matrix3d R;
   Vector3d p;
-  m.framePose(k, R, p);
   Jacobian O_J_F;
-  m.zeroJacobian(k, p, O_J_F);
+  if (!impl_->frameWithJacobian(data.impl_.get(), q, frame, R, p, O_J_F)) {
+    return Vector7d::Constant(kNaN);
+  }
 
   Vector6d e;  // [m; rad], in O
   e.head<3>() = X_OF_d.translation() - p;

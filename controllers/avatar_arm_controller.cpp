@@ -21,9 +21,12 @@ std::string_view toString(AvatarArmMode mode) noexcept {
   return "?";
 }
 
-AvatarArmController::AvatarArmController(ArmModel model, std::string_view hand_link,
-                                         AvatarArmConfig config)
-    : model_(std::move(model)), hand_(model_.frame(hand_link)), config_(std::move(config)) {
+AvatarArmController::AvatarArmController(std::shared_ptr<const ArmModel> model,
+                                         std::string_view hand_link, AvatarArmConfig config)
+    : model_(std::move(model)),
+      data_(model_->makeData()),
+      hand_(model_->frame(hand_link)),
+      config_(std::move(config)) {
   O_J_H_.setZero();
 }
 
@@ -59,7 +62,7 @@ const AvatarArmOutput& AvatarArmController::step(const ArmState& state,
     out_.tau_ca.setZero();
     return out_;
   }
-  out_.X_OH = model_.pose(q, hand_);
+  out_.X_OH = model_->pose(data_, q, hand_);
 
   if (first_step_) {
     // Start safe: hold where the arm is (paper: "after the initial start, the controller keeps
@@ -139,7 +142,7 @@ const AvatarArmOutput& AvatarArmController::step(const ArmState& state,
     default: out_.X_OH_d = input.X_OH_goal; break;
   }
 
-  model_.zeroJacobian(q, hand_, O_J_H_);
+  model_->zeroJacobian(data_, q, hand_, O_J_H_);
   const Vector6d dx = O_J_H_ * dq;  // hand twist in O
   const Vector6d delta_p = poseError(out_.X_OH, out_.X_OH_d);
   // eq. tau_cmd: J^T (-S Delta p - D (J dq)); the same law toward the fading pose is tau_init.
@@ -157,7 +160,7 @@ const AvatarArmOutput& AvatarArmController::step(const ArmState& state,
   out_.tau_na = projectToNullspace(O_J_H_, tau_0, config_.singularity_damping);
 
   // tau_ca: Coriolis from the model.
-  model_.coriolis(q, dq, out_.tau_ca);
+  model_->coriolis(data_, q, dq, out_.tau_ca);
 
   const Vector7d tau_a = out_.tau_cmd + out_.tau_init + out_.tau_na + out_.tau_ca;  // eq. tau_a
   out_.command.tau_J = toArray(tau_a);

@@ -31,6 +31,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string_view>
 
 #include "controllers/arm_model.hpp"
@@ -88,10 +89,11 @@ struct AvatarArmOutput {
 
 class AvatarArmController {
  public:
-  /// @param model the avatar arm's model (moved in: the controller owns its workspace)
+  /// @param model the avatar arm's model (not null; shared, the controller makes its own data)
   /// @param hand_link the common hand frame's link on the model's chain
   /// @throws ModelError if hand_link is not on the chain (construction is off the loop).
-  AvatarArmController(ArmModel model, std::string_view hand_link, AvatarArmConfig config = {});
+  AvatarArmController(std::shared_ptr<const ArmModel> model, std::string_view hand_link,
+                      AvatarArmConfig config = {});
 
   /// Real-time. One 1 kHz cycle.
   const AvatarArmOutput& step(const ArmState& state, const AvatarArmCommandInput& input) noexcept;
@@ -99,12 +101,13 @@ class AvatarArmController {
   [[nodiscard]] AvatarArmMode mode() const noexcept { return out_.mode; }
   [[nodiscard]] const TransitionLog& transitions() const noexcept { return log_; }
   [[nodiscard]] const AvatarArmConfig& config() const noexcept { return config_; }
-  [[nodiscard]] ArmModel& model() noexcept { return model_; }
+  [[nodiscard]] const ArmModel& model() const noexcept { return *model_; }
 
  private:
   void enter(AvatarArmMode to, TimeNs now, const char* reason) noexcept;
 
-  ArmModel model_;
+  std::shared_ptr<const ArmModel> model_;
+  ArmData data_;  // this controller's workspace for model_
   FrameId hand_;
   AvatarArmConfig config_;
   AvatarArmOutput out_;

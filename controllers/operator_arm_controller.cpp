@@ -17,17 +17,19 @@ Vector6d wrenchToFrame(const Vector6d& S_F, const Isometry3d& X_SH) noexcept {
   return H_F;
 }
 
-OperatorArmController::OperatorArmController(ArmModel operator_model,
+OperatorArmController::OperatorArmController(std::shared_ptr<const ArmModel> operator_model,
                                              std::string_view operator_sensor_link,
                                              std::string_view operator_hand_link,
-                                             ArmModel avatar_model,
+                                             std::shared_ptr<const ArmModel> avatar_model,
                                              std::string_view avatar_hand_link,
                                              OperatorArmConfig config)
     : op_model_(std::move(operator_model)),
+      op_data_(op_model_->makeData()),
       av_model_(std::move(avatar_model)),
-      op_sensor_(op_model_.frame(operator_sensor_link)),
-      op_hand_(op_model_.frame(operator_hand_link)),
-      av_hand_(av_model_.frame(avatar_hand_link)),
+      av_data_(av_model_->makeData()),
+      op_sensor_(op_model_->frame(operator_sensor_link)),
+      op_hand_(op_model_->frame(operator_hand_link)),
+      av_hand_(av_model_->frame(avatar_hand_link)),
       config_(std::move(config)),
       dq_avatar_filter_(config_.dt, config_.avatar_velocity_cutoff) {
   H_J_O_.setZero();
@@ -56,8 +58,8 @@ const OperatorArmOutput& OperatorArmController::step(const OperatorArmInput& in)
     out_.tau_co.setZero();
     return out_;
   }
-  const Isometry3d X_OH = op_model_.pose(q, op_hand_);
-  op_model_.bodyJacobian(q, op_hand_, H_J_O_);
+  const Isometry3d X_OH = op_model_->pose(op_data_, q, op_hand_);
+  op_model_->bodyJacobian(op_data_, q, op_hand_, H_J_O_);
 
   // The commanded hand pose for the avatar: the operator's hand in R.
   out_.X_RH_d = config_.X_RO * X_OH;
@@ -66,8 +68,8 @@ const OperatorArmOutput& OperatorArmController::step(const OperatorArmInput& in)
   out_.tau_cmd.setZero();
   out_.H_F_human.setZero();
   if (ft_ok) {
-    const Isometry3d X_OS = op_model_.pose(q, op_sensor_);
-    const Vector3d g_S = X_OS.linear().transpose() * op_model_.gravity_O();
+    const Isometry3d X_OS = op_model_->pose(op_data_, q, op_sensor_);
+    const Vector3d g_S = X_OS.linear().transpose() * op_model_->gravity_O();
     const Vector6d S_F = config_.ft_calibration.compensate(S_F_raw, g_S);
     out_.H_F_human = wrenchToFrame(S_F, X_OS.inverse() * X_OH);
     out_.tau_cmd = config_.force_gain * (H_J_O_.transpose() * out_.H_F_human);
@@ -81,7 +83,7 @@ const OperatorArmOutput& OperatorArmController::step(const OperatorArmInput& in)
 
   // tau_lo and alpha on the operator's own joints.
   const LimitAvoidanceResult lo =
-      limitAvoidance(q, dq, op_model_.limits(), config_.operator_limits);
+      limitAvoidance(q, dq, op_model_->limits(), config_.operator_limits);
   out_.tau_lo = lo.tau_lo;
   out_.alpha = lo.alpha;
 
@@ -93,17 +95,17 @@ const OperatorArmOutput& OperatorArmController::step(const OperatorArmInput& in)
     const Isometry3d X_AH_d = config_.X_RA.inverse() * out_.X_RH_d;
     Vector7d q_pred = in.q_avatar;  // model updated with the measured avatar joints
     for (int k = 0; k < config_.ik_iterations; ++k) {
-      q_pred += av_model_.ikStep(q_pred, X_AH_d, av_hand_, config_.ik_lambda);
+      q_pred += av_model_->ikStep(av_data_, q_pred, X_AH_d, av_hand_, config_.ik_lambda);
     }
     out_.q_avatar_pred = q_pred;
     out_.dq_avatar_pred = dq_avatar_filter_.update(q_pred);
     const LimitAvoidanceResult la = limitAvoidance(q_pred, out_.dq_avatar_pred,
-                                                   av_model_.limits(), config_.avatar_limits);
+                                                   av_model_->limits(), config_.avatar_limits);
     out_.tau_la_model = la.tau_lo;
     if (!out_.tau_la_model.isZero()) {
       // (J_A^T)^+ tau = (J_A J_A^T + lambda^2 I)^-1 J_A tau: the hand-frame wrench that best
       // produces the avatar model's avoidance torque; J_O^T maps it onto the operator arm.
-      av_model_.bodyJacobian(q_pred, av_hand_, H_J_A_);
+      av_model_->bodyJacobian(av_data_, q_pred, av_hand_, H_J_A_);
       const Matrix6d JJt = H_J_A_ * H_J_A_.transpose() +
                            config_.pinv_lambda * config_.pinv_lambda * Matrix6d::Identity();
       const Vector6d H_F_la = JJt.ldlt().solve(H_J_A_ * out_.tau_la_model);
@@ -120,7 +122,7 @@ const OperatorArmOutput& OperatorArmController::step(const OperatorArmInput& in)
   out_.tau_no = projectToNullspace(H_J_O_, tau_0, config_.nullspace_lambda);
 
   // tau_co.
-  op_model_.coriolis(q, dq, out_.tau_co);
+  op_model_->coriolis(op_data_, q, dq, out_.tau_co);
 
   const Vector7d tau_o = out_.alpha.cwiseProduct(out_.tau_cmd) + out_.tau_h + out_.tau_lo +
                          out_.tau_la + out_.tau_no + out_.tau_co;  // eq. tau_o

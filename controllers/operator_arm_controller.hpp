@@ -25,6 +25,7 @@
 // Real-time: step() is noexcept and allocation-free.
 #pragma once
 
+#include <memory>
 #include <string_view>
 
 #include "controllers/arm_model.hpp"
@@ -89,11 +90,15 @@ struct OperatorArmOutput {
 
 class OperatorArmController {
  public:
+  /// Both models are shared (not null; the avatar's is the one the avatar arm's own controller
+  /// uses, or the same object as the operator's); the controller makes its own data for each.
   /// @param operator_model the operator arm, chain base -> hand frame (sensor on the chain)
   /// @param avatar_model the avatar arm of the same side, chain base -> hand frame
   /// @throws ModelError if a named link is not on its chain.
-  OperatorArmController(ArmModel operator_model, std::string_view operator_sensor_link,
-                        std::string_view operator_hand_link, ArmModel avatar_model,
+  OperatorArmController(std::shared_ptr<const ArmModel> operator_model,
+                        std::string_view operator_sensor_link,
+                        std::string_view operator_hand_link,
+                        std::shared_ptr<const ArmModel> avatar_model,
                         std::string_view avatar_hand_link, OperatorArmConfig config = {});
 
   /// Real-time. One 1 kHz cycle.
@@ -103,8 +108,10 @@ class OperatorArmController {
   OperatorArmConfig& config() noexcept { return config_; }
 
  private:
-  ArmModel op_model_;
-  ArmModel av_model_;
+  std::shared_ptr<const ArmModel> op_model_;
+  ArmData op_data_;  // workspace for op_model_
+  std::shared_ptr<const ArmModel> av_model_;
+  ArmData av_data_;  // workspace for av_model_: the predictive avatar model's IK
   FrameId op_sensor_;
   FrameId op_hand_;
   FrameId av_hand_;

@@ -71,12 +71,13 @@ int inspectFixtures(const std::vector<std::string>& files, const std::string& ba
     }
     out << file << ": " << arms.size() << " arm(s)\n";
     for (const ArmChain& arm : arms) {
-      auto model = controllers::ArmModel::fromFile(file, arm.base_link, arm.tip_link);
-      const Eigen::Isometry3d X_OT = model.pose(q_ready, model.tipFrame());
+      const auto model = controllers::ArmModel::fromFile(file, arm.base_link, arm.tip_link);
+      controllers::ArmData data = model.makeData();
+      const Eigen::Isometry3d X_OT = model.pose(data, q_ready, model.tipFrame());
       Vector7d tau_g;
-      model.gravity(q_ready, tau_g);
+      model.gravity(data, q_ready, tau_g);
       controllers::Matrix7d M;
-      model.mass(q_ready, M);
+      model.mass(data, q_ready, M);
       out << "  " << arm.base_link << " -> " << arm.tip_link << " (" << model.chainLength()
           << " links)\n";
       out << "    gravity in O [m/s^2]:      ";

@@ -1,6 +1,7 @@
-// ArmModel's real-time calls allocate nothing once the model is built. The counting allocator
-// (tests/support/alloc_counter.cpp) sees malloc from C and C++ alike, so KDL's internals are
-// covered too. Nothing is warmed up: the first call after construction must already be clean.
+// ArmModel's real-time calls allocate nothing once the model and its data are built. The
+// counting allocator (tests/support/alloc_counter.cpp) sees malloc from C and C++ alike, so
+// KDL's internals are covered too. Nothing is warmed up: the first call with a fresh data must
+// already be clean.
 #include <cstddef>
 #include <string>
 
@@ -17,7 +18,7 @@ ArmModel pandaFtHand() {
                             "panda_link0", "hand_frame");
 }
 
-// Runs `step` for a few different configurations (KDL caches each joint's last pose, so a
+// Runs `step` for a few different configurations (the data keeps the last q's kinematics, so a
 // repeated q would not exercise the whole path) and returns the allocations it made.
 template <typename Step>
 std::size_t allocationsOf(Step&& step) {
@@ -37,7 +38,8 @@ std::size_t allocationsOf(Step&& step) {
 class ArmModelAlloc : public ::testing::Test {
  protected:
   void SetUp() override { ASSERT_TRUE(hil::test::allocationCountingActive()); }
-  ArmModel model_ = pandaFtHand();
+  const ArmModel model_ = pandaFtHand();
+  ArmData data_ = model_.makeData();
   FrameId tip_ = model_.tipFrame();
   FrameId flange_ = model_.frame("panda_link8");
 };
@@ -56,50 +58,69 @@ TEST_F(ArmModelAlloc, CounterSeesAnAllocation) {
 
 TEST_F(ArmModelAlloc, Pose) {
   Isometry3d X_OF;
-  EXPECT_EQ(allocationsOf([&](const Vector7d& q) { X_OF = model_.pose(q, tip_); }), 0u);
+  EXPECT_EQ(allocationsOf([&](const Vector7d& q) { X_OF = model_.pose(data_, q, tip_); }), 0u);
   EXPECT_TRUE(X_OF.matrix().allFinite());
 }
 
 TEST_F(ArmModelAlloc, ZeroJacobian) {
   Jacobian O_J_F;
-  EXPECT_EQ(allocationsOf([&](const Vector7d& q) { model_.zeroJacobian(q, flange_, O_J_F); }), 0u);
+  EXPECT_EQ(
+      allocationsOf([&](const Vector7d& q) { model_.zeroJacobian(data_, q, flange_, O_J_F); }), 0u);
   EXPECT_TRUE(O_J_F.allFinite());
 }
 
 TEST_F(ArmModelAlloc, BodyJacobian) {
   Jacobian F_J_F;
-  EXPECT_EQ(allocationsOf([&](const Vector7d& q) { model_.bodyJacobian(q, tip_, F_J_F); }), 0u);
+  EXPECT_EQ(allocationsOf([&](const Vector7d& q) { model_.bodyJacobian(data_, q, tip_, F_J_F); }),
+            0u);
   EXPECT_TRUE(F_J_F.allFinite());
 }
 
 TEST_F(ArmModelAlloc, Mass) {
   Matrix7d M;
-  EXPECT_EQ(allocationsOf([&](const Vector7d& q) { model_.mass(q, M); }), 0u);
+  EXPECT_EQ(allocationsOf([&](const Vector7d& q) { model_.mass(data_, q, M); }), 0u);
   EXPECT_TRUE(M.allFinite());
 }
 
 TEST_F(ArmModelAlloc, Coriolis) {
   Vector7d c;
   const Vector7d dq = Vector7d::Constant(0.5);
-  EXPECT_EQ(allocationsOf([&](const Vector7d& q) { model_.coriolis(q, dq, c); }), 0u);
+  EXPECT_EQ(allocationsOf([&](const Vector7d& q) { model_.coriolis(data_, q, dq, c); }), 0u);
   EXPECT_TRUE(c.allFinite());
 }
 
-TEST_F(ArmModelAlloc, GravityAndSetGravity) {
+TEST_F(ArmModelAlloc, Gravity) {
   Vector7d tau_g;
-  EXPECT_EQ(allocationsOf([&](const Vector7d& q) {
-              model_.setGravity_O(Vector3d(0.1 * q(0), 0.0, -9.81));
-              model_.gravity(q, tau_g);
-            }),
-            0u);
+  EXPECT_EQ(allocationsOf([&](const Vector7d& q) { model_.gravity(data_, q, tau_g); }), 0u);
   EXPECT_TRUE(tau_g.allFinite());
 }
 
+TEST_F(ArmModelAlloc, InverseDynamics) {
+  Vector7d tau;
+  const Vector7d dq = Vector7d::Constant(0.5);
+  const Vector7d ddq = Vector7d::Constant(-1.0);
+  EXPECT_EQ(
+      allocationsOf([&](const Vector7d& q) { model_.inverseDynamics(data_, q, dq, ddq, tau); }),
+      0u);
+  EXPECT_TRUE(tau.allFinite());
+}
+
+TEST_F(ArmModelAlloc, DataOfAnotherModel) {
+  // The refusal (NaN out) is on the real-time path too.
+  const ArmModel other = pandaFtHand();
+  ArmData other_data = other.makeData();
+  Vector7d tau_g;
+  EXPECT_EQ(allocationsOf([&](const Vector7d& q) { model_.gravity(other_data, q, tau_g); }), 0u);
+  EXPECT_TRUE(tau_g.hasNaN());
+}
+
 TEST_F(ArmModelAlloc, IkStep) {
-  const Isometry3d X_OF_d = model_.pose(Vector7d::Constant(0.3), tip_);
+  const Isometry3d X_OF_d = model_.pose(data_, Vector7d::Constant(0.3), tip_);
+  ArmData fresh = model_.makeData();
   Vector7d dq;
-  EXPECT_EQ(allocationsOf([&](const Vector7d& q) { dq = model_.ikStep(q, X_OF_d, tip_, 0.01); }),
-            0u);
+  EXPECT_EQ(
+      allocationsOf([&](const Vector7d& q) { dq = model_.ikStep(fresh, q, X_OF_d, tip_, 0.01); }),
+      0u);
   EXPECT_TRUE(dq.allFinite());
 }
 
@@ -112,11 +133,11 @@ TEST_F(ArmModelAlloc, OneControlCycle) {
   Vector7d c;
   Vector7d tau_g;
   EXPECT_EQ(allocationsOf([&](const Vector7d& q) {
-              X_OF = model_.pose(q, tip_);
-              model_.zeroJacobian(q, tip_, O_J_F);
-              model_.mass(q, M);
-              model_.coriolis(q, dq, c);
-              model_.gravity(q, tau_g);
+              X_OF = model_.pose(data_, q, tip_);
+              model_.zeroJacobian(data_, q, tip_, O_J_F);
+              model_.mass(data_, q, M);
+              model_.coriolis(data_, q, dq, c);
+              model_.gravity(data_, q, tau_g);
             }),
             0u);
   EXPECT_TRUE(X_OF.matrix().allFinite() && O_J_F.allFinite() && M.allFinite() && c.allFinite() &&

@@ -8,15 +8,15 @@
 #include <limits>
 
 #include "controllers/pose_math.hpp"
+#include "tests/support/arm_models.hpp"
 #include "tests/support/finite_difference.hpp"
 
 namespace hil::controllers {
 namespace {
 
 constexpr TimeNs kMs = 1'000'000;
-const char* const kUrdf = HIL_SOURCE_DIR "/fixtures/urdf/panda_ft_hand.urdf";
 
-ArmModel model() { return ArmModel::fromFile(kUrdf, "panda_link0", "hand_frame"); }
+std::shared_ptr<const ArmModel> model() { return test::pandaFtHandModel(); }
 
 Vector7d readyPose() {
   Vector7d q;
@@ -35,7 +35,8 @@ ArmState stateAt(const Vector7d& q, TimeNs t, RobotMode mode = RobotMode::kMove)
 class AvatarArm : public ::testing::Test {
  protected:
   AvatarArmController controller{model(), "hand_frame"};
-  ArmModel reference = model();  // a second model: poses for the expectations
+  const ArmModel& reference = *model();  // the controller's model, with data of our own:
+  ArmData ref_data = reference.makeData();  // poses for the expectations
   Vector7d q = readyPose();
   FrameId hand = reference.frame("hand_frame");
   TimeNs t = 0;
@@ -57,14 +58,14 @@ class AvatarArm : public ::testing::Test {
 TEST_F(AvatarArm, StartsHoldingWhereTheArmIs) {
   const AvatarArmOutput& out = run({});
   EXPECT_EQ(out.mode, AvatarArmMode::kHold);
-  EXPECT_TRUE(out.X_OH_d.isApprox(reference.pose(q, hand), 1e-12));
+  EXPECT_TRUE(out.X_OH_d.isApprox(reference.pose(ref_data, q, hand), 1e-12));
   EXPECT_NEAR(out.tau_init.norm(), 0.0, 1e-9);  // at the equilibrium and at rest: no spring
   EXPECT_NEAR(out.tau_cmd.norm(), 0.0, 1e-12);
 }
 
 TEST_F(AvatarArm, FadesLinearlyOverThreeSecondsThenFollows) {
   run({});
-  const Isometry3d X_start = reference.pose(q, hand);
+  const Isometry3d X_start = reference.pose(ref_data, q, hand);
   Isometry3d X_goal = X_start;
   X_goal.translation() += Vector3d(0.10, -0.04, 0.02);
   const AvatarArmCommandInput in = commandTo(X_goal);
@@ -91,7 +92,7 @@ TEST_F(AvatarArm, SpringTorqueIsJacobianTransposeOfStiffnessTimesError) {
   cfg.nullspace_stiffness = 0.0;
   cfg.nullspace_damping = 0.0;
   AvatarArmController c(model(), "hand_frame", cfg);
-  const Isometry3d X = reference.pose(q, hand);
+  const Isometry3d X = reference.pose(ref_data, q, hand);
   Isometry3d X_goal = X;
   X_goal.translation() += Vector3d(0.01, 0.0, -0.005);  // 1 cm forward, 5 mm down
   X_goal.linear() = X.linear() * Eigen::AngleAxisd(0.02, Vector3d::UnitZ()).toRotationMatrix();
@@ -105,9 +106,9 @@ TEST_F(AvatarArm, SpringTorqueIsJacobianTransposeOfStiffnessTimesError) {
   const Vector3d z_O = X.linear().col(2);
   Vector6d F;
   F << 8.0, 0.0, -4.0, 0.8 * z_O;
-  const Jacobian J = test::numericZeroJacobian(reference, q, hand);
+  const Jacobian J = test::numericZeroJacobian(reference, ref_data, q, hand);
   Vector7d coriolis;
-  reference.coriolis(q, Vector7d::Zero(), coriolis);
+  reference.coriolis(ref_data, q, Vector7d::Zero(), coriolis);
   EXPECT_NEAR((out.tau_cmd - J.transpose() * F).norm(), 0.0, 1e-5);
   EXPECT_NEAR((toVector(out.command.tau_J) - J.transpose() * F).norm(), 0.0, 1e-5);
 }
@@ -115,7 +116,7 @@ TEST_F(AvatarArm, SpringTorqueIsJacobianTransposeOfStiffnessTimesError) {
 TEST_F(AvatarArm, NullspacePullDoesNotPushTheHand) {
   q[2] = 0.6;  // away from q_nullspace, so tau_0 is large
   const AvatarArmOutput& out = run({});
-  const Jacobian J = test::numericZeroJacobian(reference, q, hand);
+  const Jacobian J = test::numericZeroJacobian(reference, ref_data, q, hand);
   const Vector7d tau_0 = controller.config().nullspace_stiffness *
                          (controller.config().q_nullspace - q);
   EXPECT_GT(tau_0.norm(), 1.0);
@@ -156,7 +157,7 @@ TEST(PoseMath, NullspaceProjectorMatchesTheDampedPseudoInverse) {
 
 TEST_F(AvatarArm, StaleCommandHoldsWhereTheArmIsAndFadesInAgain) {
   run({});
-  Isometry3d X_goal = reference.pose(q, hand);
+  Isometry3d X_goal = reference.pose(ref_data, q, hand);
   AvatarArmCommandInput in = commandTo(X_goal);
   for (int k = 0; k < 3100; ++k) run(in);
   ASSERT_EQ(controller.mode(), AvatarArmMode::kTeleop);
@@ -164,14 +165,14 @@ TEST_F(AvatarArm, StaleCommandHoldsWhereTheArmIsAndFadesInAgain) {
   in.age = 0.150;  // link outage: newest command is 150 ms old
   const AvatarArmOutput& hold = run(in);
   EXPECT_EQ(hold.mode, AvatarArmMode::kHold);
-  EXPECT_TRUE(hold.X_OH_d.isApprox(reference.pose(q, hand), 1e-12));
+  EXPECT_TRUE(hold.X_OH_d.isApprox(reference.pose(ref_data, q, hand), 1e-12));
   in.age = 0.003;
   EXPECT_EQ(run(in).mode, AvatarArmMode::kInit);
 }
 
 TEST_F(AvatarArm, ReflexIsReportedRecoveryRequestedOnceThenFadeIn) {
   run({});
-  AvatarArmCommandInput in = commandTo(reference.pose(q, hand));
+  AvatarArmCommandInput in = commandTo(reference.pose(ref_data, q, hand));
   for (int k = 0; k < 3100; ++k) run(in);
   ASSERT_EQ(controller.mode(), AvatarArmMode::kTeleop);
   const AvatarArmOutput& stop = run(in, RobotMode::kReflex);
@@ -221,7 +222,7 @@ namespace {
 
 TEST_F(AvatarArm, NonFiniteInputNeverReachesTheTorque) {
   run({});
-  AvatarArmCommandInput in = commandTo(reference.pose(q, hand));
+  AvatarArmCommandInput in = commandTo(reference.pose(ref_data, q, hand));
   for (int k = 0; k < 3100; ++k) run(in);
   ASSERT_EQ(controller.mode(), AvatarArmMode::kTeleop);
   // A NaN goal is no command: hold, report, finite torque.

@@ -7,12 +7,13 @@
 #include "controllers/operator_arm_controller.hpp"
 #include "controllers/pose_math.hpp"
 #include "tests/support/alloc_counter.hpp"
+#include "tests/support/arm_models.hpp"
 
 namespace hil::controllers {
 namespace {
 
-const char* const kUrdf = HIL_SOURCE_DIR "/fixtures/urdf/panda_ft_hand.urdf";
-ArmModel model() { return ArmModel::fromFile(kUrdf, "panda_link0", "hand_frame"); }
+// One model, shared by every controller below (each makes its own data).
+std::shared_ptr<const ArmModel> model() { return hil::test::pandaFtHandModel(); }
 
 TEST(ControllersAlloc, CountingIsLive) { ASSERT_TRUE(test::allocationCountingActive()); }
 

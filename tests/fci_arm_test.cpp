@@ -266,8 +266,9 @@ TEST(FciArm, TheRobotsOwnModelAtTheNewestState) {
   EXPECT_LT((v_model - v_fd).norm(), 0.02 * v_fd.norm())
       << "J dq " << v_model.transpose() << " vs finite differences " << v_fd.transpose();
   controllers::Vector7d c_expected;
-  b.rig.simArm().model().coriolis(controllers::toVector(now.q), controllers::toVector(now.dq),
-                                  c_expected);
+  const controllers::ArmModel& model = *b.rig.simArm().model();
+  controllers::ArmData data = model.makeData();
+  model.coriolis(data, controllers::toVector(now.q), controllers::toVector(now.dq), c_expected);
   EXPECT_GT(c.norm(), 1e-6);
   EXPECT_LT((c - c_expected).norm(), 1e-12);
 }

@@ -8,15 +8,15 @@
 #include <numbers>
 
 #include "controllers/pose_math.hpp"
+#include "tests/support/arm_models.hpp"
 #include "tests/support/finite_difference.hpp"
 
 namespace hil::controllers {
 namespace {
 
-const char* const kUrdf = HIL_SOURCE_DIR "/fixtures/urdf/panda_ft_hand.urdf";
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-ArmModel model() { return ArmModel::fromFile(kUrdf, "panda_link0", "hand_frame"); }
+std::shared_ptr<const ArmModel> model() { return test::pandaFtHandModel(); }
 
 Vector7d workPose() {
   Vector7d q;
@@ -25,9 +25,9 @@ Vector7d workPose() {
 }
 
 // Body Jacobian at H from the finite-difference zero Jacobian: rotate both halves into H.
-Jacobian numericBodyJacobian(ArmModel& m, const Vector7d& q, FrameId f) {
-  const Jacobian O_J = test::numericZeroJacobian(m, q, f);
-  const Eigen::Matrix3d R_OH = m.pose(q, f).linear();
+Jacobian numericBodyJacobian(const ArmModel& m, ArmData& data, const Vector7d& q, FrameId f) {
+  const Jacobian O_J = test::numericZeroJacobian(m, data, q, f);
+  const Eigen::Matrix3d R_OH = m.pose(data, q, f).linear();
   Jacobian H_J;
   H_J.topRows<3>() = R_OH.transpose() * O_J.topRows<3>();
   H_J.bottomRows<3>() = R_OH.transpose() * O_J.bottomRows<3>();
@@ -43,7 +43,8 @@ OperatorArmConfig quietConfig() {
 }
 
 struct Fixture : ::testing::Test {
-  ArmModel ref = model();
+  const ArmModel& ref = *model();  // the controllers' model, with data of our own
+  ArmData ref_data = ref.makeData();
   FrameId hand = ref.frame("hand_frame");
   FrameId sensor = ref.frame("ft_sensor_frame");
   Vector7d q = workPose();
@@ -83,7 +84,7 @@ TEST_F(Fixture, TauCmdIsJacobianTransposeOfTheCompensatedHandWrench) {
   Vector6d H_F_human;
   H_F_human << 0, 0, 5, 0.2, 0, 0;
   // What the sensor reads: that wrench moved to S, plus bias and the mounted weight in S.
-  const Isometry3d X_OS = ref.pose(q, sensor), X_OH = ref.pose(q, hand);
+  const Isometry3d X_OS = ref.pose(ref_data, q, sensor), X_OH = ref.pose(ref_data, q, hand);
   const Isometry3d X_HS = X_OH.inverse() * X_OS;
   const Vector6d S_F_human = wrenchToFrame(H_F_human, X_HS);
   const Vector3d g_S = X_OS.linear().transpose() * Vector3d(0, 0, -9.81);
@@ -94,7 +95,7 @@ TEST_F(Fixture, TauCmdIsJacobianTransposeOfTheCompensatedHandWrench) {
 
   const OperatorArmOutput& out = c.step(in);
   EXPECT_NEAR((out.H_F_human - H_F_human).norm(), 0.0, 1e-9);
-  const Jacobian H_J = numericBodyJacobian(ref, q, hand);
+  const Jacobian H_J = numericBodyJacobian(ref, ref_data, q, hand);
   EXPECT_NEAR((out.tau_cmd - H_J.transpose() * H_F_human).norm(), 0.0, 1e-5);
   EXPECT_TRUE(out.alpha.isOnes());
   // Nothing else acts at rest, away from limits, with no avatar data: tau_o = tau_cmd.
@@ -108,7 +109,7 @@ TEST_F(Fixture, TauHRendersTheAvatarWrench) {
   in.avatar_wrench_valid = true;
   in.H_F_avatar << 0, 0, -12, 0, 0.3, 0;  // the avatar's table pushes its palm
   const OperatorArmOutput& out = c.step(in);
-  const Jacobian H_J = numericBodyJacobian(ref, q, hand);
+  const Jacobian H_J = numericBodyJacobian(ref, ref_data, q, hand);
   EXPECT_NEAR((out.tau_h - H_J.transpose() * in.H_F_avatar).norm(), 0.0, 1e-5);
 }
 
@@ -143,8 +144,8 @@ TEST_F(Fixture, PredictiveModelFindsTheCommandedAvatarPoseAndWarnsOfItsLimit) {
   in.q_avatar[1] += 0.03;
   const OperatorArmOutput& out = c.step(in);
   // The prediction reaches the commanded hand pose (its joints may differ in the null space).
-  EXPECT_NEAR((ref.pose(out.q_avatar_pred, hand).translation() -
-               ref.pose(q, hand).translation()).norm(), 0.0, 1e-5);
+  EXPECT_NEAR((ref.pose(ref_data, out.q_avatar_pred, hand).translation() -
+               ref.pose(ref_data, q, hand).translation()).norm(), 0.0, 1e-5);
   // Joint 1 of the prediction is inside the 10 deg zone, so the avoidance acts on it.
   ASSERT_LT(ref.limits().q_max[0] - out.q_avatar_pred[0], 10 * kDeg);
   // Limit avoidance on the prediction, by hand: beta_p (1/d - 1/10deg), pushing down.
@@ -152,8 +153,8 @@ TEST_F(Fixture, PredictiveModelFindsTheCommandedAvatarPoseAndWarnsOfItsLimit) {
   EXPECT_NEAR(out.tau_la_model[0], -(1.0 / d - 1.0 / (10 * kDeg)), 1e-9);
   // tau_la = J_O^T (J_A^T)^+ tau_la-model, with a second pseudo-inverse (complete orthogonal
   // decomposition, undamped) and finite-difference Jacobians.
-  const Jacobian J_A = numericBodyJacobian(ref, out.q_avatar_pred, hand);
-  const Jacobian J_O = numericBodyJacobian(ref, q, hand);
+  const Jacobian J_A = numericBodyJacobian(ref, ref_data, out.q_avatar_pred, hand);
+  const Jacobian J_O = numericBodyJacobian(ref, ref_data, q, hand);
   const Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> JAt(J_A.transpose());
   const Vector6d F_la = JAt.solve(out.tau_la_model);
   const Vector7d expected = J_O.transpose() * F_la;
@@ -173,7 +174,7 @@ TEST_F(Fixture, ElbowPullStaysInTheNullSpace) {
   OperatorArmController c(model(), "ft_sensor_frame", "hand_frame", model(), "hand_frame", cfg);
   q[2] = 0.7;
   const OperatorArmOutput& out = c.step(input());
-  const Jacobian H_J = numericBodyJacobian(ref, q, hand);
+  const Jacobian H_J = numericBodyJacobian(ref, ref_data, q, hand);
   const Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> JT(H_J.transpose());
   const Vector7d tau_0 = 3.0 * (cfg.q_nullspace - q);
   EXPECT_LT(Vector6d(JT.solve(out.tau_no)).norm(), 0.01 * Vector6d(JT.solve(tau_0)).norm());

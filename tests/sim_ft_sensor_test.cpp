@@ -224,6 +224,8 @@ class TorqueRig {
         model_(controllers::ArmModel::fromFile(kPandaFtHand, "panda_link0", "hand_base")),
         sensor_model_(
             controllers::ArmModel::fromFile(kPandaFtHand, "panda_link0", "ft_sensor_frame")),
+        data_(model_.makeData()),
+        sensor_data_(sensor_model_.makeData()),
         q_d_(q0) {
     arm_id_ = world_.arm("panda_link0");
     world_.setArmState(arm_id_, q0);
@@ -285,10 +287,12 @@ class TorqueRig {
   Isometry3d X_WS() const { return world_.pose(world_.body("ft_sensor_frame")); }
   /// Hand COM in W from the KDL model's forward kinematics (independent of Bullet).
   Vector3d comFromModel(const Vector7d& q) {
-    return world_.armInfo(arm_id_).X_WO * (model_.pose(q, model_.tipFrame()) * kHandCom_S);
+    return world_.armInfo(arm_id_).X_WO *
+           (model_.pose(data_, q, model_.tipFrame()) * kHandCom_S);
   }
   Eigen::Matrix3d handRotationFromModel(const Vector7d& q) {
-    return world_.armInfo(arm_id_).X_WO.linear() * model_.pose(q, model_.tipFrame()).linear();
+    return world_.armInfo(arm_id_).X_WO.linear() *
+           model_.pose(data_, q, model_.tipFrame()).linear();
   }
   /// The wrench [f; m about S] in W that the hand must exert on the sensor if the arm is at rest
   /// and its joint torques are tau_g + tau_d: the hand's weight as a wrench at S minus what
@@ -296,7 +300,7 @@ class TorqueRig {
   Vector6d staticWrenchFromJointTorques_W() {
     const Vector7d q = toVector(state_.q);
     controllers::Jacobian O_J_S;
-    sensor_model_.zeroJacobian(q, sensor_model_.tipFrame(), O_J_S);
+    sensor_model_.zeroJacobian(sensor_data_, q, sensor_model_.tipFrame(), O_J_S);
     const Eigen::Matrix3d R_WO = world_.armInfo(arm_id_).X_WO.linear();
     const Vector6d O_F_tau =
         (O_J_S * O_J_S.transpose()).ldlt().solve(O_J_S * toVector(state_.tau_J_d));
@@ -312,7 +316,7 @@ class TorqueRig {
   Vector7d cartesianForceTorque(const Vector3d& f_W, const Vector3d& p_S) {
     const Vector7d q = toVector(state_.q);
     controllers::Jacobian O_J_S;
-    sensor_model_.zeroJacobian(q, sensor_model_.tipFrame(), O_J_S);
+    sensor_model_.zeroJacobian(sensor_data_, q, sensor_model_.tipFrame(), O_J_S);
     const Isometry3d& X_WO = world_.armInfo(arm_id_).X_WO;
     const Vector3d r_O = X_WO.linear().transpose() * (X_WS().linear() * p_S);
     controllers::Jacobian O_J_P = O_J_S;
@@ -336,6 +340,7 @@ class TorqueRig {
   SimArm arm_;
   SimFtSensor sensor_;
   controllers::ArmModel model_, sensor_model_;
+  controllers::ArmData data_, sensor_data_;
   ArmId arm_id_;
   ArmState state_;
   RateLimitedPd pd_;

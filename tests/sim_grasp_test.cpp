@@ -40,7 +40,8 @@ struct GraspRig {
         model(controllers::ArmModel::fromFile(std::string(HIL_SOURCE_DIR) +
                                                   "/fixtures/urdf/avatar.urdf",
                                               side_prefix + "panda_link0",
-                                              side_prefix + "hand_frame")) {
+                                              side_prefix + "hand_frame")),
+        data(model.makeData()) {
     const std::string base = "avatar/" + side_prefix + "panda_link0";
     SimArmConfig ac;
     ac.base_link = base;
@@ -66,7 +67,7 @@ struct GraspRig {
     hand->activate();
     (void)arm->read(world.time(), state);
     q_d = controllers::toVector(state.q);
-    X_OP_d = model.pose(q_d, model.tipFrame());
+    X_OP_d = model.pose(data, q_d, model.tipFrame());
     X_WO = world.armInfo(world.arm(base)).X_WO;
     (void)hand->read(world.time(), hand_state);
   }
@@ -88,7 +89,7 @@ struct GraspRig {
              bool keep_target = false) {
     if (!keep_target) X_OP_d.translation() += X_WO.linear().transpose() * v_W * kStepS;
     const Vector7d q_prev = q_d;
-    for (int k = 0; k < 3; ++k) q_d += model.ikStep(q_d, X_OP_d, model.tipFrame(), 0.01);
+    for (int k = 0; k < 3; ++k) q_d += model.ikStep(data, q_d, X_OP_d, model.tipFrame(), 0.01);
     const Vector7d dq_d = (q_d - q_prev) / kStepS;
     (void)arm->read(world.time(), state);
     const Vector7d q = controllers::toVector(state.q);
@@ -132,6 +133,7 @@ struct GraspRig {
   std::string prefix;
   World world;
   controllers::ArmModel model;
+  controllers::ArmData data;
   std::unique_ptr<SimArm> arm;
   std::unique_ptr<SimFtSensor> ft;
   std::unique_ptr<SimHand> hand;

@@ -49,7 +49,8 @@ TEST(SimWorld, FindsTheArmAndItsSensor) {
 TEST(SimWorld, LinkPosesAgreeWithTheKdlModel) {
   World world(singleArm(kPandaFtHand));
   const ArmId arm = world.arm("panda_link0");
-  auto model = controllers::ArmModel::fromFile(kPandaFtHand, "panda_link0", "hand_frame");
+  const auto model = controllers::ArmModel::fromFile(kPandaFtHand, "panda_link0", "hand_frame");
+  controllers::ArmData data = model.makeData();
   const Vector7d qs[] = {
       pandaReadyPose(),
       (Vector7d() << 0.3, -0.5, 0.4, -1.8, -0.6, 1.2, 0.9).finished(),
@@ -61,7 +62,7 @@ TEST(SimWorld, LinkPosesAgreeWithTheKdlModel) {
     world.setArmState(arm, q);
     for (const char* link : links) {
       const Isometry3d X_W = world.pose(world.body(link));
-      const Isometry3d X_K = model.pose(q, model.frame(link));
+      const Isometry3d X_K = model.pose(data, q, model.frame(link));
       EXPECT_LT((X_W.translation() - X_K.translation()).norm(), 1e-9) << link;
       EXPECT_LT((X_W.linear() - X_K.linear()).norm(), 1e-9) << link;
     }

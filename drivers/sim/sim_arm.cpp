@@ -54,9 +54,9 @@ SimArm::~SimArm() {
   }
 }
 
-controllers::ArmModel& SimArm::model() {
+const std::shared_ptr<const controllers::ArmModel>& SimArm::model() const {
   if (!model_) throw drivers::ConfigurationError(name() + ": not configured");
-  return *model_;
+  return model_;
 }
 
 void SimArm::onConfigure() {
@@ -66,16 +66,19 @@ void SimArm::onConfigure() {
   // The model's chain ends at the flange F, with everything beyond it (sensor, hand) folded in,
   // and EE is a constant F_T_EE on top, as FCI does it (F_T_EE = F_T_NE NE_T_EE). It also keeps
   // the dynamics independent of how the EE frame is rotated.
-  model_ = std::make_unique<controllers::ArmModel>(
-      controllers::ArmModel::fromFile(info.urdf_path, info.base_link, info.flange_link));
+  // Gravity in O from the world itself, so a mount the URDF root does not describe (an
+  // assembly placed rotated in the world file) is still compensated exactly.
+  const Vector3d g_O = info.X_WO.linear().transpose() * world_.gravity_W();
+  controllers::ArmModelOptions model_options;
+  model_options.gravity_O = g_O;
+  data_.reset();  // before the model it refers to
+  model_ = std::make_shared<const controllers::ArmModel>(controllers::ArmModel::fromFile(
+      info.urdf_path, info.base_link, info.flange_link, model_options));
+  data_.emplace(model_->makeData());
   ee_frame_ = model_->tipFrame();
   flange_body_ = world_.body(info.scope + info.flange_link);
   X_OW_ = info.X_WO.inverse();
   F_X_EE_ = world_.pose(flange_body_).inverse() * world_.pose(world_.body(info.scope + ee));
-  // Gravity in O from the world itself, so a mount the URDF root does not describe (an
-  // assembly placed rotated in the world file) is still compensated exactly.
-  const Vector3d g_O = info.X_WO.linear().transpose() * world_.gravity_W();
-  model_->setGravity_O(g_O);
   q_min_ = info.q_min;
   q_max_ = info.q_max;
   dq_max_ = info.dq_max;
@@ -214,20 +217,21 @@ void SimArm::resetEstimator() noexcept {
 }
 
 void SimArm::updateModel() noexcept {
-  controllers::ArmModel& m = *model_;
+  const controllers::ArmModel& m = *model_;
+  controllers::ArmData& d = *data_;
   // The flange pose from the simulator's own forward kinematics (the same URDF chain, equal to
   // the model's to 1e-9: tests/sim_world_test.cpp), which it has computed anyway.
   const Isometry3d O_X_F = X_OW_ * world_.pose(flange_body_);
   O_X_EE_ = O_X_F * F_X_EE_;
   controllers::Jacobian O_J_F;
-  m.zeroJacobian(q_, ee_frame_, O_J_F);
+  m.zeroJacobian(d, q_, ee_frame_, O_J_F);
   // Move the Jacobian's reference point from F to EE: v_EE = v_F + w x (p_EE - p_F).
   const Vector3d r = O_X_EE_.translation() - O_X_F.translation();
   O_J_EE_ = O_J_F;
   for (int i = 0; i < kArmJoints; ++i) {
     O_J_EE_.col(i).head<3>() += O_J_F.col(i).tail<3>().cross(r);
   }
-  m.gravity(q_, g_);
+  m.gravity(d, q_, g_);
 }
 
 void SimArm::beforeStep(TimeNs /*t_end*/) noexcept {
@@ -279,7 +283,7 @@ void SimArm::afterStep(TimeNs t_end) noexcept {
   // One Newton-Euler pass of the model's chain gives M ddq + C dq + g at once, where the mass
   // matrix and the Coriolis vector separately would cost two.
   Vector7d tau_model;
-  model_->inverseDynamics(q_prev_, dq_prev_, ddq_filtered_, tau_model);
+  model_->inverseDynamics(*data_, q_prev_, dq_prev_, ddq_filtered_, tau_model);
   const Vector7d tau_ext = tau_J_ - tau_model;
   tau_ext_filtered_ += lowpassGain(config_.tau_ext_cutoff_hz) * (tau_ext - tau_ext_filtered_);
 

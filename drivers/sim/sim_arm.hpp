@@ -30,6 +30,7 @@
 #include <array>
 #include <bitset>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "controllers/arm_model.hpp"
@@ -72,8 +73,10 @@ class SimArm final : public drivers::Arm, private StepHook {
 
   [[nodiscard]] ArmId armId() const noexcept { return arm_; }
   [[nodiscard]] const SimArmConfig& config() const noexcept { return config_; }
-  /// The device's own model (configured only). Tests compare against it.
-  [[nodiscard]] controllers::ArmModel& model();
+  /// The device's own model (configured only): chain base -> flange F with everything beyond
+  /// folded in, gravity in O from the world. Shared and immutable; tests and the libfranka
+  /// stand-in evaluate it with data of their own.
+  [[nodiscard]] const std::shared_ptr<const controllers::ArmModel>& model() const;
 
  protected:
   void onConfigure() override;
@@ -95,7 +98,8 @@ class SimArm final : public drivers::Arm, private StepHook {
   World& world_;
   SimArmConfig config_;
   ArmId arm_;
-  std::unique_ptr<controllers::ArmModel> model_;
+  std::shared_ptr<const controllers::ArmModel> model_;
+  std::optional<controllers::ArmData> data_;  ///< the device's workspace for model_
   controllers::FrameId ee_frame_{};  ///< the flange F, the model's tip
   Isometry3d F_X_EE_{Isometry3d::Identity()};  ///< EE in F (constant: the hand is rigid)
   Isometry3d X_OW_{Isometry3d::Identity()};    ///< the world in the arm's base O

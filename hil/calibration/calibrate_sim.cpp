@@ -1,5 +1,6 @@
 #include "hil/calibration/calibrate_sim.hpp"
 
+#include <memory>
 #include <stdexcept>
 
 #include "drivers/sim/sim_arm.hpp"
@@ -34,8 +35,8 @@ SimCalibrationRun calibrateSimulatedSensor(const SimCalibrationOptions& options)
   ft.activate();
 
   FtCalibrationRoutine routine(
-      controllers::ArmModel::fromFile(options.urdf_path, options.arm_base_link,
-                                      prefix + "ft_sensor_frame"),
+      std::make_shared<const controllers::ArmModel>(controllers::ArmModel::fromFile(
+          options.urdf_path, options.arm_base_link, prefix + "ft_sensor_frame")),
       prefix + "ft_sensor_frame");
   const CalibrationRun result = runCalibration(
       arm, ft, routine, world.time(),

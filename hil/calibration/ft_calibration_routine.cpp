@@ -27,10 +27,13 @@ std::vector<Vector7d> defaultCalibrationPoses() {
   return poses;
 }
 
-FtCalibrationRoutine::FtCalibrationRoutine(controllers::ArmModel model,
+FtCalibrationRoutine::FtCalibrationRoutine(std::shared_ptr<const controllers::ArmModel> model,
                                            std::string_view sensor_link,
                                            FtCalibrationRoutineConfig config)
-    : model_(std::move(model)), sensor_(model_.frame(sensor_link)), config_(std::move(config)) {
+    : model_(std::move(model)),
+      data_(model_->makeData()),
+      sensor_(model_->frame(sensor_link)),
+      config_(std::move(config)) {
   if (config_.poses.empty()) config_.poses = defaultCalibrationPoses();
   samples_.reserve(config_.poses.size());
 }
@@ -78,9 +81,9 @@ ArmCommand FtCalibrationRoutine::step(const ArmState& state, const WrenchSample&
       count_ = 0;
     }
   } else if (phase_ == Phase::kSampling && sample_is_new) {
-    const controllers::Isometry3d X_OS = model_.pose(q, sensor_);
+    const controllers::Isometry3d X_OS = model_->pose(data_, q, sensor_);
     sum_F_ += Eigen::Map<const Vector6d>(sample.S_F.data());
-    sum_g_ += X_OS.linear().transpose() * model_.gravity_O();
+    sum_g_ += X_OS.linear().transpose() * model_->gravity_O();
     if (++count_ >= config_.samples_per_pose) {
       samples_.push_back({sum_g_ / count_, sum_F_ / count_});
       ++pose_;
@@ -94,7 +97,7 @@ ArmCommand FtCalibrationRoutine::step(const ArmState& state, const WrenchSample&
 
   ArmCommand command;
   Vector7d c;
-  model_.coriolis(q, dq, c);
+  model_->coriolis(data_, q, dq, c);
   const Vector7d tau = config_.kp.cwiseProduct(q_d - q) + config_.kd.cwiseProduct(dq_d - dq) + c;
   command.tau_J = controllers::toArray(tau);
   return command;

@@ -9,6 +9,7 @@
 // reserved at construction).
 #pragma once
 
+#include <memory>
 #include <string_view>
 #include <vector>
 
@@ -48,10 +49,11 @@ class FtCalibrationRoutine {
  public:
   enum class Phase { kMoving, kSettling, kSampling, kDone };
 
-  /// @param model the arm with the sensor frame on its chain (gravity in O from the mount)
+  /// @param model the arm with the sensor frame on its chain (gravity in O from the mount); not
+  ///   null, shared: the routine makes its own data
   /// @throws controllers::ModelError if `sensor_link` is not on the chain
-  FtCalibrationRoutine(controllers::ArmModel model, std::string_view sensor_link,
-                       FtCalibrationRoutineConfig config = {});
+  FtCalibrationRoutine(std::shared_ptr<const controllers::ArmModel> model,
+                       std::string_view sensor_link, FtCalibrationRoutineConfig config = {});
 
   /// Real-time. One arm cycle: `sample` is the sensor's newest sample, `sample_is_new` whether
   /// it arrived since the last cycle (the sensor runs at 500 Hz, the arm at 1 kHz).
@@ -68,7 +70,8 @@ class FtCalibrationRoutine {
  private:
   void startMove(const Vector7d& from, controllers::TimeNs now) noexcept;
 
-  controllers::ArmModel model_;
+  std::shared_ptr<const controllers::ArmModel> model_;
+  controllers::ArmData data_;  // the routine's workspace for model_
   controllers::FrameId sensor_;
   FtCalibrationRoutineConfig config_;
   std::vector<controllers::FtCalibrationSample> samples_;

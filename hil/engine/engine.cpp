@@ -159,6 +159,8 @@ struct ArmSlot {
   Isometry3d X_WO{Isometry3d::Identity()};  // arm base
   controllers::JointLimits limits;
   controllers::CollisionThresholds thresholds;
+  // The arm's model (chain base -> EE), built once: its controllers share it, each with its data.
+  std::shared_ptr<const controllers::ArmModel> model;
 
   std::unique_ptr<sim::SimArm> sim_arm;
   std::unique_ptr<sim::SimFtSensor> sim_ft;
@@ -398,6 +400,8 @@ void Bench::buildSlot(Station station, Side side) {
   s->hand_body = world_->body(info.scope + info.ee_link);
   s->X_WO = info.X_WO;
   s->limits = {info.q_min, info.q_max, info.dq_max, info.tau_max};
+  s->model = std::make_shared<const controllers::ArmModel>(
+      controllers::ArmModel::fromFile(info.urdf_path, info.base_link, info.ee_link));
   const std::string root = info.scope + "world";
   s->X_WS = world_->hasBody(root) ? world_->pose(world_->body(root)) : Isometry3d::Identity();
   // The side's reference frame R: at the palm's start position, with the station's axes, so
@@ -671,9 +675,8 @@ void Bench::buildStations() {
       cfg.X_RA = av->X_WR.inverse() * av->X_WO;
       cfg.ft_calibration = calibrationFromUrdf(info.urdf_path, info.ft_sensor_frame);
       cfg.hand_mapping = mapping;
-      avatar_[idx(side)] = std::make_unique<AvatarSideStation>(
-          *av->arm, *av->ft, av->hand.get(),
-          controllers::ArmModel::fromFile(info.urdf_path, info.base_link, info.ee_link), cfg);
+      avatar_[idx(side)] =
+          std::make_unique<AvatarSideStation>(*av->arm, *av->ft, av->hand.get(), av->model, cfg);
     }
     if (op) {
       const sim::ArmInfo& info = world_->armInfo(op->arm_id);
@@ -693,18 +696,15 @@ void Bench::buildStations() {
       }
       cfg.arm.X_RO = op->X_WR.inverse() * op->X_WO;
       cfg.hand_mapping = mapping;
-      std::string av_urdf = info.urdf_path, av_base = info.base_link, av_hand = info.ee_link;
+      std::string av_hand = info.ee_link;
       if (av) {
-        const sim::ArmInfo& ai = world_->armInfo(av->arm_id);
-        av_urdf = ai.urdf_path, av_base = ai.base_link, av_hand = ai.ee_link;
+        av_hand = world_->armInfo(av->arm_id).ee_link;
         cfg.arm.X_RA = av->X_WR.inverse() * av->X_WO;
         cfg.stale_timeout = avatar_[idx(side)]->config().arm.stale_timeout;
       }
       cfg.avatar_hand_link = av_hand;
       operator_[idx(side)] = std::make_unique<OperatorSideStation>(
-          *op->arm, *op->ft, op->glove.get(),
-          controllers::ArmModel::fromFile(info.urdf_path, info.base_link, info.ee_link),
-          controllers::ArmModel::fromFile(av_urdf, av_base, av_hand), cfg);
+          *op->arm, *op->ft, op->glove.get(), op->model, av ? av->model : op->model, cfg);
       if (op->sim_arm) {
         const scenario::OperatorSide& script = sc_.operator_script.sides[idx(side)];
         const Isometry3d X_SH0 = op->X_WS.inverse() * world_->pose(op->hand_body);

@@ -44,11 +44,10 @@ bool fresh(SampleWatch& watch, std::uint32_t sequence, TimeNs now, double timeou
 
 // --- operator ----------------------------------------------------------------------------------
 
-OperatorSideStation::OperatorSideStation(drivers::Arm& arm, drivers::FtSensor& ft,
-                                         drivers::Glove* glove,
-                                         controllers::ArmModel operator_model,
-                                         controllers::ArmModel avatar_model,
-                                         OperatorSideConfig config)
+OperatorSideStation::OperatorSideStation(
+    drivers::Arm& arm, drivers::FtSensor& ft, drivers::Glove* glove,
+    std::shared_ptr<const controllers::ArmModel> operator_model,
+    std::shared_ptr<const controllers::ArmModel> avatar_model, OperatorSideConfig config)
     : arm_(arm),
       ft_(ft),
       glove_(glove),
@@ -119,20 +118,23 @@ bool OperatorSideStation::step(TimeNs now, const std::optional<link::DownMessage
 // --- avatar ------------------------------------------------------------------------------------
 
 AvatarSideStation::AvatarSideStation(drivers::Arm& arm, drivers::FtSensor& ft, drivers::Hand* hand,
-                                     controllers::ArmModel model, AvatarSideConfig config)
+                                     std::shared_ptr<const controllers::ArmModel> model,
+                                     AvatarSideConfig config)
     : arm_(arm),
       ft_(ft),
       hand_(hand),
       config_(std::move(config)),
-      controller_(std::move(model), config_.hand_link, config_.arm),
+      model_(std::move(model)),
+      data_(model_->makeData()),
+      controller_(model_, config_.hand_link, config_.arm),
       mapping_(config_.hand_mapping),
       out_(&idle_out_) {
-  controllers::ArmModel& m = controller_.model();
+  const controllers::ArmModel& m = *model_;
   sensor_frame_ = m.frame(config_.sensor_link);
   const controllers::FrameId hand_frame = m.frame(config_.hand_link);
   // Everything beyond the sensor is rigid, so X_SH is the same in every configuration.
   const Vector7d q0 = Vector7d::Zero();
-  X_SH_ = m.pose(q0, sensor_frame_).inverse() * m.pose(q0, hand_frame);
+  X_SH_ = m.pose(data_, q0, sensor_frame_).inverse() * m.pose(data_, q0, hand_frame);
 }
 
 bool AvatarSideStation::step(TimeNs now, const std::optional<link::UpMessage>& up,
@@ -150,8 +152,8 @@ bool AvatarSideStation::step(TimeNs now, const std::optional<link::UpMessage>& u
   c.ft_ok = ft_status.ok() && fresh(ft_watch_, c.ft.sequence, now, config_.ft_timeout) &&
             finite(c.ft.S_F) && c.arm_ok;
   if (c.ft_ok) {
-    controllers::ArmModel& m = controller_.model();
-    const Isometry3d X_OS = m.pose(controllers::toVector(c.arm.q), sensor_frame_);
+    const controllers::ArmModel& m = *model_;
+    const Isometry3d X_OS = m.pose(data_, controllers::toVector(c.arm.q), sensor_frame_);
     const controllers::Vector3d g_S = X_OS.linear().transpose() * m.gravity_O();
     const Vector6d S_F = config_.ft_calibration.compensate(
         Eigen::Map<const Vector6d>(c.ft.S_F.data()), g_S);

@@ -22,6 +22,7 @@
 // Real-time: step() is noexcept and allocation-free.
 #pragma once
 
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -78,9 +79,11 @@ struct OperatorCycle {
 
 class OperatorSideStation {
  public:
-  /// Not real-time. `glove` may be null (no glove on this side).
+  /// Not real-time. `glove` may be null (no glove on this side). The models are shared (the
+  /// avatar's with the avatar side's station); the controller makes its own data.
   OperatorSideStation(drivers::Arm& arm, drivers::FtSensor& ft, drivers::Glove* glove,
-                      controllers::ArmModel operator_model, controllers::ArmModel avatar_model,
+                      std::shared_ptr<const controllers::ArmModel> operator_model,
+                      std::shared_ptr<const controllers::ArmModel> avatar_model,
                       OperatorSideConfig config);
 
   /// Real-time. One cycle at `now`; `down` the newest message the link delivered this cycle,
@@ -141,9 +144,10 @@ struct AvatarCycle {
 
 class AvatarSideStation {
  public:
-  /// Not real-time. `hand` may be null.
+  /// Not real-time. `hand` may be null. `model` is shared with the controller (and the operator
+  /// side's predictive model); the station and the controller each make their own data.
   AvatarSideStation(drivers::Arm& arm, drivers::FtSensor& ft, drivers::Hand* hand,
-                    controllers::ArmModel model, AvatarSideConfig config);
+                    std::shared_ptr<const controllers::ArmModel> model, AvatarSideConfig config);
 
   /// Real-time. One cycle; `up` the newest operator message delivered this cycle, if any.
   /// Fills `down` and returns whether it should be sent.
@@ -162,6 +166,8 @@ class AvatarSideStation {
   drivers::FtSensor& ft_;
   drivers::Hand* hand_;
   AvatarSideConfig config_;
+  std::shared_ptr<const controllers::ArmModel> model_;
+  controllers::ArmData data_;  ///< the station's workspace: the sensor pose for the F/T
   controllers::AvatarArmController controller_;
   controllers::HandMapping mapping_;
   controllers::FrameId sensor_frame_;

@@ -2,8 +2,9 @@
 // 12 segments, 7 moving). Budget: one arm's model terms and one IK step each well under 10 us,
 // since a 1 kHz step runs two arms plus the controllers on one core.
 //
-// Every iteration takes the next of 64 configurations: KDL caches each joint's last pose, so a
-// benchmark that repeats one q would time the cache instead of the arithmetic a loop pays for.
+// Every iteration takes the next of 64 configurations: the data keeps the last q's kinematics,
+// so a benchmark that repeats one q would time the cache instead of the arithmetic a loop pays
+// for.
 #include <array>
 #include <cstddef>
 #include <random>
@@ -22,6 +23,7 @@ struct Bench {
   Bench()
       : model(ArmModel::fromFile(std::string(HIL_SOURCE_DIR) + "/fixtures/urdf/panda_ft_hand.urdf",
                                  "panda_link0", "hand_frame")),
+        data(model.makeData()),
         tip(model.tipFrame()) {
     std::mt19937 rng(1234);
     const JointLimits& limits = model.limits();
@@ -34,10 +36,11 @@ struct Bench {
     // IK targets: the pose at a configuration 0.05 rad away from the one the step starts at,
     // the size of error a 1 kHz tracking loop sees.
     for (std::size_t i = 0; i < kConfigs; ++i) {
-      X_d[i] = model.pose(q[i] + Vector7d::Constant(0.05), tip);
+      X_d[i] = model.pose(data, q[i] + Vector7d::Constant(0.05), tip);
     }
   }
-  ArmModel model;
+  const ArmModel model;
+  ArmData data;  // one user's workspace, as a controller holds it
   FrameId tip;
   std::array<Vector7d, kConfigs> q{};
   std::array<Vector7d, kConfigs> dq{};
@@ -49,132 +52,115 @@ Bench& bench() {
   return b;
 }
 
+// Times `call(b, k)`, k the next configuration each iteration; `call` hands its outputs to
+// DoNotOptimize.
+template <typename Call>
+void timeCalls(benchmark::State& state, Call&& call) {
+  Bench& b = bench();
+  std::size_t i = 0;
+  for (auto _ : state) {
+    call(b, i++ % kConfigs);
+    benchmark::ClobberMemory();
+  }
+}
+
 // FK + zero Jacobian + Coriolis + mass: the model terms of one arm's control step.
 void BM_ArmCycle(benchmark::State& state) {
-  Bench& b = bench();
   Jacobian O_J_F;
   Matrix7d M;
   Vector7d c;
-  std::size_t i = 0;
-  for (auto _ : state) {
-    const std::size_t k = i++ % kConfigs;
-    Isometry3d X_OF = b.model.pose(b.q[k], b.tip);
-    b.model.zeroJacobian(b.q[k], b.tip, O_J_F);
-    b.model.coriolis(b.q[k], b.dq[k], c);
-    b.model.mass(b.q[k], M);
+  timeCalls(state, [&](Bench& b, std::size_t k) {
+    Isometry3d X_OF = b.model.pose(b.data, b.q[k], b.tip);
+    b.model.zeroJacobian(b.data, b.q[k], b.tip, O_J_F);
+    b.model.coriolis(b.data, b.q[k], b.dq[k], c);
+    b.model.mass(b.data, b.q[k], M);
     benchmark::DoNotOptimize(X_OF);
     benchmark::DoNotOptimize(O_J_F);
     benchmark::DoNotOptimize(c);
     benchmark::DoNotOptimize(M);
-    benchmark::ClobberMemory();
-  }
+  });
 }
 BENCHMARK(BM_ArmCycle);
 
 // As above plus gravity: all of libfranka's model terms.
 void BM_ArmCycleWithGravity(benchmark::State& state) {
-  Bench& b = bench();
   Jacobian O_J_F;
   Matrix7d M;
   Vector7d c;
   Vector7d tau_g;
-  std::size_t i = 0;
-  for (auto _ : state) {
-    const std::size_t k = i++ % kConfigs;
-    Isometry3d X_OF = b.model.pose(b.q[k], b.tip);
-    b.model.zeroJacobian(b.q[k], b.tip, O_J_F);
-    b.model.coriolis(b.q[k], b.dq[k], c);
-    b.model.mass(b.q[k], M);
-    b.model.gravity(b.q[k], tau_g);
+  timeCalls(state, [&](Bench& b, std::size_t k) {
+    Isometry3d X_OF = b.model.pose(b.data, b.q[k], b.tip);
+    b.model.zeroJacobian(b.data, b.q[k], b.tip, O_J_F);
+    b.model.coriolis(b.data, b.q[k], b.dq[k], c);
+    b.model.mass(b.data, b.q[k], M);
+    b.model.gravity(b.data, b.q[k], tau_g);
     benchmark::DoNotOptimize(X_OF);
     benchmark::DoNotOptimize(O_J_F);
     benchmark::DoNotOptimize(c);
     benchmark::DoNotOptimize(M);
     benchmark::DoNotOptimize(tau_g);
-    benchmark::ClobberMemory();
-  }
+  });
 }
 BENCHMARK(BM_ArmCycleWithGravity);
 
 void BM_IkStep(benchmark::State& state) {
-  Bench& b = bench();
-  std::size_t i = 0;
-  for (auto _ : state) {
-    const std::size_t k = i++ % kConfigs;
-    Vector7d step = b.model.ikStep(b.q[k], b.X_d[k], b.tip, 0.01);
+  timeCalls(state, [](Bench& b, std::size_t k) {
+    Vector7d step = b.model.ikStep(b.data, b.q[k], b.X_d[k], b.tip, 0.01);
     benchmark::DoNotOptimize(step);
-  }
+  });
 }
 BENCHMARK(BM_IkStep);
 
 void BM_Pose(benchmark::State& state) {
-  Bench& b = bench();
-  std::size_t i = 0;
-  for (auto _ : state) {
-    Isometry3d X_OF = b.model.pose(b.q[i++ % kConfigs], b.tip);
+  timeCalls(state, [](Bench& b, std::size_t k) {
+    Isometry3d X_OF = b.model.pose(b.data, b.q[k], b.tip);
     benchmark::DoNotOptimize(X_OF);
-  }
+  });
 }
 BENCHMARK(BM_Pose);
 
 void BM_ZeroJacobian(benchmark::State& state) {
-  Bench& b = bench();
   Jacobian O_J_F;
-  std::size_t i = 0;
-  for (auto _ : state) {
-    b.model.zeroJacobian(b.q[i++ % kConfigs], b.tip, O_J_F);
+  timeCalls(state, [&](Bench& b, std::size_t k) {
+    b.model.zeroJacobian(b.data, b.q[k], b.tip, O_J_F);
     benchmark::DoNotOptimize(O_J_F);
-    benchmark::ClobberMemory();
-  }
+  });
 }
 BENCHMARK(BM_ZeroJacobian);
 
 void BM_BodyJacobian(benchmark::State& state) {
-  Bench& b = bench();
   Jacobian F_J_F;
-  std::size_t i = 0;
-  for (auto _ : state) {
-    b.model.bodyJacobian(b.q[i++ % kConfigs], b.tip, F_J_F);
+  timeCalls(state, [&](Bench& b, std::size_t k) {
+    b.model.bodyJacobian(b.data, b.q[k], b.tip, F_J_F);
     benchmark::DoNotOptimize(F_J_F);
-    benchmark::ClobberMemory();
-  }
+  });
 }
 BENCHMARK(BM_BodyJacobian);
 
 void BM_Mass(benchmark::State& state) {
-  Bench& b = bench();
   Matrix7d M;
-  std::size_t i = 0;
-  for (auto _ : state) {
-    b.model.mass(b.q[i++ % kConfigs], M);
+  timeCalls(state, [&](Bench& b, std::size_t k) {
+    b.model.mass(b.data, b.q[k], M);
     benchmark::DoNotOptimize(M);
-    benchmark::ClobberMemory();
-  }
+  });
 }
 BENCHMARK(BM_Mass);
 
 void BM_Coriolis(benchmark::State& state) {
-  Bench& b = bench();
   Vector7d c;
-  std::size_t i = 0;
-  for (auto _ : state) {
-    const std::size_t k = i++ % kConfigs;
-    b.model.coriolis(b.q[k], b.dq[k], c);
+  timeCalls(state, [&](Bench& b, std::size_t k) {
+    b.model.coriolis(b.data, b.q[k], b.dq[k], c);
     benchmark::DoNotOptimize(c);
-    benchmark::ClobberMemory();
-  }
+  });
 }
 BENCHMARK(BM_Coriolis);
 
 void BM_Gravity(benchmark::State& state) {
-  Bench& b = bench();
   Vector7d tau_g;
-  std::size_t i = 0;
-  for (auto _ : state) {
-    b.model.gravity(b.q[i++ % kConfigs], tau_g);
+  timeCalls(state, [&](Bench& b, std::size_t k) {
+    b.model.gravity(b.data, b.q[k], tau_g);
     benchmark::DoNotOptimize(tau_g);
-    benchmark::ClobberMemory();
-  }
+  });
 }
 BENCHMARK(BM_Gravity);
 

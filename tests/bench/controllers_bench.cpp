@@ -12,13 +12,14 @@
 #include "controllers/hand_mapping.hpp"
 #include "controllers/operator_arm_controller.hpp"
 #include "controllers/pose_math.hpp"
+#include "tests/support/arm_models.hpp"
 
 namespace {
 
 using namespace hil::controllers;
 
-const char* const kUrdf = HIL_SOURCE_DIR "/fixtures/urdf/panda_ft_hand.urdf";
-ArmModel model() { return ArmModel::fromFile(kUrdf, "panda_link0", "hand_frame"); }
+// One model, shared by every controller below (each makes its own data).
+std::shared_ptr<const ArmModel> model() { return hil::test::pandaFtHandModel(); }
 
 ArmState movingState(int k) {
   ArmState s;

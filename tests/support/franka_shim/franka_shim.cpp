@@ -288,7 +288,23 @@ void Robot::automaticErrorRecovery() {
 
 Model Robot::loadModel() { return Model(impl_->robot); }
 
-Model::Model(franka_shim::SimRobot& robot) : robot_(&robot) {}
+}  // namespace franka
+
+namespace franka_shim {
+
+struct ModelWorkspace {
+  std::shared_ptr<const hil::controllers::ArmModel> model;
+  hil::controllers::ArmData data;
+};
+
+}  // namespace franka_shim
+
+namespace franka {
+
+// The SimRobot configured its arm, so the arm's model exists.
+Model::Model(franka_shim::SimRobot& robot)
+    : workspace_(std::make_unique<franka_shim::ModelWorkspace>(franka_shim::ModelWorkspace{
+          robot.arm().model(), robot.arm().model()->makeData()})) {}
 Model::Model(Model&& model) noexcept = default;
 Model& Model::operator=(Model&& model) noexcept = default;
 Model::~Model() noexcept = default;
@@ -297,16 +313,17 @@ std::array<double, 42> Model::zeroJacobian(Frame frame, const RobotState& robot_
   if (frame != Frame::kFlange && frame != Frame::kEndEffector) {
     throw ModelException("libfranka stand-in: only kFlange and kEndEffector are modelled");
   }
-  hil::controllers::ArmModel& m = robot_->arm().model();
+  const hil::controllers::ArmModel& m = *workspace_->model;
+  hil::controllers::ArmData& d = workspace_->data;
   const hil::controllers::Vector7d q = hil::controllers::toVector(robot_state.q);
   hil::controllers::Jacobian O_J_F;
-  m.zeroJacobian(q, m.tipFrame(), O_J_F);
+  m.zeroJacobian(d, q, m.tipFrame(), O_J_F);
   if (frame == Frame::kEndEffector) {
     // EE is F_T_EE beyond the flange (as FCI's): its point moves with v_F + w x r, r from the
     // flange's origin to EE's (the state's O_T_EE), both in O.
     const Eigen::Vector3d r = Eigen::Vector3d(robot_state.O_T_EE[12], robot_state.O_T_EE[13],
                                               robot_state.O_T_EE[14]) -
-                              m.pose(q, m.tipFrame()).translation();
+                              m.pose(d, q, m.tipFrame()).translation();
     for (int j = 0; j < 7; ++j) {
       const Eigen::Vector3d w_j = O_J_F.block<3, 1>(3, j);
       O_J_F.block<3, 1>(0, j) += w_j.cross(r);
@@ -324,8 +341,8 @@ std::array<double, 7> Model::coriolis(const RobotState& robot_state,
                                       double /*load_mass*/,
                                       const std::array<double, 3>& /*F_x_Cload*/) const noexcept {
   hil::controllers::Vector7d c;
-  robot_->arm().model().coriolis(hil::controllers::toVector(robot_state.q),
-                                 hil::controllers::toVector(robot_state.dq), c);
+  workspace_->model->coriolis(workspace_->data, hil::controllers::toVector(robot_state.q),
+                              hil::controllers::toVector(robot_state.dq), c);
   std::array<double, 7> out{};
   for (std::size_t j = 0; j < 7; ++j) out[j] = c[static_cast<Eigen::Index>(j)];
   return out;

@@ -1,9 +1,9 @@
 // Stand-in for libfranka 0.9's <franka/model.h> (see robot.h here for what the stand-in is).
 // The subset the FCI driver uses: Frame, Robot::loadModel(), Model::zeroJacobian and
 // Model::coriolis with libfranka's signatures. Behind it, the simulated arm's own model
-// (SimArm::model(): the Panda plus its mounted hand, end effector = flange): the load
-// arguments of coriolis() are accepted and not used, because the simulated arm's model already
-// carries its load. Test support only.
+// (SimArm::model(): the Panda plus its mounted hand, end effector = flange), evaluated with the
+// Model's own data: the load arguments of coriolis() are accepted and not used, because the
+// simulated arm's model already carries its load. Test support only.
 #pragma once
 
 #include <array>
@@ -13,6 +13,7 @@
 
 namespace franka_shim {
 class SimRobot;
+struct ModelWorkspace;
 }
 
 namespace franka {
@@ -48,7 +49,7 @@ class Model {
   Model& operator=(const Model&) = delete;
 
  private:
-  franka_shim::SimRobot* robot_;
+  std::unique_ptr<franka_shim::ModelWorkspace> workspace_;  // the arm's model and our data
 };
 
 }  // namespace franka
