@@ -506,9 +506,13 @@ ArmModel ArmModel::fromFile(const std::string& urdf_path, const std::string& bas
 ArmModel ArmModel::fromString(std::string_view urdf_xml, std::string_view source_name,
                               const std::string& base_link, const std::string& tip_link,
                               const ArmModelOptions& options) {
-  // Only read from here on: urdfToKdlChain takes the model as const.
-  const urdf::ModelInterfaceSharedPtr model = parseUrdf(urdf_xml, source_name);
-  UrdfChain urdf_chain = urdfToKdlChain(*model, source_name, base_link, tip_link);
+  return fromUrdf(*parseUrdf(urdf_xml, source_name), source_name, base_link, tip_link, options);
+}
+
+ArmModel ArmModel::fromUrdf(const urdf::ModelInterface& urdf, std::string_view source_name,
+                            const std::string& base_link, const std::string& tip_link,
+                            const ArmModelOptions& options) {
+  UrdfChain urdf_chain = urdfToKdlChain(urdf, source_name, base_link, tip_link);
   const unsigned int dof = urdf_chain.chain.getNrOfJoints();
   if (dof != static_cast<unsigned int>(kArmDof)) {
     throw ModelError(std::string(source_name) + ": chain '" + base_link + "' -> '" + tip_link +

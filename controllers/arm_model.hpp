@@ -24,12 +24,13 @@
 // ArmModelOptions::gravity_O at construction (a device that knows its mount better than the
 // URDF, say). There is no setter: a model that is shared cannot change under its users.
 //
-// Construction (fromFile, fromString, makeData) is off the loop: it allocates and throws
-// ModelError (naming the file and the link). Construct models from one thread at a time (URDF
-// parsing swaps a process-wide log handler); makeData() may run on any thread. Every real-time
-// member is noexcept and allocation-free (tests/arm_model_alloc_test.cpp proves it). Coriolis,
-// gravity and inverse dynamics are our own Newton-Euler and gravity passes on the merged chain
-// (KDL's algorithm, without its intermediate frames), M is KDL's.
+// Construction (fromFile, fromString, fromUrdf, makeData) is off the loop: it allocates and
+// throws ModelError (naming the file and the link). Parse (fromFile, fromString) from one thread
+// at a time, since URDF parsing swaps a process-wide log handler; fromUrdf and makeData() may
+// run on any thread. Every real-time member is noexcept and allocation-free
+// (tests/arm_model_alloc_test.cpp proves it). Coriolis, gravity and inverse dynamics are our own
+// Newton-Euler and gravity passes on the merged chain (KDL's algorithm, without its
+// intermediate frames), M is KDL's.
 #pragma once
 
 #include <memory>
@@ -39,6 +40,10 @@
 #include <string_view>
 
 #include "controllers/types.hpp"
+
+namespace urdf {
+class ModelInterface;  // urdfdom's parsed URDF (controllers/urdf_to_kdl.hpp: parseUrdf)
+}
 
 namespace hil::controllers {
 
@@ -103,6 +108,12 @@ class ArmModel {
   static ArmModel fromString(std::string_view urdf_xml, std::string_view source_name,
                              const std::string& base_link, const std::string& tip_link,
                              const ArmModelOptions& options = {});
+  /// As fromFile, from a URDF parsed already: parsing is most of what building a model costs,
+  /// so whoever builds several models of one file (an assembly's arms, a device's model and its
+  /// controllers') parses it once and builds them all from it. There is no hidden cache.
+  static ArmModel fromUrdf(const urdf::ModelInterface& urdf, std::string_view source_name,
+                           const std::string& base_link, const std::string& tip_link,
+                           const ArmModelOptions& options = {});
 
   ArmModel(ArmModel&&) noexcept;
   ArmModel& operator=(ArmModel&&) noexcept;

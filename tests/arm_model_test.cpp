@@ -893,6 +893,26 @@ TEST(ArmModel, EveryDataGivesTheSameNumbers) {
   EXPECT_EQ(J_fresh, J_used);
 }
 
+TEST(ArmModel, OneParseServesSeveralModels) {
+  // Both arms of avatar.urdf from one parse: the same models as from the file itself.
+  const std::string path = fixturePath("avatar.urdf");
+  const urdf::ModelInterfaceSharedPtr urdf = parseUrdfFile(path);
+  for (const std::string side : {"right_", "left_"}) {
+    const ArmModel from_urdf =
+        ArmModel::fromUrdf(*urdf, path, side + "panda_link0", side + "hand_frame");
+    const ArmModel from_file = ArmModel::fromFile(path, side + "panda_link0", side + "hand_frame");
+    ArmData a = from_urdf.makeData();
+    ArmData b = from_file.makeData();
+    const Vector7d q = Vector7d::Constant(0.3);
+    const DynamicsGap gap = dynamicsGap(from_urdf, a, from_file, b, q, -q);
+    EXPECT_EQ(gap.M, 0.0) << side;
+    EXPECT_EQ(gap.c, 0.0) << side;
+    EXPECT_EQ(gap.g, 0.0) << side;
+    EXPECT_EQ(from_urdf.pose(a, q, from_urdf.tipFrame()).matrix(),
+              from_file.pose(b, q, from_file.tipFrame()).matrix());
+  }
+}
+
 TEST(ArmModel, GravityGivenAtConstructionReplacesOnlyGravity) {
   const std::string path = fixturePath("panda_ft_hand.urdf");
   const Vector3d g_O(0.5, -0.2, -9.7);

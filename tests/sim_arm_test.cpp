@@ -10,6 +10,7 @@
 #include <numbers>
 #include <vector>
 
+#include "controllers/urdf_to_kdl.hpp"
 #include "drivers/sim/sim_arm.hpp"
 
 namespace hil::sim {
@@ -501,6 +502,37 @@ TEST(SimArm, TwoRunsOfTheSameMotionAreBitIdentical) {
   const std::vector<double> a = run(), b = run();
   ASSERT_EQ(a.size(), b.size());
   EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0);
+}
+
+TEST(SimArm, TakesItsDeviceModelFromOutsideAndRefusesAnother) {
+  // A bench that parses each URDF once builds the device model with SimArm::deviceModel and
+  // hands it in; the arm then evaluates that very model, whose numbers are the ones it would
+  // have built itself.
+  World world(singleArm());
+  const ArmId id = world.arm("panda_link0");
+  const urdf::ModelInterfaceSharedPtr urdf = controllers::parseUrdfFile(kPandaFtHand);
+  SimArmConfig config;
+  config.model =
+      std::make_shared<const controllers::ArmModel>(SimArm::deviceModel(world, id, *urdf));
+  SimArm handed(world, "sim/handed", config);
+  handed.configure();
+  EXPECT_EQ(handed.model().get(), config.model.get());
+  SimArm own(world, "sim/own", SimArmConfig{});
+  own.configure();
+  controllers::ArmData handed_data = handed.model()->makeData();
+  controllers::ArmData own_data = own.model()->makeData();
+  const Vector7d q = kConfigs[1];
+  Vector7d tau_handed, tau_own;
+  handed.model()->inverseDynamics(handed_data, q, -q, 2 * q, tau_handed);
+  own.model()->inverseDynamics(own_data, q, -q, 2 * q, tau_own);
+  EXPECT_EQ(tau_handed, tau_own);
+  // The controllers' model of the same arm (its chain ends at the hand frame) is not the
+  // device's: refused at configure, not used with the wrong dynamics.
+  SimArmConfig wrong;
+  wrong.model = std::make_shared<const controllers::ArmModel>(
+      controllers::ArmModel::fromUrdf(*urdf, kPandaFtHand, "panda_link0", "hand_frame"));
+  SimArm other(world, "sim/other", wrong);
+  EXPECT_THROW(other.configure(), drivers::ConfigurationError);
 }
 
 }  // namespace

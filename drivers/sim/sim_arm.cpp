@@ -7,6 +7,8 @@
 
 #include <Eigen/Cholesky>
 
+#include "controllers/urdf_to_kdl.hpp"
+
 namespace hil::sim {
 
 namespace {
@@ -54,6 +56,29 @@ SimArm::~SimArm() {
   }
 }
 
+namespace {
+
+// Gravity in O from the world itself, so a mount the URDF root does not describe (an assembly
+// placed rotated in the world file) is still compensated exactly.
+Vector3d deviceGravity_O(const World& world, const ArmInfo& info) {
+  const Vector3d g_O = info.X_WO.linear().transpose() * world.gravity_W();
+  return g_O;
+}
+
+}  // namespace
+
+controllers::ArmModel SimArm::deviceModel(const World& world, ArmId arm,
+                                          const urdf::ModelInterface& urdf) {
+  const ArmInfo& info = world.armInfo(arm);
+  // The model's chain ends at the flange F, with everything beyond it (sensor, hand) folded in,
+  // and EE is a constant F_T_EE on top, as FCI does it (F_T_EE = F_T_NE NE_T_EE). It also keeps
+  // the dynamics independent of how the EE frame is rotated.
+  controllers::ArmModelOptions options;
+  options.gravity_O = deviceGravity_O(world, info);
+  return controllers::ArmModel::fromUrdf(urdf, info.urdf_path, info.base_link, info.flange_link,
+                                         options);
+}
+
 const std::shared_ptr<const controllers::ArmModel>& SimArm::model() const {
   if (!model_) throw drivers::ConfigurationError(name() + ": not configured");
   return model_;
@@ -63,17 +88,20 @@ void SimArm::onConfigure() {
   arm_ = world_.arm(config_.base_link);
   const ArmInfo& info = world_.armInfo(arm_);
   const std::string ee = config_.ee_link.empty() ? info.ee_link : config_.ee_link;
-  // The model's chain ends at the flange F, with everything beyond it (sensor, hand) folded in,
-  // and EE is a constant F_T_EE on top, as FCI does it (F_T_EE = F_T_NE NE_T_EE). It also keeps
-  // the dynamics independent of how the EE frame is rotated.
-  // Gravity in O from the world itself, so a mount the URDF root does not describe (an
-  // assembly placed rotated in the world file) is still compensated exactly.
-  const Vector3d g_O = info.X_WO.linear().transpose() * world_.gravity_W();
-  controllers::ArmModelOptions model_options;
-  model_options.gravity_O = g_O;
   data_.reset();  // before the model it refers to
-  model_ = std::make_shared<const controllers::ArmModel>(controllers::ArmModel::fromFile(
-      info.urdf_path, info.base_link, info.flange_link, model_options));
+  if (config_.model) {
+    const controllers::ArmModel& m = *config_.model;
+    if (m.linkName(controllers::FrameId{0}) != info.base_link ||
+        m.linkName(m.tipFrame()) != info.flange_link ||
+        m.gravity_O() != deviceGravity_O(world_, info)) {
+      throw drivers::ConfigurationError(name() + ": the model handed in is not this arm's " +
+                                        "device model (SimArm::deviceModel)");
+    }
+    model_ = config_.model;
+  } else {
+    model_ = std::make_shared<const controllers::ArmModel>(
+        deviceModel(world_, arm_, *controllers::parseUrdfFile(info.urdf_path)));
+  }
   data_.emplace(model_->makeData());
   ee_frame_ = model_->tipFrame();
   flange_body_ = world_.body(info.scope + info.flange_link);

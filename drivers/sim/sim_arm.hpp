@@ -56,6 +56,9 @@ struct SimArmConfig {
   double rest_velocity{1e-3};       ///< |dq| below this on every joint is "at rest" [rad/s]
   double brake_torque_factor{2.0};  ///< brake holding torque = factor * tau_max per joint
   controllers::CollisionThresholds thresholds{};
+  /// The device's model, as deviceModel() builds it for this arm (shared: a bench that builds
+  /// its arms' models from one parse per URDF hands it in); null: built at configure().
+  std::shared_ptr<const controllers::ArmModel> model;
 };
 
 class SimArm final : public drivers::Arm, private StepHook {
@@ -77,6 +80,12 @@ class SimArm final : public drivers::Arm, private StepHook {
   /// folded in, gravity in O from the world. Shared and immutable; tests and the libfranka
   /// stand-in evaluate it with data of their own.
   [[nodiscard]] const std::shared_ptr<const controllers::ArmModel>& model() const;
+  /// That model for `arm` of `world`, from its URDF parsed (the world's file for the arm). Its
+  /// dynamics are the flange chain's, which differ in the last bits from those of a chain to
+  /// the hand frame (the controllers'), so the device does not share the controllers' model.
+  /// Not real-time. @throws controllers::ModelError
+  [[nodiscard]] static controllers::ArmModel deviceModel(
+      const World& world, ArmId arm, const urdf::ModelInterface& urdf);
 
  protected:
   void onConfigure() override;

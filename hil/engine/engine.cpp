@@ -10,12 +10,14 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <variant>
 #include <vector>
 
 #include "controllers/pose_math.hpp"
+#include "controllers/urdf_to_kdl.hpp"
 #include <linux/can.h>
 #include <net/if.h>
 #include <sys/socket.h>
@@ -276,6 +278,7 @@ class Bench final : public Resolver {
   sim::WorldDescription world_desc_;
   std::unique_ptr<sim::World> world_;
   std::array<std::unique_ptr<ArmSlot>, 4> slots_;
+  std::map<std::string, urdf::ModelInterfaceSharedPtr> urdfs_;  // by path: one parse per file
   std::array<std::unique_ptr<OperatorSideStation>, 2> operator_;
   std::array<std::unique_ptr<AvatarSideStation>, 2> avatar_;
   std::array<std::unique_ptr<ModelledHuman>, 2> human_;
@@ -315,6 +318,7 @@ void Bench::build() {
     for (Side side : scenario::kSides) buildSlot(station, side);
   }
   buildStations();
+  urdfs_.clear();  // parsed only to build the models
   buildSignals();
   buildEvents();
   buildCriteria();
@@ -400,8 +404,10 @@ void Bench::buildSlot(Station station, Side side) {
   s->hand_body = world_->body(info.scope + info.ee_link);
   s->X_WO = info.X_WO;
   s->limits = {info.q_min, info.q_max, info.dq_max, info.tau_max};
+  urdf::ModelInterfaceSharedPtr& arm_urdf = urdfs_[info.urdf_path];
+  if (!arm_urdf) arm_urdf = controllers::parseUrdfFile(info.urdf_path);
   s->model = std::make_shared<const controllers::ArmModel>(
-      controllers::ArmModel::fromFile(info.urdf_path, info.base_link, info.ee_link));
+      controllers::ArmModel::fromUrdf(*arm_urdf, info.urdf_path, info.base_link, info.ee_link));
   const std::string root = info.scope + "world";
   s->X_WS = world_->hasBody(root) ? world_->pose(world_->body(root)) : Isometry3d::Identity();
   // The side's reference frame R: at the palm's start position, with the station's axes, so
@@ -421,6 +427,8 @@ void Bench::buildSlot(Station station, Side side) {
   if (arm_b.simulated()) {
     sim::SimArmConfig cfg;
     cfg.base_link = base;
+    cfg.model = std::make_shared<const controllers::ArmModel>(
+        sim::SimArm::deviceModel(*world_, s->arm_id, *arm_urdf));
     if (station == Station::kOperator) {
       // The operator pushes the handle on purpose: the operator arms' reflex thresholds are
       // set high (joint: the torque limits; Cartesian: 100 N, 30 Nm), as the operator station
