@@ -64,36 +64,29 @@ void timeCalls(benchmark::State& state, Call&& call) {
   }
 }
 
-// FK + zero Jacobian + Coriolis + mass: the model terms of one arm's control step.
-void BM_ArmCycle(benchmark::State& state) {
-  Jacobian O_J_F;
-  Matrix7d M;
-  Vector7d c;
+// One model term into `out` per iteration.
+template <typename Out, typename Call>
+void timeTerm(benchmark::State& state, Call&& call) {
+  Out out;
   timeCalls(state, [&](Bench& b, std::size_t k) {
-    Isometry3d X_OF = b.model.pose(b.data, b.q[k], b.tip);
-    b.model.zeroJacobian(b.data, b.q[k], b.tip, O_J_F);
-    b.model.coriolis(b.data, b.q[k], b.dq[k], c);
-    b.model.mass(b.data, b.q[k], M);
-    benchmark::DoNotOptimize(X_OF);
-    benchmark::DoNotOptimize(O_J_F);
-    benchmark::DoNotOptimize(c);
-    benchmark::DoNotOptimize(M);
+    call(b, k, out);
+    benchmark::DoNotOptimize(out);
   });
 }
-BENCHMARK(BM_ArmCycle);
 
-// As above plus gravity: all of libfranka's model terms.
-void BM_ArmCycleWithGravity(benchmark::State& state) {
+// FK + zero Jacobian + Coriolis + mass: the model terms of one arm's control step; with
+// gravity, all of libfranka's model terms.
+void armCycle(benchmark::State& state, bool with_gravity) {
   Jacobian O_J_F;
   Matrix7d M;
   Vector7d c;
-  Vector7d tau_g;
+  Vector7d tau_g = Vector7d::Zero();
   timeCalls(state, [&](Bench& b, std::size_t k) {
     Isometry3d X_OF = b.model.pose(b.data, b.q[k], b.tip);
     b.model.zeroJacobian(b.data, b.q[k], b.tip, O_J_F);
     b.model.coriolis(b.data, b.q[k], b.dq[k], c);
     b.model.mass(b.data, b.q[k], M);
-    b.model.gravity(b.data, b.q[k], tau_g);
+    if (with_gravity) b.model.gravity(b.data, b.q[k], tau_g);
     benchmark::DoNotOptimize(X_OF);
     benchmark::DoNotOptimize(O_J_F);
     benchmark::DoNotOptimize(c);
@@ -101,65 +94,56 @@ void BM_ArmCycleWithGravity(benchmark::State& state) {
     benchmark::DoNotOptimize(tau_g);
   });
 }
+void BM_ArmCycle(benchmark::State& state) { armCycle(state, false); }
+BENCHMARK(BM_ArmCycle);
+void BM_ArmCycleWithGravity(benchmark::State& state) { armCycle(state, true); }
 BENCHMARK(BM_ArmCycleWithGravity);
 
 void BM_IkStep(benchmark::State& state) {
-  timeCalls(state, [](Bench& b, std::size_t k) {
-    Vector7d step = b.model.ikStep(b.data, b.q[k], b.X_d[k], b.tip, 0.01);
-    benchmark::DoNotOptimize(step);
+  timeTerm<Vector7d>(state, [](Bench& b, std::size_t k, Vector7d& step) {
+    step = b.model.ikStep(b.data, b.q[k], b.X_d[k], b.tip, 0.01);
   });
 }
 BENCHMARK(BM_IkStep);
 
 void BM_Pose(benchmark::State& state) {
-  timeCalls(state, [](Bench& b, std::size_t k) {
-    Isometry3d X_OF = b.model.pose(b.data, b.q[k], b.tip);
-    benchmark::DoNotOptimize(X_OF);
+  timeTerm<Isometry3d>(state, [](Bench& b, std::size_t k, Isometry3d& X_OF) {
+    X_OF = b.model.pose(b.data, b.q[k], b.tip);
   });
 }
 BENCHMARK(BM_Pose);
 
 void BM_ZeroJacobian(benchmark::State& state) {
-  Jacobian O_J_F;
-  timeCalls(state, [&](Bench& b, std::size_t k) {
+  timeTerm<Jacobian>(state, [](Bench& b, std::size_t k, Jacobian& O_J_F) {
     b.model.zeroJacobian(b.data, b.q[k], b.tip, O_J_F);
-    benchmark::DoNotOptimize(O_J_F);
   });
 }
 BENCHMARK(BM_ZeroJacobian);
 
 void BM_BodyJacobian(benchmark::State& state) {
-  Jacobian F_J_F;
-  timeCalls(state, [&](Bench& b, std::size_t k) {
+  timeTerm<Jacobian>(state, [](Bench& b, std::size_t k, Jacobian& F_J_F) {
     b.model.bodyJacobian(b.data, b.q[k], b.tip, F_J_F);
-    benchmark::DoNotOptimize(F_J_F);
   });
 }
 BENCHMARK(BM_BodyJacobian);
 
 void BM_Mass(benchmark::State& state) {
-  Matrix7d M;
-  timeCalls(state, [&](Bench& b, std::size_t k) {
+  timeTerm<Matrix7d>(state, [](Bench& b, std::size_t k, Matrix7d& M) {
     b.model.mass(b.data, b.q[k], M);
-    benchmark::DoNotOptimize(M);
   });
 }
 BENCHMARK(BM_Mass);
 
 void BM_Coriolis(benchmark::State& state) {
-  Vector7d c;
-  timeCalls(state, [&](Bench& b, std::size_t k) {
+  timeTerm<Vector7d>(state, [](Bench& b, std::size_t k, Vector7d& c) {
     b.model.coriolis(b.data, b.q[k], b.dq[k], c);
-    benchmark::DoNotOptimize(c);
   });
 }
 BENCHMARK(BM_Coriolis);
 
 void BM_Gravity(benchmark::State& state) {
-  Vector7d tau_g;
-  timeCalls(state, [&](Bench& b, std::size_t k) {
+  timeTerm<Vector7d>(state, [](Bench& b, std::size_t k, Vector7d& tau_g) {
     b.model.gravity(b.data, b.q[k], tau_g);
-    benchmark::DoNotOptimize(tau_g);
   });
 }
 BENCHMARK(BM_Gravity);
