@@ -15,12 +15,14 @@
 
 #include <array>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "controllers/pose_math.hpp"
+#include "controllers/urdf_to_kdl.hpp"
 #include "controllers/types.hpp"
 #include "drivers/sim/sim_arm.hpp"
 #include "drivers/sim/sim_ft_sensor.hpp"
@@ -95,6 +97,8 @@ struct ArmSlot {
   /// A collision_thresholds action's new thresholds, applied after the cycle that fired it:
   /// setCollisionBehavior blocks on a real arm, so it is never called inside a loop step.
   std::optional<controllers::CollisionThresholds> pending_thresholds;
+  // The arm's model (chain base -> EE), built once: its controllers share it, each with its data.
+  std::shared_ptr<const controllers::ArmModel> model;
 
   // Simulated devices (the world's own).
   std::unique_ptr<sim::SimArm> sim_arm;
@@ -152,7 +156,7 @@ class Bench final : public Resolver {
   void build();
   void buildWorld();
   void buildSlot(Station station, Side side);
-  void buildArm(ArmSlot& s, const std::string& base);
+  void buildArm(ArmSlot& s, const std::string& base, const urdf::ModelInterface& urdf);
   void buildFtSensor(ArmSlot& s, const std::string& base);
   void buildHand(ArmSlot& s, const std::string& base);
   void buildGlove(ArmSlot& s);
@@ -219,6 +223,7 @@ class Bench final : public Resolver {
   sim::WorldDescription world_desc_;
   std::unique_ptr<sim::World> world_;
   std::array<std::unique_ptr<ArmSlot>, 4> slots_;
+  std::map<std::string, urdf::ModelInterfaceSharedPtr> urdfs_;  // by path: one parse per file
   std::array<std::unique_ptr<OperatorSideStation>, 2> operator_;
   std::array<std::unique_ptr<AvatarSideStation>, 2> avatar_;
   std::array<std::unique_ptr<ModelledHuman>, 2> human_;

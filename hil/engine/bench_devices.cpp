@@ -69,6 +69,10 @@ void Bench::buildSlot(Station station, Side side) {
   s->hand_body = world_->body(info.scope + info.ee_link);
   s->X_WO = info.X_WO;
   s->limits = {info.q_min, info.q_max, info.dq_max, info.tau_max};
+  urdf::ModelInterfaceSharedPtr& arm_urdf = urdfs_[info.urdf_path];
+  if (!arm_urdf) arm_urdf = controllers::parseUrdfFile(info.urdf_path);
+  s->model = std::make_shared<const controllers::ArmModel>(
+      controllers::ArmModel::fromUrdf(*arm_urdf, info.urdf_path, info.base_link, info.ee_link));
   const std::string root = info.scope + "world";
   s->X_WS = world_->hasBody(root) ? world_->pose(world_->body(root)) : Isometry3d::Identity();
   // The side's reference frame R: at the palm's start position, with the station's axes, so
@@ -82,7 +86,7 @@ void Bench::buildSlot(Station station, Side side) {
   s->hand_faults = std::make_unique<FaultState>(runtime::Rng::stream(seed_, kStreamFaults + 4 * dev + 2));
   s->glove_faults = std::make_unique<FaultState>(runtime::Rng::stream(seed_, kStreamFaults + 4 * dev + 3));
 
-  buildArm(*s, base);
+  buildArm(*s, base, *arm_urdf);
   buildFtSensor(*s, base);
   // The hand (avatar) or the glove (operator).
   if (station == Station::kAvatar) {
@@ -94,12 +98,14 @@ void Bench::buildSlot(Station station, Side side) {
   slots_[armIndex(station, side)] = std::move(s);
 }
 
-void Bench::buildArm(ArmSlot& s, const std::string& base) {
+void Bench::buildArm(ArmSlot& s, const std::string& base, const urdf::ModelInterface& urdf) {
   const DeviceBinding& b = sc_.stations.binding(s.station, s.side, DeviceKind::kArm);
   drivers::Arm* arm = nullptr;
   if (b.simulated()) {
     sim::SimArmConfig cfg;
     cfg.base_link = base;
+    cfg.model = std::make_shared<const controllers::ArmModel>(
+        sim::SimArm::deviceModel(*world_, s.arm_id, urdf));
     if (s.station == Station::kOperator) {
       // The operator pushes the handle on purpose: the operator arms' reflex thresholds are
       // set high (joint: the torque limits; Cartesian: 100 N, 30 Nm), as the operator station
