@@ -139,10 +139,9 @@ struct JointChain {
         // child frame X0 = J C as Rz(q) (Tz(q)) between J and C.
         C[j].R.noalias() = J.R.transpose() * X0.R;
         C[j].p = J.R.transpose() * (X0.p - J.p);
-        const bool prismatic = joint.getType() == KDL::Joint::TransAxis ||
-                               joint.getType() == KDL::Joint::TransX ||
-                               joint.getType() == KDL::Joint::TransY ||
-                               joint.getType() == KDL::Joint::TransZ;
+        const bool prismatic =
+            joint.getType() == KDL::Joint::TransAxis || joint.getType() == KDL::Joint::TransX ||
+            joint.getType() == KDL::Joint::TransY || joint.getType() == KDL::Joint::TransZ;
         type[j] = prismatic ? Type::kPrismatic : Type::kRevolute;
         E = C[j];
         ++body;
@@ -460,12 +459,12 @@ struct ArmModelImpl {
   JointLimits limits;
   Vector3d g_O{0.0, 0.0, -kStandardGravity};
 
-  JointChain kin;                    // of `chain`
-  std::vector<int> frame_body;       // per frame: the body it rides on
-  std::vector<Pose> frame_offset;    // per frame: its offset in that body's frame
-  std::vector<bool> frame_plain;     // per frame: offset is the identity
-  JointChain dyn;                    // of `dyn_chain`
-  bool shared_bodies{false};         // dyn's body frames are kin's
+  JointChain kin;                            // of `chain`
+  std::vector<int> frame_body;               // per frame: the body it rides on
+  std::vector<Pose> frame_offset;            // per frame: its offset in that body's frame
+  std::vector<bool> frame_plain;             // per frame: offset is the identity
+  JointChain dyn;                            // of `dyn_chain`
+  bool shared_bodies{false};                 // dyn's body frames are kin's
   std::array<BodyInertia, kArmDof> inertia;  // of dyn's bodies, in their body frames
 };
 
@@ -643,7 +642,7 @@ void ArmModel::gravity(ArmData& data, const Vector7d& q, Vector7d& tau_g) const 
   std::array<Vector3d, kArmDof> mc_O{};     // body j's mass times COM position in O [kg m]
   std::array<Vector3d, kArmDof> axis_O{};   // joint j's unit axis in O
   std::array<Vector3d, kArmDof> point_O{};  // a point on joint j's axis, in O [m]
-  Pose X;  // body j in O
+  Pose X;                                   // body j in O
   Eigen::Matrix3d R;
   Vector3d p;
   if (m.shared_bodies) m.kinematics(d, q);  // the body frames a pose or Jacobian at q computed
@@ -663,8 +662,8 @@ void ArmModel::gravity(ArmData& data, const Vector7d& q, Vector7d& tau_g) const 
     mc_O[j] = b.m * (X.p + mul(X.R, b.c));
   }
 
-  double mass_sub = 0.0;                   // mass beyond joint j [kg]
-  Vector3d mc_sub = Vector3d::Zero();      // its mass moment in O [kg m]
+  double mass_sub = 0.0;               // mass beyond joint j [kg]
+  Vector3d mc_sub = Vector3d::Zero();  // its mass moment in O [kg m]
   for (std::size_t j = kArmDof; j-- > 0;) {
     mass_sub += m.inertia[j].m;
     mc_sub += mc_O[j];
@@ -680,8 +679,8 @@ void ArmModel::gravity(ArmData& data, const Vector7d& q, Vector7d& tau_g) const 
 
 // Real-time. Damped least squares on the zero Jacobian; all sizes fixed, so the LDLT of the 6x6
 // lives on the stack. Pose and Jacobian come from one kinematics pass.
-Vector7d ArmModel::ikStep(ArmData& data, const Vector7d& q, const Isometry3d& X_OF_d,
-                          FrameId frame, double lambda) const noexcept {
+Vector7d ArmModel::ikStep(ArmData& data, const Vector7d& q, const Isometry3d& X_OF_d, FrameId frame,
+                          double lambda) const noexcept {
   Eigen::Matrix3d R;
   Vector3d p;
   Jacobian O_J_F;

@@ -120,7 +120,8 @@ const AvatarArmOutput& AvatarArmController::step(const ArmState& state,
       enter(AvatarArmMode::kTeleop, now, "init fade done");
     }
   }
-  out_.init_progress = out_.mode == AvatarArmMode::kInit ? s : (out_.mode == AvatarArmMode::kTeleop ? 1.0 : 0.0);
+  out_.init_progress =
+      out_.mode == AvatarArmMode::kInit ? s : (out_.mode == AvatarArmMode::kTeleop ? 1.0 : 0.0);
   out_.stopped = out_.mode == AvatarArmMode::kStopped || out_.mode == AvatarArmMode::kRecovering;
 
   // --- torques -------------------------------------------------------------------------------
@@ -146,8 +147,8 @@ const AvatarArmOutput& AvatarArmController::step(const ArmState& state,
   const Vector6d dx = O_J_H_ * dq;  // hand twist in O
   const Vector6d delta_p = poseError(out_.X_OH, out_.X_OH_d);
   // eq. tau_cmd: J^T (-S Delta p - D (J dq)); the same law toward the fading pose is tau_init.
-  const Vector7d tau_spring = O_J_H_.transpose() *
-      (-(config_.stiffness.asDiagonal() * delta_p) - config_.damping.asDiagonal() * dx);
+  const Vector7d tau_spring = O_J_H_.transpose() * (-(config_.stiffness.asDiagonal() * delta_p) -
+                                                    config_.damping.asDiagonal() * dx);
   if (out_.mode == AvatarArmMode::kTeleop) {
     out_.tau_cmd = tau_spring;
   } else {
@@ -155,8 +156,8 @@ const AvatarArmOutput& AvatarArmController::step(const ArmState& state,
   }
 
   // tau_na: elbow pull toward the convenient pose, in the null space of J.
-  const Vector7d tau_0 = config_.nullspace_stiffness * (config_.q_nullspace - q) -
-                         config_.nullspace_damping * dq;
+  const Vector7d tau_0 =
+      config_.nullspace_stiffness * (config_.q_nullspace - q) - config_.nullspace_damping * dq;
   out_.tau_na = projectToNullspace(O_J_H_, tau_0, config_.singularity_damping);
 
   // tau_ca: Coriolis from the model.

@@ -71,14 +71,14 @@ struct AvatarArmCommandInput {
 };
 
 struct AvatarArmOutput {
-  ArmCommand command;       ///< tau_a, to the arm (gravity excluded)
+  ArmCommand command;  ///< tau_a, to the arm (gravity excluded)
   AvatarArmMode mode{AvatarArmMode::kHold};
   bool request_recovery{false};  ///< this cycle: call the arm's automatic error recovery
   bool stopped{false};           ///< the arm is stopped (reflex / user stop): tell the operator
   /// This cycle's input was not finite: a NaN/inf arm state gives a zero torque command (the
   /// device's gravity compensation holds the arm), a NaN/inf goal counts as no command (hold).
   bool input_fault{false};
-  double init_progress{0.0};     ///< fade s in [0, 1] (1 outside kInit once teleoperating)
+  double init_progress{0.0};  ///< fade s in [0, 1] (1 outside kInit once teleoperating)
   Isometry3d X_OH_d{Isometry3d::Identity()};  ///< the spring's equilibrium this cycle
   Isometry3d X_OH{Isometry3d::Identity()};    ///< measured hand pose
   Vector7d tau_cmd{Vector7d::Zero()};

@@ -187,7 +187,7 @@ struct HandCommand {
 // ---------------------------------------------------------------------------------------------
 // Glove (SenseGlove DK1: 4 angles per finger, one brake per finger)
 
-inline constexpr std::size_t kFingers = 5;          ///< thumb, index, middle, ring, pinky
+inline constexpr std::size_t kFingers = 5;  ///< thumb, index, middle, ring, pinky
 inline constexpr std::size_t kGloveJointsPerFinger = 4;
 inline constexpr std::size_t kGloveJoints = kFingers * kGloveJointsPerFinger;
 

@@ -68,8 +68,9 @@ FtCalibrationResult calibrateFt(std::span<const FtCalibrationSample> samples) {
   }
   const double g_mean = g_norm_sum / static_cast<double>(n);
   if (g_mean < 1e-6) {
-    throw FtCalibrationError("F/T calibration: the gravity vectors are zero; pass gravity in "
-                             "the sensor frame [m/s^2] for each pose");
+    throw FtCalibrationError(
+        "F/T calibration: the gravity vectors are zero; pass gravity in "
+        "the sensor frame [m/s^2] for each pose");
   }
 
   // Judge the rank on a column-scaled copy: the bias columns are unit-less identities while

@@ -24,12 +24,12 @@ HandMappingConfig svhHandMapping() noexcept {
   // Channel order and upper limits [rad] of the SVH driver (reference/devices.md, §1).
   c.channels[0] = {gloveJoint(kThumb, kFlexion2), 0.0, kFlexMax, 0.0, 0.9704};  // Thumb_Flexion
   c.channels[1] = {gloveJoint(kThumb, kAbduction), 0.0, kThumbOppMax, 0.0, 0.9879};  // Opposition
-  c.channels[2] = {gloveJoint(kIndex, kFlexion2), 0.0, kFlexMax, 0.0, 1.334};     // Index distal
-  c.channels[3] = {gloveJoint(kIndex, kFlexion1), 0.0, kFlexMax, 0.0, 0.79849};   // Index prox.
-  c.channels[4] = {gloveJoint(kMiddle, kFlexion2), 0.0, kFlexMax, 0.0, 1.334};    // Middle distal
-  c.channels[5] = {gloveJoint(kMiddle, kFlexion1), 0.0, kFlexMax, 0.0, 0.79849};  // Middle prox.
-  c.channels[6] = {gloveJoint(kRing, kFlexion1), 0.0, kFlexMax, 0.0, 0.98175};    // Ring_Finger
-  c.channels[7] = {gloveJoint(kPinky, kFlexion1), 0.0, kFlexMax, 0.0, 0.98175};   // Pinky
+  c.channels[2] = {gloveJoint(kIndex, kFlexion2), 0.0, kFlexMax, 0.0, 1.334};        // Index distal
+  c.channels[3] = {gloveJoint(kIndex, kFlexion1), 0.0, kFlexMax, 0.0, 0.79849};      // Index prox.
+  c.channels[4] = {gloveJoint(kMiddle, kFlexion2), 0.0, kFlexMax, 0.0, 1.334};     // Middle distal
+  c.channels[5] = {gloveJoint(kMiddle, kFlexion1), 0.0, kFlexMax, 0.0, 0.79849};   // Middle prox.
+  c.channels[6] = {gloveJoint(kRing, kFlexion1), 0.0, kFlexMax, 0.0, 0.98175};     // Ring_Finger
+  c.channels[7] = {gloveJoint(kPinky, kFlexion1), 0.0, kFlexMax, 0.0, 0.98175};    // Pinky
   c.channels[8] = {gloveJoint(kPinky, kAbduction), 0.0, kSpreadMax, 0.0, 0.5829};  // Spread
   c.finger_channels = {{{0, 1}, {2, 3}, {4, 5}, {6, -1}, {7, -1}}};
   // Engage at about 60 % of the smaller current limit of the finger's channels (0.3-0.5 A),

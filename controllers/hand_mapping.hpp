@@ -28,11 +28,11 @@ namespace hil::controllers {
 /// glove_min maps to channel_min and glove_max to channel_max; outside, the result is clamped
 /// to the channel's range so the hand never gets a target it would refuse.
 struct HandChannelMapping {
-  int glove_joint{0};         ///< index into GloveState::angle
-  double glove_min{0.0};      ///< [rad] glove angle of the open hand
-  double glove_max{1.0};      ///< [rad] glove angle of the closed hand
-  double channel_min{0.0};    ///< [rad] channel target for glove_min
-  double channel_max{0.0};    ///< [rad] channel target for glove_max (the channel's range end)
+  int glove_joint{0};       ///< index into GloveState::angle
+  double glove_min{0.0};    ///< [rad] glove angle of the open hand
+  double glove_max{1.0};    ///< [rad] glove angle of the closed hand
+  double channel_min{0.0};  ///< [rad] channel target for glove_min
+  double channel_max{0.0};  ///< [rad] channel target for glove_max (the channel's range end)
 };
 
 /// Hand feedback sent from avatar to operator: one current magnitude per finger.

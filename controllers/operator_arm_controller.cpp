@@ -99,8 +99,8 @@ const OperatorArmOutput& OperatorArmController::step(const OperatorArmInput& in)
     }
     out_.q_avatar_pred = q_pred;
     out_.dq_avatar_pred = dq_avatar_filter_.update(q_pred);
-    const LimitAvoidanceResult la = limitAvoidance(q_pred, out_.dq_avatar_pred,
-                                                   av_model_->limits(), config_.avatar_limits);
+    const LimitAvoidanceResult la =
+        limitAvoidance(q_pred, out_.dq_avatar_pred, av_model_->limits(), config_.avatar_limits);
     out_.tau_la_model = la.tau_lo;
     if (!out_.tau_la_model.isZero()) {
       // (J_A^T)^+ tau = (J_A J_A^T + lambda^2 I)^-1 J_A tau: the hand-frame wrench that best

@@ -47,41 +47,41 @@ struct OperatorArmConfig {
   int ik_iterations{3};         ///< DLS steps from the measured avatar q toward the command
   double ik_lambda{0.05};       ///< DLS damping
   double avatar_velocity_cutoff{10.0};  ///< [Hz] low-pass of the predicted joint velocity
-  double pinv_lambda{0.05};     ///< damping of (J_A^T)^+ near singularities
-  double nullspace_lambda{0.01};  ///< damping of the null-space projector (see avatar's)
+  double pinv_lambda{0.05};             ///< damping of (J_A^T)^+ near singularities
+  double nullspace_lambda{0.01};        ///< damping of the null-space projector (see avatar's)
   /// Convenient operator elbow pose for the null-space pull [rad].
   Vector7d q_nullspace{(Vector7d() << 0.0, -0.3, 0.0, -1.8, 0.0, 1.6, 0.785).finished()};
-  double nullspace_stiffness{3.0};  ///< [Nm/rad]
-  double nullspace_damping{0.5};    ///< [Nm s/rad]
-  Isometry3d X_RO{Isometry3d::Identity()};   ///< operator arm base O in the reference frame R
-  Isometry3d X_RA{Isometry3d::Identity()};   ///< avatar arm base A in the avatar's frame R
-  double dt{0.001};                          ///< [s] loop period
+  double nullspace_stiffness{3.0};          ///< [Nm/rad]
+  double nullspace_damping{0.5};            ///< [Nm s/rad]
+  Isometry3d X_RO{Isometry3d::Identity()};  ///< operator arm base O in the reference frame R
+  Isometry3d X_RA{Isometry3d::Identity()};  ///< avatar arm base A in the avatar's frame R
+  double dt{0.001};                         ///< [s] loop period
 };
 
 struct OperatorArmInput {
-  ArmState arm;              ///< the operator arm
-  WrenchSample ft;           ///< the operator wrist sensor, raw, in its frame S
-  bool ft_valid{false};      ///< false (stale or disconnected sensor): tau_cmd = 0
+  ArmState arm;                           ///< the operator arm
+  WrenchSample ft;                        ///< the operator wrist sensor, raw, in its frame S
+  bool ft_valid{false};                   ///< false (stale or disconnected sensor): tau_cmd = 0
   Vector6d H_F_avatar{Vector6d::Zero()};  ///< avatar's external wrench in H [N, Nm]
   bool avatar_wrench_valid{false};
-  Vector7d q_avatar{Vector7d::Zero()};    ///< measured avatar joints, as last received [rad]
+  Vector7d q_avatar{Vector7d::Zero()};  ///< measured avatar joints, as last received [rad]
   bool q_avatar_valid{false};
 };
 
 struct OperatorArmOutput {
-  ArmCommand command;                          ///< tau_o, to the arm (gravity excluded)
-  Isometry3d X_RH_d{Isometry3d::Identity()};   ///< commanded hand pose for the avatar, in R
-  Vector6d H_F_human{Vector6d::Zero()};        ///< operator's compensated wrench in H [N, Nm]
-  Vector7d tau_cmd{Vector7d::Zero()};          ///< before alpha
+  ArmCommand command;                         ///< tau_o, to the arm (gravity excluded)
+  Isometry3d X_RH_d{Isometry3d::Identity()};  ///< commanded hand pose for the avatar, in R
+  Vector6d H_F_human{Vector6d::Zero()};       ///< operator's compensated wrench in H [N, Nm]
+  Vector7d tau_cmd{Vector7d::Zero()};         ///< before alpha
   Vector7d alpha{Vector7d::Ones()};
   Vector7d tau_h{Vector7d::Zero()};
   Vector7d tau_lo{Vector7d::Zero()};
   Vector7d tau_la{Vector7d::Zero()};
-  Vector7d tau_la_model{Vector7d::Zero()};     ///< avoidance torque on the avatar model
+  Vector7d tau_la_model{Vector7d::Zero()};  ///< avoidance torque on the avatar model
   Vector7d tau_no{Vector7d::Zero()};
   Vector7d tau_co{Vector7d::Zero()};
-  Vector7d q_avatar_pred{Vector7d::Zero()};    ///< predicted next avatar joints [rad]
-  Vector7d dq_avatar_pred{Vector7d::Zero()};   ///< their filtered derivative [rad/s]
+  Vector7d q_avatar_pred{Vector7d::Zero()};   ///< predicted next avatar joints [rad]
+  Vector7d dq_avatar_pred{Vector7d::Zero()};  ///< their filtered derivative [rad/s]
   /// Some input was not finite this cycle and was left out: the arm state (then the command is
   /// zero torque and X_RH_d keeps its last value), the F/T sample (no tau_cmd), the avatar's
   /// wrench (no tau_h) or joints (no tau_la).
@@ -96,8 +96,7 @@ class OperatorArmController {
   /// @param avatar_model the avatar arm of the same side, chain base -> hand frame
   /// @throws ModelError if a named link is not on its chain.
   OperatorArmController(std::shared_ptr<const ArmModel> operator_model,
-                        std::string_view operator_sensor_link,
-                        std::string_view operator_hand_link,
+                        std::string_view operator_sensor_link, std::string_view operator_hand_link,
                         std::shared_ptr<const ArmModel> avatar_model,
                         std::string_view avatar_hand_link, OperatorArmConfig config = {});
 

@@ -46,7 +46,8 @@ namespace hil::controllers {
 /// Pose error Delta p of the Cartesian impedance law (paper, avatar arm control, eq. tau_cmd),
 /// expressed in O: translation p - p_goal [m] and the rotation vector of R R_goal^T [rad], so
 /// that -S Delta p pulls X toward X_goal.
-[[nodiscard]] inline Vector6d poseError(const Isometry3d& X_OH, const Isometry3d& X_OH_goal) noexcept {
+[[nodiscard]] inline Vector6d poseError(const Isometry3d& X_OH,
+                                        const Isometry3d& X_OH_goal) noexcept {
   Vector6d e;
   e.head<3>() = X_OH.translation() - X_OH_goal.translation();
   e.tail<3>() = rotationVector(X_OH.linear() * X_OH_goal.linear().transpose());

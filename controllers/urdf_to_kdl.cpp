@@ -10,11 +10,11 @@
 #include <utility>
 
 #include <console_bridge/console.h>
+#include <urdf_parser/urdf_parser.h>
 #include <Eigen/Core>
 #include <kdl/joint.hpp>
 #include <kdl/rotationalinertia.hpp>
 #include <kdl/segment.hpp>
-#include <urdf_parser/urdf_parser.h>
 
 namespace hil::controllers {
 namespace {
@@ -70,20 +70,13 @@ class ParseLogCapture final : public console_bridge::OutputHandler {
 
 const char* jointTypeName(const urdf::Joint& joint) {
   switch (joint.type) {
-    case urdf::Joint::REVOLUTE:
-      return "revolute";
-    case urdf::Joint::CONTINUOUS:
-      return "continuous";
-    case urdf::Joint::PRISMATIC:
-      return "prismatic";
-    case urdf::Joint::FLOATING:
-      return "floating";
-    case urdf::Joint::PLANAR:
-      return "planar";
-    case urdf::Joint::FIXED:
-      return "fixed";
-    case urdf::Joint::UNKNOWN:
-      break;
+    case urdf::Joint::REVOLUTE: return "revolute";
+    case urdf::Joint::CONTINUOUS: return "continuous";
+    case urdf::Joint::PRISMATIC: return "prismatic";
+    case urdf::Joint::FLOATING: return "floating";
+    case urdf::Joint::PLANAR: return "planar";
+    case urdf::Joint::FIXED: return "fixed";
+    case urdf::Joint::UNKNOWN: break;
   }
   return "of unknown type";
 }
@@ -129,8 +122,7 @@ KDL::RigidBodyInertia inertiaHangingFrom(const urdf::Link& link, const std::stri
 
 KDL::Joint toKdlJoint(const urdf::Joint& joint, const KDL::Frame& X_PJ, std::string_view source) {
   switch (joint.type) {
-    case urdf::Joint::FIXED:
-      return KDL::Joint(joint.name, KDL::Joint::Fixed);
+    case urdf::Joint::FIXED: return KDL::Joint(joint.name, KDL::Joint::Fixed);
     case urdf::Joint::REVOLUTE:
     case urdf::Joint::CONTINUOUS:
     case urdf::Joint::PRISMATIC: {
@@ -148,8 +140,7 @@ KDL::Joint toKdlJoint(const urdf::Joint& joint, const KDL::Frame& X_PJ, std::str
     }
     case urdf::Joint::FLOATING:
     case urdf::Joint::PLANAR:
-    case urdf::Joint::UNKNOWN:
-      break;
+    case urdf::Joint::UNKNOWN: break;
   }
   fail(source, "joint " + named(joint.name) + " on the chain is " + jointTypeName(joint) +
                    "; only revolute, continuous, prismatic and fixed joints are supported");

@@ -15,11 +15,11 @@
 #include <string_view>
 #include <vector>
 
+#include <urdf_model/model.h>
+#include <urdf_world/types.h>
 #include <kdl/chain.hpp>
 #include <kdl/frames.hpp>
 #include <kdl/rigidbodyinertia.hpp>
-#include <urdf_model/model.h>
-#include <urdf_world/types.h>
 
 #include "controllers/arm_model.hpp"  // ModelError
 

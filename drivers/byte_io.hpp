@@ -100,7 +100,8 @@ class ByteReader {
   template <typename Unsigned>
   Unsigned read() noexcept {
     Unsigned v = 0;
-    for (std::size_t i = 0; i < sizeof v; ++i) v |= static_cast<Unsigned>(Unsigned{u8()} << (8 * i));
+    for (std::size_t i = 0; i < sizeof v; ++i)
+      v |= static_cast<Unsigned>(Unsigned{u8()} << (8 * i));
     return v;
   }
 

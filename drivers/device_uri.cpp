@@ -12,7 +12,9 @@ bool isDigit(char c) noexcept { return c >= '0' && c <= '9'; }
 bool isHex(char c) noexcept {
   return isDigit(c) || (c >= 'a' && c <= 'f') || (c >= 'A' && c <= 'F');
 }
-char lower(char c) noexcept { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c; }
+char lower(char c) noexcept {
+  return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c;
+}
 
 DeviceUriParse fail(std::string why) {
   DeviceUriParse r;
@@ -163,7 +165,7 @@ std::string checkNoPath(const DeviceUri& uri) {
 }
 
 std::optional<std::uint32_t> parseUriUnsigned(std::string_view text, std::uint32_t lo,
-                                             std::uint32_t hi) noexcept {
+                                              std::uint32_t hi) noexcept {
   std::uint32_t v = 0;
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
   if (text.empty() || ec != std::errc() || end != text.data() + text.size() || v < lo || v > hi) {

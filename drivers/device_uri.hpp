@@ -28,11 +28,11 @@
 namespace hil::drivers {
 
 struct DeviceUri {
-  std::string scheme;                   ///< lowercased, without "://"
-  std::string host;                     ///< "" when the authority is empty
-  bool host_is_ipv6{false};             ///< written as [literal]
-  std::optional<std::uint16_t> port;    ///< only when written
-  std::string path;                     ///< "" or starting with '/'
+  std::string scheme;                                      ///< lowercased, without "://"
+  std::string host;                                        ///< "" when the authority is empty
+  bool host_is_ipv6{false};                                ///< written as [literal]
+  std::optional<std::uint16_t> port;                       ///< only when written
+  std::string path;                                        ///< "" or starting with '/'
   std::vector<std::pair<std::string, std::string>> query;  ///< in the order written
 
   /// The value of `key`, or nullptr when the query does not have it.
@@ -62,9 +62,8 @@ struct DeviceUriParse {
 [[nodiscard]] std::string checkNoPath(const DeviceUri& uri);
 
 /// `text` as a whole decimal number in [lo, hi], or nullopt.
-[[nodiscard]] std::optional<std::uint32_t> parseUriUnsigned(std::string_view text,
-                                                           std::uint32_t lo,
-                                                           std::uint32_t hi) noexcept;
+[[nodiscard]] std::optional<std::uint32_t> parseUriUnsigned(std::string_view text, std::uint32_t lo,
+                                                            std::uint32_t hi) noexcept;
 /// `text` as a finite number (from_chars' general format), or nullopt.
 [[nodiscard]] std::optional<double> parseUriNumber(std::string_view text) noexcept;
 

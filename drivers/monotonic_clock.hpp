@@ -30,8 +30,7 @@ inline void sleepNs(controllers::TimeNs dt) noexcept {
 inline void sleepUntilNs(controllers::TimeNs t) noexcept {
   const timespec ts{static_cast<time_t>(t / controllers::kNsPerSecond),
                     static_cast<long>(t % controllers::kNsPerSecond)};
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-  }
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {}
 }
 
 }  // namespace hil::drivers

@@ -17,8 +17,8 @@ namespace hil::test {
 namespace {
 
 using bench::jointLimitMargin;
-using controllers::TimeNs;
 using bench::LimitStatus;
+using controllers::TimeNs;
 
 constexpr double kPi = std::numbers::pi;
 
@@ -149,7 +149,8 @@ TEST(ArmBench, ReadOnlyOnTheReadyPose) {
   // Margins of the ready pose {0, -pi/4, 0, -3pi/4, 0, pi/2, pi/4} to the Panda's limits, by
   // hand (see MarginToTheNearerLimit): J2 0.977402 (lower), J4 0.715606 (lower), J6 1.588296
   // (lower), J7 2.111902 (upper), J1, J3, J5 2.8973. The brakes hold it within 1e-4 rad.
-  const std::array<double, 7> margin{2.8973, 0.977402, 2.8973, 0.715606, 2.8973, 1.588296, 2.111902};
+  const std::array<double, 7> margin{2.8973, 0.977402, 2.8973,  0.715606,
+                                     2.8973, 1.588296, 2.111902};
   for (int j = 0; j < 7; ++j) {
     const std::string joint = "joint " + std::to_string(j + 1);
     EXPECT_NEAR(benchField(text, joint, "margin_min_rad"), margin[j], 1e-4) << joint;

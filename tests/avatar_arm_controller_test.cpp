@@ -35,7 +35,7 @@ ArmState stateAt(const Vector7d& q, TimeNs t, RobotMode mode = RobotMode::kMove)
 class AvatarArm : public ::testing::Test {
  protected:
   AvatarArmController controller{model(), "hand_frame"};
-  const ArmModel& reference = *model();  // the controller's model, with data of our own:
+  const ArmModel& reference = *model();     // the controller's model, with data of our own:
   ArmData ref_data = reference.makeData();  // poses for the expectations
   Vector7d q = readyPose();
   FrameId hand = reference.frame("hand_frame");
@@ -74,9 +74,9 @@ TEST_F(AvatarArm, FadesLinearlyOverThreeSecondsThenFollows) {
   EXPECT_EQ(mid.mode, AvatarArmMode::kInit);
   // 1.500 s after the command arrived: s = 0.5, the equilibrium is halfway.
   EXPECT_NEAR(mid.init_progress, 0.5, 1e-9);
-  EXPECT_NEAR((mid.X_OH_d.translation() - (X_start.translation() + Vector3d(0.05, -0.02, 0.01)))
-                  .norm(),
-              0.0, 1e-9);
+  EXPECT_NEAR(
+      (mid.X_OH_d.translation() - (X_start.translation() + Vector3d(0.05, -0.02, 0.01))).norm(),
+      0.0, 1e-9);
   EXPECT_NEAR(mid.tau_cmd.norm(), 0.0, 1e-12);  // during the fade the spring is tau_init
   EXPECT_GT(mid.tau_init.norm(), 1.0);
   for (int k = 0; k < 1500; ++k) run(in);
@@ -117,8 +117,8 @@ TEST_F(AvatarArm, NullspacePullDoesNotPushTheHand) {
   q[2] = 0.6;  // away from q_nullspace, so tau_0 is large
   const AvatarArmOutput& out = run({});
   const Jacobian J = test::numericZeroJacobian(reference, ref_data, q, hand);
-  const Vector7d tau_0 = controller.config().nullspace_stiffness *
-                         (controller.config().q_nullspace - q);
+  const Vector7d tau_0 =
+      controller.config().nullspace_stiffness * (controller.config().q_nullspace - q);
   EXPECT_GT(tau_0.norm(), 1.0);
   // The hand wrench this torque would exert (least squares) is near zero relative to tau_0's.
   const Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> JT(J.transpose());
@@ -161,7 +161,7 @@ TEST_F(AvatarArm, StaleCommandHoldsWhereTheArmIsAndFadesInAgain) {
   AvatarArmCommandInput in = commandTo(X_goal);
   for (int k = 0; k < 3100; ++k) run(in);
   ASSERT_EQ(controller.mode(), AvatarArmMode::kTeleop);
-  q[0] += 0.05;  // the arm has moved a little since
+  q[0] += 0.05;    // the arm has moved a little since
   in.age = 0.150;  // link outage: newest command is 150 ms old
   const AvatarArmOutput& hold = run(in);
   EXPECT_EQ(hold.mode, AvatarArmMode::kHold);

@@ -52,7 +52,7 @@ TEST(CalibrateSim, RecoversBiasAndMountedLoad) {
   const SimCalibrationRun run = calibrateSimulatedSensor(options);
   const controllers::FtCalibration& c = run.result.calibration;
   EXPECT_EQ(run.poses, 20);
-  EXPECT_NEAR(c.mass, mass, 0.02 * mass);  // the 2 %
+  EXPECT_NEAR(c.mass, mass, 0.02 * mass);             // the 2 %
   EXPECT_NEAR((c.com_S - com_S).norm(), 0.0, 0.005);  // 5 mm
   EXPECT_NEAR(c.force_bias.x(), 2.5, 0.05);
   EXPECT_NEAR(c.force_bias.y(), -1.2, 0.05);

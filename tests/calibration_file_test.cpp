@@ -20,7 +20,8 @@ TEST(CalibrationFile, RoundTrips) {
   EXPECT_EQ(g.sensor, "avatar/right/ft");
   EXPECT_EQ(g.poses, 20);
   EXPECT_NEAR((g.result.calibration.force_bias - f.result.calibration.force_bias).norm(), 0, 1e-9);
-  EXPECT_NEAR((g.result.calibration.torque_bias - f.result.calibration.torque_bias).norm(), 0, 1e-9);
+  EXPECT_NEAR((g.result.calibration.torque_bias - f.result.calibration.torque_bias).norm(), 0,
+              1e-9);
   EXPECT_NEAR(g.result.calibration.mass, 1.3471, 1e-9);
   EXPECT_NEAR((g.result.calibration.com_S - f.result.calibration.com_S).norm(), 0, 1e-9);
   EXPECT_NEAR(g.result.rms_force_residual, 0.012, 1e-12);
@@ -36,7 +37,8 @@ std::string errorOf(const std::string& text) {
 }
 
 TEST(CalibrationFile, MistakesNameLineAndColumn) {
-  const std::string good = "force_bias: [0, 0, 0]\ntorque_bias: [0, 0, 0]\nmass: 1\ncom: [0, 0, 0]\n";
+  const std::string good =
+      "force_bias: [0, 0, 0]\ntorque_bias: [0, 0, 0]\nmass: 1\ncom: [0, 0, 0]\n";
   // Unknown key on line 5, column 1.
   EXPECT_EQ(errorOf(good + "masss: 2\n").rfind("cal.yaml:5:1: unknown key 'masss'", 0), 0u)
       << errorOf(good + "masss: 2\n");

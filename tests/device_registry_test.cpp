@@ -68,11 +68,16 @@ TEST(DeviceRegistry, SchemesByKind) {
 
 TEST(DeviceRegistry, ValidateUsesEachDriversRules) {
   const std::pair<const char*, bool> cases[] = {
-      {"fci://172.16.0.2", true},          {"fci://172.16.0.2:1337", false},
-      {"hexe://127.0.0.1:30151", true},    {"hexe://host?speed=1", false},
-      {"netft://[::1]", true},             {"svh:///dev/ttyUSB0", true},
-      {"svh://", false},                   {"smp+can://can0?module=12", true},
-      {"smp+can://can0", false},           {"senseglove://left", true},
+      {"fci://172.16.0.2", true},
+      {"fci://172.16.0.2:1337", false},
+      {"hexe://127.0.0.1:30151", true},
+      {"hexe://host?speed=1", false},
+      {"netft://[::1]", true},
+      {"svh:///dev/ttyUSB0", true},
+      {"svh://", false},
+      {"smp+can://can0?module=12", true},
+      {"smp+can://can0", false},
+      {"senseglove://left", true},
       {"senseglove://middle", false},
   };
   for (const auto& [uri, good] : cases) {
@@ -116,8 +121,9 @@ TEST(DeviceRegistry, FactoriesBuildTheDriverOrSayWhyNot) {
   };
   const std::string prefix = "f.yaml: avatar/right x '";
   EXPECT_EQ(refusal(findDevice("hexe"), false, "hexe://host?speed=1"),
-            prefix + "hexe://host?speed=1': unknown query key 'speed' (known: rate, filter, "
-                     "counts_per_force, counts_per_torque, timeout_ms)");
+            prefix +
+                "hexe://host?speed=1': unknown query key 'speed' (known: rate, filter, "
+                "counts_per_force, counts_per_torque, timeout_ms)");
   EXPECT_NE(refusal(findDevice("svh"), true, "svh:///dev/ttyUSB0")
                 .find("--emulate has no simulation-backed SVH emulator"),
             std::string::npos);

@@ -87,8 +87,7 @@ TEST(EmulatedFt, DriverReadsTheSimulatedSampleOfTheSameCycleWithinQuantisation) 
     last_driver_seq = from_wire.sequence;
     last_sim_seq = truth.sequence;
     const double f = (k / 50) % 2 == 0 ? 0.0 : 15.0;  // [N] on and off every 50 ms
-    rig.world.applyExternalForce(hand, Vector3d(0.0, f, 0.0),
-                                 rig.world.pose(hand).translation());
+    rig.world.applyExternalForce(hand, Vector3d(0.0, f, 0.0), rig.world.pose(hand).translation());
     rig.step();
   }
   EXPECT_EQ(compared, 1998);

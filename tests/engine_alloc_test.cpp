@@ -67,7 +67,7 @@ TEST(EngineAlloc, PushReflexRecoveryRunsWithoutAllocating) {
 TEST(EngineAlloc, SensorFaultsAndLinkOutageRunWithoutAllocating) {
   ASSERT_TRUE(test::allocationCountingActive());
   scenario::Scenario s = load(std::getenv("HIL_ALLOC_SCENARIO") ? std::getenv("HIL_ALLOC_SCENARIO")
-                                                   : "safety/ft-sensor-faults.yaml");
+                                                                : "safety/ft-sensor-faults.yaml");
   CountingObserver observer;
   RunOptions options;
   options.observer = &observer;

@@ -44,13 +44,16 @@ std::vector<std::string> strings(const std::vector<fs::path>& files) {
 }
 
 // Doubles compared by bit pattern: NaN == NaN, -0 != +0. That is what "exact" means here.
-bool same(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
+bool same(double a, double b) {
+  return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+}
 
 void expectSameFigures(const std::vector<Figure>& a, const std::vector<Figure>& b) {
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t i = 0; i < a.size(); ++i) {
     EXPECT_EQ(a[i].name, b[i].name);
-    EXPECT_TRUE(same(a[i].value, b[i].value)) << a[i].name << ": " << a[i].value << " vs " << b[i].value;
+    EXPECT_TRUE(same(a[i].value, b[i].value))
+        << a[i].name << ": " << a[i].value << " vs " << b[i].value;
     EXPECT_EQ(a[i].unit, b[i].unit);
   }
 }
@@ -132,8 +135,10 @@ TEST(Shard, ParseErrorsSayWhatIsWrong) {
   EXPECT_EQ(message("2/1"), "invalid shard '2/1': there is only 1 shard (K must be 1..1)");
   EXPECT_EQ(message("1/0"), "invalid shard '1/0': N, the number of shards, must be at least 1");
   EXPECT_EQ(message("0/0"), "invalid shard '0/0': N, the number of shards, must be at least 1");
-  EXPECT_EQ(message("99999999999999999999999/4"), "invalid shard '99999999999999999999999/4': number too large");
-  const std::string junk = "expected K/N, two whole numbers with 1 <= K <= N (e.g. 2/4: the second of 4 shards)";
+  EXPECT_EQ(message("99999999999999999999999/4"),
+            "invalid shard '99999999999999999999999/4': number too large");
+  const std::string junk =
+      "expected K/N, two whole numbers with 1 <= K <= N (e.g. 2/4: the second of 4 shards)";
   for (const char* text : {"", "/", "1/", "/4", "a/4", "1/4x", " 1/4", "1/4 ", "+1/4", "-1/4",
                            "1/2/3", "1.5/4", "14", "0x1/4", "1\\4"}) {
     EXPECT_EQ(message(text), "invalid shard '" + std::string(text) + "': " + junk) << text;
@@ -145,7 +150,8 @@ TEST(Shard, ParseErrorsSayWhatIsWrong) {
 TEST(Shard, RoundRobinOverTheSortedList) {
   // Given in a scrambled order; sorted they are a0 .. a9, dealt out 0,1,2,0,1,2,...
   const auto files = paths({"a7", "a2", "a9", "a0", "a4", "a1", "a8", "a3", "a6", "a5"});
-  EXPECT_EQ(strings(hil::cli::shard(files, 1, 3)), (std::vector<std::string>{"a0", "a3", "a6", "a9"}));
+  EXPECT_EQ(strings(hil::cli::shard(files, 1, 3)),
+            (std::vector<std::string>{"a0", "a3", "a6", "a9"}));
   EXPECT_EQ(strings(hil::cli::shard(files, 2, 3)), (std::vector<std::string>{"a1", "a4", "a7"}));
   EXPECT_EQ(strings(hil::cli::shard(files, 3, 3)), (std::vector<std::string>{"a2", "a5", "a8"}));
   EXPECT_EQ(strings(hil::cli::shard(files, 1, 1)).size(), 10u);
@@ -161,7 +167,8 @@ TEST(Shard, RoundRobinOverTheSortedList) {
 TEST(Shard, EveryFileInExactlyOneShardWhateverTheInputOrder) {
   std::vector<fs::path> files;
   for (const char* dir : {"scenarios/ci", "scenarios/safety", "scenarios/bench", "other"}) {
-    for (int i = 0; i < 9; ++i) files.emplace_back(std::string(dir) + "/s" + std::to_string(i) + ".yaml");
+    for (int i = 0; i < 9; ++i)
+      files.emplace_back(std::string(dir) + "/s" + std::to_string(i) + ".yaml");
   }
   files.emplace_back("scenarios/ci/s3.yaml");  // named twice: both copies are run, once each
   std::mt19937 rng(1234);
@@ -204,7 +211,9 @@ ScenarioResult richResult() {
   r.simulated_s = std::nan("");
   r.wall_s = -0.0;
   r.recording = "";
-  r.figures = {{"", HUGE_VAL, ""}, {"neg inf", -HUGE_VAL, "m"}, {"tiny", 5e-324, "s"},
+  r.figures = {{"", HUGE_VAL, ""},
+               {"neg inf", -HUGE_VAL, "m"},
+               {"tiny", 5e-324, "s"},
                {"nan with payload", std::bit_cast<double>(0x7ff8000000000abcull), "?"}};
   CriterionResult with_t;
   with_t.id = "stops";
@@ -234,11 +243,12 @@ TEST(ResultWire, EmptyResultLayoutByHand) {
   ASSERT_EQ(bytes.size(), 8u + 8u + 81u);
   EXPECT_EQ(bytes.substr(0, 8), "HILRES01");
   EXPECT_EQ(bytes.substr(8, 8), std::string("\x51\0\0\0\0\0\0\0", 8));  // 81, little-endian
-  EXPECT_EQ(bytes.substr(16), std::string(81, '\0'));  // every field zero or empty
+  EXPECT_EQ(bytes.substr(16), std::string(81, '\0'));                   // every field zero or empty
   ScenarioResult seeded;
   seeded.seed = 0x0102030405060708ull;
   seeded.completed = true;
-  EXPECT_EQ(hil::cli::serializeResult(seeded).substr(16 + 16, 9), "\x08\x07\x06\x05\x04\x03\x02\x01\x01");
+  EXPECT_EQ(hil::cli::serializeResult(seeded).substr(16 + 16, 9),
+            "\x08\x07\x06\x05\x04\x03\x02\x01\x01");
 }
 
 TEST(ResultWire, ManySmallestCriteriaFitTheSizeBound) {
@@ -255,7 +265,8 @@ TEST(ResultWire, ManySmallestCriteriaFitTheSizeBound) {
 TEST(ResultWire, RoundTripIsExact) {
   const ScenarioResult r = richResult();
   expectSameResult(hil::cli::deserializeResult(hil::cli::serializeResult(r)), r);
-  expectSameResult(hil::cli::deserializeResult(hil::cli::serializeResult(ScenarioResult{})), ScenarioResult{});
+  expectSameResult(hil::cli::deserializeResult(hil::cli::serializeResult(ScenarioResult{})),
+                   ScenarioResult{});
 }
 
 TEST(ResultWire, EveryTruncationAndCorruptionIsRefused) {
@@ -318,7 +329,8 @@ ScenarioResult fakeRun(const fs::path& file) {
 }  // namespace
 
 TEST(RunBatch, JobsOneAndThreeAndIsolatedGiveTheSameResultsInInputOrder) {
-  const auto files = paths({"dir/s1.yaml", "dir/s2.yaml", "dir/s3.yaml", "dir/s4.yaml", "dir/s5.yaml"});
+  const auto files =
+      paths({"dir/s1.yaml", "dir/s2.yaml", "dir/s3.yaml", "dir/s4.yaml", "dir/s5.yaml"});
   BatchOptions one;
   const BatchResult a = hil::cli::runBatch(files, fakeRun, one);
   BatchOptions isolated;
@@ -353,7 +365,8 @@ TEST(RunBatch, JobsOneAndThreeAndIsolatedGiveTheSameResultsInInputOrder) {
   EXPECT_EQ(lines[0].find("[1/5] s1 "), std::string::npos);
   // s4: n % 3 = 1 -> criteria c0 (passed: (4+0) % 4 != 0 is false) and c1 (passed); wall 2.0.
   bool found_s4 = false;
-  for (const auto& l : lines) found_s4 = found_s4 || l.find("] s4 FAIL 2.0 s (1 of 2 criteria failed)") != std::string::npos;
+  for (const auto& l : lines)
+    found_s4 = found_s4 || l.find("] s4 FAIL 2.0 s (1 of 2 criteria failed)") != std::string::npos;
   EXPECT_TRUE(found_s4) << progress.str();
 }
 
@@ -428,11 +441,13 @@ TEST(RunBatch, ProgressLineFormat) {
   EXPECT_EQ(hil::cli::progressLine(3, 15, r), "[3/15] push-reflex PASS 2.1 s");
   r.criteria.resize(3);
   r.criteria[0].passed = true;
-  EXPECT_EQ(hil::cli::progressLine(4, 15, r), "[4/15] push-reflex FAIL 2.1 s (2 of 3 criteria failed)");
+  EXPECT_EQ(hil::cli::progressLine(4, 15, r),
+            "[4/15] push-reflex FAIL 2.1 s (2 of 3 criteria failed)");
   r.completed = false;
   r.error = "killed by signal 11 (SIGSEGV)";
   r.name = "bad\x1b";
-  EXPECT_EQ(hil::cli::progressLine(5, 15, r), "[5/15] bad\\x1b FAIL 2.1 s (broke off: killed by signal 11 (SIGSEGV))");
+  EXPECT_EQ(hil::cli::progressLine(5, 15, r),
+            "[5/15] bad\\x1b FAIL 2.1 s (broke off: killed by signal 11 (SIGSEGV))");
   EXPECT_EQ(hil::cli::describeSignal(SIGTERM), "signal 15 (SIGTERM)");
   EXPECT_EQ(hil::cli::describeSignal(77), "signal 77");
 }
@@ -451,7 +466,9 @@ namespace {
 ScenarioResult signalRole(const fs::path& file, double deadline_s) {
   const std::string stem = file.stem().string();
   const auto start = std::chrono::steady_clock::now();
-  const auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+  const auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
   ScenarioResult r;
   r.name = stem;
   r.file = file.string();
@@ -487,8 +504,10 @@ TEST(RunBatch, SigintIsForwardedAndEveryResultStillReturned) {
   options.jobs = 3;
   options.grace_s = 0.5;
   const auto start = std::chrono::steady_clock::now();
-  const BatchResult b = hil::cli::runBatch(files, [](const fs::path& f) { return signalRole(f, 20.0); }, options);
-  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const BatchResult b = hil::cli::runBatch(
+      files, [](const fs::path& f) { return signalRole(f, 20.0); }, options);
+  const double took =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   ASSERT_EQ(b.results.size(), 4u);
   EXPECT_EQ(b.interrupted_by, SIGINT);
   EXPECT_EQ(b.results[0].name, "coop");
@@ -496,7 +515,8 @@ TEST(RunBatch, SigintIsForwardedAndEveryResultStillReturned) {
   EXPECT_EQ(b.results[1].name, "stubborn");
   EXPECT_FALSE(b.results[1].completed);
   EXPECT_EQ(b.results[1].error,
-            "interrupted by SIGINT: killed (SIGKILL), not stopped 0.5 s after the signal or at a second one");
+            "interrupted by SIGINT: killed (SIGKILL), not stopped 0.5 s after the signal or at a "
+            "second one");
   EXPECT_EQ(b.results[2].error, "stopped by signal " + std::to_string(SIGINT));
   EXPECT_EQ(b.results[3].name, "later");
   EXPECT_EQ(b.results[3].file, "later.yaml");
@@ -512,11 +532,14 @@ TEST(RunBatch, SecondSigtermKillsAtOnce) {
   options.jobs = 2;
   options.grace_s = 60.0;  // so only the second signal can explain a quick end
   const auto start = std::chrono::steady_clock::now();
-  const BatchResult b = hil::cli::runBatch(files, [](const fs::path& f) { return signalRole(f, 30.0); }, options);
-  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const BatchResult b = hil::cli::runBatch(
+      files, [](const fs::path& f) { return signalRole(f, 30.0); }, options);
+  const double took =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_EQ(b.interrupted_by, SIGTERM);
   EXPECT_EQ(b.results[0].error,
-            "interrupted by SIGTERM: killed (SIGKILL), not stopped 60.0 s after the signal or at a second one");
+            "interrupted by SIGTERM: killed (SIGKILL), not stopped 60.0 s after the signal or at a "
+            "second one");
   EXPECT_LT(took, 10.0);
   EXPECT_TRUE(dispositionIsDefault(SIGTERM));
 }

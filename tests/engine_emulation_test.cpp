@@ -22,8 +22,8 @@
 #include <sstream>
 #include <string>
 
-#include "hil/engine/engine.hpp"
 #include "hil/cli/run_command.hpp"
+#include "hil/engine/engine.hpp"
 #include "hil/scenario/parser.hpp"
 
 namespace hil::engine {
@@ -135,7 +135,8 @@ TEST(EngineRealDevices, SmpCanWithoutEmulateExplainsItselfBeforeAnythingRuns) {
   } catch (const SetupError& e) {
     const std::string m = e.what();
     EXPECT_NE(m.find("scenarios/smp.yaml: avatar/left hand 'smp+can://can0?module=12'"),
-              std::string::npos) << m;
+              std::string::npos)
+        << m;
     if (probe < 0) {
       EXPECT_NE(m.find("this kernel has no CAN sockets"), std::string::npos) << m;
     } else {

@@ -21,11 +21,11 @@
 #include <string>
 #include <vector>
 
+#include "hil/engine/result.hpp"
 #include "hil/report/json_report.hpp"
 #include "hil/report/junit.hpp"
-#include "hil/util/text.hpp"
-#include "hil/engine/result.hpp"
 #include "hil/report/summary.hpp"
+#include "hil/util/text.hpp"
 
 namespace fs = std::filesystem;
 using hil::engine::CriterionResult;
@@ -60,15 +60,18 @@ std::vector<unsigned long> codePoints(const std::string& s) {
   for (std::size_t i = 0; i < s.size();) {
     const auto b = static_cast<unsigned char>(s[i]);
     int n = b < 0x80 ? 1 : (b >> 5) == 6 ? 2 : (b >> 4) == 14 ? 3 : (b >> 3) == 30 ? 4 : 0;
-    if (n == 0 || i + static_cast<std::size_t>(n) > s.size()) throw std::runtime_error("bad UTF-8 at " + std::to_string(i));
+    if (n == 0 || i + static_cast<std::size_t>(n) > s.size())
+      throw std::runtime_error("bad UTF-8 at " + std::to_string(i));
     unsigned long cp = n == 1 ? b : n == 2 ? (b & 0x1Fu) : n == 3 ? (b & 0x0Fu) : (b & 0x07u);
     for (int k = 1; k < n; ++k) {
       const auto c = static_cast<unsigned char>(s[i + static_cast<std::size_t>(k)]);
-      if ((c & 0xC0) != 0x80) throw std::runtime_error("bad UTF-8 continuation at " + std::to_string(i));
+      if ((c & 0xC0) != 0x80)
+        throw std::runtime_error("bad UTF-8 continuation at " + std::to_string(i));
       cp = (cp << 6) | (c & 0x3Fu);
     }
     const unsigned long min[] = {0, 0, 0x80, 0x800, 0x10000};
-    if (cp < min[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) throw std::runtime_error("bad UTF-8 value at " + std::to_string(i));
+    if (cp < min[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF))
+      throw std::runtime_error("bad UTF-8 value at " + std::to_string(i));
     cps.push_back(cp);
     i += static_cast<std::size_t>(n);
   }
@@ -114,7 +117,8 @@ class XmlParser {
     for (unsigned long cp : codePoints(s_)) {  // every character must be an XML Char
       const bool ok = cp == 0x9 || cp == 0xA || cp == 0xD || (cp >= 0x20 && cp <= 0xD7FF) ||
                       (cp >= 0xE000 && cp <= 0xFFFD) || (cp >= 0x10000 && cp <= 0x10FFFF);
-      if (!ok) throw std::runtime_error("character U+" + std::to_string(cp) + " is not allowed in XML");
+      if (!ok)
+        throw std::runtime_error("character U+" + std::to_string(cp) + " is not allowed in XML");
     }
     const std::string decl = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>";
     if (s_.compare(0, decl.size(), decl) != 0) fail("no XML declaration");
@@ -136,12 +140,17 @@ class XmlParser {
     ++i_;
   }
   void space() {
-    while (i_ < s_.size() && (s_[i_] == ' ' || s_[i_] == '\n' || s_[i_] == '\t' || s_[i_] == '\r')) ++i_;
+    while (i_ < s_.size() && (s_[i_] == ' ' || s_[i_] == '\n' || s_[i_] == '\t' || s_[i_] == '\r'))
+      ++i_;
   }
   std::string name() {
     const std::size_t start = i_;
-    const auto first = [](char c) { return std::isalpha(static_cast<unsigned char>(c)) || c == '_' || c == ':'; };
-    const auto rest = [&](char c) { return first(c) || std::isdigit(static_cast<unsigned char>(c)) || c == '-' || c == '.'; };
+    const auto first = [](char c) {
+      return std::isalpha(static_cast<unsigned char>(c)) || c == '_' || c == ':';
+    };
+    const auto rest = [&](char c) {
+      return first(c) || std::isdigit(static_cast<unsigned char>(c)) || c == '-' || c == '.';
+    };
     if (i_ >= s_.size() || !first(s_[i_])) fail("expected a name");
     while (i_ < s_.size() && rest(s_[i_])) ++i_;
     return s_.substr(start, i_ - start);
@@ -161,7 +170,9 @@ class XmlParser {
     if (ref.size() < 2 || ref[0] != '#') fail("unknown entity &" + ref + ";");
     const bool hex = ref[1] == 'x';
     const std::string digits = ref.substr(hex ? 2 : 1);
-    if (digits.empty() || digits.find_first_not_of(hex ? "0123456789abcdefABCDEF" : "0123456789") != std::string::npos) fail("bad character reference");
+    if (digits.empty() || digits.find_first_not_of(hex ? "0123456789abcdefABCDEF" : "0123456789") !=
+                              std::string::npos)
+      fail("bad character reference");
     const unsigned long cp = std::stoul(digits, nullptr, hex ? 16 : 10);
     const bool ok = cp == 0x9 || cp == 0xA || cp == 0xD || (cp >= 0x20 && cp <= 0xD7FF) ||
                     (cp >= 0xE000 && cp <= 0xFFFD) || (cp >= 0x10000 && cp <= 0x10FFFF);
@@ -275,7 +286,8 @@ class JsonParser {
     throw std::runtime_error("JSON: " + what + " at byte " + std::to_string(i_));
   }
   void ws() {
-    while (i_ < s_.size() && (s_[i_] == ' ' || s_[i_] == '\n' || s_[i_] == '\t' || s_[i_] == '\r')) ++i_;
+    while (i_ < s_.size() && (s_[i_] == ' ' || s_[i_] == '\n' || s_[i_] == '\t' || s_[i_] == '\r'))
+      ++i_;
   }
   bool literal(const char* word) {
     const std::string w(word);
@@ -289,10 +301,14 @@ class JsonParser {
     for (int k = 0; k < 4; ++k) {
       const char c = s_[i_++];
       v <<= 4;
-      if (c >= '0' && c <= '9') v |= static_cast<unsigned>(c - '0');
-      else if (c >= 'a' && c <= 'f') v |= static_cast<unsigned>(c - 'a' + 10);
-      else if (c >= 'A' && c <= 'F') v |= static_cast<unsigned>(c - 'A' + 10);
-      else fail("bad hex digit");
+      if (c >= '0' && c <= '9')
+        v |= static_cast<unsigned>(c - '0');
+      else if (c >= 'a' && c <= 'f')
+        v |= static_cast<unsigned>(c - 'a' + 10);
+      else if (c >= 'A' && c <= 'F')
+        v |= static_cast<unsigned>(c - 'A' + 10);
+      else
+        fail("bad hex digit");
     }
     return v;
   }
@@ -346,7 +362,10 @@ class JsonParser {
       v.kind = Json::Kind::object;
       ++i_;
       ws();
-      if (s_[i_] == '}') { ++i_; return v; }
+      if (s_[i_] == '}') {
+        ++i_;
+        return v;
+      }
       for (;;) {
         ws();
         std::string key = string();
@@ -354,8 +373,14 @@ class JsonParser {
         if (s_[i_++] != ':') fail("expected ':'");
         v.o.emplace_back(std::move(key), value());
         ws();
-        if (s_[i_] == ',') { ++i_; continue; }
-        if (s_[i_] == '}') { ++i_; return v; }
+        if (s_[i_] == ',') {
+          ++i_;
+          continue;
+        }
+        if (s_[i_] == '}') {
+          ++i_;
+          return v;
+        }
         fail("expected ',' or '}'");
       }
     }
@@ -363,12 +388,21 @@ class JsonParser {
       v.kind = Json::Kind::array;
       ++i_;
       ws();
-      if (s_[i_] == ']') { ++i_; return v; }
+      if (s_[i_] == ']') {
+        ++i_;
+        return v;
+      }
       for (;;) {
         v.a.push_back(value());
         ws();
-        if (s_[i_] == ',') { ++i_; continue; }
-        if (s_[i_] == ']') { ++i_; return v; }
+        if (s_[i_] == ',') {
+          ++i_;
+          continue;
+        }
+        if (s_[i_] == ']') {
+          ++i_;
+          return v;
+        }
         fail("expected ',' or ']'");
       }
     }
@@ -377,8 +411,15 @@ class JsonParser {
       v.s = string();
       return v;
     }
-    if (literal("true")) { v.kind = Json::Kind::boolean; v.b = true; return v; }
-    if (literal("false")) { v.kind = Json::Kind::boolean; return v; }
+    if (literal("true")) {
+      v.kind = Json::Kind::boolean;
+      v.b = true;
+      return v;
+    }
+    if (literal("false")) {
+      v.kind = Json::Kind::boolean;
+      return v;
+    }
     if (literal("null")) return v;
     // number = [ minus ] int [ frac ] [ exp ], int without leading zeros
     const std::size_t start = i_;
@@ -392,13 +433,15 @@ class JsonParser {
     }
     if (i_ < s_.size() && s_[i_] == '.') {
       ++i_;
-      if (i_ >= s_.size() || !std::isdigit(static_cast<unsigned char>(s_[i_]))) fail("digits after '.'");
+      if (i_ >= s_.size() || !std::isdigit(static_cast<unsigned char>(s_[i_])))
+        fail("digits after '.'");
       while (i_ < s_.size() && std::isdigit(static_cast<unsigned char>(s_[i_]))) ++i_;
     }
     if (i_ < s_.size() && (s_[i_] == 'e' || s_[i_] == 'E')) {
       ++i_;
       if (i_ < s_.size() && (s_[i_] == '+' || s_[i_] == '-')) ++i_;
-      if (i_ >= s_.size() || !std::isdigit(static_cast<unsigned char>(s_[i_]))) fail("digits in the exponent");
+      if (i_ >= s_.size() || !std::isdigit(static_cast<unsigned char>(s_[i_])))
+        fail("digits in the exponent");
       while (i_ < s_.size() && std::isdigit(static_cast<unsigned char>(s_[i_]))) ++i_;
     }
     v.kind = Json::Kind::number;
@@ -495,7 +538,7 @@ TEST(ReportUtil, ShortestNumberRoundTripsAndIgnoresLocale) {
   EXPECT_EQ(shortestNumber(20.0), "20");
   EXPECT_EQ(shortestNumber(-0.0), "-0");
   EXPECT_EQ(shortestNumber(1e21), "1e+21");
-  EXPECT_EQ(shortestNumber(1.0 / 3.0), "0.3333333333333333");  // 16 digits suffice here
+  EXPECT_EQ(shortestNumber(1.0 / 3.0), "0.3333333333333333");   // 16 digits suffice here
   EXPECT_EQ(shortestNumber(0.1 + 0.2), "0.30000000000000004");  // 17 are needed here
   EXPECT_EQ(shortestNumber(5e-324), "5e-324");
   EXPECT_EQ(shortestNumber(std::numeric_limits<double>::max()), "1.7976931348623157e+308");
@@ -556,7 +599,8 @@ TEST(ReportUtil, AtomicWriteFailureNamesThePathAndLeavesNothing) {
     hil::util::writeFileAtomically(dir.path / "taken", "x");
     FAIL() << "expected an exception";
   } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()), "cannot write " + (dir.path / "taken").string() + ": Is a directory");
+    EXPECT_EQ(std::string(e.what()),
+              "cannot write " + (dir.path / "taken").string() + ": Is a directory");
   }
   std::size_t entries = 0;
   for (const auto& e : fs::directory_iterator(dir.path)) {
@@ -566,7 +610,8 @@ TEST(ReportUtil, AtomicWriteFailureNamesThePathAndLeavesNothing) {
   EXPECT_EQ(entries, 1u);  // only the folder itself: the temporary file was removed
 
   std::ofstream(dir.path / "file") << "x";
-  EXPECT_THROW(hil::util::writeFileAtomically(dir.path / "file" / "below.xml", "x"), std::runtime_error);
+  EXPECT_THROW(hil::util::writeFileAtomically(dir.path / "file" / "below.xml", "x"),
+               std::runtime_error);
 }
 
 // ---- XML escaping ---------------------------------------------------------------------------
@@ -575,17 +620,20 @@ TEST(JunitEscape, EntitiesReferencesAndBytesXmlCannotCarry) {
   using hil::report::xmlEscape;
   EXPECT_EQ(xmlEscape("a<b>&\"c'd"), "a&lt;b&gt;&amp;&quot;c&apos;d");
   EXPECT_EQ(xmlEscape("tab\tlf\ncr\r"), "tab&#9;lf&#10;cr&#13;");
-  EXPECT_EQ(xmlEscape("tab\tlf\ncr\r<'", hil::report::XmlContext::text), "tab\tlf\ncr&#13;&lt;&apos;");
+  EXPECT_EQ(xmlEscape("tab\tlf\ncr\r<'", hil::report::XmlContext::text),
+            "tab\tlf\ncr&#13;&lt;&apos;");
   EXPECT_EQ(xmlEscape(std::string("nul\0.", 5)), "nul\\x00.");
   EXPECT_EQ(xmlEscape("\x01\x1b[31m\x1f"), "\\x01\\x1b[31m\\x1f");
   EXPECT_EQ(xmlEscape("]]>"), "]]&gt;");
-  EXPECT_EQ(xmlEscape("Kraft \xC3\xBC" "berschritten \xE2\x80\x94 \xE5\x8A\x9B \xF0\x9F\xA4\x96"),
-            "Kraft \xC3\xBC" "berschritten \xE2\x80\x94 \xE5\x8A\x9B \xF0\x9F\xA4\x96");  // kept
+  EXPECT_EQ(xmlEscape("Kraft \xC3\xBC"
+                      "berschritten \xE2\x80\x94 \xE5\x8A\x9B \xF0\x9F\xA4\x96"),
+            "Kraft \xC3\xBC"
+            "berschritten \xE2\x80\x94 \xE5\x8A\x9B \xF0\x9F\xA4\x96");  // kept
   EXPECT_EQ(xmlEscape("\xFF\xC3("), "\\xff\\xc3(");           // invalid UTF-8, byte by byte
   EXPECT_EQ(xmlEscape("\xED\xA0\x80"), "\\xed\\xa0\\x80");    // an encoded surrogate
   EXPECT_EQ(xmlEscape("\xEF\xBF\xBE!"), "\\xef\\xbf\\xbe!");  // U+FFFE is no XML Char
   EXPECT_EQ(xmlEscape("\xEF\xBF\xBF"), "\\xef\\xbf\\xbf");    // nor is U+FFFF
-  EXPECT_EQ(xmlEscape("\xE5\x8A"), "\\xe5\\x8a");              // a truncated sequence
+  EXPECT_EQ(xmlEscape("\xE5\x8A"), "\\xe5\\x8a");             // a truncated sequence
   EXPECT_EQ(xmlEscape("\x7F"), "\x7F");                       // DEL is a Char in XML 1.0
 }
 
@@ -595,7 +643,8 @@ TEST(Junit, DocumentForTwoScenarios) {
   const std::string expected =
       "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
       "<testsuites name=\"hil\" tests=\"4\" failures=\"1\" errors=\"1\" time=\"1.750\">\n"
-      "  <testsuite name=\"push-reflex\" tests=\"2\" failures=\"0\" errors=\"0\" skipped=\"0\" time=\"1.250\">\n"
+      "  <testsuite name=\"push-reflex\" tests=\"2\" failures=\"0\" errors=\"0\" skipped=\"0\" "
+      "time=\"1.250\">\n"
       "    <properties>\n"
       "      <property name=\"file\" value=\"scenarios/safety/push-reflex.yaml\"/>\n"
       "      <property name=\"seed\" value=\"7\"/>\n"
@@ -611,7 +660,8 @@ TEST(Junit, DocumentForTwoScenarios) {
       "    </testcase>\n"
       "    <testcase classname=\"push-reflex\" name=\"completed\" time=\"1.250\"/>\n"
       "  </testsuite>\n"
-      "  <testsuite name=\"link-outage\" tests=\"2\" failures=\"1\" errors=\"1\" skipped=\"0\" time=\"0.500\">\n"
+      "  <testsuite name=\"link-outage\" tests=\"2\" failures=\"1\" errors=\"1\" skipped=\"0\" "
+      "time=\"0.500\">\n"
       "    <properties>\n"
       "      <property name=\"file\" value=\"scenarios/safety/link-outage.yaml\"/>\n"
       "      <property name=\"seed\" value=\"3\"/>\n"
@@ -620,7 +670,8 @@ TEST(Junit, DocumentForTwoScenarios) {
       "      <property name=\"completed\" value=\"false\"/>\n"
       "    </properties>\n"
       "    <testcase classname=\"link-outage\" name=\"hold\" time=\"0\">\n"
-      "      <failure message=\"expected drift &lt;= 0.005 m, actual 0.012 m, at t = 2.250 s\" type=\"holds_pose\">"
+      "      <failure message=\"expected drift &lt;= 0.005 m, actual 0.012 m, at t = 2.250 s\" "
+      "type=\"holds_pose\">"
       "scenarios/safety/link-outage.yaml:20:5: holds_pose criterion &apos;hold&apos; failed\n"
       "palm stays put\n"
       "expected drift &lt;= 0.005 m, actual 0.012 m, at t = 2.250 s\n"
@@ -655,7 +706,9 @@ TEST(Junit, NastyStringsParseBackToWhatWasWritten) {
   const std::string markup = "a<b>&c\"d'e ]]> &amp;";
   const std::string spaced = "line 1\nline 2\ttab\r\nCRLF";
   const std::string controls = std::string("nul\0 esc\x1b bell\x07", 15);
-  const std::string unicode = "Kraft \xC3\xBC" "berschritten \xE2\x80\x94 \xE5\x8A\x9B \xF0\x9F\xA4\x96";
+  const std::string unicode =
+      "Kraft \xC3\xBC"
+      "berschritten \xE2\x80\x94 \xE5\x8A\x9B \xF0\x9F\xA4\x96";
   const std::string broken = "bad \xFF\xFE utf8 \xC3";
 
   ScenarioResult r;
@@ -701,7 +754,8 @@ TEST(Junit, NastyStringsParseBackToWhatWasWritten) {
   EXPECT_EQ(suite.attr("time"), "0.000");
 
   std::map<std::string, std::string> props;
-  for (const XmlElement* p : suite.all("properties").at(0)->all("property")) props[p->attr("name")] = p->attr("value");
+  for (const XmlElement* p : suite.all("properties").at(0)->all("property"))
+    props[p->attr("name")] = p->attr("value");
   EXPECT_EQ(props["file"], r.file);
   EXPECT_EQ(props["seed"], "18446744073709551615");
   EXPECT_EQ(props["simulated_s"], "nan");
@@ -725,15 +779,16 @@ TEST(Junit, NastyStringsParseBackToWhatWasWritten) {
   EXPECT_EQ(cases[1]->attr("name"), "completed");
   const XmlElement& error = *cases[1]->all("error").at(0);
   EXPECT_EQ(error.attr("message"), spaced + controls_back + broken_back);
-  EXPECT_EQ(error.text, "the run broke off at t = nan s of 1.000 s: " + spaced + controls_back + broken_back + "\n");
+  EXPECT_EQ(error.text, "the run broke off at t = nan s of 1.000 s: " + spaced + controls_back +
+                            broken_back + "\n");
 }
 
 TEST(Junit, OurParserRejectsWhatXmlForbids) {
   // The parser above must be able to fail, or the test before proves nothing.
   const std::string head = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>";
-  for (const std::string body : {"<a b=\"<\"/>", "<a>&bogus;</a>", "<a>x & y</a>", "<a></b>",
-                                 "<a>\x01</a>", "<a>\xFF</a>", "<a>]]></a>", "<a b=\"1\" b=\"2\"/>",
-                                 "<a>&#1;</a>", "<a/><b/>", "<a b=\"x\"c=\"y\"/>"}) {
+  for (const std::string body :
+       {"<a b=\"<\"/>", "<a>&bogus;</a>", "<a>x & y</a>", "<a></b>", "<a>\x01</a>", "<a>\xFF</a>",
+        "<a>]]></a>", "<a b=\"1\" b=\"2\"/>", "<a>&#1;</a>", "<a/><b/>", "<a b=\"x\"c=\"y\"/>"}) {
     EXPECT_THROW(XmlParser(head + body).parse(), std::runtime_error) << body;
   }
 }
@@ -749,13 +804,21 @@ TEST(Junit, WrittenFileIsWellFormedForXmllint) {
   EXPECT_EQ(std::system(("xmllint --noout '" + file.string() + "'").c_str()), 0);
   // Our layout's schema (also used by tests/cli/junit_schema.sh on `hil run` output).
   const std::string xsd = std::string(HIL_SOURCE_DIR) + "/tests/cli/junit_schema.xsd";
-  EXPECT_EQ(std::system(("xmllint --noout --schema '" + xsd + "' '" + file.string() + "' 2>/dev/null").c_str()), 0);
+  EXPECT_EQ(
+      std::system(
+          ("xmllint --noout --schema '" + xsd + "' '" + file.string() + "' 2>/dev/null").c_str()),
+      0);
   const fs::path empty = dir.path / "empty.xml";
   hil::report::writeJunit(empty, {});
-  EXPECT_EQ(std::system(("xmllint --noout --schema '" + xsd + "' '" + empty.string() + "' 2>/dev/null").c_str()), 0);
+  EXPECT_EQ(
+      std::system(
+          ("xmllint --noout --schema '" + xsd + "' '" + empty.string() + "' 2>/dev/null").c_str()),
+      0);
   // And xmllint does reject a broken file, so the check above can fail.
   std::ofstream(dir.path / "bad.xml") << "<?xml version=\"1.0\"?><a>\x01</a>";
-  EXPECT_NE(std::system(("xmllint --noout '" + (dir.path / "bad.xml").string() + "' 2>/dev/null").c_str()), 0);
+  EXPECT_NE(std::system(
+                ("xmllint --noout '" + (dir.path / "bad.xml").string() + "' 2>/dev/null").c_str()),
+            0);
 }
 
 // ---- JSON -----------------------------------------------------------------------------------
@@ -766,7 +829,8 @@ TEST(JsonReport, StringEscaping) {
   EXPECT_EQ(jsonString("a\"b\\c/d"), "\"a\\\"b\\\\c/d\"");
   EXPECT_EQ(jsonString("\n\t\r\b\f"), "\"\\n\\t\\r\\b\\f\"");
   EXPECT_EQ(jsonString(std::string("\0\x01\x1f\x7f", 4)), "\"\\u0000\\u0001\\u001f\x7f\"");
-  EXPECT_EQ(jsonString("<\xC3\xA9 \xE5\x8A\x9B \xF0\x9F\xA4\x96>"), "\"<\xC3\xA9 \xE5\x8A\x9B \xF0\x9F\xA4\x96>\"");
+  EXPECT_EQ(jsonString("<\xC3\xA9 \xE5\x8A\x9B \xF0\x9F\xA4\x96>"),
+            "\"<\xC3\xA9 \xE5\x8A\x9B \xF0\x9F\xA4\x96>\"");
   EXPECT_EQ(jsonString("x\xE2\x80\xA8y\xE2\x80\xA9"), "\"x\\u2028y\\u2029\"");
   EXPECT_EQ(jsonString("bad \xFF\xC3"), "\"bad \\\\xff\\\\xc3\"");
 }
@@ -798,49 +862,50 @@ TEST(JsonReport, DocumentWithoutScenarios) {
 TEST(JsonReport, DocumentForOneScenario) {
   auto results = sampleResults();
   results.resize(1);
-  EXPECT_EQ(hil::report::jsonReport(results),
-            "{\n"
-            "  \"format\": \"hil-run\",\n"
-            "  \"version\": 1,\n"
-            "  \"passed\": true,\n"
-            "  \"totals\": {\"scenarios\": 1, \"passed\": 1, \"failed\": 0, \"incomplete\": 0, "
-            "\"criteria\": 1, \"criteria_passed\": 1, \"criteria_failed\": 0, \"simulated_s\": 20, "
-            "\"wall_s\": 1.25},\n"
-            "  \"scenarios\": [\n"
-            "    {\n"
-            "      \"name\": \"push-reflex\",\n"
-            "      \"file\": \"scenarios/safety/push-reflex.yaml\",\n"
-            "      \"seed\": 7,\n"
-            "      \"passed\": true,\n"
-            "      \"completed\": true,\n"
-            "      \"error\": \"\",\n"
-            "      \"duration_s\": 20,\n"
-            "      \"simulated_s\": 20,\n"
-            "      \"wall_s\": 1.25,\n"
-            "      \"recording\": \"\",\n"
-            "      \"figures\": [\n"
-            "        {\"name\": \"real_time_factor\", \"value\": 16, \"unit\": \"\"}\n"
-            "      ],\n"
-            "      \"criteria\": [\n"
-            "      {\n"
-            "        \"id\": \"stops\",\n"
-            "        \"type\": \"reflex\",\n"
-            "        \"description\": \"\",\n"
-            "        \"passed\": true,\n"
-            "        \"expected\": \"reflex within 0.020 s\",\n"
-            "        \"actual\": \"0.004 s\",\n"
-            "        \"t\": 5.004,\n"
-            "        \"message\": \"expected reflex within 0.020 s, actual 0.004 s, at t = 5.004 s\",\n"
-            "        \"line\": 12,\n"
-            "        \"column\": 5,\n"
-            "        \"figures\": [\n"
-            "          {\"name\": \"latency\", \"value\": 0.004, \"unit\": \"s\"}\n"
-            "        ]\n"
-            "      }\n"
-            "      ]\n"
-            "    }\n"
-            "  ]\n"
-            "}\n");
+  EXPECT_EQ(
+      hil::report::jsonReport(results),
+      "{\n"
+      "  \"format\": \"hil-run\",\n"
+      "  \"version\": 1,\n"
+      "  \"passed\": true,\n"
+      "  \"totals\": {\"scenarios\": 1, \"passed\": 1, \"failed\": 0, \"incomplete\": 0, "
+      "\"criteria\": 1, \"criteria_passed\": 1, \"criteria_failed\": 0, \"simulated_s\": 20, "
+      "\"wall_s\": 1.25},\n"
+      "  \"scenarios\": [\n"
+      "    {\n"
+      "      \"name\": \"push-reflex\",\n"
+      "      \"file\": \"scenarios/safety/push-reflex.yaml\",\n"
+      "      \"seed\": 7,\n"
+      "      \"passed\": true,\n"
+      "      \"completed\": true,\n"
+      "      \"error\": \"\",\n"
+      "      \"duration_s\": 20,\n"
+      "      \"simulated_s\": 20,\n"
+      "      \"wall_s\": 1.25,\n"
+      "      \"recording\": \"\",\n"
+      "      \"figures\": [\n"
+      "        {\"name\": \"real_time_factor\", \"value\": 16, \"unit\": \"\"}\n"
+      "      ],\n"
+      "      \"criteria\": [\n"
+      "      {\n"
+      "        \"id\": \"stops\",\n"
+      "        \"type\": \"reflex\",\n"
+      "        \"description\": \"\",\n"
+      "        \"passed\": true,\n"
+      "        \"expected\": \"reflex within 0.020 s\",\n"
+      "        \"actual\": \"0.004 s\",\n"
+      "        \"t\": 5.004,\n"
+      "        \"message\": \"expected reflex within 0.020 s, actual 0.004 s, at t = 5.004 s\",\n"
+      "        \"line\": 12,\n"
+      "        \"column\": 5,\n"
+      "        \"figures\": [\n"
+      "          {\"name\": \"latency\", \"value\": 0.004, \"unit\": \"s\"}\n"
+      "        ]\n"
+      "      }\n"
+      "      ]\n"
+      "    }\n"
+      "  ]\n"
+      "}\n");
 }
 
 namespace {
@@ -918,36 +983,45 @@ TEST(JsonReport, WrittenFileParsesInNode) {
       "const s = r.scenarios[0];"
       "process.stdout.write(JSON.stringify([s.name, s.duration_s, s.simulated_s, "
       "s.criteria[0].t, Object.is(s.figures[0].value, -0), s.figures[1].value]));";
-  const std::string cmd = "node -e \"" + script + "\" '" + file.string() + "' > '" + out.string() + "'";
+  const std::string cmd =
+      "node -e \"" + script + "\" '" + file.string() + "' > '" + out.string() + "'";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   EXPECT_EQ(readFile(out),
-            "[\"q\\\"uote\\\\back/slash\\n\\t\\u0001 \xC3\xA9 \xE5\x8A\x9B\",0.30000000000000004,null,null,true,5e-324]");
+            "[\"q\\\"uote\\\\back/slash\\n\\t\\u0001 \xC3\xA9 "
+            "\xE5\x8A\x9B\",0.30000000000000004,null,null,true,5e-324]");
 }
 
 // ---- summary ----------------------------------------------------------------------------------
 
 TEST(Summary, TableForTwoScenarios) {
   // RTF: 20 / 1.25 = 16.0 and 2.5 / 0.5 = 5.0; totals 22.5 s simulated in 1.75 s.
-  EXPECT_EQ(hil::report::summaryTable(sampleResults()),
-            "scenario     criteria  simulated s    wall s     RTF  result\n"
-            "push-reflex       1/1       20.000     1.250    16.0  PASS\n"
-            "link-outage       0/1        2.500     0.500     5.0  FAIL\n"
-            "    FAIL hold (holds_pose): expected drift <= 0.005 m, actual 0.012 m, at t = 2.250 s\n"
-            "    broke off at t = 2.500 s of 10.000 s: killed by signal 11 (SIGSEGV)\n"
-            "2 scenarios: 1 passed, 1 failed; 1/2 criteria passed; 22.500 s simulated in 1.750 s\n");
+  EXPECT_EQ(
+      hil::report::summaryTable(sampleResults()),
+      "scenario     criteria  simulated s    wall s     RTF  result\n"
+      "push-reflex       1/1       20.000     1.250    16.0  PASS\n"
+      "link-outage       0/1        2.500     0.500     5.0  FAIL\n"
+      "    FAIL hold (holds_pose): expected drift <= 0.005 m, actual 0.012 m, at t = 2.250 s\n"
+      "    broke off at t = 2.500 s of 10.000 s: killed by signal 11 (SIGSEGV)\n"
+      "2 scenarios: 1 passed, 1 failed; 1/2 criteria passed; 22.500 s simulated in 1.750 s\n");
 }
 
 TEST(Summary, WideNamesZeroWallTimeAndTerminalSafety) {
   ScenarioResult r;
-  r.name = "\xC3\xA9t\xC3\xA9-\x1b[2J-long-scenario-name";  // é t é - (4) + \x1b (4) + [2J (3) + 19: 30 columns
+  r.name =
+      "\xC3\xA9t\xC3\xA9-\x1b[2J-long-scenario-name";  // é t é - (4) + \x1b (4) + [2J (3) + 19: 30 columns
   r.completed = true;
   r.simulated_s = 1.0;
   r.wall_s = 0.0;
-  EXPECT_EQ(hil::report::summaryTable({r}),
-            "scenario" + std::string(22 + 2, ' ') + "criteria  simulated s    wall s     RTF  result\n"
-            "\xC3\xA9t\xC3\xA9-\\x1b[2J-long-scenario-name       0/0        1.000     0.000       -  PASS\n"
-            "1 scenario: 1 passed, 0 failed; 0/0 criteria passed; 1.000 s simulated in 0.000 s\n");
-  EXPECT_EQ(hil::report::terminalSafe("a\nb\x7f\xC2\x9B" "c\xFF"), "a\\x0ab\\x7f\\xc2\\x9bc\\xff");
+  EXPECT_EQ(
+      hil::report::summaryTable({r}),
+      "scenario" + std::string(22 + 2, ' ') +
+          "criteria  simulated s    wall s     RTF  result\n"
+          "\xC3\xA9t\xC3\xA9-\\x1b[2J-long-scenario-name       0/0        1.000     0.000       -  "
+          "PASS\n"
+          "1 scenario: 1 passed, 0 failed; 0/0 criteria passed; 1.000 s simulated in 0.000 s\n");
+  EXPECT_EQ(hil::report::terminalSafe("a\nb\x7f\xC2\x9B"
+                                      "c\xFF"),
+            "a\\x0ab\\x7f\\xc2\\x9bc\\xff");
   // A tab is a control too; UTF-8 text is kept, a truncated sequence escaped byte by byte.
   EXPECT_EQ(hil::report::terminalSafe("\t\xC3\xA9\xE5\x8A"), "\\x09\xC3\xA9\\xe5\\x8a");
 }

@@ -68,11 +68,11 @@ TEST(FciMapping, RobotStateFieldByField) {
   franka::RobotState s;
   for (std::size_t j = 0; j < 7; ++j) {
     const double k = static_cast<double>(j + 1);
-    s.q[j] = 0.1 * k;            // 0.1 .. 0.7 rad
-    s.dq[j] = -0.01 * k;         // rad/s
-    s.tau_J[j] = 10.0 + k;       // Nm
-    s.dtau_J[j] = 100.0 * k;     // Nm/s
-    s.tau_J_d[j] = -k;           // Nm
+    s.q[j] = 0.1 * k;         // 0.1 .. 0.7 rad
+    s.dq[j] = -0.01 * k;      // rad/s
+    s.tau_J[j] = 10.0 + k;    // Nm
+    s.dtau_J[j] = 100.0 * k;  // Nm/s
+    s.tau_J_d[j] = -k;        // Nm
     s.tau_ext_hat_filtered[j] = 0.5 * k;
   }
   // EE rotated +90 degrees about z of O, at (0.3, -0.2, 0.5) m. Column-major: column 0 is the
@@ -251,7 +251,9 @@ TEST(FciArm, TheRobotsOwnModelAtTheNewestState) {
     ASSERT_TRUE(b.write(tau).ok());
     b.rig.cycle();
   }
-  auto flange = [](const ArmState& s) { return Vector3d(s.O_T_EE[12], s.O_T_EE[13], s.O_T_EE[14]); };
+  auto flange = [](const ArmState& s) {
+    return Vector3d(s.O_T_EE[12], s.O_T_EE[13], s.O_T_EE[14]);
+  };
   const Vector3d p_before = flange(b.read());
   ASSERT_TRUE(b.write(tau).ok());
   b.rig.cycle();
@@ -442,7 +444,8 @@ TEST(FciArm, ThresholdsWhileMovingAreSentWhenTheMotionEnds) {
     controllers::CollisionThresholds bad;
     bad.lower_torque[2] = 50.0;  // above its upper threshold
     return bad;
-  }()), std::invalid_argument);
+  }()),
+               std::invalid_argument);
 }
 
 TEST(FciArm, ARobotThatDoesNotAnswerIsAConfigurationError) {

@@ -25,9 +25,13 @@ constexpr double kPi = std::numbers::pi;
 
 fs::path fixture_dir() { return fs::path(HIL_SOURCE_DIR) / "fixtures" / "urdf"; }
 
-const std::vector<std::string> kFixtureFiles = {
-    "panda.urdf", "panda_ft_hand.urdf", "avatar.urdf", "operator_initial.urdf",
-    "operator_optimized.urdf", "svh.urdf", "sih.urdf"};
+const std::vector<std::string> kFixtureFiles = {"panda.urdf",
+                                                "panda_ft_hand.urdf",
+                                                "avatar.urdf",
+                                                "operator_initial.urdf",
+                                                "operator_optimized.urdf",
+                                                "svh.urdf",
+                                                "sih.urdf"};
 
 urdf::ModelInterfaceSharedPtr load(const std::string& file) {
   auto model = urdf::parseURDFFile((fixture_dir() / file).string());
@@ -162,7 +166,7 @@ constexpr std::array<double, 8> kPandaLinkMass{0.629769, 4.970684, 0.646926, 3.2
 // Joint origins in the parent link, worked out by hand from the Craig DH rows
 // (a, d, alpha): xyz = (a, -sin(alpha) d, cos(alpha) d), rpy = (alpha, 0, 0).
 struct Origin {
-  Vec3 xyz;   // [m]
+  Vec3 xyz;     // [m]
   double roll;  // [rad]
 };
 const std::array<Origin, 8> kPandaOrigins{{
@@ -181,8 +185,8 @@ std::string panda_link(const std::string& prefix, int i) {
 }
 
 TEST(Fixtures, EveryFixtureParsesWithTheExpectedRoot) {
-  const std::vector<std::string> roots = {"panda_link0", "panda_link0", "world", "world",
-                                          "world", "hand_frame", "hand_frame"};
+  const std::vector<std::string> roots = {"panda_link0", "panda_link0", "world",     "world",
+                                          "world",       "hand_frame",  "hand_frame"};
   for (std::size_t i = 0; i < kFixtureFiles.size(); ++i) {
     const auto model = load(kFixtureFiles[i]);
     ASSERT_TRUE(model) << kFixtureFiles[i];
@@ -387,8 +391,8 @@ TEST(Fixtures, OperatorStationsHaveSeatGlovesAndHandFrames) {
       EXPECT_DOUBLE_EQ(model->getLink(side + "hand_base")->inertial->mass, 0.3) << file;
       // Glove convention (README): the sensor sits on the back of the hand, so the palm
       // normal (hand z) is the flange z, and the palm is beyond the sensor face.
-      const Transform flange_from_hand = pose_at_zero(*model, side + "panda_link8",
-                                                      side + "hand_frame");
+      const Transform flange_from_hand =
+          pose_at_zero(*model, side + "panda_link8", side + "hand_frame");
       expect_vec_near(column(flange_from_hand.rotation, 2), {0, 0, 1}, 1e-9,
                       file + " " + side + "hand z");
       EXPECT_GT(flange_from_hand.translation[2], 0.05) << file;
@@ -401,8 +405,8 @@ TEST(Fixtures, OperatorStationsHaveSeatGlovesAndHandFrames) {
 
 TEST(Fixtures, TwoArmFixturesAreMirrorImages) {
   // The left arm's base is the right arm's mirrored in the x-z plane (y -> -y).
-  for (const std::string file : {"avatar.urdf", "operator_initial.urdf",
-                                 "operator_optimized.urdf"}) {
+  for (const std::string file :
+       {"avatar.urdf", "operator_initial.urdf", "operator_optimized.urdf"}) {
     const auto model = load(file);
     ASSERT_TRUE(model) << file;
     const Transform right = pose_at_zero(*model, "world", "right_panda_link0");
@@ -426,9 +430,9 @@ void expectGeneratorWritesTheCommittedFiles(const std::string& generator,
   if (std::system("command -v python3 > /dev/null 2>&1") != 0) {
     GTEST_SKIP() << "python3 is not on the PATH";
   }
-  const fs::path out_dir = fs::temp_directory_path() /
-                           ("hil_" + fs::path(generator).stem().string() + "_" +
-                            std::to_string(::getpid()));
+  const fs::path out_dir =
+      fs::temp_directory_path() /
+      ("hil_" + fs::path(generator).stem().string() + "_" + std::to_string(::getpid()));
   fs::remove_all(out_dir);
   fs::create_directories(out_dir);
   const fs::path script = fs::path(HIL_SOURCE_DIR) / "fixtures" / "tools" / generator;

@@ -15,13 +15,12 @@ constexpr double kG = 9.81;
 
 // A sensor with known bias and load, read in a pose with gravity g_S, plus Gaussian noise.
 struct SyntheticSensor {
-  Vector3d force_bias{3.2, -1.5, 7.0};     // N: typical HEX-E offsets after mounting
+  Vector3d force_bias{3.2, -1.5, 7.0};      // N: typical HEX-E offsets after mounting
   Vector3d torque_bias{0.11, -0.07, 0.02};  // Nm
   double mass = 1.37;                       // kg: SVH 1.3 kg + adapter
   Vector3d com_S{0.004, -0.006, 0.085};     // m: hand's COM ahead of the sensor face
 
-  Vector6d read(const Vector3d& g_S, std::mt19937_64& rng, double sigma_F,
-                double sigma_T) const {
+  Vector6d read(const Vector3d& g_S, std::mt19937_64& rng, double sigma_F, double sigma_T) const {
     std::normal_distribution<double> nf(0.0, sigma_F), nt(0.0, sigma_T);
     const Vector3d weight = mass * g_S;
     Vector6d F;
@@ -105,16 +104,15 @@ TEST(FtCalibration, RefusesDegenerateSetsWithAClearMessage) {
   std::vector<FtCalibrationSample> same;
   for (int i = 0; i < 20; ++i) {
     // All within 0.1 degree of straight down: the paper's 20 poses, but never tilted.
-    const Vector3d g = Eigen::AngleAxisd(0.0017 * i / 20.0, Vector3d::UnitX()) *
-                       Vector3d(0, 0, -kG);
+    const Vector3d g =
+        Eigen::AngleAxisd(0.0017 * i / 20.0, Vector3d::UnitX()) * Vector3d(0, 0, -kG);
     same.push_back({g, sensor.read(g, rng, 0.01, 0.0005)});
   }
   try {
     (void)calibrateFt(same);
     FAIL() << "a set that never tilts the sensor must be refused";
   } catch (const FtCalibrationError& e) {
-    EXPECT_NE(std::string(e.what()).find("three clearly different directions"),
-              std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("three clearly different directions"), std::string::npos)
         << e.what();
   }
   EXPECT_THROW((void)calibrateFt(std::vector<FtCalibrationSample>(2)), FtCalibrationError);

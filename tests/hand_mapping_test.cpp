@@ -79,8 +79,8 @@ TEST(HapticBrakes, SwitchWithHysteresis) {
   EXPECT_TRUE(index(0.21));   // crosses engage
   EXPECT_TRUE(index(0.15));   // between: stays on (hysteresis)
   EXPECT_TRUE(index(0.11));
-  EXPECT_FALSE(index(0.09));  // below release
-  EXPECT_FALSE(index(0.15));  // between: stays off
+  EXPECT_FALSE(index(0.09));                // below release
+  EXPECT_FALSE(index(0.15));                // between: stays off
   EXPECT_FALSE(brakes.command().brake[0]);  // other fingers untouched
   fb.current[1] = std::nan("");
   EXPECT_FALSE(brakes.update(fb).brake[1]);  // a bad sample keeps the last decision

@@ -25,8 +25,8 @@ using Kind = SimHandConfig::Kind;
 
 Isometry3d toIsometry(const urdf::Pose& p) {
   Isometry3d X = Isometry3d::Identity();
-  X.linear() = Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z)
-                   .toRotationMatrix();
+  X.linear() =
+      Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z).toRotationMatrix();
   X.translation() = Vector3d(p.position.x, p.position.y, p.position.z);
   return X;
 }
@@ -163,9 +163,15 @@ TEST_P(HandUrdf, TheUrdfPutsEveryFingertipWhereTheSimulatedHandHasIt) {
 
 INSTANTIATE_TEST_SUITE_P(
     Hands, HandUrdf,
-    ::testing::Values(HandCase{Kind::kSvh, "svh.urdf", "right_", 20,
+    ::testing::Values(HandCase{Kind::kSvh,
+                               "svh.urdf",
+                               "right_",
+                               20,
                                {"thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinky_tip"}},
-                      HandCase{Kind::kSih, "sih.urdf", "left_", 15,
+                      HandCase{Kind::kSih,
+                               "sih.urdf",
+                               "left_",
+                               15,
                                {"thumb_tip", "index_tip", "middle_tip", "ring_tip", "little_tip"}}),
     [](const ::testing::TestParamInfo<HandCase>& hand) {
       return hand.param.kind == Kind::kSvh ? std::string("Svh") : std::string("Sih");

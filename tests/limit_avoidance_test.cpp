@@ -33,7 +33,7 @@ TEST(LimitAvoidance, PositionTermIsTheHyperbolaPushingAway) {
   const JointLimits l = pandaLimits();
   const LimitAvoidanceConfig c;  // t_p = 10 deg, beta_p = 1 Nm rad
   Vector7d q = middle(l);
-  q[0] = l.q_max[0] - 5 * kDeg;  // halfway into the 10 deg zone, upper side
+  q[0] = l.q_max[0] - 5 * kDeg;    // halfway into the 10 deg zone, upper side
   q[3] = l.q_min[3] + 7.5 * kDeg;  // lower side, a quarter in
   const LimitAvoidanceResult r = limitAvoidance(q, Vector7d::Zero(), l, c);
   // 1 (1/(5 deg) - 1/(10 deg)) = 1/0.0872665 - 1/0.1745329 = 11.4592 - 5.7296 = 5.7296 Nm
@@ -50,7 +50,7 @@ TEST(LimitAvoidance, VelocityTermOpposesTheMotion) {
   const JointLimits l = pandaLimits();
   const LimitAvoidanceConfig c;  // t_v = 40 deg/s, beta_v = 2 Nm rad/s
   Vector7d dq = Vector7d::Zero();
-  dq[1] = l.dq_max[1] - 20 * kDeg;   // 20 deg/s from the limit, moving up
+  dq[1] = l.dq_max[1] - 20 * kDeg;     // 20 deg/s from the limit, moving up
   dq[5] = -(l.dq_max[5] - 30 * kDeg);  // 30 deg/s from the limit, moving down
   const LimitAvoidanceResult r = limitAvoidance(middle(l), dq, l, c);
   // 2 (1/0.349066 - 1/0.698132) = 2 (2.86479 - 1.43239) = 2.86479 Nm against +dq
@@ -64,8 +64,8 @@ TEST(LimitAvoidance, VelocityTermOpposesTheMotion) {
 TEST(LimitAvoidance, AlphaUsesTheTighterOfPositionAndVelocity) {
   const JointLimits l = pandaLimits();
   Vector7d q = middle(l), dq = Vector7d::Zero();
-  q[2] = l.q_max[2] - 9 * kDeg;      // d_p / t_p = 0.9 -> alone alpha 0.8
-  dq[2] = l.dq_max[2] - 32 * kDeg;   // d_v / t_v = 0.8 -> alpha 0.6
+  q[2] = l.q_max[2] - 9 * kDeg;     // d_p / t_p = 0.9 -> alone alpha 0.8
+  dq[2] = l.dq_max[2] - 32 * kDeg;  // d_v / t_v = 0.8 -> alpha 0.6
   EXPECT_NEAR(limitAvoidance(q, dq, l, {}).alpha[2], 0.6, 1e-12);
 }
 

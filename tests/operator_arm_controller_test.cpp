@@ -124,7 +124,7 @@ TEST_F(Fixture, AlphaRemovesTauCmdAtAJointHalfwayIntoItsLimitZone) {
   EXPECT_NEAR(out.alpha[3], 0.0, 1e-12);
   EXPECT_NEAR(out.tau_lo[3], -5.7296, 1e-4);  // beta_p (1/5deg - 1/10deg)
   const Vector7d tau = toVector(out.command.tau_J);
-  EXPECT_NEAR(tau[3], out.tau_lo[3] + out.tau_co[3], 1e-9);  // tau_cmd gone at joint 4
+  EXPECT_NEAR(tau[3], out.tau_lo[3] + out.tau_co[3], 1e-9);   // tau_cmd gone at joint 4
   EXPECT_NEAR(tau[0], out.tau_cmd[0] + out.tau_co[0], 1e-9);  // untouched at joint 1
 }
 
@@ -145,7 +145,9 @@ TEST_F(Fixture, PredictiveModelFindsTheCommandedAvatarPoseAndWarnsOfItsLimit) {
   const OperatorArmOutput& out = c.step(in);
   // The prediction reaches the commanded hand pose (its joints may differ in the null space).
   EXPECT_NEAR((ref.pose(ref_data, out.q_avatar_pred, hand).translation() -
-               ref.pose(ref_data, q, hand).translation()).norm(), 0.0, 1e-5);
+               ref.pose(ref_data, q, hand).translation())
+                  .norm(),
+              0.0, 1e-5);
   // Joint 1 of the prediction is inside the 10 deg zone, so the avoidance acts on it.
   ASSERT_LT(ref.limits().q_max[0] - out.q_avatar_pred[0], 10 * kDeg);
   // Limit avoidance on the prediction, by hand: beta_p (1/d - 1/10deg), pushing down.

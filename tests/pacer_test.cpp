@@ -13,16 +13,15 @@ constexpr TimeNs kMs = 1'000'000;
 
 void busyFor(TimeNs d) {
   const TimeNs end = monotonicNow() + d;
-  while (monotonicNow() < end) {
-  }
+  while (monotonicNow() < end) {}
 }
 
 TEST(JitterStats, BucketsAndMoments) {
   JitterStats s;
-  s.record(500, kMs);       // < 1 us: bucket 0
-  s.record(1'500, kMs);     // [1, 2) us: bucket 1
-  s.record(3'000, kMs);     // [2, 4) us: bucket 2
-  s.record(2 * kMs, kMs);   // overrun
+  s.record(500, kMs);      // < 1 us: bucket 0
+  s.record(1'500, kMs);    // [1, 2) us: bucket 1
+  s.record(3'000, kMs);    // [2, 4) us: bucket 2
+  s.record(2 * kMs, kMs);  // overrun
   EXPECT_EQ(s.cycles, 4u);
   EXPECT_EQ(s.overruns, 1u);
   EXPECT_EQ(s.histogram[0], 1u);

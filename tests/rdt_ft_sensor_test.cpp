@@ -364,8 +364,8 @@ class HandSensor {
     if (::poll(&p, 1, 1000) != 1) return {};
     std::vector<std::uint8_t> b(64);
     peer_len_ = sizeof peer_;
-    const ssize_t n = ::recvfrom(fd_, b.data(), b.size(), 0, reinterpret_cast<sockaddr*>(&peer_),
-                                 &peer_len_);
+    const ssize_t n =
+        ::recvfrom(fd_, b.data(), b.size(), 0, reinterpret_cast<sockaddr*>(&peer_), &peer_len_);
     b.resize(n > 0 ? static_cast<std::size_t>(n) : 0);
     return b;
   }
@@ -385,14 +385,22 @@ class HandSensor {
 /// 36 record bytes: sequence, ft_sequence 0, status, Fx counts, other counts 0.
 std::vector<std::uint8_t> record(std::uint32_t seq, std::uint32_t status, std::int32_t fx) {
   const auto ufx = static_cast<std::uint32_t>(fx);
-  std::vector<std::uint8_t> b{
-      static_cast<std::uint8_t>(seq >> 24), static_cast<std::uint8_t>(seq >> 16),
-      static_cast<std::uint8_t>(seq >> 8),  static_cast<std::uint8_t>(seq),
-      0, 0, 0, 0,
-      static_cast<std::uint8_t>(status >> 24), static_cast<std::uint8_t>(status >> 16),
-      static_cast<std::uint8_t>(status >> 8),  static_cast<std::uint8_t>(status),
-      static_cast<std::uint8_t>(ufx >> 24), static_cast<std::uint8_t>(ufx >> 16),
-      static_cast<std::uint8_t>(ufx >> 8),  static_cast<std::uint8_t>(ufx)};
+  std::vector<std::uint8_t> b{static_cast<std::uint8_t>(seq >> 24),
+                              static_cast<std::uint8_t>(seq >> 16),
+                              static_cast<std::uint8_t>(seq >> 8),
+                              static_cast<std::uint8_t>(seq),
+                              0,
+                              0,
+                              0,
+                              0,
+                              static_cast<std::uint8_t>(status >> 24),
+                              static_cast<std::uint8_t>(status >> 16),
+                              static_cast<std::uint8_t>(status >> 8),
+                              static_cast<std::uint8_t>(status),
+                              static_cast<std::uint8_t>(ufx >> 24),
+                              static_cast<std::uint8_t>(ufx >> 16),
+                              static_cast<std::uint8_t>(ufx >> 8),
+                              static_cast<std::uint8_t>(ufx)};
   b.resize(36, 0);
   return b;
 }
@@ -452,7 +460,6 @@ TEST(RdtFtSensorBytes, RequestsOnTheWireAndSequenceRules) {
             (std::vector<std::uint8_t>{0x12, 0x34, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00}));
 }
 
-
 // ---------------------------------------------------------------------------------------------
 // The emulator on its own, driven by hand-written request bytes.
 
@@ -495,14 +502,15 @@ TEST(RdtEmulator, FiniteStreamOfHandCheckedRecords) {
     const std::vector<std::uint8_t> r = host.receive(1000);
     ASSERT_EQ(r.size(), 36u);
     const std::vector<std::uint8_t> expected{
-        0x00, 0x00, 0x00, seq,                     // rdt_sequence (first_sequence 1)
+        0x00, 0x00, 0x00, seq,                                 // rdt_sequence (first_sequence 1)
         0x00, 0x00, 0x00, static_cast<std::uint8_t>(seq - 1),  // ft_sequence from 0
-        0x00, 0x00, 0x00, 0x00,                    // status
-        0x00, 0x00, 0x27, 0x10,                    // Fx 10000
-        0xFF, 0xFF, 0xD8, 0xF0,                    // Fy -10000
-        0x00, 0x00, 0x00, 0x00,                    // Fz
-        0x00, 0x00, 0xC3, 0x50,                    // Tx 50000
-        0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00};
+        0x00, 0x00, 0x00, 0x00,                                // status
+        0x00, 0x00, 0x27, 0x10,                                // Fx 10000
+        0xFF, 0xFF, 0xD8, 0xF0,                                // Fy -10000
+        0x00, 0x00, 0x00, 0x00,                                // Fz
+        0x00, 0x00, 0xC3, 0x50,                                // Tx 50000
+        0x00, 0x00, 0x00, 0x00,
+        0x00, 0x00, 0x00, 0x00};
     EXPECT_EQ(r, expected) << "record " << int{seq};
   }
   EXPECT_TRUE(host.receive(50).empty()) << "a 3-sample stream sent a 4th record";

@@ -106,8 +106,8 @@ TEST(RdtRecord, EncodesToTheSameBytes) {
   r.rdt_sequence = 0x01020304;
   r.ft_sequence = 0x0A0B0C0D;
   r.status = 0x80010000;
-  r.counts = {10000, -20000, std::numeric_limits<std::int32_t>::max(), 100000, -1,
-              std::numeric_limits<std::int32_t>::min()};
+  r.counts = {10000,  -20000, std::numeric_limits<std::int32_t>::max(),
+              100000, -1,     std::numeric_limits<std::int32_t>::min()};
   std::array<std::uint8_t, kRecordSize> out{};
   encodeRecord(r, out);
   EXPECT_EQ(Bytes(out.begin(), out.end()), kRecordBytes);
@@ -155,12 +155,12 @@ TEST(RdtScaling, HexEAndNetFtCountsPerUnit) {
 
 TEST(RdtScaling, CountsRoundToNearestAndSaturate) {
   const auto c = toCounts({1.23456, -1.23456, 1e6, -1e6, std::nan(""), 0.000004}, kHexEScaling);
-  EXPECT_EQ(c[0], 12346);   // 12345.6 rounds up
+  EXPECT_EQ(c[0], 12346);  // 12345.6 rounds up
   EXPECT_EQ(c[1], -12346);
   EXPECT_EQ(c[2], std::numeric_limits<std::int32_t>::max());  // 1e10 counts saturate
   EXPECT_EQ(c[3], std::numeric_limits<std::int32_t>::min());  // -1e6 Nm * 1e5 = -1e11 too
-  EXPECT_EQ(c[4], 0);  // NaN
-  EXPECT_EQ(c[5], 0);  // 0.4 counts
+  EXPECT_EQ(c[4], 0);                                         // NaN
+  EXPECT_EQ(c[5], 0);                                         // 0.4 counts
 }
 
 TEST(RdtRate, OnlyWholeMillisecondPeriods) {
@@ -202,9 +202,9 @@ TEST(RdtUri, ParsesTheDocumentedForms) {
     EXPECT_EQ(p.endpoint.timeout_ms, 50u);
   }
   {
-    const UriParse p =
-        parseUri("NETFT://ft-sensor.local?counts_per_force=1e6&counts_per_torque=250000"
-                 "&filter=none");
+    const UriParse p = parseUri(
+        "NETFT://ft-sensor.local?counts_per_force=1e6&counts_per_torque=250000"
+        "&filter=none");
     ASSERT_TRUE(p.ok) << p.error;
     EXPECT_EQ(p.endpoint.flavor, Flavor::kNetFt);
     EXPECT_EQ(p.endpoint.host, "ft-sensor.local");

@@ -48,7 +48,8 @@ struct Cursor {
   std::uint64_t uint(int bytes) {
     if (i + static_cast<std::size_t>(bytes) > n) throw std::out_of_range("field past end");
     std::uint64_t v = 0;
-    for (int k = 0; k < bytes; ++k) v |= std::uint64_t{p[i + static_cast<std::size_t>(k)]} << (8 * k);
+    for (int k = 0; k < bytes; ++k)
+      v |= std::uint64_t{p[i + static_cast<std::size_t>(k)]} << (8 * k);
     i += static_cast<std::size_t>(bytes);
     return v;
   }
@@ -281,10 +282,9 @@ TEST(McapWriter, HeaderBytesAreAsTheSpecSays) {
   MemorySink* s = sink.get();
   McapWriter writer(std::move(sink), opts("hil 9.9"));
   // Magic, then Header: opcode 0x01, length 4 + 0 + 4 + 7 = 15, profile "" (u32 0), library.
-  const Bytes expected{0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n',
-                       0x01, 15, 0, 0, 0, 0, 0, 0, 0,
-                       0, 0, 0, 0,
-                       7, 0, 0, 0, 'h', 'i', 'l', ' ', '9', '.', '9'};
+  const Bytes expected{0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n', 0x01, 15, 0,
+                       0,    0,   0,   0,   0,   0,   0,    0,    0,    0,  7,
+                       0,    0,   0,   'h', 'i', 'l', ' ',  '9',  '.',  '9'};
   EXPECT_EQ(s->bytes(), expected);
   ASSERT_TRUE(writer.close());
 }
@@ -358,7 +358,8 @@ TEST(McapWriter, ChunksCloseAtTheSizeThreshold) {
   McapWriter writer(std::move(sink), opts("x", 1000));
   const auto ch = writer.addChannel(0, "/x", "json");
   const std::string payload(100, 'p');  // 9 + 22 + 100 = 131 bytes per message record
-  for (int i = 0; i < 20; ++i) ASSERT_TRUE(writer.write(ch, static_cast<std::uint64_t>(i), 0, payload));
+  for (int i = 0; i < 20; ++i)
+    ASSERT_TRUE(writer.write(ch, static_cast<std::uint64_t>(i), 0, payload));
   ASSERT_TRUE(writer.close());
   const Parsed p = parseFile(s->bytes());
   // 8 * 131 = 1048 >= 1000 > 7 * 131: chunks of 8, 8 and the remaining 4.
@@ -566,8 +567,7 @@ TEST(McapWriter, FileCutAnywhereKeepsEveryCompleteChunk) {
 TEST(McapWriter, BadCallsAreRefusedWithAReason) {
   auto sink = std::make_unique<MemorySink>();
   EXPECT_THROW(McapWriter(nullptr, {}), std::invalid_argument);
-  EXPECT_THROW(McapWriter(std::make_unique<MemorySink>(), opts("x", 0)),
-               std::invalid_argument);
+  EXPECT_THROW(McapWriter(std::make_unique<MemorySink>(), opts("x", 0)), std::invalid_argument);
   McapWriter writer(std::move(sink), opts("x"));
   EXPECT_THROW((void)writer.addSchema("", "jsonschema", "{}"), std::invalid_argument);
   EXPECT_THROW((void)writer.addChannel(7, "/t", "json"), std::invalid_argument);
@@ -664,8 +664,7 @@ extern "C" void onStop(int /*signal*/) { g_stop = 1; }
       if (t % 100'000'000 == 0) ::usleep(1000);  // let the parent's signal land mid-run
     }
     rc = w->close() ? 0 : 3;
-  } catch (...) {
-  }
+  } catch (...) {}
   ::_exit(rc);
 }
 

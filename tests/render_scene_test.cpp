@@ -103,7 +103,8 @@ TEST(RenderScene, TableTopSeenStraightOnHasItsOwnColourAndExtent) {
   // Top face at depth 2.0: half-size 0.5 m -> 0.5 / 2.0 * 240 = 60 px around the centre, so
   // columns 260..379 and rows 180..299 (the side faces project inside it: 0.5 / 2.04 * 240).
   for (const auto& [c, r_] : {std::pair{320, 240}, {261, 181}, {378, 298}, {261, 298}}) {
-    EXPECT_TRUE(near(im.at(c, r_), palette::kTable, 2)) << c << "," << r_ << " " << str(im.at(c, r_));
+    EXPECT_TRUE(near(im.at(c, r_), palette::kTable, 2))
+        << c << "," << r_ << " " << str(im.at(c, r_));
   }
   const Bounds b = bounds(im, [](Rgb p) { return near(p, palette::kTable, 2); });
   EXPECT_EQ(b.c0, 260);

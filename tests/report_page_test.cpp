@@ -49,8 +49,8 @@ TEST(ReportSeries, BucketsKeepLastOrLargestMagnitude) {
   SeriesStore s(0.25, 100);
   s.addColumn("pos", SeriesStore::Reduce::kLast);
   s.addColumn("force", SeriesStore::Reduce::kMaxAbs);
-  const double samples[][3] = {{0.0, 1.0, 2.0},     {0.125, 2.0, -5.0}, {0.25, 3.0, 4.0},
-                               {0.375, kNaN, 1.0},  {0.5, 5.0, kNaN},   {0.625, 6.0, kNaN}};
+  const double samples[][3] = {{0.0, 1.0, 2.0},    {0.125, 2.0, -5.0}, {0.25, 3.0, 4.0},
+                               {0.375, kNaN, 1.0}, {0.5, 5.0, kNaN},   {0.625, 6.0, kNaN}};
   for (const auto& row : samples) s.add(row[0], std::vector<double>{row[1], row[2]});
   s.flush();
   // Bucket 1: last pos 2.0 at t 0.125; force: |-5| > |2| -> -5 (sign kept).
@@ -88,8 +88,7 @@ TEST(ReportPage, FileStemsAndEscaping) {
   EXPECT_EQ(reportFileStem(""), "scenario");
   EXPECT_EQ(reportFileStem(".."), "scenario..");
   EXPECT_EQ(reportFileStem("index"), "index_");
-  EXPECT_EQ(htmlEscape("<a href='x'>&\"</a>"),
-            "&lt;a href=&#39;x&#39;&gt;&amp;&quot;&lt;/a&gt;");
+  EXPECT_EQ(htmlEscape("<a href='x'>&\"</a>"), "&lt;a href=&#39;x&#39;&gt;&amp;&quot;&lt;/a&gt;");
   EXPECT_EQ(htmlEscape("caf\xc3\xa9"), "caf\xc3\xa9");
   EXPECT_EQ(htmlEscape("bad\xff\x01"), "bad\\xff\\x01");
   // Tab and newline are kept, DEL and a truncated sequence escaped byte by byte.
@@ -158,7 +157,8 @@ TEST(ReportPage, IndexLinksThePagesThatExist) {
   EXPECT_NE(h.find("1 of 2 scenarios passed"), std::string::npos);
   EXPECT_NE(h.find("<a href=\"alpha.html\">alpha</a>"), std::string::npos);
   EXPECT_EQ(h.find("beta.html"), std::string::npos);  // no page: no dead link
-  EXPECT_NE(h.find("expected force &gt;= 2.00 N, actual 1.50 N, at t = 1.250 s"), std::string::npos);
+  EXPECT_NE(h.find("expected force &gt;= 2.00 N, actual 1.50 N, at t = 1.250 s"),
+            std::string::npos);
   fs::remove_all(dir);
 }
 

@@ -41,8 +41,7 @@ std::string dump(const std::vector<Diagnostic>& errors) {
 ::testing::AssertionResult hasError(const std::vector<Diagnostic>& errors, int line, int column,
                                     std::string_view fragment) {
   for (const auto& e : errors) {
-    if (e.line == line && e.column == column &&
-        e.message.find(fragment) != std::string::npos) {
+    if (e.line == line && e.column == column && e.message.find(fragment) != std::string::npos) {
       if (e.file != kInlineFile.string()) {
         return ::testing::AssertionFailure() << "wrong file name: " << e.file;
       }
@@ -101,21 +100,26 @@ const std::vector<BadFile>& badFiles() {
       // "duration: " is 10 characters: the value starts in column 11.
       {"WrongTypeIsReportedAtTheValue",
        "scenario: t\nduration: ten\nworld: worlds/test-world.yaml\n" + kTail,
-       std::nullopt, {{2, 11, "duration must be a number, got 'ten'"}}},
+       std::nullopt,
+       {{2, 11, "duration must be a number, got 'ten'"}}},
       // A quoted number is text, not a number (its mark is the opening quote).
       {"QuotedNumberIsText",
        "scenario: t\nduration: \"10\"\nworld: worlds/test-world.yaml\n" + kTail,
-       std::nullopt, {{2, 11, "must be a number"}}},
+       std::nullopt,
+       {{2, 11, "must be a number"}}},
       {"OutOfRangeDuration",
        "scenario: t\nduration: -1\nworld: worlds/test-world.yaml\n" + kTail,
-       std::nullopt, {{2, 11, "duration must be greater than 0, got -1 s"}}},
+       std::nullopt,
+       {{2, 11, "duration must be greater than 0, got -1 s"}}},
       // "link: {latency: 0.002, loss: " is 29 characters: 1.5 starts in column 30.
       {"OutOfRangeProbability",
        framed("link: {latency: 0.002, loss: 1.5}\n"),
-       std::nullopt, {{4, 30, "loss is a probability: it must lie in [0, 1], got 1.5"}}},
+       std::nullopt,
+       {{4, 30, "loss is a probability: it must lie in [0, 1], got 1.5"}}},
       {"EmptyValueIsReportedAtItsKey",
        "scenario: t\nduration:\nworld: worlds/test-world.yaml\n" + kTail,
-       1, {{2, 1, "'duration' has no value"}}},
+       1,
+       {{2, 1, "'duration' has no value"}}},
       {"ReportsEveryErrorOfAFile",
        headed(R"(link: {latency: -0.1, jitter: 0.001, loss: 2}
 criteria:
@@ -123,34 +127,43 @@ criteria:
   - {type: tracking, arm: avatar/right, max_eror: 0.01}
 )"),
        5,
-       {{4, 17, "latency must not be negative"},  // "link: {latency: " = 16
-        {4, 44, "loss is a probability"},         // after "..., loss: " = 43
-        {6, 45, "must end after it starts"},      // '[' after "during: "
+       {{4, 17, "latency must not be negative"},     // "link: {latency: " = 16
+        {4, 44, "loss is a probability"},            // after "..., loss: " = 43
+        {6, 45, "must end after it starts"},         // '[' after "during: "
         {7, 5, "missing required key 'max_error'"},  // the '{'
         {7, 41, "unknown key 'max_eror' (did you mean 'max_error'?)"}}},
       {"DuplicateKey",
        "scenario: t\nduration: 10\nduration: 20\nworld: worlds/test-world.yaml\n" + kTail,
-       1, {{3, 1, "duplicate key 'duration' (first at line 2)"}}},
+       1,
+       {{3, 1, "duplicate key 'duration' (first at line 2)"}}},
       // "controllers: {operator: {predictive_model: " is 43 characters.
       {"BooleansAreTrueOrFalseOnly",
        framed("controllers: {operator: {predictive_model: yes}}\n"),
-       std::nullopt, {{4, 44, "must be true or false, got 'yes'"}}},
+       std::nullopt,
+       {{4, 44, "must be true or false, got 'yes'"}}},
       // A tab where indentation is looked for: line 2, column 1.
-      {"TabIndentationIsMalformedYaml", "scenario: t\n\tduration: 10\n", 1,
+      {"TabIndentationIsMalformedYaml",
+       "scenario: t\n\tduration: 10\n",
+       1,
        {{2, 1, "YAML syntax error"}}},
       // An alias to an anchor that was never defined: the '*' after "duration: ".
-      {"UndefinedAliasIsMalformedYaml", "scenario: t\nduration: *nope\n", 1,
+      {"UndefinedAliasIsMalformedYaml",
+       "scenario: t\nduration: *nope\n",
+       1,
        {{2, 11, "YAML syntax error"}}},
       {"EmptyFile", "", std::nullopt, {{1, 1, "the file is empty"}}},
-      {"ListIsNotAScenario", "- a\n- b\n", std::nullopt,
+      {"ListIsNotAScenario",
+       "- a\n- b\n",
+       std::nullopt,
        {{1, 1, "scenario file must be a mapping"}}},
       // The second document starts at its "---" on line 2.
-      {"SecondDocument", "scenario: t\n---\nscenario: u\n", std::nullopt,
+      {"SecondDocument",
+       "scenario: t\n---\nscenario: u\n",
+       std::nullopt,
        {{2, 1, "one YAML document"}}},
       // A stray ',' outside any collection: yaml-cpp's LoadAll loops forever on it (the fuzzer
       // found it); the parser reports it at the comma (line 2, column 1) and returns.
-      {"StrayComma", "scenario: t\n, duration: 10\n", std::nullopt,
-       {{2, 1, "YAML syntax error"}}},
+      {"StrayComma", "scenario: t\n, duration: 10\n", std::nullopt, {{2, 1, "YAML syntax error"}}},
       {"StrayCommaAlone", ",", std::nullopt, {{1, 1, "YAML syntax error"}}},
 
       // --- stations
@@ -168,7 +181,8 @@ criteria:
        framed(R"(stations:
   avatar: {gloves: sim}
 )"),
-       std::nullopt, {{5, 12, "unknown key 'gloves'"}}},
+       std::nullopt,
+       {{5, 12, "unknown key 'gloves'"}}},
       // "  - {type: holds_pose, arm: " is 28 characters.
       {"ReferenceToAnAbsentArm",
        headed(R"(stations:
@@ -176,13 +190,15 @@ criteria:
 criteria:
   - {type: holds_pose, arm: avatar/left, during: [1, 2], max_drift: 0.01}
 )"),
-       1, {{7, 29, "the avatar/left arm is none in stations"}}},
+       1,
+       {{7, 29, "the avatar/left arm is none in stations"}}},
       // The F/T sensor has nothing to sit on without its arm: reported at the station's mapping.
       {"SensorWithoutItsArm",
        framed(R"(stations:
   avatar: {arms: {left: none}}
 )"),
-       std::nullopt, {{5, 11, "the left ft sensor needs the left arm"}}},
+       std::nullopt,
+       {{5, 11, "the left ft sensor needs the left arm"}}},
 
       // --- events
       {"TwoTriggers",
@@ -193,14 +209,16 @@ criteria:
     action: user_stop
     arm: all
 )"),
-       std::nullopt, {{7, 5, "event 'e' has two triggers"}}},
+       std::nullopt,
+       {{7, 5, "event 'e' has two triggers"}}},
       {"NoTrigger",
        framed(R"(events:
   - id: e
     action: user_stop
     arm: all
 )"),
-       std::nullopt, {{5, 5, "event 'e' has no trigger"}}},
+       std::nullopt,
+       {{5, 5, "event 'e' has no trigger"}}},
       {"DelayWithATime",
        framed(R"(events:
   - id: e
@@ -209,7 +227,8 @@ criteria:
     action: user_stop
     arm: all
 )"),
-       std::nullopt, {{7, 5, "delay belongs to a when trigger"}}},
+       std::nullopt,
+       {{7, 5, "delay belongs to a when trigger"}}},
       // "    action: " is 12 characters.
       {"UnknownAction",
        framed(R"(events:
@@ -217,7 +236,8 @@ criteria:
     at: 1.0
     action: jump
 )"),
-       std::nullopt, {{7, 13, "unknown value 'jump'"}}},
+       std::nullopt,
+       {{7, 13, "unknown value 'jump'"}}},
       {"MissingArgument",
        framed(R"(events:
   - id: p
@@ -235,13 +255,15 @@ criteria:
   - {id: e, at: 1, action: user_stop, arm: all}
   - {id: e, at: 2, action: user_release, arm: all}
 )"),
-       std::nullopt, {{6, 10, "event id 'e' is used twice (first at line 5)"}}},
+       std::nullopt,
+       {{6, 10, "event id 'e' is used twice (first at line 5)"}}},
       // "  - {id: e, at: " is 16 characters.
       {"EventTimeAfterTheEnd",
        framed(R"(events:
   - {id: e, at: 11, action: user_stop, arm: all}
 )"),
-       std::nullopt, {{5, 17, "after the end of the run (duration 10 s)"}}},
+       std::nullopt,
+       {{5, 17, "after the end of the run (duration 10 s)"}}},
       // Each signal value follows "  - {id: a, when: {signal: " (27 characters).
       {"SignalNames",
        framed(R"(events:
@@ -275,11 +297,15 @@ criteria:
        {{5, 86, "value must have 6 numbers, got 3"}, {6, 82, "a dropout fault takes no value"}}},
       // `hole` starts in column 93 of the first line, the second's value in column 93.
       {"HoleOfACylinder",
-       framed("events:\n  - {id: p, at: 0, action: spawn, object: part, shape: cylinder, radius: 0.01, length: 0.1, hole: [0.01, 0.01], xyz: [0, 0, 1]}\n"),
-       std::nullopt, {{5, 93, "hole does not apply to a cylinder"}}},
+       framed("events:\n  - {id: p, at: 0, action: spawn, object: part, shape: cylinder, radius: "
+              "0.01, length: 0.1, hole: [0.01, 0.01], xyz: [0, 0, 1]}\n"),
+       std::nullopt,
+       {{5, 93, "hole does not apply to a cylinder"}}},
       {"HoleWiderThanTheBox",
-       framed("events:\n  - {id: p, at: 0, action: spawn, object: part, shape: box, size: [0.06, 0.06, 0.02], hole: [0.07, 0.01], xyz: [0, 0, 1]}\n"),
-       std::nullopt, {{5, 93, "must be smaller than the box's x and y"}}},
+       framed("events:\n  - {id: p, at: 0, action: spawn, object: part, shape: box, size: [0.06, "
+              "0.06, 0.02], hole: [0.07, 0.01], xyz: [0, 0, 1]}\n"),
+       std::nullopt,
+       {{5, 93, "must be smaller than the box's x and y"}}},
 
       // --- the modelled human
       // Keyframe mappings open in column 9 ("      - {"); the t value is in column 13.
@@ -303,18 +329,21 @@ criteria:
     fingers:
       - {t: 1, flexion: [0.2, 0.2, 1.2, 0.2, 0.2]}
 )"),
-       std::nullopt, {{7, 36, "flexion[2] must lie in [0, 1], got 1.2"}}},
+       std::nullopt,
+       {{7, 36, "flexion[2] must lie in [0, 1], got 1.2"}}},
 
       // --- fixtures
       {"MissingWorld",
        "scenario: t\nduration: 10\nworld: worlds/missing.yaml\n" + kTail,
-       std::nullopt, {{3, 8, "world file 'worlds/missing.yaml' not found"}}},
+       std::nullopt,
+       {{3, 8, "world file 'worlds/missing.yaml' not found"}}},
       // "  left: {motion: " is 17 characters.
       {"MissingMotion",
        framed(R"(operator:
   left: {motion: motions/missing.csv}
 )"),
-       std::nullopt, {{5, 18, "motion file 'motions/missing.csv' not found"}}},
+       std::nullopt,
+       {{5, 18, "motion file 'motions/missing.csv' not found"}}},
 
       // --- criteria
       // "  - {type: holds_pose, arm: avatar/right, during: " is 50 characters; "  - {type: reflex,
@@ -331,14 +360,16 @@ criteria:
         {8, 46, "no event has the id 'nope'"}}},
       {"UnknownCriterionType",
        headed("criteria:\n  - {type: reflx, arm: all}\n"),
-       std::nullopt, {{5, 12, "unknown value 'reflx' (did you mean 'reflex'?)"}}},
+       std::nullopt,
+       {{5, 12, "unknown value 'reflx' (did you mean 'reflex'?)"}}},
       // The default id of the first is within_limits-1; the second takes it explicitly.
       {"CriterionIdUsedTwice",
        headed(R"(criteria:
   - {type: within_limits, arm: all}
   - {id: within_limits-1, type: no_reflex, arm: all}
 )"),
-       std::nullopt, {{6, 10, "criterion id 'within_limits-1' is used twice (first at line 5)"}}},
+       std::nullopt,
+       {{6, 10, "criterion id 'within_limits-1' is used twice (first at line 5)"}}},
       {"EmptyCriteria", headed("criteria: []\n"), std::nullopt, {{4, 11, "criteria is empty"}}},
       // "  - {type: brake, side: " is 24 characters.
       {"BrakeNeedsTheGlove",
@@ -347,7 +378,8 @@ events: [{id: e, at: 1, action: mark}]
 criteria:
   - {type: brake, side: left, finger: all, engaged: true, after: e, within: 0.1}
 )"),
-       std::nullopt, {{7, 25, "the operator's left glove is none in stations"}}},
+       std::nullopt,
+       {{7, 25, "the operator's left glove is none in stations"}}},
   };
   return kCases;
 }
@@ -378,9 +410,8 @@ TEST(ScenarioParser, MissingFileHasNoPosition) {
   const auto missing = parseScenarioFile(kDataDir / "no-such-file.yaml");
   ASSERT_EQ(missing.errors.size(), 1U);
   EXPECT_EQ(missing.errors[0].line, 0);
-  EXPECT_EQ(missing.errors[0].str(),
-            (kDataDir / "no-such-file.yaml").string() +
-                ": cannot open the file (missing or not readable)");
+  EXPECT_EQ(missing.errors[0].str(), (kDataDir / "no-such-file.yaml").string() +
+                                         ": cannot open the file (missing or not readable)");
 }
 
 // --- fixture lookup ----------------------------------------------------------------------------
@@ -388,9 +419,10 @@ TEST(ScenarioParser, MissingFileHasNoPosition) {
 class FixtureRoot : public ::testing::Test {
  protected:
   void SetUp() override {
-    root_ = fs::temp_directory_path() /
-            ("hil-scenario-root-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-             "-" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    root_ =
+        fs::temp_directory_path() /
+        ("hil-scenario-root-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
+         "-" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(root_);
     fs::create_directories(root_ / "repo" / "fixtures" / "worlds");
     fs::create_directories(root_ / "repo" / "scenarios" / "ci");
@@ -415,20 +447,23 @@ TEST_F(FixtureRoot, RepositoryRootIsTheNearestParentHoldingFixtures) {
   EXPECT_EQ(*root, (root_ / "repo").lexically_normal());
   const auto result = parseWithWorld(scenario, "fixtures/worlds/w.yaml");
   ASSERT_TRUE(result.ok()) << dump(result.errors);
-  EXPECT_EQ(result.scenario->world, (root_ / "repo" / "fixtures" / "worlds" / "w.yaml").lexically_normal());
+  EXPECT_EQ(result.scenario->world,
+            (root_ / "repo" / "fixtures" / "worlds" / "w.yaml").lexically_normal());
 }
 
 TEST_F(FixtureRoot, BesideTheScenarioComesFirst) {
   const fs::path scenario = root_ / "repo" / "scenarios" / "ci" / "s.yaml";
   const auto result = parseWithWorld(scenario, "beside.yaml");
   ASSERT_TRUE(result.ok()) << dump(result.errors);
-  EXPECT_EQ(result.scenario->world, (root_ / "repo" / "scenarios" / "ci" / "beside.yaml").lexically_normal());
+  EXPECT_EQ(result.scenario->world,
+            (root_ / "repo" / "scenarios" / "ci" / "beside.yaml").lexically_normal());
 }
 
 TEST_F(FixtureRoot, WithoutARootTheErrorSaysSo) {
   fs::create_directories(root_ / "loose");
   const fs::path scenario = root_ / "loose" / "s.yaml";
-  if (findRepositoryRoot(scenario.parent_path())) GTEST_SKIP() << "a parent of the temp folder holds fixtures/";
+  if (findRepositoryRoot(scenario.parent_path()))
+    GTEST_SKIP() << "a parent of the temp folder holds fixtures/";
   const auto result = parseWithWorld(scenario, "fixtures/worlds/w.yaml");
   ASSERT_EQ(result.errors.size(), 1U) << dump(result.errors);
   EXPECT_EQ(result.errors[0].line, 3);
@@ -652,9 +687,12 @@ criteria:
 }
 
 TEST(ScenarioParser, SpawnedBoxesMayHaveAHole) {
-  const ParseResult ok = parseScenarioText(
-      kHead + "events:\n  - {id: p, at: 0, action: spawn, object: part, shape: box, size: [0.06, 0.06, 0.02], hole: [0.02, 0.03], xyz: [0, 0, 1]}\n" + kTail,
-      kInlineFile);
+  const ParseResult ok =
+      parseScenarioText(kHead +
+                            "events:\n  - {id: p, at: 0, action: spawn, object: part, shape: box, "
+                            "size: [0.06, 0.06, 0.02], hole: [0.02, 0.03], xyz: [0, 0, 1]}\n" +
+                            kTail,
+                        kInlineFile);
   ASSERT_TRUE(ok.ok()) << dump(ok.errors);
   const auto& spawn = std::get<SpawnAction>(ok.scenario->events[0].action);
   EXPECT_EQ(spawn.shape->hole, (std::array<double, 2>{0.02, 0.03}));

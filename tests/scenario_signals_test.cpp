@@ -24,11 +24,10 @@ TEST(ScenarioSignals, EverythingSimulated) {
   EXPECT_EQ(signals.size(), 72U);
   EXPECT_TRUE(std::is_sorted(signals.begin(), signals.end(),
                              [](const auto& a, const auto& b) { return a.name < b.name; }));
-  for (const char* name :
-       {"avatar/right/arm/q", "avatar/right/arm/tau_c", "avatar/right/arm/mode",
-        "avatar/right/ft/wrench", "avatar/right/hand/current", "operator/left/glove/flexion",
-        "operator/left/glove/brake", "operator/right/human/force", "link/up/delay",
-        "link/down/lost"}) {
+  for (const char* name : {"avatar/right/arm/q", "avatar/right/arm/tau_c", "avatar/right/arm/mode",
+                           "avatar/right/ft/wrench", "avatar/right/hand/current",
+                           "operator/left/glove/flexion", "operator/left/glove/brake",
+                           "operator/right/human/force", "link/up/delay", "link/down/lost"}) {
     EXPECT_NE(find(signals, name), nullptr) << name;
   }
   EXPECT_EQ(find(signals, "operator/right/arm/palm_pose_d"), nullptr);  // avatar only
@@ -73,9 +72,10 @@ TEST(ScenarioSignals, NameForm) {
   EXPECT_FALSE(signalNameError("avatar/right/arm/q").has_value());
   EXPECT_FALSE(signalNameError("link/down/delay").has_value());
   EXPECT_FALSE(signalNameError("operator/left/human/force").has_value());
-  for (const char* bad : {"", "avatar", "avatar/right/q", "avatar/right/arm/q/x", "robot/right/arm/q",
-                          "avatar/middle/arm/q", "avatar/right/leg/q", "avatar/right/arm/qq",
-                          "link/up", "link/left/delay", "link/up/latency", "avatar//arm/q"}) {
+  for (const char* bad :
+       {"", "avatar", "avatar/right/q", "avatar/right/arm/q/x", "robot/right/arm/q",
+        "avatar/middle/arm/q", "avatar/right/leg/q", "avatar/right/arm/qq", "link/up",
+        "link/left/delay", "link/up/latency", "avatar//arm/q"}) {
     EXPECT_TRUE(signalNameError(bad).has_value()) << bad;
   }
   EXPECT_NE(signalNameError("avatar/right/arm/qq")->find("known: q, dq"), std::string::npos);

@@ -39,7 +39,8 @@ TEST(SenseGloveUri, HandAndPort) {
   EXPECT_NE(parseGloveUri("sg://right").error.find("expected senseglove://"), std::string::npos);
   EXPECT_NE(parseGloveUri("senseglove://right?port=ttyACM0").error.find("device path"),
             std::string::npos);
-  EXPECT_NE(parseGloveUri("senseglove://right?rate=5").error.find("unknown query key 'rate'"), std::string::npos);
+  EXPECT_NE(parseGloveUri("senseglove://right?rate=5").error.find("unknown query key 'rate'"),
+            std::string::npos);
 }
 
 // ---- serial permissions ---------------------------------------------------------------------
@@ -123,8 +124,10 @@ TEST(SenseGloveMapping, SensorAnglesFingerMajorProximalToDistal) {
 TEST(SenseGloveMapping, BrakesToForceFeedbackLevels) {
   constexpr std::array<int, 5> full = ffbLevels({true, false, true, false, false}, 100);
   EXPECT_EQ(full, (std::array<int, 5>{100, 0, 100, 0, 0}));
-  EXPECT_EQ(ffbLevels({false, true, false, false, true}, 60), (std::array<int, 5>{0, 60, 0, 0, 60}));
-  EXPECT_EQ(ffbLevels({true, true, true, true, true}, 150), (std::array<int, 5>{100, 100, 100, 100, 100}));
+  EXPECT_EQ(ffbLevels({false, true, false, false, true}, 60),
+            (std::array<int, 5>{0, 60, 0, 0, 60}));
+  EXPECT_EQ(ffbLevels({true, true, true, true, true}, 150),
+            (std::array<int, 5>{100, 100, 100, 100, 100}));
 }
 
 // ---- the driver over the simulated glove -----------------------------------------------------
@@ -136,8 +139,10 @@ sim::SimGloveConfig quiet() {
 }
 
 struct Bench {
-  Bench() : world(test::avatarOnlyWorld()), sim_glove(world, "sim/glove", quiet()),
-            device(world, sim_glove, /*right=*/true) {}
+  Bench()
+      : world(test::avatarOnlyWorld()),
+        sim_glove(world, "sim/glove", quiet()),
+        device(world, sim_glove, /*right=*/true) {}
   SenseGloveConfig config(std::string uri = "senseglove://right") {
     SenseGloveConfig c;
     c.uri = std::move(uri);
@@ -172,7 +177,8 @@ TEST(SenseGlove, AnglesFollowTheSimulatedGlove) {
   const GloveState truth = b.device.simState();
   ASSERT_GT(truth.angle[5], 0.0);
   ASSERT_TRUE(Bench::waitFor([&] {
-    return glove.read(0, s).ok() && s.angle[5] == static_cast<double>(static_cast<float>(truth.angle[5]));
+    return glove.read(0, s).ok() &&
+           s.angle[5] == static_cast<double>(static_cast<float>(truth.angle[5]));
   }));
   for (std::size_t i = 0; i < controllers::kGloveJoints; ++i) {
     // the SDK hands out floats: equal to the float of the truth
@@ -201,7 +207,7 @@ TEST(SenseGlove, BrakesReachTheGloveAsLevelsAndRelease) {
   const int sent = b.device.hapticsReceived();
   std::this_thread::sleep_for(std::chrono::milliseconds(20));
   EXPECT_EQ(b.device.hapticsReceived(), sent);  // latched: sent on change only
-  glove.deactivate();  // releases
+  glove.deactivate();                           // releases
   ASSERT_TRUE(Bench::waitFor([&] { return b.device.lastLevels()[1] == 0; }));
   EXPECT_EQ(glove.write(0, cmd).code, StatusCode::kRefused);
   glove.shutdown();
@@ -229,7 +235,8 @@ TEST(SenseGlove, ConfigureSaysWhatIsMissing) {
       left.configure();
       FAIL();
     } catch (const ConfigurationError& e) {
-      EXPECT_NE(std::string(e.what()).find("no left-handed SenseGlove"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("no left-handed SenseGlove"), std::string::npos)
+          << e.what();
     }
   }
   {
@@ -239,7 +246,8 @@ TEST(SenseGlove, ConfigureSaysWhatIsMissing) {
       glove.configure();
       FAIL();
     } catch (const ConfigurationError& e) {
-      EXPECT_NE(std::string(e.what()).find("SenseCom is not running"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("SenseCom is not running"), std::string::npos)
+          << e.what();
     }
     sgcore_shim::SimGloveDevice::setSenseComRunning(true);
   }

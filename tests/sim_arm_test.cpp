@@ -40,7 +40,8 @@ struct RateLimitedPd {
   Vector7d D{(Vector7d() << 50, 50, 50, 50, 30, 25, 15).finished()};        // [Nm s/rad]
   Vector7d last{Vector7d::Zero()};
   Vector7d operator()(const ArmState& s, const Vector7d& q_d, const Vector7d& dq_d) {
-    const Vector7d tau = K.cwiseProduct(q_d - toVector(s.q)) + D.cwiseProduct(dq_d - toVector(s.dq));
+    const Vector7d tau =
+        K.cwiseProduct(q_d - toVector(s.q)) + D.cwiseProduct(dq_d - toVector(s.dq));
     const Vector7d step = (tau - last).cwiseMax(-0.99).cwiseMin(0.99);  // < 1 Nm per 1 ms
     last += step;
     return last;
@@ -178,8 +179,8 @@ void runQuietTest(const SimArmConfig& cfg, double& worst_tau, double& worst_f) {
     dq_d[0] = 0.3 * 2 * std::numbers::pi * 0.5 * std::cos(2 * std::numbers::pi * 0.5 * t);
     ASSERT_TRUE(b.cycle([&](const ArmState& s) { return pd(s, q_d, dq_d); }).ok()) << b.describe();
     worst_tau = std::max(worst_tau, toVector(b.state().tau_ext_hat_filtered).cwiseAbs().maxCoeff());
-    worst_f = std::max(worst_f, Eigen::Map<const Vector6d>(b.state().O_F_ext_hat_K.data())
-                                    .head<3>().norm());
+    worst_f = std::max(worst_f,
+                       Eigen::Map<const Vector6d>(b.state().O_F_ext_hat_K.data()).head<3>().norm());
   }
 }
 
@@ -418,8 +419,8 @@ TEST(SimArm, JointHardStopsHoldAgainstFullTorque) {
                    return tau;
                  }).ok())
         << "cycle " << i << ": " << b.describe();
-    worst_over = std::max({worst_over, b.state().q[3] - info.q_max[3],
-                           info.q_min[6] - b.state().q[6]});
+    worst_over =
+        std::max({worst_over, b.state().q[3] - info.q_max[3], info.q_min[6] - b.state().q[6]});
   }
   EXPECT_LT(worst_over, 2e-3);  // [rad]
   EXPECT_NEAR(b.state().q[3], info.q_max[3], 2e-3);
@@ -547,8 +548,8 @@ TEST(SimArm, MountedArmsOfTheBimanualWorldHoldStill) {
   World world(loadWorldFile(std::string(HIL_SOURCE_DIR) + "/fixtures/worlds/bimanual.yaml"));
   std::vector<std::unique_ptr<SimArm>> arms;
   std::vector<BodyId> hands;
-  for (const std::string side : {"avatar/right_", "avatar/left_", "operator/right_",
-                                 "operator/left_"}) {
+  for (const std::string side :
+       {"avatar/right_", "avatar/left_", "operator/right_", "operator/left_"}) {
     SimArmConfig cfg;
     cfg.base_link = side + "panda_link0";
     arms.push_back(std::make_unique<SimArm>(world, side, cfg));

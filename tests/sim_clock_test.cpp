@@ -36,8 +36,8 @@ TEST(SimClock, RunsEachLoopAtItsRateInLockstep) {
   EXPECT_EQ(ft.count, 6);
   EXPECT_EQ(clock.now(), 10 * kMs);
   // Times in us, dt in us; the first call has dt 0 (franka::Duration semantics).
-  const std::vector<std::string> head{"arm@0/0", "ft@0/0", "arm@1000/1000", "arm@2000/1000",
-                                      "ft@2000/2000", "arm@3000/1000"};
+  const std::vector<std::string> head{"arm@0/0",       "ft@0/0",       "arm@1000/1000",
+                                      "arm@2000/1000", "ft@2000/2000", "arm@3000/1000"};
   ASSERT_GE(log.size(), head.size());
   EXPECT_EQ(std::vector<std::string>(log.begin(), log.begin() + 6), head);
 }

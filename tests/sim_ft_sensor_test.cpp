@@ -25,9 +25,9 @@ using controllers::WrenchSample;
 using drivers::StatusCode;
 
 const std::string kPandaFtHand = std::string(HIL_SOURCE_DIR) + "/fixtures/urdf/panda_ft_hand.urdf";
-constexpr double kHandMass = 1.0;                 // [kg] fixtures/urdf/panda_ft_hand.urdf
-const Vector3d kHandCom_S(0.0, 0.0, 0.06);        // [m] hand_base COM; hand_base = sensor frame
-constexpr double kG = 9.81;                       // [m/s^2]
+constexpr double kHandMass = 1.0;           // [kg] fixtures/urdf/panda_ft_hand.urdf
+const Vector3d kHandCom_S(0.0, 0.0, 0.06);  // [m] hand_base COM; hand_base = sensor frame
+constexpr double kG = 9.81;                 // [m/s^2]
 // The box hand's inertia about its COM, along S's axes [kg m^2] (the fixture's hand_base).
 const Eigen::Matrix3d kHandInertia_S =
     Vector3d(0.001875, 0.001333333333, 0.000808333333).asDiagonal();
@@ -71,10 +71,10 @@ struct Rig {
 
 TEST(SimFtSensor, ReadsTheHandsWeightInSeveralOrientations) {
   const Vector7d configs[] = {
-      pandaReadyPose(),  // sensor z pointing down
-      (Vector7d() << 0.0, -0.3, 0.0, -2.2, 0.0, 0.4, 0.0).finished(),   // tilted
-      (Vector7d() << 0.4, 0.2, -0.3, -1.6, 1.3, 1.2, 0.7).finished(),   // sideways
-      (Vector7d() << 0.0, 0.0, 0.0, -0.5, 0.0, 3.5, 0.0).finished(),    // sensor z up-ish
+      pandaReadyPose(),                                                // sensor z pointing down
+      (Vector7d() << 0.0, -0.3, 0.0, -2.2, 0.0, 0.4, 0.0).finished(),  // tilted
+      (Vector7d() << 0.4, 0.2, -0.3, -1.6, 1.3, 1.2, 0.7).finished(),  // sideways
+      (Vector7d() << 0.0, 0.0, 0.0, -0.5, 0.0, 3.5, 0.0).finished(),   // sensor z up-ish
   };
   for (const Vector7d& q : configs) {
     Rig rig;
@@ -98,8 +98,8 @@ TEST(SimFtSensor, ReadsAKnownPush) {
   // 20 N sideways and 10 N up, at the hand frame's origin (0.06 m along S z, -0.02 m along x).
   const Vector3d f_W(0.0, 20.0, 10.0);
   const Vector3d p_W = rig.world.pose(rig.world.body("hand_frame")).translation();
-  const Vector6d F1 = rig.settleAndAverage(
-      400, 200, [&] { rig.world.applyExternalForce(hand, f_W, p_W); });
+  const Vector6d F1 =
+      rig.settleAndAverage(400, 200, [&] { rig.world.applyExternalForce(hand, f_W, p_W); });
   const Isometry3d X_SW = rig.X_WS().inverse();
   // The push reaches the sensor through the hand: force R_SW f, moment r x f about S.
   const Vector3d f_S = X_SW.linear() * f_W;
@@ -207,8 +207,8 @@ struct RateLimitedPd {
   Vector7d last{Vector7d::Zero()};
   Vector7d operator()(const ArmState& s, const Vector7d& q_d, const Vector7d& dq_d,
                       const Vector7d& tau_ff) {
-    const Vector7d tau = K.cwiseProduct(q_d - toVector(s.q)) +
-                         D.cwiseProduct(dq_d - toVector(s.dq)) + tau_ff;
+    const Vector7d tau =
+        K.cwiseProduct(q_d - toVector(s.q)) + D.cwiseProduct(dq_d - toVector(s.dq)) + tau_ff;
     last += (tau - last).cwiseMax(-0.9).cwiseMin(0.9);  // 900 Nm/s
     return last;
   }
@@ -220,7 +220,9 @@ class TorqueRig {
  public:
   explicit TorqueRig(const Vector7d& q0, WorldDescription d = singleArm(),
                      SimFtSensorConfig cfg = noiseless())
-      : world_(std::move(d)), arm_(world_, "sim/arm", tolerant()), sensor_(world_, "sim/ft", cfg),
+      : world_(std::move(d)),
+        arm_(world_, "sim/arm", tolerant()),
+        sensor_(world_, "sim/ft", cfg),
         model_(controllers::ArmModel::fromFile(kPandaFtHand, "panda_link0", "hand_base")),
         sensor_model_(
             controllers::ArmModel::fromFile(kPandaFtHand, "panda_link0", "ft_sensor_frame")),
@@ -287,8 +289,7 @@ class TorqueRig {
   Isometry3d X_WS() const { return world_.pose(world_.body("ft_sensor_frame")); }
   /// Hand COM in W from the KDL model's forward kinematics (independent of Bullet).
   Vector3d comFromModel(const Vector7d& q) {
-    return world_.armInfo(arm_id_).X_WO *
-           (model_.pose(data_, q, model_.tipFrame()) * kHandCom_S);
+    return world_.armInfo(arm_id_).X_WO * (model_.pose(data_, q, model_.tipFrame()) * kHandCom_S);
   }
   Eigen::Matrix3d handRotationFromModel(const Vector7d& q) {
     return world_.armInfo(arm_id_).X_WO.linear() *
@@ -389,9 +390,9 @@ MotionResult compareWhileMoving(int joint, double amplitude, double omega, int m
   const Vector7d q0 = pandaReadyPose();
   TorqueRig rig(q0);
   for (int i = 0; i < 200; ++i) rig.cycle();
-  std::vector<Vector3d> c;           // COM after every step
-  std::vector<Eigen::Matrix3d> R;    // hand orientation after every step
-  std::vector<Vector6d> F_W;         // the sensor's true wrench in W, NaN off-sample
+  std::vector<Vector3d> c;         // COM after every step
+  std::vector<Eigen::Matrix3d> R;  // hand orientation after every step
+  std::vector<Vector6d> F_W;       // the sensor's true wrench in W, NaN off-sample
   for (int k = 0; k < ms; ++k) {
     const double t = (k + 1) * kStepS;  // the PD targets the state at the end of the step
     Vector7d q_d = q0, dq_d = Vector7d::Zero();

@@ -72,7 +72,7 @@ TEST(SimGlove, FlexionOneClosesBothHandsFullyThroughTheMapping) {
   const controllers::HandMapping svh(controllers::svhHandMapping());
   const controllers::HandCommand c = svh.map(b.state);
   // The SVH's upper limits (spread stays 0: spread is not flexion).
-  const std::array<double, 9> closed{0.9704, 0.9879, 1.334, 0.79849, 1.334,
+  const std::array<double, 9> closed{0.9704,  0.9879,  1.334,   0.79849, 1.334,
                                      0.79849, 0.98175, 0.98175, 0.0};
   for (std::size_t i = 0; i < 9; ++i) EXPECT_DOUBLE_EQ(c.position_d[i], closed[i]) << i;
   const controllers::HandMapping sih(controllers::sihHandMapping());
@@ -144,7 +144,8 @@ std::vector<double> noiseRun(std::uint64_t seed) {
   std::vector<double> v;
   for (int k = 0; k < 5 * 500; ++k) {
     b.step();
-    if (b.world.time() % 5'000'000 == 0) v.insert(v.end(), b.state.angle.begin(), b.state.angle.end());
+    if (b.world.time() % 5'000'000 == 0)
+      v.insert(v.end(), b.state.angle.begin(), b.state.angle.end());
   }
   return v;
 }

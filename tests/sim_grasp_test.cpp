@@ -33,14 +33,14 @@ constexpr double kG = 9.81;
 /// gravity compensation, as FCI).
 struct GraspRig {
   /// `q_start`: the arm's joint positions at t = 0 (none: the URDF's ready pose).
-  explicit GraspRig(std::vector<ObjectDescription> objects, const std::string& side_prefix = "right_",
+  explicit GraspRig(std::vector<ObjectDescription> objects,
+                    const std::string& side_prefix = "right_",
                     const std::optional<Vector7d>& q_start = std::nullopt)
       : prefix(side_prefix),
         world(describe(std::move(objects), side_prefix, q_start)),
-        model(controllers::ArmModel::fromFile(std::string(HIL_SOURCE_DIR) +
-                                                  "/fixtures/urdf/avatar.urdf",
-                                              side_prefix + "panda_link0",
-                                              side_prefix + "hand_frame")),
+        model(controllers::ArmModel::fromFile(
+            std::string(HIL_SOURCE_DIR) + "/fixtures/urdf/avatar.urdf", side_prefix + "panda_link0",
+            side_prefix + "hand_frame")),
         data(model.makeData()) {
     const std::string base = "avatar/" + side_prefix + "panda_link0";
     SimArmConfig ac;
@@ -181,7 +181,8 @@ struct HeldBar {
   HeldBar() : rig({bar(test::avatarHandFrame("right_"))}), bar_id(rig.world.body("bar")) {
     // Opposition and the four fingers fully, thumb flexion 0.3: the thumb under the bar, the
     // fingers' cage around it.
-    close.position_d = {0.3 * 0.9704, 0.9879, 1.334, 0.79849, 1.334, 0.79849, 0.98175, 0.98175, 0.0};
+    close.position_d = {0.3 * 0.9704, 0.9879,  1.334,   0.79849, 1.334,
+                        0.79849,      0.98175, 0.98175, 0.0};
     for (int k = 0; k < kHandoverSteps; ++k) {
       rig.world.applyExternalForce(bar_id, Vector3d(0, 0, kBarMass * kG),
                                    rig.world.pose(bar_id).translation());
@@ -350,7 +351,8 @@ TEST(SimGrasp, TheSihHooksTheHoledTubeOffItsStandsWithTheThumbOpen) {
   EXPECT_GE(braking, 2);
 }
 
-TEST(SimGrasp, TheHoledTubeInTheOpposedThumbsGraspSlipsLessThanFiveMillimetresAtHalfAMetrePerSecond) {
+TEST(SimGrasp,
+     TheHoledTubeInTheOpposedThumbsGraspSlipsLessThanFiveMillimetresAtHalfAMetrePerSecond) {
   // The hook alone lets the tube go under the strokes' 5 m/s^2 (the fingers cannot hold it
   // against 1.5 g); the thumb opposed under it (opposition fully, flexion half) holds it.
   HeldTube h(1.5708, 0.8);

@@ -17,8 +17,8 @@ namespace {
 TEST(SimHandAlloc, ReadWriteStepAllocateNothingAfterWarmUp) {
   ASSERT_TRUE(test::allocationCountingActive());
   const Isometry3d X_WH = test::avatarHandFrame("right_");
-  World world(test::avatarOnlyWorld({test::boxInHandFrame(
-      "plate", X_WH, Vector3d(0.10, 0.0, 0.04), Vector3d(0.20, 0.20, 0.02))}));
+  World world(test::avatarOnlyWorld({test::boxInHandFrame("plate", X_WH, Vector3d(0.10, 0.0, 0.04),
+                                                          Vector3d(0.20, 0.20, 0.02))}));
   SimHandConfig rc;
   rc.arm_base_link = "avatar/right_panda_link0";
   SimHandConfig lc;
@@ -26,7 +26,8 @@ TEST(SimHandAlloc, ReadWriteStepAllocateNothingAfterWarmUp) {
   lc.arm_base_link = "avatar/left_panda_link0";
   SimHand right(world, "right", rc), left(world, "left", lc);
   SimGlove glove_r(world, "glove_r", {}), glove_l(world, "glove_l", {});
-  for (drivers::Device* d : std::initializer_list<drivers::Device*>{&right, &left, &glove_r, &glove_l}) {
+  for (drivers::Device* d :
+       std::initializer_list<drivers::Device*>{&right, &left, &glove_r, &glove_l}) {
     d->configure();
     d->activate();
   }

@@ -4,9 +4,9 @@
 // from the model.
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cmath>
 #include <memory>
 #include <numbers>
 #include <string>
@@ -27,21 +27,20 @@ constexpr std::size_t kSvhChannels = 9;
 //   thumb flexion   65000 x 0.97 / 170000 = 0.370882   thumb opposition 50000 x 0.99 / 145000
 //   = 0.341379;  distal 45000 x 1.33 / 45000 = 1.33;  proximal 40000 x 0.8 / 40000 = 0.8;
 //   ring, pinky 45000 x 0.98 / 45000 = 0.98;  spread 25000 x 0.58 / 45000 = 0.322222  [rad/s]
-constexpr std::array<double, kSvhChannels> kSvhSpeed{0.370882, 0.341379, 1.33, 0.8, 1.33,
-                                                      0.8,      0.98,     0.98, 0.322222};
+constexpr std::array<double, kSvhChannels> kSvhSpeed{0.370882, 0.341379, 1.33, 0.8,     1.33,
+                                                     0.8,      0.98,     0.98, 0.322222};
 // URDF upper limits [rad] (devices.md).
-constexpr std::array<double, kSvhChannels> kSvhMax{0.9704, 0.9879,  1.334,   0.79849, 1.334,
-                                                    0.79849, 0.98175, 0.98175, 0.5829};
+constexpr std::array<double, kSvhChannels> kSvhMax{0.9704,  0.9879,  1.334,   0.79849, 1.334,
+                                                   0.79849, 0.98175, 0.98175, 0.5829};
 // Current limits [A] (devices.md: 500/500/300/350/300/350/300/300/500 mA).
-constexpr std::array<double, kSvhChannels> kSvhLimit{0.5, 0.5, 0.3, 0.35, 0.3,
-                                                      0.35, 0.3, 0.3, 0.5};
+constexpr std::array<double, kSvhChannels> kSvhLimit{0.5, 0.5, 0.3, 0.35, 0.3, 0.35, 0.3, 0.3, 0.5};
 
 struct Bench {
   explicit Bench(SimHandConfig c, std::vector<ObjectDescription> objects = {})
       : world(test::avatarOnlyWorld(std::move(objects))) {
     if (c.arm_base_link.empty()) {
-      c.arm_base_link = c.kind == Kind::kSvh ? "avatar/right_panda_link0"
-                                             : "avatar/left_panda_link0";
+      c.arm_base_link =
+          c.kind == Kind::kSvh ? "avatar/right_panda_link0" : "avatar/left_panda_link0";
     }
     hand = std::make_unique<SimHand>(world, "hand", c);
     hand->configure();
@@ -117,8 +116,7 @@ TEST(SimHand, SvhChannelsReachTheirRangeEndsAtTheSpeedLimit) {
 
 TEST(SimHand, SihChannelsReachTheirRangeEndsAtTheSpeedLimit) {
   // Five channels of 0..pi/2 (1.5708 rad), each in 1 s.
-  checkFullRangeMoves(Kind::kSih, std::vector<double>(5, 1.5708),
-                      std::vector<double>(5, 1.5708));
+  checkFullRangeMoves(Kind::kSih, std::vector<double>(5, 1.5708), std::vector<double>(5, 1.5708));
 }
 
 TEST(SimHand, SvhHomesToTheIdlePositions) {
@@ -219,8 +217,8 @@ TEST(SimHand, FreeMotionDrawsOnlyFrictionCurrent) {
 struct PlateBench : Bench {
   static std::vector<ObjectDescription> plate() {
     const Isometry3d X_WH = test::avatarHandFrame("right_");
-    return {test::boxInHandFrame("plate", X_WH, Vector3d(0.10, 0.0, 0.04),
-                                 Vector3d(0.20, 0.20, 0.02))};
+    return {
+        test::boxInHandFrame("plate", X_WH, Vector3d(0.10, 0.0, 0.04), Vector3d(0.20, 0.20, 0.02))};
   }
   PlateBench() : Bench(quiet(Kind::kSvh), plate()) {}
 };
@@ -296,12 +294,14 @@ TEST(SimHand, ClosingAroundACanDrivesTheIndexCurrentAboveTheBrakeThreshold) {
   can.shape = ShapeKind::kCylinder;
   can.size = Vector3d(0.033, 0.12, 0.0);
   can.X_WB = X_WH;
-  can.X_WB.linear() = X_WH.linear() * Eigen::AngleAxisd(std::numbers::pi / 2, Vector3d::UnitX()).toRotationMatrix();
+  can.X_WB.linear() =
+      X_WH.linear() * Eigen::AngleAxisd(std::numbers::pi / 2, Vector3d::UnitX()).toRotationMatrix();
   can.X_WB.translation() = X_WH * Vector3d(0.07, 0.0, 0.034);
   Bench b(quiet(Kind::kSvh), {can});
   HandCommand cmd;
-  cmd.position_d = {0.5 * 0.9704, 0.5 * 0.9879, 0.9 * 1.334, 0.9 * 0.79849, 0.9 * 1.334,
-                    0.9 * 0.79849, 0.9 * 0.98175, 0.9 * 0.98175, 0.0};
+  cmd.position_d = {0.5 * 0.9704,  0.5 * 0.9879,  0.9 * 1.334,
+                    0.9 * 0.79849, 0.9 * 1.334,   0.9 * 0.79849,
+                    0.9 * 0.98175, 0.9 * 0.98175, 0.0};
   for (int k = 0; k < 2000; ++k) b.cycle(cmd);
   const double index_current = std::max(std::abs(b.state.current[2]), std::abs(b.state.current[3]));
   EXPECT_GT(index_current, 0.25);

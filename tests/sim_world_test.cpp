@@ -56,8 +56,8 @@ TEST(SimWorld, LinkPosesAgreeWithTheKdlModel) {
       (Vector7d() << 0.3, -0.5, 0.4, -1.8, -0.6, 1.2, 0.9).finished(),
       (Vector7d() << -1.2, 0.7, -0.9, -2.4, 1.1, 2.8, -1.5).finished(),
   };
-  const char* links[] = {"panda_link1", "panda_link3", "panda_link5", "panda_link7",
-                         "panda_link8", "ft_sensor_frame", "hand_base", "hand_frame"};
+  const char* links[] = {"panda_link1", "panda_link3",     "panda_link5", "panda_link7",
+                         "panda_link8", "ft_sensor_frame", "hand_base",   "hand_frame"};
   for (const Vector7d& q : qs) {
     world.setArmState(arm, q);
     for (const char* link : links) {

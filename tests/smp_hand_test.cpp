@@ -66,7 +66,8 @@ TEST(SmpHand, ConfigureAcknowledgesReferencesInOrderThenStartsStreams) {
   // References: index, middle, ring+little, thumb flexion, thumb opposition = 14 15 16 13 12.
   std::vector<int> referenced;
   for (const auto& r : rx) {
-    if (cmdOf(r) == static_cast<std::uint8_t>(Command::kReference)) referenced.push_back(r.message.module);
+    if (cmdOf(r) == static_cast<std::uint8_t>(Command::kReference))
+      referenced.push_back(r.message.module);
   }
   EXPECT_EQ(referenced, (std::vector<int>{14, 15, 16, 13, 12}));
   // Last: the streams, 10 ms (0.01f), position + current.

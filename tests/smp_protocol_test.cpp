@@ -163,17 +163,20 @@ TEST(SmpProtocol, SingleFramesDecode) {
   EXPECT_EQ(command, 0x88);
   EXPECT_EQ(code, 0xD9);
   // MOVE_POS reply: estimated time 0.25 s.
-  ASSERT_EQ(parser.feed(frame(0x710, {0x05, 0xB0, 0x00, 0x00, 0x80, 0x3E}), m), FeedResult::kMessage);
+  ASSERT_EQ(parser.feed(frame(0x710, {0x05, 0xB0, 0x00, 0x00, 0x80, 0x3E}), m),
+            FeedResult::kMessage);
   float t = 0;
   ASSERT_TRUE(decodeMovePosReply(m, t));
   EXPECT_EQ(t, 0.25F);
   // The host side: MOVE_POS 45 deg and GET_STATE 0.01 s, mode 5.
   FrameParser modules(Origin::kHost, 12, 5);
-  ASSERT_EQ(modules.feed(frame(0x50C, {0x05, 0xB0, 0x00, 0x00, 0x34, 0x42}), m), FeedResult::kMessage);
+  ASSERT_EQ(modules.feed(frame(0x50C, {0x05, 0xB0, 0x00, 0x00, 0x34, 0x42}), m),
+            FeedResult::kMessage);
   float p = 0;
   ASSERT_TRUE(decodeMovePos(m, p));
   EXPECT_EQ(p, 45.0F);
-  ASSERT_EQ(modules.feed(frame(0x50C, {0x06, 0x95, 0x0A, 0xD7, 0x23, 0x3C, 0x05}), m), FeedResult::kMessage);
+  ASSERT_EQ(modules.feed(frame(0x50C, {0x06, 0x95, 0x0A, 0xD7, 0x23, 0x3C, 0x05}), m),
+            FeedResult::kMessage);
   float period = 0;
   std::uint8_t mode = 0;
   ASSERT_TRUE(decodeGetState(m, period, mode));
@@ -200,13 +203,13 @@ TEST(SmpProtocol, MalformedFramesAreCountedAndDropped) {
   long_len.len = 9;
   EXPECT_TRUE(dropped(long_len));
   EXPECT_EQ(parser.counters().bad_frame, 3u);
-  EXPECT_TRUE(dropped(frame(0x70C, {})));                          // no D-Len
-  EXPECT_TRUE(dropped(frame(0x70C, {0x00, 0x8B})));                // D-Len 0
-  EXPECT_TRUE(dropped(frame(0x70C, {0x05, 0xB0, 0x00})));          // D-Len 5 in 3 bytes
-  EXPECT_TRUE(dropped(frame(0x70C, {0x02, 0xB0, 0x00, 0x00})));    // D-Len 2 in 4 bytes
+  EXPECT_TRUE(dropped(frame(0x70C, {})));                              // no D-Len
+  EXPECT_TRUE(dropped(frame(0x70C, {0x00, 0x8B})));                    // D-Len 0
+  EXPECT_TRUE(dropped(frame(0x70C, {0x05, 0xB0, 0x00})));              // D-Len 5 in 3 bytes
+  EXPECT_TRUE(dropped(frame(0x70C, {0x02, 0xB0, 0x00, 0x00})));        // D-Len 2 in 4 bytes
   EXPECT_TRUE(dropped(frame(0x70C, {0x08, 0xB0, 1, 2, 3, 4, 5, 6})));  // D-Len 8 unfragmented
   EXPECT_EQ(parser.counters().bad_length, 5u);
-  EXPECT_TRUE(dropped(frame(0x70C, {0x03, 0x86, 1, 2, 3})));       // END, no START
+  EXPECT_TRUE(dropped(frame(0x70C, {0x03, 0x86, 1, 2, 3})));           // END, no START
   EXPECT_TRUE(dropped(frame(0x70C, {0x09, 0x85, 1, 2, 3, 4, 5, 6})));  // MIDDLE, no START
   EXPECT_EQ(parser.counters().fragment_orphan, 2u);
   EXPECT_TRUE(dropped(frame(0x70C, {0x41, 0x84, 1, 2, 3, 4, 5, 6})));  // D-Len 65 > 64
@@ -278,7 +281,8 @@ TEST(SmpProtocol, EveryLengthRoundTrips) {
     ASSERT_EQ(n, framesFor(d_len)) << d_len;
     FrameParser parser(Origin::kModule, 20, 1);
     Message back;
-    for (std::size_t k = 0; k + 1 < n; ++k) ASSERT_EQ(parser.feed(out[k], back), FeedResult::kFragment);
+    for (std::size_t k = 0; k + 1 < n; ++k)
+      ASSERT_EQ(parser.feed(out[k], back), FeedResult::kFragment);
     ASSERT_EQ(parser.feed(out[n - 1], back), FeedResult::kMessage) << d_len;
     EXPECT_EQ(back.d_len, m.d_len);
     EXPECT_EQ(back.body, m.body);
@@ -298,12 +302,12 @@ TEST(SmpProtocol, HandUri) {
   EXPECT_EQ(p.uri.first_module, 251);
   EXPECT_EQ(p.uri.period_ms, 5u);
   EXPECT_EQ(p.uri.timeout_ms, 250u);
-  for (const char* bad : {"smp+can://can0", "smp+can://?module=1", "can://can0?module=1",
-                          "smp+can://can0?module=0", "smp+can://can0?module=252",
-                          "smp+can://can0?module=12&module=13", "smp+can://can0?module=x",
-                          "smp+can://can0?module=12&speed=1", "smp+can://can0?module=12&period_ms=0",
-                          "smp+can://a/b?module=12", "smp+can://abcdefghijklmnop?module=1",
-                          "smp+can://can0?module"}) {
+  for (const char* bad :
+       {"smp+can://can0", "smp+can://?module=1", "can://can0?module=1", "smp+can://can0?module=0",
+        "smp+can://can0?module=252", "smp+can://can0?module=12&module=13",
+        "smp+can://can0?module=x", "smp+can://can0?module=12&speed=1",
+        "smp+can://can0?module=12&period_ms=0", "smp+can://a/b?module=12",
+        "smp+can://abcdefghijklmnop?module=1", "smp+can://can0?module"}) {
     p = parseHandUri(bad, 5);
     EXPECT_FALSE(p.ok) << bad;
     EXPECT_NE(p.error.find(bad), std::string::npos) << p.error;

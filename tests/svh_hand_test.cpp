@@ -78,8 +78,8 @@ TEST(SvhHand, ConfigureSendsFirmwareRequestThenTheEnableSequenceInOrder) {
 
 TEST(SvhHand, HomingFindsEachHardStopAndSetsSoftLimits) {
   SvhEmulatorConfig config;
-  config.hard_stop_ticks = {40'000, 35'000, 20'000, -25'000, 21'000, -26'000, 22'000, 23'000,
-                            24'000};
+  config.hard_stop_ticks = {40'000,  35'000, 20'000, -25'000, 21'000,
+                            -26'000, 22'000, 23'000, 24'000};
   SvhEmulator emulator(std::move(config));
   auto hand = makeHand(emulator);
   const auto t0 = std::chrono::steady_clock::now();

@@ -273,8 +273,10 @@ TEST(SvhProtocol, FramesSplitAtEveryPointAreReassembled) {
   stream.insert(stream.end(), b.begin(), b.end());
   for (std::size_t cut = 0; cut <= stream.size(); ++cut) {
     StreamParser p;
-    std::vector<Frame> frames = parseAll(p, Bytes(stream.begin(), stream.begin() + static_cast<long>(cut)));
-    const std::vector<Frame> rest = parseAll(p, Bytes(stream.begin() + static_cast<long>(cut), stream.end()));
+    std::vector<Frame> frames =
+        parseAll(p, Bytes(stream.begin(), stream.begin() + static_cast<long>(cut)));
+    const std::vector<Frame> rest =
+        parseAll(p, Bytes(stream.begin() + static_cast<long>(cut), stream.end()));
     frames.insert(frames.end(), rest.begin(), rest.end());
     ASSERT_EQ(frames.size(), 2u) << "cut at " << cut;
     EXPECT_EQ(frames[0].index, 0x01);

@@ -18,8 +18,8 @@ struct Palm {
 };
 
 TEST(WorldStartPosture, PalmsDownFingersForwardAtTheStatedPoints) {
-  World world(hil::sim::loadWorldFile(std::string(HIL_SOURCE_DIR) +
-                                      "/fixtures/worlds/bimanual.yaml"));
+  World world(
+      hil::sim::loadWorldFile(std::string(HIL_SOURCE_DIR) + "/fixtures/worlds/bimanual.yaml"));
   const Palm palms[] = {{"avatar/right_hand_frame", 0.55, -0.25, 0.92},
                         {"avatar/left_hand_frame", 0.55, 0.25, 0.92},
                         {"operator/right_hand_frame", -3.0 + 0.30, -0.20, 0.85},

@@ -87,13 +87,13 @@ struct FciArmConfig {
 
 /// Counters of the loop (read them from the loop thread, or after it has returned).
 struct FciDiagnostics {
-  std::uint64_t cycles{0};             ///< states delivered to the sink
-  std::uint64_t control_loops{0};      ///< control() calls (motions started)
-  std::uint64_t aborted_motions{0};    ///< ControlExceptions caught
-  std::uint64_t recoveries{0};         ///< automaticErrorRecovery() calls that returned
-  std::uint64_t commands_resent{0};    ///< moving cycles without a write() (torque resent)
-  std::int64_t callback_ns_max{0};     ///< longest callback, sink included [ns, wall clock]
-  std::int64_t callback_ns_total{0};   ///< sum over all callbacks [ns, wall clock]
+  std::uint64_t cycles{0};            ///< states delivered to the sink
+  std::uint64_t control_loops{0};     ///< control() calls (motions started)
+  std::uint64_t aborted_motions{0};   ///< ControlExceptions caught
+  std::uint64_t recoveries{0};        ///< automaticErrorRecovery() calls that returned
+  std::uint64_t commands_resent{0};   ///< moving cycles without a write() (torque resent)
+  std::int64_t callback_ns_max{0};    ///< longest callback, sink included [ns, wall clock]
+  std::int64_t callback_ns_total{0};  ///< sum over all callbacks [ns, wall clock]
 };
 
 template <typename Franka>
@@ -106,9 +106,11 @@ class FciArmT final : public Arm {
   using Model = typename Franka::Model;
 
   /// @throws ConfigurationError for a malformed URI (nothing is contacted before configure()).
-  FciArmT(std::string name, FciArmConfig config) : Arm(std::move(name)), config_(std::move(config)) {
+  FciArmT(std::string name, FciArmConfig config)
+      : Arm(std::move(name)), config_(std::move(config)) {
     const FciUriParse parsed = parseFciUri(config_.uri);
-    if (!parsed.ok) throw ConfigurationError(this->name() + ": '" + config_.uri + "': " + parsed.error);
+    if (!parsed.ok)
+      throw ConfigurationError(this->name() + ": '" + config_.uri + "': " + parsed.error);
     endpoint_ = parsed.endpoint;
   }
   ~FciArmT() override { stop_.store(true); }
@@ -130,9 +132,8 @@ class FciArmT final : public Arm {
                                 controllers::Jacobian& O_J_EE) const noexcept {
     if (!model_) return false;
     try {
-      const std::array<double, 7> c_a =
-          model_->coriolis(raw_state_, raw_state_.I_total, raw_state_.m_total,
-                           raw_state_.F_x_Ctotal);
+      const std::array<double, 7> c_a = model_->coriolis(raw_state_, raw_state_.I_total,
+                                                         raw_state_.m_total, raw_state_.F_x_Ctotal);
       const std::array<double, 42> J_a =
           model_->zeroJacobian(Franka::Frame::kEndEffector, raw_state_);
       for (int j = 0; j < 7; ++j) {
@@ -309,14 +310,14 @@ class FciArmT final : public Arm {
     if (!moving_) start_requested_ = true;
     finish_requested_ = command.motion_finished;
     if (too_fast) {
-      return Status::Fault("torque rate above 1000 Nm/s: FCI aborts the motion "
-                           "(controller_torque_discontinuity)");
+      return Status::Fault(
+          "torque rate above 1000 Nm/s: FCI aborts the motion "
+          "(controller_torque_discontinuity)");
     }
     return Status::Ok();
   }
 
  private:
-
   void sendThresholds(const controllers::CollisionThresholds& t) {
     try {
       robot_->setCollisionBehavior(t.lower_torque, t.upper_torque, t.lower_force, t.upper_force);

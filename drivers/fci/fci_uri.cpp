@@ -24,9 +24,8 @@ FciUriParse parseFciUri(std::string_view text) {
     return fail("port " + quotedPart(std::to_string(*uri.port)) +
                 ": FCI uses fixed ports (TCP 1337 and its UDP stream), give only the host");
   }
-  for (const std::string& why :
-       {checkHostName(uri), checkNoPath(uri),
-        checkQueryKeys(uri, {"realtime", "limit_rate", "cutoff_hz"})}) {
+  for (const std::string& why : {checkHostName(uri), checkNoPath(uri),
+                                 checkQueryKeys(uri, {"realtime", "limit_rate", "cutoff_hz"})}) {
     if (!why.empty()) return fail(why);
   }
 

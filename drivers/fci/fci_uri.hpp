@@ -24,10 +24,10 @@ namespace hil::drivers::fci {
 inline constexpr double kCutoffOffHz = 1000.0;  ///< franka::kMaxCutoffFrequency: no filtering
 
 struct FciEndpoint {
-  std::string host;               ///< franka::Robot's franka_address
-  bool realtime_enforce{true};    ///< RealtimeConfig::kEnforce (true) or kIgnore
-  bool limit_rate{false};         ///< control()'s limit_rate argument
-  double cutoff_hz{kCutoffOffHz}; ///< control()'s cutoff_frequency argument [Hz]
+  std::string host;                ///< franka::Robot's franka_address
+  bool realtime_enforce{true};     ///< RealtimeConfig::kEnforce (true) or kIgnore
+  bool limit_rate{false};          ///< control()'s limit_rate argument
+  double cutoff_hz{kCutoffOffHz};  ///< control()'s cutoff_frequency argument [Hz]
 };
 
 struct FciUriParse {

@@ -1,5 +1,5 @@
-#include "drivers/monotonic_clock.hpp"
 #include "drivers/rdt/rdt_emulator.hpp"
+#include "drivers/monotonic_clock.hpp"
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -159,13 +159,12 @@ void RdtEmulator::serviceRequests(TimeNs t) {
     socklen_t from_len = sizeof from;
     const ssize_t n = ::recvfrom(fd_, buffer.data(), buffer.size(), MSG_DONTWAIT | MSG_TRUNC,
                                  reinterpret_cast<sockaddr*>(&from), &from_len);
-    if (n < 0) return;  // EAGAIN, or an ICMP error from a vanished owner: nothing to answer
+    if (n < 0) return;      // EAGAIN, or an ICMP error from a vanished owner: nothing to answer
     if (silent_) continue;  // unplugged: the request never reaches the box
     Request request;
     const std::size_t size = static_cast<std::size_t>(n);
-    if (size > buffer.size() ||
-        parseRequest(std::span<const std::uint8_t>(buffer.data(), size), request) !=
-            ParseResult::kOk) {
+    if (size > buffer.size() || parseRequest(std::span<const std::uint8_t>(buffer.data(), size),
+                                             request) != ParseResult::kOk) {
       ++stats_.bad_requests;
       continue;
     }

@@ -38,8 +38,8 @@
 // Every control method is thread-safe.
 #pragma once
 
-#include <atomic>
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <mutex>
@@ -77,17 +77,17 @@ using SampleSource = std::function<RdtSample(TimeNs t)>;
 inline constexpr std::uint32_t kStatusNoSample = 0x8000'0000u;
 
 struct RdtEmulatorConfig {
-  std::uint16_t port{0};          ///< UDP port on 127.0.0.1; 0 = ephemeral (see port())
-  std::uint32_t rate_hz{500};     ///< output rate until a kSetRate request [Hz], 1..1000
-  Scaling scaling{kHexEScaling};  ///< counts per unit put on the wire
-  Filter filter{Filter::kNone};   ///< sensor-side low-pass until a kSetFilter request
-  WrenchSource source;            ///< empty: the default constant + noise source below
+  std::uint16_t port{0};                 ///< UDP port on 127.0.0.1; 0 = ephemeral (see port())
+  std::uint32_t rate_hz{500};            ///< output rate until a kSetRate request [Hz], 1..1000
+  Scaling scaling{kHexEScaling};         ///< counts per unit put on the wire
+  Filter filter{Filter::kNone};          ///< sensor-side low-pass until a kSetFilter request
+  WrenchSource source;                   ///< empty: the default constant + noise source below
   std::array<double, 6> S_F_constant{};  ///< default source: constant [N, N, N, Nm, Nm, Nm]
-  double force_noise_std{0.0};    ///< default source: white noise per axis [N]
-  double torque_noise_std{0.0};   ///< default source: white noise per axis [Nm]
-  std::uint64_t seed{1};          ///< default source: std::mt19937_64 seed
+  double force_noise_std{0.0};           ///< default source: white noise per axis [N]
+  double torque_noise_std{0.0};          ///< default source: white noise per axis [Nm]
+  std::uint64_t seed{1};                 ///< default source: std::mt19937_64 seed
   std::uint32_t first_sequence{1};  ///< rdt_sequence of the first record of the emulator's life
-  SampleSource sample_source;     ///< when set: replaces `source` and the default source
+  SampleSource sample_source;       ///< when set: replaces `source` and the default source
   /// The source already applies the sensor-side low-pass (a simulated sensor with its own
   /// filter): filter requests are recorded (stats().filter_code) but not applied a second time.
   bool source_filters{false};
@@ -106,17 +106,17 @@ enum class Malformed : std::uint8_t {
 struct RdtEmulatorStats {
   std::uint64_t records_sent{0};
   std::uint64_t malformed_sent{0};
-  std::uint64_t requests{0};          ///< well-formed requests received
-  std::uint64_t bad_requests{0};      ///< malformed or unsupported requests, ignored
+  std::uint64_t requests{0};      ///< well-formed requests received
+  std::uint64_t bad_requests{0};  ///< malformed or unsupported requests, ignored
   std::uint64_t starts{0};
   std::uint64_t stops{0};
   std::uint64_t bias_requests{0};
-  std::uint64_t late_wakeups{0};      ///< wake-ups more than a period late (records sent late)
-  std::uint64_t skipped{0};           ///< records never sent: more than 16 periods late (pumped:
-                                      ///< deadlines between two pump() calls)
-  TimeNs max_late{0};                 ///< worst lateness of a record behind its deadline [ns]
-  std::uint32_t rate_hz{0};           ///< output rate now [Hz]
-  std::uint32_t filter_code{0};       ///< Filter code now
+  std::uint64_t late_wakeups{0};  ///< wake-ups more than a period late (records sent late)
+  std::uint64_t skipped{0};       ///< records never sent: more than 16 periods late (pumped:
+                                  ///< deadlines between two pump() calls)
+  TimeNs max_late{0};             ///< worst lateness of a record behind its deadline [ns]
+  std::uint32_t rate_hz{0};       ///< output rate now [Hz]
+  std::uint32_t filter_code{0};   ///< Filter code now
   bool streaming{false};
   bool biased{false};
 };
@@ -182,13 +182,13 @@ class RdtEmulator {
   // Emulator thread only.
   std::array<unsigned char, 128> owner_{};  // sockaddr_storage of the stream's owner
   unsigned owner_len_{0};
-  std::uint32_t remaining_{0};              // records left of a finite stream (0 = infinite)
+  std::uint32_t remaining_{0};  // records left of a finite stream (0 = infinite)
   std::uint32_t sequence_;
   std::uint32_t ft_sequence_{0};
-  TimeNs period_{2'000'000};                // [ns]
-  TimeNs next_send_{0};                     // deadline [ns]: CLOCK_MONOTONIC, or pump()'s clock
-  std::array<double, 6> S_F_bias_{};        // subtracted from the output while biased
-  std::array<double, 6> S_F_output_{};      // the last value put on the wire, before bias
+  TimeNs period_{2'000'000};            // [ns]
+  TimeNs next_send_{0};                 // deadline [ns]: CLOCK_MONOTONIC, or pump()'s clock
+  std::array<double, 6> S_F_bias_{};    // subtracted from the output while biased
+  std::array<double, 6> S_F_output_{};  // the last value put on the wire, before bias
   std::array<double, 6> S_F_filtered_{};
   bool filter_primed_{false};
   std::mt19937_64 rng_;

@@ -1,5 +1,5 @@
-#include "drivers/monotonic_clock.hpp"
 #include "drivers/rdt/rdt_ft_sensor.hpp"
+#include "drivers/monotonic_clock.hpp"
 
 #include <netdb.h>
 #include <poll.h>
@@ -56,13 +56,13 @@ void RdtFtSensor::onConfigure() {
   addrinfo* found = nullptr;
   const std::string port = std::to_string(endpoint_.port);
   if (const int rc = getaddrinfo(endpoint_.host.c_str(), port.c_str(), &hints, &found); rc != 0) {
-    throw ConfigurationError("cannot resolve host '" + endpoint_.host + "' of URI '" +
-                             config_.uri + "': " + gai_strerror(rc));
+    throw ConfigurationError("cannot resolve host '" + endpoint_.host + "' of URI '" + config_.uri +
+                             "': " + gai_strerror(rc));
   }
   int last_errno = 0;
   for (const addrinfo* a = found; a != nullptr && fd_ < 0; a = a->ai_next) {
-    const int fd = ::socket(a->ai_family, a->ai_socktype | SOCK_NONBLOCK | SOCK_CLOEXEC,
-                            a->ai_protocol);
+    const int fd =
+        ::socket(a->ai_family, a->ai_socktype | SOCK_NONBLOCK | SOCK_CLOEXEC, a->ai_protocol);
     if (fd < 0) {
       last_errno = errno;
       continue;
@@ -194,8 +194,8 @@ void RdtFtSensor::send(rdt::Command command, std::uint32_t data) {
 void RdtFtSensor::drain(TimeNs t_now) noexcept {
   if (fd_ < 0) return;
   for (std::size_t batch = 0; batch < kMaxBatches; ++batch) {
-    const int n = ::recvmmsg(fd_, messages_.data(), static_cast<unsigned>(kBatch), MSG_DONTWAIT,
-                             nullptr);
+    const int n =
+        ::recvmmsg(fd_, messages_.data(), static_cast<unsigned>(kBatch), MSG_DONTWAIT, nullptr);
     if (n < 0) {
       if (errno == EAGAIN || errno == EWOULDBLOCK) return;
       ++counters_.socket_errors;

@@ -100,9 +100,9 @@ class RdtFtSensor final : public FtSensor {
   [[nodiscard]] Status doRead(TimeNs now, WrenchSample& sample) override;
 
  private:
-  static constexpr std::size_t kBatch = 16;        // datagrams per recvmmsg call
-  static constexpr std::size_t kMaxBatches = 64;   // bounds one read(): 1024 datagrams
-  static constexpr std::size_t kBufferSize = 64;   // > 36, so a too-long datagram is seen
+  static constexpr std::size_t kBatch = 16;       // datagrams per recvmmsg call
+  static constexpr std::size_t kMaxBatches = 64;  // bounds one read(): 1024 datagrams
+  static constexpr std::size_t kBufferSize = 64;  // > 36, so a too-long datagram is seen
 
   void send(rdt::Command command, std::uint32_t data);  // throws; off the loop
   bool sendNoThrow(rdt::Command command, std::uint32_t data) noexcept;
@@ -123,13 +123,13 @@ class RdtFtSensor final : public FtSensor {
 
   RdtCounters counters_;
   WrenchSample sample_;
-  bool have_record_{false};     // a record arrived since activate
-  bool resync_{true};           // take the next record's sequence as the new baseline
-  bool status_fault_{false};    // the newest record has a nonzero status word
+  bool have_record_{false};   // a record arrived since activate
+  bool resync_{true};         // take the next record's sequence as the new baseline
+  bool status_fault_{false};  // the newest record has a nonzero status word
   std::uint32_t last_sequence_{0};
-  TimeNs last_valid_{0};        // CLOCK_MONOTONIC of the newest well-formed record [ns]
-  TimeNs last_restart_{0};      // CLOCK_MONOTONIC of the last start (re)sent [ns]
-  TimeNs last_log_{0};          // CLOCK_MONOTONIC of the last log line [ns]
+  TimeNs last_valid_{0};    // CLOCK_MONOTONIC of the newest well-formed record [ns]
+  TimeNs last_restart_{0};  // CLOCK_MONOTONIC of the last start (re)sent [ns]
+  TimeNs last_log_{0};      // CLOCK_MONOTONIC of the last log line [ns]
   std::uint64_t malformed_at_last_log_{0};
   std::array<char, 160> log_line_{};
   bool log_pending_{false};

@@ -75,9 +75,9 @@ struct Request {
 };
 
 struct Record {
-  std::uint32_t rdt_sequence{0};  ///< datagram counter; wraps; gaps mean lost datagrams
-  std::uint32_t ft_sequence{0};   ///< the sensor's internal sample counter
-  std::uint32_t status{0};        ///< 0 = healthy; ATI 0x80010000 = monitor warning
+  std::uint32_t rdt_sequence{0};         ///< datagram counter; wraps; gaps mean lost datagrams
+  std::uint32_t ft_sequence{0};          ///< the sensor's internal sample counter
+  std::uint32_t status{0};               ///< 0 = healthy; ATI 0x80010000 = monitor warning
   std::array<std::int32_t, 6> counts{};  ///< Fx, Fy, Fz, Tx, Ty, Tz [counts]
 };
 
@@ -142,9 +142,9 @@ struct Endpoint {
   std::string host;
   std::uint16_t port{kDefaultPort};
   Scaling scaling{kHexEScaling};
-  std::optional<std::uint32_t> rate_hz;      ///< [Hz]; nullopt: leave the sensor's setting
-  std::optional<Filter> filter;              ///< nullopt: leave the sensor's setting
-  std::optional<std::uint32_t> timeout_ms;   ///< [ms]; nullopt: the driver's default
+  std::optional<std::uint32_t> rate_hz;     ///< [Hz]; nullopt: leave the sensor's setting
+  std::optional<Filter> filter;             ///< nullopt: leave the sensor's setting
+  std::optional<std::uint32_t> timeout_ms;  ///< [ms]; nullopt: the driver's default
 };
 
 struct UriParse {

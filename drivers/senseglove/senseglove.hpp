@@ -56,7 +56,8 @@ class SenseGloveT final : public Glove {
   SenseGloveT(std::string name, SenseGloveConfig config)
       : Glove(std::move(name)), config_(std::move(config)) {
     const GloveUriParse parsed = parseGloveUri(config_.uri);
-    if (!parsed.ok) throw ConfigurationError(this->name() + ": '" + config_.uri + "': " + parsed.error);
+    if (!parsed.ok)
+      throw ConfigurationError(this->name() + ": '" + config_.uri + "': " + parsed.error);
     if (config_.brake_level < 1 || config_.brake_level > kFfbLevelMax) {
       throw ConfigurationError(this->name() + ": brake_level must be in 1..100 %");
     }
@@ -72,13 +73,14 @@ class SenseGloveT final : public Glove {
  protected:
   void onConfigure() override {
     const bool named = !endpoint_.port.empty();
-    const SerialCheck serial = checkSerialAccess(
-        named ? std::vector<std::string>{endpoint_.port} : config_.list_ports(), named,
-        config_.access_fn);
+    const SerialCheck serial =
+        checkSerialAccess(named ? std::vector<std::string>{endpoint_.port} : config_.list_ports(),
+                          named, config_.access_fn);
     if (!serial.ok) throw ConfigurationError(serial.error);
     if (!Sg::senseComRunning()) {
-      throw ConfigurationError("SenseCom is not running (SGCore reads the gloves through it): "
-                               "start SenseCom, then configure again");
+      throw ConfigurationError(
+          "SenseCom is not running (SGCore reads the gloves through it): "
+          "start SenseCom, then configure again");
     }
     if (!Sg::SenseGlove::GetSenseGlove(endpoint_.right_handed, glove_)) {
       throw ConfigurationError(std::string("SenseCom sees no ") +

@@ -35,7 +35,8 @@ template <typename SensorData>
 
 [[nodiscard]] constexpr std::array<int, controllers::kFingers> ffbLevels(
     const std::array<bool, controllers::kFingers>& brake, int engaged_level) noexcept {
-  const int level = engaged_level < 0 ? 0 : (engaged_level > kFfbLevelMax ? kFfbLevelMax : engaged_level);
+  const int level =
+      engaged_level < 0 ? 0 : (engaged_level > kFfbLevelMax ? kFfbLevelMax : engaged_level);
   std::array<int, controllers::kFingers> levels{};
   for (std::size_t f = 0; f < controllers::kFingers; ++f) levels[f] = brake[f] ? level : 0;
   return levels;

@@ -29,11 +29,10 @@ constexpr int kMaxMissedCommands = 20;     // FCI: 20 lost packets in a row abor
 
 // Published friction model (libfranka.md 5, from Gaz et al. 2019):
 // tau_f = phi1 / (1 + e^(-phi2 (dq + phi3))) - phi1 / (1 + e^(-phi2 phi3)).
-constexpr std::array<double, 7> kPhi1{0.54615, 0.87224, 0.64068, 1.2794, 0.83904, 0.30301,
-                                      0.56489};
+constexpr std::array<double, 7> kPhi1{0.54615, 0.87224, 0.64068, 1.2794, 0.83904, 0.30301, 0.56489};
 constexpr std::array<double, 7> kPhi2{5.1181, 9.0657, 10.136, 5.5903, 8.3469, 17.133, 10.336};
-constexpr std::array<double, 7> kPhi3{0.039533, 0.025882, -0.04607, 0.036194, 0.026226,
-                                      -0.021047, 0.0035526};
+constexpr std::array<double, 7> kPhi3{0.039533, 0.025882,  -0.04607, 0.036194,
+                                      0.026226, -0.021047, 0.0035526};
 
 }  // namespace
 
@@ -175,8 +174,7 @@ Status SimArm::doWrite(TimeNs /*now*/, const controllers::ArmCommand& command) {
   const Eigen::Map<const Vector7d> tau_d(command.tau_J.data());
   // Backward Euler against the torque the previous cycle applied (FCI differentiates the
   // commands it receives with dt = 1 ms).
-  if (((tau_d - tau_d_prev_).cwiseAbs().array() > kMaxTorqueRate * kStepS + kRateTolerance)
-          .any()) {
+  if (((tau_d - tau_d_prev_).cwiseAbs().array() > kMaxTorqueRate * kStepS + kRateTolerance).any()) {
     tau_d_ = tau_d;
     abortMotion(ArmError::controller_torque_discontinuity);
     fillState(world_.time());
@@ -286,8 +284,8 @@ void SimArm::beforeStep(TimeNs /*t_end*/) noexcept {
   // Link-side torque: what the motor gives minus what friction in the gear takes.
   tau_link_ = config_.joint_friction ? Vector7d(tau_motor - frictionTorque(dq_)) : tau_motor;
   world_.setArmJointTorque(arm_, tau_link_);
-  world_.setArmBrakes(arm_, moving ? Vector7d::Zero()
-                                   : Vector7d(config_.brake_torque_factor * tau_max_));
+  world_.setArmBrakes(arm_,
+                      moving ? Vector7d::Zero() : Vector7d(config_.brake_torque_factor * tau_max_));
   tau_d_prev_ = moving ? tau_d_ : Vector7d::Zero();
   received_ = false;
 }

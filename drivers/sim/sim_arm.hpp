@@ -39,8 +39,8 @@
 
 namespace hil::sim {
 
-using controllers::ArmErrors;
 using controllers::ArmError;
+using controllers::ArmErrors;
 using controllers::RobotMode;
 
 struct SimArmConfig {
@@ -90,8 +90,8 @@ class SimArm final : public drivers::Arm, private StepHook {
   /// dynamics are the flange chain's, which differ in the last bits from those of a chain to
   /// the hand frame (the controllers'), so the device does not share the controllers' model.
   /// Not real-time. @throws controllers::ModelError
-  [[nodiscard]] static controllers::ArmModel deviceModel(
-      const World& world, ArmId arm, const urdf::ModelInterface& urdf);
+  [[nodiscard]] static controllers::ArmModel deviceModel(const World& world, ArmId arm,
+                                                         const urdf::ModelInterface& urdf);
 
  protected:
   void onConfigure() override;
@@ -99,7 +99,8 @@ class SimArm final : public drivers::Arm, private StepHook {
   void onDeactivate() noexcept override;
   void onShutdown() noexcept override;
   [[nodiscard]] drivers::Status doRead(TimeNs now, controllers::ArmState& state) override;
-  [[nodiscard]] drivers::Status doWrite(TimeNs now, const controllers::ArmCommand& command) override;
+  [[nodiscard]] drivers::Status doWrite(TimeNs now,
+                                        const controllers::ArmCommand& command) override;
 
  private:
   void beforeStep(TimeNs t_end) noexcept override;
@@ -114,8 +115,8 @@ class SimArm final : public drivers::Arm, private StepHook {
   SimArmConfig config_;
   ArmId arm_;
   std::shared_ptr<const controllers::ArmModel> model_;
-  std::optional<controllers::ArmData> data_;  ///< the device's workspace for model_
-  controllers::FrameId ee_frame_{};  ///< the flange F, the model's tip
+  std::optional<controllers::ArmData> data_;   ///< the device's workspace for model_
+  controllers::FrameId ee_frame_{};            ///< the flange F, the model's tip
   Isometry3d F_X_EE_{Isometry3d::Identity()};  ///< EE in F (constant: the hand is rigid)
   Isometry3d X_OW_{Isometry3d::Identity()};    ///< the world in the arm's base O
   BodyId flange_body_;
@@ -143,7 +144,7 @@ class SimArm final : public drivers::Arm, private StepHook {
   Vector7d q_, dq_;
   Vector7d tau_link_{Vector7d::Zero()};  ///< link-side torque the last step applied [Nm]
   Vector7d tau_J_{Vector7d::Zero()}, tau_J_prev_{Vector7d::Zero()};  ///< [Nm]
-  Vector7d g_;  ///< tau_g(q) [Nm]
+  Vector7d g_;                                                       ///< tau_g(q) [Nm]
   controllers::Jacobian O_J_EE_;
   Isometry3d O_X_EE_;
   // Where the step just taken began: it integrated from there (semi-implicit Euler), so that

@@ -67,7 +67,8 @@ void SimGlove::sample(TimeNs t) noexcept {
   }
   for (std::size_t f = 0; f < kFingers; ++f) {
     const double s = flexion_[f];
-    const double abduction = f == 0 ? s * config_.thumb_opposition_max : spread_ * config_.spread_max;
+    const double abduction =
+        f == 0 ? s * config_.thumb_opposition_max : spread_ * config_.spread_max;
     const std::array<double, kGloveJointsPerFinger> ideal{
         abduction, s * config_.flex_max, s * config_.flex_max, s * config_.dip_max};
     for (std::size_t j = 0; j < kGloveJointsPerFinger; ++j) {

@@ -35,13 +35,13 @@
 namespace hil::sim {
 
 struct SimGloveConfig {
-  double noise_rad{0.002};      ///< std dev of each reported angle [rad] (0: noiseless)
-  std::uint64_t seed{1};        ///< noise seed (sim::Rng)
-  TimeNs period{5'000'000};     ///< sampling period [ns], a multiple of the 1 ms step (200 Hz)
-  double flex_max{1.5708};      ///< [rad] MCP and PIP flexion at flexion 1 (90 degrees)
-  double dip_max{1.2217};       ///< [rad] DIP flexion at flexion 1 (70 degrees)
+  double noise_rad{0.002};   ///< std dev of each reported angle [rad] (0: noiseless)
+  std::uint64_t seed{1};     ///< noise seed (sim::Rng)
+  TimeNs period{5'000'000};  ///< sampling period [ns], a multiple of the 1 ms step (200 Hz)
+  double flex_max{1.5708};   ///< [rad] MCP and PIP flexion at flexion 1 (90 degrees)
+  double dip_max{1.2217};    ///< [rad] DIP flexion at flexion 1 (70 degrees)
   double thumb_opposition_max{1.0472};  ///< [rad] thumb abduction at thumb flexion 1 (60 deg)
-  double spread_max{0.3491};    ///< [rad] finger abduction at spread 1 (20 degrees)
+  double spread_max{0.3491};            ///< [rad] finger abduction at spread 1 (20 degrees)
 };
 
 class SimGlove final : public drivers::Glove, private StepHook {

@@ -1,8 +1,8 @@
 #include "drivers/sim/sim_hand.hpp"
 
-#include <btBulletCollisionCommon.h>
 #include <BulletDynamics/Dynamics/btRigidBody.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
+#include <btBulletCollisionCommon.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -35,8 +35,8 @@ namespace {
 // the position controller's gain [mA/tick], in the protocol's channel order.
 constexpr std::array<double, drivers::svh::kChannels> kSvhDwmxTicksPerS{
     65.0e3, 50.0e3, 45.0e3, 40.0e3, 45.0e3, 40.0e3, 45.0e3, 45.0e3, 25.0e3};
-constexpr std::array<double, drivers::svh::kChannels> kSvhKpMilliAmpPerTick{
-    0.5, 0.5, 0.5, 0.8, 0.5, 0.8, 0.5, 0.5, 0.5};
+constexpr std::array<double, drivers::svh::kChannels> kSvhKpMilliAmpPerTick{0.5, 0.5, 0.5, 0.8, 0.5,
+                                                                            0.8, 0.5, 0.5, 0.5};
 
 // The SIH: no protocol or data sheet figures were found (devices.md section 2); the bench's model.
 // Order and ranges as controllers' sihHandMapping(): 0..pi/2 each. Current limit 0.5 A (the
@@ -45,10 +45,10 @@ constexpr std::array<double, drivers::svh::kChannels> kSvhKpMilliAmpPerTick{
 constexpr std::size_t kSihChannels = 5;
 constexpr std::array<std::string_view, kSihChannels> kSihNames{
     "Thumb_Opposition", "Thumb_Flexion", "Index_Finger", "Middle_Finger", "Ring_Little_Finger"};
-constexpr double kSihRange = 1.5708;          // [rad]
-constexpr double kSihCurrentLimit = 0.5;      // [A]
+constexpr double kSihRange = 1.5708;           // [rad]
+constexpr double kSihCurrentLimit = 0.5;       // [A]
 constexpr double kSihSpeed = kSihRange / 1.0;  // [rad/s]
-constexpr double kSihKp = 25.0;               // [A/rad]
+constexpr double kSihKp = 25.0;                // [A/rad]
 
 // Channel torque per motor current, both hands [Nm/A]: the bench's figure (the SVH driver's
 // effort constants, N per mA, were not in our references). 2 Nm/A puts 0.6-1.0 Nm on a channel
@@ -66,21 +66,21 @@ constexpr double kTorquePerAmpere = 2.0;
 
 struct JointSpec {
   std::string_view name;
-  int channel{-1};        ///< driving channel, -1: none
+  int channel{-1};         ///< driving channel, -1: none
   double multiplier{1.0};  ///< joint angle = multiplier * channel position (URDF mimic)
 };
 
 constexpr int kMaxFlex = 3;
 
 struct FingerSpec {
-  Vector3d base{Vector3d::Zero()};  ///< [m] first joint
+  Vector3d base{Vector3d::Zero()};    ///< [m] first joint
   Matrix3d R0{Matrix3d::Identity()};  ///< columns: along the finger, -flexion axis, palmar
   int base_joint{-1};                 ///< spread / opposition joint at `base`, -1 none
   Vector3d base_axis{Vector3d::UnitZ()};
   int flex_count{3};
-  std::array<int, kMaxFlex> flex{-1, -1, -1};        ///< joint indices, proximal to distal
-  std::array<double, kMaxFlex> length{0, 0, 0};      ///< [m] phalanx lengths
-  double radius{0.009};                              ///< [m] capsule radius
+  std::array<int, kMaxFlex> flex{-1, -1, -1};    ///< joint indices, proximal to distal
+  std::array<double, kMaxFlex> length{0, 0, 0};  ///< [m] phalanx lengths
+  double radius{0.009};                          ///< [m] capsule radius
 };
 
 struct HandSpec {
@@ -107,26 +107,26 @@ Matrix3d thumbFrame() {
 HandSpec svhSpec() {
   HandSpec h;
   h.joints = {
-      {"Thumb_Opposition", 1, 1.0},       // 0
-      {"j5", 1, 1.0},                     // 1 palm curvature (no geometry here)
-      {"Thumb_Flexion", 0, 1.0},          // 2
-      {"j3", 0, 1.01511},                 // 3
-      {"j4", 0, 1.44889},                 // 4
-      {"index_spread", 8, 0.5},           // 5
-      {"Index_Finger_Proximal", 3, 1.0},  // 6
-      {"Index_Finger_Distal", 2, 1.0},    // 7
-      {"j14", 2, 1.0450},                 // 8
+      {"Thumb_Opposition", 1, 1.0},        // 0
+      {"j5", 1, 1.0},                      // 1 palm curvature (no geometry here)
+      {"Thumb_Flexion", 0, 1.0},           // 2
+      {"j3", 0, 1.01511},                  // 3
+      {"j4", 0, 1.44889},                  // 4
+      {"index_spread", 8, 0.5},            // 5
+      {"Index_Finger_Proximal", 3, 1.0},   // 6
+      {"Index_Finger_Distal", 2, 1.0},     // 7
+      {"j14", 2, 1.0450},                  // 8
       {"Middle_Finger_Proximal", 5, 1.0},  // 9
-      {"Middle_Finger_Distal", 4, 1.0},   // 10
-      {"j15", 4, 1.0454},                 // 11
-      {"ring_spread", 8, 0.5},            // 12
-      {"Ring_Finger", 6, 1.0},            // 13
-      {"j12", 6, 1.3588},                 // 14
-      {"j16", 6, 1.42093},                // 15
-      {"Finger_Spread", 8, 1.0},          // 16
-      {"Pinky", 7, 1.0},                  // 17
-      {"j13", 7, 1.3588},                 // 18
-      {"j17", 7, 1.42307},                // 19
+      {"Middle_Finger_Distal", 4, 1.0},    // 10
+      {"j15", 4, 1.0454},                  // 11
+      {"ring_spread", 8, 0.5},             // 12
+      {"Ring_Finger", 6, 1.0},             // 13
+      {"j12", 6, 1.3588},                  // 14
+      {"j16", 6, 1.42093},                 // 15
+      {"Finger_Spread", 8, 1.0},           // 16
+      {"Pinky", 7, 1.0},                   // 17
+      {"j13", 7, 1.3588},                  // 18
+      {"j17", 7, 1.42307},                 // 19
   };
   FingerSpec& thumb = h.fingers[0];
   thumb.base = Vector3d(-0.02, -0.04, -0.015);
@@ -218,14 +218,14 @@ struct Phalanx {
   std::unique_ptr<btCapsuleShapeX> shape;
   std::unique_ptr<btRigidBody> object;
   PadId pad;
-  Vector3d c_W{Vector3d::Zero()};  ///< capsule centre where the step started [m]
+  Vector3d c_W{Vector3d::Zero()};           ///< capsule centre where the step started [m]
   Isometry3d X_HC{Isometry3d::Identity()};  ///< the capsule in the hand frame (placeCapsules)
 };
 
 /// A finger's chain at the current channel positions, in the anatomical frame.
 struct FingerPose {
-  Matrix3d R_base{Matrix3d::Identity()};      ///< R0 turned by the base joint
-  Vector3d flex_axis{-Vector3d::UnitY()};     ///< every flexion joint's axis
+  Matrix3d R_base{Matrix3d::Identity()};       ///< R0 turned by the base joint
+  Vector3d flex_axis{-Vector3d::UnitY()};      ///< every flexion joint's axis
   std::array<Vector3d, kMaxFlex + 1> point{};  ///< joint origins, then the tip [m]
 };
 
@@ -248,10 +248,10 @@ struct SimHand::Impl {
   bool capsules_in_world{false};
 
   // Channel state.
-  std::array<double, kMaxHandChannels> target{};    ///< commanded [rad]
-  std::array<double, kMaxHandChannels> w{};         ///< ramped set point [rad]
-  std::array<double, kMaxHandChannels> q{};         ///< position [rad]
-  std::array<double, kMaxHandChannels> current{};   ///< [A], noiseless
+  std::array<double, kMaxHandChannels> target{};   ///< commanded [rad]
+  std::array<double, kMaxHandChannels> w{};        ///< ramped set point [rad]
+  std::array<double, kMaxHandChannels> q{};        ///< position [rad]
+  std::array<double, kMaxHandChannels> current{};  ///< [A], noiseless
   std::array<bool, kMaxHandChannels> blocked_plus{};
   std::array<bool, kMaxHandChannels> blocked_minus{};
   /// Torque [Nm] that the contacts on dynamic objects exert on each channel in its closing
@@ -294,8 +294,8 @@ struct SimHand::Impl {
       FingerPose& p = pose[f];
       p.R_base = s.R0;
       if (s.base_joint >= 0) {
-        p.R_base = Eigen::AngleAxisd(jointAngle(s.base_joint), s.base_axis).toRotationMatrix() *
-                   s.R0;
+        p.R_base =
+            Eigen::AngleAxisd(jointAngle(s.base_joint), s.base_axis).toRotationMatrix() * s.R0;
       }
       p.flex_axis = -p.R_base.col(1);  // flexing turns the finger's x toward its palmar z
       double phi = 0.0;
@@ -332,8 +332,8 @@ struct SimHand::Impl {
       const Matrix3d& R = X_WC.linear();
       const Vector3d& t = X_WC.translation();
       btTransform T;
-      T.setBasis(btMatrix3x3(R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0),
-                             R(2, 1), R(2, 2)));
+      T.setBasis(btMatrix3x3(R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0), R(2, 1),
+                             R(2, 2)));
       T.setOrigin(btVector3(t.x(), t.y(), t.z()));
       ph.object->setWorldTransform(T);
       ph.c_W = t;
@@ -386,8 +386,7 @@ struct SimHand::Impl {
         // normalWorldOnB points from B toward A: into the object is -n if the finger is A.
         const btVector3& p_W = mine_a ? pt.getPositionWorldOnA() : pt.getPositionWorldOnB();
         const btVector3 n_W = mine_a ? -pt.m_normalWorldOnB : pt.m_normalWorldOnB;
-        const Vector3d c_H =
-            R_HW * (Vector3d(p_W.x(), p_W.y(), p_W.z()) - X_WH.translation());
+        const Vector3d c_H = R_HW * (Vector3d(p_W.x(), p_W.y(), p_W.z()) - X_WH.translation());
         const Vector3d n_H = R_HW * Vector3d(n_W.x(), n_W.y(), n_W.z());
         block(static_cast<std::size_t>(ph.finger), ph.index, mirror(c_H), mirror(n_H));
       }
@@ -451,7 +450,8 @@ struct SimHand::Impl {
       if (d * e <= 0.0) d = 0.0;
       if (std::abs(d) > std::abs(e)) d = e;  // a load may slow a finger, never push it past w
       d = std::clamp(d, -dmax, dmax);
-      if (tau_ext[i] != 0.0 && d == 0.0 && e != 0.0) (e > 0.0 ? blocked_plus : blocked_minus)[i] = true;
+      if (tau_ext[i] != 0.0 && d == 0.0 && e != 0.0)
+        (e > 0.0 ? blocked_plus : blocked_minus)[i] = true;
       if ((d > 0.0 && blocked_plus[i]) || (d < 0.0 && blocked_minus[i])) d = 0.0;
       q[i] = std::clamp(q[i] + d, 0.0, info[i].position_max);
       const double speed_fraction = std::abs(d) / dmax;
@@ -479,7 +479,9 @@ struct SimHand::Impl {
 // ---------------------------------------------------------------------------------------------
 
 SimHand::SimHand(World& world, std::string name, SimHandConfig config)
-    : Hand(std::move(name)), world_(world), config_(std::move(config)),
+    : Hand(std::move(name)),
+      world_(world),
+      config_(std::move(config)),
       impl_(std::make_unique<Impl>()) {
   if (!(config_.current_noise_std >= 0.0) || !(config_.touch_distance >= 0.0) ||
       config_.timeout <= 0) {
@@ -500,8 +502,8 @@ SimHand::SimHand(World& world, std::string name, SimHandConfig config)
       h.model[i].k_tau = kTorquePerAmpere;
       // Idle: the home settings' idle offset from the hard stop, as the driver reports it.
       const svh::SoftLimits limits = svh::softLimitsFrom(0, c.home);
-      h.model[i].idle = config_.start_at_idle ? svh::ticksToRad(limits.idle_ticks, limits, c.home)
-                                              : 0.0;
+      h.model[i].idle =
+          config_.start_at_idle ? svh::ticksToRad(limits.idle_ticks, limits, c.home) : 0.0;
     }
   } else {
     h.channels = kSihChannels;

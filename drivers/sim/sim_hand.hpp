@@ -70,17 +70,17 @@ struct SimHandConfig {
   /// The arm whose hand this is (its `*hand_frame` carries the fingers), scoped. A `left_`
   /// prefix mirrors the finger geometry (thumb on the other side of the palm).
   std::string arm_base_link{"avatar/right_panda_link0"};
-  std::uint64_t seed{1};              ///< current-noise seed (sim::Rng)
-  double current_noise_std{0.002};    ///< [A] white noise on each reported current
-  double current_coulomb{0.03};       ///< [A] gear friction while a channel moves
-  double current_viscous{0.05};       ///< [A] extra current at the speed limit
-  double touch_distance{5e-4};        ///< [m] a phalanx closer than a static part is blocked
+  std::uint64_t seed{1};            ///< current-noise seed (sim::Rng)
+  double current_noise_std{0.002};  ///< [A] white noise on each reported current
+  double current_coulomb{0.03};     ///< [A] gear friction while a channel moves
+  double current_viscous{0.05};     ///< [A] extra current at the speed limit
+  double touch_distance{5e-4};      ///< [m] a phalanx closer than a static part is blocked
   /// The phalanges' pads (dynamic objects only; drivers/sim/README.md "Hands" has the reasons):
-  double pad_friction{1.0};           ///< [-] rubber-like; Bullet multiplies it with the object's
-  double pad_stiffness{3000.0};       ///< [N/m] contact compliance of a pad
-  double pad_damping{30.0};           ///< [N s/m]
-  TimeNs timeout{100'000'000};        ///< no fresh state -> kDisconnected [ns]
-  bool start_at_idle{true};           ///< SVH: start homed at the idle positions (else at 0)
+  double pad_friction{1.0};      ///< [-] rubber-like; Bullet multiplies it with the object's
+  double pad_stiffness{3000.0};  ///< [N/m] contact compliance of a pad
+  double pad_damping{30.0};      ///< [N s/m]
+  TimeNs timeout{100'000'000};   ///< no fresh state -> kDisconnected [ns]
+  bool start_at_idle{true};      ///< SVH: start homed at the idle positions (else at 0)
 };
 
 /// One simulated channel's constants (beside HandChannelInfo's name, range and current limit).

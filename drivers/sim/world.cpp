@@ -76,8 +76,7 @@ inline void World::Impl::endSensorStep(ArmEntry& a) noexcept {
   handVelocity_W(a, X_WH1.linear(), v1, w1);
   const double m = a.mb->getLinkMass(a.hand_link);
   const Matrix3d& R = a.X_WH0.linear();
-  const Matrix3d I_W = R * toEigen(a.mb->getLinkInertia(a.hand_link)).asDiagonal() *
-                       R.transpose();
+  const Matrix3d I_W = R * toEigen(a.mb->getLinkInertia(a.hand_link)).asDiagonal() * R.transpose();
   World::SensorWrenchTerms& t = a.sensor_terms;
   t.valid = true;
   t.mass = m;
@@ -302,7 +301,8 @@ Vector3d World::velocity(BodyId body) const noexcept {
   const Impl::BodyEntry& b = impl_->bodies[static_cast<std::size_t>(body.index)];
   const Vector3d origin = pose(body).translation();
   if (b.kind == Impl::BodyKind::kObject) {
-    return toEigen(b.rigid->getVelocityInLocalPoint(toBt(origin) - b.rigid->getCenterOfMassPosition()));
+    return toEigen(
+        b.rigid->getVelocityInLocalPoint(toBt(origin) - b.rigid->getCenterOfMassPosition()));
   }
   if (b.kind != Impl::BodyKind::kArmLink) return Vector3d::Zero();
   const Impl::ArmEntry& a = impl_->arms[static_cast<std::size_t>(b.arm)];
@@ -323,7 +323,8 @@ Vector3d World::angularVelocity(BodyId body) const noexcept {
   std::array<btVector3, kArmJoints + 2> omega, vel;
   if (a.mb->getNumLinks() + 1 > static_cast<int>(omega.size())) return Vector3d::Zero();
   a.mb->compTreeLinkVelocities(omega.data(), vel.data());
-  return impl_->linkFrame_W(a, b.link).linear() * toEigen(omega[static_cast<std::size_t>(b.link + 1)]);
+  return impl_->linkFrame_W(a, b.link).linear() *
+         toEigen(omega[static_cast<std::size_t>(b.link + 1)]);
 }
 
 void World::applyExternalTorque(BodyId body, const Vector3d& m_W) noexcept {

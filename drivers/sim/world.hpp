@@ -27,8 +27,8 @@
 #pragma once
 
 #include <array>
-#include <span>
 #include <memory>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -62,9 +62,9 @@ class WorldError : public std::runtime_error {
 
 /// Surface parameters of a body (Bullet's per-object contact parameters).
 struct SurfaceParameters {
-  double friction{0.8};           ///< Coulomb coefficient [-]; Bullet multiplies the two bodies'
-  double restitution{0.0};        ///< [-]; manipulation contacts are inelastic
-  double rolling_friction{1e-3};  ///< [m] rolling resistance arm; stops spheres rolling forever
+  double friction{0.8};            ///< Coulomb coefficient [-]; Bullet multiplies the two bodies'
+  double restitution{0.0};         ///< [-]; manipulation contacts are inelastic
+  double rolling_friction{1e-3};   ///< [m] rolling resistance arm; stops spheres rolling forever
   double spinning_friction{1e-3};  ///< [m] torsional friction about the contact normal
   /// Contact compliance [N/m] and damping [N s/m]; 0 = rigid (Bullet's default). A rigid
   /// contact stops a moving hand within one 1 ms step, an impulse no real hand, pad or table
@@ -94,7 +94,7 @@ struct ObjectDescription {
   /// Box only: a rectangular through-hole along the box's z, centred, full extents x, y [m]
   /// (zero: solid). The box is then four walls (a compound), e.g. the part a peg goes into.
   Eigen::Vector2d hole{Eigen::Vector2d::Zero()};
-  double mass{0.0};              ///< [kg]; 0 makes the object static
+  double mass{0.0};                         ///< [kg]; 0 makes the object static
   Isometry3d X_WB{Isometry3d::Identity()};  ///< initial pose of the object's centre in W
   SurfaceParameters surface;
   /// Mass 0 only: a kinematic body instead of a static one, so setObjectPose can move it and
@@ -107,19 +107,19 @@ struct ObjectDescription {
 
 /// Solver and contact settings; defaults and their reasons in drivers/sim/README.md.
 struct SolverParameters {
-  int iterations{20};          ///< sequential-impulse iterations per step
-  double erp{0.2};             ///< joint limits, motors: share of the position error fixed per step
-  double contact_erp{0.2};     ///< contacts (Bullet's erp2)
-  double friction_erp{0.2};    ///< friction anchors
-  double cfm{0.0};             ///< constraint force mixing: hard constraints
-  bool split_impulse{true};    ///< rigid bodies: push deep penetrations apart without energy
+  int iterations{20};        ///< sequential-impulse iterations per step
+  double erp{0.2};           ///< joint limits, motors: share of the position error fixed per step
+  double contact_erp{0.2};   ///< contacts (Bullet's erp2)
+  double friction_erp{0.2};  ///< friction anchors
+  double cfm{0.0};           ///< constraint force mixing: hard constraints
+  bool split_impulse{true};  ///< rigid bodies: push deep penetrations apart without energy
   double split_impulse_penetration_threshold{-0.02};  ///< [m]
   double collision_margin{0.001};                     ///< [m] convex margin of every shape
-  bool self_collision{true};   ///< non-adjacent links of one arm collide
+  bool self_collision{true};                          ///< non-adjacent links of one arm collide
 };
 
 struct WorldDescription {
-  std::string source;  ///< file the description came from ("" if built in code)
+  std::string source;                   ///< file the description came from ("" if built in code)
   Vector3d gravity_W{0.0, 0.0, -9.81};  ///< [m/s^2]
   SolverParameters solver;
   std::vector<AssemblyDescription> assemblies;
@@ -156,12 +156,12 @@ struct ArmInfo {
   /// "<assembly name>/" when the assembly is named, else "": prepended to every link name the
   /// world knows (body(), arm()), so two assemblies from one URDF family can share a world.
   std::string scope;
-  std::string prefix;          ///< "right_", "left_", "" (from `<prefix>panda_link0`)
-  std::string base_link;       ///< `<prefix>panda_link0` (URDF name, unscoped)
-  std::string flange_link;     ///< `<prefix>panda_link8` (or the last revolute joint's child)
-  std::string ee_link;         ///< `<prefix>hand_frame` if present, else the flange
-  std::string ft_sensor_frame; ///< `<prefix>ft_sensor_frame`, "" if the arm has no sensor
-  std::string urdf_path;       ///< the assembly's URDF
+  std::string prefix;           ///< "right_", "left_", "" (from `<prefix>panda_link0`)
+  std::string base_link;        ///< `<prefix>panda_link0` (URDF name, unscoped)
+  std::string flange_link;      ///< `<prefix>panda_link8` (or the last revolute joint's child)
+  std::string ee_link;          ///< `<prefix>hand_frame` if present, else the flange
+  std::string ft_sensor_frame;  ///< `<prefix>ft_sensor_frame`, "" if the arm has no sensor
+  std::string urdf_path;        ///< the assembly's URDF
   std::array<std::string, kArmJoints> joint_names;
   Vector7d q_min, q_max, dq_max, tau_max;  ///< from the URDF [rad, rad/s, Nm]
   Vector7d damping;                        ///< URDF <dynamics damping> [Nm s/rad]
@@ -209,7 +209,7 @@ struct ShapePrimitive {
   /// P's `axis`; for kOther centred on the shape's local bounding box.
   Isometry3d X_WP{Isometry3d::Identity()};
   Vector3d half_extents{Vector3d::Zero()};  ///< box (kOther: its bounding box) [m]
-  double radius{0.0};       ///< cylinder, sphere, capsule [m]
+  double radius{0.0};                       ///< cylinder, sphere, capsule [m]
   double half_length{0.0};  ///< cylinder: half its length; capsule: half its straight part [m]
   int axis{2};              ///< cylinder, capsule: 0 x, 1 y, 2 z of P
   /// Convex mesh: its hull as triangles, 3 vertices each, in P; valid during the call only.
@@ -241,7 +241,7 @@ class ShapeVisitor {
 
 /// One contact point of the last step.
 struct ContactPointInfo {
-  Vector3d p_W{Vector3d::Zero()};  ///< on body B [m]
+  Vector3d p_W{Vector3d::Zero()};   ///< on body B [m]
   Vector3d n_W{Vector3d::UnitZ()};  ///< contact normal on B, pointing toward A
   double normal_force{0.0};  ///< the solver's normal impulse / step [N]; 0 for sensing contacts
   double distance{0.0};      ///< signed separation, negative in penetration [m]
@@ -343,13 +343,13 @@ class World {
   /// The terms behind sensorWrench_W for the last step (diagnostics, tests); all in W, moments
   /// about the sensor frame origin.
   struct SensorWrenchTerms {
-    bool valid{false};  ///< requestSensorWrench was called before the last step
-    double mass{0.0};   ///< of the hand [kg]
-    Vector3d com_W{Vector3d::Zero()};         ///< hand COM at the start of the step [m]
-    Vector3d sensor_W{Vector3d::Zero()};      ///< sensor frame origin at the start [m]
-    Vector3d a_com_W{Vector3d::Zero()};       ///< COM acceleration over the step [m/s^2]
-    Vector3d omega_W{Vector3d::Zero()};       ///< angular velocity at the start [rad/s]
-    Vector3d alpha_W{Vector3d::Zero()};       ///< angular acceleration over the step [rad/s^2]
+    bool valid{false};                    ///< requestSensorWrench was called before the last step
+    double mass{0.0};                     ///< of the hand [kg]
+    Vector3d com_W{Vector3d::Zero()};     ///< hand COM at the start of the step [m]
+    Vector3d sensor_W{Vector3d::Zero()};  ///< sensor frame origin at the start [m]
+    Vector3d a_com_W{Vector3d::Zero()};   ///< COM acceleration over the step [m/s^2]
+    Vector3d omega_W{Vector3d::Zero()};   ///< angular velocity at the start [rad/s]
+    Vector3d alpha_W{Vector3d::Zero()};   ///< angular acceleration over the step [rad/s^2]
     Vector3d f_contact_W{Vector3d::Zero()};   ///< contact impulses on the hand / dt [N]
     Vector3d m_contact_W{Vector3d::Zero()};   ///< their moment about S [Nm]
     Vector3d f_external_W{Vector3d::Zero()};  ///< applyExternalForce on the hand [N]

@@ -68,7 +68,8 @@ void World::Impl::setSurface(btCollisionObject& o, const SurfaceParameters& s) {
   o.setRestitution(s.restitution);
   o.setRollingFriction(s.rolling_friction);
   o.setSpinningFriction(s.spinning_friction);
-  if (s.contact_stiffness > 0.0) o.setContactStiffnessAndDamping(s.contact_stiffness, s.contact_damping);
+  if (s.contact_stiffness > 0.0)
+    o.setContactStiffnessAndDamping(s.contact_stiffness, s.contact_damping);
   // Arm links and kinematic bodies never sleep (a multibody whose base collider slept would
   // stop being simulated; a kinematic body is moved by us). Static parts and dynamic objects
   // are set apart below (allowSleep, staticAsleep).
@@ -81,9 +82,7 @@ void World::Impl::allowSleep(btRigidBody& rb) {
   rb.forceActivationState(ACTIVE_TAG);
 }
 
-void World::Impl::staticAsleep(btCollisionObject& o) {
-  o.forceActivationState(ISLAND_SLEEPING);
-}
+void World::Impl::staticAsleep(btCollisionObject& o) { o.forceActivationState(ISLAND_SLEEPING); }
 
 void World::Impl::addBodyName(BodyEntry e, std::string_view src) {
   for (const BodyEntry& b : bodies) {
@@ -112,8 +111,8 @@ btCollisionObject* World::Impl::addStaticObject(btCollisionShape* shape, const I
 // --- objects ---
 
 std::unique_ptr<btCollisionShape> World::Impl::holedBox(const ObjectDescription& o,
-                                                       const std::string& where,
-                                                       std::optional<btVector3>& inertia) {
+                                                        const std::string& where,
+                                                        std::optional<btVector3>& inertia) {
   const Vector3d& s = o.size;
   const double hx = o.hole.x(), hy = o.hole.y();
   if (!(hx > 0.0 && hy > 0.0 && hx < s.x() && hy < s.y())) {
@@ -166,9 +165,7 @@ void World::Impl::addObject(const ObjectDescription& o) {
     case ShapeKind::kCylinder:
       shape = std::make_unique<btCylinderShapeZ>(btVector3(o.size.x(), o.size.x(), o.size.y() / 2));
       break;
-    case ShapeKind::kSphere:
-      shape = std::make_unique<btSphereShape>(o.size.x());
-      break;
+    case ShapeKind::kSphere: shape = std::make_unique<btSphereShape>(o.size.x()); break;
   }
   shape->setMargin(desc.solver.collision_margin);
   BodyEntry e;
@@ -211,8 +208,7 @@ void World::Impl::addObject(const ObjectDescription& o) {
     if (o.parked && o.mass > 0.0) {
       // Will turn dynamic: give it a dynamic body's filter now (Bullet picks the static one
       // for a kinematic body), so that once spawned it rests on the table.
-      world.addRigidBody(rb.get(), btBroadphaseProxy::DefaultFilter,
-                         btBroadphaseProxy::AllFilter);
+      world.addRigidBody(rb.get(), btBroadphaseProxy::DefaultFilter, btBroadphaseProxy::AllFilter);
     } else {
       world.addRigidBody(rb.get());
     }
@@ -256,8 +252,7 @@ void World::Impl::reservePairs() {
   const btCollisionObjectArray& all = world.getCollisionObjectArray();
   std::vector<std::pair<btBroadphaseProxy*, btBroadphaseProxy*>> added;
   for (int i = 0; i < all.size() && static_cast<int>(added.size()) < kReservedPairs; ++i) {
-    for (int j = i + 1; j < all.size() && static_cast<int>(added.size()) < kReservedPairs;
-         ++j) {
+    for (int j = i + 1; j < all.size() && static_cast<int>(added.size()) < kReservedPairs; ++j) {
       btBroadphaseProxy* p0 = all[i]->getBroadphaseHandle();
       btBroadphaseProxy* p1 = all[j]->getBroadphaseHandle();
       if (!p0 || !p1 || cache->findPair(p0, p1) || !cache->needsBroadphaseCollision(p0, p1)) {

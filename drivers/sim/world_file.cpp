@@ -149,8 +149,7 @@ class Parser {
   AssemblyDescription parseAssembly(const YAML::Node& a) const {
     if (!a.IsMap()) fail(a, "an assembly is a map with 'urdf'");
     checkKeys(a, {"urdf", "name", "xyz", "rpy", "initial_q", "friction", "restitution",
-                  "rolling_friction", "spinning_friction", "contact_stiffness",
-                  "contact_damping"});
+                  "rolling_friction", "spinning_friction", "contact_stiffness", "contact_damping"});
     AssemblyDescription d;
     const YAML::Node urdf = a["urdf"];
     if (!urdf) fail(a, "assembly without 'urdf'");

@@ -43,10 +43,10 @@ struct World::Impl {
     std::string name;
     BodyKind kind{BodyKind::kStatic};
     int arm{-1};
-    int link{-2};  ///< multibody link index; -1 the base
-    btCollisionObject* object{nullptr};  ///< static or object
-    btRigidBody* rigid{nullptr};         ///< dynamic object
-    Isometry3d X_CL{Isometry3d::Identity()};  ///< URDF link frame in the Bullet body frame
+    int link{-2};                                     ///< multibody link index; -1 the base
+    btCollisionObject* object{nullptr};               ///< static or object
+    btRigidBody* rigid{nullptr};                      ///< dynamic object
+    Isometry3d X_CL{Isometry3d::Identity()};          ///< URDF link frame in the Bullet body frame
     btTransform bt_X_CL{btTransform::getIdentity()};  ///< the same, for pose()
     Isometry3d X_WL_static{Isometry3d::Identity()};
     // Objects: mass properties kept for spawnObject; kinematic while parked or if mass 0.

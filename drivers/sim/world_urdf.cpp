@@ -6,13 +6,13 @@
 #include <sstream>
 #include <utility>
 
-#include <Eigen/Eigenvalues>
 #include <BulletCollision/CollisionShapes/btBoxShape.h>
 #include <BulletCollision/CollisionShapes/btCompoundShape.h>
 #include <BulletCollision/CollisionShapes/btCylinderShape.h>
 #include <BulletCollision/CollisionShapes/btSphereShape.h>
 #include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
 #include <urdf_parser/urdf_parser.h>
+#include <Eigen/Eigenvalues>
 
 #include "drivers/sim/bullet/convert.hpp"
 #include "drivers/sim/world_impl.hpp"
@@ -53,7 +53,7 @@ struct World::Impl::GroupLink {
 struct World::Impl::Group {
   std::vector<GroupLink> links;
   double mass{0.0};
-  Isometry3d X_GC{Isometry3d::Identity()};  ///< COM principal frame C in the group frame G
+  Isometry3d X_GC{Isometry3d::Identity()};       ///< COM principal frame C in the group frame G
   Vector3d principal_inertia{Vector3d::Zero()};  ///< about C, along C's axes [kg m^2]
 };
 
@@ -93,8 +93,7 @@ void World::Impl::computeGroupInertia(Group& g) {
   g.principal_inertia = eig.eigenvalues().cwiseMax(1e-7);
 }
 
-btCollisionShape* World::Impl::makeShape(const urdf::Geometry& geometry,
-                                         std::string_view where) {
+btCollisionShape* World::Impl::makeShape(const urdf::Geometry& geometry, std::string_view where) {
   std::unique_ptr<btCollisionShape> shape;
   switch (geometry.type) {
     case urdf::Geometry::BOX: {
@@ -113,8 +112,9 @@ btCollisionShape* World::Impl::makeShape(const urdf::Geometry& geometry,
       break;
     }
     default:
-      throw WorldError(std::string(where) + ": only box, cylinder and sphere collisions are "
-                                            "simulated (meshes are not)");
+      throw WorldError(std::string(where) +
+                       ": only box, cylinder and sphere collisions are "
+                       "simulated (meshes are not)");
   }
   shape->setMargin(desc.solver.collision_margin);
   shapes.push_back(std::move(shape));
@@ -128,8 +128,8 @@ btCollisionShape* World::Impl::makeGroupShape(const Group& g, const Isometry3d& 
   for (const GroupLink& gl : g.links) {
     for (const auto& col : gl.link->collision_array) {
       if (!col || !col->geometry) continue;
-      btCollisionShape* child = makeShape(*col->geometry, std::string(src) + ": link '" +
-                                                              gl.link->name + "'");
+      btCollisionShape* child =
+          makeShape(*col->geometry, std::string(src) + ": link '" + gl.link->name + "'");
       compound->addChildShape(toBt(X_CG * gl.X_GL * toIsometry(col->origin)), child);
     }
   }
@@ -243,8 +243,8 @@ void World::Impl::addArm(const urdf::ModelInterface& model, const urdf::Link& ba
     std::vector<std::pair<const urdf::Joint*, Isometry3d>> movable;
     const urdf::Link* sf = nullptr;
     Isometry3d X_S = Isometry3d::Identity();
-    collect(model, *current, Isometry3d::Identity(), groups[static_cast<std::size_t>(gi)],
-            false, movable, &sf, X_S);
+    collect(model, *current, Isometry3d::Identity(), groups[static_cast<std::size_t>(gi)], false,
+            movable, &sf, X_S);
     if (sf) {
       sensor_frame = sf;
       X_GS = X_S;
@@ -279,8 +279,7 @@ void World::Impl::addArm(const urdf::ModelInterface& model, const urdf::Link& ba
     Isometry3d ignored;
     for (const auto& j : sensor_frame->child_joints) {
       collect(model, *model.getLink(j->child_link_name),
-              toIsometry(j->parent_to_joint_origin_transform), hand, true, unused, &none,
-              ignored);
+              toIsometry(j->parent_to_joint_origin_transform), hand, true, unused, &none, ignored);
     }
     computeGroupInertia(hand);
     if (hand.mass <= 0.0) hand.links.clear();  // nothing with mass beyond the sensor
@@ -330,11 +329,11 @@ void World::Impl::addArm(const urdf::ModelInterface& model, const urdf::Link& ba
     const Isometry3d& X_GpCp = i == 0 ? Isometry3d::Identity() : X_GC(gi - 1);
     const Isometry3d& X_GpJ_i = X_GpJ[static_cast<std::size_t>(i)];  // child frame G at q = 0
     const Isometry3d& X_GC_i = X_GC(gi);
-    const Matrix3d R_CCp = X_GC_i.linear().transpose() * X_GpJ_i.linear().transpose() *
-                           X_GpCp.linear();
+    const Matrix3d R_CCp =
+        X_GC_i.linear().transpose() * X_GpJ_i.linear().transpose() * X_GpCp.linear();
     const urdf::Vector3& ax = joints[static_cast<std::size_t>(i)]->axis;
     const Vector3d axis_C = X_GC_i.linear().transpose() * Vector3d(ax.x, ax.y, ax.z).normalized();
-    const Vector3d e_Cp = X_GpCp.inverse() * X_GpJ_i.translation();  // parent COM -> pivot
+    const Vector3d e_Cp = X_GpCp.inverse() * X_GpJ_i.translation();           // parent COM -> pivot
     const Vector3d d_C = X_GC_i.linear().transpose() * X_GC_i.translation();  // pivot -> COM
     mb->setupRevolute(i, groups[gi].mass, toBt(groups[gi].principal_inertia), i - 1,
                       toBtQuaternion(R_CCp), toBt(axis_C), toBt(e_Cp), toBt(d_C), true);
@@ -387,8 +386,7 @@ void World::Impl::addArm(const urdf::ModelInterface& model, const urdf::Link& ba
   };
   addCollider(groups[0], Isometry3d::Identity(), -1);
   for (int i = 0; i < kArmJoints; ++i) {
-    addCollider(groups[static_cast<std::size_t>(i + 1)], X_GC(static_cast<std::size_t>(i + 1)),
-                i);
+    addCollider(groups[static_cast<std::size_t>(i + 1)], X_GC(static_cast<std::size_t>(i + 1)), i);
   }
   if (with_hand) addCollider(hand, hand.X_GC, kArmJoints);
   auto addNames = [&](const Group& g, const Isometry3d& X_GCg, int link) {
@@ -423,8 +421,8 @@ void World::Impl::addArm(const urdf::ModelInterface& model, const urdf::Link& ba
     arm.limits[static_cast<std::size_t>(i)] = limit.get();
     arm.limit_listed[static_cast<std::size_t>(i)] = true;
     constraints.push_back(std::move(limit));
-    auto cap = std::make_unique<VelocityCap>(mb.get(), i, info.dq_max[i],
-                                             2.0 * info.tau_max[i] * kStepS);
+    auto cap =
+        std::make_unique<VelocityCap>(mb.get(), i, info.dq_max[i], 2.0 * info.tau_max[i] * kStepS);
     world.addMultiBodyConstraint(cap.get());
     arm.caps[static_cast<std::size_t>(i)] = cap.get();
     arm.cap_listed[static_cast<std::size_t>(i)] = true;

@@ -45,7 +45,8 @@ void World::requestSensorWrench(ArmId arm) noexcept {
 int World::contactCount() const noexcept {
   int n = 0;
   btCollisionDispatcher& d = impl_->dispatcher;
-  for (int i = 0; i < d.getNumManifolds(); ++i) n += d.getManifoldByIndexInternal(i)->getNumContacts();
+  for (int i = 0; i < d.getNumManifolds(); ++i)
+    n += d.getManifoldByIndexInternal(i)->getNumContacts();
   return n;
 }
 
@@ -55,17 +56,15 @@ namespace {
 
 /// Reports `shape` at X_WS, flattening compounds (arm links are compounds of their URDF
 /// collision elements, in the link's COM frame).
-void visitPrimitive(const btCollisionShape& shape, const btTransform& X_WS,
-                    const ShapeOwner& owner, ShapeVisitor& visitor,
-                    std::vector<Vector3d>& scratch) {
+void visitPrimitive(const btCollisionShape& shape, const btTransform& X_WS, const ShapeOwner& owner,
+                    ShapeVisitor& visitor, std::vector<Vector3d>& scratch) {
   ShapePrimitive p;
   p.X_WP = toEigen(X_WS);
   switch (shape.getShapeType()) {
     case COMPOUND_SHAPE_PROXYTYPE: {
       const auto& c = static_cast<const btCompoundShape&>(shape);
       for (int i = 0; i < c.getNumChildShapes(); ++i) {
-        visitPrimitive(*c.getChildShape(i), X_WS * c.getChildTransform(i), owner, visitor,
-                       scratch);
+        visitPrimitive(*c.getChildShape(i), X_WS * c.getChildTransform(i), owner, visitor, scratch);
       }
       return;
     }
@@ -132,8 +131,8 @@ void World::visitShapes(ShapeVisitor& visitor) const {
       o = b.link < 0 ? mb.getBaseCollider() : mb.getLink(b.link).m_collider;
     }
     if (!o) continue;
-    const bool known = std::any_of(named.begin(), named.end(),
-                                   [o](const auto& n) { return n.first == o; });
+    const bool known =
+        std::any_of(named.begin(), named.end(), [o](const auto& n) { return n.first == o; });
     if (!known) named.emplace_back(o, &b);
   }
   std::vector<Vector3d> scratch;
@@ -142,21 +141,20 @@ void World::visitShapes(ShapeVisitor& visitor) const {
     const btCollisionObject* o = all[i];
     if (!o->getCollisionShape()) continue;
     ShapeOwner owner;
-    const auto it = std::find_if(named.begin(), named.end(),
-                                 [o](const auto& n) { return n.first == o; });
+    const auto it =
+        std::find_if(named.begin(), named.end(), [o](const auto& n) { return n.first == o; });
     if (it != named.end()) {
       const Impl::BodyEntry& b = *it->second;
       owner.name = b.name;
       owner.arm = b.arm;
       owner.link = b.link;
       owner.parked = b.parked;
-      owner.kind = b.kind == Impl::BodyKind::kArmLink ? ShapeOwner::Kind::kArmLink
+      owner.kind = b.kind == Impl::BodyKind::kArmLink  ? ShapeOwner::Kind::kArmLink
                    : b.kind == Impl::BodyKind::kObject ? ShapeOwner::Kind::kObject
                                                        : ShapeOwner::Kind::kStatic;
     } else {
       const btBroadphaseProxy* proxy = o->getBroadphaseHandle();
-      const bool finger =
-          proxy && (proxy->m_collisionFilterGroup & kFingerSensorFilterGroup) != 0;
+      const bool finger = proxy && (proxy->m_collisionFilterGroup & kFingerSensorFilterGroup) != 0;
       owner.kind = finger || !o->hasContactResponse() ? ShapeOwner::Kind::kSensing
                                                       : ShapeOwner::Kind::kOther;
     }

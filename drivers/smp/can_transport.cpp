@@ -35,7 +35,8 @@ CanTransport CanTransport::openSocketCan(const std::string& interface, std::uint
           "cannot open a SocketCAN socket (socket(PF_CAN, SOCK_RAW, CAN_RAW)): " +
           std::string(std::strerror(err)) +
           ": this kernel has no CAN sockets (module can/can_raw not loaded or not built); on a "
-          "machine with CAN load can_raw and bring up '" + interface +
+          "machine with CAN load can_raw and bring up '" +
+          interface +
           "' (or a vcan), or use `hil bench --emulator`, which runs the driver over a socket pair");
     }
     fail("socket(PF_CAN, SOCK_RAW, CAN_RAW)", err);
@@ -48,7 +49,8 @@ CanTransport CanTransport::openSocketCan(const std::string& interface, std::uint
   for (std::size_t i = 0; i < count && first_module + i <= 0xFF; ++i) {
     const auto id = static_cast<std::uint8_t>(first_module + i);
     filters.push_back({canIdOf(Origin::kModule, id), CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG});
-    filters.push_back({canIdOf(Origin::kDiagnosis, id), CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG});
+    filters.push_back(
+        {canIdOf(Origin::kDiagnosis, id), CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG});
   }
   if (::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, filters.data(),
                    static_cast<socklen_t>(filters.size() * sizeof(can_filter))) != 0) {

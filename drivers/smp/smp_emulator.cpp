@@ -25,7 +25,6 @@ constexpr double kReferenceTargetDeg = -1000.0;
 // A target is "reached" within this [deg].
 constexpr double kReachedDeg = 0.01;
 
-
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -78,8 +77,7 @@ void SimpleModulePhysics::measure(std::span<ModuleMeasure> out) const {
 // ---------------------------------------------------------------------------------------------
 
 SmpEmulator::SmpEmulator(SmpEmulatorConfig config)
-    : config_(std::move(config)),
-      parser_(Origin::kHost, config_.first_module, config_.modules) {
+    : config_(std::move(config)), parser_(Origin::kHost, config_.first_module, config_.modules) {
   if (config_.modules == 0 || config_.modules > kMaxModules ||
       config_.first_module + config_.modules > 256) {
     throw std::runtime_error("SmpEmulator: module ids out of range");
@@ -223,8 +221,7 @@ ModuleState SmpEmulator::stateOf(std::size_t i) const {
   s.current_A = static_cast<float>(x.current_A);
   const bool moving = std::fabs(x.velocity_deg_s) > 1e-9;
   s.flags = static_cast<std::uint8_t>((m.referenced ? kFlagReferenced : 0) |
-                                      (moving ? kFlagMoving : 0) |
-                                      (m.error != 0 ? kFlagError : 0) |
+                                      (moving ? kFlagMoving : 0) | (m.error != 0 ? kFlagError : 0) |
                                       (m.pos_reached ? kFlagPosReached : 0));
   s.error = m.error;
   return s;
@@ -271,8 +268,8 @@ void SmpEmulator::step() {
       drive_[i].target_deg = measure_[i].position_deg;
       drive_[i].speed_deg_s = config_.speed_deg_s;
     }
-    m.pos_reached = !m.referencing &&
-                    std::fabs(measure_[i].position_deg - drive_[i].target_deg) <= kReachedDeg;
+    m.pos_reached =
+        !m.referencing && std::fabs(measure_[i].position_deg - drive_[i].target_deg) <= kReachedDeg;
     if (m.period_s > 0.0 && tick_ms_ >= m.next_state_ms) {
       const auto period_ms = std::max<std::int64_t>(1, std::llround(m.period_s * 1000.0));
       m.next_state_ms = nextStateTick(period_ms);
@@ -346,8 +343,10 @@ void SmpEmulator::handle(const Message& message) {
       if (!std::isfinite(p)) return failure(ErrorCode::kWrongParameter);
       // A float target at the limit must not be refused for its rounding: 1e-4 deg of slack.
       if (static_cast<double>(p) < -1e-4) return failure(ErrorCode::kSoftLow);
-      if (static_cast<double>(p) > config_.soft_max_deg + 1e-4) return failure(ErrorCode::kSoftHigh);
-      const double target = m.zero_deg + std::clamp(static_cast<double>(p), 0.0, config_.soft_max_deg);
+      if (static_cast<double>(p) > config_.soft_max_deg + 1e-4)
+        return failure(ErrorCode::kSoftHigh);
+      const double target =
+          m.zero_deg + std::clamp(static_cast<double>(p), 0.0, config_.soft_max_deg);
       const double distance = std::fabs(target - measure_[i].position_deg);
       drive_[i].target_deg = target;
       drive_changed_ = true;
@@ -366,8 +365,7 @@ void SmpEmulator::handle(const Message& message) {
       ++stats_.states_sent;
       return;
     }
-    default:
-      return failure(ErrorCode::kUnknownCommand);
+    default: return failure(ErrorCode::kUnknownCommand);
   }
 }
 
@@ -380,7 +378,8 @@ void SmpEmulator::reply(const Message& message) {
   std::array<can_frame, kMaxFrames> frames{};
   const std::size_t n = encodeMessage(message, frames);
   for (std::size_t k = 0; k < n; ++k) {
-    const ssize_t w = ::send(module_fd_, &frames[k], sizeof(can_frame), MSG_DONTWAIT | MSG_NOSIGNAL);
+    const ssize_t w =
+        ::send(module_fd_, &frames[k], sizeof(can_frame), MSG_DONTWAIT | MSG_NOSIGNAL);
     if (w != static_cast<ssize_t>(sizeof(can_frame))) ++stats_.send_blocked;
   }
 }

@@ -65,10 +65,10 @@ namespace hil::drivers::smp {
 
 /// What each module's controller asks of the mechanics for the next 1 ms.
 struct ModuleDrive {
-  double target_deg{0};         ///< mechanical set point [deg]
-  double speed_deg_s{0};        ///< largest speed [deg/s]
-  double current_limit_A{0};    ///< [A]
-  bool powered{true};           ///< false: motor off, current 0, the module stays put
+  double target_deg{0};       ///< mechanical set point [deg]
+  double speed_deg_s{0};      ///< largest speed [deg/s]
+  double current_limit_A{0};  ///< [A]
+  bool powered{true};         ///< false: motor off, current 0, the module stays put
 };
 /// What the mechanics report.
 struct ModuleMeasure {
@@ -111,26 +111,26 @@ class SimpleModulePhysics final : public ModulePhysics {
 
 struct SmpEmulatorConfig {
   std::uint8_t first_module{12};
-  std::size_t modules{5};               ///< 1..kMaxModules
-  double speed_deg_s{360.0};            ///< MOVE_POS speed [deg/s]
-  double reference_speed_deg_s{180.0};  ///< reference run speed [deg/s]
-  double current_limit_A{0.4};          ///< every module's current limit [A]
-  double soft_max_deg{90.0002};         ///< upper software limit from zero [deg] (1.5708 rad)
-  double travel_deg{95.0};              ///< default physics: closed mechanical stop [deg]
-  double power_on_deg{20.0};            ///< default physics: position at power-on [deg]
-  bool referenced_at_start{false};      ///< modules start referenced (zero at the open stop)
+  std::size_t modules{5};                  ///< 1..kMaxModules
+  double speed_deg_s{360.0};               ///< MOVE_POS speed [deg/s]
+  double reference_speed_deg_s{180.0};     ///< reference run speed [deg/s]
+  double current_limit_A{0.4};             ///< every module's current limit [A]
+  double soft_max_deg{90.0002};            ///< upper software limit from zero [deg] (1.5708 rad)
+  double travel_deg{95.0};                 ///< default physics: closed mechanical stop [deg]
+  double power_on_deg{20.0};               ///< default physics: position at power-on [deg]
+  bool referenced_at_start{false};         ///< modules start referenced (zero at the open stop)
   std::unique_ptr<ModulePhysics> physics;  ///< replaces the default physics; owned
   /// No thread: the caller drives the emulator with pump(now) on its own clock (file comment).
   bool pumped{false};
 };
 
 struct SmpEmulatorStats {
-  std::uint64_t messages{0};        ///< valid messages from the host
-  std::uint64_t moves{0};           ///< MOVE_POS received
-  std::uint64_t states_sent{0};     ///< GET_STATE replies (requested and streamed)
+  std::uint64_t messages{0};     ///< valid messages from the host
+  std::uint64_t moves{0};        ///< MOVE_POS received
+  std::uint64_t states_sent{0};  ///< GET_STATE replies (requested and streamed)
   std::uint64_t oks_sent{0};
   std::uint64_t failures_sent{0};
-  std::uint64_t impulses_sent{0};   ///< CMD_ERROR on 0x300 + id
+  std::uint64_t impulses_sent{0};  ///< CMD_ERROR on 0x300 + id
   std::uint64_t malformed_sent{0};
   std::uint64_t dropped_silent{0};  ///< messages read while silent
   std::uint64_t send_blocked{0};    ///< frames the socket would not take (lost)
@@ -181,24 +181,24 @@ class SmpEmulator {
 
  private:
   struct Module {
-    double zero_deg{0};        // mechanical position of the reported zero
+    double zero_deg{0};  // mechanical position of the reported zero
     bool referenced{false};
     bool referencing{false};
-    std::uint8_t error{0};     // ErrorCode latched
-    double period_s{0};        // streamed state period (0: none)
+    std::uint8_t error{0};  // ErrorCode latched
+    double period_s{0};     // streamed state period (0: none)
     std::uint8_t mode{0};
     std::int64_t next_state_ms{0};
     bool pos_reached{false};
   };
 
   void run(std::stop_token stop);
-  void handle(const Message& message);   // mutex_ held
-  void reply(const Message& message);    // mutex_ held
-  void sendMalformed();                  // mutex_ held
-  void step();                           // mutex_ held: 1 ms
+  void handle(const Message& message);                               // mutex_ held
+  void reply(const Message& message);                                // mutex_ held
+  void sendMalformed();                                              // mutex_ held
+  void step();                                                       // mutex_ held: 1 ms
   void receiveAll(CanTransport& transport, std::size_t max_frames);  // mutex_ held
-  std::int64_t nextStateTick(std::int64_t period_ms) const;  // mutex_ held
-  ModuleState stateOf(std::size_t index) const;  // mutex_ held
+  std::int64_t nextStateTick(std::int64_t period_ms) const;          // mutex_ held
+  ModuleState stateOf(std::size_t index) const;                      // mutex_ held
 
   SmpEmulatorConfig config_;
   int host_fd_{-1};
@@ -216,8 +216,8 @@ class SmpEmulator {
   SmpEmulatorStats stats_;
   std::vector<ReceivedMessage> received_;
   FrameParser parser_;
-  bool drive_changed_{false};   // handle() changed drive_ since the physics last saw it
-  CanTransport pump_rx_;        // pumped: the receiving end (a dup of module_fd_)
+  bool drive_changed_{false};  // handle() changed drive_ since the physics last saw it
+  CanTransport pump_rx_;       // pumped: the receiving end (a dup of module_fd_)
 
   EmulatorThread thread_;  // last: started after everything it uses exists
 };

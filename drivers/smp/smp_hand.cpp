@@ -1,5 +1,5 @@
-#include "drivers/monotonic_clock.hpp"
 #include "drivers/smp/smp_hand.hpp"
+#include "drivers/monotonic_clock.hpp"
 
 #include <time.h>
 #include <unistd.h>
@@ -66,16 +66,18 @@ void SmpHand::onConfigure() {
   const smp::HandUriParse parsed = smp::parseHandUri(config_.uri, smp::kSihChannels);
   if (!parsed.ok) throw ConfigurationError(parsed.error);
   if (config_.timeout <= 0 || config_.reply_wait <= 0 || config_.retries < 1) {
-    throw ConfigurationError("'" + config_.uri + "': timeout, reply_wait and retries must be positive");
+    throw ConfigurationError("'" + config_.uri +
+                             "': timeout, reply_wait and retries must be positive");
   }
   uri_ = parsed.uri;
-  timeout_ = uri_.timeout_ms > 0 ? static_cast<TimeNs>(uri_.timeout_ms) * 1'000'000 : config_.timeout;
+  timeout_ =
+      uri_.timeout_ms > 0 ? static_cast<TimeNs>(uri_.timeout_ms) * 1'000'000 : config_.timeout;
   if (adopted.isOpen()) {
     transport_ = std::move(adopted);
   } else {
     try {
-      transport_ = smp::CanTransport::openSocketCan(uri_.interface, uri_.first_module,
-                                                    smp::kSihChannels);
+      transport_ =
+          smp::CanTransport::openSocketCan(uri_.interface, uri_.first_module, smp::kSihChannels);
     } catch (const std::exception& e) {
       throw ConfigurationError("'" + config_.uri + "': " + e.what());
     }
@@ -104,7 +106,8 @@ void SmpHand::onActivate() {
   if (!referenced_) referenceModules();
   if (!streaming_) startStreams();
   // A state streamed after this instant: at most one period old.
-  waitFreshStates("state at activation", monotonicNs() - static_cast<TimeNs>(uri_.period_ms) * 1'000'000);
+  waitFreshStates("state at activation",
+                  monotonicNs() - static_cast<TimeNs>(uri_.period_ms) * 1'000'000);
   // Hold where the hand is: never resume a stale set point.
   for (std::size_t i = 0; i < smp::kSihChannels; ++i) {
     const auto id = static_cast<std::uint8_t>(uri_.first_module + i);
@@ -165,7 +168,8 @@ smp::Message SmpHand::request(const smp::Message& message, const char* what) {
     while (!awaited_found_ && !closed_) {
       const TimeNs left = deadline - monotonicNs();
       if (left <= 0) break;
-      (void)transport_.waitReadable(static_cast<int>(std::min<TimeNs>((left + 999'999) / 1'000'000, 100)));
+      (void)transport_.waitReadable(
+          static_cast<int>(std::min<TimeNs>((left + 999'999) / 1'000'000, 100)));
       drain(monotonicNs());
     }
     awaited_module_ = -1;
@@ -193,7 +197,8 @@ void SmpHand::referenceModules() {
   referenced_ = false;
   for (const std::uint8_t i : smp::kReferenceOrder) {
     const auto id = static_cast<std::uint8_t>(uri_.first_module + i);
-    if (!config_.always_reference && (modules_[i].state.flags & smp::kFlagReferenced) != 0) continue;
+    if (!config_.always_reference && (modules_[i].state.flags & smp::kFlagReferenced) != 0)
+      continue;
     (void)request(smp::makeCommand(id, smp::Command::kReference), "CMD_REFERENCE");
     const TimeNs deadline = monotonicNs() + config_.reference_timeout;
     while (true) {
@@ -246,11 +251,12 @@ void SmpHand::waitFreshStates(const char* what, TimeNs t0) {
 }
 
 void SmpHand::acknowledgeErrors() {
-  if (!transport_.isOpen() || closed_) throw ConfigurationError("'" + config_.uri + "': " + kClosed);
+  if (!transport_.isOpen() || closed_)
+    throw ConfigurationError("'" + config_.uri + "': " + kClosed);
   for (std::size_t i = 0; i < smp::kSihChannels; ++i) {
-    (void)request(smp::makeCommand(static_cast<std::uint8_t>(uri_.first_module + i),
-                                   smp::Command::kAck),
-                  "CMD_ACK");
+    (void)request(
+        smp::makeCommand(static_cast<std::uint8_t>(uri_.first_module + i), smp::Command::kAck),
+        "CMD_ACK");
     modules_[i].error_latched = false;
   }
   resetTargets();
@@ -426,8 +432,8 @@ Status SmpHand::doWrite(TimeNs /*now*/, const HandCommand& command) {
     for (std::size_t i = 0; i < smp::kSihChannels; ++i) {
       Module& m = modules_[i];
       const auto target = static_cast<float>(command.position_d[i] * smp::kDegPerRad);
-      const bool changed =
-          !(static_cast<double>(std::fabs(target - m.sent_deg)) <= config_.deadband_deg);  // NaN: yes
+      const bool changed = !(static_cast<double>(std::fabs(target - m.sent_deg)) <=
+                             config_.deadband_deg);  // NaN: yes
       if (!changed || t - m.last_command < config_.min_command_interval) continue;
       if (sendMessage(smp::makeMovePos(static_cast<std::uint8_t>(uri_.first_module + i), target))) {
         m.sent_deg = target;
@@ -443,7 +449,8 @@ Status SmpHand::fastStop() noexcept {
   bool all = true;
   for (std::size_t i = 0; i < smp::kSihChannels; ++i) {
     all = sendMessage(smp::makeCommand(static_cast<std::uint8_t>(uri_.first_module + i),
-                                       smp::Command::kFastStop)) && all;
+                                       smp::Command::kFastStop)) &&
+          all;
   }
   if (closed_) return Status::Disconnected(kClosed);
   return all ? Status::Ok() : Status::Fault("fast stop could not be sent to every module");

@@ -82,35 +82,35 @@ inline constexpr double kDegPerRad = 57.295779513082320876798154814105;
 }  // namespace smp
 
 struct SmpHandConfig {
-  std::string uri;               ///< smp+can://INTERFACE?module=ID[...]
+  std::string uri;  ///< smp+can://INTERFACE?module=ID[...]
   /// >= 0: use this descriptor (one end of smp::makeSocketPair()) instead of opening a CAN_RAW
   /// socket on the URI's interface. The driver owns it from configure() on (closed on
   /// shutdown, or when configure fails).
   int transport_fd{-1};
-  TimeNs timeout{100'000'000};            ///< no state from a module -> kDisconnected [ns]
-  TimeNs reply_wait{200'000'000};         ///< configure/activate: wait per request [ns]
-  int retries{3};                         ///< attempts per request
+  TimeNs timeout{100'000'000};               ///< no state from a module -> kDisconnected [ns]
+  TimeNs reply_wait{200'000'000};            ///< configure/activate: wait per request [ns]
+  int retries{3};                            ///< attempts per request
   TimeNs reference_timeout{10'000'000'000};  ///< per module [ns]
   TimeNs min_command_interval{5'000'000};    ///< MOVE_POS per module at most this often [ns]
-  double deadband_deg{0.005};             ///< a target change below this is not sent [deg]
-  bool reference_on_configure{true};      ///< false: activate() references
-  bool always_reference{false};           ///< reference modules that report referenced too
+  double deadband_deg{0.005};                ///< a target change below this is not sent [deg]
+  bool reference_on_configure{true};         ///< false: activate() references
+  bool always_reference{false};              ///< reference modules that report referenced too
 };
 
 struct SmpCounters {
   std::uint64_t frames_sent{0};
   std::uint64_t frames_received{0};
-  std::uint64_t tx_blocked{0};       ///< frames the transport would not take (sent later)
-  std::uint64_t bad_size{0};         ///< datagrams that were not 16 bytes (dropped)
+  std::uint64_t tx_blocked{0};  ///< frames the transport would not take (sent later)
+  std::uint64_t bad_size{0};    ///< datagrams that were not 16 bytes (dropped)
   std::uint64_t io_errors{0};
-  std::uint64_t states{0};           ///< GET_STATE replies accepted
-  std::uint64_t bad_state{0};        ///< GET_STATE replies of the wrong D-Len (dropped)
-  std::uint64_t move_replies{0};     ///< MOVE_POS accepted (estimated time)
-  std::uint64_t ok_replies{0};       ///< "OK" to ACK / REFERENCE / STOP / FAST_STOP
-  std::uint64_t failures{0};         ///< failure replies [command][code]
-  std::uint64_t error_impulses{0};   ///< CMD_ERROR on 0x300 + id
-  std::uint64_t other_messages{0};   ///< valid messages of no use here (impulses, info)
-  std::uint64_t restarts{0};         ///< stream requests re-sent while disconnected
+  std::uint64_t states{0};          ///< GET_STATE replies accepted
+  std::uint64_t bad_state{0};       ///< GET_STATE replies of the wrong D-Len (dropped)
+  std::uint64_t move_replies{0};    ///< MOVE_POS accepted (estimated time)
+  std::uint64_t ok_replies{0};      ///< "OK" to ACK / REFERENCE / STOP / FAST_STOP
+  std::uint64_t failures{0};        ///< failure replies [command][code]
+  std::uint64_t error_impulses{0};  ///< CMD_ERROR on 0x300 + id
+  std::uint64_t other_messages{0};  ///< valid messages of no use here (impulses, info)
+  std::uint64_t restarts{0};        ///< stream requests re-sent while disconnected
   std::uint8_t last_error_module{0};
   std::uint8_t last_failed_command{0};
   std::uint8_t last_error_code{0};
@@ -186,7 +186,7 @@ class SmpHand final : public Hand {
   smp::CanTransport transport_;
   smp::FrameParser parser_{smp::Origin::kModule, 0, 0};
   std::array<Module, smp::kSihChannels> modules_{};
-  bool closed_{false};   // the transport reported the peer gone
+  bool closed_{false};  // the transport reported the peer gone
   bool referenced_{false};
   bool streaming_{false};
   TimeNs last_restart_{0};

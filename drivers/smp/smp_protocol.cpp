@@ -22,7 +22,8 @@ ByteReader params(const Message& m) noexcept {
   return ByteReader(std::span<const std::uint8_t>(m.body).subspan(1));
 }
 
-Message message(std::uint8_t module, Origin origin, std::uint8_t command, std::uint8_t d_len) noexcept {
+Message message(std::uint8_t module, Origin origin, std::uint8_t command,
+                std::uint8_t d_len) noexcept {
   Message m;
   m.module = module;
   m.origin = origin;
@@ -107,7 +108,7 @@ std::size_t encodeMessage(const Message& m, std::span<can_frame> out) noexcept {
     f.can_id = id;
     f.len = static_cast<std::uint8_t>(2 + chunk);
     f.data[0] = static_cast<std::uint8_t>(remaining);
-    f.data[1] = k == 0                ? code(Command::kFragStart)
+    f.data[1] = k == 0                          ? code(Command::kFragStart)
                 : remaining <= kFragmentPayload ? code(Command::kFragEnd)
                                                 : code(Command::kFragMiddle);
     std::memcpy(f.data + 2, m.body.data() + sent, chunk);
@@ -212,9 +213,9 @@ FeedResult FrameParser::fragment(std::size_t slot, Origin origin, std::uint8_t m
   const std::size_t left = p.d_len - p.received;
   const bool is_end = kind == code(Command::kFragEnd);
   // MIDDLE: exactly 6 bytes and more than 6 left; END: exactly what is left (1..6).
-  const bool fits = remaining == left &&
-                    (is_end ? (left <= kFragmentPayload && carried == left)
-                            : (left > kFragmentPayload && carried == kFragmentPayload));
+  const bool fits =
+      remaining == left && (is_end ? (left <= kFragmentPayload && carried == left)
+                                   : (left > kFragmentPayload && carried == kFragmentPayload));
   if (!fits) {
     ++counters_.fragment_broken;
     p.active = false;

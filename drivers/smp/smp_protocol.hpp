@@ -30,9 +30,9 @@
 
 namespace hil::drivers::smp {
 
-inline constexpr canid_t kHostToModuleBase = 0x500;  ///< host -> module: 0x500 + id
-inline constexpr canid_t kModuleToHostBase = 0x700;  ///< module -> host: 0x700 + id
-inline constexpr canid_t kDiagnosisBase = 0x300;     ///< module error / diagnosis: 0x300 + id
+inline constexpr canid_t kHostToModuleBase = 0x500;    ///< host -> module: 0x500 + id
+inline constexpr canid_t kModuleToHostBase = 0x700;    ///< module -> host: 0x700 + id
+inline constexpr canid_t kDiagnosisBase = 0x300;       ///< module error / diagnosis: 0x300 + id
 inline constexpr std::size_t kMaxSingleFrameDLen = 7;  ///< larger messages are fragmented
 inline constexpr std::size_t kFragmentPayload = 6;     ///< message bytes per fragment
 /// Longest message this implementation reassembles [bytes]. The D-Len byte allows 255; the
@@ -51,17 +51,17 @@ enum class Command : std::uint8_t {
   kFragStart = 0x84,
   kFragMiddle = 0x85,
   kFragEnd = 0x86,
-  kError = 0x88,         ///< module -> host, impulse: [0x88][error code]
+  kError = 0x88,  ///< module -> host, impulse: [0x88][error code]
   kWarning = 0x89,
   kInfo = 0x8A,
-  kAck = 0x8B,           ///< host -> module: acknowledge (clear) an error; reply "OK"
-  kFastStop = 0x90,      ///< emergency stop; the module enters error 0xD9 until acknowledged
-  kStop = 0x91,          ///< stop the motion (ramp down), reply "OK"
-  kReference = 0x92,     ///< start the reference (homing) run, reply "OK"
-  kMoveBlocked = 0x93,   ///< module -> host, impulse
-  kPosReached = 0x94,    ///< module -> host, impulse: [0x94][f32 position]
-  kGetState = 0x95,      ///< [f32 period s][u8 mode]; reply [values per mode][state][error]
-  kMovePos = 0xB0,       ///< [f32 position]; reply [f32 estimated time s] (or failure)
+  kAck = 0x8B,          ///< host -> module: acknowledge (clear) an error; reply "OK"
+  kFastStop = 0x90,     ///< emergency stop; the module enters error 0xD9 until acknowledged
+  kStop = 0x91,         ///< stop the motion (ramp down), reply "OK"
+  kReference = 0x92,    ///< start the reference (homing) run, reply "OK"
+  kMoveBlocked = 0x93,  ///< module -> host, impulse
+  kPosReached = 0x94,   ///< module -> host, impulse: [0x94][f32 position]
+  kGetState = 0x95,     ///< [f32 period s][u8 mode]; reply [values per mode][state][error]
+  kMovePos = 0xB0,      ///< [f32 position]; reply [f32 estimated time s] (or failure)
   kMovePosTime = 0xB1,
   kMoveCur = 0xB3,
   kMoveVel = 0xB5,
@@ -74,16 +74,16 @@ enum class Command : std::uint8_t {
 /// SMP client libraries agree on; see README).
 enum class ErrorCode : std::uint8_t {
   kNone = 0x00,
-  kUnknownCommand = 0x04,   ///< INFO_UNKNOWN_COMMAND
-  kNotReferenced = 0x06,    ///< INFO_NOT_REFERENCED: a move before the reference run
-  kMessageLength = 0x1D,    ///< INFO_MESSAGE_LENGTH: D-Len does not fit the command
-  kWrongParameter = 0x1E,   ///< INFO_WRONG_PARAMETER (e.g. a NaN target)
-  kSoftLow = 0xD5,          ///< ERROR_SOFT_LOW: target below the software limit
-  kSoftHigh = 0xD6,         ///< ERROR_SOFT_HIGH: target above the software limit
-  kFastStop = 0xD9,         ///< ERROR_FAST_STOP (ERROR_EMERGENCY_STOP)
-  kTow = 0xDA,              ///< ERROR_TOW: following error
-  kFragmentation = 0xDC,    ///< ERROR_FRAGMENTATION: a fragmented message arrived broken
-  kCurrent = 0xDE,          ///< ERROR_CURRENT: over-current
+  kUnknownCommand = 0x04,  ///< INFO_UNKNOWN_COMMAND
+  kNotReferenced = 0x06,   ///< INFO_NOT_REFERENCED: a move before the reference run
+  kMessageLength = 0x1D,   ///< INFO_MESSAGE_LENGTH: D-Len does not fit the command
+  kWrongParameter = 0x1E,  ///< INFO_WRONG_PARAMETER (e.g. a NaN target)
+  kSoftLow = 0xD5,         ///< ERROR_SOFT_LOW: target below the software limit
+  kSoftHigh = 0xD6,        ///< ERROR_SOFT_HIGH: target above the software limit
+  kFastStop = 0xD9,        ///< ERROR_FAST_STOP (ERROR_EMERGENCY_STOP)
+  kTow = 0xDA,             ///< ERROR_TOW: following error
+  kFragmentation = 0xDC,   ///< ERROR_FRAGMENTATION: a fragmented message arrived broken
+  kCurrent = 0xDE,         ///< ERROR_CURRENT: over-current
 };
 [[nodiscard]] std::string_view toString(ErrorCode code) noexcept;
 
@@ -111,9 +111,9 @@ enum class Origin : std::uint8_t {
 
 /// One SMP message (already reassembled, or to be sent). body[0] is the command.
 struct Message {
-  std::uint8_t module{0};           ///< module id 0..255
+  std::uint8_t module{0};  ///< module id 0..255
   Origin origin{Origin::kHost};
-  std::uint8_t d_len{0};            ///< [bytes] of body in use (1..kMaxDLen)
+  std::uint8_t d_len{0};                      ///< [bytes] of body in use (1..kMaxDLen)
   std::array<std::uint8_t, kMaxDLen> body{};  ///< command + parameters; zero past d_len
 
   [[nodiscard]] std::uint8_t command() const noexcept { return d_len > 0 ? body[0] : 0; }
@@ -204,7 +204,8 @@ class FrameParser {
 /// Module: "OK" to `command`: [command]['O']['K'], D-Len 3.
 [[nodiscard]] Message makeOk(std::uint8_t module, Command command) noexcept;
 /// Module: failure of `command`: [command][error code], D-Len 2.
-[[nodiscard]] Message makeFailure(std::uint8_t module, std::uint8_t command, ErrorCode code) noexcept;
+[[nodiscard]] Message makeFailure(std::uint8_t module, std::uint8_t command,
+                                  ErrorCode code) noexcept;
 /// Module, on 0x300 + id: the CMD_ERROR impulse [0x88][code], D-Len 2.
 [[nodiscard]] Message makeErrorImpulse(std::uint8_t module, ErrorCode code) noexcept;
 /// Module: MOVE_POS accepted, estimated time to the target [s]. D-Len 5.
@@ -229,7 +230,8 @@ struct ModuleState {
 [[nodiscard]] bool isOk(const Message& m, Command command) noexcept;
 /// A failure reply ([command][code], D-Len 2, command != CMD_ERROR) or the CMD_ERROR impulse
 /// (command == kError).
-[[nodiscard]] bool decodeFailure(const Message& m, std::uint8_t& command, std::uint8_t& code) noexcept;
+[[nodiscard]] bool decodeFailure(const Message& m, std::uint8_t& command,
+                                 std::uint8_t& code) noexcept;
 [[nodiscard]] bool decodeMovePosReply(const Message& m, float& time_s) noexcept;
 [[nodiscard]] bool decodeState(const Message& m, std::uint8_t mode, ModuleState& state) noexcept;
 

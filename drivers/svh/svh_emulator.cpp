@@ -18,7 +18,6 @@ namespace {
 
 constexpr std::size_t kMaxReceivedLog = 4096;
 
-
 [[noreturn]] void fail(const char* what) {
   throw std::runtime_error(std::string("SvhEmulator: ") + what + ": " + std::strerror(errno));
 }
@@ -73,7 +72,8 @@ void SimpleChannelPhysics::measure(std::array<std::int32_t, kChannels>& position
                                    std::array<std::int16_t, kChannels>& current_mA) const {
   for (std::size_t i = 0; i < kChannels; ++i) {
     position_ticks[i] = static_cast<std::int32_t>(std::lround(position_[i]));
-    current_mA[i] = static_cast<std::int16_t>(std::lround(std::clamp(current_[i], -32767.0, 32767.0)));
+    current_mA[i] =
+        static_cast<std::int16_t>(std::lround(std::clamp(current_[i], -32767.0, 32767.0)));
   }
 }
 
@@ -252,9 +252,7 @@ void SvhEmulator::handle(const Frame& frame) {
       reply(encodeFeedback(idx, command, ch, {position_ticks_[ch], current_mA_[ch]}));
       break;
     }
-    case Command::kGetFeedbackAll:
-      reply(encodeFeedbackAll(idx, command, all));
-      break;
+    case Command::kGetFeedbackAll: reply(encodeFeedbackAll(idx, command, all)); break;
     case Command::kSetTargetAll: {
       std::array<std::int32_t, kChannels> t{};
       if (decodeTargetAll(frame, t)) drive_.target_ticks = t;
@@ -302,9 +300,7 @@ void SvhEmulator::handle(const Frame& frame) {
       if (decodeEncoderScalings(frame, s)) scalings_ = s;
       [[fallthrough]];
     }
-    case Command::kGetEncoderScalings:
-      reply(encodeEncoderScalings(idx, command, scalings_));
-      break;
+    case Command::kGetEncoderScalings: reply(encodeEncoderScalings(idx, command, scalings_)); break;
     case Command::kGetFirmwareInfo: {
       FirmwareInfo info;
       info.version_major = config_.firmware_major;

@@ -35,9 +35,9 @@ namespace hil::drivers::svh {
 
 /// What the emulator's controller asks of the physics each 1 ms step, per channel.
 struct ChannelDrive {
-  std::array<std::int32_t, kChannels> target_ticks{};  ///< position set points [ticks]
-  std::array<bool, kChannels> enabled{};               ///< pwm_active bit, DC-DC, pos_ctrl
-  std::array<float, kChannels> dwmx{};                 ///< largest step per 1 ms [ticks]
+  std::array<std::int32_t, kChannels> target_ticks{};      ///< position set points [ticks]
+  std::array<bool, kChannels> enabled{};                   ///< pwm_active bit, DC-DC, pos_ctrl
+  std::array<float, kChannels> dwmx{};                     ///< largest step per 1 ms [ticks]
   std::array<std::int32_t, kChannels> current_limit_mA{};  ///< [mA]
 };
 
@@ -79,7 +79,7 @@ class SimpleChannelPhysics final : public ChannelPhysics {
 struct SvhEmulatorConfig {
   /// Hard stops in encoder ticks for the default physics (ignored when `physics` is given).
   /// Default: 30000 ticks from power-on in each channel's homing direction.
-  std::array<std::int32_t, kChannels> hard_stop_ticks{30'000, 30'000, 30'000, -30'000, 30'000,
+  std::array<std::int32_t, kChannels> hard_stop_ticks{30'000,  30'000, 30'000, -30'000, 30'000,
                                                       -30'000, 30'000, 30'000, 30'000};
   /// Speed until the host sets position settings: largest step per 1 ms [ticks].
   float dwmx{1000.0F};

@@ -1,5 +1,5 @@
-#include "drivers/monotonic_clock.hpp"
 #include "drivers/svh/svh_hand.hpp"
+#include "drivers/monotonic_clock.hpp"
 
 #include "drivers/svh/svh_uri.hpp"
 
@@ -100,8 +100,8 @@ void SvhHand::onActivate() {
   waitFeedback("feedback at activation");
   // Hold where the hand is: never resume a stale set point.
   for (std::size_t i = 0; i < svh::kChannels; ++i) {
-    target_ticks_[i] = std::clamp(feedback_.position_ticks[i], limits_[i].min_ticks,
-                                  limits_[i].max_ticks);
+    target_ticks_[i] =
+        std::clamp(feedback_.position_ticks[i], limits_[i].min_ticks, limits_[i].max_ticks);
   }
   (void)request(svh::encodeTargetAll(nextIndex(), target_ticks_), "hold targets");
   hung_up_ = false;
@@ -235,8 +235,8 @@ void SvhHand::homeChannel(std::size_t c) {
       throw ConfigurationError(
           "homing " + std::string(spec.name) + " timed out after " +
           std::to_string(config_.homing_timeout / 1'000'000) + " ms (" +
-          (found ? "idle position not reached" : "no hard stop: current stayed below " +
-                                                     std::to_string(threshold_mA) + " mA") +
+          (found ? "idle position not reached"
+                 : "no hard stop: current stayed below " + std::to_string(threshold_mA) + " mA") +
           ")");
     }
     sleepNs(config_.homing_period);
@@ -301,8 +301,7 @@ void SvhHand::drain(TimeNs t_now) noexcept {
 }
 
 void SvhHand::accept(const svh::Frame& frame, TimeNs t_now) noexcept {
-  if (awaited_address_ >= 0 && frame.address == awaited_address_ &&
-      frame.index == awaited_index_) {
+  if (awaited_address_ >= 0 && frame.address == awaited_address_ && frame.index == awaited_index_) {
     awaited_found_ = true;
     awaited_reply_ = frame;
   }
@@ -339,10 +338,9 @@ Status SvhHand::doRead(TimeNs /*now*/, HandState& state) {
   state.homed = homed_;
   state.time = state_time_;
   for (std::size_t i = 0; i < svh::kChannels; ++i) {
-    state.position[i] =
-        homed_ ? svh::ticksToRad(feedback_.position_ticks[i], limits_[i],
-                                 svh::kChannelSpecs[i].home)
-               : 0.0;
+    state.position[i] = homed_ ? svh::ticksToRad(feedback_.position_ticks[i], limits_[i],
+                                                 svh::kChannelSpecs[i].home)
+                               : 0.0;
     state.current[i] = static_cast<double>(feedback_.current_mA[i]) * 1e-3;
   }
   if (hung_up_) return Status::Disconnected(kHungUp);

@@ -45,15 +45,15 @@
 namespace hil::drivers {
 
 struct SvhHandConfig {
-  std::string uri;                              ///< svh://<device path>
-  TimeNs timeout{100'000'000};                  ///< no valid feedback -> kDisconnected [ns]
-  TimeNs reply_wait{200'000'000};               ///< configure: wait per request [ns]
-  int retries{3};                               ///< configure: attempts per request
-  TimeNs homing_timeout{10'000'000'000};        ///< per channel [ns]
-  TimeNs homing_period{2'000'000};              ///< homing: one target frame per [ns]
-  bool home_on_configure{true};                 ///< false: activate() homes
+  std::string uri;                                     ///< svh://<device path>
+  TimeNs timeout{100'000'000};                         ///< no valid feedback -> kDisconnected [ns]
+  TimeNs reply_wait{200'000'000};                      ///< configure: wait per request [ns]
+  int retries{3};                                      ///< configure: attempts per request
+  TimeNs homing_timeout{10'000'000'000};               ///< per channel [ns]
+  TimeNs homing_period{2'000'000};                     ///< homing: one target frame per [ns]
+  bool home_on_configure{true};                        ///< false: activate() homes
   TimeNs min_command_interval{svh::kFrameWireTimeNs};  ///< write(): frames at most this often
-  TimeNs feedback_poll_interval{10'000'000};    ///< read(): poll feedback when idle this long
+  TimeNs feedback_poll_interval{10'000'000};  ///< read(): poll feedback when idle this long
 };
 
 struct SvhCounters {

@@ -141,8 +141,7 @@ bool decodeFeedback(const Frame& frame, Feedback& feedback) noexcept {
   return true;
 }
 
-Frame encodeFeedbackAll(std::uint8_t index, Command command,
-                        const FeedbackAll& feedback) noexcept {
+Frame encodeFeedbackAll(std::uint8_t index, Command command, const FeedbackAll& feedback) noexcept {
   Frame f = padded(index, command, 0);
   ByteWriter w(f.payload);
   for (const std::int32_t p : feedback.position_ticks) w.i32(p);

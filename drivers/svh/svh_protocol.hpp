@@ -23,9 +23,9 @@ namespace hil::drivers::svh {
 
 inline constexpr std::uint8_t kSync0 = 0x4C;
 inline constexpr std::uint8_t kSync1 = 0xAA;
-inline constexpr std::size_t kHeaderSize = 6;    ///< sync(2) index address length(2) [bytes]
-inline constexpr std::size_t kTrailerSize = 2;   ///< checksum1 checksum2 [bytes]
-inline constexpr std::size_t kMaxPayload = 64;   ///< [bytes]; also the host's padded size
+inline constexpr std::size_t kHeaderSize = 6;   ///< sync(2) index address length(2) [bytes]
+inline constexpr std::size_t kTrailerSize = 2;  ///< checksum1 checksum2 [bytes]
+inline constexpr std::size_t kMaxPayload = 64;  ///< [bytes]; also the host's padded size
 inline constexpr std::size_t kFrameSize = kHeaderSize + kMaxPayload + kTrailerSize;  ///< 72
 inline constexpr std::size_t kChannels = 9;
 /// Wire time of one 72-byte frame at 921600 baud 8N1 (10 bits a byte): 781.25 us; the SVH
@@ -34,19 +34,19 @@ inline constexpr std::int64_t kFrameWireTimeNs = 782'000;
 
 /// Command codes (the address' low nibble).
 enum class Command : std::uint8_t {
-  kGetFeedback = 0x00,            ///< one channel; reply: i32 position ticks, i16 current mA
-  kSetTarget = 0x01,              ///< one channel: i32 target ticks; reply as kGetFeedback
-  kGetFeedbackAll = 0x02,         ///< reply: 9 x i32 position ticks, 9 x i16 current mA
-  kSetTargetAll = 0x03,           ///< 9 x i32 target ticks; reply as kGetFeedbackAll
-  kGetPositionSettings = 0x04,    ///< one channel; reply: PositionSettings
-  kSetPositionSettings = 0x05,    ///< one channel: PositionSettings (echoed)
-  kGetCurrentSettings = 0x06,     ///< one channel; reply: CurrentSettings
-  kSetCurrentSettings = 0x07,     ///< one channel: CurrentSettings (echoed)
-  kGetControllerState = 0x08,     ///< reply: ControllerState
-  kSetControllerState = 0x09,     ///< ControllerState (echoed)
-  kGetEncoderScalings = 0x0A,     ///< reply: EncoderScalings
-  kSetEncoderScalings = 0x0B,     ///< EncoderScalings (echoed)
-  kGetFirmwareInfo = 0x0C,        ///< reply: FirmwareInfo
+  kGetFeedback = 0x00,          ///< one channel; reply: i32 position ticks, i16 current mA
+  kSetTarget = 0x01,            ///< one channel: i32 target ticks; reply as kGetFeedback
+  kGetFeedbackAll = 0x02,       ///< reply: 9 x i32 position ticks, 9 x i16 current mA
+  kSetTargetAll = 0x03,         ///< 9 x i32 target ticks; reply as kGetFeedbackAll
+  kGetPositionSettings = 0x04,  ///< one channel; reply: PositionSettings
+  kSetPositionSettings = 0x05,  ///< one channel: PositionSettings (echoed)
+  kGetCurrentSettings = 0x06,   ///< one channel; reply: CurrentSettings
+  kSetCurrentSettings = 0x07,   ///< one channel: CurrentSettings (echoed)
+  kGetControllerState = 0x08,   ///< reply: ControllerState
+  kSetControllerState = 0x09,   ///< ControllerState (echoed)
+  kGetEncoderScalings = 0x0A,   ///< reply: EncoderScalings
+  kSetEncoderScalings = 0x0B,   ///< EncoderScalings (echoed)
+  kGetFirmwareInfo = 0x0C,      ///< reply: FirmwareInfo
 };
 [[nodiscard]] bool isKnownCommand(std::uint8_t code) noexcept;
 [[nodiscard]] std::string_view toString(Command command) noexcept;
@@ -93,7 +93,7 @@ struct Feedback {                  // kGetFeedback / kSetTarget reply
   std::int32_t position_ticks{0};  ///< encoder [ticks]
   std::int16_t current_mA{0};      ///< motor current [mA]
 };
-struct FeedbackAll {               // kGetFeedbackAll / kSetTargetAll reply
+struct FeedbackAll {                                     // kGetFeedbackAll / kSetTargetAll reply
   std::array<std::int32_t, kChannels> position_ticks{};  ///< [ticks]
   std::array<std::int16_t, kChannels> current_mA{};      ///< [mA]
 };
@@ -169,8 +169,7 @@ inline constexpr std::size_t kFirmwareInfoSize = 4 + 2 + 2 + 48;                
                                            std::uint8_t channel,
                                            const PositionSettings& settings) noexcept;
 [[nodiscard]] bool decodePositionSettings(const Frame& frame, PositionSettings& settings) noexcept;
-[[nodiscard]] Frame encodeCurrentSettings(std::uint8_t index, Command command,
-                                          std::uint8_t channel,
+[[nodiscard]] Frame encodeCurrentSettings(std::uint8_t index, Command command, std::uint8_t channel,
                                           const CurrentSettings& settings) noexcept;
 [[nodiscard]] bool decodeCurrentSettings(const Frame& frame, CurrentSettings& settings) noexcept;
 [[nodiscard]] Frame encodeControllerState(std::uint8_t index, Command command,
@@ -186,10 +185,10 @@ inline constexpr std::size_t kFirmwareInfoSize = 4 + 2 + 2 + 48;                
 // Byte-stream parser.
 
 struct ParserCounters {
-  std::uint64_t frames{0};          ///< valid frames delivered
-  std::uint64_t garbage_bytes{0};   ///< bytes skipped while searching for the sync pair
-  std::uint64_t bad_length{0};      ///< headers with a length > kMaxPayload (dropped)
-  std::uint64_t bad_checksum{0};    ///< frames whose checksums do not match (dropped)
+  std::uint64_t frames{0};         ///< valid frames delivered
+  std::uint64_t garbage_bytes{0};  ///< bytes skipped while searching for the sync pair
+  std::uint64_t bad_length{0};     ///< headers with a length > kMaxPayload (dropped)
+  std::uint64_t bad_checksum{0};   ///< frames whose checksums do not match (dropped)
 };
 
 /// Accepts the byte stream in pieces of any size and delivers each valid frame. After a bad
@@ -230,19 +229,19 @@ class StreamParser {
 
 /// Home settings of one channel, in encoder ticks relative to the hard stop found by homing.
 struct HomeSettings {
-  int direction{1};               ///< +1 / -1: homing drives toward direction * 1e6 ticks
-  std::int32_t min_offset{0};     ///< soft limit min = hard stop + min_offset [ticks]
-  std::int32_t max_offset{0};     ///< soft limit max = hard stop + max_offset [ticks]
-  std::int32_t idle_offset{0};    ///< idle position = hard stop + idle_offset [ticks]
-  double range_rad{0};            ///< [rad] travel between the soft limits
-  double reset_factor{0.75};      ///< hard stop when |current| > reset_factor * limit
+  int direction{1};             ///< +1 / -1: homing drives toward direction * 1e6 ticks
+  std::int32_t min_offset{0};   ///< soft limit min = hard stop + min_offset [ticks]
+  std::int32_t max_offset{0};   ///< soft limit max = hard stop + max_offset [ticks]
+  std::int32_t idle_offset{0};  ///< idle position = hard stop + idle_offset [ticks]
+  double range_rad{0};          ///< [rad] travel between the soft limits
+  double reset_factor{0.75};    ///< hard stop when |current| > reset_factor * limit
 };
 
 struct ChannelSpec {
   std::string_view name;          ///< SVH driver's channel name (joint = {Left,Right}_Hand_<name>)
   std::int32_t current_limit_mA;  ///< [mA] magnitude of the default current limit
   HomeSettings home;
-  double position_max_rad;        ///< [rad] URDF upper limit (the lower limit is 0)
+  double position_max_rad;  ///< [rad] URDF upper limit (the lower limit is 0)
 };
 
 /// Channel order of the protocol (index = channel number in the address and the arrays).

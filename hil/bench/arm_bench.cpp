@@ -59,11 +59,11 @@ enum class Phase : std::uint8_t { kStream, kMove };
 enum class MoveEnd : std::uint8_t {
   kNotRun,
   kCompleted,
-  kReflex,          ///< the arm left kMove on its own (reflex, user stop)
-  kRefused,         ///< write() refused or faulted
-  kVelocityGuard,   ///< some |dq| above the bench's guard
-  kTorqueCap,       ///< a command above the bench's torque cap
-  kDisconnected,    ///< read() lost the device
+  kReflex,         ///< the arm left kMove on its own (reflex, user stop)
+  kRefused,        ///< write() refused or faulted
+  kVelocityGuard,  ///< some |dq| above the bench's guard
+  kTorqueCap,      ///< a command above the bench's torque cap
+  kDisconnected,   ///< read() lost the device
 };
 
 const char* toString(MoveEnd e) {
@@ -80,7 +80,8 @@ const char* toString(MoveEnd e) {
 }
 
 constexpr std::size_t kMoveJoint = 6;
-constexpr TimeNs kMoveStartTimeoutNs = 200'000'000;  // [ns]  // joint 7: the lightest link, the wrist roll
+constexpr TimeNs kMoveStartTimeoutNs =
+    200'000'000;  // [ns]  // joint 7: the lightest link, the wrist roll
 
 /// The per-cycle part: everything fixed-size, nothing allocated (it runs inside libfranka's
 /// callback on the real arm).
@@ -160,8 +161,8 @@ class ArmBenchSink final : public drivers::CycleSink {
   ArmErrors move_errors_;         ///< last_motion_errors when the arm left kMove
   std::uint64_t move_cycles_{0};
   double move_time_s_{0};
-  RunningStats tracking_error_rad_;  ///< q_d - q of the moved joint
-  RunningStats reached_offset_rad_;  ///< q - q_start of the moved joint
+  RunningStats tracking_error_rad_;              ///< q_d - q of the moved joint
+  RunningStats reached_offset_rad_;              ///< q - q_start of the moved joint
   std::array<double, 7> move_hold_error_max_{};  ///< |q - q_start| of the held joints [rad]
   std::array<double, 7> move_dq_max_{};
   std::array<double, 7> move_tau_d_max_{};
@@ -223,7 +224,8 @@ class ArmBenchSink final : public drivers::CycleSink {
     for (std::size_t j = 0; j < 7; ++j) {
       const double q_d = q_move0_[j] + (j == kMoveJoint ? offset : 0.0);
       const double dq_d = j == kMoveJoint ? velocity : 0.0;
-      tau_d[static_cast<int>(j)] = o_.stiffness[j] * (q_d - s.q[j]) + o_.damping[j] * (dq_d - s.dq[j]);
+      tau_d[static_cast<int>(j)] =
+          o_.stiffness[j] * (q_d - s.q[j]) + o_.damping[j] * (dq_d - s.dq[j]);
       too_fast |= std::fabs(s.dq[j]) > o_.move_velocity_guard;
       move_dq_max_[j] = std::max(move_dq_max_[j], std::fabs(s.dq[j]));
       move_tau_ext_max_[j] = std::max(move_tau_ext_max_[j], std::fabs(s.tau_ext_hat_filtered[j]));
@@ -231,13 +233,15 @@ class ArmBenchSink final : public drivers::CycleSink {
         tracking_error_rad_.add(q_d - s.q[j]);
         reached_offset_rad_.add(s.q[j] - q_move0_[j]);
       } else {
-        move_hold_error_max_[j] = std::max(move_hold_error_max_[j], std::fabs(s.q[j] - q_move0_[j]));
+        move_hold_error_max_[j] =
+            std::max(move_hold_error_max_[j], std::fabs(s.q[j] - q_move0_[j]));
       }
     }
     // FCI's one hard rule on torque commands, applied here as libfranka's limiter would.
     tau_d = controllers::limitTorqueRate(tau_d, tau_last_, 1e-3);
     bool over_cap = false;
-    for (std::size_t j = 0; j < 7; ++j) over_cap |= std::fabs(tau_d[static_cast<int>(j)]) > tau_cap_[j];
+    for (std::size_t j = 0; j < 7; ++j)
+      over_cap |= std::fabs(tau_d[static_cast<int>(j)]) > tau_cap_[j];
     controllers::ArmCommand cmd;
     bool last = t >= o_.swing.durationS();
     if (too_fast || over_cap) {
@@ -282,7 +286,8 @@ class ArmBenchSink final : public drivers::CycleSink {
 };
 
 /// One phase: libfranka's loop for a self-clocked arm, the caller's tick for a bench-clocked one.
-void runPhase(drivers::Arm& arm, ArmBenchSink& sink, Phase phase, TimeNs& now, const ArmTick& tick) {
+void runPhase(drivers::Arm& arm, ArmBenchSink& sink, Phase phase, TimeNs& now,
+              const ArmTick& tick) {
   sink.begin(phase);
   if (arm.clocking() == drivers::Clocking::kSelf) {
     arm.runSelfClocked(sink);
@@ -363,23 +368,30 @@ int runArmBench(drivers::Arm& arm, const std::string& uri, const ArmBenchOptions
   const double rate = sink.stamps.rateHz();
   const bool rate_ok = std::fabs(rate - 1000.0) <= o.rate_tolerance * 1000.0;
   ok = ok && rate_ok;
-  const bool mode_ok = (sink.mode_start_ == RobotMode::kIdle ||
-                        sink.mode_start_ == RobotMode::kUserStopped) &&
-                       !sink.errors_start_.any();
+  const bool mode_ok =
+      (sink.mode_start_ == RobotMode::kIdle || sink.mode_start_ == RobotMode::kUserStopped) &&
+      !sink.errors_start_.any();
   ok = ok && mode_ok;
   std::string why;
-  if (sink.stamps.count() < 2) why = "no state";
-  else if (!rate_ok) why = "state rate off 1 kHz by more than " + fixed(o.rate_tolerance * 100, 0) + " %";
-  else if (sink.not_ok_reads_ > 0) why = "non-Ok reads";
-  else if (!mode_ok) why = "the arm is not idle (mode " + std::string(controllers::toString(sink.mode_start_)) + ")";
-  else if (!thresholds_ok) why = "collision thresholds malformed";
-  else if (!contact_joints.empty() || sink.contact_at_rest_cycles > 0) why = "contact at rest";
+  if (sink.stamps.count() < 2)
+    why = "no state";
+  else if (!rate_ok)
+    why = "state rate off 1 kHz by more than " + fixed(o.rate_tolerance * 100, 0) + " %";
+  else if (sink.not_ok_reads_ > 0)
+    why = "non-Ok reads";
+  else if (!mode_ok)
+    why = "the arm is not idle (mode " + std::string(controllers::toString(sink.mode_start_)) + ")";
+  else if (!thresholds_ok)
+    why = "collision thresholds malformed";
+  else if (!contact_joints.empty() || sink.contact_at_rest_cycles > 0)
+    why = "contact at rest";
   // A joint near or beyond a limit already while reading fails the bench (and rules out a move).
   for (std::size_t j = 0; j < 7; ++j) {
     const JointLimitMargin& m = sink.margin_worst_[j];
     if (m.status == LimitStatus::kOk) continue;
     ok = false;
-    if (why.empty()) why = "joint " + std::to_string(j + 1) + " " + toString(m.status) + " its limit";
+    if (why.empty())
+      why = "joint " + std::to_string(j + 1) + " " + toString(m.status) + " its limit";
   }
 
   // --- the move ---
@@ -395,15 +407,21 @@ int runArmBench(drivers::Arm& arm, const std::string& uri, const ArmBenchOptions
     // peak speed above the guard, an arm that is not idle.
     const std::size_t j = kMoveJoint;
     const double q0 = sink.q_start_[j];
-    const JointLimitMargin up = jointLimitMargin(q0 + sw.amplitude_rad, kPandaQMin[j], kPandaQMax[j],
-                                                 o.near_limit_fraction);
+    const JointLimitMargin up = jointLimitMargin(q0 + sw.amplitude_rad, kPandaQMin[j],
+                                                 kPandaQMax[j], o.near_limit_fraction);
     const JointLimitMargin down = jointLimitMargin(q0 - sw.amplitude_rad, kPandaQMin[j],
                                                    kPandaQMax[j], o.near_limit_fraction);
     std::string refuse;
-    if (!ok) refuse = "the read-only checks failed";
-    else if (mode_after_stream != RobotMode::kIdle) refuse = "the arm is not idle (mode " + std::string(controllers::toString(mode_after_stream)) + ")";
-    else if (up.status != LimitStatus::kOk || down.status != LimitStatus::kOk) refuse = "joint 7 would come within " + fixed(o.near_limit_fraction * 100, 0) + " % of a limit";
-    else if (sw.peakVelocity() > o.move_velocity_guard) refuse = "the plan's peak speed is above the guard";
+    if (!ok)
+      refuse = "the read-only checks failed";
+    else if (mode_after_stream != RobotMode::kIdle)
+      refuse = "the arm is not idle (mode " +
+               std::string(controllers::toString(mode_after_stream)) + ")";
+    else if (up.status != LimitStatus::kOk || down.status != LimitStatus::kOk)
+      refuse =
+          "joint 7 would come within " + fixed(o.near_limit_fraction * 100, 0) + " % of a limit";
+    else if (sw.peakVelocity() > o.move_velocity_guard)
+      refuse = "the plan's peak speed is above the guard";
     if (!refuse.empty()) {
       out << "move_end not_run (" << refuse << ")\n";
       ok = false;
@@ -428,16 +446,19 @@ int runArmBench(drivers::Arm& arm, const std::string& uri, const ArmBenchOptions
       }
       const RunningStats& te = sink.tracking_error_rad_;
       const RunningStats& ro = sink.reached_offset_rad_;
-      const double rms = std::sqrt(te.mean * te.mean + (te.n > 1 ? te.m2 / static_cast<double>(te.n) : 0.0));
-      out << "move_cycles " << sink.move_cycles_ << " time_s " << fixed(sink.move_time_s_, 3) << '\n';
+      const double rms =
+          std::sqrt(te.mean * te.mean + (te.n > 1 ? te.m2 / static_cast<double>(te.n) : 0.0));
+      out << "move_cycles " << sink.move_cycles_ << " time_s " << fixed(sink.move_time_s_, 3)
+          << '\n';
       out << "move_reached_rad min " << fixed(ro.n ? ro.min : 0.0, 6) << " max "
           << fixed(ro.n ? ro.max : 0.0, 6) << " (joint 7, from where it started)\n";
       out << "move_tracking_error_rad max_abs " << fixed(te.max_abs, 6) << " rms " << fixed(rms, 6)
           << " (joint 7)\n";
-      out << "move_hold_error_rad " << list(sink.move_hold_error_max_, 6) << " (max |q - q_start|, joints 1-7)\n";
+      out << "move_hold_error_rad " << list(sink.move_hold_error_max_, 6)
+          << " (max |q - q_start|, joints 1-7)\n";
       out << "move_peak_velocity_rad_s " << list(sink.move_dq_max_, 6) << '\n';
-      out << "move_peak_torque_Nm " << list(sink.move_tau_d_max_, 6) << " (commanded, gravity excluded; cap "
-          << list(sink.tau_cap_, 2) << ")\n";
+      out << "move_peak_torque_Nm " << list(sink.move_tau_d_max_, 6)
+          << " (commanded, gravity excluded; cap " << list(sink.tau_cap_, 2) << ")\n";
       out << "move_tau_ext_max_Nm " << list(sink.move_tau_ext_max_, 6) << '\n';
       out << "move_end " << toString(sink.move_end_);
       if (sink.move_end_ == MoveEnd::kReflex || sink.move_end_ == MoveEnd::kRefused) {
@@ -457,13 +478,14 @@ int runArmBench(drivers::Arm& arm, const std::string& uri, const ArmBenchOptions
   for (std::size_t j = 0; j < 7; ++j) {
     const JointLimitMargin& m = sink.margin_worst_[j];
     out << "joint " << j + 1 << " q_start_rad " << fixed(sink.q_start_[j], 6) << " lower_rad "
-        << fixed(kPandaQMin[j], 4) << " upper_rad " << fixed(kPandaQMax[j], 4)
-        << " margin_min_rad " << fixed(m.margin_rad, 6) << " to " << (m.nearer_is_upper ? "upper" : "lower")
+        << fixed(kPandaQMin[j], 4) << " upper_rad " << fixed(kPandaQMax[j], 4) << " margin_min_rad "
+        << fixed(m.margin_rad, 6) << " to " << (m.nearer_is_upper ? "upper" : "lower")
         << " margin_pct " << fixed(m.margin_fraction * 100.0, 2) << " status " << toString(m.status)
         << '\n';
     if (m.status != LimitStatus::kOk) {
       ok = false;
-      if (why.empty()) why = "joint " + std::to_string(j + 1) + " " + toString(m.status) + " its limit";
+      if (why.empty())
+        why = "joint " + std::to_string(j + 1) + " " + toString(m.status) + " its limit";
     }
   }
   out << "mode_end " << controllers::toString(sink.mode_end_) << " errors "

@@ -20,10 +20,10 @@ using controllers::TimeNs;
 // not against a URDF: a wrong URDF is one of the things a bench should catch.
 inline constexpr std::array<double, 7> kPandaQMin{-2.8973, -1.7628, -2.8973, -3.0718,
                                                   -2.8973, -0.0175, -2.8973};  ///< [rad]
-inline constexpr std::array<double, 7> kPandaQMax{2.8973, 1.7628,  2.8973, -0.0698,
+inline constexpr std::array<double, 7> kPandaQMax{2.8973, 1.7628, 2.8973, -0.0698,
                                                   2.8973, 3.7525, 2.8973};  ///< [rad]
 inline constexpr std::array<double, 7> kPandaDqMax{2.175, 2.175, 2.175, 2.175,
-                                                   2.61,  2.61,  2.61};  ///< [rad/s]
+                                                   2.61,  2.61,  2.61};           ///< [rad/s]
 inline constexpr std::array<double, 7> kPandaTauMax{87, 87, 87, 87, 12, 12, 12};  ///< [Nm]
 inline constexpr double kPandaTauRateMax = 1000.0;  ///< |dtau_d/dt|, FCI's one hard rule [Nm/s]
 inline constexpr TimeNs kFciPeriodNs = 1'000'000;   ///< FCI's state period, 1 kHz [ns]
@@ -41,9 +41,9 @@ enum class LimitStatus : std::uint8_t { kOk, kNear, kBeyond };
 
 /// Where one joint stands between its limits.
 struct JointLimitMargin {
-  double to_lower_rad{0};   ///< q - q_min [rad] (negative: below the lower limit)
-  double to_upper_rad{0};   ///< q_max - q [rad] (negative: above the upper limit)
-  double margin_rad{0};     ///< the smaller of the two [rad]
+  double to_lower_rad{0};     ///< q - q_min [rad] (negative: below the lower limit)
+  double to_upper_rad{0};     ///< q_max - q [rad] (negative: above the upper limit)
+  double margin_rad{0};       ///< the smaller of the two [rad]
   double margin_fraction{0};  ///< margin_rad / (q_max - q_min) [-]
   bool nearer_is_upper{false};
   LimitStatus status{LimitStatus::kOk};
@@ -126,8 +126,9 @@ class StampStatistics {
   [[nodiscard]] const RunningStats& intervalMs() const noexcept { return interval_ms_; }
   /// Intervals per second of span: (count - 1) / (last - first) [Hz]; 0 with fewer than 2.
   [[nodiscard]] double rateHz() const noexcept {
-    return count_ > 1 ? static_cast<double>(count_ - 1) / (static_cast<double>(last_ - first_) * 1e-9)
-                      : 0.0;
+    return count_ > 1
+               ? static_cast<double>(count_ - 1) / (static_cast<double>(last_ - first_) * 1e-9)
+               : 0.0;
   }
 
  private:

@@ -52,7 +52,9 @@ struct Running {
     m2 += d * (x - mean);
     max = std::max(max, x);
   }
-  [[nodiscard]] double stddev() const { return n > 1 ? std::sqrt(m2 / static_cast<double>(n - 1)) : 0.0; }
+  [[nodiscard]] double stddev() const {
+    return n > 1 ? std::sqrt(m2 / static_cast<double>(n - 1)) : 0.0;
+  }
 };
 
 }  // namespace
@@ -94,8 +96,8 @@ int benchFt(const std::string& uri, const BenchOptions& o, std::ostream& out, st
   if (o.emulator) {
     out << "emulator wrench";
     for (const double v : o.emulator_wrench) out << ' ' << fixed(v, 6);
-    out << " noise " << fixed(o.emulator_force_noise, 6) << ' '
-        << fixed(o.emulator_torque_noise, 6) << '\n';
+    out << " noise " << fixed(o.emulator_force_noise, 6) << ' ' << fixed(o.emulator_torque_noise, 6)
+        << '\n';
   }
   drivers::RdtFtSensorConfig c;
   c.uri = device_uri;
@@ -147,10 +149,12 @@ int benchFt(const std::string& uri, const BenchOptions& o, std::ostream& out, st
   const double rate = run_s > 0 ? static_cast<double>(counters.received - received0) / run_s : 0.0;
   (void)t_first;
   out << "duration_s " << fixed(run_s, 3) << '\n';
-  out << "samples " << samples << " (distinct records seen by the 200 us polls; statistics below)\n";
+  out << "samples " << samples
+      << " (distinct records seen by the 200 us polls; statistics below)\n";
   out << "rate_hz " << fixed(rate, 2) << '\n';
-  out << "interval_ms mean " << fixed(interval_ms.mean, 4) << " jitter " << fixed(interval_ms.stddev(), 4)
-      << " max " << fixed(interval_ms.n > 0 ? interval_ms.max : 0.0, 4) << '\n';
+  out << "interval_ms mean " << fixed(interval_ms.mean, 4) << " jitter "
+      << fixed(interval_ms.stddev(), 4) << " max "
+      << fixed(interval_ms.n > 0 ? interval_ms.max : 0.0, 4) << '\n';
   out << "counters received " << counters.received << " gaps " << counters.gaps << " lost "
       << counters.lost << " stale " << counters.stale << " malformed " << counters.malformed
       << " status_errors " << counters.status_errors << '\n';
@@ -164,7 +168,9 @@ int benchFt(const std::string& uri, const BenchOptions& o, std::ostream& out, st
   // read is a disconnect or a status fault during the run.
   const bool ok = samples >= 2 && not_ok == 0;
   out << "result " << (ok ? "ok" : "FAIL") << '\n';
-  if (!ok) err << "hil: bench: " << device_uri << ": " << (samples < 2 ? "no data" : "non-Ok reads during the run") << '\n';
+  if (!ok)
+    err << "hil: bench: " << device_uri << ": "
+        << (samples < 2 ? "no data" : "non-Ok reads during the run") << '\n';
   return ok ? 0 : 1;
 }
 
@@ -262,7 +268,9 @@ int runHandRoutine(drivers::Hand& hand, const std::string& device_uri, const Ben
   hand.shutdown();
   const bool ok = all_ok && not_ok == 0;
   out << "result " << (ok ? "ok" : "FAIL") << '\n';
-  if (!ok) err << "hil: bench: " << device_uri << ": " << (all_ok ? "non-Ok cycles during the run" : "a move was not reached") << '\n';
+  if (!ok)
+    err << "hil: bench: " << device_uri << ": "
+        << (all_ok ? "non-Ok cycles during the run" : "a move was not reached") << '\n';
   return ok ? 0 : 1;
 }
 
@@ -355,7 +363,8 @@ int benchArm(const std::string& uri, const BenchOptions& o, std::ostream& out, s
     d.assemblies.push_back(a);
     world = std::make_unique<sim::World>(d);
   } catch (const std::exception& e) {
-    err << "hil: bench: " << uri << ": the arm emulator needs its fixture (run from the source "
+    err << "hil: bench: " << uri
+        << ": the arm emulator needs its fixture (run from the source "
            "tree): "
         << e.what() << '\n';
     return 2;
@@ -370,8 +379,8 @@ int benchArm(const std::string& uri, const BenchOptions& o, std::ostream& out, s
   const sim::ArmInfo& info = world->armInfo(world->arm("panda_link0"));
   const sim::BodyId ee = world->body(info.scope + info.ee_link);
   const Eigen::Matrix3d R_WO = info.X_WO.linear();
-  const sim::Vector3d f_W = R_WO * sim::Vector3d(o.emulator_push_N[0], o.emulator_push_N[1],
-                                                 o.emulator_push_N[2]);
+  const sim::Vector3d f_W =
+      R_WO * sim::Vector3d(o.emulator_push_N[0], o.emulator_push_N[1], o.emulator_push_N[2]);
   sim::World& w = *world;
   const ArmMoveHook hook = [&w, ee, f_W, push, at = o.emulator_push_at_s](double t_move_s) {
     if (push && t_move_s >= at) w.applyExternalForce(ee, f_W, w.pose(ee).translation());
@@ -392,6 +401,5 @@ int benchArm(const std::string& uri, const BenchOptions& o, std::ostream& out, s
   };
   return runArmBench(arm, uri, ao, w.time(), tick, hook, out, err);
 }
-
 
 }  // namespace hil::bench

@@ -19,8 +19,8 @@ SimCalibrationRun calibrateSimulatedSensor(const SimCalibrationOptions& options)
   description.assemblies.push_back(assembly);
   sim::World world(description);
 
-  const std::string prefix =
-      options.arm_base_link.substr(0, options.arm_base_link.size() - std::string("panda_link0").size());
+  const std::string prefix = options.arm_base_link.substr(
+      0, options.arm_base_link.size() - std::string("panda_link0").size());
   sim::SimArmConfig arm_config;
   arm_config.base_link = options.arm_base_link;
   sim::SimArm arm(world, "sim/arm", arm_config);

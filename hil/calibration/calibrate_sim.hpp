@@ -11,11 +11,11 @@
 namespace hil::calibration {
 
 struct SimCalibrationOptions {
-  std::string urdf_path;                  ///< an arm with `*ft_sensor_frame` (panda_ft_hand.urdf)
+  std::string urdf_path;  ///< an arm with `*ft_sensor_frame` (panda_ft_hand.urdf)
   std::string arm_base_link{"panda_link0"};
-  std::array<double, 6> sensor_bias{};    ///< the simulated sensor's bias [N, Nm]
+  std::array<double, 6> sensor_bias{};  ///< the simulated sensor's bias [N, Nm]
   std::uint64_t seed{1};
-  double timeout_s{300.0};                ///< simulated time before giving up [s]
+  double timeout_s{300.0};  ///< simulated time before giving up [s]
 };
 
 struct SimCalibrationRun {

@@ -34,8 +34,7 @@ controllers::Vector3d vector3(const std::string& source, const YAML::Node& node,
   if (!node.IsSequence() || node.size() != 3) {
     fail(source, node, std::string(key) + " must be a list of 3 numbers");
   }
-  return {number(source, node[0], key), number(source, node[1], key),
-          number(source, node[2], key)};
+  return {number(source, node[0], key), number(source, node[1], key), number(source, node[2], key)};
 }
 
 void writeVector(std::ostream& out, const controllers::Vector3d& v) {
@@ -106,15 +105,22 @@ CalibrationFile parseCalibrationFile(const std::string& text, const std::string&
       if (!value.IsMap()) fail(source, value, "residuals must be a mapping");
       for (const auto& r : value) {
         const std::string k = r.first.as<std::string>();
-        if (k == "rms_force") file.result.rms_force_residual = number(source, r.second, "rms_force");
-        else if (k == "rms_torque") file.result.rms_torque_residual = number(source, r.second, "rms_torque");
-        else if (k == "max_force") file.result.max_force_residual = number(source, r.second, "max_force");
-        else if (k == "max_torque") file.result.max_torque_residual = number(source, r.second, "max_torque");
-        else fail(source, r.first, "unknown key '" + k + "' in residuals");
+        if (k == "rms_force")
+          file.result.rms_force_residual = number(source, r.second, "rms_force");
+        else if (k == "rms_torque")
+          file.result.rms_torque_residual = number(source, r.second, "rms_torque");
+        else if (k == "max_force")
+          file.result.max_force_residual = number(source, r.second, "max_force");
+        else if (k == "max_torque")
+          file.result.max_torque_residual = number(source, r.second, "max_torque");
+        else
+          fail(source, r.first, "unknown key '" + k + "' in residuals");
       }
     } else {
-      fail(source, entry.first, "unknown key '" + key + "' (expected sensor, force_bias, "
-                                "torque_bias, mass, com, poses, residuals)");
+      fail(source, entry.first,
+           "unknown key '" + key +
+               "' (expected sensor, force_bias, "
+               "torque_bias, mass, com, poses, residuals)");
     }
   }
   for (const char* required : {"force_bias", "torque_bias", "mass", "com"}) {

@@ -40,8 +40,7 @@ CalibrationRun runCalibration(drivers::Arm& arm, drivers::FtSensor& ft,
     command.tau_J = controllers::toArray(controllers::limitTorqueRate(
         controllers::toVector(command.tau_J), controllers::toVector(state.tau_J_d), 1e-3));
     if (const drivers::Status s = arm.write(now, command); !s.ok()) {
-      throw std::runtime_error("calibrate-ft: " + arm.name() + " refused the command: " +
-                               s.reason);
+      throw std::runtime_error("calibrate-ft: " + arm.name() + " refused the command: " + s.reason);
     }
     now = tick();
   }

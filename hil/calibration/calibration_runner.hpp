@@ -27,7 +27,8 @@ using CycleTick = std::function<controllers::TimeNs()>;
 /// a device fails or refuses, or if the procedure exceeds `timeout_s` of device time;
 /// controllers::FtCalibrationError for a pose set that does not determine the parameters.
 [[nodiscard]] CalibrationRun runCalibration(drivers::Arm& arm, drivers::FtSensor& ft,
-                                            FtCalibrationRoutine& routine, controllers::TimeNs start,
-                                            const CycleTick& tick, double timeout_s);
+                                            FtCalibrationRoutine& routine,
+                                            controllers::TimeNs start, const CycleTick& tick,
+                                            double timeout_s);
 
 }  // namespace hil::calibration

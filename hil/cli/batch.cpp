@@ -21,8 +21,8 @@
 #include <stdexcept>
 
 #include "drivers/byte_io.hpp"
-#include "hil/util/text.hpp"
 #include "hil/report/summary.hpp"
+#include "hil/util/text.hpp"
 
 namespace hil::cli {
 
@@ -54,7 +54,10 @@ ShardSpec parseShard(std::string_view text) {
   if (n == 0) bad("N, the number of shards, must be at least 1");
   const std::string range = " (K must be 1.." + std::to_string(n) + ")";
   if (k == 0) bad("shards are numbered from 1" + range);
-  if (k > n) bad("there " + std::string(n == 1 ? "is only 1 shard" : "are only " + std::to_string(n) + " shards") + range);
+  if (k > n)
+    bad("there " +
+        std::string(n == 1 ? "is only 1 shard" : "are only " + std::to_string(n) + " shards") +
+        range);
   return {k, n};
 }
 
@@ -114,8 +117,7 @@ void onChildExit(int) {
   const int fd = g_wake_fd.load();
   if (fd >= 0) {
     const char byte = 2;
-    if (::write(fd, &byte, 1) < 0) {
-    }
+    if (::write(fd, &byte, 1) < 0) {}
   }
   errno = saved_errno;
 }
@@ -173,7 +175,7 @@ class SignalScope {
   static constexpr int kStopSignals[2] = {SIGINT, SIGTERM};
 
  private:
-  struct sigaction old_[2] {};
+  struct sigaction old_[2]{};
   bool ignored_[2]{false, false};
   struct sigaction old_child_ {};
   bool watch_children_;
@@ -192,12 +194,12 @@ std::string describeSignal(int signal_number) {
     const char* name;
   };
   static const Name kNames[] = {
-      {SIGHUP, "SIGHUP"},   {SIGINT, "SIGINT"},   {SIGQUIT, "SIGQUIT"}, {SIGILL, "SIGILL"},
-      {SIGTRAP, "SIGTRAP"}, {SIGABRT, "SIGABRT"}, {SIGBUS, "SIGBUS"},   {SIGFPE, "SIGFPE"},
-      {SIGKILL, "SIGKILL"}, {SIGUSR1, "SIGUSR1"}, {SIGSEGV, "SIGSEGV"}, {SIGUSR2, "SIGUSR2"},
-      {SIGPIPE, "SIGPIPE"}, {SIGALRM, "SIGALRM"}, {SIGTERM, "SIGTERM"}, {SIGCHLD, "SIGCHLD"},
-      {SIGCONT, "SIGCONT"}, {SIGSTOP, "SIGSTOP"}, {SIGTSTP, "SIGTSTP"}, {SIGTTIN, "SIGTTIN"},
-      {SIGTTOU, "SIGTTOU"}, {SIGURG, "SIGURG"},   {SIGXCPU, "SIGXCPU"}, {SIGXFSZ, "SIGXFSZ"},
+      {SIGHUP, "SIGHUP"},       {SIGINT, "SIGINT"},   {SIGQUIT, "SIGQUIT"}, {SIGILL, "SIGILL"},
+      {SIGTRAP, "SIGTRAP"},     {SIGABRT, "SIGABRT"}, {SIGBUS, "SIGBUS"},   {SIGFPE, "SIGFPE"},
+      {SIGKILL, "SIGKILL"},     {SIGUSR1, "SIGUSR1"}, {SIGSEGV, "SIGSEGV"}, {SIGUSR2, "SIGUSR2"},
+      {SIGPIPE, "SIGPIPE"},     {SIGALRM, "SIGALRM"}, {SIGTERM, "SIGTERM"}, {SIGCHLD, "SIGCHLD"},
+      {SIGCONT, "SIGCONT"},     {SIGSTOP, "SIGSTOP"}, {SIGTSTP, "SIGTSTP"}, {SIGTTIN, "SIGTTIN"},
+      {SIGTTOU, "SIGTTOU"},     {SIGURG, "SIGURG"},   {SIGXCPU, "SIGXCPU"}, {SIGXFSZ, "SIGXFSZ"},
       {SIGVTALRM, "SIGVTALRM"}, {SIGPROF, "SIGPROF"}, {SIGSYS, "SIGSYS"},
   };
   std::string s = "signal " + std::to_string(signal_number);
@@ -285,7 +287,8 @@ class Reader {
   std::string str() {
     const std::size_t at = in_.position();
     const std::uint64_t n = u64();
-    if (n > in_.remaining()) fail("a text of " + std::to_string(n) + " bytes is longer than the rest", at);
+    if (n > in_.remaining())
+      fail("a text of " + std::to_string(n) + " bytes is longer than the rest", at);
     return std::string(in_.chars(static_cast<std::size_t>(n)));
   }
   // A count is checked against the bytes left (each element takes at least `min_size`), so a
@@ -293,7 +296,8 @@ class Reader {
   std::size_t count(std::size_t min_size) {
     const std::size_t at = in_.position();
     const std::uint64_t n = u64();
-    if (n > in_.remaining() / min_size) fail("a count of " + std::to_string(n) + " is more than the rest can hold", at);
+    if (n > in_.remaining() / min_size)
+      fail("a count of " + std::to_string(n) + " is more than the rest can hold", at);
     return static_cast<std::size_t>(n);
   }
   std::vector<Figure> figures() {
@@ -306,7 +310,8 @@ class Reader {
     return list;
   }
   void end() const {
-    if (in_.remaining() != 0) fail(std::to_string(in_.remaining()) + " bytes left over", in_.position());
+    if (in_.remaining() != 0)
+      fail(std::to_string(in_.remaining()) + " bytes left over", in_.position());
   }
   [[noreturn]] static void fail(const std::string& what, std::size_t at) {
     throw std::runtime_error("malformed result record at byte " + std::to_string(at) + ": " + what);
@@ -366,7 +371,8 @@ ScenarioResult deserializeResult(std::string_view bytes) {
     if (bytes.size() < kMagic.size() || bytes.substr(0, kMagic.size()) != kMagic) {
       Reader::fail("does not start with " + std::string(kMagic), 0);
     }
-    Reader::fail("truncated in the header (" + std::to_string(bytes.size()) + " bytes)", kMagic.size());
+    Reader::fail("truncated in the header (" + std::to_string(bytes.size()) + " bytes)",
+                 kMagic.size());
   }
   Reader header(bytes.substr(kMagic.size(), 8));
   const std::uint64_t length = header.u64();
@@ -454,13 +460,15 @@ class Reporter {
     have_[index] = true;
     ++done_;
     if (progress_ != nullptr) {
-      *progress_ << progressLine(done_, out_.results.size(), out_.results[index]) << '\n' << std::flush;
+      *progress_ << progressLine(done_, out_.results.size(), out_.results[index]) << '\n'
+                 << std::flush;
     }
   }
   /// Files never started (a stop arrived first), in input order.
   void fillNotRun(const std::vector<fs::path>& files, int sig) {
     for (std::size_t i = 0; i < files.size(); ++i) {
-      if (!have_[i]) out_.results[i] = notCompleted(files[i], "not run: interrupted by " + signalName(sig));
+      if (!have_[i])
+        out_.results[i] = notCompleted(files[i], "not run: interrupted by " + signalName(sig));
     }
   }
 
@@ -556,8 +564,8 @@ void drain(Child& c) {
   }
 }
 
-ScenarioResult collect(const Child& c, const fs::path& file, bool have_status, int status,
-                       int stop, const BatchOptions& options) {
+ScenarioResult collect(const Child& c, const fs::path& file, bool have_status, int status, int stop,
+                       const BatchOptions& options) {
   std::string malformed;
   if (!c.data.empty()) {
     try {
@@ -705,7 +713,8 @@ BatchResult runForked(const std::vector<fs::path>& files, const RunOne& run_one,
     // grace deadline when children have been asked to stop.
     int timeout_ms = 1000;
     if (forwarded && !killed_all) {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
+      const auto left =
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
       timeout_ms = static_cast<int>(std::clamp<long long>(left + 1, 0, 1000));
     }
     if (::poll(fds.data(), fds.size(), timeout_ms) < 0 && errno != EINTR) {
@@ -717,8 +726,7 @@ BatchResult runForked(const std::vector<fs::path>& files, const RunOne& run_one,
       }
       for (Child& c : running) {
         int status = 0;
-        while (::waitpid(c.pid, &status, 0) < 0 && errno == EINTR) {
-        }
+        while (::waitpid(c.pid, &status, 0) < 0 && errno == EINTR) {}
         if (c.fd >= 0) ::close(c.fd);
         reporter.finish(c.index, notCompleted(files[c.index], why));
       }
@@ -727,8 +735,7 @@ BatchResult runForked(const std::vector<fs::path>& files, const RunOne& run_one,
     }
     {
       char buf[256];
-      while (::read(wake[0], buf, sizeof buf) > 0) {
-      }
+      while (::read(wake[0], buf, sizeof buf) > 0) {}
     }
     for (std::size_t i = running.size(); i-- > 0;) {
       Child& c = running[i];

@@ -20,7 +20,6 @@ using engine::CriterionResult;
 using engine::Figure;
 using engine::ScenarioResult;
 
-
 // ---- sharding ---------------------------------------------------------------------------
 
 /// Shard K of N, K counted from 1.
@@ -89,9 +88,8 @@ struct BatchResult {
 [[nodiscard]] BatchResult runBatch(const std::vector<std::filesystem::path>& files,
                                    const RunOne& run_one, const BatchOptions& options);
 /// The same with only jobs and the progress stream chosen.
-[[nodiscard]] BatchResult runBatch(const std::vector<std::filesystem::path>& files,
-                                   unsigned jobs, const RunOne& run_one,
-                                   std::ostream* progress = nullptr);
+[[nodiscard]] BatchResult runBatch(const std::vector<std::filesystem::path>& files, unsigned jobs,
+                                   const RunOne& run_one, std::ostream* progress = nullptr);
 
 /// True once SIGINT or SIGTERM arrived during runBatch (in the process that runs RunOne: the
 /// calling process with jobs 1, the child otherwise). Async-signal-safe; cheap enough to poll

@@ -24,13 +24,15 @@ std::vector<fs::path> collectScenarioFiles(const std::vector<std::string>& paths
     std::error_code ec;
     if (fs::is_directory(path, ec)) {
       std::vector<fs::path> found;
-      auto it = fs::recursive_directory_iterator(
-          path, fs::directory_options::skip_permission_denied, ec);
+      auto it =
+          fs::recursive_directory_iterator(path, fs::directory_options::skip_permission_denied, ec);
       for (; !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
-        if (it->path().extension() == ".yaml" && it->is_regular_file(ec)) found.push_back(it->path());
+        if (it->path().extension() == ".yaml" && it->is_regular_file(ec))
+          found.push_back(it->path());
       }
       if (ec) errors.push_back(path + ": cannot list the folder: " + ec.message());
-      if (found.empty() && !ec) errors.push_back(path + ": no *.yaml scenario files in this folder");
+      if (found.empty() && !ec)
+        errors.push_back(path + ": no *.yaml scenario files in this folder");
       std::sort(found.begin(), found.end());
       files.insert(files.end(), found.begin(), found.end());
     } else if (fs::exists(path, ec)) {
@@ -80,8 +82,10 @@ int runSignals(const std::string& file, bool names_only, std::ostream& out, std:
   }
   std::size_t width = 6;
   for (const SignalInfo& s : signals) width = std::max(width, s.name.size());
-  out << std::left << std::setw(static_cast<int>(width)) << "signal" << "  " << std::setw(6)
-      << "values" << "  " << std::setw(7) << "unit" << "  " << std::setw(7) << "rate"
+  out << std::left << std::setw(static_cast<int>(width)) << "signal"
+      << "  " << std::setw(6) << "values"
+      << "  " << std::setw(7) << "unit"
+      << "  " << std::setw(7) << "rate"
       << "  meaning\n";
   for (const SignalInfo& s : signals) {
     out << std::left << std::setw(static_cast<int>(width)) << s.name << "  " << std::setw(6)

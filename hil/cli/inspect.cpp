@@ -46,7 +46,7 @@ std::vector<ArmChain> findArms(const std::string& urdf_path) {
     arm.prefix = name.substr(0, name.size() - kBaseSuffix.size());
     arm.base_link = name;
     arm.tip_link = model->getLink(arm.prefix + "hand_frame") ? arm.prefix + "hand_frame"
-                                                              : arm.prefix + "panda_link8";
+                                                             : arm.prefix + "panda_link8";
     arms.push_back(arm);
   }
   return arms;  // links_ is a std::map: sorted, so the order is stable

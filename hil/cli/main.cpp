@@ -15,9 +15,9 @@
 #include "hil/bench/bench.hpp"
 #include "hil/calibration/calibrate_sim.hpp"
 #include "hil/calibration/calibration_file.hpp"
-#include "hil/cli/run_command.hpp"
-#include "hil/cli/inspect.hpp"
 #include "hil/cli/commands.hpp"
+#include "hil/cli/inspect.hpp"
+#include "hil/cli/run_command.hpp"
 #include "hil/devices/registry.hpp"
 #include "hil/version.hpp"
 
@@ -37,8 +37,10 @@ int main(int argc, char** argv) {
       "Load URDF fixtures, build the model of every arm in them and print its mounting, limits "
       "and the model at the Panda's ready pose (checks that fixtures and models agree).");
   inspect->add_option("files", inspect_files, "URDF files")->required();
-  inspect->add_option("--base", inspect_base, "base link of the chain (default: every *panda_link0)");
-  inspect->add_option("--tip", inspect_tip, "tip link of the chain (default: *hand_frame, else *panda_link8)");
+  inspect->add_option("--base", inspect_base,
+                      "base link of the chain (default: every *panda_link0)");
+  inspect->add_option("--tip", inspect_tip,
+                      "tip link of the chain (default: *hand_frame, else *panda_link8)");
 
   hil::cli::RunCommandOptions run_opts;
   std::string run_realtime;
@@ -49,18 +51,22 @@ int main(int argc, char** argv) {
       "Run scenarios (a folder: every *.yaml below it) against simulated or real devices. "
       "Exit 0: every criterion passed; 1: some failed; 2: bad input, nothing run.");
   run_cmd->add_option("paths", run_opts.paths, "scenario files or folders")->required();
-  run_cmd->add_option("--junit", run_opts.junit, "write JUnit XML (a suite per scenario, a case per criterion)");
+  run_cmd->add_option("--junit", run_opts.junit,
+                      "write JUnit XML (a suite per scenario, a case per criterion)");
   run_cmd->add_option("--json", run_opts.json, "write the same as JSON, with the figures");
   run_cmd->add_option("--record", run_opts.record_dir, "write every signal to DIR/<scenario>.mcap");
-  run_cmd->add_option("--report", run_opts.report_dir, "write an HTML report: DIR/<scenario>.html and DIR/index.html");
-  run_cmd->add_option("--realtime", run_realtime,
-                  "pace to the wall clock (FACTOR simulated s per wall s, default 1)")
+  run_cmd->add_option("--report", run_opts.report_dir,
+                      "write an HTML report: DIR/<scenario>.html and DIR/index.html");
+  run_cmd
+      ->add_option("--realtime", run_realtime,
+                   "pace to the wall clock (FACTOR simulated s per wall s, default 1)")
       ->expected(0, 1);
   run_cmd->add_option("--jobs", run_opts.jobs, "scenarios run in parallel processes (default 1)");
-  run_cmd->add_option("--shard", run_opts.shard, "run only shard K of N of the files (K/N, from 1)");
+  run_cmd->add_option("--shard", run_opts.shard,
+                      "run only shard K of N of the files (K/N, from 1)");
   auto* seed_opt = run_cmd->add_option("--seed", run_seed, "replace every scenario's seed");
   run_cmd->add_flag("--progress,!--no-progress", run_progress,
-                "a progress line per scenario on stderr (default: when it is a terminal)");
+                    "a progress line per scenario on stderr (default: when it is a terminal)");
   const std::string emulate_help =
       "real-device URIs (" + hil::devices::schemeList(nullptr, true) +
       ") run against in-process wire emulators backed by the simulated devices; the real "
@@ -80,7 +86,8 @@ int main(int argc, char** argv) {
           ") streams and reports rate, jitter, bias and noise; hands (" +
           hil::devices::schemeList(&kHand) +
           ") home and move every channel through its range, reporting tracking and currents; "
-          "arms (" + hil::devices::schemeList(&kArm) +
+          "arms (" +
+          hil::devices::schemeList(&kArm) +
           ") stream the state read-only (rate, jitter, limit margins, tau_ext, mode, collision "
           "thresholds) and move only with --move. Exit 0 ok, 1 a check failed, 2 bad input or "
           "the device cannot be configured.");
@@ -90,20 +97,23 @@ int main(int argc, char** argv) {
   bench->add_flag("--emulator", bench_opts.emulator,
                   "start the device's wire emulator in-process and bench the driver against it "
                   "(loopback UDP, pty, socket pair; for CI)");
-  bench->add_option("--emulator-wrench", bench_wrench,
-                    "F/T emulator: true wrench Fx Fy Fz Tx Ty Tz [N, Nm]")
+  bench
+      ->add_option("--emulator-wrench", bench_wrench,
+                   "F/T emulator: true wrench Fx Fy Fz Tx Ty Tz [N, Nm]")
       ->expected(6);
-  bench->add_option("--emulator-noise", bench_noise,
-                    "F/T emulator: noise std dev, force [N] and torque [Nm]")
+  bench
+      ->add_option("--emulator-noise", bench_noise,
+                   "F/T emulator: noise std dev, force [N] and torque [Nm]")
       ->expected(2);
   bench->add_option("--emulator-seed", bench_opts.emulator_seed, "F/T emulator: noise seed");
   bench->add_flag("--move", bench_opts.arm_move,
                   "arm: after the read-only stream, swing joint 7 by +-0.05 rad at <= 0.1 rad/s "
                   "under joint impedance (the only motion hil bench makes, and only on request)");
   std::vector<double> bench_push;
-  bench->add_option("--emulator-push", bench_push,
-                    "arm emulator: push the hand with Fx Fy Fz [N, base frame] from 1 s into the "
-                    "move (shows the move stopping on a reflex)")
+  bench
+      ->add_option("--emulator-push", bench_push,
+                   "arm emulator: push the hand with Fx Fy Fz [N, base frame] from 1 s into the "
+                   "move (shows the move stopping on a reflex)")
       ->expected(3);
   bench->add_option("--emulator-urdf", bench_opts.emulator_arm_urdf,
                     "arm emulator: single-Panda URDF (default fixtures/urdf/panda_ft_hand.urdf)");
@@ -132,7 +142,8 @@ int main(int argc, char** argv) {
       "calibrate-ft",
       "Run the F/T calibration (20 static poses, 100 samples each; bias, mass and centre of mass "
       "by least squares) on the simulated arm and sensor, and write a calibration file.");
-  calibrate->add_option("--urdf", cal.urdf_path, "arm with *ft_sensor_frame (default: panda_ft_hand)");
+  calibrate->add_option("--urdf", cal.urdf_path,
+                        "arm with *ft_sensor_frame (default: panda_ft_hand)");
   calibrate->add_option("--base", cal.arm_base_link, "the arm's base link");
   calibrate->add_option("--bias", cal_bias, "simulated sensor bias: Fx Fy Fz Tx Ty Tz [N, Nm]")
       ->expected(6);
@@ -141,10 +152,12 @@ int main(int argc, char** argv) {
   calibrate->add_option("--out", cal_out, "calibration file to write")->required();
   std::string cal_arm = "sim";
   std::string cal_ft = "sim";
-  calibrate->add_option("--arm", cal_arm,
-                        "arm: sim (default) or a device URI (" + hil::devices::schemeList(&kArm) + ")");
-  calibrate->add_option("--ft", cal_ft,
-                        "F/T sensor: sim (default) or a device URI (" + hil::devices::schemeList(&kFt) + ")");
+  calibrate->add_option(
+      "--arm", cal_arm,
+      "arm: sim (default) or a device URI (" + hil::devices::schemeList(&kArm) + ")");
+  calibrate->add_option(
+      "--ft", cal_ft,
+      "F/T sensor: sim (default) or a device URI (" + hil::devices::schemeList(&kFt) + ")");
 
   try {
     app.parse(argc, argv);
@@ -154,7 +167,8 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (*inspect) return hil::cli::inspectFixtures(inspect_files, inspect_base, inspect_tip, std::cout);
+    if (*inspect)
+      return hil::cli::inspectFixtures(inspect_files, inspect_base, inspect_tip, std::cout);
     if (*calibrate) {
       if (cal_arm != "sim" || cal_ft != "sim") {
         // The routine and its runner work on any Arm and FtSensor (hil/calibration/
@@ -176,12 +190,12 @@ int main(int argc, char** argv) {
         return 2;
       }
       for (std::size_t i = 0; i < cal_bias.size() && i < 6; ++i) cal.sensor_bias[i] = cal_bias[i];
-      const hil::calibration::SimCalibrationRun run = hil::calibration::calibrateSimulatedSensor(cal);
+      const hil::calibration::SimCalibrationRun run =
+          hil::calibration::calibrateSimulatedSensor(cal);
       hil::calibration::CalibrationFile file{cal_sensor, run.result, run.poses};
       hil::calibration::writeCalibrationFile(cal_out, file);
-      std::cout << hil::calibration::calibrationFileText(file) << "# " << run.poses
-                << " poses in " << run.simulated_s << " s of simulated time; written to "
-                << cal_out << '\n';
+      std::cout << hil::calibration::calibrationFileText(file) << "# " << run.poses << " poses in "
+                << run.simulated_s << " s of simulated time; written to " << cal_out << '\n';
       return 0;
     }
     if (*run_cmd) {

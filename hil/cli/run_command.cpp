@@ -4,13 +4,13 @@
 #include <stdexcept>
 
 #include "hil/cli/batch.hpp"
+#include "hil/cli/commands.hpp"
 #include "hil/engine/engine.hpp"
 #include "hil/report/json_report.hpp"
 #include "hil/report/junit.hpp"
-#include "hil/report/summary.hpp"
 #include "hil/report/report_observer.hpp"
 #include "hil/report/report_page.hpp"
-#include "hil/cli/commands.hpp"
+#include "hil/report/summary.hpp"
 #include "hil/scenario/parser.hpp"
 
 namespace hil::cli {

@@ -19,7 +19,7 @@ struct RunCommandOptions {
   std::string report_dir;          ///< HTML report: a page per scenario + index.html, or empty
   double realtime{0.0};            ///< 0 as fast as possible; else the pace factor
   unsigned jobs{1};
-  std::string shard;               ///< "K/N" or empty
+  std::string shard;  ///< "K/N" or empty
   std::optional<std::uint64_t> seed;
   bool progress{false};  ///< progress lines on stderr (default: when stderr is a terminal)
   /// Real-device URIs of emulatable kinds run against in-process wire emulators backed by the

@@ -46,8 +46,10 @@ DeviceInstance makeFci(const DeviceContext& c) {
   if (!drivers::kFciDriverBuilt) refuse(c, drivers::kFciNotBuilt);
   // The FCI arm clocks itself (libfranka's control loop calls the bench), while a scenario
   // runs in lockstep with the simulated world, which no real arm can follow.
-  refuse(c, "a real FCI arm cannot run in lockstep with the simulated world; bench it with "
-            "`hil bench " + c.uri + "`");
+  refuse(c,
+         "a real FCI arm cannot run in lockstep with the simulated world; bench it with "
+         "`hil bench " +
+             c.uri + "`");
 }
 
 // --- F/T sensors over RDT --------------------------------------------------------------------
@@ -132,9 +134,10 @@ DeviceInstance makeSvh(const DeviceContext& c) {
 }
 
 DeviceInstance makeSvhEmulated(const DeviceContext& c) {
-  refuse(c, "--emulate has no simulation-backed SVH emulator (the SVH driver homes every "
-            "channel against its hard stop at configure, which the simulated hand cannot do "
-            "while the world stands still); use sim for this hand");
+  refuse(c,
+         "--emulate has no simulation-backed SVH emulator (the SVH driver homes every "
+         "channel against its hard stop at configure, which the simulated hand cannot do "
+         "while the world stands still); use sim for this hand");
 }
 
 // --- hands of SMP modules over SocketCAN -----------------------------------------------------
@@ -228,12 +231,13 @@ std::string validateGlove(std::string_view uri) {
 DeviceInstance makeGlove(const DeviceContext& c) {
   if (const std::string why = validateGlove(c.uri); !why.empty()) refuse(c, why);
   if (!drivers::kSenseGloveDriverBuilt) refuse(c, drivers::kSenseGloveNotBuilt);
-  refuse(c, "the SenseGlove driver is not wired into hil run yet (its samples run on the wall "
-            "clock); use sim for this glove");
+  refuse(c,
+         "the SenseGlove driver is not wired into hil run yet (its samples run on the wall "
+         "clock); use sim for this glove");
 }
 
-int benchGlove(const std::string& uri, const bench::BenchOptions& /*options*/, std::ostream& /*out*/,
-               std::ostream& err) {
+int benchGlove(const std::string& uri, const bench::BenchOptions& /*options*/,
+               std::ostream& /*out*/, std::ostream& err) {
   err << "hil: bench: " << uri << ": there is no bench routine for gloves yet\n";
   return 2;
 }

@@ -66,10 +66,10 @@ struct DeviceContext {
 /// A device built from a URI. Members are destroyed bottom-up: the driver first (it talks to
 /// the emulator), then the emulator (it reads the twin), then the twin.
 struct DeviceInstance {
-  std::unique_ptr<drivers::Device> twin;        ///< --emulate: the simulated device behind the wire
-  std::unique_ptr<EmulatorHandle> emulator;     ///< --emulate: its wire emulator
-  std::unique_ptr<drivers::Device> driver;      ///< the real driver
-  drivers::Arm* arm{nullptr};                   ///< the driver, typed by its kind
+  std::unique_ptr<drivers::Device> twin;     ///< --emulate: the simulated device behind the wire
+  std::unique_ptr<EmulatorHandle> emulator;  ///< --emulate: its wire emulator
+  std::unique_ptr<drivers::Device> driver;   ///< the real driver
+  drivers::Arm* arm{nullptr};                ///< the driver, typed by its kind
   drivers::FtSensor* ft{nullptr};
   drivers::Hand* hand{nullptr};
   drivers::Glove* glove{nullptr};
@@ -93,23 +93,23 @@ using BenchRoutine = int (*)(const std::string& uri, const bench::BenchOptions& 
 using WireFigures = void (*)(const drivers::Device& driver, std::vector<WireFigure>& out);
 
 struct DeviceEntry {
-  std::string_view scheme;       ///< lowercase, without "://"
+  std::string_view scheme;  ///< lowercase, without "://"
   DeviceKind kind;
   std::string_view description;  ///< "OnRobot HEX-E F/T sensor, RDT over UDP"
   std::string_view form;         ///< "hexe://HOST[:PORT][?rate=HZ&filter=HZ&...]"
   std::size_t channels{0};       ///< hands: the hand's channels; 0 for the other kinds
   drivers::Clocking clocking{drivers::Clocking::kBench};
-  bool built{true};                  ///< the driver is compiled into this build
-  std::string_view not_built;        ///< why not, and what to do (when !built)
+  bool built{true};            ///< the driver is compiled into this build
+  std::string_view not_built;  ///< why not, and what to do (when !built)
   /// Parses the URI by the driver's own rules, touching nothing: "" if good, else why.
   std::string (*validate)(std::string_view uri);
-  MakeDevice make_real;              ///< the driver on its real wire
+  MakeDevice make_real;  ///< the driver on its real wire
   /// The driver against its wire emulator backed by a simulated twin (--emulate). Throws
   /// DeviceError saying why where the device has none.
   MakeDevice make_emulated;
-  bool has_emulator{false};          ///< make_emulated builds one (for help texts)
-  BenchRoutine bench;                ///< `hil bench URI`
-  WireFigures wire_figures{nullptr}; ///< counters worth reporting after a run, or nullptr
+  bool has_emulator{false};           ///< make_emulated builds one (for help texts)
+  BenchRoutine bench;                 ///< `hil bench URI`
+  WireFigures wire_figures{nullptr};  ///< counters worth reporting after a run, or nullptr
 };
 
 /// Every entry, in a fixed order (arms, F/T sensors, hands, gloves).

@@ -184,8 +184,10 @@ void Bench::startCollisionThresholds(const scenario::CollisionThresholdsAction& 
     if (a.torque_contact) {
       std::copy(a.torque_contact->begin(), a.torque_contact->end(), t.lower_torque.begin());
     }
-    for (std::size_t j = 0; j < 6; ++j) t.lower_force[j] = std::min(t.lower_force[j], t.upper_force[j]);
-    for (std::size_t j = 0; j < 7; ++j) t.lower_torque[j] = std::min(t.lower_torque[j], t.upper_torque[j]);
+    for (std::size_t j = 0; j < 6; ++j)
+      t.lower_force[j] = std::min(t.lower_force[j], t.upper_force[j]);
+    for (std::size_t j = 0; j < 7; ++j)
+      t.lower_torque[j] = std::min(t.lower_torque[j], t.upper_torque[j]);
     s.pending_thresholds = t;  // applyDeviceSettings, after this cycle
   });
 }
@@ -213,8 +215,7 @@ void Bench::moveStep(EventState& e, const scenario::MoveAction& a, TimeNs now) {
   if (now >= e.end_at + kCycleNs) return;  // arrived: leave it there
   try {
     world_->setObjectPose(e.body, controllers::interpolate(e.X_start, X_goal, s));
-  } catch (...) {
-  }
+  } catch (...) {}
 }
 
 void Bench::endLinkChange(EventState& e) {
@@ -222,8 +223,10 @@ void Bench::endLinkChange(EventState& e) {
   e.restore_pending = false;
   const auto& a = std::get<scenario::LinkChangeAction>(e.event->action);
   for (Side side : scenario::kSides) {
-    if (a.direction != scenario::LinkDirection::kDown) up_[idx(side)]->setParams(up_params_[idx(side)]);
-    if (a.direction != scenario::LinkDirection::kUp) down_[idx(side)]->setParams(down_params_[idx(side)]);
+    if (a.direction != scenario::LinkDirection::kDown)
+      up_[idx(side)]->setParams(up_params_[idx(side)]);
+    if (a.direction != scenario::LinkDirection::kUp)
+      down_[idx(side)]->setParams(down_params_[idx(side)]);
   }
 }
 

@@ -22,8 +22,8 @@
 #include <vector>
 
 #include "controllers/pose_math.hpp"
-#include "controllers/urdf_to_kdl.hpp"
 #include "controllers/types.hpp"
+#include "controllers/urdf_to_kdl.hpp"
 #include "drivers/sim/sim_arm.hpp"
 #include "drivers/sim/sim_ft_sensor.hpp"
 #include "drivers/sim/sim_glove.hpp"
@@ -85,10 +85,10 @@ struct LinkSignals {
 struct ArmSlot {
   Station station{Station::kAvatar};
   Side side{Side::kRight};
-  std::string prefix;          // "right_"
-  std::string scope;           // "avatar/"
+  std::string prefix;  // "right_"
+  std::string scope;   // "avatar/"
   sim::ArmId arm_id;
-  sim::BodyId hand_body;       // the palm frame (hand_frame)
+  sim::BodyId hand_body;                    // the palm frame (hand_frame)
   Isometry3d X_WS{Isometry3d::Identity()};  // station frame S in the world
   Isometry3d X_WR{Isometry3d::Identity()};  // the side's reference frame R in the world
   Isometry3d X_WO{Isometry3d::Identity()};  // arm base

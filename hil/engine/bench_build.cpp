@@ -76,11 +76,11 @@ sim::BodyId resolveBody(const sim::World& world, const scenario::Scenario& sc,
   if (second != std::string::npos) {
     std::string link = name.substr(second + 1);
     if (link == "palm") link = "hand_frame";
-    const std::string full = name.substr(0, first) + "/" + name.substr(first + 1, second - first - 1) +
-                             "_" + link;
+    const std::string full =
+        name.substr(0, first) + "/" + name.substr(first + 1, second - first - 1) + "_" + link;
     if (world.hasBody(full)) return world.body(full);
-    throw SetupError(where(sc, e.where) + "no body '" + name + "' (looked for the link '" +
-                     full + "' in the world)");
+    throw SetupError(where(sc, e.where) + "no body '" + name + "' (looked for the link '" + full +
+                     "' in the world)");
   }
   if (world.hasBody(name)) return world.body(name);
   throw SetupError(where(sc, e.where) + "no body or object '" + name + "' in the world");
@@ -189,7 +189,8 @@ void Bench::buildStations() {
     if (av) {
       const sim::ArmInfo& info = world_->armInfo(av->arm_id);
       AvatarSideConfig cfg;
-      if (av_opts.stiffness) cfg.arm.stiffness = Eigen::Map<const Vector6d>(av_opts.stiffness->data());
+      if (av_opts.stiffness)
+        cfg.arm.stiffness = Eigen::Map<const Vector6d>(av_opts.stiffness->data());
       if (av_opts.damping) cfg.arm.damping = Eigen::Map<const Vector6d>(av_opts.damping->data());
       if (av_opts.init_duration) cfg.arm.init_duration = *av_opts.init_duration;
       if (av_opts.stale_timeout) cfg.arm.stale_timeout = *av_opts.stale_timeout;
@@ -301,9 +302,12 @@ void Bench::buildEvents() {
                                std::is_same_v<T, scenario::DeviceFaultAction> ||
                                std::is_same_v<T, scenario::ControllerStallAction>) {
             const scenario::DeviceRef ref = [&] {
-              if constexpr (std::is_same_v<T, scenario::SensorFaultAction>) return a.sensor;
-              else if constexpr (std::is_same_v<T, scenario::DeviceFaultAction>) return a.device;
-              else return a.loop;
+              if constexpr (std::is_same_v<T, scenario::SensorFaultAction>)
+                return a.sensor;
+              else if constexpr (std::is_same_v<T, scenario::DeviceFaultAction>)
+                return a.device;
+              else
+                return a.loop;
             }();
             if (!slot(ref.station, ref.side)) {
               throw SetupError(where(sc_, e.where) + "the " + scenario::toString(ref.station) +

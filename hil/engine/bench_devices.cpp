@@ -32,15 +32,13 @@ devices::DeviceContext Bench::deviceContext(const ArmSlot& s, DeviceKind kind,
   return c;
 }
 
-devices::DeviceInstance Bench::makeReal(DeviceKind kind,
-                                        const DeviceBinding& binding,
+devices::DeviceInstance Bench::makeReal(DeviceKind kind, const DeviceBinding& binding,
                                         const devices::DeviceContext& context) const {
   const devices::DeviceEntry* entry = devices::findDeviceForUri(binding.uri);
   if (!entry || entry->kind != kind) {
     // The parser refuses these; a scenario built in code might not have been parsed.
-    throw SetupError(context.what + ": no " + deviceWord(kind) +
-                     " driver for this URI scheme (" + deviceWord(kind) + "s take " +
-                     devices::schemeList(&kind) + ")");
+    throw SetupError(context.what + ": no " + deviceWord(kind) + " driver for this URI scheme (" +
+                     deviceWord(kind) + "s take " + devices::schemeList(&kind) + ")");
   }
   try {
     return emulate_ ? entry->make_emulated(context) : entry->make_real(context);
@@ -56,8 +54,8 @@ void Bench::buildSlot(Station station, Side side) {
   const DeviceBinding& arm_b = sc_.stations.binding(station, side, DeviceKind::kArm);
   if (!arm_b.present()) return;
   if (!world_->hasBody(base)) {
-    throw SetupError(sc_.world.string() + ": the world has no " + st + " " + sd + " arm ('" +
-                     base + "'), but the scenario's stations use it");
+    throw SetupError(sc_.world.string() + ": the world has no " + st + " " + sd + " arm ('" + base +
+                     "'), but the scenario's stations use it");
   }
   auto s = std::make_unique<ArmSlot>();
   s->station = station;
@@ -81,10 +79,14 @@ void Bench::buildSlot(Station station, Side side) {
   s->X_WR.translation() = world_->pose(s->hand_body).translation();
 
   const std::uint64_t dev = armIndex(station, side);
-  s->arm_faults = std::make_unique<FaultState>(runtime::Rng::stream(seed_, kStreamFaults + 4 * dev));
-  s->ft_faults = std::make_unique<FaultState>(runtime::Rng::stream(seed_, kStreamFaults + 4 * dev + 1));
-  s->hand_faults = std::make_unique<FaultState>(runtime::Rng::stream(seed_, kStreamFaults + 4 * dev + 2));
-  s->glove_faults = std::make_unique<FaultState>(runtime::Rng::stream(seed_, kStreamFaults + 4 * dev + 3));
+  s->arm_faults =
+      std::make_unique<FaultState>(runtime::Rng::stream(seed_, kStreamFaults + 4 * dev));
+  s->ft_faults =
+      std::make_unique<FaultState>(runtime::Rng::stream(seed_, kStreamFaults + 4 * dev + 1));
+  s->hand_faults =
+      std::make_unique<FaultState>(runtime::Rng::stream(seed_, kStreamFaults + 4 * dev + 2));
+  s->glove_faults =
+      std::make_unique<FaultState>(runtime::Rng::stream(seed_, kStreamFaults + 4 * dev + 3));
 
   buildArm(*s, base, *arm_urdf);
   buildFtSensor(*s, base);
@@ -132,7 +134,8 @@ void Bench::buildFtSensor(ArmSlot& s, const std::string& base) {
   const std::string name =
       std::string(scenario::toString(s.station)) + "/" + scenario::toString(s.side);
   if (!b.present()) {
-    throw SetupError(sc_.file.string() + ": " + name + " has an arm but no F/T sensor; the "
+    throw SetupError(sc_.file.string() + ": " + name +
+                     " has an arm but no F/T sensor; the "
                      "controllers need the wrist sensor");
   }
   // The simulated sensor of this slot, as `sim` has it (an emulator's twin starts from it).

@@ -15,8 +15,8 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 std::array<double, 7> poseVector(const Isometry3d& X) {
   const Eigen::Quaterniond q(X.linear());
-  return {X.translation().x(), X.translation().y(), X.translation().z(), q.x(), q.y(), q.z(),
-          q.w()};
+  return {
+      X.translation().x(), X.translation().y(), X.translation().z(), q.x(), q.y(), q.z(), q.w()};
 }
 
 }  // namespace
@@ -165,8 +165,7 @@ void Bench::observe(TimeNs now) noexcept {
       a.wrote = c.arm_ok && c.arm.robot_mode == controllers::RobotMode::kMove;
       // The rendered force: the force part of the avatar wrench that tau_h = J^T F renders.
       const double gain = operator_[idx(s->side)]->config().arm.feedback_gain;
-      obs_.rendered_force[idx(s->side)] =
-          c.rendering ? gain * c.H_F_avatar.head<3>().norm() : 0.0;
+      obs_.rendered_force[idx(s->side)] = c.rendering ? gain * c.H_F_avatar.head<3>().norm() : 0.0;
       obs_.glove_present[idx(s->side)] = c.glove_ok;
       obs_.brake_engaged[idx(s->side)] = c.glove.brake_engaged;
     } else if (s->station == Station::kAvatar && avatar_[idx(s->side)]) {
@@ -183,7 +182,8 @@ void Bench::observe(TimeNs now) noexcept {
       obs_.avatar_palm_W[idx(s->side)] = world_->pose(s->hand_body);
     }
   }
-  for (std::size_t i = 0; i < object_ids_.size(); ++i) obs_.objects_W[i] = world_->pose(object_ids_[i]);
+  for (std::size_t i = 0; i < object_ids_.size(); ++i)
+    obs_.objects_W[i] = world_->pose(object_ids_[i]);
   for (auto& c : criteria_) c->observe(obs_);
 }
 
@@ -191,8 +191,7 @@ void Bench::record(std::uint64_t tick, TimeNs now) noexcept {
   if (!recorder_) return;
   for (std::size_t i = 0; i < record_handles_.size(); ++i) {
     if (tick % record_period_[i] != 0) continue;
-    (void)recorder_->record(record_handles_[i], now,
-                            bus_.values(SignalId{static_cast<int>(i)}));
+    (void)recorder_->record(record_handles_[i], now, bus_.values(SignalId{static_cast<int>(i)}));
   }
 }
 

@@ -31,9 +31,9 @@ bool isLimitError(const controllers::ArmErrors& e) {
   using E = controllers::ArmError;
   // Limits only: joint_reflex and cartesian_reflex are collisions (what `reflex` is about).
   for (E flag : {E::joint_position_limits_violation, E::joint_velocity_violation,
-                 E::cartesian_position_limits_violation,
-                 E::cartesian_velocity_violation, E::controller_torque_discontinuity,
-                 E::tau_j_range_violation, E::joint_motion_generator_velocity_limits_violation,
+                 E::cartesian_position_limits_violation, E::cartesian_velocity_violation,
+                 E::controller_torque_discontinuity, E::tau_j_range_violation,
+                 E::joint_motion_generator_velocity_limits_violation,
                  E::max_goal_pose_deviation_violation}) {
     if (e.test(flag)) return true;
   }
@@ -52,7 +52,8 @@ class WindowEval {
     switch (w_.kind) {
       case Window::Kind::kWholeRun: return 0.0;
       case Window::Kind::kTimes: return w_.t0;
-      case Window::Kind::kEvent: return event_ >= 0 ? o.events->fired[static_cast<std::size_t>(event_)] : kNaN;
+      case Window::Kind::kEvent:
+        return event_ >= 0 ? o.events->fired[static_cast<std::size_t>(event_)] : kNaN;
     }
     return kNaN;
   }
@@ -247,16 +248,17 @@ class RecoveredEval final : public Base {
     if (all_teleop) t_back_ = o.t;
   }
   CriterionResult finish(const Observation& last, bool) override {
-    const std::string expected = fmt("%s back in teleoperation within %.3f s after '%s'",
-                                     armsName(spec_.arm).c_str(), spec_.within,
-                                     spec_.after.c_str());
+    const std::string expected =
+        fmt("%s back in teleoperation within %.3f s after '%s'", armsName(spec_.arm).c_str(),
+            spec_.within, spec_.after.c_str());
     const double t0 = firedAt(last, event_);
     if (std::isnan(t0)) return verdict(false, expected, "'" + spec_.after + "' never fired");
-    if (std::isnan(t_reflex_)) return verdict(false, expected, "there was no reflex to recover from");
+    if (std::isnan(t_reflex_))
+      return verdict(false, expected, "there was no reflex to recover from");
     if (std::isnan(t_back_)) {
-      return verdict(false, expected,
-                     fmt("not back by the end (reflex at %.3f s, run ended at %.3f s)", t_reflex_,
-                         last.t));
+      return verdict(
+          false, expected,
+          fmt("not back by the end (reflex at %.3f s, run ended at %.3f s)", t_reflex_, last.t));
     }
     const double dt = t_back_ - t0;
     figure("recovery_time", dt, "s");
@@ -298,7 +300,8 @@ class TrackingEval final : public Base {
     }
   }
   CriterionResult finish(const Observation& last, bool) override {
-    std::string expected = fmt("%s palm within %.4f m", armsName(spec_.arm).c_str(), spec_.max_error);
+    std::string expected =
+        fmt("%s palm within %.4f m", armsName(spec_.arm).c_str(), spec_.max_error);
     if (spec_.max_angle) expected += fmt(" and %.4f rad", *spec_.max_angle);
     expected += " of its command during " + window_.describe(last);
     if (counted_ == 0) return verdict(false, expected, "no palm command was tracked in the window");
@@ -344,9 +347,9 @@ class HoldsPoseEval final : public Base {
     }
   }
   CriterionResult finish(const Observation& last, bool) override {
-    const std::string expected = fmt("%s palm within %.4f m of where it was during %s",
-                                     armsName(spec_.arm).c_str(), spec_.max_drift,
-                                     window_.describe(last).c_str());
+    const std::string expected =
+        fmt("%s palm within %.4f m of where it was during %s", armsName(spec_.arm).c_str(),
+            spec_.max_drift, window_.describe(last).c_str());
     if (!started_[0]) return verdict(false, expected, "the window never opened");
     figure("max_drift", max_drift_, "m");
     const bool ok = max_drift_ <= spec_.max_drift;
@@ -417,12 +420,11 @@ class BrakeEval final : public Base {
   }
   CriterionResult finish(const Observation& last, bool) override {
     static constexpr const char* kNames[] = {"thumb", "index", "middle", "ring", "pinky"};
-    const std::string which = spec_.finger ? std::string(kNames[*spec_.finger]) + " brake"
-                                           : std::string("every brake");
-    const std::string expected =
-        fmt("%s glove: %s %s within %.3f s after '%s'", scenario::toString(spec_.side),
-            which.c_str(), spec_.engaged ? "engaged" : "released", spec_.within,
-            spec_.after.c_str());
+    const std::string which =
+        spec_.finger ? std::string(kNames[*spec_.finger]) + " brake" : std::string("every brake");
+    const std::string expected = fmt(
+        "%s glove: %s %s within %.3f s after '%s'", scenario::toString(spec_.side), which.c_str(),
+        spec_.engaged ? "engaged" : "released", spec_.within, spec_.after.c_str());
     const double t0 = firedAt(last, event_);
     if (std::isnan(t0)) return verdict(false, expected, "'" + spec_.after + "' never fired");
     if (std::isnan(t_switched_)) return verdict(false, expected, "it never switched");
@@ -473,7 +475,8 @@ class WithinLimitsEval final : public Base {
       } else {
         had_last_[k] = false;
       }
-      if (std::isnan(t_flag_) && (isLimitError(s.current_errors) || isLimitError(s.last_motion_errors))) {
+      if (std::isnan(t_flag_) &&
+          (isLimitError(s.current_errors) || isLimitError(s.last_motion_errors))) {
         t_flag_ = o.t;
         flag_arm_ = arms_[k];
       }
@@ -549,7 +552,8 @@ class GraspEval final : public Base {
       return verdict(false, expected, fmt("the object was %.3f m from the palm", reach_));
     }
     const bool ok = slip_ <= kMaxSlip;
-    return verdict(ok, expected, fmt("slipped %.4f m", slip_), ok ? std::optional<double>() : t_slip_);
+    return verdict(ok, expected, fmt("slipped %.4f m", slip_),
+                   ok ? std::optional<double>() : t_slip_);
   }
 
  private:
@@ -572,9 +576,9 @@ class ObjectPoseEval final : public Base {
     p_ = o.objects_W[object_].translation();
   }
   CriterionResult finish(const Observation&, bool) override {
-    const std::string expected = fmt("'%s' within %.4f m of (%.3f, %.3f, %.3f) at %.3f s",
-                                     spec_.object.c_str(), spec_.tolerance, spec_.xyz[0],
-                                     spec_.xyz[1], spec_.xyz[2], spec_.at);
+    const std::string expected =
+        fmt("'%s' within %.4f m of (%.3f, %.3f, %.3f) at %.3f s", spec_.object.c_str(),
+            spec_.tolerance, spec_.xyz[0], spec_.xyz[1], spec_.xyz[2], spec_.at);
     if (!seen_) return verdict(false, expected, "the run ended before that time");
     const double d = (p_ - controllers::Vector3d(spec_.xyz[0], spec_.xyz[1], spec_.xyz[2])).norm();
     figure("distance", d, "m");
@@ -597,8 +601,8 @@ class SignalEval final : public Base {
              const Resolver& r, double duration)
       : Base(c, e), spec_(s), signal_(r.signal(s.signal)), window_(s.during, e, duration) {
     if (!signal_.valid()) {
-      throw std::runtime_error("criterion '" + c.id + "': this run does not record '" +
-                               s.signal + "' (see hil signals)");
+      throw std::runtime_error("criterion '" + c.id + "': this run does not record '" + s.signal +
+                               "' (see hil signals)");
     }
   }
   void observe(const Observation& o) noexcept override {
@@ -614,10 +618,14 @@ class SignalEval final : public Base {
   }
   CriterionResult finish(const Observation& last, bool) override {
     std::string bounds;
-    if (spec_.min && spec_.max) bounds = fmt("in [%.4g, %.4g]", *spec_.min, *spec_.max);
-    else if (spec_.min) bounds = fmt(">= %.4g", *spec_.min);
-    else if (spec_.max) bounds = fmt("<= %.4g", *spec_.max);
-    if (spec_.reaches) bounds += (bounds.empty() ? "" : " and ") + fmt("reaching %.4g", *spec_.reaches);
+    if (spec_.min && spec_.max)
+      bounds = fmt("in [%.4g, %.4g]", *spec_.min, *spec_.max);
+    else if (spec_.min)
+      bounds = fmt(">= %.4g", *spec_.min);
+    else if (spec_.max)
+      bounds = fmt("<= %.4g", *spec_.max);
+    if (spec_.reaches)
+      bounds += (bounds.empty() ? "" : " and ") + fmt("reaching %.4g", *spec_.reaches);
     const std::string unit = last.bus->info(signal_).unit;
     const std::string expected = spec_.signal + componentName() + " " + bounds + " " + unit +
                                  " during " + window_.describe(last);
@@ -631,7 +639,8 @@ class SignalEval final : public Base {
     if (spec_.reaches && hi_ < *spec_.reaches) {
       return verdict(false, expected, actual + fmt(", peak %.4g", hi_), t_hi_);
     }
-    return verdict(true, expected, actual, spec_.reaches ? std::optional<double>(t_hi_) : std::nullopt);
+    return verdict(true, expected, actual,
+                   spec_.reaches ? std::optional<double>(t_hi_) : std::nullopt);
   }
 
  private:
@@ -669,8 +678,8 @@ int EventTimes::find(const std::string& id) const {
 }
 
 std::unique_ptr<CriterionEvaluator> makeEvaluator(const scenario::Criterion& c,
-                                                  const scenario::Scenario& s,
-                                                  const EventTimes& e, Resolver& r) {
+                                                  const scenario::Scenario& s, const EventTimes& e,
+                                                  Resolver& r) {
   const double d = s.duration;
   return std::visit(
       [&](const auto& spec) -> std::unique_ptr<CriterionEvaluator> {

@@ -42,7 +42,8 @@ namespace hil::engine {
 using controllers::Isometry3d;
 
 /// Arms by index: station * 2 + side (operator left, operator right, avatar left, avatar right).
-[[nodiscard]] constexpr std::size_t armIndex(scenario::Station station, scenario::Side side) noexcept {
+[[nodiscard]] constexpr std::size_t armIndex(scenario::Station station,
+                                             scenario::Side side) noexcept {
   return static_cast<std::size_t>(station) * 2 + static_cast<std::size_t>(side);
 }
 [[nodiscard]] std::string armName(std::size_t index);
@@ -52,7 +53,7 @@ struct ArmObservation {
   bool present{false};
   bool state_valid{false};  ///< the arm could be read this cycle
   controllers::RobotMode mode{controllers::RobotMode::kOther};
-  bool teleop{false};       ///< avatar: controller kTeleop; operator: robot mode kMove
+  bool teleop{false};  ///< avatar: controller kTeleop; operator: robot mode kMove
   Isometry3d X_SH{Isometry3d::Identity()};    ///< palm in its station frame
   bool has_goal{false};                       ///< avatar: a palm command has been received
   Isometry3d X_SH_d{Isometry3d::Identity()};  ///< that command, in the station frame

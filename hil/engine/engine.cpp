@@ -81,9 +81,10 @@ void Bench::checkConditions(TimeNs now) noexcept {
     if (e.fired || e.edge_seen || !e.event->when) continue;
     const scenario::SignalCondition& c = *e.event->when;
     const double v = bus_.component(e.signal, c.component);
-    const bool holds = !std::isnan(v) && (c.comparison == scenario::SignalCondition::Comparison::kAbove
-                                              ? v > c.threshold
-                                              : v < c.threshold);
+    const bool holds =
+        !std::isnan(v) &&
+        (c.comparison == scenario::SignalCondition::Comparison::kAbove ? v > c.threshold
+                                                                       : v < c.threshold);
     if (holds && !e.was_true) {
       e.edge_seen = true;
       e.fire_at = now + toNs(e.event->delay);
@@ -111,7 +112,8 @@ void Bench::run(const RunOptions& options, ScenarioResult& result) {
     recorder_ = record::Recorder::toFile(path, recorder_options);
     for (std::size_t i = 0; i < bus_.size(); ++i) {
       const scenario::SignalInfo& info = bus_.info(SignalId{static_cast<int>(i)});
-      record_handles_.push_back(recorder_->addSignal(info.name, info.size, info.unit, info.description));
+      record_handles_.push_back(
+          recorder_->addSignal(info.name, info.size, info.unit, info.description));
     }
     result.recording = path;
   }
@@ -152,7 +154,8 @@ void Bench::run(const RunOptions& options, ScenarioResult& result) {
   if (emulated) emulators_.pump(world_->time());
   for (std::uint64_t k = 0; k < ticks; ++k) {
     if (options.stop && options.stop()) {
-      result.error = "interrupted by a signal at t = " + std::to_string(static_cast<double>(k) * 1e-3) + " s";
+      result.error =
+          "interrupted by a signal at t = " + std::to_string(static_cast<double>(k) * 1e-3) + " s";
       break;
     }
     if (pacer) (void)pacer->waitNext();
@@ -190,8 +193,10 @@ void Bench::run(const RunOptions& options, ScenarioResult& result) {
     const auto& u = up_[idx(side)]->counters();
     const auto& d = down_[idx(side)]->counters();
     const std::string sd = scenario::toString(side);
-    result.figures.push_back({"link_up_" + sd + "_delivered", static_cast<double>(u.delivered), "messages"});
-    result.figures.push_back({"link_down_" + sd + "_delivered", static_cast<double>(d.delivered), "messages"});
+    result.figures.push_back(
+        {"link_up_" + sd + "_delivered", static_cast<double>(u.delivered), "messages"});
+    result.figures.push_back(
+        {"link_down_" + sd + "_delivered", static_cast<double>(d.delivered), "messages"});
   }
 }
 

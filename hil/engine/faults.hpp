@@ -93,8 +93,7 @@ class FaultState {
       case SensorKind::kNan:
         for (double& v : values) v = std::numeric_limits<double>::quiet_NaN();
         break;
-      case SensorKind::kDropout:
-        break;  // handled by the wrapper (it needs the previous sample)
+      case SensorKind::kDropout: break;  // handled by the wrapper (it needs the previous sample)
     }
   }
 
@@ -215,9 +214,7 @@ class FaultyArm final : public FaultWrapper<drivers::Arm, drivers::Arm> {
 class FaultyHand final : public FaultWrapper<drivers::Hand, drivers::Hand> {
  public:
   using FaultWrapper::FaultWrapper;
-  [[nodiscard]] std::size_t channelCount() const noexcept override {
-    return inner_.channelCount();
-  }
+  [[nodiscard]] std::size_t channelCount() const noexcept override { return inner_.channelCount(); }
   [[nodiscard]] drivers::HandChannelInfo channel(std::size_t index) const noexcept override {
     return inner_.channel(index);
   }

@@ -19,9 +19,7 @@ Eigen::Matrix3d fromRpy(const scenario::Vec3& rpy) {
       .toRotationMatrix();
 }
 
-std::array<double, 5> toArray5(const scenario::Vec5& v) {
-  return {v[0], v[1], v[2], v[3], v[4]};
-}
+std::array<double, 5> toArray5(const scenario::Vec5& v) { return {v[0], v[1], v[2], v[3], v[4]}; }
 
 /// Index of the last keyframe with t_k <= t (0 if t is before the first); keyframes sorted.
 template <typename Keyframe>
@@ -74,7 +72,8 @@ void readMotionFile(const std::filesystem::path& file, std::vector<PalmKeyframe>
     }
     header_allowed = false;
     if (v.size() != 13) {
-      throw MotionFileError(where + "expected 13 columns (t, x, y, z, qx, qy, qz, qw, 5 flexions), found " +
+      throw MotionFileError(where +
+                            "expected 13 columns (t, x, y, z, qx, qy, qz, qw, 5 flexions), found " +
                             std::to_string(v.size()));
     }
     for (double x : v) {
@@ -117,17 +116,14 @@ ModelledHuman::ModelledHuman(const scenario::OperatorSide& script, const Isometr
       PalmKeyframe p;
       p.t = k.t;
       switch (k.kind) {
-        case scenario::HandKeyframe::Kind::kStart:
-          p.X_SH = X_SH_start;
-          break;
+        case scenario::HandKeyframe::Kind::kStart: p.X_SH = X_SH_start; break;
         case scenario::HandKeyframe::Kind::kAbsolute:
           p.X_SH.linear() = fromRpy(k.rpy);
           p.X_SH.translation() = Vector3d(k.xyz[0], k.xyz[1], k.xyz[2]);
           break;
         case scenario::HandKeyframe::Kind::kOffset:
           p.X_SH.linear() = previous.linear();
-          p.X_SH.translation() =
-              X_SH_start.translation() + Vector3d(k.xyz[0], k.xyz[1], k.xyz[2]);
+          p.X_SH.translation() = X_SH_start.translation() + Vector3d(k.xyz[0], k.xyz[1], k.xyz[2]);
           break;
       }
       previous = p.X_SH;

@@ -37,8 +37,8 @@ class MotionFileError : public std::runtime_error {
 };
 
 struct PalmKeyframe {
-  double t{0.0};                              ///< [s]
-  Isometry3d X_SH{Isometry3d::Identity()};    ///< palm pose in the station frame S
+  double t{0.0};                            ///< [s]
+  Isometry3d X_SH{Isometry3d::Identity()};  ///< palm pose in the station frame S
 };
 
 struct FlexionKeyframe {

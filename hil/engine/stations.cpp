@@ -155,8 +155,8 @@ bool AvatarSideStation::step(TimeNs now, const std::optional<link::UpMessage>& u
     const controllers::ArmModel& m = *model_;
     const Isometry3d X_OS = m.pose(data_, controllers::toVector(c.arm.q), sensor_frame_);
     const controllers::Vector3d g_S = X_OS.linear().transpose() * m.gravity_O();
-    const Vector6d S_F = config_.ft_calibration.compensate(
-        Eigen::Map<const Vector6d>(c.ft.S_F.data()), g_S);
+    const Vector6d S_F =
+        config_.ft_calibration.compensate(Eigen::Map<const Vector6d>(c.ft.S_F.data()), g_S);
     c.H_F = controllers::wrenchToFrame(S_F, X_SH_);
   } else {
     c.H_F.setZero();

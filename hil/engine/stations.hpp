@@ -49,13 +49,13 @@ struct SampleWatch {
 };
 
 struct OperatorSideConfig {
-  controllers::OperatorArmConfig arm;  ///< includes the wrist calibration and X_RO, X_RA
-  std::string sensor_link;             ///< e.g. "right_ft_sensor_frame"
-  std::string hand_link;               ///< e.g. "right_hand_frame"
-  std::string avatar_hand_link;        ///< the avatar side's hand frame
+  controllers::OperatorArmConfig arm;           ///< includes the wrist calibration and X_RO, X_RA
+  std::string sensor_link;                      ///< e.g. "right_ft_sensor_frame"
+  std::string hand_link;                        ///< e.g. "right_hand_frame"
+  std::string avatar_hand_link;                 ///< the avatar side's hand frame
   controllers::HandMappingConfig hand_mapping;  ///< glove -> the avatar hand of this side
-  double stale_timeout{0.1};  ///< [s] avatar data older than this is not rendered
-  double ft_timeout{0.01};    ///< [s] no new F/T sample for this long: sensor not valid
+  double stale_timeout{0.1};                    ///< [s] avatar data older than this is not rendered
+  double ft_timeout{0.01};  ///< [s] no new F/T sample for this long: sensor not valid
   /// The glove brakes from the avatar's finger currents; off, they stay released (the paper's
   /// user study without haptic feedback).
   bool hand_feedback{true};
@@ -74,7 +74,7 @@ struct OperatorCycle {
   bool avatar_fresh{false};  ///< a down message within stale_timeout
   bool rendering{false};     ///< the avatar wrench went into tau_h this cycle
   controllers::Vector6d H_F_avatar{controllers::Vector6d::Zero()};  ///< as received, in H
-  double down_age{0.0};      ///< [s] age of the newest down message (inf if none yet)
+  double down_age{0.0};  ///< [s] age of the newest down message (inf if none yet)
 };
 
 class OperatorSideStation {
@@ -88,8 +88,7 @@ class OperatorSideStation {
 
   /// Real-time. One cycle at `now`; `down` the newest message the link delivered this cycle,
   /// if any. Fills `up` (the message to send) and returns whether it should be sent.
-  bool step(TimeNs now, const std::optional<link::DownMessage>& down,
-            link::UpMessage& up) noexcept;
+  bool step(TimeNs now, const std::optional<link::DownMessage>& down, link::UpMessage& up) noexcept;
 
   [[nodiscard]] const OperatorCycle& cycle() const noexcept { return cycle_; }
   [[nodiscard]] const controllers::OperatorArmOutput& output() const noexcept { return *out_; }
@@ -120,10 +119,10 @@ struct AvatarSideConfig {
   std::string sensor_link;  ///< e.g. "right_ft_sensor_frame"
   std::string hand_link;    ///< e.g. "right_hand_frame"
   controllers::Isometry3d X_RA{controllers::Isometry3d::Identity()};  ///< arm base in R
-  controllers::FtCalibration ft_calibration;  ///< of the avatar wrist sensor (hand mounted)
+  controllers::FtCalibration ft_calibration;    ///< of the avatar wrist sensor (hand mounted)
   controllers::HandMappingConfig hand_mapping;  ///< this side's hand, for finger feedback
-  TimeNs hand_period{10'000'000};  ///< [ns] the hand is read and commanded at 100 Hz
-  double ft_timeout{0.01};         ///< [s]
+  TimeNs hand_period{10'000'000};               ///< [ns] the hand is read and commanded at 100 Hz
+  double ft_timeout{0.01};                      ///< [s]
 };
 
 struct AvatarCycle {
@@ -151,8 +150,7 @@ class AvatarSideStation {
 
   /// Real-time. One cycle; `up` the newest operator message delivered this cycle, if any.
   /// Fills `down` and returns whether it should be sent.
-  bool step(TimeNs now, const std::optional<link::UpMessage>& up,
-            link::DownMessage& down) noexcept;
+  bool step(TimeNs now, const std::optional<link::UpMessage>& up, link::DownMessage& down) noexcept;
 
   [[nodiscard]] const AvatarCycle& cycle() const noexcept { return cycle_; }
   [[nodiscard]] const controllers::AvatarArmOutput& output() const noexcept { return *out_; }

@@ -38,8 +38,8 @@ struct LinkCounters {
   std::uint64_t blocked{0};     ///< sent during an outage
   std::uint64_t overflowed{0};  ///< the in-flight queue was full (a configuration error)
   std::uint64_t delivered{0};
-  std::uint64_t stale{0};       ///< arrived after a newer message: dropped
-  std::uint64_t held{0};        ///< held back by the reorder probability
+  std::uint64_t stale{0};  ///< arrived after a newer message: dropped
+  std::uint64_t held{0};   ///< held back by the reorder probability
 };
 
 template <typename Message, std::size_t Capacity = 2048>

@@ -28,12 +28,12 @@ struct UpMessage {
 struct DownMessage {
   std::uint32_t seq{0};
   TimeNs sent{0};
-  std::array<double, 6> H_F{};        ///< external wrench on the avatar hand, in H [N, Nm]
-  bool wrench_valid{false};           ///< the avatar F/T sensor is healthy
-  std::array<double, 7> q{};          ///< measured avatar joint positions [rad]
+  std::array<double, 6> H_F{};          ///< external wrench on the avatar hand, in H [N, Nm]
+  bool wrench_valid{false};             ///< the avatar F/T sensor is healthy
+  std::array<double, 7> q{};            ///< measured avatar joint positions [rad]
   controllers::FingerFeedback fingers;  ///< per-finger motor current magnitude [A]
-  std::uint8_t avatar_mode{0};        ///< controllers::AvatarArmMode
-  bool arm_stopped{false};            ///< the avatar arm is in a reflex / user stop
+  std::uint8_t avatar_mode{0};          ///< controllers::AvatarArmMode
+  bool arm_stopped{false};              ///< the avatar arm is in a reflex / user stop
 };
 
 }  // namespace hil::link

@@ -106,9 +106,8 @@ void appendSchemaRecord(std::vector<std::uint8_t>& out, std::uint16_t id, std::s
   endRecord(out, c);
 }
 
-void appendChannelRecord(std::vector<std::uint8_t>& out, std::uint16_t id,
-                         std::uint16_t schema_id, std::string_view topic,
-                         std::string_view encoding,
+void appendChannelRecord(std::vector<std::uint8_t>& out, std::uint16_t id, std::uint16_t schema_id,
+                         std::string_view topic, std::string_view encoding,
                          const std::vector<std::pair<std::string, std::string>>& metadata) {
   const std::size_t c = beginRecord(out, kOpChannel);
   putU16(out, id);
@@ -183,8 +182,7 @@ bool FileSink::writeAll(const std::uint8_t* data, std::size_t size) noexcept {
       if (errno == EINTR) continue;  // a signal (SIGINT to stop the run) is not a write error
       try {
         error_ = "write to '" + path_ + "' failed: " + errnoText();
-      } catch (...) {
-      }
+      } catch (...) {}
       return false;
     }
     data += n;
@@ -217,8 +215,7 @@ bool FileSink::close() noexcept {
   if (::close(fd_) != 0 && ok) {
     try {
       error_ = "closing '" + path_ + "' failed: " + errnoText();
-    } catch (...) {
-    }
+    } catch (...) {}
     ok = false;
   }
   fd_ = -1;
@@ -259,8 +256,7 @@ McapWriter::McapWriter(std::unique_ptr<ByteSink> sink, McapWriterOptions options
   }
 }
 
-std::unique_ptr<McapWriter> McapWriter::toFile(const std::string& path,
-                                               McapWriterOptions options) {
+std::unique_ptr<McapWriter> McapWriter::toFile(const std::string& path, McapWriterOptions options) {
   return std::make_unique<McapWriter>(std::make_unique<FileSink>(path), std::move(options));
 }
 
@@ -278,8 +274,7 @@ bool McapWriter::emit(const std::uint8_t* data, std::size_t size) noexcept {
   if (!sink_->write(data, size)) {
     try {
       fail("McapWriter: " + sink_->error());
-    } catch (...) {
-    }
+    } catch (...) {}
     return false;
   }
   if (in_data_section_) data_crc_.update(data, size);
@@ -292,8 +287,7 @@ std::uint16_t McapWriter::addSchema(std::string_view name, std::string_view enco
   requireOpen("addSchema");
   if (name.empty()) throw std::invalid_argument("McapWriter: schema name is empty");
   if (encoding.empty()) {
-    throw std::invalid_argument("McapWriter: schema '" + std::string(name) +
-                                "' has no encoding");
+    throw std::invalid_argument("McapWriter: schema '" + std::string(name) + "' has no encoding");
   }
   if (schemas_.size() >= std::numeric_limits<std::uint16_t>::max()) {
     throw std::length_error("McapWriter: more than 65535 schemas");
@@ -321,8 +315,7 @@ std::uint16_t McapWriter::addChannel(
   }
   for (const Channel& ch : channels_) {
     if (ch.topic == topic) {
-      throw std::invalid_argument("McapWriter: channel '" + std::string(topic) +
-                                  "' added twice");
+      throw std::invalid_argument("McapWriter: channel '" + std::string(topic) + "' added twice");
     }
   }
   if (channels_.size() >= std::numeric_limits<std::uint16_t>::max()) {
@@ -346,8 +339,7 @@ bool McapWriter::write(std::uint16_t channel_id, std::uint64_t log_time_ns,
 }
 
 bool McapWriter::write(std::uint16_t channel_id, std::uint64_t log_time_ns,
-                       std::uint64_t publish_time_ns,
-                       std::span<const std::uint8_t> data) noexcept {
+                       std::uint64_t publish_time_ns, std::span<const std::uint8_t> data) noexcept {
   if (closed_) {
     fail("McapWriter: write after close()");
     return false;
@@ -356,8 +348,7 @@ bool McapWriter::write(std::uint16_t channel_id, std::uint64_t log_time_ns,
   if (channel_id == 0 || channel_id > channels_.size()) {
     try {
       fail("McapWriter: write to unknown channel " + std::to_string(channel_id));
-    } catch (...) {
-    }
+    } catch (...) {}
     return false;
   }
   // Age first: a message a chunk duration or more after the open chunk's first message starts a
@@ -469,8 +460,7 @@ bool McapWriter::writeChunk() noexcept {
   if (!sink_->flush()) {
     try {
       fail("McapWriter: " + sink_->error());
-    } catch (...) {
-    }
+    } catch (...) {}
     return false;
   }
   return true;
@@ -599,8 +589,7 @@ bool McapWriter::close() noexcept {
   if (!sink_closed) {
     try {
       fail("McapWriter: " + sink_->error());
-    } catch (...) {
-    }
+    } catch (...) {}
   }
   close_result_ = good && summary && sink_closed && ok();
   return close_result_;

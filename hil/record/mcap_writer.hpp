@@ -119,9 +119,9 @@ class MemorySink final : public ByteSink {
 };
 
 struct McapWriterOptions {
-  std::string profile;                           ///< Header profile; "" = no well-known profile
-  std::string library;                           ///< Header library, e.g. "hil 0.1.0"
-  std::size_t chunk_size{1U << 20U};             ///< [bytes] of records before a chunk is written
+  std::string profile;                ///< Header profile; "" = no well-known profile
+  std::string library;                ///< Header library, e.g. "hil 0.1.0"
+  std::size_t chunk_size{1U << 20U};  ///< [bytes] of records before a chunk is written
   std::uint64_t chunk_duration_ns{1'000'000'000U};  ///< [ns] of log time before a chunk is written
 };
 

@@ -21,8 +21,8 @@ constexpr std::size_t kMaxNumberChars = 25;
 constexpr std::string_view kPrefix = "{\"value\":";
 
 bool validNameChar(char c) {
-  return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-         c == '_' || c == '/' || c == '.' || c == '-';
+  return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+         c == '/' || c == '.' || c == '-';
 }
 
 std::size_t bufferSizeFor(std::size_t size) {
@@ -92,12 +92,11 @@ std::string Recorder::schemaFor(std::size_t size) {
     value = std::string(kNumber);
   } else {
     value = R"({"type":"array","items":)" + std::string(kNumber) +
-            ",\"minItems\":" + std::to_string(size) + ",\"maxItems\":" + std::to_string(size) +
-            "}";
+            ",\"minItems\":" + std::to_string(size) + ",\"maxItems\":" + std::to_string(size) + "}";
   }
   return R"({"type":"object","title":")" + std::string(size == 1 ? "hil.Scalar" : "hil.Vector") +
-         (size == 1 ? std::string() : std::to_string(size)) +
-         R"(","properties":{"value":)" + value + R"(},"required":["value"]})";
+         (size == 1 ? std::string() : std::to_string(size)) + R"(","properties":{"value":)" +
+         value + R"(},"required":["value"]})";
 }
 
 SignalHandle Recorder::addSignal(std::string_view name, std::size_t size, std::string_view unit,
@@ -113,9 +112,8 @@ SignalHandle Recorder::addSignal(std::string_view name, std::size_t size, std::s
                                 " has an empty component (leading, trailing or double '/')");
   }
   if (size == 0 || size > kMaxSignalSize) {
-    throw std::invalid_argument("Recorder: signal " + quoted + " has size " +
-                                std::to_string(size) + "; expected 1.." +
-                                std::to_string(kMaxSignalSize));
+    throw std::invalid_argument("Recorder: signal " + quoted + " has size " + std::to_string(size) +
+                                "; expected 1.." + std::to_string(kMaxSignalSize));
   }
   if (schema_ids_.size() <= size) schema_ids_.resize(size + 1, 0);
   if (schema_ids_[size] == 0) {

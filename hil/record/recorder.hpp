@@ -84,9 +84,9 @@ class Recorder {
   };
 
   std::unique_ptr<McapWriter> writer_;
-  std::vector<Signal> signals_;             // by channel id - 1
-  std::vector<std::uint16_t> schema_ids_;   // by size; 0 = not added yet
-  std::vector<char> buffer_;                // one formatted sample
+  std::vector<Signal> signals_;            // by channel id - 1
+  std::vector<std::uint16_t> schema_ids_;  // by size; 0 = not added yet
+  std::vector<char> buffer_;               // one formatted sample
   std::string_view reject_;  // first rejected sample (a literal: setting it cannot allocate)
 };
 

@@ -38,8 +38,8 @@ Camera CameraPath::at(double t) const {
   if (keys.empty()) return Camera{};
   if (t <= keys.front().first) return keys.front().second;
   if (t >= keys.back().first) return keys.back().second;
-  const auto next = std::find_if(keys.begin(), keys.end(),
-                                 [t](const auto& k) { return k.first > t; });
+  const auto next =
+      std::find_if(keys.begin(), keys.end(), [t](const auto& k) { return k.first > t; });
   const auto prev = next - 1;
   const double s = (t - prev->first) / (next->first - prev->first);
   Camera c = prev->second;

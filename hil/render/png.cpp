@@ -107,15 +107,16 @@ int decodeRaw(ReadSource& src, Image& image, std::vector<png_bytep>* rows, bool&
 
 std::string encodePng(const Image& image, int compression) {
   if (image.width <= 0 || image.height <= 0 ||
-      image.rgb.size() != static_cast<std::size_t>(image.width) *
-                              static_cast<std::size_t>(image.height) * 3U) {
+      image.rgb.size() !=
+          static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height) * 3U) {
     throw RenderError("png: image size and pixel data do not match");
   }
   std::vector<png_bytep> rows(static_cast<std::size_t>(image.height));
   for (int y = 0; y < image.height; ++y) {
     // libpng takes non-const row pointers but only reads them when writing.
-    rows[static_cast<std::size_t>(y)] = const_cast<png_bytep>(
-        image.rgb.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(image.width) * 3U);
+    rows[static_cast<std::size_t>(y)] =
+        const_cast<png_bytep>(image.rgb.data() + static_cast<std::size_t>(y) *
+                                                     static_cast<std::size_t>(image.width) * 3U);
   }
   std::string out;
   out.reserve(image.rgb.size() / 8);

@@ -104,7 +104,8 @@ Mesh unitCone(int segments) {
     const Vector3f r0(static_cast<float>(std::cos(a0)), static_cast<float>(std::sin(a0)), 0);
     const Vector3f r1(static_cast<float>(std::cos(a1)), static_cast<float>(std::sin(a1)), 0);
     // Side normal of a cone with slope 1: (r, 1) / sqrt 2.
-    const Vector3f n0 = (r0 + Vector3f(0, 0, 1)).normalized(), n1 = (r1 + Vector3f(0, 0, 1)).normalized();
+    const Vector3f n0 = (r0 + Vector3f(0, 0, 1)).normalized(),
+                   n1 = (r1 + Vector3f(0, 0, 1)).normalized();
     addTriangle(m, r0, r1, apex, n0, n1, (n0 + n1).normalized());
     addTriangle(m, base, r1, r0, down, down, down);
   }
@@ -289,7 +290,8 @@ struct Renderer::Impl {
     const Vector3d n = c.n_W.normalized();
     // A frame whose z is the normal.
     Eigen::Matrix3d R;
-    const Vector3d x = (std::abs(n.x()) < 0.9 ? Vector3d::UnitX() : Vector3d::UnitY()).cross(n).normalized();
+    const Vector3d x =
+        (std::abs(n.x()) < 0.9 ? Vector3d::UnitX() : Vector3d::UnitY()).cross(n).normalized();
     R.col(0) = x;
     R.col(1) = n.cross(x);
     R.col(2) = n;
@@ -311,16 +313,17 @@ struct Renderer::Impl {
 
 Renderer::Renderer(int width, int height) : impl_(std::make_unique<Impl>()) {
   if (width <= 0 || height <= 0 || width > 8192 || height > 8192) {
-    throw RenderError("render: image size " + std::to_string(width) + "x" +
-                      std::to_string(height) + " out of range (1..8192)");
+    throw RenderError("render: image size " + std::to_string(width) + "x" + std::to_string(height) +
+                      " out of range (1..8192)");
   }
   impl_->width = width;
   impl_->height = height;
   impl_->rgba.assign(static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 4U, 0);
   impl_->ctx = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
   if (!impl_->ctx) {
-    throw RenderError("render: OSMesa could not create an RGBA context with a 24-bit depth "
-                      "buffer (is libosmesa6 installed?)");
+    throw RenderError(
+        "render: OSMesa could not create an RGBA context with a 24-bit depth "
+        "buffer (is libosmesa6 installed?)");
   }
 }
 

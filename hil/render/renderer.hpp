@@ -32,9 +32,9 @@ struct Image {
   std::vector<std::uint8_t> rgb;
 
   [[nodiscard]] Rgb at(int column, int row) const noexcept {
-    const std::size_t i =
-        (static_cast<std::size_t>(row) * static_cast<std::size_t>(width) +
-         static_cast<std::size_t>(column)) * 3U;
+    const std::size_t i = (static_cast<std::size_t>(row) * static_cast<std::size_t>(width) +
+                           static_cast<std::size_t>(column)) *
+                          3U;
     return {rgb[i], rgb[i + 1], rgb[i + 2]};
   }
 };
@@ -63,8 +63,7 @@ class Renderer {
   [[nodiscard]] Image render(const Scene& scene, const Camera& camera,
                              const RenderOptions& options = {});
   /// The same into `out` (reuses its storage).
-  void render(const Scene& scene, const Camera& camera, const RenderOptions& options,
-              Image& out);
+  void render(const Scene& scene, const Camera& camera, const RenderOptions& options, Image& out);
 
  private:
   struct Impl;

@@ -27,7 +27,7 @@ struct Primitive {
   Kind kind{Kind::kBox};
   Eigen::Isometry3d X_WP{Eigen::Isometry3d::Identity()};
   Eigen::Vector3d half_extents{Eigen::Vector3d::Zero()};  ///< box [m]
-  double radius{0.0};       ///< cylinder, sphere, capsule [m]
+  double radius{0.0};                                     ///< cylinder, sphere, capsule [m]
   double half_length{0.0};  ///< cylinder: half its length; capsule: half its straight part [m]
   int axis{2};              ///< cylinder, capsule: 0 x, 1 y, 2 z
   /// kMesh: a convex hull as triangles (3 vertices each) in P; shared between snapshots.
@@ -45,19 +45,19 @@ struct ContactMark {
 struct Scene {
   std::vector<Primitive> primitives;
   std::vector<ContactMark> contacts;
-  bool floor{true};      ///< a grey ground plane with a 0.5 m grid
-  double floor_z{0.0};   ///< [m]
+  bool floor{true};     ///< a grey ground plane with a 0.5 m grid
+  double floor_z{0.0};  ///< [m]
 };
 
 /// The colours captureScene gives (and tests rely on).
 namespace palette {
-inline constexpr Rgb kTable{158, 115, 71};       ///< a static body named "table"
-inline constexpr Rgb kStatic{110, 130, 165};     ///< torso, seat, frame (the URDFs' frame blue)
-inline constexpr Rgb kAvatarArm{232, 232, 236};  ///< avatar arm links (white, as a Panda)
+inline constexpr Rgb kTable{158, 115, 71};         ///< a static body named "table"
+inline constexpr Rgb kStatic{110, 130, 165};       ///< torso, seat, frame (the URDFs' frame blue)
+inline constexpr Rgb kAvatarArm{232, 232, 236};    ///< avatar arm links (white, as a Panda)
 inline constexpr Rgb kOperatorArm{196, 210, 232};  ///< operator arm links (blue-grey)
-inline constexpr Rgb kHand{72, 72, 78};          ///< the body beyond an arm's F/T sensor
-inline constexpr Rgb kFinger{48, 48, 54};        ///< finger sensing shapes (SimHand)
-inline constexpr Rgb kContact{220, 30, 30};      ///< contact dots and force arrows
+inline constexpr Rgb kHand{72, 72, 78};            ///< the body beyond an arm's F/T sensor
+inline constexpr Rgb kFinger{48, 48, 54};          ///< finger sensing shapes (SimHand)
+inline constexpr Rgb kContact{220, 30, 30};        ///< contact dots and force arrows
 inline constexpr Rgb kFloor{206, 206, 200};
 inline constexpr Rgb kGrid{180, 180, 174};
 inline constexpr Rgb kBackground{235, 240, 246};
@@ -67,7 +67,7 @@ inline constexpr Rgb kObjects[] = {{200, 60, 50}, {50, 110, 200}, {230, 190, 40}
 }  // namespace palette
 
 struct CaptureOptions {
-  bool contacts{true};          ///< take the contact points of the last step
+  bool contacts{true};            ///< take the contact points of the last step
   double min_contact_force{0.0};  ///< [N] drop points with less normal force
 };
 

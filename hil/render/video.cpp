@@ -62,10 +62,10 @@ VideoWriter::VideoWriter(const std::filesystem::path& path, int width, int heigh
   const std::string size = std::to_string(width) + "x" + std::to_string(height);
   const std::string rate = std::to_string(fps);
   const std::string out = path.string();
-  std::vector<std::string> args{ffmpeg->string(), "-nostdin", "-loglevel", "error", "-y",
-                                "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", size,
-                                "-r", rate, "-i", "pipe:0", "-an", "-pix_fmt", "yuv420p",
-                                "-movflags", "+faststart", out};
+  std::vector<std::string> args{
+      ffmpeg->string(), "-nostdin", "-loglevel", "error",   "-y",        "-f",         "rawvideo",
+      "-pix_fmt",       "rgb24",    "-s",        size,      "-r",        rate,         "-i",
+      "pipe:0",         "-an",      "-pix_fmt",  "yuv420p", "-movflags", "+faststart", out};
   // -nostdin only stops ffmpeg reading keyboard commands; the frames come on pipe:0.
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
@@ -122,13 +122,12 @@ bool VideoWriter::close() {
   if (v.fd >= 0) ::close(v.fd);
   v.fd = -1;
   int status = 0;
-  while (v.pid > 0 && ::waitpid(v.pid, &status, 0) < 0 && errno == EINTR) {
-  }
+  while (v.pid > 0 && ::waitpid(v.pid, &status, 0) < 0 && errno == EINTR) {}
   if (!v.failed && !(WIFEXITED(status) && WEXITSTATUS(status) == 0)) {
     v.failed = true;
-    v.error = WIFEXITED(status) ? "video: ffmpeg exited with status " +
-                                      std::to_string(WEXITSTATUS(status))
-                                : "video: ffmpeg was killed";
+    v.error = WIFEXITED(status)
+                  ? "video: ffmpeg exited with status " + std::to_string(WEXITSTATUS(status))
+                  : "video: ffmpeg was killed";
   }
   if (v.failed) {
     std::error_code ignored;

@@ -6,8 +6,8 @@
 
 namespace hil::report {
 
-[[nodiscard]] std::string_view uplotJs() noexcept;   ///< uPlot.iife.min.js
-[[nodiscard]] std::string_view uplotCss() noexcept;  ///< uPlot.min.css
+[[nodiscard]] std::string_view uplotJs() noexcept;       ///< uPlot.iife.min.js
+[[nodiscard]] std::string_view uplotCss() noexcept;      ///< uPlot.min.css
 [[nodiscard]] std::string_view uplotLicense() noexcept;  ///< its MIT licence text
 
 }  // namespace hil::report

@@ -8,8 +8,8 @@
 namespace hil::report {
 
 using util::appendByteEscapes;
-using util::appendUnicodeEscape;
 using util::appendEscaped;
+using util::appendUnicodeEscape;
 using util::shortestNumber;
 using util::writeFileAtomically;
 

@@ -33,7 +33,6 @@ using engine::CriterionResult;
 using engine::Figure;
 using engine::ScenarioResult;
 
-
 /// `text` as a JSON string literal, quotes included: " and \ escaped, control characters as
 /// \n \t \r \b \f or \u00XX, U+2028/U+2029 as \u2028/\u2029 (so the text is also valid
 /// JavaScript), well-formed UTF-8 kept, and every byte of invalid UTF-8 as the text `\xNN`
@@ -47,7 +46,6 @@ using engine::ScenarioResult;
 [[nodiscard]] std::string jsonReport(const std::vector<ScenarioResult>& results);
 
 /// Writes jsonReport(results) to `path` atomically. Throws std::runtime_error when it cannot.
-void writeJsonReport(const std::filesystem::path& path,
-                     const std::vector<ScenarioResult>& results);
+void writeJsonReport(const std::filesystem::path& path, const std::vector<ScenarioResult>& results);
 
 }  // namespace hil::report

@@ -9,8 +9,8 @@ namespace hil::report {
 
 using util::appendByteEscapes;
 using util::appendEscaped;
-using util::shortestNumber;
 using util::fixedNumber;
+using util::shortestNumber;
 using util::writeFileAtomically;
 
 std::string xmlEscape(std::string_view text, XmlContext context) {
@@ -125,8 +125,7 @@ void writeSuite(std::string& out, const ScenarioResult& r) {
     }
     // Passing criteria show their actual values too, so a CI page tells how close they came.
     out += "      <system-out>" +
-           xmlEscape(message + "\n" + figureLines(c.figures), XmlContext::text) +
-           "</system-out>\n";
+           xmlEscape(message + "\n" + figureLines(c.figures), XmlContext::text) + "</system-out>\n";
     out += "    </testcase>\n";
   }
 

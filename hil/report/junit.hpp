@@ -35,7 +35,6 @@ using engine::CriterionResult;
 using engine::Figure;
 using engine::ScenarioResult;
 
-
 /// Where escaped text goes: attribute values, or character data between tags.
 enum class XmlContext { attribute, text };
 

@@ -7,7 +7,6 @@
 #include <utility>
 
 #include "drivers/sim/world.hpp"
-#include "hil/util/text.hpp"
 #include "hil/render/camera.hpp"
 #include "hil/render/png.hpp"
 #include "hil/render/renderer.hpp"
@@ -15,6 +14,7 @@
 #include "hil/render/video.hpp"
 #include "hil/report/report_page.hpp"
 #include "hil/report/series.hpp"
+#include "hil/util/text.hpp"
 
 namespace hil::report {
 
@@ -47,10 +47,8 @@ struct Probe {
       case Kind::kNorm3:
         if (va.size() < 3) return kNaN;
         return scale * std::sqrt(va[0] * va[0] + va[1] * va[1] + va[2] * va[2]);
-      case Kind::kNormalised:
-        return index < va.size() ? (va[index] - lo) / (hi - lo) : kNaN;
-      case Kind::kScaled:
-        return index < va.size() ? scale * va[index] : kNaN;
+      case Kind::kNormalised: return index < va.size() ? (va[index] - lo) / (hi - lo) : kNaN;
+      case Kind::kScaled: return index < va.size() ? scale * va[index] : kNaN;
     }
     return kNaN;
   }
@@ -99,8 +97,13 @@ struct ReportObserver::Impl {
     series = std::make_unique<SeriesStore>(1.0 / options.sample_hz, options.max_points);
     const char* sides[] = {"left", "right"};
 
-    ChartSpec tracking{"tracking", "Tracking error: avatar palm vs its command", "error [mm]",
-                       {}, std::nullopt, false, ""};
+    ChartSpec tracking{"tracking",
+                       "Tracking error: avatar palm vs its command",
+                       "error [mm]",
+                       {},
+                       std::nullopt,
+                       false,
+                       ""};
     for (const char* side : sides) {
       const std::string p = std::string("avatar/") + side + "/arm/";
       const SignalId pose = bus.find(p + "palm_pose"), goal = bus.find(p + "palm_pose_d");
@@ -110,15 +113,20 @@ struct ReportObserver::Impl {
     }
     charts.push_back(tracking);
 
-    ChartSpec op{"operator-force", "Operator-felt force", "force [N]", {}, std::nullopt, false,
+    ChartSpec op{"operator-force",
+                 "Operator-felt force",
+                 "force [N]",
+                 {},
+                 std::nullopt,
+                 false,
                  "The modelled hand's force on the handle and the operator wrist F/T force "
                  "(norms)."};
     for (const char* side : sides) {
       const std::string p = std::string("operator/") + side + "/";
       const SignalId human = bus.find(p + "human/force");
       if (human.valid()) {
-        op.columns.push_back(add(p + "human/force", R::kMaxAbs,
-                                 {Probe::Kind::kNorm3, human, {}, 0, 0, 1, 1.0}));
+        op.columns.push_back(
+            add(p + "human/force", R::kMaxAbs, {Probe::Kind::kNorm3, human, {}, 0, 0, 1, 1.0}));
       }
       const SignalId ft = bus.find(p + "ft/wrench");
       if (ft.valid()) {
@@ -128,8 +136,13 @@ struct ReportObserver::Impl {
     }
     charts.push_back(op);
 
-    ChartSpec av{"avatar-force", "Avatar wrist force (F/T sensor)", "force [N]", {},
-                 std::nullopt, false, ""};
+    ChartSpec av{"avatar-force",
+                 "Avatar wrist force (F/T sensor)",
+                 "force [N]",
+                 {},
+                 std::nullopt,
+                 false,
+                 ""};
     for (const char* side : sides) {
       const std::string p = std::string("avatar/") + side + "/ft/wrench";
       const SignalId ft = bus.find(p);
@@ -153,7 +166,10 @@ struct ReportObserver::Impl {
         ChartSpec c{"joints-" + std::string(station) + "-" + side,
                     "Joint positions within limits: " + arm,
                     info ? "position in range [0 = lower, 1 = upper limit]" : "q [rad]",
-                    {}, std::nullopt, false, ""};
+                    {},
+                    std::nullopt,
+                    false,
+                    ""};
         if (info) c.y_range = std::array<double, 2>{-0.02, 1.02};
         for (std::size_t j = 0; j < 7; ++j) {
           Probe pr{info ? Probe::Kind::kNormalised : Probe::Kind::kScaled, q, {}, j, 0, 1, 1.0};
@@ -167,7 +183,12 @@ struct ReportObserver::Impl {
       }
     }
 
-    ChartSpec modes{"modes", "Arm mode", "mode", {}, std::nullopt, true,
+    ChartSpec modes{"modes",
+                    "Arm mode",
+                    "mode",
+                    {},
+                    std::nullopt,
+                    true,
                     "arm/mode: 0 other, 1 idle, 2 move, 3 guiding, 4 reflex, 5 user_stopped, "
                     "6 automatic_error_recovery. controller_mode: 0 hold, 1 init, 2 teleop, "
                     "3 stopped, 4 recovering."};
@@ -184,8 +205,13 @@ struct ReportObserver::Impl {
     }
     charts.push_back(modes);
 
-    ChartSpec link{"link", "Link delay (age of the newest message received)", "delay [ms]", {},
-                   std::nullopt, false, ""};
+    ChartSpec link{"link",
+                   "Link delay (age of the newest message received)",
+                   "delay [ms]",
+                   {},
+                   std::nullopt,
+                   false,
+                   ""};
     for (const char* direction : {"up", "down"}) {
       const std::string p = std::string("link/") + direction + "/delay";
       const SignalId id = bus.find(p);
@@ -210,7 +236,8 @@ struct ReportObserver::Impl {
     if (snapshots.size() == options.max_snapshots) {
       // Keep every other one and halve the rate: bounded, and still evenly spread.
       std::size_t out = 0;
-      for (std::size_t i = 0; i < snapshots.size(); i += 2) snapshots[out++] = std::move(snapshots[i]);
+      for (std::size_t i = 0; i < snapshots.size(); i += 2)
+        snapshots[out++] = std::move(snapshots[i]);
       snapshots.resize(out);
       snapshot_interval *= 2.0;
       next_snapshot = snapshots.back().t + snapshot_interval;
@@ -243,15 +270,15 @@ struct ReportObserver::Impl {
 
     std::vector<PendingFrame> frames;
     if (options.render) {
-      if (!snapshots.empty()) frames.push_back({snapshots.front().t, "start", false, false,
-                                                snapshots.front().scene});
+      if (!snapshots.empty())
+        frames.push_back({snapshots.front().t, "start", false, false, snapshots.front().scene});
       for (PendingFrame& f : event_frames) frames.push_back(std::move(f));
       for (const engine::CriterionResult& c : result.criteria) {
         if (c.passed || !c.t) continue;
         if (const Snapshot* s = nearest(*c.t)) {
-          frames.push_back({s->t, "criterion " + c.id + " failed (at t = " +
-                                      util::fixedNumber(*c.t, 3) + " s)",
-                            true, false, s->scene});
+          frames.push_back(
+              {s->t, "criterion " + c.id + " failed (at t = " + util::fixedNumber(*c.t, 3) + " s)",
+               true, false, s->scene});
         }
       }
       frames.push_back({result.simulated_s, result.completed ? "end" : "the run broke off here",
@@ -322,7 +349,8 @@ struct ReportObserver::Impl {
 
 ReportObserver::ReportObserver(ReportOptions options) : impl_(std::make_unique<Impl>()) {
   if (!(options.sample_hz > 0.0) || !(options.snapshot_hz > 0.0) || options.max_snapshots < 2) {
-    throw std::invalid_argument("report: sample_hz and snapshot_hz must be > 0, max_snapshots >= 2");
+    throw std::invalid_argument(
+        "report: sample_hz and snapshot_hz must be > 0, max_snapshots >= 2");
   }
   impl_->options = std::move(options);
 }

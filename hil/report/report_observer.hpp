@@ -32,16 +32,16 @@
 namespace hil::report {
 
 struct ReportOptions {
-  std::filesystem::path dir;     ///< where the page (and video) go; created if missing
-  double sample_hz{50.0};        ///< plot points per second (before any halving)
+  std::filesystem::path dir;      ///< where the page (and video) go; created if missing
+  double sample_hz{50.0};         ///< plot points per second (before any halving)
   std::size_t max_points{30000};  ///< per series: 10 min at 50 Hz before the rate halves
-  double snapshot_hz{10.0};      ///< scene snapshots per second (failure frames, the video)
+  double snapshot_hz{10.0};       ///< scene snapshots per second (failure frames, the video)
   std::size_t max_snapshots{600};
   std::size_t max_key_frames{24};  ///< event frames kept (the first ones)
-  bool render{true};             ///< false: no frames, no video (plots and criteria only)
-  int frame_width{640};          ///< key frames
+  bool render{true};               ///< false: no frames, no video (plots and criteria only)
+  int frame_width{640};            ///< key frames
   int frame_height{480};
-  bool video{true};              ///< an MP4 when ffmpeg is on the PATH
+  bool video{true};  ///< an MP4 when ffmpeg is on the PATH
   int video_width{480};
   int video_height{360};
 };

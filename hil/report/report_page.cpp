@@ -4,9 +4,9 @@
 #include <cmath>
 #include <system_error>
 
-#include "hil/util/text.hpp"
 #include "hil/render/png.hpp"
 #include "hil/report/assets.hpp"
+#include "hil/util/text.hpp"
 
 namespace hil::report {
 
@@ -328,8 +328,7 @@ std::string scenarioPageHtml(const PageData& p) {
   h += "<h1>" + htmlEscape(r.name) + " <span class=\"verdict " + (r.passed() ? "pass" : "fail") +
        "\">" + (r.passed() ? "PASS" : "FAIL") + "</span></h1>\n";
   h += "<p class=\"meta\">" + htmlEscape(r.file) + " &middot; seed " + std::to_string(r.seed) +
-       " &middot; " + seconds(r.simulated_s) + " of " + seconds(r.duration_s) +
-       " simulated</p>\n";
+       " &middot; " + seconds(r.simulated_s) + " of " + seconds(r.duration_s) + " simulated</p>\n";
   if (!p.description.empty()) h += "<p>" + htmlEscape(p.description) + "</p>\n";
   if (!r.completed) {
     h += "<p class=\"verdict fail\">The run broke off: " +
@@ -342,7 +341,8 @@ std::string scenarioPageHtml(const PageData& p) {
   for (const engine::CriterionResult& c : r.criteria) {
     h += std::string("<tr class=\"") + (c.passed ? "pass-row" : "fail-row") + "\"><td>" +
          htmlEscape(c.id);
-    if (!c.description.empty()) h += "<br><span class=\"meta\">" + htmlEscape(c.description) + "</span>";
+    if (!c.description.empty())
+      h += "<br><span class=\"meta\">" + htmlEscape(c.description) + "</span>";
     h += "</td><td>" + htmlEscape(c.type) + "</td><td>" + htmlEscape(c.expected) + "</td><td>" +
          htmlEscape(c.actual) + "</td><td class=\"num\">";
     if (c.t) {
@@ -368,8 +368,8 @@ std::string scenarioPageHtml(const PageData& p) {
   if (p.frames.empty()) h += "<p class=\"note\">none rendered</p>\n";
   h += "<div class=\"frames\">\n";
   for (const KeyFrame& f : p.frames) {
-    h += std::string("<figure") + (f.failure ? " class=\"failure\"" : "") +
-         "><div class=\"views\">";
+    h +=
+        std::string("<figure") + (f.failure ? " class=\"failure\"" : "") + "><div class=\"views\">";
     for (const KeyFrameImage& img : f.images) {
       h += "<img alt=\"" + htmlEscape(f.caption + ", " + img.view) + "\" title=\"" +
            htmlEscape(img.view) + "\" src=\"data:image/png;base64," + render::base64(img.png) +
@@ -407,13 +407,16 @@ std::string scenarioPageHtml(const PageData& p) {
   return h;
 }
 
-std::string reportIndexHtml(const fs::path& dir, const std::vector<engine::ScenarioResult>& results) {
+std::string reportIndexHtml(const fs::path& dir,
+                            const std::vector<engine::ScenarioResult>& results) {
   std::size_t passed = 0;
   for (const auto& r : results) passed += r.passed() ? 1U : 0U;
   const bool all = passed == results.size();
   std::string h;
-  appendHead(h, std::string("hil run: ") + std::to_string(passed) + " of " +
-                    std::to_string(results.size()) + " scenarios passed", false);
+  appendHead(h,
+             std::string("hil run: ") + std::to_string(passed) + " of " +
+                 std::to_string(results.size()) + " scenarios passed",
+             false);
   h += "<body data-status=\"ok\">\n<h1>hil run <span class=\"verdict " +
        std::string(all ? "pass" : "fail") + "\">" + (all ? "PASS" : "FAIL") + "</span></h1>\n";
   h += "<p>" + std::to_string(passed) + " of " + std::to_string(results.size()) +
@@ -430,8 +433,8 @@ std::string reportIndexHtml(const fs::path& dir, const std::vector<engine::Scena
     h += has_page ? "<a href=\"" + htmlEscape(page) + "\">" + htmlEscape(r.name) + "</a>"
                   : htmlEscape(r.name);
     h += std::string("</td><td><span class=\"verdict ") + (r.passed() ? "pass" : "fail") + "\">" +
-         (r.passed() ? "PASS" : "FAIL") + "</span></td><td class=\"num\">" +
-         std::to_string(ok) + " / " + std::to_string(r.criteria.size()) + "</td><td class=\"num\">" +
+         (r.passed() ? "PASS" : "FAIL") + "</span></td><td class=\"num\">" + std::to_string(ok) +
+         " / " + std::to_string(r.criteria.size()) + "</td><td class=\"num\">" +
          seconds(r.simulated_s) + "</td><td class=\"num\">" + seconds(r.wall_s) + "</td><td>" +
          htmlEscape(r.file) + "</td><td>";
     if (!r.completed) h += "broke off: " + htmlEscape(r.error);

@@ -21,13 +21,13 @@
 namespace hil::report {
 
 struct ChartSpec {
-  std::string id;       ///< element id, [a-z0-9-]
+  std::string id;  ///< element id, [a-z0-9-]
   std::string title;
-  std::string y_label;  ///< with the unit, e.g. "error [mm]"
-  std::vector<std::size_t> columns;  ///< of the SeriesStore
+  std::string y_label;                           ///< with the unit, e.g. "error [mm]"
+  std::vector<std::size_t> columns;              ///< of the SeriesStore
   std::optional<std::array<double, 2>> y_range;  ///< fixed y range, else automatic
-  bool stepped{false};  ///< enums and flags: steps, not slopes
-  std::string note;     ///< shown under the title
+  bool stepped{false};                           ///< enums and flags: steps, not slopes
+  std::string note;                              ///< shown under the title
 };
 
 /// A vertical line on every chart: an event, or the moment a criterion failed.

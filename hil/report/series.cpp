@@ -43,7 +43,8 @@ void SeriesStore::add(double t, std::span<const double> values) {
     bucket_end_ = (std::floor(t / interval_) + 1.0) * interval_;
     for (double& v : bucket_) v = kNaN;
   }
-  for (std::size_t c = 0; c < values.size(); ++c) bucket_[c] = reduce(reduce_[c], bucket_[c], values[c]);
+  for (std::size_t c = 0; c < values.size(); ++c)
+    bucket_[c] = reduce(reduce_[c], bucket_[c], values[c]);
   bucket_t_ = t;
 }
 

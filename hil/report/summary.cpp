@@ -32,8 +32,8 @@ namespace {
 // Columns on a terminal: one per code point. (East Asian wide characters take two, which
 // only misaligns a table whose names use them; it cannot lose text.)
 std::size_t columns(std::string_view s) {
-  return static_cast<std::size_t>(
-      std::count_if(s.begin(), s.end(), [](char c) { return (static_cast<unsigned char>(c) & 0xC0) != 0x80; }));
+  return static_cast<std::size_t>(std::count_if(
+      s.begin(), s.end(), [](char c) { return (static_cast<unsigned char>(c) & 0xC0) != 0x80; }));
 }
 
 std::string padRight(const std::string& s, std::size_t width) {
@@ -65,7 +65,8 @@ std::string summaryTable(const std::vector<ScenarioResult>& results) {
   std::size_t name_width = columns("scenario");
   for (const auto& r : results) name_width = std::max(name_width, columns(displayName(r)));
 
-  std::string out = padRight("scenario", name_width) + "  criteria  simulated s    wall s     RTF  result\n";
+  std::string out =
+      padRight("scenario", name_width) + "  criteria  simulated s    wall s     RTF  result\n";
   std::size_t passed = 0;
   std::size_t criteria = 0;
   std::size_t criteria_passed = 0;
@@ -81,8 +82,9 @@ std::string summaryTable(const std::vector<ScenarioResult>& results) {
     wall += r.wall_s;
     out += padRight(displayName(r), name_width) + "  " +
            padLeft(std::to_string(ok) + "/" + std::to_string(r.criteria.size()), 8) + "  " +
-           padLeft(fixedNumber(r.simulated_s, 3), 11) + "  " + padLeft(fixedNumber(r.wall_s, 3), 8) +
-           "  " + padLeft(rtf(r), 6) + "  " + (r.passed() ? "PASS" : "FAIL") + "\n";
+           padLeft(fixedNumber(r.simulated_s, 3), 11) + "  " +
+           padLeft(fixedNumber(r.wall_s, 3), 8) + "  " + padLeft(rtf(r), 6) + "  " +
+           (r.passed() ? "PASS" : "FAIL") + "\n";
     for (const auto& c : r.criteria) {
       if (c.passed) continue;
       out += "    FAIL " + terminalSafe(c.id) + " (" + terminalSafe(c.type) +
@@ -90,8 +92,9 @@ std::string summaryTable(const std::vector<ScenarioResult>& results) {
     }
     if (!r.completed) {
       out += "    broke off at t = " + fixedNumber(r.simulated_s, 3) + " s of " +
-             fixedNumber(r.duration_s, 3) + " s: " +
-             terminalSafe(r.error.empty() ? std::string("no reason given") : r.error) + "\n";
+             fixedNumber(r.duration_s, 3) +
+             " s: " + terminalSafe(r.error.empty() ? std::string("no reason given") : r.error) +
+             "\n";
     }
   }
   out += plural(results.size(), "scenario") + ": " + std::to_string(passed) + " passed, " +

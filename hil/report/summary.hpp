@@ -25,7 +25,6 @@ using engine::CriterionResult;
 using engine::Figure;
 using engine::ScenarioResult;
 
-
 /// `text` with every control character (C0, DEL, C1) and every byte of invalid UTF-8
 /// replaced by `\xNN`.
 [[nodiscard]] std::string terminalSafe(std::string_view text);

@@ -10,8 +10,8 @@ namespace hil::runtime {
 void SimClock::add(std::string name, Loop& loop, TimeNs period, int order, TimeNs phase) {
   if (period <= 0) throw std::invalid_argument("loop '" + name + "': period must be positive");
   if (phase < 0) throw std::invalid_argument("loop '" + name + "': phase must not be negative");
-  entries_.push_back(Entry{std::move(name), &loop, period, now_ + phase, -1, order,
-                           entries_.size()});
+  entries_.push_back(
+      Entry{std::move(name), &loop, period, now_ + phase, -1, order, entries_.size()});
   std::stable_sort(entries_.begin(), entries_.end(), [](const Entry& a, const Entry& b) {
     return a.order != b.order ? a.order < b.order : a.added < b.added;
   });

@@ -103,8 +103,7 @@ const SignalInfo* findSignal(const ParseState& state, std::string_view name) {
 
 }  // namespace
 
-const SignalInfo* readSignal(ParseState& state, const YAML::Node& node,
-                             const std::string& what) {
+const SignalInfo* readSignal(ParseState& state, const YAML::Node& node, const std::string& what) {
   const auto text = readString(state.ctx, node, what);
   if (!text) return nullptr;
   if (const auto problem = signalNameError(*text)) {
@@ -147,8 +146,8 @@ std::optional<SignalCondition::Component> readComponent(ParseState& state, const
       return std::nullopt;
     }
   }
-  state.ctx.error(*node, what + " must be an index (0, 1, ...), norm, max or min, got " +
-                             describeKind(*node));
+  state.ctx.error(
+      *node, what + " must be an index (0, 1, ...), norm, max or min, got " + describeKind(*node));
   return std::nullopt;
 }
 
@@ -191,8 +190,8 @@ void parseControllers(ParseState& state, const YAML::Node& node) {
   if (const auto op = controllers.get("operator")) {
     MapReader map(state.ctx, *op, "controllers: operator");
     if (map.valid()) {
-      map.allowOnly({"predictive_model", "limit_avoidance", "force_gain", "feedback_gain",
-                     "hand_feedback"});
+      map.allowOnly(
+          {"predictive_model", "limit_avoidance", "force_gain", "feedback_gain", "hand_feedback"});
       OperatorControllerOptions& o = state.scenario.controllers.operator_arm;
       if (const auto v = map.get("predictive_model")) {
         o.predictive_model = readBool(state.ctx, *v, keyWhat(map, "predictive_model"));
@@ -322,16 +321,18 @@ ParseResult parseScenarioText(std::string_view text, const fs::path& file,
     const YAML::Node root = YAML::Load(content);  // the first document only
     if (const auto trailing = afterFirstDocument(content)) {
       if (trailing->stuck) {
-        ctx.error(trailing->where, "YAML syntax error: unexpected ',', ']' or '}' outside a "
-                                   "list or mapping");
+        ctx.error(trailing->where,
+                  "YAML syntax error: unexpected ',', ']' or '}' outside a "
+                  "list or mapping");
         result.errors = ctx.takeErrors();
         return result;
       }
       ctx.error(trailing->where, "a scenario file holds one YAML document; this is a second one");
     }
     if (root.IsNull()) {
-      ctx.error(YAML::Mark(), "the file is empty; a scenario needs at least scenario, duration, "
-                              "world and criteria");
+      ctx.error(YAML::Mark(),
+                "the file is empty; a scenario needs at least scenario, duration, "
+                "world and criteria");
     } else {
       parsing::ParseState state{ctx, scenario};
       parsing::parseRoot(state, root);
@@ -359,8 +360,9 @@ ParseResult parseScenarioFile(const fs::path& file, const ParseOptions& options)
   std::ifstream in(file, std::ios::binary);
   if (!in) {
     return ParseResult{std::nullopt,
-                       {Diagnostic{file.string(), 0, 0, "cannot open the file (missing or not "
-                                                        "readable)"}}};
+                       {Diagnostic{file.string(), 0, 0,
+                                   "cannot open the file (missing or not "
+                                   "readable)"}}};
   }
   std::ostringstream content;
   content << in.rdbuf();

@@ -14,8 +14,7 @@ namespace hil::scenario::parsing {
 
 namespace {
 
-std::optional<Side> readSide(ParseState& state, const YAML::Node& node,
-                             const std::string& what) {
+std::optional<Side> readSide(ParseState& state, const YAML::Node& node, const std::string& what) {
   const auto choice = readChoice(state.ctx, node, what, {"left", "right"});
   if (!choice) return std::nullopt;
   return sideOf(*choice);
@@ -23,8 +22,8 @@ std::optional<Side> readSide(ParseState& state, const YAML::Node& node,
 
 const std::vector<std::string_view>& criterionTypes() {
   static const std::vector<std::string_view> kTypes{
-      "reflex", "no_reflex", "recovered", "tracking", "holds_pose", "feedback", "brake",
-      "within_limits", "grasp", "object_pose", "signal"};
+      "reflex", "no_reflex",     "recovered", "tracking",    "holds_pose", "feedback",
+      "brake",  "within_limits", "grasp",     "object_pose", "signal"};
   return kTypes;
 }
 
@@ -42,15 +41,14 @@ std::vector<std::string_view> criterionKeys(std::string_view type) {
 }
 
 /// An event id that exists (events are parsed before criteria).
-std::string readEventRef(ParseState& state, const YAML::Node& node,
-                         const std::string& what) {
+std::string readEventRef(ParseState& state, const YAML::Node& node, const std::string& what) {
   const auto id = readString(state.ctx, node, what);
   if (!id) return {};
   if (state.known_event_ids.count(*id) == 0) {
     std::vector<std::string_view> ids(state.known_event_ids.begin(), state.known_event_ids.end());
-    state.ctx.error(node, what + ": no event has the id '" + *id + "'" + suggestion(*id, ids) +
-                              (ids.empty() ? " (the scenario has no events)"
-                                           : "; events: " + joined(ids)));
+    state.ctx.error(
+        node, what + ": no event has the id '" + *id + "'" + suggestion(*id, ids) +
+                  (ids.empty() ? " (the scenario has no events)" : "; events: " + joined(ids)));
   }
   return *id;
 }
@@ -67,8 +65,8 @@ Window readWindow(ParseState& state, const MapReader& map, bool required) {
     w.t0 = (*times)[0];
     w.t1 = (*times)[1];
     if (w.t0 >= w.t1) {
-      state.ctx.error(*node, what + ": the window [" + formatNumber(w.t0) + ", " + formatNumber(w.t1) +
-                                 "] must end after it starts");
+      state.ctx.error(*node, what + ": the window [" + formatNumber(w.t0) + ", " +
+                                 formatNumber(w.t1) + "] must end after it starts");
     } else if (state.duration_known && w.t1 > state.scenario.duration) {
       state.ctx.error((*node)[1], what + ": the window ends at " + formatNumber(w.t1) +
                                       " s, after the end of the run (duration " +
@@ -151,19 +149,23 @@ CriterionSpec parseCriterion(ParseState& state, const MapReader& m, const std::s
   if (type == "brake") {
     BrakeCriterion c;
     c.side = side("side");
-    if (!state.scenario.stations.binding(Station::kOperator, c.side, DeviceKind::kGlove).present()) {
-      state.ctx.error(m.get("side").value_or(m.node()),
-                      m.what() + ": the operator's " + toString(c.side) + " glove is none in stations");
+    if (!state.scenario.stations.binding(Station::kOperator, c.side, DeviceKind::kGlove)
+             .present()) {
+      state.ctx.error(
+          m.get("side").value_or(m.node()),
+          m.what() + ": the operator's " + toString(c.side) + " glove is none in stations");
     }
     if (const auto n = m.required("finger")) {
       const auto f = readChoice(state.ctx, *n, keyWhat(m, "finger"),
                                 {"thumb", "index", "middle", "ring", "pinky", "all"});
       const std::vector<std::string_view> order{"thumb", "index", "middle", "ring", "pinky"};
       if (f && *f != "all") {
-        c.finger = static_cast<std::size_t>(std::find(order.begin(), order.end(), *f) - order.begin());
+        c.finger =
+            static_cast<std::size_t>(std::find(order.begin(), order.end(), *f) - order.begin());
       }
     }
-    if (const auto n = m.required("engaged")) c.engaged = readBool(state.ctx, *n, keyWhat(m, "engaged")).value_or(true);
+    if (const auto n = m.required("engaged"))
+      c.engaged = readBool(state.ctx, *n, keyWhat(m, "engaged")).value_or(true);
     c.after = after();
     c.within = positive("within", "s");
     return c;
@@ -172,7 +174,8 @@ CriterionSpec parseCriterion(ParseState& state, const MapReader& m, const std::s
     GraspCriterion c;
     c.object = object();
     if (const auto n = m.required("hand")) {
-      if (const auto a = readArm(state, *n, keyWhat(m, "hand"), false, Station::kAvatar)) c.hand = a->side;
+      if (const auto a = readArm(state, *n, keyWhat(m, "hand"), false, Station::kAvatar))
+        c.hand = a->side;
     }
     c.during = readWindow(state, m, true);
     return c;
@@ -180,7 +183,8 @@ CriterionSpec parseCriterion(ParseState& state, const MapReader& m, const std::s
   if (type == "object_pose") {
     ObjectPoseCriterion c;
     c.object = object();
-    if (const auto n = m.required("xyz")) c.xyz = readArray<3>(state.ctx, *n, keyWhat(m, "xyz")).value_or(Vec3{});
+    if (const auto n = m.required("xyz"))
+      c.xyz = readArray<3>(state.ctx, *n, keyWhat(m, "xyz")).value_or(Vec3{});
     c.tolerance = positive("tolerance", "m");
     if (const auto n = m.required("at")) c.at = readTime(state, *n, keyWhat(m, "at")).value_or(0.0);
     return c;
@@ -252,7 +256,8 @@ void parseCriteria(ParseState& state, const YAML::Node& node) {
     for (const auto key : criterionKeys(*type)) allowed.push_back(key);
     map.allowOnly(allowed);
     criterion.spec = parseCriterion(state, map, *type);
-    if (state.ctx.errorCount() == errors_before) state.scenario.criteria.push_back(std::move(criterion));
+    if (state.ctx.errorCount() == errors_before)
+      state.scenario.criteria.push_back(std::move(criterion));
   }
 }
 

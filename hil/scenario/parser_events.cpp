@@ -35,9 +35,18 @@ std::optional<std::string> readBody(ParseState& state, const YAML::Node& node,
 }
 
 const std::vector<std::string_view>& actionNames() {
-  static const std::vector<std::string_view> kNames{
-      "push", "spawn", "move", "link_outage", "link", "sensor_fault", "device_fault",
-      "user_stop", "user_release", "collision_thresholds", "controller_stall", "mark"};
+  static const std::vector<std::string_view> kNames{"push",
+                                                    "spawn",
+                                                    "move",
+                                                    "link_outage",
+                                                    "link",
+                                                    "sensor_fault",
+                                                    "device_fault",
+                                                    "user_stop",
+                                                    "user_release",
+                                                    "collision_thresholds",
+                                                    "controller_stall",
+                                                    "mark"};
   return kNames;
 }
 
@@ -81,10 +90,10 @@ std::optional<SignalCondition> parseCondition(ParseState& state, const YAML::Nod
   } else if (!above && !below) {
     state.ctx.error(map.node(), what + ": missing the threshold: above: <value> or below: <value>");
   } else {
-    condition.comparison = above ? SignalCondition::Comparison::kAbove
-                                 : SignalCondition::Comparison::kBelow;
-    threshold = readNumber(state.ctx, above ? *above : *below,
-                           keyWhat(map, above ? "above" : "below"));
+    condition.comparison =
+        above ? SignalCondition::Comparison::kAbove : SignalCondition::Comparison::kBelow;
+    threshold =
+        readNumber(state.ctx, above ? *above : *below, keyWhat(map, above ? "above" : "below"));
   }
   if (signal == nullptr || !component || !threshold) return std::nullopt;
   condition.component = *component;
@@ -103,9 +112,12 @@ LinkDirection readDirection(ParseState& state, const MapReader& map) {
 
 SpawnAction parseSpawn(ParseState& state, const MapReader& map) {
   SpawnAction a;
-  if (const auto n = map.required("object")) a.object = readIdentifier(state.ctx, *n, keyWhat(map, "object")).value_or("");
-  if (const auto n = map.required("xyz")) a.xyz = readArray<3>(state.ctx, *n, keyWhat(map, "xyz")).value_or(Vec3{});
-  if (const auto n = map.get("rpy")) a.rpy = readArray<3>(state.ctx, *n, keyWhat(map, "rpy")).value_or(Vec3{});
+  if (const auto n = map.required("object"))
+    a.object = readIdentifier(state.ctx, *n, keyWhat(map, "object")).value_or("");
+  if (const auto n = map.required("xyz"))
+    a.xyz = readArray<3>(state.ctx, *n, keyWhat(map, "xyz")).value_or(Vec3{});
+  if (const auto n = map.get("rpy"))
+    a.rpy = readArray<3>(state.ctx, *n, keyWhat(map, "rpy")).value_or(Vec3{});
   const auto fixture = map.get("fixture");
   const auto shape = map.get("shape");
   if (fixture && shape) {
@@ -123,11 +135,13 @@ SpawnAction parseSpawn(ParseState& state, const MapReader& map) {
     return a;
   }
   if (!shape) {
-    state.ctx.error(map.node(), map.what() + ": a spawn needs fixture: <file> or shape: "
-                                             "box|cylinder|sphere");
+    state.ctx.error(map.node(), map.what() +
+                                    ": a spawn needs fixture: <file> or shape: "
+                                    "box|cylinder|sphere");
     return a;
   }
-  const auto kind = readChoice(state.ctx, *shape, keyWhat(map, "shape"), {"box", "cylinder", "sphere"});
+  const auto kind =
+      readChoice(state.ctx, *shape, keyWhat(map, "shape"), {"box", "cylinder", "sphere"});
   if (!kind) return a;
   ObjectShape s;
   const auto reject = [&](const char* key) {
@@ -138,7 +152,8 @@ SpawnAction parseSpawn(ParseState& state, const MapReader& map) {
   if (*kind != "box") reject("hole");
   if (*kind == "box") {
     s.kind = ObjectShape::Kind::kBox;
-    if (const auto n = map.required("size")) s.size = readArray<3>(state.ctx, *n, keyWhat(map, "size"), Range::kPositive).value_or(Vec3{});
+    if (const auto n = map.required("size"))
+      s.size = readArray<3>(state.ctx, *n, keyWhat(map, "size"), Range::kPositive).value_or(Vec3{});
     if (const auto n = map.get("hole")) {
       if (auto h = readArray<2>(state.ctx, *n, keyWhat(map, "hole"), Range::kPositive)) {
         if ((*h)[0] >= s.size[0] || (*h)[1] >= s.size[1]) {
@@ -176,7 +191,8 @@ SensorFaultAction parseSensorFault(ParseState& state, const MapReader& map) {
   }
   std::optional<std::string> kind;
   if (const auto n = map.required("kind")) {
-    kind = readChoice(state.ctx, *n, keyWhat(map, "kind"), {"bias", "noise", "dropout", "stuck", "nan"});
+    kind = readChoice(state.ctx, *n, keyWhat(map, "kind"),
+                      {"bias", "noise", "dropout", "stuck", "nan"});
   }
   using Kind = SensorFaultAction::Kind;
   if (kind == "bias") a.kind = Kind::kBias;
@@ -195,7 +211,8 @@ SensorFaultAction parseSensorFault(ParseState& state, const MapReader& map) {
     const Range range = *kind == "noise" ? Range::kNonNegative : Range::kAny;
     const std::string what = keyWhat(map, "value");
     if (value->IsSequence()) {
-      a.value = readNumbers(state.ctx, *value, what, components, range).value_or(std::vector<double>{});
+      a.value =
+          readNumbers(state.ctx, *value, what, components, range).value_or(std::vector<double>{});
     } else if (const auto v = readNumber(state.ctx, *value, what, range)) {
       a.value.assign(components, *v);
     }
@@ -206,27 +223,32 @@ SensorFaultAction parseSensorFault(ParseState& state, const MapReader& map) {
 
 CollisionThresholdsAction parseCollisionThresholds(ParseState& state, const MapReader& map) {
   CollisionThresholdsAction a;
-  if (const auto n = map.required("arm")) a.arm = readArm(state, *n, keyWhat(map, "arm"), true).value_or(ArmRef{});
-  if (const auto n = map.get("force")) a.force = readArray<6>(state.ctx, *n, keyWhat(map, "force"), Range::kPositive);
-  if (const auto n = map.get("torque")) a.torque = readArray<7>(state.ctx, *n, keyWhat(map, "torque"), Range::kPositive);
+  if (const auto n = map.required("arm"))
+    a.arm = readArm(state, *n, keyWhat(map, "arm"), true).value_or(ArmRef{});
+  if (const auto n = map.get("force"))
+    a.force = readArray<6>(state.ctx, *n, keyWhat(map, "force"), Range::kPositive);
+  if (const auto n = map.get("torque"))
+    a.torque = readArray<7>(state.ctx, *n, keyWhat(map, "torque"), Range::kPositive);
   if (const auto n = map.get("force_contact")) {
     a.force_contact = readArray<6>(state.ctx, *n, keyWhat(map, "force_contact"), Range::kPositive);
   }
   if (const auto n = map.get("torque_contact")) {
-    a.torque_contact = readArray<7>(state.ctx, *n, keyWhat(map, "torque_contact"), Range::kPositive);
+    a.torque_contact =
+        readArray<7>(state.ctx, *n, keyWhat(map, "torque_contact"), Range::kPositive);
   }
   if (!map.has("force") && !map.has("torque") && !map.has("force_contact") &&
       !map.has("torque_contact")) {
-    state.ctx.error(map.node(), map.what() + ": give at least one of force, torque, force_contact, "
-                                             "torque_contact");
+    state.ctx.error(map.node(), map.what() +
+                                    ": give at least one of force, torque, force_contact, "
+                                    "torque_contact");
   }
   // A contact threshold above the reflex one would never report contact before the stop.
   const auto check_order = [&](const auto& contact, const auto& reflex, const char* key) {
     if (!contact || !reflex) return;
     for (std::size_t i = 0; i < contact->size(); ++i) {
       if ((*contact)[i] > (*reflex)[i]) {
-        state.ctx.error(*map.get(key), map.what() + ": " + key + "[" + std::to_string(i) + "] = " +
-                                           formatNumber((*contact)[i]) +
+        state.ctx.error(*map.get(key), map.what() + ": " + key + "[" + std::to_string(i) +
+                                           "] = " + formatNumber((*contact)[i]) +
                                            " is above the reflex threshold " +
                                            formatNumber((*reflex)[i]));
         return;
@@ -238,24 +260,28 @@ CollisionThresholdsAction parseCollisionThresholds(ParseState& state, const MapR
   return a;
 }
 
-void parseAction(ParseState& state, const MapReader& map, const std::string& action,
-                 Event& event) {
+void parseAction(ParseState& state, const MapReader& map, const std::string& action, Event& event) {
   if (action == "push") {
     PushAction a;
-    if (const auto n = map.required("body")) a.body = readBody(state, *n, keyWhat(map, "body")).value_or("");
+    if (const auto n = map.required("body"))
+      a.body = readBody(state, *n, keyWhat(map, "body")).value_or("");
     if (!map.has("force") && !map.has("torque")) {
       state.ctx.error(map.node(), map.what() + ": a push needs force: [x, y, z] (N) and/or torque");
     }
-    if (const auto n = map.get("force")) a.force = readArray<3>(state.ctx, *n, keyWhat(map, "force")).value_or(Vec3{});
-    if (const auto n = map.get("torque")) a.torque = readArray<3>(state.ctx, *n, keyWhat(map, "torque")).value_or(Vec3{});
+    if (const auto n = map.get("force"))
+      a.force = readArray<3>(state.ctx, *n, keyWhat(map, "force")).value_or(Vec3{});
+    if (const auto n = map.get("torque"))
+      a.torque = readArray<3>(state.ctx, *n, keyWhat(map, "torque")).value_or(Vec3{});
     a.duration = requiredNumber(state.ctx, map, "duration", Range::kPositive, "s").value_or(0.0);
     event.action = a;
   } else if (action == "spawn") {
     event.action = parseSpawn(state, map);
   } else if (action == "move") {
     MoveAction a;
-    if (const auto n = map.required("object")) a.object = readIdentifier(state.ctx, *n, keyWhat(map, "object")).value_or("");
-    if (const auto n = map.required("xyz")) a.xyz = readArray<3>(state.ctx, *n, keyWhat(map, "xyz")).value_or(Vec3{});
+    if (const auto n = map.required("object"))
+      a.object = readIdentifier(state.ctx, *n, keyWhat(map, "object")).value_or("");
+    if (const auto n = map.required("xyz"))
+      a.xyz = readArray<3>(state.ctx, *n, keyWhat(map, "xyz")).value_or(Vec3{});
     if (const auto n = map.get("rpy")) a.rpy = readArray<3>(state.ctx, *n, keyWhat(map, "rpy"));
     a.duration = requiredNumber(state.ctx, map, "duration", Range::kNonNegative, "s").value_or(0.0);
     event.action = a;
@@ -273,8 +299,9 @@ void parseAction(ParseState& state, const MapReader& map, const std::string& act
     optionalNumber(state.ctx, map, "reorder", Range::kProbability, a.reorder);
     optionalNumber(state.ctx, map, "duration", Range::kPositive, a.duration, "s");
     if (!map.has("latency") && !map.has("jitter") && !map.has("loss") && !map.has("reorder")) {
-      state.ctx.error(map.node(), map.what() + ": a link change needs at least one of latency, "
-                                               "jitter, loss, reorder");
+      state.ctx.error(map.node(), map.what() +
+                                      ": a link change needs at least one of latency, "
+                                      "jitter, loss, reorder");
     }
     event.action = a;
   } else if (action == "sensor_fault") {
@@ -282,17 +309,20 @@ void parseAction(ParseState& state, const MapReader& map, const std::string& act
   } else if (action == "device_fault") {
     DeviceFaultAction a;
     if (const auto n = map.required("device")) {
-      if (auto d = readDevice(state, *n, keyWhat(map, "device"), {"arm", "ft", "hand", "glove"})) a.device = *d;
+      if (auto d = readDevice(state, *n, keyWhat(map, "device"), {"arm", "ft", "hand", "glove"}))
+        a.device = *d;
     }
     if (const auto n = map.required("kind")) {
       const auto k = readChoice(state.ctx, *n, keyWhat(map, "kind"), {"disconnect", "stall"});
-      a.kind = k == "stall" ? DeviceFaultAction::Kind::kStall : DeviceFaultAction::Kind::kDisconnect;
+      a.kind =
+          k == "stall" ? DeviceFaultAction::Kind::kStall : DeviceFaultAction::Kind::kDisconnect;
     }
     optionalNumber(state.ctx, map, "duration", Range::kPositive, a.duration, "s");
     event.action = a;
   } else if (action == "user_stop" || action == "user_release") {
     ArmRef arm;
-    if (const auto n = map.required("arm")) arm = readArm(state, *n, keyWhat(map, "arm"), true).value_or(ArmRef{});
+    if (const auto n = map.required("arm"))
+      arm = readArm(state, *n, keyWhat(map, "arm"), true).value_or(ArmRef{});
     if (action == "user_stop") {
       event.action = UserStopAction{arm};
     } else {
@@ -303,7 +333,8 @@ void parseAction(ParseState& state, const MapReader& map, const std::string& act
   } else if (action == "controller_stall") {
     ControllerStallAction a;
     if (const auto n = map.required("loop")) {
-      if (auto d = readDevice(state, *n, keyWhat(map, "loop"), {"arm", "ft", "hand", "glove"})) a.loop = *d;
+      if (auto d = readDevice(state, *n, keyWhat(map, "loop"), {"arm", "ft", "hand", "glove"}))
+        a.loop = *d;
     }
     a.duration = requiredNumber(state.ctx, map, "duration", Range::kPositive, "s").value_or(0.0);
     event.action = a;
@@ -319,27 +350,32 @@ bool parseEvent(ParseState& state, const MapReader& map, Event& event) {
   const auto at = map.get("at");
   const auto when = map.get("when");
   if (at && when) {
-    state.ctx.error(*map.keyNode("when"), map.what() + " has two triggers (at and when); give "
-                                                       "exactly one");
+    state.ctx.error(*map.keyNode("when"), map.what() +
+                                              " has two triggers (at and when); give "
+                                              "exactly one");
   } else if (!at && !when) {
-    state.ctx.error(map.node(), map.what() + " has no trigger; give at: <time> or when: {signal, "
-                                             "above|below}");
+    state.ctx.error(map.node(), map.what() +
+                                    " has no trigger; give at: <time> or when: {signal, "
+                                    "above|below}");
   } else if (at) {
     event.at = readTime(state, *at, keyWhat(map, "at"));
     if (const auto delay = map.keyNode("delay")) {
-      state.ctx.error(*delay, map.what() + ": delay belongs to a when trigger (with at, add it to "
-                                           "the time)");
+      state.ctx.error(*delay, map.what() +
+                                  ": delay belongs to a when trigger (with at, add it to "
+                                  "the time)");
     }
   } else {
     event.when = parseCondition(state, *when, keyWhat(map, "when"));
     optionalNumber(state.ctx, map, "delay", Range::kNonNegative, event.delay, "s");
   }
   if (const auto d = map.get("description")) {
-    if (auto text = readString(state.ctx, *d, keyWhat(map, "description"))) event.description = *text;
+    if (auto text = readString(state.ctx, *d, keyWhat(map, "description")))
+      event.description = *text;
   }
   const auto action_node = map.required("action");
   std::optional<std::string> action;
-  if (action_node) action = readChoice(state.ctx, *action_node, keyWhat(map, "action"), actionNames());
+  if (action_node)
+    action = readChoice(state.ctx, *action_node, keyWhat(map, "action"), actionNames());
   if (!action) {
     // Without a known action its arguments cannot be judged: only the common keys are checked.
     return false;
@@ -360,7 +396,8 @@ void parseEvents(ParseState& state, const YAML::Node& node) {
   }
   std::map<std::string, int> first_line;
   for (std::size_t i = 0; i < node.size(); ++i) {
-    MapReader map(state.ctx, node[i], "events[" + std::to_string(i) + "]");  // renamed once the id is read
+    MapReader map(state.ctx, node[i],
+                  "events[" + std::to_string(i) + "]");  // renamed once the id is read
     if (!map.valid()) continue;
     Event event;
     event.where = locationOf(map.node().Mark());

@@ -16,8 +16,8 @@ template <class Each>
 void forEachKeyframe(ParseState& state, const YAML::Node& node, const std::string& what,
                      Each each) {
   if (!node.IsSequence()) {
-    state.ctx.error(node, what + " must be a list of keyframes ({t: ..., ...}), got " +
-                              describeKind(node));
+    state.ctx.error(
+        node, what + " must be a list of keyframes ({t: ..., ...}), got " + describeKind(node));
     return;
   }
   std::optional<double> previous_t;
@@ -50,8 +50,9 @@ void parseHandKeyframes(ParseState& state, const YAML::Node& node, const std::st
     const bool has_offset = frame.has("offset");
     const int forms = int{has_pose} + int{has_xyz} + int{has_offset};
     if (forms != 1) {
-      state.ctx.error(frame.node(), frame.what() + ": give exactly one target: pose: start, "
-                                                   "xyz with rpy, or offset");
+      state.ctx.error(frame.node(), frame.what() +
+                                        ": give exactly one target: pose: start, "
+                                        "xyz with rpy, or offset");
       return;
     }
     if (has_pose) {
@@ -104,8 +105,10 @@ void parseFingerKeyframes(ParseState& state, const YAML::Node& node, const std::
       if (!v) return;
       key.flexion.fill(*v);
     } else {
-      state.ctx.error(*flexion, flexion_what + " must be one number for all fingers or 5 (thumb .. "
-                                               "pinky), got " + describeKind(*flexion));
+      state.ctx.error(*flexion, flexion_what +
+                                    " must be one number for all fingers or 5 (thumb .. "
+                                    "pinky), got " +
+                                    describeKind(*flexion));
       return;
     }
     out.push_back(key);
@@ -134,7 +137,8 @@ void parseOperatorSide(ParseState& state, const YAML::Node& node, Side side, Ope
                  "Nm/rad");
   optionalNumber(state.ctx, map, "rotational_damping", Range::kNonNegative, out.rotational_damping,
                  "Nm s/rad");
-  if (const auto hand = map.get("hand")) parseHandKeyframes(state, *hand, map.what() + ": hand", out.hand);
+  if (const auto hand = map.get("hand"))
+    parseHandKeyframes(state, *hand, map.what() + ": hand", out.hand);
   if (const auto fingers = map.get("fingers")) {
     parseFingerKeyframes(state, *fingers, map.what() + ": fingers", out.fingers);
   }
@@ -148,7 +152,8 @@ void parseOperator(ParseState& state, const YAML::Node& node) {
   op.allowOnly({"left", "right"});
   for (const Side side : kSides) {
     if (const auto side_node = op.get(toString(side))) {
-      parseOperatorSide(state, *side_node, side, state.scenario.operator_script.sides[static_cast<std::size_t>(side)]);
+      parseOperatorSide(state, *side_node, side,
+                        state.scenario.operator_script.sides[static_cast<std::size_t>(side)]);
     }
   }
 }

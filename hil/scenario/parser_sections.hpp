@@ -35,7 +35,7 @@ struct ParseState {
 
   Context& ctx;
   Scenario& scenario;
-  bool duration_known{false};  ///< scenario.duration was read: times are checked against it
+  bool duration_known{false};       ///< scenario.duration was read: times are checked against it
   std::vector<SignalInfo> signals;  ///< what the stations record (set once they are read)
   /// Every event id read, also of events left out for their errors, so that criteria naming
   /// them do not add a second, misleading error.

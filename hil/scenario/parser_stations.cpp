@@ -71,8 +71,10 @@ std::optional<DeviceBinding> readBinding(ParseState& state, const YAML::Node& no
     return std::nullopt;
   }
   if (!per_side) {
-    state.ctx.error(node, what + ": a device URI names one device; give it per side, e.g. "
-                                 "{right: \"" + value + "\", left: sim}");
+    state.ctx.error(node, what +
+                              ": a device URI names one device; give it per side, e.g. "
+                              "{right: \"" +
+                              value + "\", left: sim}");
     return std::nullopt;
   }
   return DeviceBinding{DeviceBinding::Kind::kReal, value};
@@ -86,8 +88,9 @@ void parseStations(ParseState& state, const YAML::Node& node) {
   stations.allowOnly({"operator", "avatar"});
   for (const Station station : kStations) {
     const auto station_node = stations.get(toString(station));
-    StationDevices& devices =
-        station == Station::kOperator ? state.scenario.stations.operator_station : state.scenario.stations.avatar;
+    StationDevices& devices = station == Station::kOperator
+                                  ? state.scenario.stations.operator_station
+                                  : state.scenario.stations.avatar;
     if (!station_node) continue;
     MapReader map(state.ctx, *station_node, std::string("stations: ") + toString(station));
     if (!map.valid()) continue;
@@ -95,8 +98,8 @@ void parseStations(ParseState& state, const YAML::Node& node) {
     for (const DeviceKey& key : deviceKeys(station)) {
       const auto value = map.get(key.key);
       if (!value) continue;
-      SideBindings& bindings = key.kind == DeviceKind::kArm  ? devices.arms
-                               : key.kind == DeviceKind::kFt ? devices.ft
+      SideBindings& bindings = key.kind == DeviceKind::kArm     ? devices.arms
+                               : key.kind == DeviceKind::kFt    ? devices.ft
                                : key.kind == DeviceKind::kGlove ? devices.gloves
                                                                 : devices.hands;
       const std::string what = map.what() + ": " + std::string(key.key);
@@ -147,7 +150,8 @@ std::optional<ArmRef> readArm(ParseState& state, const YAML::Node& node, const s
     return std::nullopt;
   }
   const auto slash = text->find('/');
-  const auto station = slash == std::string::npos ? std::nullopt : stationOf(text->substr(0, slash));
+  const auto station =
+      slash == std::string::npos ? std::nullopt : stationOf(text->substr(0, slash));
   const auto side = slash == std::string::npos ? std::nullopt : sideOf(text->substr(slash + 1));
   if (!station || !side) {
     state.ctx.error(node, what + ": '" + *text + "' is not an arm; write <station>/<side>, e.g. " +
@@ -173,7 +177,8 @@ std::optional<DeviceRef> readDevice(ParseState& state, const YAML::Node& node,
   if (!text) return std::nullopt;
   const auto first = text->find('/');
   const auto second = first == std::string::npos ? std::string::npos : text->find('/', first + 1);
-  const bool three_parts = second != std::string::npos && text->find('/', second + 1) == std::string::npos;
+  const bool three_parts =
+      second != std::string::npos && text->find('/', second + 1) == std::string::npos;
   std::optional<Station> station;
   std::optional<Side> side;
   std::string device;
@@ -189,7 +194,8 @@ std::optional<DeviceRef> readDevice(ParseState& state, const YAML::Node& node,
     return std::nullopt;
   }
   if (std::find(kinds.begin(), kinds.end(), device) == kinds.end()) {
-    state.ctx.error(node, what + ": device '" + device + "' does not fit here (" + joined(kinds) + ")");
+    state.ctx.error(node,
+                    what + ": device '" + device + "' does not fit here (" + joined(kinds) + ")");
     return std::nullopt;
   }
   DeviceKind kind = DeviceKind::kArm;

@@ -27,8 +27,7 @@ std::string DeviceBinding::scheme() const {
   return drivers::uriScheme(uri);
 }
 
-const DeviceBinding& Stations::binding(Station station, Side side,
-                                       DeviceKind kind) const noexcept {
+const DeviceBinding& Stations::binding(Station station, Side side, DeviceKind kind) const noexcept {
   const StationDevices& devices = of(station);
   const auto s = static_cast<std::size_t>(side);
   switch (kind) {
@@ -50,22 +49,21 @@ Overloaded(Ts...) -> Overloaded<Ts...>;
 }  // namespace
 
 const char* actionName(const Action& action) noexcept {
-  return std::visit(
-      Overloaded{
-          [](const PushAction&) { return "push"; },
-          [](const SpawnAction&) { return "spawn"; },
-          [](const MoveAction&) { return "move"; },
-          [](const LinkOutageAction&) { return "link_outage"; },
-          [](const LinkChangeAction&) { return "link"; },
-          [](const SensorFaultAction&) { return "sensor_fault"; },
-          [](const DeviceFaultAction&) { return "device_fault"; },
-          [](const UserStopAction&) { return "user_stop"; },
-          [](const UserReleaseAction&) { return "user_release"; },
-          [](const CollisionThresholdsAction&) { return "collision_thresholds"; },
-          [](const ControllerStallAction&) { return "controller_stall"; },
-          [](const MarkAction&) { return "mark"; },
-      },
-      action);
+  return std::visit(Overloaded{
+                        [](const PushAction&) { return "push"; },
+                        [](const SpawnAction&) { return "spawn"; },
+                        [](const MoveAction&) { return "move"; },
+                        [](const LinkOutageAction&) { return "link_outage"; },
+                        [](const LinkChangeAction&) { return "link"; },
+                        [](const SensorFaultAction&) { return "sensor_fault"; },
+                        [](const DeviceFaultAction&) { return "device_fault"; },
+                        [](const UserStopAction&) { return "user_stop"; },
+                        [](const UserReleaseAction&) { return "user_release"; },
+                        [](const CollisionThresholdsAction&) { return "collision_thresholds"; },
+                        [](const ControllerStallAction&) { return "controller_stall"; },
+                        [](const MarkAction&) { return "mark"; },
+                    },
+                    action);
 }
 
 std::optional<double> actionDuration(const Action& action) noexcept {

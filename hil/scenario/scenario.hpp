@@ -106,12 +106,12 @@ struct OperatorControllerOptions {
 };
 
 struct AvatarControllerOptions {
-  std::optional<Vec6> stiffness;        ///< [N/m x3, Nm/rad x3] hand-frame spring
-  std::optional<Vec6> damping;          ///< [N s/m x3, Nm s/rad x3]
-  std::optional<double> init_duration;  ///< [s] fade from the held pose to the command
-  std::optional<double> stale_timeout;  ///< [s] a command older than this is no command
-  std::optional<double> recovery_delay; ///< [s] from the reflex to the recovery request
-  std::optional<double> recovery_retry; ///< [s] ask again if still stopped after this
+  std::optional<Vec6> stiffness;         ///< [N/m x3, Nm/rad x3] hand-frame spring
+  std::optional<Vec6> damping;           ///< [N s/m x3, Nm s/rad x3]
+  std::optional<double> init_duration;   ///< [s] fade from the held pose to the command
+  std::optional<double> stale_timeout;   ///< [s] a command older than this is no command
+  std::optional<double> recovery_delay;  ///< [s] from the reflex to the recovery request
+  std::optional<double> recovery_retry;  ///< [s] ask again if still stopped after this
 };
 
 struct ControllerOptions {
@@ -131,8 +131,8 @@ struct HandKeyframe {
   };
   double t{0.0};  ///< [s]
   Kind kind{Kind::kStart};
-  Vec3 xyz{};     ///< [m] kAbsolute: position; kOffset: the offset
-  Vec3 rpy{};     ///< [rad] kAbsolute only: roll, pitch, yaw about fixed x, y, z
+  Vec3 xyz{};  ///< [m] kAbsolute: position; kOffset: the offset
+  Vec3 rpy{};  ///< [rad] kAbsolute only: roll, pitch, yaw about fixed x, y, z
   SourceLocation where;
 };
 
@@ -194,19 +194,19 @@ struct SignalCondition {
 };
 
 struct PushAction {
-  std::string body;  ///< `<station>/<side>/<link>` (e.g. avatar/right/palm) or an object name
-  Vec3 force{};      ///< [N] world frame
-  Vec3 torque{};     ///< [Nm] world frame
+  std::string body;      ///< `<station>/<side>/<link>` (e.g. avatar/right/palm) or an object name
+  Vec3 force{};          ///< [N] world frame
+  Vec3 torque{};         ///< [Nm] world frame
   double duration{0.0};  ///< [s] > 0
 };
 
 struct ObjectShape {
   enum class Kind : std::uint8_t { kBox, kCylinder, kSphere };
   Kind kind{Kind::kBox};
-  Vec3 size{};          ///< [m] box: full extents
+  Vec3 size{};                   ///< [m] box: full extents
   std::array<double, 2> hole{};  ///< [m] box: a centred through-hole along its z, x y extents
-  double radius{0.0};   ///< [m] cylinder, sphere
-  double length{0.0};   ///< [m] cylinder, along its z
+  double radius{0.0};            ///< [m] cylinder, sphere
+  double length{0.0};            ///< [m] cylinder, along its z
 };
 
 struct SpawnAction {
@@ -283,10 +283,9 @@ struct MarkAction {
   std::optional<double> duration;  ///< [s] the window `during: <id>` spans; unset: to the end
 };
 
-using Action = std::variant<PushAction, SpawnAction, MoveAction, LinkOutageAction,
-                            LinkChangeAction, SensorFaultAction, DeviceFaultAction,
-                            UserStopAction, UserReleaseAction, CollisionThresholdsAction,
-                            ControllerStallAction, MarkAction>;
+using Action = std::variant<PushAction, SpawnAction, MoveAction, LinkOutageAction, LinkChangeAction,
+                            SensorFaultAction, DeviceFaultAction, UserStopAction, UserReleaseAction,
+                            CollisionThresholdsAction, ControllerStallAction, MarkAction>;
 
 /// The action's name as written in files (`push`, `link_outage`, ...).
 [[nodiscard]] const char* actionName(const Action& action) noexcept;
@@ -318,7 +317,7 @@ struct Window {
 
 struct ReflexCriterion {
   ArmRef arm;
-  std::string after;  ///< event id
+  std::string after;   ///< event id
   double within{0.0};  ///< [s]
 };
 struct NoReflexCriterion {
@@ -365,9 +364,9 @@ struct GraspCriterion {
 };
 struct ObjectPoseCriterion {
   std::string object;
-  Vec3 xyz{};            ///< [m] world frame
+  Vec3 xyz{};             ///< [m] world frame
   double tolerance{0.0};  ///< [m]
-  double at{0.0};        ///< [s]
+  double at{0.0};         ///< [s]
 };
 struct SignalCriterion {
   std::string signal;
@@ -401,7 +400,7 @@ struct Scenario {
   std::filesystem::path file;  ///< as given to the parser
   std::string name;            ///< `scenario:`; the JUnit test suite's name
   std::string description;
-  double duration{0.0};        ///< [s] > 0
+  double duration{0.0};  ///< [s] > 0
   std::uint64_t seed{0};
   std::filesystem::path world;  ///< resolved to an existing file
   Stations stations;

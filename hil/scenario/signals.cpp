@@ -133,16 +133,16 @@ std::vector<SignalInfo> listSignals(const Stations& stations) {
         const DeviceBinding& binding = stations.binding(station, side, *kind);
         if (!binding.present()) continue;
         const std::size_t size = spec.size == 0 ? handChannels(binding, side) : spec.size;
-        out.push_back(info(prefix + std::string(spec.device) + "/" + std::string(spec.quantity),
-                           spec, size));
+        out.push_back(
+            info(prefix + std::string(spec.device) + "/" + std::string(spec.quantity), spec, size));
       }
     }
   }
   for (const char* direction : {"up", "down"}) {
     for (const SignalSpec& spec : kTable) {
       if (spec.device != "link") continue;
-      out.push_back(info(std::string("link/") + direction + "/" + std::string(spec.quantity),
-                         spec, spec.size));
+      out.push_back(info(std::string("link/") + direction + "/" + std::string(spec.quantity), spec,
+                         spec.size));
     }
   }
   std::sort(out.begin(), out.end(),

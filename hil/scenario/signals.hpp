@@ -16,11 +16,11 @@ namespace hil::scenario {
 
 /// Where a quantity exists.
 enum class SignalScope : unsigned {
-  kOperator = 1U,          ///< operator station devices
-  kAvatar = 2U,            ///< avatar devices
+  kOperator = 1U,  ///< operator station devices
+  kAvatar = 2U,    ///< avatar devices
   kBoth = 3U,
-  kSimulatedHuman = 4U,    ///< operator side whose arm is simulated (the modelled human)
-  kLink = 8U,              ///< link/up and link/down
+  kSimulatedHuman = 4U,  ///< operator side whose arm is simulated (the modelled human)
+  kLink = 8U,            ///< link/up and link/down
 };
 
 /// One row of the table. `device` is the third name component (`arm`, `ft`, `hand`, `glove`,

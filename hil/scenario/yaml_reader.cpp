@@ -77,9 +77,9 @@ std::string suggestion(std::string_view word, const std::vector<std::string_view
 
 bool isIdentifier(std::string_view s) {
   return !s.empty() && s.size() <= 128 && std::all_of(s.begin(), s.end(), [](char c) {
-           return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                  c == '_' || c == '-' || c == '.';
-         });
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+           c == '-' || c == '.';
+  });
 }
 
 bool isPlainScalar(const YAML::Node& node) {
@@ -157,8 +157,8 @@ void MapReader::allowOnly(const std::vector<std::string_view>& allowed) const {
   for (const Entry& entry : entries_) {
     if (std::find(allowed.begin(), allowed.end(), entry.name) != allowed.end()) continue;
     ctx_.error(entry.key, what_ + ": unknown key '" + entry.name + "'" +
-                              suggestion(entry.name, allowed) + "; expected one of: " +
-                              joined(allowed));
+                              suggestion(entry.name, allowed) +
+                              "; expected one of: " + joined(allowed));
   }
 }
 
@@ -256,8 +256,7 @@ std::optional<bool> readBool(Context& ctx, const YAML::Node& node, std::string_v
   return std::nullopt;
 }
 
-std::optional<std::string> readString(Context& ctx, const YAML::Node& node,
-                                      std::string_view what) {
+std::optional<std::string> readString(Context& ctx, const YAML::Node& node, std::string_view what) {
   if (node.IsScalar() && !node.Scalar().empty()) return node.Scalar();
   ctx.error(node, std::string(what) + " must be a non-empty text, got " + describeKind(node));
   return std::nullopt;
@@ -290,8 +289,7 @@ std::optional<std::string> readChoice(Context& ctx, const YAML::Node& node, std:
 }
 
 std::optional<std::vector<double>> readNumbers(Context& ctx, const YAML::Node& node,
-                                               std::string_view what, std::size_t n,
-                                               Range range) {
+                                               std::string_view what, std::size_t n, Range range) {
   if (!node.IsSequence()) {
     ctx.error(node, std::string(what) + " must be a list of " + std::to_string(n) +
                         " numbers, got " + describeKind(node));
@@ -305,7 +303,8 @@ std::optional<std::vector<double>> readNumbers(Context& ctx, const YAML::Node& n
   std::vector<double> values;
   bool ok = true;
   for (std::size_t i = 0; i < n; ++i) {
-    const auto v = readNumber(ctx, node[i], std::string(what) + "[" + std::to_string(i) + "]", range);
+    const auto v =
+        readNumber(ctx, node[i], std::string(what) + "[" + std::to_string(i) + "]", range);
     if (v) {
       values.push_back(*v);
     } else {

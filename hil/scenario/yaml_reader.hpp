@@ -50,7 +50,9 @@ class Context {
   Context(std::string file_name, std::filesystem::path file, ParseOptions options);
 
   void error(const YAML::Mark& mark, std::string message);
-  void error(const YAML::Node& node, std::string message) { error(node.Mark(), std::move(message)); }
+  void error(const YAML::Node& node, std::string message) {
+    error(node.Mark(), std::move(message));
+  }
 
   /// Every error so far, sorted by position (stable: one place's errors keep their order).
   [[nodiscard]] std::vector<Diagnostic> takeErrors();

@@ -96,8 +96,7 @@ std::string fixedNumber(double v, int decimals) {
 namespace {
 
 [[noreturn]] void fail(const std::filesystem::path& path, const std::string& what, int err) {
-  throw std::runtime_error("cannot write " + path.string() + ": " + what +
-                           std::strerror(err));
+  throw std::runtime_error("cannot write " + path.string() + ": " + what + std::strerror(err));
 }
 
 }  // namespace

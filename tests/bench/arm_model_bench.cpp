@@ -128,9 +128,8 @@ void BM_BodyJacobian(benchmark::State& state) {
 BENCHMARK(BM_BodyJacobian);
 
 void BM_Mass(benchmark::State& state) {
-  timeTerm<Matrix7d>(state, [](Bench& b, std::size_t k, Matrix7d& M) {
-    b.model.mass(b.data, b.q[k], M);
-  });
+  timeTerm<Matrix7d>(state,
+                     [](Bench& b, std::size_t k, Matrix7d& M) { b.model.mass(b.data, b.q[k], M); });
 }
 BENCHMARK(BM_Mass);
 

@@ -40,12 +40,14 @@ void timeSteps(benchmark::State& state, Step&& step) {
     const auto t0 = std::chrono::steady_clock::now();
     step(k++);
     const auto t1 = std::chrono::steady_clock::now();
-    if (us.size() < us.capacity()) us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    if (us.size() < us.capacity())
+      us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
   }
   std::sort(us.begin(), us.end());
   if (!us.empty()) {
     state.counters["p50_us"] = us[us.size() / 2];
-    state.counters["p99_us"] = us[static_cast<std::size_t>(0.99 * static_cast<double>(us.size() - 1))];
+    state.counters["p99_us"] =
+        us[static_cast<std::size_t>(0.99 * static_cast<double>(us.size() - 1))];
   }
 }
 

@@ -11,12 +11,12 @@
 //
 // Values are pseudo-random doubles with full 17-digit text, the worst case for size; real
 // signals (quantised encoders, zeros while idle) give shorter text.
+#include <unistd.h>
 #include <array>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 #include <benchmark/benchmark.h>

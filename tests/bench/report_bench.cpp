@@ -33,7 +33,8 @@ void BM_Report20sScenario(benchmark::State& st) {
   const hil::sim::World world(hil::sim::loadWorldFile(sc.world.string()));
   hil::engine::SignalBus bus;
   for (const auto& info : hil::scenario::listSignals(sc.stations)) (void)bus.add(info);
-  const fs::path dir = fs::temp_directory_path() / ("hil_report_bench_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("hil_report_bench_" + std::to_string(::getpid()));
   hil::engine::ScenarioResult result;
   result.name = sc.name;
   result.completed = true;
@@ -49,7 +50,8 @@ void BM_Report20sScenario(benchmark::State& st) {
       const double t = k * 1e-3;
       for (std::size_t i = 0; i < bus.size(); ++i) {
         const auto v = bus.values(hil::engine::SignalId{static_cast<int>(i)});
-        for (std::size_t j = 0; j < v.size(); ++j) v[j] = 0.3 * std::sin(t + 0.1 * static_cast<double>(i + j));
+        for (std::size_t j = 0; j < v.size(); ++j)
+          v[j] = 0.3 * std::sin(t + 0.1 * static_cast<double>(i + j));
       }
       observer.onCycle(t, bus);
       if (k == 5000) observer.onEvent("contact", t);

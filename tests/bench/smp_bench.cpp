@@ -56,9 +56,9 @@ void BM_ReadWriteRound(benchmark::State& st) {
     not_ok += !(w.ok() && r.ok());
   }
   st.counters["not_ok"] = not_ok;
-  st.counters["frames_per_round"] = static_cast<double>(b.hand->counters().frames_sent +
-                                                        b.hand->counters().frames_received) /
-                                    static_cast<double>(st.iterations());
+  st.counters["frames_per_round"] =
+      static_cast<double>(b.hand->counters().frames_sent + b.hand->counters().frames_received) /
+      static_cast<double>(st.iterations());
 }
 BENCHMARK(BM_ReadWriteRound)->Unit(benchmark::kMicrosecond)->Iterations(2000);
 

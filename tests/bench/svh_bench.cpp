@@ -131,7 +131,11 @@ void BM_EmulatorCommandRate(benchmark::State& st) {
     st.counters["emu_replied"] = static_cast<double>(e1.replies_sent - e0.replies_sent);
   }
 }
-BENCHMARK(BM_EmulatorCommandRate)->Arg(8000)->Arg(782)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_EmulatorCommandRate)
+    ->Arg(8000)
+    ->Arg(782)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 
 }  // namespace
 }  // namespace hil::drivers

@@ -27,7 +27,8 @@ void check(bool ok) {
   if (!ok) std::abort();
 }
 
-void checkMessage(const smp::Message& m, smp::Origin origin, std::uint8_t first, std::size_t count) {
+void checkMessage(const smp::Message& m, smp::Origin origin, std::uint8_t first,
+                  std::size_t count) {
   check(m.d_len >= 1 && m.d_len <= smp::kMaxDLen);
   for (std::size_t k = m.d_len; k < smp::kMaxDLen; ++k) check(m.body[k] == 0);
   check(m.module >= first && static_cast<std::size_t>(m.module - first) < count);

@@ -81,8 +81,7 @@ void operator delete[](void* p, std::size_t) noexcept { free(p); }
 
 namespace hil::test {
 
-AllocationCounter::AllocationCounter() noexcept
-    : start_(t_allocations), was_counting_(t_counting) {
+AllocationCounter::AllocationCounter() noexcept : start_(t_allocations), was_counting_(t_counting) {
   t_counting = true;
 }
 

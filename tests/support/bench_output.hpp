@@ -18,15 +18,14 @@ inline std::string benchLine(const std::string& text, const std::string& prefix)
 
 /// The number `index` places after `key` (0: the token right after it) in the line starting
 /// with `prefix`; with an empty `key`, the `index`-th token after the prefix. NaN if missing.
-inline double benchField(const std::string& text, const std::string& prefix,
-                         const std::string& key, int index = 0) {
+inline double benchField(const std::string& text, const std::string& prefix, const std::string& key,
+                         int index = 0) {
   const std::string line = benchLine(text, prefix);
   if (line.empty()) return std::numeric_limits<double>::quiet_NaN();
   std::istringstream in(line.substr(prefix.size()));
   std::string token;
   if (!key.empty()) {
-    while (in >> token && token != key) {
-    }
+    while (in >> token && token != key) {}
     if (token != key) return std::numeric_limits<double>::quiet_NaN();
   }
   for (int i = 0; i < index; ++i) in >> token;

@@ -21,8 +21,8 @@ struct BimanualSimRig {
                                           "operator/right_panda_link0",
                                           "operator/left_panda_link0"};
 
-  sim::World world{sim::loadWorldFile(std::string(HIL_SOURCE_DIR) +
-                                      "/fixtures/worlds/bimanual.yaml")};
+  sim::World world{
+      sim::loadWorldFile(std::string(HIL_SOURCE_DIR) + "/fixtures/worlds/bimanual.yaml")};
   std::vector<std::unique_ptr<sim::SimArm>> arms;
   std::vector<std::unique_ptr<sim::SimFtSensor>> sensors;
   std::vector<std::array<double, 7>> q_hold;  ///< per arm, the start posture [rad]
@@ -37,8 +37,7 @@ struct BimanualSimRig {
       arms.push_back(std::make_unique<sim::SimArm>(world, base, ac));
       sim::SimFtSensorConfig fc;
       fc.arm_base_link = base;
-      sensors.push_back(
-          std::make_unique<sim::SimFtSensor>(world, std::string(base) + "/ft", fc));
+      sensors.push_back(std::make_unique<sim::SimFtSensor>(world, std::string(base) + "/ft", fc));
     }
     for (auto& a : arms) {
       a->configure();

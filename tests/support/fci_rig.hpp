@@ -44,7 +44,8 @@ class FciArmRig final : public ArmRig, public drivers::CycleSink {
       : world_(fciRigWorld()),
         sim_arm_(world_, "robot/panda", sim_config),
         robot_(world_, sim_arm_),
-        arm_(std::make_unique<drivers::fci::FciArm>("fci/panda", drivers::fci::FciArmConfig{uri, {}})) {
+        arm_(std::make_unique<drivers::fci::FciArm>("fci/panda",
+                                                    drivers::fci::FciArmConfig{uri, {}})) {
     robot_.registerAt(kAddress);
   }
   ~FciArmRig() override { close(); }

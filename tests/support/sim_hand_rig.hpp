@@ -28,10 +28,9 @@ inline sim::Isometry3d avatarHandFrame(const std::string& prefix) {
 
 /// A static box [m] with its centre at c_H and full extents `size_H` along the hand frame's
 /// axes.
-inline sim::ObjectDescription boxInHandFrame(const std::string& name,
-                                             const sim::Isometry3d& X_WH,
-                                             const sim::Vector3d& c_H,
-                                             const sim::Vector3d& size_H, double mass = 0.0) {
+inline sim::ObjectDescription boxInHandFrame(const std::string& name, const sim::Isometry3d& X_WH,
+                                             const sim::Vector3d& c_H, const sim::Vector3d& size_H,
+                                             double mass = 0.0) {
   sim::ObjectDescription o;
   o.name = name;
   o.shape = sim::ShapeKind::kBox;

@@ -120,8 +120,7 @@ CompoundPairAlgorithm::~CompoundPairAlgorithm() { removeAll(); }
 
 void CompoundPairAlgorithm::processCollision(const btCollisionObjectWrapper* w0,
                                              const btCollisionObjectWrapper* w1,
-                                             const btDispatcherInfo& info,
-                                             btManifoldResult* out) {
+                                             const btDispatcherInfo& info, btManifoldResult* out) {
   const btCollisionShape* s0 = w0->getCollisionShape();
   const btCollisionShape* s1 = w1->getCollisionShape();
   if (revision(s0) != revision0_ || revision(s1) != revision1_) {
@@ -143,8 +142,7 @@ void CompoundPairAlgorithm::processCollision(const btCollisionObjectWrapper* w0,
 }
 
 btScalar CompoundPairAlgorithm::calculateTimeOfImpact(btCollisionObject*, btCollisionObject*,
-                                                      const btDispatcherInfo&,
-                                                      btManifoldResult*) {
+                                                      const btDispatcherInfo&, btManifoldResult*) {
   return 1.0;  // no continuous collision detection in this world
 }
 
@@ -182,8 +180,8 @@ inline void CompoundPairAlgorithm::destroy(btCollisionAlgorithm*& a) {
   --live_;
 }
 
-inline btCollisionAlgorithm* CompoundPairAlgorithm::create(
-    const btCollisionObjectWrapper* first, const btCollisionObjectWrapper* second) {
+inline btCollisionAlgorithm* CompoundPairAlgorithm::create(const btCollisionObjectWrapper* first,
+                                                           const btCollisionObjectWrapper* second) {
   ++live_;
   return m_dispatcher->findAlgorithm(first, second, nullptr, BT_CONTACT_POINT_ALGORITHMS);
 }

@@ -68,9 +68,9 @@ class CompoundPairAlgorithm final : public btActivatingCollisionAlgorithm {
   btCollisionAlgorithm* create(const btCollisionObjectWrapper* first,
                                const btCollisionObjectWrapper* second);
   void removeAll();
-  void processCompoundConvex(const btCollisionObjectWrapper* cw,
-                             const btCollisionObjectWrapper* ow, bool compound_is_0,
-                             const btDispatcherInfo& info, btManifoldResult* out);
+  void processCompoundConvex(const btCollisionObjectWrapper* cw, const btCollisionObjectWrapper* ow,
+                             bool compound_is_0, const btDispatcherInfo& info,
+                             btManifoldResult* out);
   void processCompoundCompound(const btCollisionObjectWrapper* wa,
                                const btCollisionObjectWrapper* wb, const btDispatcherInfo& info,
                                btManifoldResult* out);

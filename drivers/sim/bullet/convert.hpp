@@ -2,8 +2,8 @@
 // hil::sim.
 #pragma once
 
-#include <Eigen/Geometry>
 #include <LinearMath/btTransform.h>
+#include <Eigen/Geometry>
 
 static_assert(sizeof(btScalar) == 8, "hil::sim needs Bullet in double precision (bullet-float64)");
 

@@ -49,8 +49,7 @@ inline bool padApart(btBroadphasePair& pair, btCollisionDispatcher& dispatcher) 
   const btVector3 grown(thr, thr, thr);
   if (TestAabbAgainstAabb2(lo0 - grown, hi0 + grown, lo1, hi1)) return false;
   if (m->getNumContacts() > 0) {
-    m->refreshContactPoints(m->getBody0()->getWorldTransform(),
-                            m->getBody1()->getWorldTransform());
+    m->refreshContactPoints(m->getBody0()->getWorldTransform(), m->getBody1()->getWorldTransform());
   }
   return true;
 }

@@ -2,8 +2,7 @@
 
 namespace hil::sim::bullet {
 
-void HardStop::createConstraintRows(btMultiBodyConstraintArray& rows,
-                                    btMultiBodyJacobianData& data,
+void HardStop::createConstraintRows(btMultiBodyConstraintArray& rows, btMultiBodyJacobianData& data,
                                     const btContactSolverInfo& info) {
   if (near) btMultiBodyJointLimitConstraint::createConstraintRows(rows, data, info);
 }

@@ -25,9 +25,9 @@ class SensingSolver final : public btMultiBodyConstraintSolver {
   struct Watch {
     const btMultiBody* mb{nullptr};
     int link{-1};
-    bool on{false};             ///< collect in this step
-    btVector3 f{0, 0, 0};       ///< sum of impulses on the link [N s], in W
-    btVector3 m_O{0, 0, 0};     ///< their moment about W's origin [N m s]
+    bool on{false};          ///< collect in this step
+    btVector3 f{0, 0, 0};    ///< sum of impulses on the link [N s], in W
+    btVector3 m_O{0, 0, 0};  ///< their moment about W's origin [N m s]
     int rows{0};
   };
   std::vector<Watch> watches;  ///< one per arm with a hand; sized at construction

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <numbers>
 #include <mutex>
+#include <numbers>
 #include <stdexcept>
 #include <utility>
 
@@ -30,7 +30,7 @@ std::map<std::string, franka_shim::SimRobot*>& registry() {
   return r;
 }
 
-constexpr double kDeltaT = 1e-3;             // [s]
+constexpr double kDeltaT = 1e-3;                  // [s]
 constexpr double kMaxTorqueRate = 1000.0 - 1e-9;  // [Nm/s], libfranka's limiter value
 
 }  // namespace
@@ -64,8 +64,10 @@ namespace franka {
 
 #define HIL_SHIM_BIND(name) \
   , name(errors_[static_cast<std::size_t>(hil::controllers::ArmError::name)])
-Errors::Errors() : errors_{} HIL_FRANKA_ERROR_FLAGS(HIL_SHIM_BIND) {}
-Errors::Errors(const Errors& other) : errors_(other.errors_) HIL_FRANKA_ERROR_FLAGS(HIL_SHIM_BIND) {}
+Errors::Errors() : errors_ {}
+HIL_FRANKA_ERROR_FLAGS(HIL_SHIM_BIND) {}
+Errors::Errors(const Errors& other)
+    : errors_(other.errors_) HIL_FRANKA_ERROR_FLAGS(HIL_SHIM_BIND) {}
 Errors::Errors(const std::array<bool, 41>& errors)
     : errors_(errors) HIL_FRANKA_ERROR_FLAGS(HIL_SHIM_BIND) {}
 #undef HIL_SHIM_BIND
@@ -96,7 +98,8 @@ Errors::operator std::string() const {
 
 Torques::Torques(const std::array<double, 7>& torques) noexcept : tau_J(torques) {}
 Torques::Torques(std::initializer_list<double> torques) {
-  if (torques.size() != tau_J.size()) throw std::invalid_argument("Invalid number of elements in tau_J.");
+  if (torques.size() != tau_J.size())
+    throw std::invalid_argument("Invalid number of elements in tau_J.");
   std::copy(torques.begin(), torques.end(), tau_J.begin());
 }
 Torques MotionFinished(const Torques& command) {
@@ -106,7 +109,8 @@ Torques MotionFinished(const Torques& command) {
 }
 
 double lowpassFilter(double sample_time, double y, double y_last, double cutoff_frequency) {
-  const double gain = sample_time / (sample_time + 1.0 / (2.0 * std::numbers::pi * cutoff_frequency));
+  const double gain =
+      sample_time / (sample_time + 1.0 / (2.0 * std::numbers::pi * cutoff_frequency));
   return gain * y + (1.0 - gain) * y_last;
 }
 
@@ -195,8 +199,7 @@ void Robot::read(std::function<bool(const RobotState&)> read_callback) {
     bool& flag;
     ~Guard() { flag = false; }
   } guard{impl_->robot.loop_running};
-  while (read_callback(impl_->nextState())) {
-  }
+  while (read_callback(impl_->nextState())) {}
 }
 
 void Robot::control(std::function<Torques(const RobotState&, franka::Duration)> control_callback,
@@ -213,8 +216,9 @@ void Robot::control(std::function<Torques(const RobotState&, franka::Duration)> 
 
   // The Move command: the motion starts at zero torque; one cycle passes until it runs.
   if (!arm.write(world.time(), hil::controllers::ArmCommand{}).ok()) {
-    throw ControlException("libfranka: Move command rejected: command not possible in the "
-                           "current mode");
+    throw ControlException(
+        "libfranka: Move command rejected: command not possible in the "
+        "current mode");
   }
   RobotState state = r.nextState();
   if (state.robot_mode != RobotMode::kMove) r.abort(state);  // a reflex as it started
@@ -252,8 +256,9 @@ void Robot::setCollisionBehavior(const std::array<double, 7>& lower_torque_thres
                                  const std::array<double, 6>& lower_force_thresholds,
                                  const std::array<double, 6>& upper_force_thresholds) {
   if (impl_->robot.loop_running) {
-    throw CommandException("libfranka: Set Collision Behavior command rejected: command not "
-                           "possible in the current mode");
+    throw CommandException(
+        "libfranka: Set Collision Behavior command rejected: command not "
+        "possible in the current mode");
   }
   hil::controllers::CollisionThresholds t;
   t.lower_torque = lower_torque_thresholds;
@@ -303,8 +308,8 @@ namespace franka {
 
 // The SimRobot configured its arm, so the arm's model exists.
 Model::Model(franka_shim::SimRobot& robot)
-    : workspace_(std::make_unique<franka_shim::ModelWorkspace>(franka_shim::ModelWorkspace{
-          robot.arm().model(), robot.arm().model()->makeData()})) {}
+    : workspace_(std::make_unique<franka_shim::ModelWorkspace>(
+          franka_shim::ModelWorkspace{robot.arm().model(), robot.arm().model()->makeData()})) {}
 Model::Model(Model&& model) noexcept = default;
 Model& Model::operator=(Model&& model) noexcept = default;
 Model::~Model() noexcept = default;
@@ -321,9 +326,9 @@ std::array<double, 42> Model::zeroJacobian(Frame frame, const RobotState& robot_
   if (frame == Frame::kEndEffector) {
     // EE is F_T_EE beyond the flange (as FCI's): its point moves with v_F + w x r, r from the
     // flange's origin to EE's (the state's O_T_EE), both in O.
-    const Eigen::Vector3d r = Eigen::Vector3d(robot_state.O_T_EE[12], robot_state.O_T_EE[13],
-                                              robot_state.O_T_EE[14]) -
-                              m.pose(d, q, m.tipFrame()).translation();
+    const Eigen::Vector3d r =
+        Eigen::Vector3d(robot_state.O_T_EE[12], robot_state.O_T_EE[13], robot_state.O_T_EE[14]) -
+        m.pose(d, q, m.tipFrame()).translation();
     for (int j = 0; j < 7; ++j) {
       const Eigen::Vector3d w_j = O_J_F.block<3, 1>(3, j);
       O_J_F.block<3, 1>(0, j) += w_j.cross(r);

@@ -19,8 +19,7 @@ std::vector<sgcore_shim::SimGloveDevice*> g_devices;
 
 namespace sgcore_shim {
 
-SimGloveDevice::SimGloveDevice(hil::sim::World& world, hil::sim::SimGlove& glove,
-                               bool right)
+SimGloveDevice::SimGloveDevice(hil::sim::World& world, hil::sim::SimGlove& glove, bool right)
     : right_handed(right), world_(world), glove_(glove) {
   glove_.configure();
   glove_.activate();

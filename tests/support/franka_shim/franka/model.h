@@ -14,7 +14,7 @@
 namespace franka_shim {
 class SimRobot;
 struct ModelWorkspace;
-}
+}  // namespace franka_shim
 
 namespace franka {
 

@@ -28,8 +28,7 @@ class Robot {
   /// @throw NetworkException if no (simulated) robot answers at franka_address. The shim does
   /// not check the real-time setup, whatever realtime_config says.
   explicit Robot(const std::string& franka_address,
-                 RealtimeConfig realtime_config = RealtimeConfig::kEnforce,
-                 size_t log_size = 50);
+                 RealtimeConfig realtime_config = RealtimeConfig::kEnforce, size_t log_size = 50);
   Robot(Robot&& other) noexcept;
   Robot& operator=(Robot&& other) noexcept;
   ~Robot() noexcept;
@@ -39,8 +38,7 @@ class Robot {
   ///        commands, user stop); InvalidOperationException if another loop runs;
   ///        std::invalid_argument for non-finite torques.
   void control(std::function<Torques(const RobotState&, franka::Duration)> control_callback,
-               bool limit_rate = true,
-               double cutoff_frequency = kDefaultCutoffFrequency);
+               bool limit_rate = true, double cutoff_frequency = kDefaultCutoffFrequency);
 
   /// Reads states at 1 kHz until the callback returns false.
   void read(std::function<bool(const RobotState&)> read_callback);

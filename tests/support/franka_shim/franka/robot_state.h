@@ -29,9 +29,9 @@ enum class RobotMode {
 /// shim fills it as libfranka hard-codes it). Units as libfranka's: rad, rad/s, Nm, Nm/s, m, N.
 struct RobotState {
   std::array<double, 16> O_T_EE{};  // NOLINT(readability-identifier-naming)
-  std::array<double, 7> tau_J{};     // NOLINT(readability-identifier-naming)
-  std::array<double, 7> tau_J_d{};   // NOLINT(readability-identifier-naming)
-  std::array<double, 7> dtau_J{};    // NOLINT(readability-identifier-naming)
+  std::array<double, 7> tau_J{};    // NOLINT(readability-identifier-naming)
+  std::array<double, 7> tau_J_d{};  // NOLINT(readability-identifier-naming)
+  std::array<double, 7> dtau_J{};   // NOLINT(readability-identifier-naming)
   std::array<double, 7> q{};
   std::array<double, 7> dq{};
   std::array<double, 7> joint_contact{};
@@ -44,7 +44,7 @@ struct RobotState {
   std::array<double, 3> O_ddP_O{};        // NOLINT(readability-identifier-naming)
   std::array<double, 9> I_total{};        // NOLINT(readability-identifier-naming)
   double m_total{};
-  std::array<double, 3> F_x_Ctotal{};     // NOLINT(readability-identifier-naming)
+  std::array<double, 3> F_x_Ctotal{};  // NOLINT(readability-identifier-naming)
   Errors current_errors{};
   Errors last_motion_errors{};
   double control_command_success_rate{};
