@@ -6,9 +6,10 @@
 //
 // Model and data, as pinocchio splits them:
 //  - ArmModel is the description (chain, inertias, limits, frames, gravity). It is immutable
-//    once built: every member is const, so one model is shared, as a
+//    once built: every query is const, so one model is shared, as a
 //    std::shared_ptr<const ArmModel>, by everything that works on the same arm (an arm's
 //    controller, the operator side's predictive model of that avatar arm), on any threads.
+//    Moving a model keeps its data valid (the description lives behind a pointer).
 //  - ArmData is one user's workspace, made by model.makeData(): the per-q caches (joint sines
 //    and cosines, every body frame in O) and the KDL solver behind mass(). Each user (a
 //    controller, a device, a thread) owns its own; one thread at a time uses it. An ArmData

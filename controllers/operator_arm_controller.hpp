@@ -90,8 +90,8 @@ struct OperatorArmOutput {
 
 class OperatorArmController {
  public:
-  /// Both models are shared (not null; the avatar's is the one the avatar arm's own controller
-  /// uses, or the same object as the operator's); the controller makes its own data for each.
+  /// Both models are shared and not null (the bench passes the avatar arm's model, the one
+  /// that arm's own controller uses); the controller makes its own data for each.
   /// @param operator_model the operator arm, chain base -> hand frame (sensor on the chain)
   /// @param avatar_model the avatar arm of the same side, chain base -> hand frame
   /// @throws ModelError if a named link is not on its chain.
