@@ -10,7 +10,7 @@ HIL_PACKAGES=(
   libosmesa6-dev libpng-dev
   chromium
   libgtest-dev libgmock-dev libbenchmark-dev
-  python3 libxml2-utils
+  python3 libxml2-utils clang-format
 )
 
 missing=()
