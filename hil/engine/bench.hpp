@@ -168,7 +168,7 @@ class Bench final : public Resolver {
   void shutdownDevices() noexcept;
   /// What a registry factory needs for this slot's device of `kind`.
   [[nodiscard]] devices::DeviceContext deviceContext(const ArmSlot& s, DeviceKind kind,
-                                                     const std::string& uri) const;
+                                                     const std::string& uri);
   /// The registry's driver for a real binding (with --emulate, against its emulator).
   [[nodiscard]] devices::DeviceInstance makeReal(DeviceKind kind, const DeviceBinding& binding,
                                                  const devices::DeviceContext& context) const;

@@ -13,6 +13,11 @@ namespace {
 /// The registry's word for each binding key, as messages name the device.
 const char* deviceWord(DeviceKind kind) noexcept { return scenario::toString(kind); }
 
+/// "avatar/right": how messages and device names call a slot.
+std::string slotName(const ArmSlot& s) {
+  return std::string(scenario::toString(s.station)) + "/" + scenario::toString(s.side);
+}
+
 /// A seed for a simulated device's own noise, drawn from its stream.
 double deviceSeed(std::uint64_t seed, std::uint64_t stream) {
   return runtime::Rng::stream(seed, stream).uniform() * 9.007199254740992e15;
@@ -21,14 +26,16 @@ double deviceSeed(std::uint64_t seed, std::uint64_t stream) {
 }  // namespace
 
 devices::DeviceContext Bench::deviceContext(const ArmSlot& s, DeviceKind kind,
-                                            const std::string& uri) const {
-  const std::string name =
-      std::string(scenario::toString(s.station)) + "/" + scenario::toString(s.side);
+                                            const std::string& uri) {
+  const std::string name = slotName(s);
   devices::DeviceContext c;
   c.name = name + "/" + deviceWord(kind);
   c.uri = uri;
   c.what = sc_.file.string() + ": " + name + " " + deviceWord(kind) + " '" + uri + "'";
   c.open = mode_ == BenchMode::kRun;
+  // What an emulated device's twin needs (factories without an emulator ignore it).
+  c.world = world_.get();
+  c.emulators = &emulators_;
   return c;
 }
 
@@ -117,8 +124,7 @@ void Bench::buildArm(ArmSlot& s, const std::string& base, const urdf::ModelInter
       cfg.thresholds.upper_force = {100, 100, 100, 30, 30, 30};
       cfg.thresholds.lower_force = {50, 50, 50, 15, 15, 15};
     }
-    const std::string name =
-        std::string(scenario::toString(s.station)) + "/" + scenario::toString(s.side);
+    const std::string name = slotName(s);
     s.sim_arm = std::make_unique<sim::SimArm>(*world_, name + "/arm", cfg);
     arm = s.sim_arm.get();
     s.thresholds = cfg.thresholds;
@@ -131,8 +137,7 @@ void Bench::buildArm(ArmSlot& s, const std::string& base, const urdf::ModelInter
 
 void Bench::buildFtSensor(ArmSlot& s, const std::string& base) {
   const DeviceBinding& b = sc_.stations.binding(s.station, s.side, DeviceKind::kFt);
-  const std::string name =
-      std::string(scenario::toString(s.station)) + "/" + scenario::toString(s.side);
+  const std::string name = slotName(s);
   if (!b.present()) {
     throw SetupError(sc_.file.string() + ": " + name +
                      " has an arm but no F/T sensor; the "
@@ -148,8 +153,6 @@ void Bench::buildFtSensor(ArmSlot& s, const std::string& base) {
     ft = s.sim_ft.get();
   } else {
     devices::DeviceContext c = deviceContext(s, DeviceKind::kFt, b.uri);
-    c.world = world_.get();
-    c.emulators = &emulators_;
     c.sim_ft = sim_cfg;
     s.real_ft = makeReal(DeviceKind::kFt, b, c);
     ft = s.real_ft.ft;
@@ -167,14 +170,11 @@ void Bench::buildHand(ArmSlot& s, const std::string& base) {
   sim_cfg.seed = deviceSeed(seed_, kStreamHand + armIndex(s.station, s.side));
   drivers::Hand* hand = nullptr;
   if (b.simulated()) {
-    const std::string name =
-        std::string(scenario::toString(s.station)) + "/" + scenario::toString(s.side);
+    const std::string name = slotName(s);
     s.sim_hand = std::make_unique<sim::SimHand>(*world_, name + "/hand", sim_cfg);
     hand = s.sim_hand.get();
   } else if (b.present()) {
     devices::DeviceContext c = deviceContext(s, DeviceKind::kHand, b.uri);
-    c.world = world_.get();
-    c.emulators = &emulators_;
     c.sim_hand = sim_cfg;
     s.real_hand = makeReal(DeviceKind::kHand, b, c);
     hand = s.real_hand.hand;
@@ -188,8 +188,7 @@ void Bench::buildGlove(ArmSlot& s) {
   if (b.simulated()) {
     sim::SimGloveConfig cfg;
     cfg.seed = deviceSeed(seed_, kStreamGlove + armIndex(s.station, s.side));
-    const std::string name =
-        std::string(scenario::toString(s.station)) + "/" + scenario::toString(s.side);
+    const std::string name = slotName(s);
     s.sim_glove = std::make_unique<sim::SimGlove>(*world_, name + "/glove", cfg);
     glove = s.sim_glove.get();
   } else if (b.present()) {
