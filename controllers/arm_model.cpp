@@ -183,16 +183,22 @@ namespace detail {
 // One user's workspace: the per-q caches and the KDL solver behind mass(), allocated once by
 // makeData(). Nothing in it is shared, so two users of one model never write the same memory.
 struct ArmDataImpl {
-  // The solver keeps a reference to the model's `dyn_chain` (hence: no data outlives its model).
-  ArmDataImpl(const ArmModelImpl& owner_model, const KDL::Chain& dyn_chain)
+  // The data keeps its own copy of the model's merged chain for KDL's solver: a KDL::Joint
+  // caches its last pose in mutable members (joint_pose, q_previous), so a solver on the
+  // model's chain would write shared memory from every thread that asks for mass().
+  ArmDataImpl(const ArmModelImpl& owner_model, const KDL::Chain& model_dyn_chain)
       : owner(&owner_model),
+        dyn_chain(model_dyn_chain),
         // Gravity zero: mass does not depend on it.
         dyn_param(dyn_chain, KDL::Vector::Zero()),
         q_kdl(dyn_chain.getNrOfJoints()),
         M_kdl(dyn_chain.getNrOfJoints()) {}
+  ArmDataImpl(const ArmDataImpl&) = delete;  // dyn_param refers to dyn_chain
+  ArmDataImpl& operator=(const ArmDataImpl&) = delete;
 
   const ArmModelImpl* owner;  // the model that made it: a data from another model gives NaN
 
+  KDL::Chain dyn_chain;          // this data's copy; declared before the solver that refers to it
   KDL::ChainDynParam dyn_param;  // mass() only
   KDL::JntArray q_kdl;
   KDL::JntSpaceInertiaMatrix M_kdl;
@@ -209,8 +215,9 @@ struct ArmDataImpl {
 };
 
 // The description of one arm, immutable once built; every algorithm is const and writes only
-// to the ArmDataImpl it is given. The KDL solver in each data keeps a reference to `dyn_chain`,
-// so an ArmModelImpl never moves: it lives on the heap and ArmModel moves the pointer.
+// to the ArmDataImpl it is given (each data solves on its own copy of `dyn_chain`). A data points
+// at its model, so an ArmModelImpl never moves: it lives on the heap and ArmModel moves the
+// pointer.
 struct ArmModelImpl {
   ArmModelImpl(UrdfChain&& urdf_chain, std::string source, const ArmModelOptions& options)
       : source_name(std::move(source)),
