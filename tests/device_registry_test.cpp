@@ -127,7 +127,7 @@ TEST(DeviceRegistry, FactoriesBuildTheDriverOrSayWhyNot) {
   EXPECT_NE(refusal(findDevice("svh"), true, "svh:///dev/ttyUSB0")
                 .find("--emulate has no simulation-backed SVH emulator"),
             std::string::npos);
-  const std::string fci = refusal(findDevice("fci"), false, "fci://172.16.0.2");
+  const std::string fci = refusal(findDevice("fci"), false, "fci://127.0.0.2");
   EXPECT_EQ(fci.substr(0, prefix.size()), prefix);
   if (!drivers::kFciDriverBuilt) {
     EXPECT_NE(fci.find("hil was built without libfranka"), std::string::npos) << fci;
