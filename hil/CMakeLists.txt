@@ -83,6 +83,7 @@ hil_library(hil_engine engine
   engine/bench_signals.cpp
   engine/actions.cpp
   engine/engine.cpp
+  engine/realtime.cpp
 )
 target_link_libraries(hil_engine
   PUBLIC hil::scenario hil::devices hil::record hil::runtime hil::calibration)

@@ -91,11 +91,13 @@ void EmulatorSet::pump(TimeNs t_sim) noexcept { pumpAt(offset_ + t_sim); }
 
 void EmulatorSet::pumpCommands(TimeNs t_sim) noexcept {
   for (drivers::smp::SmpEmulator* e : smp_) e->pump(offset_ + t_sim);
+  for (PumpedDevice* d : pumped_) d->pumpCommands();
 }
 
 void EmulatorSet::pumpAt(TimeNs t_emulator) noexcept {
   for (drivers::rdt::RdtEmulator* e : rdt_) e->pump(t_emulator);
   for (drivers::smp::SmpEmulator* e : smp_) e->pump(t_emulator);
+  for (PumpedDevice* d : pumped_) d->pump();
 }
 
 // --- URIs ------------------------------------------------------------------------------------

@@ -109,6 +109,16 @@ class SimHandModulePhysics final : public drivers::smp::ModulePhysics {
   TimeNs t_measured_{-1};  // world time of measured_ [ns]; -1: none yet
 };
 
+/// A simulated device served to a client on another thread (hil/devices/sim_arm_port.hpp),
+/// pumped like the wire emulators: pumpCommands before each physics step, pump after it and
+/// during set-up. Real-time: both noexcept, no allocation.
+class PumpedDevice {
+ public:
+  virtual ~PumpedDevice() = default;
+  virtual void pumpCommands() noexcept = 0;
+  virtual void pump() noexcept = 0;
+};
+
 /// An emulator as a bench owns it: pumped through the EmulatorSet it was added to, and
 /// faultable by the tests' emulator faults (RunOptions::emulator_faults). Off the loop.
 class EmulatorHandle {
@@ -137,7 +147,10 @@ class EmulatorSet {
  public:
   void add(drivers::rdt::RdtEmulator& emulator) { rdt_.push_back(&emulator); }
   void add(drivers::smp::SmpEmulator& emulator) { smp_.push_back(&emulator); }
-  [[nodiscard]] bool empty() const noexcept { return rdt_.empty() && smp_.empty(); }
+  void add(PumpedDevice& device) { pumped_.push_back(&device); }
+  [[nodiscard]] bool empty() const noexcept {
+    return rdt_.empty() && smp_.empty() && pumped_.empty();
+  }
 
   /// Off the loop. Runs `work` (a driver's configure and activate) in a worker thread while this
   /// thread pumps every emulator on the set-up clock (the wall clock, every 100 us); returns
@@ -161,6 +174,7 @@ class EmulatorSet {
 
   std::vector<drivers::rdt::RdtEmulator*> rdt_;
   std::vector<drivers::smp::SmpEmulator*> smp_;
+  std::vector<PumpedDevice*> pumped_;
   TimeNs setup_clock_{0};  // [ns] wall time spent pumping during set-up
   TimeNs offset_{0};       // [ns] emulator time at t_sim = 0
 };

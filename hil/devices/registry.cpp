@@ -272,6 +272,26 @@ const DeviceEntry kRegistry[] = {
 
 std::span<const DeviceEntry> deviceRegistry() noexcept { return kRegistry; }
 
+namespace {
+// The one ScopedFactoryOverride's entry (tests only).
+DeviceEntry g_override{};
+bool g_override_active = false;
+}  // namespace
+
+ScopedFactoryOverride::ScopedFactoryOverride(std::string_view scheme, MakeDevice make_real,
+                                             MakeDevice make_emulated) {
+  const DeviceEntry* e = findDevice(scheme);
+  if (!e || g_override_active) throw std::logic_error("ScopedFactoryOverride: bad use");
+  g_override = *e;
+  g_override.built = true;
+  g_override.make_real = make_real;
+  g_override.make_emulated = make_emulated;
+  g_override.has_emulator = make_emulated != nullptr;
+  g_override_active = true;
+}
+
+ScopedFactoryOverride::~ScopedFactoryOverride() { g_override_active = false; }
+
 const DeviceEntry* findDevice(std::string_view scheme) noexcept {
   for (const DeviceEntry& e : kRegistry) {
     if (e.scheme.size() != scheme.size()) continue;
@@ -280,7 +300,7 @@ const DeviceEntry* findDevice(std::string_view scheme) noexcept {
       const char c = scheme[i];
       same = (c >= 'A' && c <= 'Z' ? static_cast<char>(c - 'A' + 'a') : c) == e.scheme[i];
     }
-    if (same) return &e;
+    if (same) return g_override_active && g_override.scheme == e.scheme ? &g_override : &e;
   }
   return nullptr;
 }

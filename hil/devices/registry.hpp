@@ -26,6 +26,7 @@
 #include "drivers/ft_sensor.hpp"
 #include "drivers/glove.hpp"
 #include "drivers/hand.hpp"
+#include "drivers/sim/sim_arm.hpp"
 #include "drivers/sim/sim_ft_sensor.hpp"
 #include "drivers/sim/sim_hand.hpp"
 #include "hil/devices/device_kind.hpp"
@@ -59,6 +60,7 @@ struct DeviceContext {
   // device this slot would have with `sim` (the twin starts from its configuration).
   sim::World* world{nullptr};
   EmulatorSet* emulators{nullptr};
+  sim::SimArmConfig sim_arm;
   sim::SimFtSensorConfig sim_ft;
   sim::SimHandConfig sim_hand;
 };
@@ -123,6 +125,18 @@ struct DeviceEntry {
 /// "hexe://, netft://" style lists for messages and help: entries of `kind` (all kinds when
 /// nullptr), only those with an emulator when `emulated_only`.
 [[nodiscard]] std::string schemeList(const DeviceKind* kind, bool emulated_only = false);
+
+/// Test seam: while it lives, `scheme`'s entry builds its devices with these factories and
+/// counts as built. The tests put the FCI driver over the libfranka stand-in here (the real
+/// driver needs libfranka, which this machine cannot have); nothing in hil itself uses it. One
+/// at a time; set up and torn down off any run.
+class ScopedFactoryOverride {
+ public:
+  ScopedFactoryOverride(std::string_view scheme, MakeDevice make_real, MakeDevice make_emulated);
+  ~ScopedFactoryOverride();
+  ScopedFactoryOverride(const ScopedFactoryOverride&) = delete;
+  ScopedFactoryOverride& operator=(const ScopedFactoryOverride&) = delete;
+};
 
 /// `hil bench URI`: the entry's routine; exit 2 with a message for an unknown scheme or a
 /// `--move` on a device that is not an arm.

@@ -32,8 +32,11 @@ Eigen::Matrix3d fromRpy(const std::array<double, 3>& rpy) {
 void Bench::fire(EventState& e, TimeNs now) noexcept {
   e.fired = true;
   const std::size_t i = static_cast<std::size_t>(&e - events_.data());
-  event_times_.fired[i] = static_cast<double>(now) * 1e-9;
-  if (observer_) {
+  // In a real-time run the world loop keeps its own times (the supervisor's copy is what the
+  // criteria read) and the supervisor tells the observer.
+  EventTimes& times = threaded_ ? w_times_ : event_times_;
+  times.fired[i] = static_cast<double>(now) * 1e-9;
+  if (observer_ && !threaded_) {
     try {
       observer_->onEvent(e.event->id, event_times_.fired[i]);
     } catch (...) {
@@ -42,7 +45,7 @@ void Bench::fire(EventState& e, TimeNs now) noexcept {
   }
   const std::optional<double> d = scenario::actionDuration(e.event->action);
   e.end_at = d ? now + toNs(*d) : kForever;
-  if (d) event_times_.ends[i] = static_cast<double>(e.end_at) * 1e-9;
+  if (d) times.ends[i] = static_cast<double>(e.end_at) * 1e-9;
   std::visit(
       [&](const auto& a) {
         using T = std::decay_t<decltype(a)>;
@@ -193,7 +196,7 @@ void Bench::startCollisionThresholds(const scenario::CollisionThresholdsAction& 
 }
 
 void Bench::startControllerStall(const EventState& e, const scenario::ControllerStallAction& a) {
-  slot(a.loop.station, a.loop.side)->stalled_until = e.end_at;
+  slot(a.loop.station, a.loop.side)->stalled_until.store(e.end_at, std::memory_order_relaxed);
 }
 
 // --- while in force --------------------------------------------------------------------------
@@ -208,7 +211,8 @@ void Bench::moveStep(EventState& e, const scenario::MoveAction& a, TimeNs now) {
   Isometry3d X_goal = e.X_start;
   X_goal.translation() = Vector3d(a.xyz[0], a.xyz[1], a.xyz[2]);
   if (a.rpy) X_goal.linear() = fromRpy(*a.rpy);
-  const double fired_s = event_times_.fired[static_cast<std::size_t>(&e - events_.data())];
+  const double fired_s =
+      (threaded_ ? w_times_ : event_times_).fired[static_cast<std::size_t>(&e - events_.data())];
   const double total = static_cast<double>(e.end_at - toNs(fired_s));
   const double done = static_cast<double>(now + kCycleNs) - fired_s * 1e9;
   const double s = total > 0.0 ? std::clamp(done / total, 0.0, 1.0) : 1.0;

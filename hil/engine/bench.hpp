@@ -14,11 +14,13 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <map>
 #include <memory>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "controllers/pose_math.hpp"
@@ -39,6 +41,9 @@
 #include "hil/engine/stations.hpp"
 #include "hil/link/in_process_link.hpp"
 #include "hil/record/recorder.hpp"
+#include "hil/runtime/loop_stats.hpp"
+#include "hil/runtime/spsc_queue.hpp"
+#include "hil/runtime/triple_buffer.hpp"
 
 namespace hil::engine {
 
@@ -81,6 +86,56 @@ struct LinkSignals {
   SignalId delay, outage, sent, delivered, lost;
 };
 
+/// What a self-clocked slot's loop publishes after each of its cycles for the world loop's
+/// signals and observation (realtime.cpp): its station's cycle and the controller outputs
+/// the signals show.
+struct SlotSnapshot {
+  OperatorCycle op;
+  Vector6d H_F_human{Vector6d::Zero()};
+  AvatarCycle av;
+  controllers::AvatarArmMode av_mode{controllers::AvatarArmMode::kHold};
+  bool valid{false};  ///< at least one cycle ran
+};
+
+/// A link message with the time its sender stamped it (the sender's loop clock) [ns].
+template <typename Message>
+struct Envelope {
+  TimeNs sent{0};
+  Message message;
+};
+
+class Bench;
+struct ArmSlot;
+
+/// The loop of one self-clocked arm in a real-time run (realtime.cpp): the arm's driver calls
+/// onCycle once per device cycle on the arm's own thread, and the slot's station steps there,
+/// inside the device's callback, as the paper's per-arm 1 kHz loops do. Everything it shares
+/// with the world loop crosses in the lock-free buffers below.
+class SelfClockedLoop final : public drivers::CycleSink {
+ public:
+  SelfClockedLoop(Bench& bench, ArmSlot& slot, TimeNs t0) noexcept
+      : bench_(bench), slot_(slot), t0_(t0) {}
+  void onCycle(TimeNs device_now, TimeNs dt) noexcept override;
+  [[nodiscard]] TimeNs t0() const noexcept { return t0_; }
+
+  // Links: the world loop serves both directions (its InProcessLinks, its 1 ms grid); this
+  // loop takes what was delivered to it and hands over what it sends.
+  runtime::SpscQueue<Envelope<link::UpMessage>, 64> up_in, up_out;
+  runtime::SpscQueue<Envelope<link::DownMessage>, 64> down_in, down_out;
+  runtime::TripleBuffer<SlotSnapshot> snapshot;
+  runtime::LoopStats stats;  ///< this loop's own (read after it has stopped)
+  std::uint64_t outbox_full{0};
+  std::thread thread;
+  std::string error;  ///< what ended runSelfClocked by an exception (read after join)
+
+ private:
+  Bench& bench_;
+  ArmSlot& slot_;
+  TimeNs t0_;                  // bench clock origin on CLOCK_MONOTONIC [ns]
+  TimeNs offset_min_{-1};      // min over cycles of (wall - device time): the grid [ns]
+  TimeNs last_device_now_{0};  // [ns]
+};
+
 /// One arm slot of the bench: its devices and what the criteria need to know about it.
 struct ArmSlot {
   Station station{Station::kAvatar};
@@ -114,8 +169,12 @@ struct ArmSlot {
   std::unique_ptr<FaultyHand> hand;
   std::unique_ptr<FaultyGlove> glove;
 
-  TimeNs stalled_until{0};
+  /// Until when a controller_stall keeps this slot's loop from stepping [ns]. Atomic: in a
+  /// real-time run the world loop sets it and a self-clocked arm's loop reads it.
+  std::atomic<TimeNs> stalled_until{0};
   SideSignals sig;
+  /// Real-time runs, self-clocked arms only: the arm's own loop (else null).
+  std::unique_ptr<SelfClockedLoop> loop;
 };
 
 /// An event's state during the run.
@@ -136,12 +195,27 @@ struct EventState {
 /// kCheck: build without opening any real device or starting an emulator (checkRunnable).
 enum class BenchMode : std::uint8_t { kRun, kCheck };
 
+/// What the world loop hands the supervisor after each cycle of a real-time run: the signal
+/// bus's values, what the criteria observe, and when the events fired.
+struct Frame {
+  std::uint64_t tick{0};
+  TimeNs now{0};
+  std::vector<double> values;
+  Observation obs;
+  std::vector<double> fired, ends;
+};
+
 class Bench final : public Resolver {
  public:
   Bench(const scenario::Scenario& s, std::uint64_t seed, BenchMode mode, bool emulate);
   ~Bench() override;
 
   void run(const RunOptions& options, ScenarioResult& result);
+  /// Whether this bench runs on the real-time runtime (realtime.cpp): it has a real device
+  /// (not emulated), or it runs emulated devices under --realtime.
+  [[nodiscard]] static bool needsRealtime(const scenario::Scenario& s, const RunOptions& o);
+  void runRealtime(const RunOptions& options, ScenarioResult& result);
+  [[nodiscard]] bool threaded() const noexcept { return threaded_; }
   [[nodiscard]] std::vector<CriterionResult> finish(bool completed);
 
   // Resolver
@@ -175,9 +249,26 @@ class Bench final : public Resolver {
   /// Configures and activates a real driver; behind an emulator, while the emulators are pumped.
   void openReal(drivers::Device& device, bool emulated);
   void wireFigures(ScenarioResult& result) const;
+  void linkFigures(ScenarioResult& result) const;
+
+  // --- the real-time runtime (realtime.cpp) ---------------------------------------------------
+  friend class SelfClockedLoop;
+  void worldLoop(const RunOptions& options, std::uint64_t ticks) noexcept;
+  void threadedCycle(TimeNs now) noexcept;
+  void publishFrame(std::uint64_t tick, TimeNs now) noexcept;
+  void superviseFrame(const Frame& f) noexcept;
+  void realtimeFigures(ScenarioResult& result) const;
 
   // --- the loop (engine.cpp, actions.cpp, bench_signals.cpp) -----------------------------------
   void cycle(TimeNs now) noexcept;
+  /// The station cycle a slot's signals and observation come from: the station's own, or in a
+  /// real-time run for a self-clocked slot, the newest its loop published.
+  [[nodiscard]] const OperatorCycle& opCycle(const ArmSlot& s) const noexcept;
+  [[nodiscard]] const AvatarCycle& avCycle(const ArmSlot& s) const noexcept;
+  [[nodiscard]] Vector6d opHumanWrench(const ArmSlot& s) const noexcept;
+  [[nodiscard]] controllers::AvatarArmMode avMode(const ArmSlot& s) const noexcept;
+  /// Fills obs_ from this cycle (signals, stations, world) without the criteria seeing it.
+  void fillObservation(TimeNs now) noexcept;
   void fire(EventState& e, TimeNs now) noexcept;
   void applyActions(TimeNs now) noexcept;
   void applyHuman(TimeNs now) noexcept;
@@ -186,7 +277,11 @@ class Bench final : public Resolver {
   void updateSignals(TimeNs now) noexcept;
   void checkConditions(TimeNs now) noexcept;
   void observe(TimeNs now) noexcept;
-  void record(std::uint64_t tick, TimeNs now) noexcept;
+  void record(std::uint64_t tick, TimeNs now, const SignalBus& bus) noexcept;
+  void openRecording(const RunOptions& options, ScenarioResult& result);
+  void closeRecording(ScenarioResult& result);
+  void resolveEmulatorFaults(const RunOptions& options);
+  void applyEmulatorFaults(TimeNs now) noexcept;
 
   // One function per action (actions.cpp): what firing it does.
   void startSpawn(EventState& e, const scenario::SpawnAction& a);
@@ -251,6 +346,34 @@ class Bench final : public Resolver {
   std::vector<sim::BodyId> object_ids_;
   Observation obs_;
   RunObserver* observer_{nullptr};
+
+  // Real-time runs (realtime.cpp). The world loop writes bus_, obs_ and w_times_ and publishes
+  // them as a Frame; the supervisor (the calling thread) copies the newest frame into sup_bus_,
+  // sup_obs_ and event_times_ (what the criteria were built on) and evaluates there.
+  bool threaded_{false};
+  TimeNs t0_{0};
+  std::unique_ptr<runtime::TripleBuffer<Frame>> frames_;
+  runtime::SpscQueue<std::uint32_t, 256> fire_requests_;  // supervisor -> world: event indices
+  std::atomic<bool> world_stop_{false};
+  std::atomic<bool> world_done_{false};  // the world loop ran every tick
+  EventTimes w_times_;
+  SignalBus sup_bus_;
+  Observation sup_obs_;
+  runtime::LoopStats world_stats_, sup_stats_;
+  std::uint64_t frames_dropped_{0}, fire_requests_lost_{0};
+  std::vector<TimeNs> sup_fire_at_;  // supervisor: a condition's pending fire time (-1 none)
+  std::vector<std::uint8_t> sup_state_;  // supervisor: 0 waiting, 1 edge seen, 2 posted
+  std::vector<std::uint8_t> sup_was_true_;
+
+  // Tests' emulator faults, resolved before a run (engine.cpp) and applied by the loop that
+  // steps the emulators.
+  struct PendingFault {
+    devices::EmulatorHandle* emulator{nullptr};
+    RunOptions::EmulatorFault::Kind kind{};
+    TimeNs at{0};
+    bool done{false};
+  };
+  std::vector<PendingFault> pending_faults_;
 };
 
 }  // namespace hil::engine

@@ -109,27 +109,30 @@ void Bench::buildSlot(Station station, Side side) {
 
 void Bench::buildArm(ArmSlot& s, const std::string& base, const urdf::ModelInterface& urdf) {
   const DeviceBinding& b = sc_.stations.binding(s.station, s.side, DeviceKind::kArm);
+  // The simulated arm of this slot, as `sim` has it (an emulator's twin starts from it).
+  sim::SimArmConfig cfg;
+  cfg.base_link = base;
+  cfg.model = std::make_shared<const controllers::ArmModel>(
+      sim::SimArm::deviceModel(*world_, s.arm_id, urdf));
+  if (s.station == Station::kOperator) {
+    // The operator pushes the handle on purpose: the operator arms' reflex thresholds are
+    // set high (joint: the torque limits; Cartesian: 100 N, 30 Nm), as the operator station
+    // configures the real arms, so only a real collision stops them.
+    cfg.thresholds.upper_torque = {87, 87, 87, 87, 12, 12, 12};
+    cfg.thresholds.lower_torque = {40, 40, 40, 40, 6, 6, 6};
+    cfg.thresholds.upper_force = {100, 100, 100, 30, 30, 30};
+    cfg.thresholds.lower_force = {50, 50, 50, 15, 15, 15};
+  }
+  s.thresholds = cfg.thresholds;
   drivers::Arm* arm = nullptr;
   if (b.simulated()) {
-    sim::SimArmConfig cfg;
-    cfg.base_link = base;
-    cfg.model = std::make_shared<const controllers::ArmModel>(
-        sim::SimArm::deviceModel(*world_, s.arm_id, urdf));
-    if (s.station == Station::kOperator) {
-      // The operator pushes the handle on purpose: the operator arms' reflex thresholds are
-      // set high (joint: the torque limits; Cartesian: 100 N, 30 Nm), as the operator station
-      // configures the real arms, so only a real collision stops them.
-      cfg.thresholds.upper_torque = {87, 87, 87, 87, 12, 12, 12};
-      cfg.thresholds.lower_torque = {40, 40, 40, 40, 6, 6, 6};
-      cfg.thresholds.upper_force = {100, 100, 100, 30, 30, 30};
-      cfg.thresholds.lower_force = {50, 50, 50, 15, 15, 15};
-    }
     const std::string name = slotName(s);
     s.sim_arm = std::make_unique<sim::SimArm>(*world_, name + "/arm", cfg);
     arm = s.sim_arm.get();
-    s.thresholds = cfg.thresholds;
   } else {
-    s.real_arm = makeReal(DeviceKind::kArm, b, deviceContext(s, DeviceKind::kArm, b.uri));
+    devices::DeviceContext c = deviceContext(s, DeviceKind::kArm, b.uri);
+    c.sim_arm = cfg;
+    s.real_arm = makeReal(DeviceKind::kArm, b, c);
     arm = s.real_arm.arm;
   }
   s.arm = std::make_unique<FaultyArm>(*arm, *s.arm_faults);
@@ -204,6 +207,7 @@ void Bench::startDevices(ArmSlot& s) {
   // opens one).
   const auto simulated = [&](auto&& f) {
     if (s.sim_arm) f(static_cast<drivers::Device&>(*s.arm));
+    if (s.real_arm.twin) f(*s.real_arm.twin);
     if (s.sim_ft) f(static_cast<drivers::Device&>(*s.ft));
     if (s.real_ft.twin) f(*s.real_ft.twin);
     if (s.sim_hand) f(static_cast<drivers::Device&>(*s.hand));

@@ -75,11 +75,11 @@ void Bench::updateSignals(TimeNs now) noexcept {
     const controllers::ArmState* arm = nullptr;
     bool arm_ok = false;
     if (is_op && operator_[idx(s.side)]) {
-      const OperatorCycle& c = operator_[idx(s.side)]->cycle();
+      const OperatorCycle& c = opCycle(s);
       arm = &c.arm, arm_ok = c.arm_ok;
       bus_.set(g.tau_c, c.command.tau_J);
       bus_.set(g.wrench_raw, c.ft.S_F);
-      bus_.set(g.wrench, operator_[idx(s.side)]->output().H_F_human);
+      bus_.set(g.wrench, opHumanWrench(s));
       if (c.glove_ok) {
         bus_.set(g.glove_angle, c.glove.angle);
         std::array<double, 5> engaged{};
@@ -98,13 +98,12 @@ void Bench::updateSignals(TimeNs now) noexcept {
         bus_.set(g.human_flexion, human_target_[idx(s.side)].flexion);
       }
     } else if (!is_op && avatar_[idx(s.side)]) {
-      const AvatarSideStation& st = *avatar_[idx(s.side)];
-      const AvatarCycle& c = st.cycle();
+      const AvatarCycle& c = avCycle(s);
       arm = &c.arm, arm_ok = c.arm_ok;
       bus_.set(g.tau_c, c.command.tau_J);
       bus_.set(g.wrench_raw, c.ft.S_F);
       bus_.set(g.wrench, c.H_F);
-      bus_.set(g.controller_mode, static_cast<double>(st.output().mode));
+      bus_.set(g.controller_mode, static_cast<double>(avMode(s)));
       if (c.command_received) {
         bus_.set(g.palm_pose_d, poseVector(s.X_WS.inverse() * s.X_WR * c.X_RH_d));
       }
@@ -133,8 +132,10 @@ void Bench::updateSignals(TimeNs now) noexcept {
       delivered += static_cast<double>(c.delivered);
       lost += static_cast<double>(c.lost + c.blocked);
       double age = kNaN;
-      if (up && avatar_[idx(side)]) age = avatar_[idx(side)]->cycle().command_age;
-      if (!up && operator_[idx(side)]) age = operator_[idx(side)]->cycle().down_age;
+      const ArmSlot* av = slots_[armIndex(Station::kAvatar, side)].get();
+      const ArmSlot* op = slots_[armIndex(Station::kOperator, side)].get();
+      if (up && avatar_[idx(side)]) age = avCycle(*av).command_age;
+      if (!up && operator_[idx(side)]) age = opCycle(*op).down_age;
       if (std::isfinite(age)) delay = std::max(delay, age);
     }
     bus_.set(l.sent, sent);
@@ -146,7 +147,28 @@ void Bench::updateSignals(TimeNs now) noexcept {
   }
 }
 
+const OperatorCycle& Bench::opCycle(const ArmSlot& s) const noexcept {
+  return s.loop ? s.loop->snapshot.front().op : operator_[idx(s.side)]->cycle();
+}
+
+const AvatarCycle& Bench::avCycle(const ArmSlot& s) const noexcept {
+  return s.loop ? s.loop->snapshot.front().av : avatar_[idx(s.side)]->cycle();
+}
+
+Vector6d Bench::opHumanWrench(const ArmSlot& s) const noexcept {
+  return s.loop ? s.loop->snapshot.front().H_F_human : operator_[idx(s.side)]->output().H_F_human;
+}
+
+controllers::AvatarArmMode Bench::avMode(const ArmSlot& s) const noexcept {
+  return s.loop ? s.loop->snapshot.front().av_mode : avatar_[idx(s.side)]->output().mode;
+}
+
 void Bench::observe(TimeNs now) noexcept {
+  fillObservation(now);
+  for (auto& c : criteria_) c->observe(obs_);
+}
+
+void Bench::fillObservation(TimeNs now) noexcept {
   obs_.t = static_cast<double>(now) * 1e-9;
   for (std::size_t i = 0; i < 4; ++i) {
     ArmObservation& a = obs_.arms[i];
@@ -156,7 +178,7 @@ void Bench::observe(TimeNs now) noexcept {
     a.limits = s->limits;
     a.X_SH = s->X_WS.inverse() * world_->pose(s->hand_body);
     if (s->station == Station::kOperator && operator_[idx(s->side)]) {
-      const OperatorCycle& c = operator_[idx(s->side)]->cycle();
+      const OperatorCycle& c = opCycle(*s);
       a.state_valid = c.arm_ok;
       a.state = c.arm;
       a.mode = c.arm.robot_mode;
@@ -169,12 +191,11 @@ void Bench::observe(TimeNs now) noexcept {
       obs_.glove_present[idx(s->side)] = c.glove_ok;
       obs_.brake_engaged[idx(s->side)] = c.glove.brake_engaged;
     } else if (s->station == Station::kAvatar && avatar_[idx(s->side)]) {
-      const AvatarSideStation& st = *avatar_[idx(s->side)];
-      const AvatarCycle& c = st.cycle();
+      const AvatarCycle& c = avCycle(*s);
       a.state_valid = c.arm_ok;
       a.state = c.arm;
       a.mode = c.arm.robot_mode;
-      a.teleop = st.output().mode == controllers::AvatarArmMode::kTeleop;
+      a.teleop = avMode(*s) == controllers::AvatarArmMode::kTeleop;
       a.has_goal = c.command_received;
       a.X_SH_d = s->X_WS.inverse() * s->X_WR * c.X_RH_d;
       a.tau_d = c.command.tau_J;
@@ -184,14 +205,13 @@ void Bench::observe(TimeNs now) noexcept {
   }
   for (std::size_t i = 0; i < object_ids_.size(); ++i)
     obs_.objects_W[i] = world_->pose(object_ids_[i]);
-  for (auto& c : criteria_) c->observe(obs_);
 }
 
-void Bench::record(std::uint64_t tick, TimeNs now) noexcept {
+void Bench::record(std::uint64_t tick, TimeNs now, const SignalBus& bus) noexcept {
   if (!recorder_) return;
   for (std::size_t i = 0; i < record_handles_.size(); ++i) {
     if (tick % record_period_[i] != 0) continue;
-    (void)recorder_->record(record_handles_[i], now, bus_.values(SignalId{static_cast<int>(i)}));
+    (void)recorder_->record(record_handles_[i], now, bus.values(SignalId{static_cast<int>(i)}));
   }
 }
 

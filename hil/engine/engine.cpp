@@ -60,14 +60,14 @@ void Bench::cycle(TimeNs now) noexcept {
   for (Side side : scenario::kSides) {
     OperatorSideStation* op = operator_[idx(side)].get();
     ArmSlot* s = slot(Station::kOperator, side);
-    if (!op || now < s->stalled_until) continue;
+    if (!op || now < s->stalled_until.load(std::memory_order_relaxed)) continue;
     const std::optional<link::DownMessage> down = down_[idx(side)]->receive(now);
     if (op->step(now, down, up_msg_[idx(side)])) up_[idx(side)]->send(now, up_msg_[idx(side)]);
   }
   for (Side side : scenario::kSides) {
     AvatarSideStation* av = avatar_[idx(side)].get();
     ArmSlot* s = slot(Station::kAvatar, side);
-    if (!av || now < s->stalled_until) continue;
+    if (!av || now < s->stalled_until.load(std::memory_order_relaxed)) continue;
     const std::optional<link::UpMessage> up = up_[idx(side)]->receive(now);
     if (av->step(now, up, down_msg_[idx(side)])) down_[idx(side)]->send(now, down_msg_[idx(side)]);
   }
@@ -100,23 +100,67 @@ std::vector<CriterionResult> Bench::finish(bool completed) {
   return out;
 }
 
-void Bench::run(const RunOptions& options, ScenarioResult& result) {
-  if (!options.record_dir.empty()) {
-    fs::create_directories(options.record_dir);
-    const std::string path = (fs::path(options.record_dir) / (sc_.name + ".mcap")).string();
-    // 4 MiB chunks (about 0.5 s of a bimanual run): the summary keeps one index entry per
-    // chunk until the file is closed, so bigger chunks keep a 10-minute run's memory within a
-    // few percent of a 20 s one's; a crash loses at most the last chunk.
-    record::RecorderOptions recorder_options;
-    recorder_options.mcap.chunk_size = std::size_t{4} << 20U;
-    recorder_ = record::Recorder::toFile(path, recorder_options);
-    for (std::size_t i = 0; i < bus_.size(); ++i) {
-      const scenario::SignalInfo& info = bus_.info(SignalId{static_cast<int>(i)});
-      record_handles_.push_back(
-          recorder_->addSignal(info.name, info.size, info.unit, info.description));
-    }
-    result.recording = path;
+void Bench::openRecording(const RunOptions& options, ScenarioResult& result) {
+  if (options.record_dir.empty()) return;
+  fs::create_directories(options.record_dir);
+  const std::string path = (fs::path(options.record_dir) / (sc_.name + ".mcap")).string();
+  // 4 MiB chunks (about 0.5 s of a bimanual run): the summary keeps one index entry per
+  // chunk until the file is closed, so bigger chunks keep a 10-minute run's memory within a
+  // few percent of a 20 s one's; a crash loses at most the last chunk.
+  record::RecorderOptions recorder_options;
+  recorder_options.mcap.chunk_size = std::size_t{4} << 20U;
+  recorder_ = record::Recorder::toFile(path, recorder_options);
+  for (std::size_t i = 0; i < bus_.size(); ++i) {
+    const scenario::SignalInfo& info = bus_.info(SignalId{static_cast<int>(i)});
+    record_handles_.push_back(
+        recorder_->addSignal(info.name, info.size, info.unit, info.description));
   }
+  result.recording = path;
+}
+
+void Bench::closeRecording(ScenarioResult& result) {
+  if (recorder_ && !recorder_->close()) {
+    if (result.error.empty()) result.error = "recording: " + recorder_->error();
+  }
+}
+
+void Bench::resolveEmulatorFaults(const RunOptions& options) {
+  // Emulator faults (tests): resolved to the emulators of this run before it starts.
+  for (const RunOptions::EmulatorFault& f : options.emulator_faults) {
+    PendingFault p{nullptr, f.kind, toNs(f.at_s), false};
+    for (const auto& sp : slots_) {
+      if (!sp) continue;
+      const std::string prefix =
+          std::string(scenario::toString(sp->station)) + "/" + scenario::toString(sp->side) + "/";
+      if (f.device == prefix + "arm") p.emulator = sp->real_arm.emulator.get();
+      if (f.device == prefix + "ft") p.emulator = sp->real_ft.emulator.get();
+      if (f.device == prefix + "hand") p.emulator = sp->real_hand.emulator.get();
+    }
+    if (!p.emulator) {
+      throw SetupError("emulator fault: '" + f.device + "' is not emulated in this run");
+    }
+    pending_faults_.push_back(p);
+  }
+}
+
+void Bench::applyEmulatorFaults(TimeNs now) noexcept {
+  for (PendingFault& f : pending_faults_) {
+    if (f.done || now < f.at) continue;
+    f.done = true;
+    try {
+      if (f.kind == RunOptions::EmulatorFault::Kind::kSilent) {
+        f.emulator->setSilent(true);
+      } else {
+        f.emulator->stop();
+      }
+    } catch (...) {
+      // A test's fault that cannot be applied shows in the criteria it was meant to trip.
+    }
+  }
+}
+
+void Bench::run(const RunOptions& options, ScenarioResult& result) {
+  openRecording(options, result);
   observer_ = options.observer;
   if (observer_) observer_->onStart(sc_, *world_, bus_);
   const std::uint64_t ticks = static_cast<std::uint64_t>(std::llround(sc_.duration * 1000.0));
@@ -125,28 +169,7 @@ void Bench::run(const RunOptions& options, ScenarioResult& result) {
     pacer = std::make_unique<runtime::Pacer>(kCycleNs, options.realtime);
     pacer->start();
   }
-  // Emulator faults (tests): resolved to the emulators of this run before it starts.
-  struct PendingFault {
-    devices::EmulatorHandle* emulator{nullptr};
-    RunOptions::EmulatorFault::Kind kind{};
-    TimeNs at{0};
-    bool done{false};
-  };
-  std::vector<PendingFault> faults;
-  for (const RunOptions::EmulatorFault& f : options.emulator_faults) {
-    PendingFault p{nullptr, f.kind, toNs(f.at_s), false};
-    for (const auto& sp : slots_) {
-      if (!sp) continue;
-      const std::string prefix =
-          std::string(scenario::toString(sp->station)) + "/" + scenario::toString(sp->side) + "/";
-      if (f.device == prefix + "ft") p.emulator = sp->real_ft.emulator.get();
-      if (f.device == prefix + "hand") p.emulator = sp->real_hand.emulator.get();
-    }
-    if (!p.emulator) {
-      throw SetupError("emulator fault: '" + f.device + "' is not emulated in this run");
-    }
-    faults.push_back(p);
-  }
+  resolveEmulatorFaults(options);
   // The emulators' clock follows the simulation from here on; records and states of t = 0 go
   // out before the first cycle reads them.
   const bool emulated = !emulators_.empty();
@@ -160,19 +183,11 @@ void Bench::run(const RunOptions& options, ScenarioResult& result) {
     }
     if (pacer) (void)pacer->waitNext();
     const TimeNs now = world_->time();
-    for (PendingFault& f : faults) {
-      if (f.done || now < f.at) continue;
-      f.done = true;
-      if (f.kind == RunOptions::EmulatorFault::Kind::kSilent) {
-        f.emulator->setSilent(true);
-      } else {
-        f.emulator->stop();
-      }
-    }
+    applyEmulatorFaults(now);
     cycle(now);
     applyDeviceSettings();
     if (observer_) observer_->onCycle(static_cast<double>(now) * 1e-9, bus_);
-    record(k, now);
+    record(k, now, bus_);
     if (emulated) emulators_.pumpCommands(now);  // the cycle's commands reach the sim devices
     world_->step();
     if (emulated) emulators_.pump(world_->time());  // the new instant's records and states
@@ -185,10 +200,12 @@ void Bench::run(const RunOptions& options, ScenarioResult& result) {
     result.figures.push_back({"pacing_rms_late", j.rmsLate() * 1e-9, "s"});
     result.figures.push_back({"pacing_overruns", static_cast<double>(j.overruns), "cycles"});
   }
-  if (recorder_ && !recorder_->close()) {
-    if (result.error.empty()) result.error = "recording: " + recorder_->error();
-  }
+  closeRecording(result);
   wireFigures(result);
+  linkFigures(result);
+}
+
+void Bench::linkFigures(ScenarioResult& result) const {
   for (Side side : scenario::kSides) {
     const auto& u = up_[idx(side)]->counters();
     const auto& d = down_[idx(side)]->counters();
@@ -210,13 +227,17 @@ ScenarioResult runScenario(const scenario::Scenario& scenario, const RunOptions&
   std::unique_ptr<Bench> bench;
   try {
     bench = std::make_unique<Bench>(scenario, result.seed, BenchMode::kRun, options.emulate);
-    bench->run(options, result);
+    if (Bench::needsRealtime(scenario, options)) {
+      bench->runRealtime(options, result);
+    } else {
+      bench->run(options, result);
+    }
     result.completed = result.error.empty();
   } catch (const std::exception& e) {
     result.error = e.what();
   }
   if (bench) result.criteria = bench->finish(result.completed);
-  if (bench && options.observer) {
+  if (bench && options.observer && !bench->threaded()) {
     try {
       options.observer->onFinish(result);
     } catch (const std::exception& e) {
@@ -238,6 +259,12 @@ ScenarioResult runScenario(const scenario::Scenario& scenario, const RunOptions&
 }
 
 void checkRunnable(const scenario::Scenario& scenario, const RunOptions& options) {
+  if (Bench::needsRealtime(scenario, options) && options.realtime > 0.0 &&
+      options.realtime != 1.0) {
+    throw SetupError(scenario.file.string() + ": this scenario has real devices (or a self-clocked " +
+                     "arm), which run in real time only: --realtime=" +
+                     std::to_string(options.realtime) + " is not 1");
+  }
   try {
     Bench bench(scenario, options.seed.value_or(scenario.seed), BenchMode::kCheck, options.emulate);
   } catch (const SetupError&) {

@@ -196,6 +196,11 @@ class FaultyArm final : public FaultWrapper<drivers::Arm, drivers::Arm> {
   [[nodiscard]] bool userStopScriptable() const noexcept override {
     return inner_.userStopScriptable();
   }
+  [[nodiscard]] drivers::Clocking clocking() const noexcept override { return inner_.clocking(); }
+  // A self-clocked arm's loop runs the inner driver; its sink reads and writes through this
+  // wrapper, so faults apply to what the station sees as with a bench-clocked arm.
+  void runSelfClocked(drivers::CycleSink& sink) override { inner_.runSelfClocked(sink); }
+  void stopSelfClocked() noexcept override { inner_.stopSelfClocked(); }
 
  protected:
   drivers::Status doRead(TimeNs now, controllers::ArmState& state) override {

@@ -6,6 +6,7 @@
 // Real-time: everything except add() is noexcept and allocation-free.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <limits>
@@ -53,6 +54,13 @@ class SignalBus {
   [[nodiscard]] std::span<const double> values(SignalId id) const noexcept {
     const Entry& e = entries_[static_cast<std::size_t>(id.index)];
     return {values_.data() + e.offset, e.info.size};
+  }
+
+  /// Every value of every signal, in handle order (a frame of the bus). Real-time.
+  [[nodiscard]] std::span<const double> raw() const noexcept { return values_; }
+  /// Sets every value from a frame of a bus with the same signals. Real-time.
+  void assignRaw(std::span<const double> values) noexcept {
+    std::copy_n(values.begin(), std::min(values.size(), values_.size()), values_.begin());
   }
 
   /// Copies min(n, size) values; ignores an invalid id (a signal this run does not have).

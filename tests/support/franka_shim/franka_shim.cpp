@@ -37,10 +37,13 @@ constexpr double kMaxTorqueRate = 1000.0 - 1e-9;  // [Nm/s], libfranka's limiter
 
 namespace franka_shim {
 
-SimRobot::SimRobot(hil::sim::World& world, hil::sim::SimArm& arm) : world_(world), arm_(arm) {
+SimRobot::SimRobot(hil::sim::World& world, hil::sim::SimArm& arm) : world_(&world), arm_(arm) {
   arm_.configure();
   arm_.activate();
 }
+
+SimRobot::SimRobot(hil::devices::SimArmPort& port, hil::sim::SimArm& arm)
+    : port_(&port), arm_(arm) {}
 
 SimRobot::~SimRobot() { unregister(); }
 
@@ -122,15 +125,52 @@ class Robot::Impl {
  public:
   explicit Impl(franka_shim::SimRobot& r) : robot(r) {}
 
-  /// One 1 ms packet: the world moves on, then the state it ends in.
+  /// One 1 ms packet: lockstep, the world moves on, then the state it ends in; paced, the
+  /// port's newest state at the stand-in's next deadline.
   RobotState nextState() {
-    robot.world().step();
+    hil::devices::SimArmPort* port = robot.port();
+    if (!port) {
+      robot.world().step();
+      return currentState();
+    }
+    constexpr std::int64_t kPeriod = 1'000'000, kTimeout = 100'000'000;  // [ns]
+    if (next_deadline_ == 0) next_deadline_ = hil::drivers::monotonicNs() + kPeriod / 2;
+    hil::drivers::sleepUntilNs(next_deadline_);
+    next_deadline_ += kPeriod;
+    const std::int64_t now = hil::drivers::monotonicNs();
+    if (next_deadline_ < now) next_deadline_ = now + kPeriod;  // overrun: stay on a grid
+    const std::uint64_t ticks = port->ticks();
+    if (ticks != last_ticks_) {
+      last_ticks_ = ticks;
+      last_new_state_ = now;
+    } else if (last_new_state_ != 0 && now - last_new_state_ > kTimeout) {
+      throw NetworkException("libfranka: UDP receive: Timeout");
+    }
     return currentState();
   }
 
   RobotState currentState() {
     hil::controllers::ArmState a;
-    (void)robot.arm().read(robot.world().time(), a);
+    if (hil::devices::SimArmPort* port = robot.port()) {
+      if (!port->latestState(a)) throw NetworkException("libfranka: Connection timeout");
+      if (last_new_state_ == 0) last_new_state_ = hil::drivers::monotonicNs();
+    } else {
+      (void)robot.arm().read(robot.world().time(), a);
+    }
+    return toRobotState(a);
+  }
+
+  /// The command to the arm; false if the arm refused it (lockstep: at once; paced: a refusal
+  /// shows as the next state's mode, as on the wire).
+  bool write(const hil::controllers::ArmCommand& command) {
+    if (hil::devices::SimArmPort* port = robot.port()) {
+      port->submit(command);
+      return true;
+    }
+    return robot.arm().write(robot.world().time(), command).ok();
+  }
+
+  static RobotState toRobotState(const hil::controllers::ArmState& a) {
     RobotState s;
     s.q = a.q;
     s.dq = a.dq;
@@ -170,6 +210,11 @@ class Robot::Impl {
   }
 
   franka_shim::SimRobot& robot;
+
+ private:
+  std::int64_t next_deadline_{0};   // paced: the next state's wall-clock deadline [ns]
+  std::uint64_t last_ticks_{0};     // paced: the port's tick count at the last new state
+  std::int64_t last_new_state_{0};  // paced: when it came [ns]
 };
 
 Robot::Robot(const std::string& franka_address, RealtimeConfig /*realtime_config*/,
@@ -211,16 +256,23 @@ void Robot::control(std::function<Torques(const RobotState&, franka::Duration)> 
     bool& flag;
     ~Guard() { flag = false; }
   } guard{r.robot.loop_running};
-  hil::sim::SimArm& arm = r.robot.arm();
-  hil::sim::World& world = r.robot.world();
-
   // The Move command: the motion starts at zero torque; one cycle passes until it runs.
-  if (!arm.write(world.time(), hil::controllers::ArmCommand{}).ok()) {
+  if (r.robot.port() && r.currentState().robot_mode != RobotMode::kIdle) {
+    throw ControlException(
+        "libfranka: Move command rejected: command not possible in the "
+        "current mode");
+  }
+  if (!r.write(hil::controllers::ArmCommand{})) {
     throw ControlException(
         "libfranka: Move command rejected: command not possible in the "
         "current mode");
   }
   RobotState state = r.nextState();
+  // Paced, the Move takes effect with the world's next step: wait a few packets for it.
+  for (int i = 0; r.robot.port() && i < 10 && state.robot_mode == RobotMode::kIdle; ++i) {
+    (void)r.write(hil::controllers::ArmCommand{});
+    state = r.nextState();
+  }
   if (state.robot_mode != RobotMode::kMove) r.abort(state);  // a reflex as it started
   Duration previous = state.time;
   bool first = true;
@@ -243,7 +295,7 @@ void Robot::control(std::function<Torques(const RobotState&, franka::Duration)> 
       hil::controllers::ArmCommand command;
       command.tau_J = torques.tau_J;
       command.motion_finished = torques.motion_finished;
-      (void)arm.write(world.time(), command);  // a refusal shows as the next state's mode
+      (void)r.write(command);  // a refusal shows as the next state's mode
     }
     state = r.nextState();
     if (torques.motion_finished && state.robot_mode != RobotMode::kReflex) return;
@@ -265,6 +317,12 @@ void Robot::setCollisionBehavior(const std::array<double, 7>& lower_torque_thres
   t.upper_torque = upper_torque_thresholds;
   t.lower_force = lower_force_thresholds;
   t.upper_force = upper_force_thresholds;
+  if (hil::devices::SimArmPort* port = impl_->robot.port()) {
+    if (!port->setCollisionBehavior(t, 1'000'000'000)) {
+      throw CommandException("libfranka: Set Collision Behavior command rejected");
+    }
+    return;
+  }
   try {
     impl_->robot.arm().setCollisionBehavior(t);
   } catch (const std::invalid_argument& e) {
@@ -276,6 +334,24 @@ void Robot::setCollisionBehavior(const std::array<double, 7>& lower_torque_thres
 void Robot::automaticErrorRecovery() {
   Impl& r = *impl_;
   if (r.robot.loop_running) throw InvalidOperationException("libfranka: a loop is running");
+  if (hil::devices::SimArmPort* port = r.robot.port()) {
+    // Sent over TCP; the world loop passes it on and the robot answers when it is idle again
+    // (the SimArm waits for the arm to be at rest: at most 10 s here, wall clock).
+    port->requestRecovery();
+    const std::int64_t until = hil::drivers::monotonicNs() + 10'000'000'000;
+    hil::drivers::sleepNs(5'000'000);
+    while (r.currentState().robot_mode == RobotMode::kAutomaticErrorRecovery ||
+           r.currentState().robot_mode == RobotMode::kReflex) {
+      if (hil::drivers::monotonicNs() > until) {
+        throw CommandException("libfranka: Automatic Error Recovery command aborted");
+      }
+      hil::drivers::sleepNs(1'000'000);
+    }
+    if (r.currentState().robot_mode != RobotMode::kIdle) {
+      throw CommandException("libfranka: Automatic Error Recovery command aborted");
+    }
+    return;
+  }
   if (!r.robot.arm().requestAutomaticErrorRecovery().ok()) {
     throw CommandException("libfranka: Automatic Error Recovery command rejected");
   }

@@ -10,12 +10,21 @@
 // state that is no longer kMove ends control() with franka::ControlException, as libfranka's
 // throwOnMotionError does. The SimArm supplies FCI's semantics (reflexes, torque-rate check,
 // 20 missed commands, recovery): drivers/sim/sim_arm.hpp.
+//
+// Paced mode (the second constructor): the World is stepped by someone else, the bench's world
+// loop in a real-time run, and the robot is reached through a hil::devices::SimArmPort. The
+// stand-in is then self-clocked as FCI is: each state is the port's newest, delivered on the
+// stand-in's own 1 kHz wall-clock grid (started when the first state is asked for, half a
+// period off the world's so the two clocks do not beat), and commands go into the port. A port
+// that publishes nothing new for 100 ms is a lost connection (libfranka's NetworkException).
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include "drivers/sim/sim_arm.hpp"
 #include "drivers/sim/world.hpp"
+#include "hil/devices/sim_arm_port.hpp"
 
 namespace franka_shim {
 
@@ -23,6 +32,8 @@ class SimRobot {
  public:
   /// Configures and activates `arm` (the robot's own firmware is "on"). Both must outlive this.
   SimRobot(hil::sim::World& world, hil::sim::SimArm& arm);
+  /// Paced mode. `arm` (the port's, configured and activated by its owner) gives the model.
+  SimRobot(hil::devices::SimArmPort& port, hil::sim::SimArm& arm);
   ~SimRobot();
   SimRobot(const SimRobot&) = delete;
   SimRobot& operator=(const SimRobot&) = delete;
@@ -35,15 +46,18 @@ class SimRobot {
   /// lost packets: the arm reuses its last torque, and 20 in a row abort the motion).
   void loseCommands(int n) noexcept { lose_ = n; }
 
-  hil::sim::World& world() noexcept { return world_; }
+  hil::sim::World& world() noexcept { return *world_; }
   hil::sim::SimArm& arm() noexcept { return arm_; }
+  /// The port in paced mode, else nullptr.
+  hil::devices::SimArmPort* port() noexcept { return port_; }
 
   // ---- used by the stand-in's franka::Robot -------------------------------------------------
   bool loop_running{false};
   int losing() noexcept { return lose_ > 0 ? lose_-- : 0; }
 
  private:
-  hil::sim::World& world_;
+  hil::sim::World* world_{nullptr};
+  hil::devices::SimArmPort* port_{nullptr};
   hil::sim::SimArm& arm_;
   std::string address_;
   int lose_{0};

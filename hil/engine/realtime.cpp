@@ -1,0 +1,356 @@
+// The real-time runtime: what runs a scenario that has a real device (or emulated ones under
+// --realtime). Three kinds of thread, none of which waits for another:
+//
+//   the world loop     (one thread) steps the Bullet world at 1 kHz against absolute deadlines
+//                      on CLOCK_MONOTONIC, and with it the simulated devices, the emulators,
+//                      the modelled human, the actions, the stations of every bench-clocked
+//                      side (simulated arms and bench-clocked real drivers: RDT, SVH, SMP, read
+//                      and written by the station that uses them), and both directions of the
+//                      in-process link; after each cycle it publishes a Frame (the signal bus,
+//                      the criteria's observation, the event times).
+//   self-clocked arms  (a thread each: FCI) run their station inside the driver's own 1 kHz
+//                      callback (SelfClockedLoop::onCycle), as the paper's per-arm loops do.
+//                      Link messages reach them and leave them through SPSC queues that the
+//                      world loop serves on its grid; their station's cycle goes back to the
+//                      world loop's signals in a triple buffer.
+//   the supervisor     (the calling thread) takes the newest Frame every millisecond, and there
+//                      evaluates the condition triggers (firing events through a queue to the
+//                      world loop, which applies the actions), the criteria and the recording.
+//                      It never stalls a loop: a frame it misses is counted and skipped.
+//
+// Time. Every loop stamps with the bench clock: CLOCK_MONOTONIC since the run's start t0, in
+// ns. The world loop's tick k is at t0 + k ms and the world's time is k ms, so simulated and
+// wall time agree to the loop's lateness; a self-clocked loop stamps with the wall clock at
+// its callback. Sample ages (F/T freshness, link staleness) are thus judged on the wall clock.
+#include <cmath>
+#include <filesystem>
+#include <string>
+
+#include "drivers/monotonic_clock.hpp"
+#include "hil/engine/bench.hpp"
+
+namespace hil::engine {
+
+namespace {
+
+constexpr TimeNs kPeriodNs = kCycleNs;
+
+bool hasRealDevice(const scenario::Scenario& s) {
+  for (Station st : {Station::kOperator, Station::kAvatar}) {
+    for (Side side : scenario::kSides) {
+      for (DeviceKind k :
+           {DeviceKind::kArm, DeviceKind::kFt, DeviceKind::kHand, DeviceKind::kGlove}) {
+        if (s.stations.binding(st, side, k).kind == DeviceBinding::Kind::kReal) return true;
+      }
+    }
+  }
+  return false;
+}
+
+bool hasSelfClockedArm(const scenario::Scenario& s) {
+  for (Station st : {Station::kOperator, Station::kAvatar}) {
+    for (Side side : scenario::kSides) {
+      const DeviceBinding& b = s.stations.binding(st, side, DeviceKind::kArm);
+      if (b.kind != DeviceBinding::Kind::kReal) continue;
+      const devices::DeviceEntry* e = devices::findDeviceForUri(b.uri);
+      if (e && e->clocking == drivers::Clocking::kSelf) return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+bool Bench::needsRealtime(const scenario::Scenario& s, const RunOptions& o) {
+  if (!hasRealDevice(s)) return false;
+  // A real device runs on the wall clock; so does a self-clocked arm, emulated or not (its
+  // loop is its own). Emulated bench-clocked devices keep lockstep unless --realtime asks.
+  return !o.emulate || hasSelfClockedArm(s) || o.realtime > 0.0;
+}
+
+void SelfClockedLoop::onCycle(TimeNs device_now, TimeNs /*dt*/) noexcept {
+  const TimeNs wall = drivers::monotonicNs();
+  const TimeNs now = wall - t0_;
+  // Lateness against the device's own grid: how much later than its earliest callback, relative
+  // to the device's clock, this one came.
+  const TimeNs offset = wall - device_now;
+  if (offset_min_ < 0 || offset < offset_min_) offset_min_ = offset;
+  last_device_now_ = device_now;
+  if (now >= slot_.stalled_until.load(std::memory_order_relaxed)) {
+    SlotSnapshot& snap = snapshot.back();
+    if (slot_.station == Station::kOperator) {
+      OperatorSideStation& op = *bench_.operator_[idx(slot_.side)];
+      std::optional<link::DownMessage> down;
+      Envelope<link::DownMessage> e;
+      while (down_in.pop(e)) down = e.message;
+      link::UpMessage& up = bench_.up_msg_[idx(slot_.side)];
+      if (op.step(now, down, up) && !up_out.push({now, up})) ++outbox_full;
+      snap.op = op.cycle();
+      snap.H_F_human = op.output().H_F_human;
+    } else {
+      AvatarSideStation& av = *bench_.avatar_[idx(slot_.side)];
+      std::optional<link::UpMessage> up;
+      Envelope<link::UpMessage> e;
+      while (up_in.pop(e)) up = e.message;
+      link::DownMessage& down = bench_.down_msg_[idx(slot_.side)];
+      if (av.step(now, up, down) && !down_out.push({now, down})) ++outbox_full;
+      snap.av = av.cycle();
+      snap.av_mode = av.output().mode;
+    }
+    snap.valid = true;
+    snapshot.publish();
+  }
+  stats.cycle(offset - offset_min_, drivers::monotonicNs() - wall, kPeriodNs);
+}
+
+void Bench::threadedCycle(TimeNs now) noexcept {
+  const double t = static_cast<double>(now) * 1e-9;
+  std::uint32_t requested = 0;
+  while (fire_requests_.pop(requested)) {
+    if (requested < events_.size() && !events_[requested].fired) fire(events_[requested], now);
+  }
+  for (EventState& e : events_) {
+    if (!e.fired && e.event->at && t >= *e.event->at - 0.5e-3) fire(e, now);
+  }
+  applyActions(now);
+  applyHuman(now);
+
+  // What the self-clocked loops sent since the last cycle goes onto the links first.
+  for (Side side : scenario::kSides) {
+    if (ArmSlot* op = slot(Station::kOperator, side); op && op->loop) {
+      Envelope<link::UpMessage> e;
+      while (op->loop->up_out.pop(e)) up_[idx(side)]->send(e.sent, e.message);
+    }
+    if (ArmSlot* av = slot(Station::kAvatar, side); av && av->loop) {
+      Envelope<link::DownMessage> e;
+      while (av->loop->down_out.pop(e)) down_[idx(side)]->send(e.sent, e.message);
+    }
+  }
+  for (Side side : scenario::kSides) {
+    OperatorSideStation* op = operator_[idx(side)].get();
+    ArmSlot* s = slot(Station::kOperator, side);
+    if (!op) continue;
+    const std::optional<link::DownMessage> down = down_[idx(side)]->receive(now);
+    if (s->loop) {
+      if (down && !s->loop->down_in.push({now, *down})) ++s->loop->outbox_full;
+      continue;
+    }
+    if (now < s->stalled_until.load(std::memory_order_relaxed)) continue;
+    if (op->step(now, down, up_msg_[idx(side)])) up_[idx(side)]->send(now, up_msg_[idx(side)]);
+  }
+  for (Side side : scenario::kSides) {
+    AvatarSideStation* av = avatar_[idx(side)].get();
+    ArmSlot* s = slot(Station::kAvatar, side);
+    if (!av) continue;
+    const std::optional<link::UpMessage> up = up_[idx(side)]->receive(now);
+    if (s->loop) {
+      if (up && !s->loop->up_in.push({now, *up})) ++s->loop->outbox_full;
+      continue;
+    }
+    if (now < s->stalled_until.load(std::memory_order_relaxed)) continue;
+    if (av->step(now, up, down_msg_[idx(side)])) down_[idx(side)]->send(now, down_msg_[idx(side)]);
+  }
+  for (auto& s : slots_) {
+    if (s && s->loop) (void)s->loop->snapshot.fetch();
+  }
+  updateSignals(now);
+  fillObservation(now);
+}
+
+void Bench::publishFrame(std::uint64_t tick, TimeNs now) noexcept {
+  Frame& f = frames_->back();
+  f.tick = tick;
+  f.now = now;
+  const std::span<const double> v = bus_.raw();
+  std::copy(v.begin(), v.end(), f.values.begin());
+  f.obs.t = obs_.t;
+  f.obs.arms = obs_.arms;
+  f.obs.rendered_force = obs_.rendered_force;
+  f.obs.brake_engaged = obs_.brake_engaged;
+  f.obs.glove_present = obs_.glove_present;
+  std::copy(obs_.objects_W.begin(), obs_.objects_W.end(), f.obs.objects_W.begin());
+  f.obs.avatar_palm_W = obs_.avatar_palm_W;
+  std::copy(w_times_.fired.begin(), w_times_.fired.end(), f.fired.begin());
+  std::copy(w_times_.ends.begin(), w_times_.ends.end(), f.ends.begin());
+  frames_->publish();
+}
+
+void Bench::worldLoop(const RunOptions& /*options*/, std::uint64_t ticks) noexcept {
+  for (std::uint64_t k = 0; !world_stop_.load(std::memory_order_relaxed); ++k) {
+    const TimeNs deadline = t0_ + static_cast<TimeNs>(k) * kPeriodNs;
+    drivers::sleepUntilNs(deadline);
+    const TimeNs woke = drivers::monotonicNs();
+    const TimeNs now = world_->time();
+    if (k < ticks) {
+      applyEmulatorFaults(now);
+      threadedCycle(now);
+      applyDeviceSettings();
+      publishFrame(k, now);
+    } else if (k == ticks) {
+      world_done_.store(true, std::memory_order_release);
+    }
+    emulators_.pumpCommands(now);
+    world_->step();
+    emulators_.pump(world_->time());
+    world_stats_.cycle(woke - deadline, drivers::monotonicNs() - woke, kPeriodNs);
+  }
+}
+
+void Bench::superviseFrame(const Frame& f) noexcept {
+  sup_bus_.assignRaw(f.values);
+  sup_obs_.t = f.obs.t;
+  sup_obs_.arms = f.obs.arms;
+  sup_obs_.rendered_force = f.obs.rendered_force;
+  sup_obs_.brake_engaged = f.obs.brake_engaged;
+  sup_obs_.glove_present = f.obs.glove_present;
+  std::copy(f.obs.objects_W.begin(), f.obs.objects_W.end(), sup_obs_.objects_W.begin());
+  sup_obs_.avatar_palm_W = f.obs.avatar_palm_W;
+  std::copy(f.fired.begin(), f.fired.end(), event_times_.fired.begin());
+  std::copy(f.ends.begin(), f.ends.end(), event_times_.ends.begin());
+
+  // Condition triggers, on the sampled bus: a rising edge, then the delay, then a request to the
+  // world loop (which fires it at its next cycle).
+  for (std::size_t i = 0; i < events_.size(); ++i) {
+    EventState& e = events_[i];
+    if (!e.event->when || sup_state_[i] == 2 || !std::isnan(f.fired[i])) continue;
+    if (sup_state_[i] == 0) {
+      const scenario::SignalCondition& c = *e.event->when;
+      const double v = sup_bus_.component(e.signal, c.component);
+      const bool holds =
+          !std::isnan(v) &&
+          (c.comparison == scenario::SignalCondition::Comparison::kAbove ? v > c.threshold
+                                                                         : v < c.threshold);
+      if (holds && !sup_was_true_[i]) {
+        sup_state_[i] = 1;
+        sup_fire_at_[i] = f.now + toNs(e.event->delay);
+      }
+      sup_was_true_[i] = holds ? 1 : 0;
+    }
+    if (sup_state_[i] == 1 && f.now >= sup_fire_at_[i]) {
+      if (fire_requests_.push(static_cast<std::uint32_t>(i))) {
+        sup_state_[i] = 2;
+      } else {
+        ++fire_requests_lost_;  // tried again with the next frame
+      }
+    }
+  }
+  for (auto& c : criteria_) c->observe(sup_obs_);
+  record(f.tick, f.now, sup_bus_);
+}
+
+void Bench::runRealtime(const RunOptions& options, ScenarioResult& result) {
+  threaded_ = true;
+  observer_ = nullptr;  // the report's scenes read the world: not from another thread (README)
+  openRecording(options, result);
+  resolveEmulatorFaults(options);
+  const std::uint64_t ticks = static_cast<std::uint64_t>(std::llround(sc_.duration * 1000.0));
+
+  // The supervisor's copies, sized once.
+  sup_bus_ = bus_;
+  sup_obs_ = obs_;
+  sup_obs_.bus = &sup_bus_;
+  sup_obs_.events = &event_times_;
+  w_times_ = event_times_;
+  sup_state_.assign(events_.size(), 0);
+  sup_was_true_.assign(events_.size(), 0);
+  sup_fire_at_.assign(events_.size(), 0);
+  Frame proto;
+  proto.values.assign(bus_.raw().size(), 0.0);
+  proto.obs = obs_;
+  proto.fired = event_times_.fired;
+  proto.ends = event_times_.ends;
+  frames_ = std::make_unique<runtime::TripleBuffer<Frame>>(proto);
+
+  emulators_.startRun();
+  emulators_.pump(world_->time());
+  // Start a little ahead, so every thread is up before the first deadline.
+  t0_ = drivers::monotonicNs() + 5 * kPeriodNs;
+  for (auto& sp : slots_) {
+    if (!sp || sp->arm->clocking() != drivers::Clocking::kSelf) continue;
+    ArmSlot& s = *sp;
+    s.loop = std::make_unique<SelfClockedLoop>(*this, s, t0_);
+  }
+  std::thread world([this, &options, ticks] { worldLoop(options, ticks); });
+  for (auto& sp : slots_) {
+    if (!sp || !sp->loop) continue;
+    ArmSlot& s = *sp;
+    s.loop->thread = std::thread([&s] {
+      try {
+        drivers::sleepUntilNs(s.loop->t0());
+        s.arm->runSelfClocked(*s.loop);
+      } catch (const std::exception& e) {
+        s.loop->error = e.what();
+      }
+    });
+  }
+
+  std::uint64_t seen = 0;
+  bool any = false;
+  for (std::uint64_t k = 0;; ++k) {
+    if (options.stop && options.stop()) {
+      result.error = "interrupted by a signal at t = " +
+                     std::to_string(static_cast<double>(seen) * 1e-3) + " s";
+      break;
+    }
+    const TimeNs deadline = t0_ + static_cast<TimeNs>(k) * kPeriodNs + kPeriodNs / 2;
+    drivers::sleepUntilNs(deadline);
+    const TimeNs woke = drivers::monotonicNs();
+    const bool done = world_done_.load(std::memory_order_acquire);
+    if (frames_->fetch()) {
+      const Frame& f = frames_->front();
+      if (any && f.tick > seen + 1) frames_dropped_ += f.tick - seen - 1;
+      seen = f.tick;
+      any = true;
+      superviseFrame(f);
+      result.simulated_s = static_cast<double>(seen + 1) * 1e-3;
+      if (options.progress && (seen + 1) % 1000 == 0) options.progress(result.simulated_s);
+    } else if (done) {
+      break;  // the last frame is in
+    }
+    sup_stats_.cycle(woke - deadline, drivers::monotonicNs() - woke, kPeriodNs);
+  }
+  // Stop the arms while the world still runs (their motions end cleanly), then the world.
+  for (auto& sp : slots_) {
+    if (sp && sp->loop) sp->arm->stopSelfClocked();
+  }
+  for (auto& sp : slots_) {
+    if (sp && sp->loop && sp->loop->thread.joinable()) sp->loop->thread.join();
+  }
+  world_stop_.store(true, std::memory_order_relaxed);
+  world.join();
+  for (auto& sp : slots_) {
+    if (sp && sp->loop && !sp->loop->error.empty() && result.error.empty()) {
+      result.error = sp->scope + " arm loop: " + sp->loop->error;
+    }
+  }
+  closeRecording(result);
+  wireFigures(result);
+  linkFigures(result);
+  realtimeFigures(result);
+}
+
+void Bench::realtimeFigures(ScenarioResult& result) const {
+  const auto add = [&result](const std::string& loop, const runtime::LoopStats& s) {
+    result.figures.push_back(
+        {loop + "_late_p50", static_cast<double>(s.lateness.percentile(0.5)) * 1e-9, "s"});
+    result.figures.push_back(
+        {loop + "_late_p99", static_cast<double>(s.lateness.percentile(0.99)) * 1e-9, "s"});
+    result.figures.push_back({loop + "_late_max", static_cast<double>(s.lateness.max()) * 1e-9, "s"});
+    result.figures.push_back(
+        {loop + "_compute_p99", static_cast<double>(s.compute.percentile(0.99)) * 1e-9, "s"});
+    result.figures.push_back({loop + "_overruns", static_cast<double>(s.overruns), "cycles"});
+    result.figures.push_back({loop + "_cycles", static_cast<double>(s.lateness.count()), "cycles"});
+  };
+  add("loop_world", world_stats_);
+  add("loop_supervisor", sup_stats_);
+  for (const auto& sp : slots_) {
+    if (!sp || !sp->loop) continue;
+    add("loop_" + std::string(scenario::toString(sp->station)) + "_" +
+            scenario::toString(sp->side) + "_arm",
+        sp->loop->stats);
+  }
+  result.figures.push_back(
+      {"supervisor_frames_dropped", static_cast<double>(frames_dropped_), "frames"});
+}
+
+}  // namespace hil::engine
