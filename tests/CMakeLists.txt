@@ -51,8 +51,14 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
   if(HIL_SANITIZE AND name MATCHES "_alloc_test$")
     continue()
   endif()
+  if(name STREQUAL "engine_realtime_threads_test" AND HIL_HAVE_FRANKA)
+    continue()  # links the libfranka stand-in, which would clash with the real library
+  endif()
   add_executable(${name} ${src})
-  if(name MATCHES "^fci_")
+  if(name STREQUAL "engine_realtime_threads_test")
+    # The engine with the FCI driver over the libfranka stand-in (hil::cli plus the shim).
+    target_link_libraries(${name} PRIVATE hil_test_support hil_franka_shim)
+  elseif(name MATCHES "^fci_")
     target_link_libraries(${name} PRIVATE hil_test_support_drivers hil_franka_shim)
     if(name STREQUAL "fci_arm_bench_test")
       target_link_libraries(${name} PRIVATE hil_arm_bench)  # the routine, without the real drivers
@@ -70,6 +76,9 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
   set(locks "")
   if(name STREQUAL "engine_emulation_test")
     set(locks RESOURCE_LOCK emulated_scenario_ports)
+  elseif(name STREQUAL "engine_realtime_threads_test")
+    # Real time on the wall clock: a test beside it on a 2-core machine steals its deadlines.
+    set(locks RUN_SERIAL TRUE)
   endif()
   gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                        PROPERTIES LABELS unit ${locks} ${sanitizer_env} DISCOVERY_TIMEOUT 60)

@@ -6,9 +6,18 @@
 // libfranka stand-in of the tests (tests/support/franka_shim, paced mode) and, later, the FCI
 // protocol server. The world loop pumps it (pumpCommands before a step, pump after it, as
 // hil/devices/emulation.hpp pumps every emulator); the client thread calls the client side.
-// Nothing blocks the world loop: states and commands cross in triple buffers (the newest wins,
-// as with FCI's UDP packets), requests in atomics. A tick without a new command is a lost
-// packet: the SimArm reuses the last torque and counts it (20 in a row abort the motion).
+// States and commands cross in triple buffers (the newest wins, as with FCI's UDP packets),
+// requests in atomics. Each command carries the number of the state it answers. A tick without
+// the answer to its state is a lost packet: the SimArm reuses the last torque and counts it (20
+// in a row abort the motion).
+//
+// The one wait: a robot's tick comes 1 ms after the last, so a client always has most of a
+// millisecond to answer. The world loop is not hard real time: after it was late it runs its
+// missed ticks back to back, which would give the client no time at all and lose commands that
+// were not late on the client's side (and two steps' torque change in one would then read as a
+// torque discontinuity). So while a motion runs, pumpCommands() gives the client up to
+// kAnswerWindowNs from the state's publication to answer it, and only waits when the world
+// catches up this fast; a client later than that has lost its packet, as on the real wire.
 //
 // Blocking requests (collision thresholds, error recovery) are what libfranka sends over TCP;
 // the client waits for the world loop to apply them, with a timeout.
@@ -37,17 +46,29 @@ class SimArmPort {
   /// Real-time. Before a physics step at world time `t` [ns]: the newest command, if a new one
   /// came; the client's requests.
   void pumpCommands(TimeNs t) noexcept {
-    if (commands_.fetch()) (void)arm_.write(t, commands_.front());
+    const TimeNs deadline = published_at_ + kAnswerWindowNs;
+    for (;;) {
+      if (commands_.fetch()) latest_ = commands_.front();
+      const bool in_motion = latest_.tick + kMaxCyclesWithoutAnswer >= published_;
+      if (latest_.tick >= published_ || !in_motion || drivers::monotonicNs() >= deadline) break;
+      drivers::sleepNs(10'000);
+    }
+    if (latest_.tick > applied_tick_) {
+      (void)arm_.write(t, latest_.command);
+      applied_tick_ = latest_.tick;
+    }
     applyRequests();
   }
   /// Real-time. After a physics step (and during set-up): the state at `t` goes out.
   void pump(TimeNs t) noexcept {
     applyRequests();
     if (silent_.load(std::memory_order_relaxed)) return;
-    controllers::ArmState& s = states_.back();
-    (void)arm_.read(t, s);
+    TaggedState& s = states_.back();
+    (void)arm_.read(t, s.state);
+    s.tick = ++published_;
     states_.publish();
-    ticks_.fetch_add(1, std::memory_order_release);
+    published_at_ = drivers::monotonicNs();
+    ticks_.store(published_, std::memory_order_release);
   }
   /// The robot stops sending (a cable pulled): no new states until unsilenced. Any thread.
   void setSilent(bool silent) noexcept { silent_.store(silent, std::memory_order_relaxed); }
@@ -57,15 +78,18 @@ class SimArmPort {
   [[nodiscard]] std::uint64_t ticks() const noexcept {
     return ticks_.load(std::memory_order_acquire);
   }
-  /// The newest state; false before the first. Real-time.
-  bool latestState(controllers::ArmState& out) noexcept {
+  /// The newest state and its number (from 1); false before the first. Real-time.
+  bool latestState(controllers::ArmState& out, std::uint64_t& tick) noexcept {
     if (ticks() == 0) return false;  // acquire: the first publish happened before
     (void)states_.fetch();
-    out = states_.front();
+    out = states_.front().state;
+    tick = states_.front().tick;
     return true;
   }
-  /// The torque command for the next step. Real-time.
-  void submit(const controllers::ArmCommand& command) noexcept { commands_.write(command); }
+  /// The torque command answering state number `tick`, for the next step. Real-time.
+  void submit(const controllers::ArmCommand& command, std::uint64_t tick) noexcept {
+    commands_.write({command, tick});
+  }
   /// FCI's Automatic Error Recovery command: sent, then the world loop passes it to the arm.
   void requestRecovery() noexcept { recovery_.store(true, std::memory_order_release); }
   /// FCI's Set Collision Behavior: waits until the world loop has applied it (at most
@@ -83,6 +107,17 @@ class SimArmPort {
 
  private:
   static constexpr int kIdle = 0, kRequested = 1, kApplied = 2, kRefused = 3;
+  static constexpr TimeNs kAnswerWindowNs = 500'000;
+  static constexpr std::uint64_t kMaxCyclesWithoutAnswer = 20;  // then not in a motion
+
+  struct TaggedState {
+    controllers::ArmState state;
+    std::uint64_t tick{0};
+  };
+  struct TaggedCommand {
+    controllers::ArmCommand command;
+    std::uint64_t tick{0};
+  };
 
   void applyRequests() noexcept {
     if (recovery_.exchange(false, std::memory_order_acq_rel)) {
@@ -100,8 +135,13 @@ class SimArmPort {
   }
 
   sim::SimArm& arm_;
-  runtime::TripleBuffer<controllers::ArmState> states_;
-  runtime::TripleBuffer<controllers::ArmCommand> commands_;
+  runtime::TripleBuffer<TaggedState> states_;
+  runtime::TripleBuffer<TaggedCommand> commands_;
+  // The world loop's own:
+  std::uint64_t published_{0};     // states published
+  TimeNs published_at_{0};         // wall clock of the last [ns]
+  TaggedCommand latest_;           // the newest command fetched
+  std::uint64_t applied_tick_{0};  // the state the last applied command answered
   std::atomic<std::uint64_t> ticks_{0};
   std::atomic<bool> silent_{false};
   std::atomic<bool> recovery_{false};

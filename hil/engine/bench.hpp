@@ -95,6 +95,19 @@ struct SlotSnapshot {
   AvatarCycle av;
   controllers::AvatarArmMode av_mode{controllers::AvatarArmMode::kHold};
   bool valid{false};  ///< at least one cycle ran
+  /// The largest change between two consecutive written torques, per device cycle, so far
+  /// [Nm/s] (within_limits' torque rate, measured where every cycle is seen).
+  std::array<double, 7> max_torque_rate{};
+};
+
+/// within_limits' torque rate measured by the loop that steps a station, every cycle: in a
+/// real-time run the criteria see sampled frames, and two commands a frame apart may be two
+/// cycles apart (ArmObservation::rate_by_loop).
+struct TorqueRateTracker {
+  std::array<double, 7> tau_last{};  ///< the last written torque [Nm]
+  bool had_last{false};
+  std::array<double, 7> max_rate{};  ///< the largest change per 1 ms so far [Nm/s]
+  void track(bool wrote, const std::array<double, 7>& tau) noexcept;
 };
 
 /// A link message with the time its sender stamped it (the sender's loop clock) [ns].
@@ -134,6 +147,7 @@ class SelfClockedLoop final : public drivers::CycleSink {
   TimeNs t0_;                  // bench clock origin on CLOCK_MONOTONIC [ns]
   TimeNs offset_min_{-1};      // min over cycles of (wall - device time): the grid [ns]
   TimeNs last_device_now_{0};  // [ns]
+  TorqueRateTracker rate_;
 };
 
 /// One arm slot of the bench: its devices and what the criteria need to know about it.
@@ -175,6 +189,8 @@ struct ArmSlot {
   SideSignals sig;
   /// Real-time runs, self-clocked arms only: the arm's own loop (else null).
   std::unique_ptr<SelfClockedLoop> loop;
+  /// Real-time runs, the other arms: their torque rate, tracked by the world loop.
+  TorqueRateTracker world_rate;
 };
 
 /// An event's state during the run.
@@ -361,7 +377,7 @@ class Bench final : public Resolver {
   Observation sup_obs_;
   runtime::LoopStats world_stats_, sup_stats_;
   std::uint64_t frames_dropped_{0}, fire_requests_lost_{0};
-  std::vector<TimeNs> sup_fire_at_;  // supervisor: a condition's pending fire time (-1 none)
+  std::vector<TimeNs> sup_fire_at_;      // supervisor: a condition's pending fire time (-1 none)
   std::vector<std::uint8_t> sup_state_;  // supervisor: 0 waiting, 1 edge seen, 2 posted
   std::vector<std::uint8_t> sup_was_true_;
 

@@ -189,6 +189,7 @@ void Bench::buildStations() {
     if (av) {
       const sim::ArmInfo& info = world_->armInfo(av->arm_id);
       AvatarSideConfig cfg;
+      cfg.rate_limit_from_state = av->arm->clocking() == drivers::Clocking::kSelf;
       if (av_opts.stiffness)
         cfg.arm.stiffness = Eigen::Map<const Vector6d>(av_opts.stiffness->data());
       if (av_opts.damping) cfg.arm.damping = Eigen::Map<const Vector6d>(av_opts.damping->data());
@@ -210,6 +211,7 @@ void Bench::buildStations() {
     if (op) {
       const sim::ArmInfo& info = world_->armInfo(op->arm_id);
       OperatorSideConfig cfg;
+      cfg.rate_limit_from_state = op->arm->clocking() == drivers::Clocking::kSelf;
       cfg.sensor_link = info.ft_sensor_frame;
       cfg.hand_link = info.ee_link;
       cfg.arm.q_nullspace = startPosture(*op);

@@ -185,6 +185,7 @@ void Bench::fillObservation(TimeNs now) noexcept {
       a.teleop = c.arm.robot_mode == controllers::RobotMode::kMove;
       a.tau_d = c.command.tau_J;
       a.wrote = c.arm_ok && c.arm.robot_mode == controllers::RobotMode::kMove;
+
       // The rendered force: the force part of the avatar wrench that tau_h = J^T F renders.
       const double gain = operator_[idx(s->side)]->config().arm.feedback_gain;
       obs_.rendered_force[idx(s->side)] = c.rendering ? gain * c.H_F_avatar.head<3>().norm() : 0.0;
@@ -200,7 +201,22 @@ void Bench::fillObservation(TimeNs now) noexcept {
       a.X_SH_d = s->X_WS.inverse() * s->X_WR * c.X_RH_d;
       a.tau_d = c.command.tau_J;
       a.wrote = c.wrote;
+
       obs_.avatar_palm_W[idx(s->side)] = world_->pose(s->hand_body);
+    }
+  }
+  if (threaded_) {
+    for (std::size_t i = 0; i < 4; ++i) {
+      ArmSlot* s = slots_[i].get();
+      if (!s) continue;
+      ArmObservation& a = obs_.arms[i];
+      a.rate_by_loop = true;
+      if (s->loop) {
+        a.max_torque_rate = s->loop->snapshot.front().max_torque_rate;
+      } else {
+        s->world_rate.track(a.wrote, a.tau_d);
+        a.max_torque_rate = s->world_rate.max_rate;
+      }
     }
   }
   for (std::size_t i = 0; i < object_ids_.size(); ++i)

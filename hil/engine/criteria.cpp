@@ -464,7 +464,9 @@ class WithinLimitsEval final : public Base {
         if (arm.wrote) {
           worst(o, arms_[k], j, "commanded torque", std::abs(arm.tau_d[u]) - L.tau_max[j], "Nm");
         }
-        if (arm.wrote && had_last_[k]) {
+        if (arm.rate_by_loop) {
+          worst(o, arms_[k], j, "torque rate", arm.max_torque_rate[u] - 1000.0, "Nm/s");
+        } else if (arm.wrote && had_last_[k]) {
           worst(o, arms_[k], j, "torque rate",
                 std::abs(arm.tau_d[u] - tau_last_[k][u]) / 1e-3 - 1000.0, "Nm/s");
         }

@@ -61,6 +61,10 @@ struct ArmObservation {
   controllers::JointLimits limits;
   std::array<double, 7> tau_d{};  ///< torque the arm received this cycle (without gravity)
   bool wrote{false};              ///< a command reached the arm this cycle
+  /// Real-time runs, self-clocked arms: observations sample the arm's own loop, so its torque
+  /// rate is measured there, every device cycle; this is the largest so far [Nm/s].
+  bool rate_by_loop{false};
+  std::array<double, 7> max_torque_rate{};
 };
 
 /// When each event fired (NaN: not yet) and when its window ends (NaN: open to the end).

@@ -261,9 +261,10 @@ ScenarioResult runScenario(const scenario::Scenario& scenario, const RunOptions&
 void checkRunnable(const scenario::Scenario& scenario, const RunOptions& options) {
   if (Bench::needsRealtime(scenario, options) && options.realtime > 0.0 &&
       options.realtime != 1.0) {
-    throw SetupError(scenario.file.string() + ": this scenario has real devices (or a self-clocked " +
-                     "arm), which run in real time only: --realtime=" +
-                     std::to_string(options.realtime) + " is not 1");
+    throw SetupError(
+        scenario.file.string() + ": this scenario has real devices (or a self-clocked " +
+        "arm), which run in real time only: --realtime=" + std::to_string(options.realtime) +
+        " is not 1");
   }
   try {
     Bench bench(scenario, options.seed.value_or(scenario.seed), BenchMode::kCheck, options.emulate);

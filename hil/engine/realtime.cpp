@@ -22,6 +22,7 @@
 // ns. The world loop's tick k is at t0 + k ms and the world's time is k ms, so simulated and
 // wall time agree to the loop's lateness; a self-clocked loop stamps with the wall clock at
 // its callback. Sample ages (F/T freshness, link staleness) are thus judged on the wall clock.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -68,6 +69,17 @@ bool Bench::needsRealtime(const scenario::Scenario& s, const RunOptions& o) {
   return !o.emulate || hasSelfClockedArm(s) || o.realtime > 0.0;
 }
 
+void TorqueRateTracker::track(bool wrote, const std::array<double, 7>& tau) noexcept {
+  // FCI's check: backward Euler over its 1 ms cycle, between commands it receives in a row.
+  if (wrote && had_last) {
+    for (std::size_t j = 0; j < 7; ++j) {
+      max_rate[j] = std::max(max_rate[j], std::abs(tau[j] - tau_last[j]) / 1e-3);
+    }
+  }
+  had_last = wrote;
+  if (wrote) tau_last = tau;
+}
+
 void SelfClockedLoop::onCycle(TimeNs device_now, TimeNs /*dt*/) noexcept {
   const TimeNs wall = drivers::monotonicNs();
   const TimeNs now = wall - t0_;
@@ -87,6 +99,8 @@ void SelfClockedLoop::onCycle(TimeNs device_now, TimeNs /*dt*/) noexcept {
       if (op.step(now, down, up) && !up_out.push({now, up})) ++outbox_full;
       snap.op = op.cycle();
       snap.H_F_human = op.output().H_F_human;
+      rate_.track(op.cycle().arm_ok && op.cycle().arm.robot_mode == controllers::RobotMode::kMove,
+                  op.cycle().command.tau_J);
     } else {
       AvatarSideStation& av = *bench_.avatar_[idx(slot_.side)];
       std::optional<link::UpMessage> up;
@@ -96,8 +110,10 @@ void SelfClockedLoop::onCycle(TimeNs device_now, TimeNs /*dt*/) noexcept {
       if (av.step(now, up, down) && !down_out.push({now, down})) ++outbox_full;
       snap.av = av.cycle();
       snap.av_mode = av.output().mode;
+      rate_.track(av.cycle().wrote, av.cycle().command.tau_J);
     }
     snap.valid = true;
+    snap.max_torque_rate = rate_.max_rate;
     snapshot.publish();
   }
   stats.cycle(offset - offset_min_, drivers::monotonicNs() - wall, kPeriodNs);
@@ -288,8 +304,9 @@ void Bench::runRealtime(const RunOptions& options, ScenarioResult& result) {
   bool any = false;
   for (std::uint64_t k = 0;; ++k) {
     if (options.stop && options.stop()) {
-      result.error = "interrupted by a signal at t = " +
-                     std::to_string(static_cast<double>(seen) * 1e-3) + " s";
+      result.error =
+          "interrupted by a signal at t = " + std::to_string(static_cast<double>(seen) * 1e-3) +
+          " s";
       break;
     }
     const TimeNs deadline = t0_ + static_cast<TimeNs>(k) * kPeriodNs + kPeriodNs / 2;
@@ -335,7 +352,8 @@ void Bench::realtimeFigures(ScenarioResult& result) const {
         {loop + "_late_p50", static_cast<double>(s.lateness.percentile(0.5)) * 1e-9, "s"});
     result.figures.push_back(
         {loop + "_late_p99", static_cast<double>(s.lateness.percentile(0.99)) * 1e-9, "s"});
-    result.figures.push_back({loop + "_late_max", static_cast<double>(s.lateness.max()) * 1e-9, "s"});
+    result.figures.push_back(
+        {loop + "_late_max", static_cast<double>(s.lateness.max()) * 1e-9, "s"});
     result.figures.push_back(
         {loop + "_compute_p99", static_cast<double>(s.compute.percentile(0.99)) * 1e-9, "s"});
     result.figures.push_back({loop + "_overruns", static_cast<double>(s.overruns), "cycles"});

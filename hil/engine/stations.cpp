@@ -27,9 +27,16 @@ double ageOf(TimeNs now, TimeNs sent) noexcept { return static_cast<double>(now 
 /// the same for every arm, so a simulated arm sees what the real one would. The last value
 /// follows what the arm actually got.
 Vector7d rateLimited(const std::array<double, 7>& tau_d, Vector7d& tau_last) noexcept {
+  // (rate_limit_from_state: tau_last was just set from the arm's state; see the configs.)
   const Vector7d tau = controllers::limitTorqueRate(controllers::toVector(tau_d), tau_last, kDt);
   tau_last = tau;
   return tau;
+}
+
+/// What the arm got last cycle, as it reports it (FCI's tau_J_d); zero outside a motion.
+Vector7d receivedTorque(const controllers::ArmState& arm) noexcept {
+  return arm.robot_mode == controllers::RobotMode::kMove ? controllers::toVector(arm.tau_J_d)
+                                                         : Vector7d::Zero();
 }
 
 }  // namespace
@@ -104,6 +111,7 @@ bool OperatorSideStation::step(TimeNs now, const std::optional<link::DownMessage
   c.H_F_avatar = in.H_F_avatar;
   out_ = &controller_.step(in);
   c.command = out_->command;
+  if (config_.rate_limit_from_state) tau_last_ = receivedTorque(c.arm);
   c.command.tau_J = controllers::toArray(rateLimited(out_->command.tau_J, tau_last_));
   if (!arm_.write(now, c.command).ok()) tau_last_.setZero();  // see the avatar's
 
@@ -180,6 +188,7 @@ bool AvatarSideStation::step(TimeNs now, const std::optional<link::UpMessage>& u
     out_ = &controller_.step(c.arm, in);
     if (out_->request_recovery) (void)arm_.requestAutomaticErrorRecovery();
     c.command = out_->command;
+    if (config_.rate_limit_from_state) tau_last_ = receivedTorque(c.arm);
     c.command.tau_J = controllers::toArray(rateLimited(out_->command.tau_J, tau_last_));
     c.wrote = arm_.write(now, c.command).ok();
     // A refused command (reflex, user stop) did not reach the arm: the next one starts from

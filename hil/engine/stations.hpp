@@ -59,6 +59,11 @@ struct OperatorSideConfig {
   /// The glove brakes from the avatar's finger currents; off, they stay released (the paper's
   /// user study without haptic feedback).
   bool hand_feedback{true};
+  /// Rate-limit against the torque the arm reports it received last cycle (its tau_J_d; zero
+  /// outside a motion) instead of the last one written. For self-clocked arms, where a written
+  /// torque may not reach the robot (a motion's start, a lost packet), so that the limit is
+  /// the one FCI applies. Bench-clocked arms get every write, and keep the written one.
+  bool rate_limit_from_state{false};
 };
 
 /// What one operator cycle did (for signals and criteria).
@@ -123,6 +128,7 @@ struct AvatarSideConfig {
   controllers::HandMappingConfig hand_mapping;  ///< this side's hand, for finger feedback
   TimeNs hand_period{10'000'000};               ///< [ns] the hand is read and commanded at 100 Hz
   double ft_timeout{0.01};                      ///< [s]
+  bool rate_limit_from_state{false};            ///< as OperatorSideConfig's
 };
 
 struct AvatarCycle {

@@ -133,27 +133,27 @@ class Robot::Impl {
       robot.world().step();
       return currentState();
     }
-    constexpr std::int64_t kPeriod = 1'000'000, kTimeout = 100'000'000;  // [ns]
-    if (next_deadline_ == 0) next_deadline_ = hil::drivers::monotonicNs() + kPeriod / 2;
-    hil::drivers::sleepUntilNs(next_deadline_);
-    next_deadline_ += kPeriod;
-    const std::int64_t now = hil::drivers::monotonicNs();
-    if (next_deadline_ < now) next_deadline_ = now + kPeriod;  // overrun: stay on a grid
-    const std::uint64_t ticks = port->ticks();
-    if (ticks != last_ticks_) {
-      last_ticks_ = ticks;
-      last_new_state_ = now;
-    } else if (last_new_state_ != 0 && now - last_new_state_ > kTimeout) {
-      throw NetworkException("libfranka: UDP receive: Timeout");
+    // FCI's robot sends a state each 1 ms tick and applies the command that answers it at the
+    // next: the stand-in waits for the world loop's next state (polling the port: it is the
+    // network here), so each state is delivered once and each command meets its own tick.
+    constexpr std::int64_t kPoll = 20'000, kTimeout = 100'000'000;  // [ns]
+    const std::int64_t until = hil::drivers::monotonicNs() + kTimeout;
+    while (port->ticks() == last_ticks_) {
+      if (hil::drivers::monotonicNs() > until) {
+        throw NetworkException("libfranka: UDP receive: Timeout");
+      }
+      hil::drivers::sleepNs(kPoll);
     }
+    last_ticks_ = port->ticks();
     return currentState();
   }
 
   RobotState currentState() {
     hil::controllers::ArmState a;
     if (hil::devices::SimArmPort* port = robot.port()) {
-      if (!port->latestState(a)) throw NetworkException("libfranka: Connection timeout");
-      if (last_new_state_ == 0) last_new_state_ = hil::drivers::monotonicNs();
+      if (!port->latestState(a, state_tick_)) {
+        throw NetworkException("libfranka: Connection timeout");
+      }
     } else {
       (void)robot.arm().read(robot.world().time(), a);
     }
@@ -164,7 +164,7 @@ class Robot::Impl {
   /// shows as the next state's mode, as on the wire).
   bool write(const hil::controllers::ArmCommand& command) {
     if (hil::devices::SimArmPort* port = robot.port()) {
-      port->submit(command);
+      port->submit(command, state_tick_);
       return true;
     }
     return robot.arm().write(robot.world().time(), command).ok();
@@ -212,9 +212,8 @@ class Robot::Impl {
   franka_shim::SimRobot& robot;
 
  private:
-  std::int64_t next_deadline_{0};   // paced: the next state's wall-clock deadline [ns]
-  std::uint64_t last_ticks_{0};     // paced: the port's tick count at the last new state
-  std::int64_t last_new_state_{0};  // paced: when it came [ns]
+  std::uint64_t last_ticks_{0};  // paced: the port's tick count at the last state delivered
+  std::uint64_t state_tick_{0};  // paced: the number of the state the next command answers
 };
 
 Robot::Robot(const std::string& franka_address, RealtimeConfig /*realtime_config*/,

@@ -13,10 +13,10 @@
 //
 // Paced mode (the second constructor): the World is stepped by someone else, the bench's world
 // loop in a real-time run, and the robot is reached through a hil::devices::SimArmPort. The
-// stand-in is then self-clocked as FCI is: each state is the port's newest, delivered on the
-// stand-in's own 1 kHz wall-clock grid (started when the first state is asked for, half a
-// period off the world's so the two clocks do not beat), and commands go into the port. A port
-// that publishes nothing new for 100 ms is a lost connection (libfranka's NetworkException).
+// stand-in is then clocked as FCI is, by the robot: each state the world loop publishes is
+// delivered once, when it comes (the robot's 1 kHz packet), and the command that answers it goes
+// into the port for the world's next step. A port that publishes nothing new for 100 ms is a
+// lost connection (libfranka's NetworkException).
 #pragma once
 
 #include <cstdint>
