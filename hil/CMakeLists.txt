@@ -103,7 +103,7 @@ add_custom_command(OUTPUT ${HIL_UPLOT_CPP}
   DEPENDS ${HIL_UPLOT_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/report/embed.cmake
   COMMENT "Embedding uPlot into the report writer" VERBATIM)
 hil_library(hil_report report
-  report/junit.cpp report/json_report.cpp report/summary.cpp
+  report/junit.cpp report/json_report.cpp report/summary.cpp report/sweep.cpp
   report/series.cpp report/report_observer.cpp report/report_page.cpp ${HIL_UPLOT_CPP}
   render/scene.cpp render/camera.cpp render/renderer.cpp render/png.cpp render/video.cpp)
 target_link_libraries(hil_report PUBLIC hil::engine hil::util

@@ -76,6 +76,80 @@ std::vector<fs::path> shard(std::vector<fs::path> files, ShardSpec spec) {
   return shard(std::move(files), spec.index, spec.count);
 }
 
+// ---- seed sweeps ------------------------------------------------------------------------
+
+std::vector<std::uint64_t> parseSeedList(std::string_view text) {
+  const auto bad = [&](std::string_view item, const std::string& why) {
+    throw std::invalid_argument(
+        "invalid seed list '" + terminalSafe(text) +
+        "': " + (item.empty() ? std::string() : "'" + terminalSafe(item) + "': ") + why);
+  };
+  const std::string expected =
+      "expected seeds N or ranges A-B (A <= B) separated by commas, e.g. 1-10 or 1-3,7";
+  if (text.empty()) bad({}, "no seeds; " + expected);
+  const auto number = [&](std::string_view item, std::string_view s) {
+    std::uint64_t v = 0;
+    // from_chars on an unsigned type takes no sign, spaces or base prefix: digits only.
+    const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+    if (r.ec == std::errc::result_out_of_range) bad(item, "a seed is at most 2^64 - 1");
+    if (s.empty() || r.ec != std::errc{} || r.ptr != s.data() + s.size()) bad(item, expected);
+    return v;
+  };
+  std::vector<std::uint64_t> seeds;
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t comma = text.find(',', start);
+    const std::string_view item = text.substr(
+        start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
+    if (item.empty()) bad({}, "an empty item; " + expected);
+    const std::size_t dash = item.find('-');
+    const std::uint64_t first = number(item, item.substr(0, dash));
+    const std::uint64_t last =
+        dash == std::string_view::npos ? first : number(item, item.substr(dash + 1));
+    if (last < first) bad(item, "a range A-B needs A <= B");
+    // Counted before anything is added, so 0-18446744073709551615 fails here, at once.
+    if (last - first >= kMaxSeeds || seeds.size() + (last - first) + 1 > kMaxSeeds)
+      bad(item, "more than " + std::to_string(kMaxSeeds) + " seeds");
+    for (std::uint64_t s = first;; ++s) {
+      seeds.push_back(s);
+      if (s == last) break;
+    }
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  std::sort(seeds.begin(), seeds.end());
+  const auto twice = std::adjacent_find(seeds.begin(), seeds.end());
+  if (twice != seeds.end()) bad({}, "seed " + std::to_string(*twice) + " is named twice");
+  return seeds;
+}
+
+std::vector<RunItem> sweepRuns(const std::vector<fs::path>& files,
+                               const std::vector<std::uint64_t>& seeds) {
+  std::vector<RunItem> runs;
+  runs.reserve(files.size() * std::max<std::size_t>(1, seeds.size()));
+  for (const fs::path& f : files) {
+    if (seeds.empty()) runs.push_back({f, std::nullopt});
+    for (std::uint64_t s : seeds) runs.push_back({f, s});
+  }
+  return runs;
+}
+
+std::vector<RunItem> shardRuns(std::vector<RunItem> runs, ShardSpec spec) {
+  if (spec.count == 0 || spec.index == 0 || spec.index > spec.count) {
+    throw std::invalid_argument("shard " + std::to_string(spec.index) + "/" +
+                                std::to_string(spec.count) + ": expected 1 <= K <= N");
+  }
+  // std::optional orders none before every value; stable, so equal runs keep their order.
+  std::stable_sort(runs.begin(), runs.end(), [](const RunItem& a, const RunItem& b) {
+    if (a.file != b.file) return a.file < b.file;
+    return a.seed < b.seed;
+  });
+  std::vector<RunItem> mine;
+  for (std::size_t i = spec.index - 1; i < runs.size(); i += spec.count)
+    mine.push_back(std::move(runs[i]));
+  return mine;
+}
+
 // ---- signals ----------------------------------------------------------------------------
 
 namespace {
@@ -219,9 +293,11 @@ std::string signalName(int sig) {
 
 }  // namespace
 
-std::string progressLine(std::size_t done, std::size_t total, const ScenarioResult& r) {
-  std::string line = "[" + std::to_string(done) + "/" + std::to_string(total) + "] " +
-                     terminalSafe(r.name.empty() ? r.file : r.name) + " " +
+std::string progressLine(std::size_t done, std::size_t total, const ScenarioResult& r,
+                         bool seed_in_name) {
+  std::string name = terminalSafe(r.name.empty() ? r.file : r.name);
+  if (seed_in_name) name += "[seed=" + std::to_string(r.seed) + "]";
+  std::string line = "[" + std::to_string(done) + "/" + std::to_string(total) + "] " + name + " " +
                      (r.passed() ? "PASS" : "FAIL") + " " + fixedNumber(r.wall_s, 1) + " s";
   if (!r.completed) {
     line += " (broke off: " + terminalSafe(r.error.empty() ? "no reason given" : r.error) + ")";
@@ -424,19 +500,22 @@ double secondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-ScenarioResult notCompleted(const fs::path& file, std::string why) {
+ScenarioResult notCompleted(const RunItem& item, std::string why) {
+  const fs::path& file = item.file;
   ScenarioResult r;
   // The scenario's name is in the file, which only RunOne reads; the stem is what this
   // repository's files are named after (scenarios/ci/free-space-tracking.yaml holds
   // `scenario: free-space-tracking`), so it is the best name available.
   r.name = file.stem().string();
   r.file = file.string();
+  // The file's own seed is in the file too; 0 stands for it, as the JUnit property says.
+  r.seed = item.seed.value_or(0);
   r.completed = false;
   r.error = std::move(why);
   return r;
 }
 
-ScenarioResult runGuarded(const RunOne& run_one, const fs::path& file) {
+ScenarioResult runGuarded(const RunItemFn& run_one, const RunItem& file) {
   const Clock::time_point start = Clock::now();
   std::string why;
   try {
@@ -453,19 +532,23 @@ ScenarioResult runGuarded(const RunOne& run_one, const fs::path& file) {
 
 class Reporter {
  public:
-  Reporter(BatchResult& out, std::ostream* progress)
-      : out_(out), have_(out.results.size(), false), progress_(progress) {}
+  Reporter(BatchResult& out, std::ostream* progress, bool seed_in_names)
+      : out_(out),
+        have_(out.results.size(), false),
+        progress_(progress),
+        seed_in_names_(seed_in_names) {}
   void finish(std::size_t index, ScenarioResult r) {
     out_.results[index] = std::move(r);
     have_[index] = true;
     ++done_;
     if (progress_ != nullptr) {
-      *progress_ << progressLine(done_, out_.results.size(), out_.results[index]) << '\n'
+      *progress_ << progressLine(done_, out_.results.size(), out_.results[index], seed_in_names_)
+                 << '\n'
                  << std::flush;
     }
   }
   /// Files never started (a stop arrived first), in input order.
-  void fillNotRun(const std::vector<fs::path>& files, int sig) {
+  void fillNotRun(const std::vector<RunItem>& files, int sig) {
     for (std::size_t i = 0; i < files.size(); ++i) {
       if (!have_[i])
         out_.results[i] = notCompleted(files[i], "not run: interrupted by " + signalName(sig));
@@ -476,14 +559,15 @@ class Reporter {
   BatchResult& out_;
   std::vector<bool> have_;
   std::ostream* progress_;
+  bool seed_in_names_;
   std::size_t done_{0};
 };
 
-BatchResult runInProcess(const std::vector<fs::path>& files, const RunOne& run_one,
+BatchResult runInProcess(const std::vector<RunItem>& files, const RunItemFn& run_one,
                          const BatchOptions& options) {
   BatchResult out;
   out.results.resize(files.size());
-  Reporter reporter(out, options.progress);
+  Reporter reporter(out, options.progress, options.seed_in_names);
   SignalScope signals(/*in_process=*/true, /*wake_fd=*/-1, /*watch_children=*/false);
   for (std::size_t i = 0; i < files.size() && !stopRequested(); ++i) {
     reporter.finish(i, runGuarded(run_one, files[i]));
@@ -531,7 +615,7 @@ struct Child {
   bool killed{false};  ///< we sent SIGKILL
 };
 
-[[noreturn]] void childMain(int fd, const fs::path& file, const RunOne& run_one,
+[[noreturn]] void childMain(int fd, const RunItem& file, const RunItemFn& run_one,
                             const sigset_t& mask) {
   int code = 0;
   try {
@@ -564,7 +648,7 @@ void drain(Child& c) {
   }
 }
 
-ScenarioResult collect(const Child& c, const fs::path& file, bool have_status, int status, int stop,
+ScenarioResult collect(const Child& c, const RunItem& file, bool have_status, int status, int stop,
                        const BatchOptions& options) {
   std::string malformed;
   if (!c.data.empty()) {
@@ -593,11 +677,11 @@ ScenarioResult collect(const Child& c, const fs::path& file, bool have_status, i
   return r;
 }
 
-BatchResult runForked(const std::vector<fs::path>& files, const RunOne& run_one,
+BatchResult runForked(const std::vector<RunItem>& files, const RunItemFn& run_one,
                       const BatchOptions& options) {
   BatchResult out;
   out.results.resize(files.size());
-  Reporter reporter(out, options.progress);
+  Reporter reporter(out, options.progress, options.seed_in_names);
 
   int wake[2];
   if (::pipe(wake) != 0) {
@@ -762,12 +846,22 @@ BatchResult runForked(const std::vector<fs::path>& files, const RunOne& run_one,
 
 }  // namespace
 
-BatchResult runBatch(const std::vector<fs::path>& files, const RunOne& run_one,
+BatchResult runBatch(const std::vector<RunItem>& runs, const RunItemFn& run_one,
                      const BatchOptions& options) {
   if (options.jobs == 0) throw std::invalid_argument("hil run: --jobs must be at least 1");
   if (!run_one) throw std::invalid_argument("runBatch: no function to run the files with");
-  if (options.jobs == 1 && !options.isolate) return runInProcess(files, run_one, options);
-  return runForked(files, run_one, options);
+  if (options.jobs == 1 && !options.isolate) return runInProcess(runs, run_one, options);
+  return runForked(runs, run_one, options);
+}
+
+BatchResult runBatch(const std::vector<fs::path>& files, const RunOne& run_one,
+                     const BatchOptions& options) {
+  if (!run_one) throw std::invalid_argument("runBatch: no function to run the files with");
+  std::vector<RunItem> runs;
+  runs.reserve(files.size());
+  for (const fs::path& f : files) runs.push_back({f, std::nullopt});
+  return runBatch(
+      runs, [&run_one](const RunItem& item) { return run_one(item.file); }, options);
 }
 
 BatchResult runBatch(const std::vector<fs::path>& files, unsigned jobs, const RunOne& run_one,

@@ -63,8 +63,14 @@ int main(int argc, char** argv) {
       ->expected(0, 1);
   run_cmd->add_option("--jobs", run_opts.jobs, "scenarios run in parallel processes (default 1)");
   run_cmd->add_option("--shard", run_opts.shard,
-                      "run only shard K of N of the files (K/N, from 1)");
+                      "run only shard K of N of the runs: the files, or with --seeds the file x "
+                      "seed pairs (K/N, from 1)");
   auto* seed_opt = run_cmd->add_option("--seed", run_seed, "replace every scenario's seed");
+  std::string run_seeds;
+  auto* seeds_opt =
+      run_cmd->add_option("--seeds", run_seeds,
+                          "run every scenario once per seed, replacing its own: N, A-B or a list "
+                          "(1-3,7); two or more seeds name runs and files with the seed");
   run_cmd->add_flag("--progress,!--no-progress", run_progress,
                     "a progress line per scenario on stderr (default: when it is a terminal)");
   const std::string emulate_help =
@@ -207,6 +213,7 @@ int main(int argc, char** argv) {
         }
       }
       if (seed_opt->count() > 0) run_opts.seed = run_seed;
+      if (seeds_opt->count() > 0) run_opts.seeds = run_seeds;
       run_opts.progress = run_progress;
       return hil::cli::runCommand(run_opts, std::cout, std::cerr);
     }

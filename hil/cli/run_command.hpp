@@ -21,6 +21,10 @@ struct RunCommandOptions {
   unsigned jobs{1};
   std::string shard;  ///< "K/N" or empty
   std::optional<std::uint64_t> seed;
+  /// `--seeds`: a seed list (batch.hpp parseSeedList), or empty. Each scenario runs once per
+  /// seed. Exclusive with `seed`. Naming one seed is the same as `seed` (names unchanged);
+  /// two or more make a sweep (report/sweep.hpp: names, files, grouping).
+  std::optional<std::string> seeds;
   bool progress{false};  ///< progress lines on stderr (default: when stderr is a terminal)
   /// Real-device URIs of emulatable kinds run against in-process wire emulators backed by the
   /// simulated devices (engine.hpp, RunOptions::emulate).

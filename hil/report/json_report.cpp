@@ -1,7 +1,9 @@
 #include "hil/report/json_report.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 
 #include "hil/util/text.hpp"
 
@@ -114,9 +116,58 @@ void scenario(std::string& out, const ScenarioResult& r, bool last) {
   out += last ? "\n" : ",\n";
 }
 
+// The "sweep" section: one entry per scenario (json_report.hpp).
+void sweep(std::string& out, const std::vector<ScenarioResult>& results) {
+  std::vector<std::uint64_t> seeds;
+  for (const ScenarioResult& r : results) seeds.push_back(r.seed);
+  std::sort(seeds.begin(), seeds.end());
+  seeds.erase(std::unique(seeds.begin(), seeds.end()), seeds.end());
+  const auto list = [](const std::vector<std::uint64_t>& v) {
+    std::string s = "[";
+    for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + std::to_string(v[i]);
+    return s + "]";
+  };
+  out += "  \"sweep\": {\n    \"seeds\": " + list(seeds) + ",\n    \"scenarios\": ";
+  const std::vector<SweepGroup> groups = groupBySweep(results);
+  if (groups.empty()) {
+    out += "[]\n  },\n";
+    return;
+  }
+  out += "[\n";
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    const SweepGroup& group = groups[g];
+    std::vector<std::uint64_t> group_seeds;
+    std::vector<std::uint64_t> failed_seeds;
+    for (std::size_t i : group.runs) {
+      group_seeds.push_back(results[i].seed);
+      if (!results[i].passed()) failed_seeds.push_back(results[i].seed);
+    }
+    const std::string in = "        ";
+    out += "      {\n";
+    out += in + "\"name\": " + jsonString(group.name) + ",\n";
+    out += in + "\"file\": " + jsonString(group.file) + ",\n";
+    out += in + "\"runs\": " + std::to_string(group.runs.size()) + ",\n";
+    out += in + "\"passed\": " + std::to_string(group.passed) + ",\n";
+    out += in + "\"failed\": " + std::to_string(group.runs.size() - group.passed) + ",\n";
+    out += in + "\"seeds\": " + list(group_seeds) + ",\n";
+    out += in + "\"failed_seeds\": " + list(failed_seeds) + ",\n";
+    if (group.worst) {
+      const ScenarioResult& w = results[*group.worst];
+      out += in + "\"worst_seed\": " + std::to_string(w.seed) + ",\n";
+      out += in + "\"worst_completed\": " + boolean(w.completed) + ",\n";
+      out += in + "\"worst_failed_criteria\": " + std::to_string(failedCriteria(w)) + "\n";
+    } else {
+      out += in + "\"worst_seed\": null,\n" + in + "\"worst_completed\": null,\n" + in +
+             "\"worst_failed_criteria\": null\n";
+    }
+    out += std::string("      }") + (g + 1 < groups.size() ? ",\n" : "\n");
+  }
+  out += "    ]\n  },\n";
+}
+
 }  // namespace
 
-std::string jsonReport(const std::vector<ScenarioResult>& results) {
+std::string jsonReport(const std::vector<ScenarioResult>& results, RunNaming naming) {
   std::size_t passed = 0;
   std::size_t incomplete = 0;
   std::size_t criteria = 0;
@@ -143,6 +194,7 @@ std::string jsonReport(const std::vector<ScenarioResult>& results) {
          ", \"criteria_failed\": " + std::to_string(criteria - criteria_passed) +
          ", \"simulated_s\": " + jsonNumber(simulated) + ", \"wall_s\": " + jsonNumber(wall) +
          "},\n";
+  if (naming.seed_in_names) sweep(out, results);
   out += "  \"scenarios\": ";
   if (results.empty()) {
     out += "[]\n";
@@ -157,9 +209,9 @@ std::string jsonReport(const std::vector<ScenarioResult>& results) {
   return out;
 }
 
-void writeJsonReport(const std::filesystem::path& path,
-                     const std::vector<ScenarioResult>& results) {
-  writeFileAtomically(path, jsonReport(results));
+void writeJsonReport(const std::filesystem::path& path, const std::vector<ScenarioResult>& results,
+                     RunNaming naming) {
+  writeFileAtomically(path, jsonReport(results, naming));
 }
 
 }  // namespace hil::report

@@ -5,6 +5,12 @@
 //     "passed": BOOL,                       // every scenario passed
 //     "totals": {"scenarios", "passed", "failed", "incomplete", "criteria",
 //                "criteria_passed", "criteria_failed", "simulated_s", "wall_s"},
+//     "sweep": {                            // only for a seed sweep (--seeds, 2 seeds or more)
+//       "seeds": [N, ...],                  // the seeds of these results, ascending
+//       "scenarios": [{"name", "file", "runs", "passed", "failed", "seeds": [N],
+//                      "failed_seeds": [N], "worst_seed" (N or null when all passed),
+//                      "worst_completed", "worst_failed_criteria"}]   // sweep.hpp: worst
+//     },
 //     "scenarios": [{
 //       "name", "file", "seed", "passed", "completed", "error" (string, "" when none),
 //       "duration_s", "simulated_s", "wall_s", "recording" ("" when none),
@@ -17,7 +23,9 @@
 //
 // Numbers are the shortest text that reads back as the same double; NaN and infinities are
 // null (JSON has no such numbers). Figures are lists, not objects, so their order is kept.
-// "seed" is written exactly (a reader in JavaScript loses digits above 2^53).
+// "seed" is written exactly (a reader in JavaScript loses digits above 2^53). In a sweep,
+// "scenarios" keeps one entry per run (name without the seed, "seed" says which) in the order
+// run; "sweep" groups them, in the order each scenario first appears.
 #pragma once
 
 #include <filesystem>
@@ -26,6 +34,7 @@
 #include <vector>
 
 #include "hil/engine/result.hpp"
+#include "hil/report/sweep.hpp"
 
 namespace hil::report {
 
@@ -43,9 +52,11 @@ using engine::ScenarioResult;
 [[nodiscard]] std::string jsonNumber(double v);
 
 /// The whole document for `results`, in their order; pretty-printed, ends with a newline.
-[[nodiscard]] std::string jsonReport(const std::vector<ScenarioResult>& results);
+[[nodiscard]] std::string jsonReport(const std::vector<ScenarioResult>& results,
+                                     RunNaming naming = {});
 
 /// Writes jsonReport(results) to `path` atomically. Throws std::runtime_error when it cannot.
-void writeJsonReport(const std::filesystem::path& path, const std::vector<ScenarioResult>& results);
+void writeJsonReport(const std::filesystem::path& path, const std::vector<ScenarioResult>& results,
+                     RunNaming naming = {});
 
 }  // namespace hil::report

@@ -59,11 +59,14 @@ std::string figureLines(const std::vector<Figure>& figures) {
   return s;
 }
 
-std::string suiteName(const ScenarioResult& r) {
+std::string suiteName(const ScenarioResult& r, RunNaming naming) {
   // A child process that died before reporting leaves no name (batch.cpp fills in the file's
   // stem, but keep the document valid whatever the caller passes).
-  if (!r.name.empty()) return r.name;
-  return std::filesystem::path(r.file).stem().string();
+  if (!r.name.empty()) return runName(r, naming);
+  ScenarioResult named;
+  named.name = std::filesystem::path(r.file).stem().string();
+  named.seed = r.seed;
+  return runName(named, naming);
 }
 
 void attr(std::string& out, const char* name, std::string_view value) {
@@ -81,14 +84,8 @@ void property(std::string& out, std::string_view name, std::string_view value) {
   out += "/>\n";
 }
 
-std::size_t failedCriteria(const ScenarioResult& r) {
-  std::size_t n = 0;
-  for (const auto& c : r.criteria) n += c.passed ? 0 : 1;
-  return n;
-}
-
-void writeSuite(std::string& out, const ScenarioResult& r) {
-  const std::string name = suiteName(r);
+void writeSuite(std::string& out, const ScenarioResult& r, RunNaming naming) {
+  const std::string name = suiteName(r, naming);
   out += "  <testsuite";
   attr(out, "name", name);
   attr(out, "tests", std::to_string(r.criteria.size() + 1));
@@ -151,7 +148,7 @@ void writeSuite(std::string& out, const ScenarioResult& r) {
 
 }  // namespace
 
-std::string junitXml(const std::vector<ScenarioResult>& results) {
+std::string junitXml(const std::vector<ScenarioResult>& results, RunNaming naming) {
   std::size_t tests = 0;
   std::size_t failures = 0;
   std::size_t errors = 0;
@@ -169,13 +166,14 @@ std::string junitXml(const std::vector<ScenarioResult>& results) {
   attr(out, "errors", std::to_string(errors));
   attr(out, "time", seconds(wall));
   out += ">\n";
-  for (const auto& r : results) writeSuite(out, r);
+  for (const auto& r : results) writeSuite(out, r, naming);
   out += "</testsuites>\n";
   return out;
 }
 
-void writeJunit(const std::filesystem::path& path, const std::vector<ScenarioResult>& results) {
-  writeFileAtomically(path, junitXml(results));
+void writeJunit(const std::filesystem::path& path, const std::vector<ScenarioResult>& results,
+                RunNaming naming) {
+  writeFileAtomically(path, junitXml(results, naming));
 }
 
 }  // namespace hil::report

@@ -4,6 +4,7 @@
 //
 //   <testsuites name="hil" tests= failures= errors= time=>
 //     <testsuite name=SCENARIO tests= failures= errors= skipped="0" time=WALL_S>
+//       (a seed sweep: name=SCENARIO[seed=N], and every classname likewise; sweep.hpp)
 //       <properties> file, seed, duration_s, simulated_s, completed, [recording],
 //                    figure.NAME = "VALUE[ UNIT]" for every scenario figure </properties>
 //       <testcase classname=SCENARIO name=CRITERION_ID time="0">
@@ -28,6 +29,7 @@
 #include <vector>
 
 #include "hil/engine/result.hpp"
+#include "hil/report/sweep.hpp"
 
 namespace hil::report {
 
@@ -48,10 +50,12 @@ enum class XmlContext { attribute, text };
                                     XmlContext context = XmlContext::attribute);
 
 /// The JUnit document for `results`, in their order. UTF-8, ends with a newline.
-[[nodiscard]] std::string junitXml(const std::vector<ScenarioResult>& results);
+[[nodiscard]] std::string junitXml(const std::vector<ScenarioResult>& results,
+                                   RunNaming naming = {});
 
 /// Writes junitXml(results) to `path` atomically (writeFileAtomically). Throws
 /// std::runtime_error naming the path when it cannot.
-void writeJunit(const std::filesystem::path& path, const std::vector<ScenarioResult>& results);
+void writeJunit(const std::filesystem::path& path, const std::vector<ScenarioResult>& results,
+                RunNaming naming = {});
 
 }  // namespace hil::report

@@ -291,7 +291,7 @@ struct ReportObserver::Impl {
     }
 
     fs::create_directories(options.dir);
-    const std::string stem = reportFileStem(name);
+    const std::string stem = reportFileStem(name) + options.file_suffix;
     if (options.render) renderFrames(frames, page_data);
     if (options.render && options.video) makeVideo(stem, page_data);
     page = options.dir / (stem + ".html");

@@ -6,7 +6,7 @@
 // At the end (onFinish, off the loop): the key frames are rendered (start, each event, the
 // moment each failed criterion failed, the end) from two cameras, an MP4 of the whole run is
 // made from the snapshots when ffmpeg is on the PATH, and DIR/<stem>.html is written
-// (report_page.hpp; stem = reportFileStem(scenario name)).
+// (report_page.hpp; stem = reportFileStem(scenario name) + file_suffix).
 //
 // Plotted (where the scenario has the signal; names from hil/scenario/signals.hpp):
 //   tracking error   |avatar/<side>/arm/palm_pose[0..2] - palm_pose_d[0..2]| [mm]
@@ -32,7 +32,10 @@
 namespace hil::report {
 
 struct ReportOptions {
-  std::filesystem::path dir;      ///< where the page (and video) go; created if missing
+  std::filesystem::path dir;  ///< where the page (and video) go; created if missing
+  /// Added to the file stem of the page and video: "-seedN" in a seed sweep (sweep.hpp), so
+  /// the runs of one scenario do not overwrite each other; "" otherwise.
+  std::string file_suffix;
   double sample_hz{50.0};         ///< plot points per second (before any halving)
   std::size_t max_points{30000};  ///< per series: 10 min at 50 Hz before the rate halves
   double snapshot_hz{10.0};       ///< scene snapshots per second (failure frames, the video)

@@ -407,8 +407,8 @@ std::string scenarioPageHtml(const PageData& p) {
   return h;
 }
 
-std::string reportIndexHtml(const fs::path& dir,
-                            const std::vector<engine::ScenarioResult>& results) {
+std::string reportIndexHtml(const fs::path& dir, const std::vector<engine::ScenarioResult>& results,
+                            RunNaming naming) {
   std::size_t passed = 0;
   for (const auto& r : results) passed += r.passed() ? 1U : 0U;
   const bool all = passed == results.size();
@@ -426,12 +426,13 @@ std::string reportIndexHtml(const fs::path& dir,
   for (const engine::ScenarioResult& r : results) {
     std::size_t ok = 0;
     for (const auto& c : r.criteria) ok += c.passed ? 1U : 0U;
-    const std::string page = reportFileStem(r.name) + ".html";
+    const std::string page = reportFileStem(r.name) + runFileSuffix(r.seed, naming) + ".html";
+    const std::string name = runName(r, naming);
     std::error_code ec;
     const bool has_page = fs::exists(dir / page, ec);
     h += "<tr><td>";
-    h += has_page ? "<a href=\"" + htmlEscape(page) + "\">" + htmlEscape(r.name) + "</a>"
-                  : htmlEscape(r.name);
+    h += has_page ? "<a href=\"" + htmlEscape(page) + "\">" + htmlEscape(name) + "</a>"
+                  : htmlEscape(name);
     h += std::string("</td><td><span class=\"verdict ") + (r.passed() ? "pass" : "fail") + "\">" +
          (r.passed() ? "PASS" : "FAIL") + "</span></td><td class=\"num\">" + std::to_string(ok) +
          " / " + std::to_string(r.criteria.size()) + "</td><td class=\"num\">" +
@@ -447,8 +448,9 @@ std::string reportIndexHtml(const fs::path& dir,
   return h;
 }
 
-void writeReportIndex(const fs::path& dir, const std::vector<engine::ScenarioResult>& results) {
-  util::writeFileAtomically(dir / "index.html", reportIndexHtml(dir, results));
+void writeReportIndex(const fs::path& dir, const std::vector<engine::ScenarioResult>& results,
+                      RunNaming naming) {
+  util::writeFileAtomically(dir / "index.html", reportIndexHtml(dir, results, naming));
 }
 
 }  // namespace hil::report

@@ -17,6 +17,7 @@
 
 #include "hil/engine/result.hpp"
 #include "hil/report/series.hpp"
+#include "hil/report/sweep.hpp"
 
 namespace hil::report {
 
@@ -67,12 +68,14 @@ struct PageData {
 [[nodiscard]] std::string scenarioPageHtml(const PageData& page);
 
 /// The index of a run: one row per result (pass/fail, criteria passed, times, the error of a
-/// broken-off run), linking the scenario's page where `dir` has one.
+/// broken-off run), linking the scenario's page where `dir` has one. In a seed sweep each row
+/// is named `name[seed=N]` and links `<stem>-seedN.html` (sweep.hpp).
 [[nodiscard]] std::string reportIndexHtml(const std::filesystem::path& dir,
-                                          const std::vector<engine::ScenarioResult>& results);
+                                          const std::vector<engine::ScenarioResult>& results,
+                                          RunNaming naming = {});
 /// Writes `dir`/index.html (atomically, creating `dir`).
 void writeReportIndex(const std::filesystem::path& dir,
-                      const std::vector<engine::ScenarioResult>& results);
+                      const std::vector<engine::ScenarioResult>& results, RunNaming naming = {});
 
 /// Text for HTML content and attribute values: & < > " ' escaped, invalid UTF-8 and control
 /// bytes written as \xNN (hil/util/text.hpp).

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <ostream>
 
 #include "hil/util/text.hpp"
@@ -55,6 +56,19 @@ std::string rtf(const ScenarioResult& r) {
   return fixedNumber(r.simulated_s / r.wall_s, 1);
 }
 
+void appendFailures(std::string& out, const ScenarioResult& r, const std::string& indent) {
+  for (const auto& c : r.criteria) {
+    if (c.passed) continue;
+    out += indent + "FAIL " + terminalSafe(c.id) + " (" + terminalSafe(c.type) +
+           "): " + terminalSafe(c.message()) + "\n";
+  }
+  if (!r.completed) {
+    out += indent + "broke off at t = " + fixedNumber(r.simulated_s, 3) + " s of " +
+           fixedNumber(r.duration_s, 3) +
+           " s: " + terminalSafe(r.error.empty() ? std::string("no reason given") : r.error) + "\n";
+  }
+}
+
 std::string plural(std::size_t n, const char* word) {
   return std::to_string(n) + " " + word + (n == 1 ? "" : "s");
 }
@@ -85,17 +99,7 @@ std::string summaryTable(const std::vector<ScenarioResult>& results) {
            padLeft(fixedNumber(r.simulated_s, 3), 11) + "  " +
            padLeft(fixedNumber(r.wall_s, 3), 8) + "  " + padLeft(rtf(r), 6) + "  " +
            (r.passed() ? "PASS" : "FAIL") + "\n";
-    for (const auto& c : r.criteria) {
-      if (c.passed) continue;
-      out += "    FAIL " + terminalSafe(c.id) + " (" + terminalSafe(c.type) +
-             "): " + terminalSafe(c.message()) + "\n";
-    }
-    if (!r.completed) {
-      out += "    broke off at t = " + fixedNumber(r.simulated_s, 3) + " s of " +
-             fixedNumber(r.duration_s, 3) +
-             " s: " + terminalSafe(r.error.empty() ? std::string("no reason given") : r.error) +
-             "\n";
-    }
+    appendFailures(out, r, "    ");
   }
   out += plural(results.size(), "scenario") + ": " + std::to_string(passed) + " passed, " +
          std::to_string(results.size() - passed) + " failed; " + std::to_string(criteria_passed) +
@@ -104,8 +108,63 @@ std::string summaryTable(const std::vector<ScenarioResult>& results) {
   return out;
 }
 
-void printSummary(std::ostream& out, const std::vector<ScenarioResult>& results) {
-  out << summaryTable(results);
+std::string sweepSummaryTable(const std::vector<ScenarioResult>& results) {
+  const std::vector<SweepGroup> groups = groupBySweep(results);
+  std::size_t name_width = columns("scenario");
+  for (const SweepGroup& g : groups) {
+    name_width = std::max(name_width, columns(terminalSafe(g.name.empty() ? g.file : g.name)));
+  }
+  std::string out = padRight("scenario", name_width) +
+                    "  runs  passed  failed  criteria failed  worst seed  result\n";
+  std::size_t passed = 0;
+  std::size_t criteria = 0;
+  std::size_t criteria_passed = 0;
+  double simulated = 0.0;
+  double wall = 0.0;
+  std::vector<std::uint64_t> seeds;
+  for (const auto& r : results) {
+    passed += r.passed() ? 1 : 0;
+    criteria += r.criteria.size();
+    criteria_passed += r.criteria.size() - failedCriteria(r);
+    simulated += r.simulated_s;
+    wall += r.wall_s;
+    if (std::find(seeds.begin(), seeds.end(), r.seed) == seeds.end()) seeds.push_back(r.seed);
+  }
+  for (const SweepGroup& g : groups) {
+    std::size_t failed_criteria = 0;
+    std::string failed_seeds;
+    for (std::size_t i : g.runs) {
+      failed_criteria += failedCriteria(results[i]);
+      if (!results[i].passed())
+        failed_seeds += (failed_seeds.empty() ? "" : ", ") + std::to_string(results[i].seed);
+    }
+    const std::string worst = g.worst ? std::to_string(results[*g.worst].seed) : "-";
+    out += padRight(terminalSafe(g.name.empty() ? g.file : g.name), name_width) + "  " +
+           padLeft(std::to_string(g.runs.size()), 4) + "  " + padLeft(std::to_string(g.passed), 6) +
+           "  " + padLeft(std::to_string(g.runs.size() - g.passed), 6) + "  " +
+           padLeft(std::to_string(failed_criteria), 15) + "  " + padLeft(worst, 10) + "  " +
+           (g.worst ? "FAIL" : "PASS") + "\n";
+    if (g.worst) {
+      const ScenarioResult& w = results[*g.worst];
+      out += "    failed on seed" + std::string(g.runs.size() - g.passed == 1 ? " " : "s ") +
+             failed_seeds + "; the worst, seed " + std::to_string(w.seed) + ":\n";
+      appendFailures(out, w, "      ");
+    }
+  }
+  out += plural(results.size(), "run") + " (" + plural(groups.size(), "scenario") + ", " +
+         plural(seeds.size(), "seed") + "): " + std::to_string(passed) + " passed, " +
+         std::to_string(results.size() - passed) + " failed; " + std::to_string(criteria_passed) +
+         "/" + std::to_string(criteria) + " criteria passed; " + fixedNumber(simulated, 3) +
+         " s simulated in " + fixedNumber(wall, 3) + " s\n";
+  return out;
+}
+
+std::string summaryTable(const std::vector<ScenarioResult>& results, RunNaming naming) {
+  return naming.seed_in_names ? sweepSummaryTable(results) : summaryTable(results);
+}
+
+void printSummary(std::ostream& out, const std::vector<ScenarioResult>& results, RunNaming naming) {
+  out << summaryTable(results, naming);
 }
 
 }  // namespace hil::report
