@@ -93,6 +93,31 @@ TEST(RdtFtSensor, StreamsAt500HzWithoutGaps) {
   EXPECT_TRUE(p.last_status.ok()) << p.last_status.reason;
 }
 
+TEST(RdtEmulator, BindsOnlyLoopbackAddresses) {
+  // 127.0.0.2 is loopback (all of 127.0.0.0/8 is): the driver reaches the emulator there.
+  RdtEmulatorConfig c;
+  c.loopback_address = 0x7F00'0002;
+  RdtEmulator at2(c);
+  RdtFtSensor sensor("test/ft",
+                     RdtFtSensorConfig{"hexe://127.0.0.2:" + std::to_string(at2.port())});
+  sensor.configure();
+  sensor.activate();  // waits for the first record from 127.0.0.2
+  EXPECT_GE(sensor.counters().received, 1u);
+  sensor.shutdown();
+  // 10.0.0.1 and 0.0.0.0 (every interface) are not: refused before any socket exists.
+  for (const std::uint32_t off : {0x0A00'0001u, 0x0000'0000u}) {
+    c.loopback_address = off;
+    try {
+      RdtEmulator e(c);
+      FAIL() << "bound a non-loopback address";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("is not a loopback address (127.0.0.0/8)"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+}
+
 TEST(RdtFtSensor, ScalesHexECountsToNewtonsAndNewtonMetres) {
   RdtEmulatorConfig cfg;  // HEX-E scaling, no noise
   cfg.S_F_constant = {1.23456, -2.5, 100.0, 0.123456, -0.5, 0.00002};

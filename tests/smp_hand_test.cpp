@@ -1,11 +1,20 @@
 // SmpHand against SmpEmulator over a socket pair: the configure sequence on the bus, the unit
 // conversion, command rate limiting, error replies and impulses, fast stop, malformed frames,
-// silence and a vanished peer; and what opening a real CAN_RAW socket says on this kernel.
+// silence and a vanished peer; and what opening a real CAN_RAW socket says on this kernel. And
+// the same driver over smp+unix://: a Unix SOCK_SEQPACKET socket listening at a path, the
+// emulator on the connection it accepts (as `hil emulate` serves it).
 #include <gtest/gtest.h>
 
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "drivers/monotonic_clock.hpp"
@@ -272,6 +281,90 @@ TEST(SmpHand, BadUriIsAConfigurationError) {
   hc.uri = "smp+can://can0";
   SmpHand hand("test/bad", hc);
   EXPECT_THROW(hand.configure(), ConfigurationError);
+}
+
+// ---- smp+unix:// --------------------------------------------------------------------------
+
+/// A SOCK_SEQPACKET socket listening at a fresh path in a temporary folder.
+struct UnixListener {
+  UnixListener() {
+    char folder[] = "/tmp/hil_smp_unix_XXXXXX";
+    EXPECT_NE(::mkdtemp(folder), nullptr);
+    dir = folder;
+    path = dir + "/sih.sock";
+    fd = ::socket(AF_UNIX, SOCK_SEQPACKET | SOCK_CLOEXEC, 0);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::memcpy(addr.sun_path, path.c_str(), path.size());
+    EXPECT_EQ(::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr), 0);
+    EXPECT_EQ(::listen(fd, 1), 0);
+  }
+  ~UnixListener() {
+    ::close(fd);
+    ::unlink(path.c_str());
+    ::rmdir(dir.c_str());
+  }
+  std::string dir, path;
+  int fd{-1};
+};
+
+TEST(SmpHand, OverAUnixSocketConfiguresAndMoves) {
+  UnixListener listener;
+  SmpHandConfig hc;
+  hc.uri = "smp+unix://" + listener.path + "?module=12";
+  SmpHand hand("test/smp+unix", hc);
+  // The driver connects at configure; the emulator takes the accepted end. connect() completes
+  // against the backlog, so accept after the driver has connected, in this thread: configure()
+  // then waits for replies, which the emulator's thread sends once it has the connection.
+  std::unique_ptr<SmpEmulator> emulator;
+  std::thread acceptor([&] {
+    const int conn = ::accept4(listener.fd, nullptr, nullptr, SOCK_CLOEXEC);
+    ASSERT_GE(conn, 0);
+    SmpEmulatorConfig ec;
+    ec.module_fd = conn;
+    emulator = std::make_unique<SmpEmulator>(std::move(ec));
+  });
+  hand.configure();  // ACK, GET_STATE, reference runs, streams: all over the socket
+  acceptor.join();
+  ASSERT_TRUE(emulator);
+  EXPECT_EQ(emulator->takeHostFd(), -1);  // no socket pair: the host is the other process
+  hand.activate();
+  HandCommand cmd;
+  for (std::size_t i = 0; i < 5; ++i) cmd.position_d[i] = 0.2;  // 11.459155903 deg
+  HandState state;
+  for (int k = 0; k < 400; ++k) {
+    (void)hand.write(monotonicNs(), cmd);
+    ASSERT_TRUE(hand.read(monotonicNs(), state).ok()) << k;
+    sleepMs(1);
+  }
+  for (std::size_t i = 0; i < 5; ++i) {
+    EXPECT_NEAR(emulator->targetDeg(i), 11.459155903, 1e-5) << i;
+    EXPECT_NEAR(state.position[i], 0.2, 1e-6) << i;
+  }
+  emulator->stop();  // the modules' process is gone: the driver sees its peer closed
+  Status s;
+  for (int k = 0; k < 20 && s.ok(); ++k) {
+    s = hand.read(monotonicNs(), state);
+    sleepMs(1);
+  }
+  EXPECT_EQ(s.code, StatusCode::kDisconnected);
+  hand.shutdown();
+}
+
+TEST(SmpHand, OverAUnixSocketWithNobodyThereSaysSo) {
+  SmpHandConfig hc;
+  hc.uri = "smp+unix:///tmp/hil-no-such-dir/sih.sock?module=12";
+  SmpHand hand("test/smp+unix", hc);
+  try {
+    hand.configure();
+    FAIL() << "configured without a socket";
+  } catch (const ConfigurationError& e) {
+    EXPECT_NE(std::string(e.what()).find(
+                  "connect to the Unix socket '/tmp/hil-no-such-dir/sih.sock': No such file"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(hand.lifecycle(), Lifecycle::kUnconfigured);
 }
 
 }  // namespace

@@ -314,5 +314,36 @@ TEST(SmpProtocol, HandUri) {
   }
 }
 
+TEST(SmpProtocol, HandUriOverAUnixSocket) {
+  HandUriParse p = parseHandUri("smp+unix:///tmp/sih.sock?module=12&period_ms=5", 5);
+  ASSERT_TRUE(p.ok) << p.error;
+  EXPECT_EQ(p.uri.transport, HandUri::Transport::kUnix);
+  EXPECT_EQ(p.uri.socket_path, "/tmp/sih.sock");
+  EXPECT_EQ(p.uri.first_module, 12);
+  EXPECT_EQ(p.uri.period_ms, 5u);
+  EXPECT_EQ(parseHandUri("smp+can://can0?module=12", 5).uri.transport, HandUri::Transport::kCan);
+  // sun_path holds 108 bytes with the terminator: a 107-byte path is the longest.
+  const std::string longest = "/" + std::string(106, 'a');
+  EXPECT_TRUE(parseHandUri("smp+unix://" + longest + "?module=1", 5).ok);
+  const struct {
+    std::string uri;
+    const char* part;
+  } bad[] = {
+      {"smp+unix:///tmp/sih.sock", "module=ID is required"},
+      {"smp+unix://tmp/sih.sock?module=12", "host 'tmp'"},
+      {"smp+unix://?module=12", "path: missing"},
+      {"smp+unix://" + longest + "a?module=1", "longer than 107 bytes"},
+      {"smp+unix:///s?module=12&speed=1", "unknown query key 'speed'"},
+      {"smp+unix:///s?module=252", "module must be an id 1..251"},
+  };
+  for (const auto& b : bad) {
+    p = parseHandUri(b.uri, 5);
+    EXPECT_FALSE(p.ok) << b.uri;
+    EXPECT_NE(p.error.find(b.uri), std::string::npos) << p.error;
+    EXPECT_NE(p.error.find(b.part), std::string::npos) << p.error;
+    EXPECT_NE(p.error.find("expected smp+unix://PATH?module=ID"), std::string::npos) << p.error;
+  }
+}
+
 }  // namespace
 }  // namespace hil::drivers::smp

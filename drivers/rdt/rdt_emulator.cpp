@@ -40,6 +40,15 @@ RdtEmulator::RdtEmulator(RdtEmulatorConfig config)
   stats_.rate_hz = config_.rate_hz;
   stats_.filter_code = static_cast<std::uint32_t>(config_.filter);
 
+  const std::uint32_t a = config_.loopback_address;
+  const std::string address = std::to_string(a >> 24) + "." + std::to_string((a >> 16) & 0xFF) +
+                              "." + std::to_string((a >> 8) & 0xFF) + "." +
+                              std::to_string(a & 0xFF);
+  if ((a >> 24) != 127) {
+    throw std::runtime_error("RdtEmulator: " + address +
+                             " is not a loopback address (127.0.0.0/8): an emulator never "
+                             "listens on the network");
+  }
   fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (fd_ < 0) {
     throw std::runtime_error(std::string("RdtEmulator: socket: ") + std::strerror(errno));
@@ -52,12 +61,12 @@ RdtEmulator::RdtEmulator(RdtEmulatorConfig config)
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
   addr.sin_port = htons(config_.port);
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);  // loopback only, never the network
+  addr.sin_addr.s_addr = htonl(a);  // loopback only (checked above), never the network
   if (::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
     const int e = errno;
     ::close(fd_);
-    throw std::runtime_error("RdtEmulator: cannot bind 127.0.0.1:" + std::to_string(config_.port) +
-                             ": " + std::strerror(e));
+    throw std::runtime_error("RdtEmulator: cannot bind " + address + ":" +
+                             std::to_string(config_.port) + ": " + std::strerror(e));
   }
   socklen_t len = sizeof addr;
   (void)::getsockname(fd_, reinterpret_cast<sockaddr*>(&addr), &len);

@@ -1,5 +1,5 @@
 // RdtEmulator: the sensor side of RDT (an OnRobot Compute Box with a HEX-E, or an ATI Net F/T)
-// on a UDP socket bound to 127.0.0.1, for tests, benchmarks and bench runs without hardware.
+// on a UDP socket bound to a loopback address (127.0.0.1 unless configured), for tests, benchmarks and bench runs without hardware.
 //
 // It runs in its own thread (std::jthread). Each wake-up it answers every pending request and,
 // while streaming, sends one record per period on absolute CLOCK_MONOTONIC deadlines
@@ -77,7 +77,10 @@ using SampleSource = std::function<RdtSample(TimeNs t)>;
 inline constexpr std::uint32_t kStatusNoSample = 0x8000'0000u;
 
 struct RdtEmulatorConfig {
-  std::uint16_t port{0};                 ///< UDP port on 127.0.0.1; 0 = ephemeral (see port())
+  std::uint16_t port{0};  ///< UDP port; 0 = ephemeral (see port())
+  /// IPv4 address to bind, host byte order: 127.0.0.0/8 only (anything else throws), so an
+  /// emulator never listens beyond loopback. Default 127.0.0.1.
+  std::uint32_t loopback_address{0x7F00'0001};
   std::uint32_t rate_hz{500};            ///< output rate until a kSetRate request [Hz], 1..1000
   Scaling scaling{kHexEScaling};         ///< counts per unit put on the wire
   Filter filter{Filter::kNone};          ///< sensor-side low-pass until a kSetFilter request
@@ -123,7 +126,7 @@ struct RdtEmulatorStats {
 
 class RdtEmulator {
  public:
-  /// Binds 127.0.0.1:port and starts the thread (not when pumped). @throws std::runtime_error if
+  /// Binds loopback_address:port and starts the thread (not when pumped). @throws std::runtime_error if
   /// the bind fails.
   explicit RdtEmulator(RdtEmulatorConfig config = {});
   /// Stops the thread and closes the socket.

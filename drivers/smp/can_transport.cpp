@@ -5,6 +5,7 @@
 #include <net/if.h>
 #include <poll.h>
 #include <sys/socket.h>
+#include <sys/un.h>
 #include <unistd.h>
 
 #include <array>
@@ -61,6 +62,28 @@ CanTransport CanTransport::openSocketCan(const std::string& interface, std::uint
   addr.can_ifindex = static_cast<int>(index);
   if (::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
     fail("bind CAN_RAW to '" + interface + "'", errno);
+  }
+  return t;
+}
+
+CanTransport CanTransport::connectUnix(const std::string& path) {
+  sockaddr_un addr{};
+  if (path.empty() || path.size() >= sizeof addr.sun_path) {
+    throw std::runtime_error("Unix socket path '" + path + "' is empty or longer than " +
+                             std::to_string(sizeof addr.sun_path - 1) + " bytes");
+  }
+  addr.sun_family = AF_UNIX;
+  std::memcpy(addr.sun_path, path.data(), path.size());
+  const int fd = ::socket(AF_UNIX, SOCK_SEQPACKET | SOCK_CLOEXEC, 0);
+  if (fd < 0) fail("socket(AF_UNIX, SOCK_SEQPACKET)", errno);
+  CanTransport t(fd);  // closes fd if anything below throws
+  // Blocking connect: a Unix socket connects at once or fails (no handshake to wait for).
+  if (::connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
+    fail("connect to the Unix socket '" + path + "'", errno);
+  }
+  const int flags = ::fcntl(fd, F_GETFL);
+  if (flags < 0 || ::fcntl(fd, F_SETFL, flags | O_NONBLOCK) != 0) {
+    fail("O_NONBLOCK on the Unix socket '" + path + "'", errno);
   }
   return t;
 }

@@ -3,7 +3,9 @@
 //   - a SocketCAN CAN_RAW socket bound to an interface (can0, vcan0): the real bus;
 //   - one end of socketpair(AF_UNIX, SOCK_SEQPACKET): keeps message boundaries, so a test, a
 //     benchmark or `hil bench --emulator` puts the emulator on the other end and the driver
-//     code runs unchanged (this machine's kernel refuses AF_CAN with EAFNOSUPPORT).
+//     code runs unchanged (this machine's kernel refuses AF_CAN with EAFNOSUPPORT);
+//   - a SOCK_SEQPACKET Unix socket connected to a path (smp+unix://PATH): the same records,
+//     one can_frame per datagram, with the modules in another process (`hil emulate`).
 // That is the whole seam: the driver only calls send()/receive(); which descriptor it got is
 // decided at configure time.
 //
@@ -37,6 +39,10 @@ class CanTransport {
   /// says so and points at the socketpair seam.
   static CanTransport openSocketCan(const std::string& interface, std::uint8_t first_module,
                                     std::size_t count);
+  /// Connects socket(AF_UNIX, SOCK_SEQPACKET) to `path` (a listening socket: `hil emulate
+  /// smp+unix://PATH`). @throws std::runtime_error naming the path and errno (ENOENT: nothing
+  /// there; ECONNREFUSED: a socket file nobody listens on).
+  static CanTransport connectUnix(const std::string& path);
   /// Takes ownership of `fd` (e.g. one end of makeSocketPair()), makes it non-blocking.
   /// @throws std::runtime_error if fd < 0 or it is not a SOCK_SEQPACKET / SOCK_RAW socket.
   static CanTransport adopt(int fd);

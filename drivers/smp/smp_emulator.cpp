@@ -80,6 +80,7 @@ SmpEmulator::SmpEmulator(SmpEmulatorConfig config)
     : config_(std::move(config)), parser_(Origin::kHost, config_.first_module, config_.modules) {
   if (config_.modules == 0 || config_.modules > kMaxModules ||
       config_.first_module + config_.modules > 256) {
+    if (config_.module_fd >= 0) ::close(config_.module_fd);
     throw std::runtime_error("SmpEmulator: module ids out of range");
   }
   const std::size_t n = config_.modules;
@@ -101,9 +102,13 @@ SmpEmulator::SmpEmulator(SmpEmulatorConfig config)
     modules_[i].referenced = config_.referenced_at_start;
     modules_[i].zero_deg = config_.referenced_at_start ? 0.0 : measure_[i].position_deg;
   }
-  const auto [host, module] = makeSocketPair();
-  host_fd_ = host;
-  module_fd_ = module;
+  if (config_.module_fd >= 0) {
+    module_fd_ = std::exchange(config_.module_fd, -1);
+  } else {
+    const auto [host, module] = makeSocketPair();
+    host_fd_ = host;
+    module_fd_ = module;
+  }
   if (config_.pumped) {
     pump_rx_ = CanTransport::adopt(::dup(module_fd_));  // as the thread receives: its own dup
     return;

@@ -1,6 +1,7 @@
 // SmpEmulator: the modules' side of SMP over CAN frames, on one end of a SOCK_SEQPACKET socket
 // pair, for tests, benchmarks and `hil bench --emulator`. The driver takes the other end
-// (takeHostFd() -> SmpHandConfig::transport_fd).
+// (takeHostFd() -> SmpHandConfig::transport_fd). Or on a connected SOCK_SEQPACKET socket given
+// to it (SmpEmulatorConfig::module_fd: `hil emulate smp+unix://PATH` accepts one per host).
 //
 // One emulated module per hand channel, ids first_module .. first_module + modules - 1. A thread
 // (std::jthread) waits on its end (ppoll, at most 1 ms), reassembles the host's frames with
@@ -122,6 +123,10 @@ struct SmpEmulatorConfig {
   std::unique_ptr<ModulePhysics> physics;  ///< replaces the default physics; owned
   /// No thread: the caller drives the emulator with pump(now) on its own clock (file comment).
   bool pumped{false};
+  /// >= 0: the modules' end is this descriptor (a connected SOCK_SEQPACKET socket, e.g. one
+  /// accepted on a Unix socket at a path, as `hil emulate smp+unix://` does), owned by the
+  /// emulator from construction on; no socket pair is made and takeHostFd() returns -1.
+  int module_fd{-1};
 };
 
 struct SmpEmulatorStats {

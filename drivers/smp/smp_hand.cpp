@@ -76,8 +76,10 @@ void SmpHand::onConfigure() {
     transport_ = std::move(adopted);
   } else {
     try {
-      transport_ =
-          smp::CanTransport::openSocketCan(uri_.interface, uri_.first_module, smp::kSihChannels);
+      transport_ = uri_.transport == smp::HandUri::Transport::kUnix
+                       ? smp::CanTransport::connectUnix(uri_.socket_path)
+                       : smp::CanTransport::openSocketCan(uri_.interface, uri_.first_module,
+                                                          smp::kSihChannels);
     } catch (const std::exception& e) {
       throw ConfigurationError("'" + config_.uri + "': " + e.what());
     }

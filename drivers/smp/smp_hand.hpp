@@ -2,8 +2,9 @@
 // On this bench that is the avatar's left hand, the Schunk SIH (5 channels): see README.md for
 // the wiring and for what changes for another CAN hand (the channel table below).
 //
-// URI: smp+can://INTERFACE?module=ID[&period_ms=P][&timeout_ms=T] (smp_protocol.hpp);
-// channel i is module ID + i. For tests and `hil bench --emulator`, SmpHandConfig::transport_fd
+// URI: smp+can://INTERFACE?module=ID[&period_ms=P][&timeout_ms=T], or smp+unix://PATH?module=ID
+// [...] for the same frames over a Unix SOCK_SEQPACKET socket at PATH (smp_protocol.hpp,
+// can_transport.hpp; `hil emulate` serves one); channel i is module ID + i. For tests and `hil bench --emulator`, SmpHandConfig::transport_fd
 // hands the driver one end of a SOCK_SEQPACKET socket pair instead of a CAN_RAW socket; the
 // INTERFACE of the URI is then only a label.
 //
@@ -82,7 +83,7 @@ inline constexpr double kDegPerRad = 57.295779513082320876798154814105;
 }  // namespace smp
 
 struct SmpHandConfig {
-  std::string uri;  ///< smp+can://INTERFACE?module=ID[...]
+  std::string uri;  ///< smp+can://INTERFACE?module=ID[...] or smp+unix://PATH?module=ID[...]
   /// >= 0: use this descriptor (one end of smp::makeSocketPair()) instead of opening a CAN_RAW
   /// socket on the URI's interface. The driver owns it from configure() on (closed on
   /// shutdown, or when configure fails).

@@ -351,25 +351,48 @@ bool decodeState(const Message& m, std::uint8_t mode, ModuleState& s) noexcept {
 
 HandUriParse parseHandUri(std::string_view text, std::size_t channels) {
   HandUriParse r;
+  const std::string scheme = uriScheme(text);
+  const bool unix_socket = scheme == "smp+unix";
   auto fail = [&](std::string why) {
     r.ok = false;
     r.error = "bad URI '" + std::string(text) + "': " + std::move(why) +
-              " (expected smp+can://INTERFACE?module=ID, e.g. smp+can://can0?module=12)";
+              (unix_socket ? " (expected smp+unix://PATH?module=ID, e.g. "
+                             "smp+unix:///tmp/sih.sock?module=12)"
+                           : " (expected smp+can://INTERFACE?module=ID, e.g. "
+                             "smp+can://can0?module=12, or smp+unix://PATH?module=ID)");
     return r;
   };
-  if (uriScheme(text) != "smp+can") return fail("scheme is not smp+can://");
+  if (scheme != "smp+can" && !unix_socket) return fail("scheme is not smp+can:// or smp+unix://");
   const DeviceUriParse parsed = parseDeviceUri(text);
   if (!parsed.ok) return fail(parsed.error);
   const DeviceUri& uri = parsed.uri;
-  // The authority is the SocketCAN interface: IFNAMSIZ allows 15 characters.
-  if (uri.host.empty() || uri.host.size() > 15 || uri.host_is_ipv6 || uri.port) {
-    return fail("host: the interface name must be 1..15 characters (letters, digits, _ - .)");
+  if (unix_socket) {
+    if (!uri.host.empty() || uri.port) {
+      return fail("host " + quotedPart(uri.host) +
+                  ": the socket is a local path, the host stays empty (three slashes)");
+    }
+    if (uri.path.empty()) return fail("path: missing socket path");
+    if (uri.path.size() > kMaxSocketPath) {
+      return fail("path: longer than " + std::to_string(kMaxSocketPath) +
+                  " bytes (a Unix socket address holds no more)");
+    }
+    if (const std::string why = checkQueryKeys(uri, {"module", "period_ms", "timeout_ms"});
+        !why.empty()) {
+      return fail(why);
+    }
+    r.uri.transport = HandUri::Transport::kUnix;
+    r.uri.socket_path = uri.path;
+  } else {
+    // The authority is the SocketCAN interface: IFNAMSIZ allows 15 characters.
+    if (uri.host.empty() || uri.host.size() > 15 || uri.host_is_ipv6 || uri.port) {
+      return fail("host: the interface name must be 1..15 characters (letters, digits, _ - .)");
+    }
+    for (const std::string& why :
+         {checkNoPath(uri), checkQueryKeys(uri, {"module", "period_ms", "timeout_ms"})}) {
+      if (!why.empty()) return fail(why);
+    }
+    r.uri.interface = uri.host;
   }
-  for (const std::string& why :
-       {checkNoPath(uri), checkQueryKeys(uri, {"module", "period_ms", "timeout_ms"})}) {
-    if (!why.empty()) return fail(why);
-  }
-  r.uri.interface = uri.host;
   const std::string* module = uri.find("module");
   if (module == nullptr) return fail("module=ID is required");
   const std::uint32_t last = 256u - static_cast<std::uint32_t>(std::max<std::size_t>(channels, 1));

@@ -236,15 +236,26 @@ struct ModuleState {
 [[nodiscard]] bool decodeState(const Message& m, std::uint8_t mode, ModuleState& state) noexcept;
 
 // ---------------------------------------------------------------------------------------------
-// Hand URI:  smp+can://INTERFACE?module=ID[&period_ms=P][&timeout_ms=T]
+// Hand URI, over one of two transports that carry the same CAN frames (can_transport.hpp):
+//   smp+can://INTERFACE?module=ID[&period_ms=P][&timeout_ms=T]   a SocketCAN bus
+//   smp+unix://PATH?module=ID[&period_ms=P][&timeout_ms=T]       a Unix SOCK_SEQPACKET socket
+//                                                                bound at PATH (`hil emulate`)
 //   INTERFACE  a SocketCAN interface name (1..15 characters: letters, digits, '_', '-', '.')
+//   PATH       an absolute path (three slashes: smp+unix:///tmp/sih.sock), at most 107 bytes
+//              (sockaddr_un's sun_path)
 //   module     id of the module driving channel 0 (1..255, required); channel i is module
 //              ID + i, so ID + channels - 1 must be <= 255
 //   period_ms  state period the modules are asked to stream at [ms], 1..1000 (default 10)
 //   timeout_ms no-state timeout [ms], 1..60000 (default: the driver's, 100 ms)
 
+/// Longest socket path smp+unix:// takes [bytes]: sockaddr_un's sun_path less its terminator.
+inline constexpr std::size_t kMaxSocketPath = 107;
+
 struct HandUri {
-  std::string interface;
+  enum class Transport : std::uint8_t { kCan, kUnix };
+  Transport transport{Transport::kCan};
+  std::string interface;    ///< kCan: the SocketCAN interface
+  std::string socket_path;  ///< kUnix: the socket's path
   std::uint8_t first_module{0};
   std::uint32_t period_ms{10};
   std::uint32_t timeout_ms{0};  ///< 0: not given

@@ -132,6 +132,7 @@ SvhEmulator::SvhEmulator(SvhEmulatorConfig config) : config_(std::move(config)) 
     ::cfmakeraw(&tio);
     (void)::tcsetattr(slave_keepalive_fd_, TCSANOW, &tio);
   }
+  if (config_.pumped) return;
   thread_.start([this](std::stop_token stop) { run(std::move(stop)); });
 }
 
@@ -187,21 +188,35 @@ std::array<std::int32_t, kChannels> SvhEmulator::targets() const {
   return drive_.target_ticks;
 }
 
-void SvhEmulator::run(std::stop_token stop) {
+void SvhEmulator::receiveAvailable() {
   std::array<std::uint8_t, 4096> buffer{};
-  const auto receive = [&] {
-    // Bounded: at most 16 reads per wake-up, so physics keep stepping under a flood.
-    for (int k = 0; k < 16; ++k) {
-      const ssize_t n = ::read(master_fd_, buffer.data(), buffer.size());
-      if (n <= 0) break;
-      parser_.feed(std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n)),
-                   [this](const Frame& f) { handle(f); });
-      std::lock_guard lock(mutex_);
-      stats_.parser = parser_.counters();
-    }
-  };
+  // Bounded: at most 16 reads per wake-up, so physics keep stepping under a flood.
+  for (int k = 0; k < 16; ++k) {
+    const ssize_t n = ::read(master_fd_, buffer.data(), buffer.size());
+    if (n <= 0) break;
+    parser_.feed(std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n)),
+                 [this](const Frame& f) { handle(f); });
+    std::lock_guard lock(mutex_);
+    stats_.parser = parser_.counters();
+  }
+}
+
+void SvhEmulator::run(std::stop_token stop) {
   // A hang-up cannot happen while the keep-alive fd is open.
-  runStepGrid(stop, master_fd_, receive, [this](std::int64_t steps) { stepPhysics(steps); });
+  runStepGrid(
+      stop, master_fd_, [this] { receiveAvailable(); },
+      [this](std::int64_t steps) { stepPhysics(steps); });
+}
+
+void SvhEmulator::pump(std::int64_t now) noexcept {
+  if (!config_.pumped || master_fd_ < 0) return;
+  receiveAvailable();
+  const std::int64_t now_ms = now / kEmulatorStepNs;
+  if (tick_ms_ < 0) tick_ms_ = now_ms;  // the first call sets the grid
+  const std::int64_t due = now_ms - tick_ms_;
+  if (due <= 0) return;
+  stepPhysics(std::min(due, kEmulatorMaxCatchUpSteps));
+  tick_ms_ = now_ms;
 }
 
 void SvhEmulator::stepPhysics(std::int64_t steps) {

@@ -15,6 +15,13 @@
 // homing detects. The encoder reads 0 where the channel is at power-on; the hard stop is
 // `hard_stop_ticks` away in the channel's homing direction.
 //
+// Clocking (SvhEmulatorConfig::pumped), as the RDT and SMP emulators do it:
+//   - false (default): the thread above, on the wall clock.
+//   - true: no thread. The caller's loop calls pump(now) with its own clock (a world stepped at
+//     1 kHz, whose simulated hand the physics read): each call reads and answers what the host
+//     sent, then runs the 1 ms physics steps that elapsed up to `now` (at most 100; older ones
+//     are skipped, not replayed), so the physics are called in the caller's thread only.
+//
 // Faults: garbage bytes and frames with a bad checksum before the next replies, silence (the
 // cable pulled: frames are read and dropped, nothing is answered), and stop() (the process is
 // gone: the master side is closed, the slave side hangs up). Every public method is thread-safe.
@@ -87,6 +94,8 @@ struct SvhEmulatorConfig {
   std::uint16_t firmware_minor{3};
   /// Replaces the default physics (e.g. the Bullet SVH); owned by the emulator.
   std::unique_ptr<ChannelPhysics> physics;
+  /// No thread: the caller drives the emulator with pump(now) on its own clock (file comment).
+  bool pumped{false};
 };
 
 /// One frame the emulator received, in order (target commands are only counted).
@@ -125,6 +134,11 @@ class SvhEmulator {
   /// The hand is gone: thread stopped, master side closed. Idempotent.
   void stop();
 
+  /// Pumped mode only (ignored otherwise): answers what the host sent and runs the physics
+  /// steps due up to `now` [ns on the caller's clock; never decreasing]. No blocking call, no
+  /// exception; no allocation except the first few non-target frames' log (received()).
+  void pump(std::int64_t now) noexcept;
+
   [[nodiscard]] SvhEmulatorStats stats() const;
   /// Every non-target frame received so far, in order (at most 4096 are kept).
   [[nodiscard]] std::vector<ReceivedFrame> received() const;
@@ -136,6 +150,7 @@ class SvhEmulator {
 
  private:
   void run(std::stop_token stop);
+  void receiveAvailable();  // reads (at most 16 reads) and answers what the host sent
   void handle(const Frame& frame);
   void reply(const Frame& frame);
   void stepPhysics(std::int64_t steps);
@@ -144,6 +159,7 @@ class SvhEmulator {
   int master_fd_{-1};
   std::string slave_path_;
   int slave_keepalive_fd_{-1};  // keeps the slave side open so the master never sees a hang-up
+  std::int64_t tick_ms_{-1};    // pumped: the caller's millisecond of the last physics step
 
   mutable std::mutex mutex_;  // guards everything below
   std::unique_ptr<ChannelPhysics> physics_;
