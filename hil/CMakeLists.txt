@@ -4,13 +4,15 @@
 #   hil::util      text helpers (UTF-8, numbers, atomic files)                      util/
 #   hil::runtime   clocks and loops (lockstep clock, absolute-deadline pacer, RNG)  runtime/
 #   hil::bench     the one-device bench routines of `hil bench`                     bench/
-#   hil::devices   the device registry and the simulation-backed wire emulators     devices/
+#   hil::devices   the device registry, the simulation-backed wire emulators and    devices/
+#                  the standalone ones of `hil emulate`
 #   hil::scenario  the scenario model, parser and signal table                      scenario/
 #   hil::record    MCAP writer and signal recorder                                  record/
 #   hil::calibration  the F/T calibration routine, runner and file                  calibration/
 #   hil::engine    the bench of a scenario, stations, actions, criteria, the loop   engine/, link/
 #   hil::report    JUnit, JSON, summary, report pages and the renderer              report/, render/
-#   hil::cli       the hil command: run (batch, shards), check, signals, inspect    cli/
+#   hil::cli       the hil command: run (batch, shards), check, signals, inspect,   cli/
+#                  emulate
 #
 # The engine knows reports only through RunObserver (engine/run_observer.hpp).
 
@@ -47,7 +49,7 @@ if(HIL_HAVE_SGCORE)
   target_link_libraries(hil_bench PUBLIC hil::senseglove)
 endif()
 
-hil_library(hil_devices devices devices/registry.cpp devices/emulation.cpp)
+hil_library(hil_devices devices devices/registry.cpp devices/emulation.cpp devices/standalone.cpp)
 target_link_libraries(hil_devices PUBLIC hil::bench hil::sim hil::drivers Threads::Threads)
 
 hil_library(hil_scenario scenario
@@ -112,7 +114,8 @@ set_source_files_properties(report/report_page.cpp PROPERTIES
   COMPILE_DEFINITIONS HIL_REPORT_VERSION="${PROJECT_VERSION}")
 # ---- end rendering and reports ------------------------------------------------------------------
 
-hil_library(hil_cli cli cli/run_command.cpp cli/batch.cpp cli/commands.cpp cli/inspect.cpp)
+hil_library(hil_cli cli cli/run_command.cpp cli/batch.cpp cli/commands.cpp cli/inspect.cpp
+  cli/emulate_command.cpp)
 target_link_libraries(hil_cli PUBLIC hil::report hil::engine hil::calibration hil::devices)
 
 add_executable(hil cli/main.cpp)

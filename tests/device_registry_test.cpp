@@ -21,14 +21,16 @@ TEST(DeviceRegistry, OneEntryPerSchemeWithItsKindAndChannels) {
     std::size_t channels;
     drivers::Clocking clocking;
     bool has_emulator;
+    bool serves;  // `hil emulate` has a standalone emulator for it
   };
   const Expected expected[] = {
-      {"fci", DeviceKind::kArm, 0, drivers::Clocking::kSelf, false},
-      {"hexe", DeviceKind::kFt, 0, drivers::Clocking::kBench, true},
-      {"netft", DeviceKind::kFt, 0, drivers::Clocking::kBench, true},
-      {"svh", DeviceKind::kHand, 9, drivers::Clocking::kBench, false},
-      {"smp+can", DeviceKind::kHand, 5, drivers::Clocking::kBench, true},
-      {"senseglove", DeviceKind::kGlove, 0, drivers::Clocking::kBench, false},
+      {"fci", DeviceKind::kArm, 0, drivers::Clocking::kSelf, false, false},
+      {"hexe", DeviceKind::kFt, 0, drivers::Clocking::kBench, true, true},
+      {"netft", DeviceKind::kFt, 0, drivers::Clocking::kBench, true, true},
+      {"svh", DeviceKind::kHand, 9, drivers::Clocking::kBench, false, true},
+      {"smp+can", DeviceKind::kHand, 5, drivers::Clocking::kBench, true, false},
+      {"smp+unix", DeviceKind::kHand, 5, drivers::Clocking::kBench, true, true},
+      {"senseglove", DeviceKind::kGlove, 0, drivers::Clocking::kBench, false, false},
   };
   ASSERT_EQ(deviceRegistry().size(), std::size(expected));
   std::set<std::string_view> seen;
@@ -40,6 +42,10 @@ TEST(DeviceRegistry, OneEntryPerSchemeWithItsKindAndChannels) {
     EXPECT_EQ(e->channels, x.channels) << x.scheme;
     EXPECT_EQ(e->clocking, x.clocking) << x.scheme;
     EXPECT_EQ(e->has_emulator, x.has_emulator) << x.scheme;
+    EXPECT_EQ(e->serve != nullptr, x.serves) << x.scheme;
+    EXPECT_TRUE(e->built || x.scheme == std::string_view("fci") ||
+                x.scheme == std::string_view("senseglove"))
+        << x.scheme;
     EXPECT_NE(e->validate, nullptr);
     EXPECT_NE(e->make_real, nullptr);
     EXPECT_NE(e->make_emulated, nullptr);
@@ -59,11 +65,12 @@ TEST(DeviceRegistry, OneEntryPerSchemeWithItsKindAndChannels) {
 }
 
 TEST(DeviceRegistry, SchemesByKind) {
-  EXPECT_EQ(schemesOf(DeviceKind::kHand), (std::vector<std::string_view>{"svh", "smp+can"}));
+  EXPECT_EQ(schemesOf(DeviceKind::kHand),
+            (std::vector<std::string_view>{"svh", "smp+can", "smp+unix"}));
   EXPECT_EQ(schemesOf(DeviceKind::kFt), (std::vector<std::string_view>{"hexe", "netft"}));
   const DeviceKind hand = DeviceKind::kHand;
-  EXPECT_EQ(schemeList(&hand), "svh://, smp+can://");
-  EXPECT_EQ(schemeList(nullptr, true), "hexe://, netft://, smp+can://");
+  EXPECT_EQ(schemeList(&hand), "svh://, smp+can://, smp+unix://");
+  EXPECT_EQ(schemeList(nullptr, true), "hexe://, netft://, smp+can://, smp+unix://");
 }
 
 TEST(DeviceRegistry, ValidateUsesEachDriversRules) {
@@ -77,6 +84,9 @@ TEST(DeviceRegistry, ValidateUsesEachDriversRules) {
       {"svh://", false},
       {"smp+can://can0?module=12", true},
       {"smp+can://can0", false},
+      {"smp+unix:///tmp/sih.sock?module=12", true},
+      {"smp+unix:///tmp/sih.sock", false},
+      {"smp+unix://sih.sock?module=12", false},
       {"senseglove://left", true},
       {"senseglove://middle", false},
   };
@@ -139,6 +149,12 @@ TEST(DeviceRegistry, FactoriesBuildTheDriverOrSayWhyNot) {
   EXPECT_TRUE(can.find("this kernel has no CAN sockets") != std::string::npos ||
               can.find("no CAN interface 'hilnosuch0'") != std::string::npos)
       << can;
+  // smp+unix:// needs no CAN: the driver is built and connects to the path at configure.
+  DeviceInstance unix_hand =
+      findDevice("smp+unix")->make_real(context("smp+unix:///tmp/sih.sock?module=12"));
+  ASSERT_NE(unix_hand.hand, nullptr);
+  EXPECT_EQ(unix_hand.hand->channelCount(), 5u);
+  EXPECT_EQ(unix_hand.driver->lifecycle(), drivers::Lifecycle::kUnconfigured);
 }
 
 TEST(DeviceRegistry, BenchDispatchRefusesWhatItCannotBench) {
@@ -147,7 +163,7 @@ TEST(DeviceRegistry, BenchDispatchRefusesWhatItCannotBench) {
   EXPECT_EQ(runDeviceBench("serial:///dev/x", o, out, err), 2);
   EXPECT_EQ(err.str(),
             "hil: bench: unknown device URI 'serial:///dev/x' (expected fci://, hexe://, "
-            "netft://, svh://, smp+can://, senseglove://)\n");
+            "netft://, svh://, smp+can://, smp+unix://, senseglove://)\n");
   err.str("");
   o.arm_move = true;
   EXPECT_EQ(runDeviceBench("hexe://127.0.0.1", o, out, err), 2);

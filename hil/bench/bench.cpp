@@ -314,7 +314,9 @@ int benchSmp(const std::string& uri, const BenchOptions& o, std::ostream& out, s
     c.transport_fd = emulator->takeHostFd();
   }
   out << "bench " << uri << '\n';
-  out << "device Schunk SMP modules over CAN (SIH, modules " << int{parsed.uri.first_module} << ".."
+  const bool unix_socket = parsed.uri.transport == drivers::smp::HandUri::Transport::kUnix;
+  out << "device Schunk SMP modules over " << (unix_socket ? "CAN frames on a Unix socket" : "CAN")
+      << " (SIH, modules " << int{parsed.uri.first_module} << ".."
       << int{parsed.uri.first_module} + static_cast<int>(drivers::smp::kSihChannels) - 1 << ")"
       << (o.emulator ? ", emulator on a socket pair" : "") << '\n';
   drivers::SmpHand hand("bench/smp", c);

@@ -25,8 +25,8 @@
 //     emulator for the arm is the simulated arm behind the same drivers::Arm interface.
 //
 // With `emulator`, the URI's address is replaced by the emulator's (hexe/netft: 127.0.0.1 and
-// the emulator's ephemeral port, query kept; svh: the pty's slave path; smp+can: the socket
-// pair, interface name kept as a label, module id kept). The F/T emulator streams the constant
+// the emulator's ephemeral port, query kept; svh: the pty's slave path; smp+can, smp+unix: the
+// socket pair, interface name or path kept as a label, module id kept). The F/T emulator streams the constant
 // wrench `emulator_wrench` plus Gaussian noise (`emulator_force_noise`, `emulator_torque_noise`,
 // seed `emulator_seed`), so its report can be checked against those numbers.
 //
@@ -68,7 +68,7 @@ struct BenchOptions {
 int benchFt(const std::string& uri, const BenchOptions& o, std::ostream& out, std::ostream& err);
 /// The SVH over serial (svh://).
 int benchSvh(const std::string& uri, const BenchOptions& o, std::ostream& out, std::ostream& err);
-/// Hands of SMP modules over SocketCAN (smp+can://).
+/// Hands of SMP modules over SocketCAN (smp+can://) or a Unix socket (smp+unix://).
 int benchSmp(const std::string& uri, const BenchOptions& o, std::ostream& out, std::ostream& err);
 /// FCI arms (fci://): arm_bench.hpp's routine.
 int benchArm(const std::string& uri, const BenchOptions& o, std::ostream& out, std::ostream& err);

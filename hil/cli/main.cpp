@@ -16,6 +16,7 @@
 #include "hil/calibration/calibrate_sim.hpp"
 #include "hil/calibration/calibration_file.hpp"
 #include "hil/cli/commands.hpp"
+#include "hil/cli/emulate_command.hpp"
 #include "hil/cli/inspect.hpp"
 #include "hil/cli/run_command.hpp"
 #include "hil/devices/registry.hpp"
@@ -118,6 +119,39 @@ int main(int argc, char** argv) {
   bench->add_option("--emulator-urdf", bench_opts.emulator_arm_urdf,
                     "arm emulator: single-Panda URDF (default fixtures/urdf/panda_ft_hand.urdf)");
   // ---- end bench ----
+
+  // ---- emulate: standalone device emulators (hil/devices/standalone.hpp) ----
+  hil::cli::EmulateOptions emulate_opts;
+  std::vector<double> emulate_bias;
+  std::vector<double> emulate_noise;
+  auto* emulate = app.add_subcommand(
+      "emulate",
+      "Serve simulated devices behind their real wire protocol until SIGINT or SIGTERM, for "
+      "`hil bench` or a scenario in another process: hexe://ADDR[:PORT] and netft://ADDR[:PORT] "
+      "(RDT over UDP on a loopback address; port 0: an ephemeral one), svh:// (a new "
+      "pseudo-terminal), smp+unix://PATH[?module=N] (SMP frames on a Unix socket). Each "
+      "device's address is printed on stdout, one line each. The devices are mounted on a "
+      "simulated Panda holding its start posture, stepped at 1 kHz on the wall clock. Exit 0 "
+      "when stopped, 2 bad input.");
+  emulate->add_option("uris", emulate_opts.uris, "device URIs to serve")->required();
+  emulate->add_option("--urdf", emulate_opts.host.urdf_path,
+                      "single-arm URDF the devices are mounted on (default "
+                      "fixtures/urdf/panda_ft_hand.urdf)");
+  emulate->add_option("--world", emulate_opts.host.world_file,
+                      "a world file (fixtures/worlds/*.yaml) instead of --urdf");
+  emulate->add_option("--arm", emulate_opts.host.arm_base_link,
+                      "the arm the devices are mounted on, by its base link (default: the "
+                      "first arm; e.g. avatar/right_panda_link0)");
+  emulate->add_option("--ft-bias", emulate_bias, "F/T sensors' bias: Fx Fy Fz Tx Ty Tz [N, Nm]")
+      ->expected(6)
+      ->allow_extra_args(false);  // the URIs may follow
+  emulate
+      ->add_option("--ft-noise", emulate_noise,
+                   "F/T sensors' noise std dev, force [N] and torque [Nm] (default 0.05 0.002)")
+      ->expected(2)
+      ->allow_extra_args(false);
+  emulate->add_option("--seed", emulate_opts.host.seed, "noise seed of the first device");
+  // ---- end emulate ----
 
   std::vector<std::string> check_paths;
   auto* check = app.add_subcommand(
@@ -222,6 +256,20 @@ int main(int argc, char** argv) {
         bench_opts.emulator_torque_noise = bench_noise[1];
       }
       return hil::devices::runDeviceBench(bench_uri, bench_opts, std::cout, std::cerr);
+    }
+    if (*emulate) {
+      for (std::size_t i = 0; i < emulate_bias.size() && i < 6; ++i) {
+        emulate_opts.host.ft_bias[i] = emulate_bias[i];
+      }
+      if (emulate_noise.size() == 2) {
+        if (!(emulate_noise[0] >= 0.0) || !(emulate_noise[1] >= 0.0)) {
+          std::cerr << "hil emulate: --ft-noise needs two standard deviations >= 0\n";
+          return 2;
+        }
+        emulate_opts.host.ft_force_noise = emulate_noise[0];
+        emulate_opts.host.ft_torque_noise = emulate_noise[1];
+      }
+      return hil::cli::emulateCommand(emulate_opts, std::cout, std::cerr);
     }
     if (*check) return hil::cli::runCheck(check_paths, std::cout, std::cerr);
     if (*signals) {

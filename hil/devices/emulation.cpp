@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <exception>
 #include <thread>
 
@@ -55,6 +56,95 @@ void SimHandModulePhysics::step(std::span<const ModuleDrive> drive) {
 
 void SimHandModulePhysics::measure(std::span<ModuleMeasure> out) const {
   for (std::size_t i = 0; i < out.size() && i < measured_.size(); ++i) out[i] = measured_[i];
+}
+
+// --- SVH channels ----------------------------------------------------------------------------
+
+namespace {
+
+namespace svh = drivers::svh;
+
+/// Ticks from the hard stop to the open soft limit (u0).
+double openOffsetTicks(const svh::HomeSettings& home) {
+  return static_cast<double>(home.direction > 0 ? -home.max_offset : home.min_offset);
+}
+
+/// |ticks2rad| [rad/tick].
+double radPerTick(const svh::HomeSettings& home) { return std::fabs(svh::ticksToRadFactor(home)); }
+
+}  // namespace
+
+SimHandChannelPhysics::SimHandChannelPhysics(sim::SimHand& hand, const sim::World& world)
+    : hand_(&hand), world_(&world) {
+  controllers::HandState state;
+  (void)hand_->read(world_->time(), state);  // a hand that reports nothing starts at 0
+  for (std::size_t i = 0; i < svh::kChannels; ++i) {
+    const svh::HomeSettings& home = svh::kChannelSpecs[i].home;
+    q_[i] = std::max(0.0, state.position[i]);
+    u_low_[i] = openOffsetTicks(home);
+    // The encoder reads 0 at power-on: 0 = h - direction (u0 + q / k).
+    hard_stop_[i] = home.direction * (u_low_[i] + q_[i] / radPerTick(home));
+    command_.position_d[i] = q_[i];
+  }
+}
+
+void SimHandChannelPhysics::step(const svh::ChannelDrive& drive) {
+  controllers::HandState state;
+  const bool fresh = hand_->read(world_->time(), state).ok();
+  for (std::size_t i = 0; i < svh::kChannels; ++i) {
+    const svh::HomeSettings& home = svh::kChannelSpecs[i].home;
+    const double d = home.direction;
+    const double u0 = openOffsetTicks(home);
+    const double k = radPerTick(home);
+    const double limit = static_cast<double>(drive.current_limit_mA[i]);
+    if (fresh) q_[i] = std::max(0.0, state.position[i]);
+    const double hand_mA = fresh ? -d * state.current[i] * 1000.0 : 0.0;
+    if (!drive.enabled[i]) {
+      command_.position_d[i] = q_[i];  // the motor is off: the channel stays where it is
+      current_[i] = 0.0;
+      continue;
+    }
+    const double target = static_cast<double>(drive.target_ticks[i]);
+    const double u_target = d * (hard_stop_[i] - target);
+    const double position = hard_stop_[i] - d * (u_low_[i] + q_[i] / k);
+    const double cap = svh::SimpleChannelPhysics::kFreeCurrentFraction * limit;
+    const double free_mA = std::clamp(
+        svh::SimpleChannelPhysics::kCurrentPerErrorTick * limit * (target - position), -cap, cap);
+    const double max_step = std::max(0.0, static_cast<double>(drive.dwmx[i]));
+    if (u_target >= u0) {
+      if (u_low_[i] < u0) {  // back up to the open soft limit first
+        u_low_[i] = std::min(u0, u_low_[i] + max_step);
+        command_.position_d[i] = 0.0;
+        current_[i] = free_mA;
+      } else {
+        command_.position_d[i] =
+            std::clamp((u_target - u0) * k, 0.0, hand_->channel(i).position_max);
+        current_[i] = hand_mA;
+      }
+    } else if (q_[i] > 0.0) {  // open the simulated hand to its 0 first
+      command_.position_d[i] = 0.0;
+      current_[i] = hand_mA;
+    } else {
+      command_.position_d[i] = 0.0;
+      const double goal = std::max(u_target, 0.0);
+      u_low_[i] += std::clamp(goal - u_low_[i], -max_step, max_step);
+      const bool blocked = u_target < 0.0 && u_low_[i] <= 0.0;
+      current_[i] = blocked ? (target > position ? limit : -limit) : free_mA;
+    }
+  }
+  (void)hand_->write(world_->time(), command_);  // refused only while inactive
+}
+
+void SimHandChannelPhysics::measure(std::array<std::int32_t, svh::kChannels>& position_ticks,
+                                    std::array<std::int16_t, svh::kChannels>& current_mA) const {
+  for (std::size_t i = 0; i < svh::kChannels; ++i) {
+    const double k = radPerTick(svh::kChannelSpecs[i].home);
+    const double d = svh::kChannelSpecs[i].home.direction;
+    position_ticks[i] =
+        static_cast<std::int32_t>(std::lround(hard_stop_[i] - d * (u_low_[i] + q_[i] / k)));
+    current_mA[i] =
+        static_cast<std::int16_t>(std::lround(std::clamp(current_[i], -32767.0, 32767.0)));
+  }
 }
 
 // --- the set ---------------------------------------------------------------------------------

@@ -67,6 +67,7 @@
 #include "drivers/sim/sim_hand.hpp"
 #include "drivers/sim/world.hpp"
 #include "drivers/smp/smp_emulator.hpp"
+#include "drivers/svh/svh_emulator.hpp"
 
 namespace hil::devices {
 
@@ -107,6 +108,43 @@ class SimHandModulePhysics final : public drivers::smp::ModulePhysics {
   const sim::World* world_;
   std::array<drivers::smp::ModuleMeasure, controllers::kMaxHandChannels> measured_{};
   TimeNs t_measured_{-1};  // world time of measured_ [ns]; -1: none yet
+};
+
+/// SVH channel mechanics from a SimHand (kind SVH: the SVH driver's nine channels, in its
+/// order), for the pumped SvhEmulator of `hil emulate svh://` (standalone.hpp), whose world
+/// steps on its own (unlike --emulate's, which stands still while a driver configures).
+///
+/// Encoder. Channel i's travel, in ticks u from its hard stop (u >= 0), is the hard stop itself,
+/// then u0 ticks to the open soft limit (u0 = -max_offset for homing direction +1, min_offset
+/// for -1: svh_protocol.hpp's home settings), then the soft range, which is the SimHand's
+/// 0..range: q = (u - u0) k with k = range / (max_offset - min_offset) [rad/tick]. The encoder
+/// reads h - direction u, with h chosen so that it reads 0 where the channel is at power-on
+/// (the SimHand's start: its idle position), as an incremental encoder does.
+/// Dynamics. Targets in the soft range go to the SimHand (clamped to its range; its set-point
+/// limiter, speeds, currents and contacts apply), and its positions and currents come back
+/// (A -> mA; the sign that of the motion in ticks: -direction x the SimHand's). The u0 ticks
+/// below the open soft limit, which the SimHand does not have, are modelled as
+/// SimpleChannelPhysics models a channel: a target there first opens the SimHand to 0, then
+/// moves at dwmx ticks per step, free-motion current 0.3 x limit x error / 5000 ticks capped at
+/// 0.3 x limit, and pressing into the hard stop the limit: what homing looks for. A disabled
+/// channel holds, current 0. Emulator thread (pump) only; the hand must be active.
+class SimHandChannelPhysics final : public drivers::svh::ChannelPhysics {
+ public:
+  /// Reads the hand's start positions (at the world's time) for the encoder's zero.
+  SimHandChannelPhysics(sim::SimHand& hand, const sim::World& world);
+  void step(const drivers::svh::ChannelDrive& drive) override;
+  void measure(std::array<std::int32_t, drivers::svh::kChannels>& position_ticks,
+               std::array<std::int16_t, drivers::svh::kChannels>& current_mA) const override;
+
+ private:
+  using Channels = std::array<double, drivers::svh::kChannels>;
+  sim::SimHand* hand_;
+  const sim::World* world_;
+  Channels hard_stop_{};  // h: the encoder at the hard stop [ticks]
+  Channels u_low_{};      // [ticks from the hard stop] 0..u0, u0 while the SimHand is in range
+  Channels q_{};          // the SimHand's position [rad]
+  Channels current_{};    // [mA], in the encoder's sense
+  controllers::HandCommand command_;
 };
 
 /// An emulator as a bench owns it: pumped through the EmulatorSet it was added to, and

@@ -23,6 +23,7 @@
 #include "drivers/svh/svh_uri.hpp"
 #include "hil/bench/bench.hpp"
 #include "hil/devices/emulation.hpp"
+#include "hil/devices/standalone.hpp"
 
 namespace hil::devices {
 
@@ -176,7 +177,10 @@ DeviceInstance makeSmp(const DeviceContext& c) {
   const drivers::smp::HandUriParse parsed =
       drivers::smp::parseHandUri(c.uri, drivers::smp::kSihChannels);
   if (!parsed.ok) refuse(c, parsed.error);
-  checkSocketCan(c, parsed.uri.interface);
+  // A Unix socket is a path the driver connects to at configure (`hil emulate smp+unix://`).
+  if (parsed.uri.transport == drivers::smp::HandUri::Transport::kCan) {
+    checkSocketCan(c, parsed.uri.interface);
+  }
   drivers::SmpHandConfig cfg;
   cfg.uri = c.uri;
   return smpDriver(c, std::move(cfg));
@@ -246,26 +250,31 @@ const DeviceEntry kRegistry[] = {
     {"fci", DeviceKind::kArm, "Franka Emika Panda over FCI (libfranka 0.9)",
      "fci://HOST[?realtime=enforce|ignore&limit_rate=on|off&cutoff_hz=HZ]", 0,
      drivers::Clocking::kSelf, drivers::kFciDriverBuilt, drivers::kFciNotBuilt, validateFci,
-     makeFci, makeFci, false, bench::benchArm, nullptr},
+     makeFci, makeFci, false, bench::benchArm, nullptr, nullptr},
     {"hexe", DeviceKind::kFt, "OnRobot HEX-E/H F/T sensor, RDT over UDP",
      "hexe://HOST[:PORT][?rate=HZ&filter=HZ&counts_per_force=C&counts_per_torque=C&timeout_ms=MS]",
      0, drivers::Clocking::kBench, true, "", validateRdt, makeRdt, makeRdtEmulated, true,
-     bench::benchFt, rdtFigures},
+     bench::benchFt, rdtFigures, serveRdt},
     {"netft", DeviceKind::kFt, "ATI Net F/T sensor, RDT over UDP",
      "netft://HOST[:PORT][?rate=HZ&filter=HZ&counts_per_force=C&counts_per_torque=C&timeout_ms=MS]",
      0, drivers::Clocking::kBench, true, "", validateRdt, makeRdt, makeRdtEmulated, true,
-     bench::benchFt, rdtFigures},
+     bench::benchFt, rdtFigures, serveRdt},
     {"svh", DeviceKind::kHand, "Schunk SVH five-finger hand over serial", "svh:///dev/ttyUSBn", 9,
      drivers::Clocking::kBench, true, "", validateSvh, makeSvh, makeSvhEmulated, false,
-     bench::benchSvh, nullptr},
+     bench::benchSvh, nullptr, serveSvhPty},
     {"smp+can", DeviceKind::kHand, "Schunk SIH hand of SMP modules over SocketCAN",
      "smp+can://INTERFACE?module=ID[&period_ms=P&timeout_ms=T]", drivers::smp::kSihChannels,
      drivers::Clocking::kBench, true, "", validateSmp, makeSmp, makeSmpEmulated, true,
-     bench::benchSmp, smpFigures},
+     bench::benchSmp, smpFigures, nullptr},
+    {"smp+unix", DeviceKind::kHand,
+     "Schunk SIH hand of SMP modules, CAN frames over a Unix SOCK_SEQPACKET socket (hil emulate)",
+     "smp+unix://PATH?module=ID[&period_ms=P&timeout_ms=T]", drivers::smp::kSihChannels,
+     drivers::Clocking::kBench, true, "", validateSmp, makeSmp, makeSmpEmulated, true,
+     bench::benchSmp, smpFigures, serveSmpUnix},
     {"senseglove", DeviceKind::kGlove, "SenseGlove DK1 over SGCore",
      "senseglove://right|left[?port=/dev/ttyACMn]", 0, drivers::Clocking::kBench,
      drivers::kSenseGloveDriverBuilt, drivers::kSenseGloveNotBuilt, validateGlove, makeGlove,
-     makeGlove, false, benchGlove, nullptr},
+     makeGlove, false, benchGlove, nullptr, nullptr},
 };
 
 }  // namespace

@@ -3,7 +3,8 @@
 // Everything that meets a device URI asks it: the scenario parser (which kinds a scheme is, so a
 // hand URI under `arms:` is refused), the signal table (a hand's channel count), the engine
 // (build the real driver, or with --emulate the real driver against an emulator backed by a
-// simulated twin), `hil bench` (the bench routine) and the command line's help. None of them
+// simulated twin), `hil bench` (the bench routine), `hil emulate` (the standalone emulator)
+// and the command line's help. None of them
 // names a scheme. Adding a device is a driver folder under drivers/ plus one entry in
 // registry.cpp (README, "Adding a device").
 //
@@ -91,6 +92,12 @@ using MakeDevice = DeviceInstance (*)(const DeviceContext& context);
 using BenchRoutine = int (*)(const std::string& uri, const bench::BenchOptions& options,
                              std::ostream& out, std::ostream& err);
 using WireFigures = void (*)(const drivers::Device& driver, std::vector<WireFigure>& out);
+class ServedDevice;
+class StandaloneEmulators;
+/// `hil emulate URI`: the device's standalone emulator in `host`'s world (standalone.hpp).
+/// Throws DeviceError naming the part of the URI that is wrong.
+using ServeDevice = std::unique_ptr<ServedDevice> (*)(const std::string& uri,
+                                                      StandaloneEmulators& host);
 
 struct DeviceEntry {
   std::string_view scheme;  ///< lowercase, without "://"
@@ -110,6 +117,7 @@ struct DeviceEntry {
   bool has_emulator{false};           ///< make_emulated builds one (for help texts)
   BenchRoutine bench;                 ///< `hil bench URI`
   WireFigures wire_figures{nullptr};  ///< counters worth reporting after a run, or nullptr
+  ServeDevice serve{nullptr};         ///< `hil emulate URI`, or nullptr where there is none
 };
 
 /// Every entry, in a fixed order (arms, F/T sensors, hands, gloves).

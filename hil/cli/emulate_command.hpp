@@ -1,0 +1,29 @@
+// `hil emulate URI...`: standalone device emulators (hil/devices/standalone.hpp) in this
+// process until SIGINT or SIGTERM. Prints one line per device on `out` once every device
+// serves ("hexe: 127.0.0.1:40123", "svh: /dev/pts/3", "smp+unix: /tmp/sih.sock"), flushed, then
+// steps the world at 1 kHz against absolute deadlines on CLOCK_MONOTONIC: a wake-up that is
+// late shortens the next wait, a stall of more than 100 ms is skipped (counted), not replayed.
+// On the signal it closes everything (sockets, the pty, the socket files it made) and prints
+// the loop's figures (steps, wake-up lateness p99 and max, skipped steps) and each device's on
+// `err`. Exit codes: 0 stopped by a signal; 2 bad input (a URI, naming the part that is wrong;
+// an address off loopback; a file) or a device that cannot be served (a port taken), nothing
+// served.
+#pragma once
+
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "hil/devices/standalone.hpp"
+
+namespace hil::cli {
+
+struct EmulateOptions {
+  std::vector<std::string> uris;
+  devices::StandaloneOptions host;
+};
+
+[[nodiscard]] int emulateCommand(const EmulateOptions& options, std::ostream& out,
+                                 std::ostream& err);
+
+}  // namespace hil::cli
