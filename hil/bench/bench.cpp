@@ -11,10 +11,14 @@
 #ifdef HIL_HAVE_FRANKA
 #include "drivers/fci/franka_api.hpp"
 #endif
+#ifdef HIL_HAVE_SGCORE
+#include "drivers/senseglove/sgcore_api.hpp"
+#endif
 #include "drivers/monotonic_clock.hpp"
 #include "drivers/optional_drivers.hpp"
 #include "drivers/rdt/rdt_emulator.hpp"
 #include "drivers/rdt/rdt_ft_sensor.hpp"
+#include "drivers/senseglove/senseglove_uri.hpp"
 #include "drivers/sim/sim_arm.hpp"
 #include "drivers/sim/world.hpp"
 #include "drivers/smp/smp_emulator.hpp"
@@ -23,6 +27,7 @@
 #include "drivers/svh/svh_hand.hpp"
 #include "drivers/svh/svh_uri.hpp"
 #include "hil/bench/arm_bench.hpp"
+#include "hil/bench/glove_bench.hpp"
 
 namespace hil::bench {
 
@@ -402,6 +407,47 @@ int benchArm(const std::string& uri, const BenchOptions& o, std::ostream& out, s
     return w.time();
   };
   return runArmBench(arm, uri, ao, w.time(), tick, hook, out, err);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Glove
+
+int benchGlove(const std::string& uri, const BenchOptions& o, std::ostream& out,
+               std::ostream& err) {
+  const drivers::senseglove::GloveUriParse parsed = drivers::senseglove::parseGloveUri(uri);
+  if (!parsed.ok) {
+    err << "hil: bench: " << parsed.error << '\n';
+    return 2;
+  }
+  if (o.emulator) {
+    err << "hil: bench: " << uri
+        << ": no emulator for the SenseGlove (SGCore's wire is closed); the glove routine is "
+           "tested over the driver built against the SGCore stand-in (README, 'What is tested "
+           "where')\n";
+    return 2;
+  }
+  GloveBenchOptions go;
+  go.duration_s = o.duration_s;
+  go.brakes = o.glove_brakes;
+#ifdef HIL_HAVE_SGCORE
+  // Not exercised on the build machine (no SGCore there); the routine and the driver are, over
+  // the SGCore stand-in (tests/senseglove_bench_test.cpp).
+  go.device_description = std::string("SenseGlove DK1 over SGCore (") +
+                          (parsed.endpoint.right_handed ? "right" : "left") + " hand)";
+  drivers::senseglove::SenseGloveConfig c;
+  c.uri = uri;
+  try {
+    drivers::senseglove::SenseGloveDriver glove("bench/glove", c);
+    return runGloveBench(glove, uri, go, out, err);
+  } catch (const std::exception& e) {
+    err << "hil: bench: " << uri << ": " << e.what() << '\n';
+    return 2;
+  }
+#else
+  (void)out;
+  err << "hil: bench: " << uri << ": " << drivers::kSenseGloveNotBuilt << "; nothing was touched\n";
+  return 2;
+#endif
 }
 
 }  // namespace hil::bench

@@ -23,6 +23,11 @@
 //     paced to the wall clock at 1 kHz) standing in for the robot at HOST. That is not an
 //     emulation of FCI's wire protocol (which needs libfranka, not available here): the
 //     emulator for the arm is the simulated arm behind the same drivers::Arm interface.
+//   glove (benchGlove): the glove routine of glove_bench.hpp (stream: sample rate, jitter,
+//     per-finger angle ranges; brakes only with `glove_brakes`). Over the SenseGlove driver
+//     where hil was built with SGCore; without it, a message and exit 2. No `--emulator`:
+//     SGCore's wire is closed (the tests run the routine over the driver compiled against the
+//     SGCore stand-in).
 //
 // With `emulator`, the URI's address is replaced by the emulator's (hexe/netft: 127.0.0.1 and
 // the emulator's ephemeral port, query kept; svh: the pty's slave path; smp+can, smp+unix: the
@@ -59,6 +64,7 @@ struct BenchOptions {
   /// `emulator_push_at_s` into the move on, to show that the move stops on a reflex.
   std::array<double, 3> emulator_push_N{0.0, 0.0, 0.0};
   double emulator_push_at_s{1.0};
+  bool glove_brakes{false};  ///< glove: engage each finger's brake in turn after the stream
 };
 
 // The routines, one per device family; each returns the exit code. `hil bench` finds the one
@@ -72,5 +78,8 @@ int benchSvh(const std::string& uri, const BenchOptions& o, std::ostream& out, s
 int benchSmp(const std::string& uri, const BenchOptions& o, std::ostream& out, std::ostream& err);
 /// FCI arms (fci://): arm_bench.hpp's routine.
 int benchArm(const std::string& uri, const BenchOptions& o, std::ostream& out, std::ostream& err);
+/// SenseGloves (senseglove://): glove_bench.hpp's routine over the SenseGlove driver where hil
+/// was built with SGCore; without it, a message saying what to build and exit 2.
+int benchGlove(const std::string& uri, const BenchOptions& o, std::ostream& out, std::ostream& err);
 
 }  // namespace hil::bench

@@ -80,7 +80,8 @@ int main(int argc, char** argv) {
   std::vector<double> bench_wrench;
   std::vector<double> bench_noise;
   using hil::devices::DeviceKind;
-  const DeviceKind kFt = DeviceKind::kFt, kHand = DeviceKind::kHand, kArm = DeviceKind::kArm;
+  const DeviceKind kFt = DeviceKind::kFt, kHand = DeviceKind::kHand, kArm = DeviceKind::kArm,
+                   kGlove = DeviceKind::kGlove;
   auto* bench = app.add_subcommand(
       "bench",
       "Bench one device through its real driver: F/T (" + hil::devices::schemeList(&kFt) +
@@ -90,11 +91,13 @@ int main(int argc, char** argv) {
           "arms (" +
           hil::devices::schemeList(&kArm) +
           ") stream the state read-only (rate, jitter, limit margins, tau_ext, mode, collision "
-          "thresholds) and move only with --move. Exit 0 ok, 1 a check failed, 2 bad input or "
-          "the device cannot be configured.");
+          "thresholds) and move only with --move; gloves (" +
+          hil::devices::schemeList(&kGlove) +
+          ") stream their angles (rate, jitter, per-finger ranges) and brake only with --brakes. "
+          "Exit 0 ok, 1 a check failed, 2 bad input or the device cannot be configured.");
   bench->add_option("uri", bench_uri, "device URI")->required();
   bench->add_option("--duration", bench_opts.duration_s,
-                    "F/T, arm: seconds of streaming (default 5)");
+                    "F/T, arm, glove: seconds of streaming (default 5)");
   bench->add_flag("--emulator", bench_opts.emulator,
                   "start the device's wire emulator in-process and bench the driver against it "
                   "(loopback UDP, pty, socket pair; for CI)");
@@ -110,6 +113,9 @@ int main(int argc, char** argv) {
   bench->add_flag("--move", bench_opts.arm_move,
                   "arm: after the read-only stream, swing joint 7 by +-0.05 rad at <= 0.1 rad/s "
                   "under joint impedance (the only motion hil bench makes, and only on request)");
+  bench->add_flag("--brakes", bench_opts.glove_brakes,
+                  "glove: after the stream, engage each finger's brake in turn for 0.5 s (the "
+                  "only thing hil bench commands a glove to do, and only on request)");
   std::vector<double> bench_push;
   bench
       ->add_option("--emulator-push", bench_push,

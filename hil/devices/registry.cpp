@@ -240,12 +240,6 @@ DeviceInstance makeGlove(const DeviceContext& c) {
          "clock); use sim for this glove");
 }
 
-int benchGlove(const std::string& uri, const bench::BenchOptions& /*options*/,
-               std::ostream& /*out*/, std::ostream& err) {
-  err << "hil: bench: " << uri << ": there is no bench routine for gloves yet\n";
-  return 2;
-}
-
 const DeviceEntry kRegistry[] = {
     {"fci", DeviceKind::kArm, "Franka Emika Panda over FCI (libfranka 0.9)",
      "fci://HOST[?realtime=enforce|ignore&limit_rate=on|off&cutoff_hz=HZ]", 0,
@@ -274,7 +268,7 @@ const DeviceEntry kRegistry[] = {
     {"senseglove", DeviceKind::kGlove, "SenseGlove DK1 over SGCore",
      "senseglove://right|left[?port=/dev/ttyACMn]", 0, drivers::Clocking::kBench,
      drivers::kSenseGloveDriverBuilt, drivers::kSenseGloveNotBuilt, validateGlove, makeGlove,
-     makeGlove, false, benchGlove, nullptr, nullptr},
+     makeGlove, false, bench::benchGlove, nullptr, nullptr},
 };
 
 }  // namespace

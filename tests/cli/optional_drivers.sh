@@ -42,4 +42,18 @@ check "senseglove://middle: says right or left" 'grep -q "right or left" "$tmp/b
 "$hil" bench fci://172.16.0.2 > /dev/null 2> "$tmp/bench.err"; rc=$?
 check "hil bench fci:// without libfranka: exit 2" '[ $rc -eq 2 ]'
 check "hil bench fci:// without libfranka: says so" 'grep -q "hil was built without libfranka" "$tmp/bench.err"'
+
+# hil bench senseglove://: the glove routine exists (tests/senseglove_bench_test.cpp runs it over
+# the SGCore stand-in); without SGCore it says what to build and touches nothing.
+"$hil" bench senseglove://right > "$tmp/gb.out" 2> "$tmp/gb.err"; rc=$?
+check "hil bench senseglove:// without SGCore: exit 2" '[ $rc -eq 2 ]'
+check "hil bench senseglove:// without SGCore: says what to build" \
+  'grep -q "senseglove://right: hil was built without SGCore.*-DSGCORE_ROOT=.*nothing was touched" "$tmp/gb.err"'
+check "hil bench senseglove:// without SGCore: prints no report" '[ ! -s "$tmp/gb.out" ]'
+"$hil" bench senseglove://middle > /dev/null 2> "$tmp/gb.err"; rc=$?
+check "hil bench senseglove://middle: exit 2, says right or left" \
+  '[ $rc -eq 2 ] && grep -q "right or left" "$tmp/gb.err"'
+"$hil" bench --emulator senseglove://left > /dev/null 2> "$tmp/gb.err"; rc=$?
+check "hil bench --emulator senseglove://: exit 2, no emulator" \
+  '[ $rc -eq 2 ] && grep -q "no emulator for the SenseGlove" "$tmp/gb.err"'
 exit $fail
