@@ -190,6 +190,29 @@ check "SIGINT: exit 0 within 5 s" '[ $stop_rc -eq 0 ]'
 check "SIGINT: says so" 'grep -q "stopped by SIGINT" "$tmp/emu2.err"'
 check "SIGINT: the socket file is removed" '[ ! -e "$tmp/stale.sock" ]'
 
+# ---- a world file: the avatar's right arm of fixtures/worlds/bimanual.yaml ------------------------
+# Beyond its sensor frame is right_hand_base (mass read from avatar.urdf: 1.3 kg), whatever the
+# pose: the mean force's norm is m g, and the moment of a weight about S is perpendicular to it
+# (M = r x F): F . M = 0. Noise: the default 0.05 N, ~400 samples: 6 standard errors of a norm
+# 0.015 N; F . M within 12.75 N x 6 x 0.002 / 20 Nm + 1.3 Nm x 6 x 0.05 / 20 N = 0.03 N Nm.
+start_emulator "$tmp/emu3.out" "$tmp/emu3.err" --world fixtures/worlds/bimanual.yaml \
+  --arm avatar/right_panda_link0 hexe://127.0.0.1:0
+rc=$?
+check "--world --arm: serving" '[ $rc -eq 0 ]'
+port3=$(sed -n 's/^hexe: 127\.0\.0\.1:\([0-9][0-9]*\)$/\1/p' "$tmp/emu3.out")
+timeout 30 "$hil" bench --duration 1 "hexe://127.0.0.1:$port3" >"$tmp/world" 2>"$tmp/world.err"
+rc=$?
+check "bench hexe on the avatar's arm exits 0" '[ $rc -eq 0 ]'
+mass3=$(awk '/<link name="right_hand_base">/ { f = 1 } f && /<mass/ { match($0, /value="[^"]*"/);
+  print substr($0, RSTART + 7, RLENGTH - 8); exit }' fixtures/urdf/avatar.urdf)
+awk -v m="$mass3" '$1 == "axis" { v[$2] = $4 } END {
+  f = sqrt(v["Fx"]^2 + v["Fy"]^2 + v["Fz"]^2); d = v["Fx"]*v["Tx"] + v["Fy"]*v["Ty"] + v["Fz"]*v["Tz"]
+  ok = (f - m * 9.81 < 0.015 && m * 9.81 - f < 0.015 && d < 0.03 && d > -0.03)
+  if (!ok) printf "|F| %.4f N (want %.4f), F.M %.4f\n", f, m * 9.81, d; exit !ok }' "$tmp/world" ||
+  { echo "FAIL: the avatar hand's weight: $(grep '^axis' "$tmp/world" | tr '\n' ';')"; fail=1; }
+stop_emulator TERM
+check "--world: SIGTERM exit 0" '[ $stop_rc -eq 0 ]'
+
 # ---- bad input: exit 2, the URI and the part named, nothing left behind ---------------------------
 expect2() {  # pattern args...
   local pattern="$1"
@@ -217,6 +240,7 @@ expect2 "cannot listen there" "smp+unix://$tmp/no/such/dir.sock"
 expect2 "10.0.0.1" "smp+unix://$tmp/first.sock" hexe://10.0.0.1
 check "a refused set leaves no socket file" '[ ! -e "$tmp/first.sock" ]'
 expect2 "none.urdf: cannot open URDF" --urdf "$tmp/none.urdf" svh://
+expect2 "no arm with base link 'nosuch_link0'" --world fixtures/worlds/bimanual.yaml --arm nosuch_link0 svh://
 
 # And the driver side: nobody listening at the path.
 timeout 20 "$hil" bench "smp+unix://$tmp/nobody.sock?module=12" >/dev/null 2>"$tmp/err"
