@@ -130,15 +130,19 @@ int main(int argc, char** argv) {
   hil::cli::EmulateOptions emulate_opts;
   std::vector<double> emulate_bias;
   std::vector<double> emulate_noise;
+  std::string servable;
+  for (const hil::devices::DeviceEntry& e : hil::devices::deviceRegistry()) {
+    if (e.serve) servable += (servable.empty() ? "" : ", ") + std::string(e.scheme) + "://";
+  }
   auto* emulate = app.add_subcommand(
       "emulate",
-      "Serve simulated devices behind their real wire protocol until SIGINT or SIGTERM, for "
-      "`hil bench` or a scenario in another process: hexe://ADDR[:PORT] and netft://ADDR[:PORT] "
-      "(RDT over UDP on a loopback address; port 0: an ephemeral one), svh:// (a new "
-      "pseudo-terminal), smp+unix://PATH[?module=N] (SMP frames on a Unix socket). Each "
-      "device's address is printed on stdout, one line each. The devices are mounted on a "
-      "simulated Panda holding its start posture, stepped at 1 kHz on the wall clock. Exit 0 "
-      "when stopped, 2 bad input.");
+      "Serve simulated devices (" + servable +
+          ") behind their real wire protocol until SIGINT or SIGTERM, for `hil bench` or a "
+          "scenario in another process: RDT over UDP at a loopback ADDR:PORT (port 0: an "
+          "ephemeral one), the SVH on a new pseudo-terminal, SMP frames on a Unix socket at "
+          "PATH. Each device's address is printed on stdout, one line each. The devices are "
+          "mounted on a simulated Panda holding its start posture, stepped at 1 kHz on the wall "
+          "clock. Exit 0 when stopped, 2 bad input.");
   emulate->add_option("uris", emulate_opts.uris, "device URIs to serve")->required();
   emulate->add_option("--urdf", emulate_opts.host.urdf_path,
                       "single-arm URDF the devices are mounted on (default "
@@ -264,6 +268,11 @@ int main(int argc, char** argv) {
       return hil::devices::runDeviceBench(bench_uri, bench_opts, std::cout, std::cerr);
     }
     if (*emulate) {
+      if (emulate->count("--urdf") > 0 && emulate->count("--world") > 0) {
+        std::cerr << "hil emulate: --urdf and --world exclude each other (the devices go on one "
+                     "arm of one world)\n";
+        return 2;
+      }
       for (std::size_t i = 0; i < emulate_bias.size() && i < 6; ++i) {
         emulate_opts.host.ft_bias[i] = emulate_bias[i];
       }

@@ -240,6 +240,7 @@ expect2 "cannot listen there" "smp+unix://$tmp/no/such/dir.sock"
 expect2 "10.0.0.1" "smp+unix://$tmp/first.sock" hexe://10.0.0.1
 check "a refused set leaves no socket file" '[ ! -e "$tmp/first.sock" ]'
 expect2 "none.urdf: cannot open URDF" --urdf "$tmp/none.urdf" svh://
+expect2 "exclude each other" --urdf "$urdf" --world fixtures/worlds/bimanual.yaml svh://
 expect2 "no arm with base link 'nosuch_link0'" --world fixtures/worlds/bimanual.yaml --arm nosuch_link0 svh://
 
 # And the driver side: nobody listening at the path.
