@@ -4,13 +4,15 @@
 #   hil::util      text helpers (UTF-8, numbers, atomic files)                      util/
 #   hil::runtime   clocks and loops (lockstep clock, absolute-deadline pacer, RNG)  runtime/
 #   hil::bench     the one-device bench routines of `hil bench`                     bench/
-#   hil::devices   the device registry and the simulation-backed wire emulators     devices/
+#   hil::devices   the device registry, the simulation-backed wire emulators and    devices/
+#                  the standalone ones of `hil emulate`
 #   hil::scenario  the scenario model, parser and signal table                      scenario/
 #   hil::record    MCAP writer and signal recorder                                  record/
 #   hil::calibration  the F/T calibration routine, runner and file                  calibration/
 #   hil::engine    the bench of a scenario, stations, actions, criteria, the loop   engine/, link/
 #   hil::report    JUnit, JSON, summary, report pages and the renderer              report/, render/
-#   hil::cli       the hil command: run (batch, shards), check, signals, inspect    cli/
+#   hil::cli       the hil command: run (batch, shards), check, signals, inspect,   cli/
+#                  emulate
 #
 # The engine knows reports only through RunObserver (engine/run_observer.hpp).
 
@@ -35,8 +37,14 @@ add_library(hil_arm_bench STATIC bench/arm_bench.cpp)
 target_include_directories(hil_arm_bench PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hil_arm_bench PUBLIC hil::drivers PRIVATE hil_warnings)
 
+# The glove routine (hil/bench/glove_bench.hpp) likewise, for the tests that compile the
+# SenseGlove driver against the SGCore stand-in.
+add_library(hil_glove_bench STATIC bench/glove_bench.cpp)
+target_include_directories(hil_glove_bench PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(hil_glove_bench PUBLIC hil::drivers PRIVATE hil_warnings)
+
 hil_library(hil_bench bench bench/bench.cpp)
-target_link_libraries(hil_bench PUBLIC hil_arm_bench hil::drivers hil::sim)
+target_link_libraries(hil_bench PUBLIC hil_arm_bench hil_glove_bench hil::drivers hil::sim)
 # The real FCI and SenseGlove drivers, where their SDKs were found (drivers/fci/CMakeLists.txt,
 # drivers/senseglove/CMakeLists.txt). Linked here and nowhere below hil/, so tests that compile
 # the drivers against the SDK stand-ins link hil::sim only and never meet the real libraries.
@@ -47,7 +55,7 @@ if(HIL_HAVE_SGCORE)
   target_link_libraries(hil_bench PUBLIC hil::senseglove)
 endif()
 
-hil_library(hil_devices devices devices/registry.cpp devices/emulation.cpp)
+hil_library(hil_devices devices devices/registry.cpp devices/emulation.cpp devices/standalone.cpp)
 target_link_libraries(hil_devices PUBLIC hil::bench hil::sim hil::drivers Threads::Threads)
 
 hil_library(hil_scenario scenario
@@ -113,7 +121,8 @@ set_source_files_properties(report/report_page.cpp PROPERTIES
   COMPILE_DEFINITIONS HIL_REPORT_VERSION="${PROJECT_VERSION}")
 # ---- end rendering and reports ------------------------------------------------------------------
 
-hil_library(hil_cli cli cli/run_command.cpp cli/batch.cpp cli/commands.cpp cli/inspect.cpp)
+hil_library(hil_cli cli cli/run_command.cpp cli/batch.cpp cli/commands.cpp cli/inspect.cpp
+  cli/emulate_command.cpp)
 target_link_libraries(hil_cli PUBLIC hil::report hil::engine hil::calibration hil::devices)
 
 add_executable(hil cli/main.cpp)

@@ -65,6 +65,9 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
     endif()
   elseif(name MATCHES "^senseglove_")
     target_link_libraries(${name} PRIVATE hil_test_support_drivers hil_sgcore_shim)
+    if(name STREQUAL "senseglove_bench_test")
+      target_link_libraries(${name} PRIVATE hil_glove_bench)  # the routine, without the driver
+    endif()
   else()
     target_link_libraries(${name} PRIVATE hil_test_support)
   endif()
@@ -101,6 +104,9 @@ set_tests_properties(cli.emulated_scenarios PROPERTIES RESOURCE_LOCK emulated_sc
 # timeout on the wall clock; next to another test on a 2-core machine the emulator thread can
 # be starved that long (seen: 51 cycles reported disconnected). It runs alone.
 set_tests_properties(cli.bench PROPERTIES RUN_SERIAL TRUE)
+# The same drivers against `hil emulate` in another process, whose 1 kHz world must not be
+# starved either.
+set_tests_properties(cli.emulate PROPERTIES RUN_SERIAL TRUE TIMEOUT 900)
 
 if(HIL_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

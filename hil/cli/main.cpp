@@ -16,6 +16,7 @@
 #include "hil/calibration/calibrate_sim.hpp"
 #include "hil/calibration/calibration_file.hpp"
 #include "hil/cli/commands.hpp"
+#include "hil/cli/emulate_command.hpp"
 #include "hil/cli/inspect.hpp"
 #include "hil/cli/run_command.hpp"
 #include "hil/devices/registry.hpp"
@@ -85,7 +86,8 @@ int main(int argc, char** argv) {
   std::vector<double> bench_wrench;
   std::vector<double> bench_noise;
   using hil::devices::DeviceKind;
-  const DeviceKind kFt = DeviceKind::kFt, kHand = DeviceKind::kHand, kArm = DeviceKind::kArm;
+  const DeviceKind kFt = DeviceKind::kFt, kHand = DeviceKind::kHand, kArm = DeviceKind::kArm,
+                   kGlove = DeviceKind::kGlove;
   auto* bench = app.add_subcommand(
       "bench",
       "Bench one device through its real driver: F/T (" + hil::devices::schemeList(&kFt) +
@@ -95,11 +97,13 @@ int main(int argc, char** argv) {
           "arms (" +
           hil::devices::schemeList(&kArm) +
           ") stream the state read-only (rate, jitter, limit margins, tau_ext, mode, collision "
-          "thresholds) and move only with --move. Exit 0 ok, 1 a check failed, 2 bad input or "
-          "the device cannot be configured.");
+          "thresholds) and move only with --move; gloves (" +
+          hil::devices::schemeList(&kGlove) +
+          ") stream their angles (rate, jitter, per-finger ranges) and brake only with --brakes. "
+          "Exit 0 ok, 1 a check failed, 2 bad input or the device cannot be configured.");
   bench->add_option("uri", bench_uri, "device URI")->required();
   bench->add_option("--duration", bench_opts.duration_s,
-                    "F/T, arm: seconds of streaming (default 5)");
+                    "F/T, arm, glove: seconds of streaming (default 5)");
   bench->add_flag("--emulator", bench_opts.emulator,
                   "start the device's wire emulator in-process and bench the driver against it "
                   "(loopback UDP, pty, socket pair; for CI)");
@@ -115,6 +119,9 @@ int main(int argc, char** argv) {
   bench->add_flag("--move", bench_opts.arm_move,
                   "arm: after the read-only stream, swing joint 7 by +-0.05 rad at <= 0.1 rad/s "
                   "under joint impedance (the only motion hil bench makes, and only on request)");
+  bench->add_flag("--brakes", bench_opts.glove_brakes,
+                  "glove: after the stream, engage each finger's brake in turn for 0.5 s (the "
+                  "only thing hil bench commands a glove to do, and only on request)");
   std::vector<double> bench_push;
   bench
       ->add_option("--emulator-push", bench_push,
@@ -124,6 +131,43 @@ int main(int argc, char** argv) {
   bench->add_option("--emulator-urdf", bench_opts.emulator_arm_urdf,
                     "arm emulator: single-Panda URDF (default fixtures/urdf/panda_ft_hand.urdf)");
   // ---- end bench ----
+
+  // ---- emulate: standalone device emulators (hil/devices/standalone.hpp) ----
+  hil::cli::EmulateOptions emulate_opts;
+  std::vector<double> emulate_bias;
+  std::vector<double> emulate_noise;
+  std::string servable;
+  for (const hil::devices::DeviceEntry& e : hil::devices::deviceRegistry()) {
+    if (e.serve) servable += (servable.empty() ? "" : ", ") + std::string(e.scheme) + "://";
+  }
+  auto* emulate = app.add_subcommand(
+      "emulate",
+      "Serve simulated devices (" + servable +
+          ") behind their real wire protocol until SIGINT or SIGTERM, for `hil bench` or a "
+          "scenario in another process: RDT over UDP at a loopback ADDR:PORT (port 0: an "
+          "ephemeral one), the SVH on a new pseudo-terminal, SMP frames on a Unix socket at "
+          "PATH. Each device's address is printed on stdout, one line each. The devices are "
+          "mounted on a simulated Panda holding its start posture, stepped at 1 kHz on the wall "
+          "clock. Exit 0 when stopped, 2 bad input.");
+  emulate->add_option("uris", emulate_opts.uris, "device URIs to serve")->required();
+  emulate->add_option("--urdf", emulate_opts.host.urdf_path,
+                      "single-arm URDF the devices are mounted on (default "
+                      "fixtures/urdf/panda_ft_hand.urdf)");
+  emulate->add_option("--world", emulate_opts.host.world_file,
+                      "a world file (fixtures/worlds/*.yaml) instead of --urdf");
+  emulate->add_option("--arm", emulate_opts.host.arm_base_link,
+                      "the arm the devices are mounted on, by its base link (default: the "
+                      "first arm; e.g. avatar/right_panda_link0)");
+  emulate->add_option("--ft-bias", emulate_bias, "F/T sensors' bias: Fx Fy Fz Tx Ty Tz [N, Nm]")
+      ->expected(6)
+      ->allow_extra_args(false);  // the URIs may follow
+  emulate
+      ->add_option("--ft-noise", emulate_noise,
+                   "F/T sensors' noise std dev, force [N] and torque [Nm] (default 0.05 0.002)")
+      ->expected(2)
+      ->allow_extra_args(false);
+  emulate->add_option("--seed", emulate_opts.host.seed, "noise seed of the first device");
+  // ---- end emulate ----
 
   std::vector<std::string> check_paths;
   auto* check = app.add_subcommand(
@@ -229,6 +273,25 @@ int main(int argc, char** argv) {
         bench_opts.emulator_torque_noise = bench_noise[1];
       }
       return hil::devices::runDeviceBench(bench_uri, bench_opts, std::cout, std::cerr);
+    }
+    if (*emulate) {
+      if (emulate->count("--urdf") > 0 && emulate->count("--world") > 0) {
+        std::cerr << "hil emulate: --urdf and --world exclude each other (the devices go on one "
+                     "arm of one world)\n";
+        return 2;
+      }
+      for (std::size_t i = 0; i < emulate_bias.size() && i < 6; ++i) {
+        emulate_opts.host.ft_bias[i] = emulate_bias[i];
+      }
+      if (emulate_noise.size() == 2) {
+        if (!(emulate_noise[0] >= 0.0) || !(emulate_noise[1] >= 0.0)) {
+          std::cerr << "hil emulate: --ft-noise needs two standard deviations >= 0\n";
+          return 2;
+        }
+        emulate_opts.host.ft_force_noise = emulate_noise[0];
+        emulate_opts.host.ft_torque_noise = emulate_noise[1];
+      }
+      return hil::cli::emulateCommand(emulate_opts, std::cout, std::cerr);
     }
     if (*check) return hil::cli::runCheck(check_paths, std::cout, std::cerr);
     if (*signals) {
