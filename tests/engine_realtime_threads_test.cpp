@@ -116,13 +116,44 @@ TEST_F(RealtimeFci, SelfClockedArmRunsInRealTimeWithItsTwinsVerdicts) {
   EXPECT_LT(r.wall_s, 10.0 * 1.05 + 2.0);
   EXPECT_GT(r.wall_s, 10.0 * 0.95);
 
-  ASSERT_EQ(r.criteria.size(), twin.criteria.size());
-  for (std::size_t i = 0; i < r.criteria.size(); ++i) {
+  // The twin's criteria, then the real-time run's own: every real device answered.
+  ASSERT_EQ(r.criteria.size(), twin.criteria.size() + 1);
+  EXPECT_EQ(r.criteria.back().id, "devices-answer");
+  EXPECT_TRUE(r.criteria.back().passed) << r.criteria.back().actual;
+  for (std::size_t i = 0; i < twin.criteria.size(); ++i) {
     EXPECT_EQ(r.criteria[i].passed, twin.criteria[i].passed)
         << r.criteria[i].id << ": " << r.criteria[i].actual << " (twin: " << twin.criteria[i].actual
         << ")";
   }
   for (const CriterionResult& c : twin.criteria) EXPECT_TRUE(c.passed) << c.id << ": " << c.actual;
+}
+
+// A wire that goes silent mid-run: the RDT emulator behind the avatar's right wrist sensor stops
+// sending at 6 s (the cable pulled). The station judges the sensor stale after its 10 ms
+// freshness timeout and stops sending the wrench (the operator's feedback goes off): within
+// 100 ms of the silence, the run's devices-answer criterion names the device and the moment,
+// the run completes (no hang) and fails through that criterion.
+TEST_F(RealtimeFci, ASilentSensorIsNamedAndItsStationIsSafeWithin100Ms) {
+  const scenario::Scenario fci = load("tests/data/realtime/push-fci.yaml");
+  RunOptions options;
+  options.emulate = true;
+  options.emulator_faults.push_back(
+      {"avatar/right/ft", RunOptions::EmulatorFault::Kind::kSilent, 6.0});
+  const auto t0 = std::chrono::steady_clock::now();
+  const ScenarioResult r = runScenario(fci, options);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(r.completed) << r.error;
+  EXPECT_LT(wall, 10.0 * 1.05 + 2.0);
+  ASSERT_FALSE(r.criteria.empty());
+  const CriterionResult& d = r.criteria.back();
+  ASSERT_EQ(d.id, "devices-answer");
+  EXPECT_FALSE(d.passed);
+  EXPECT_NE(d.actual.find("avatar/right/ft stopped answering"), std::string::npos) << d.actual;
+  ASSERT_TRUE(d.t.has_value());
+  EXPECT_GE(*d.t, 6.0);
+  EXPECT_LE(*d.t, 6.0 + 0.1) << d.actual;
+  // Nothing else stopped: the arm's own wire kept answering.
+  EXPECT_EQ(d.actual.find("avatar/right/arm"), std::string::npos) << d.actual;
 }
 
 }  // namespace

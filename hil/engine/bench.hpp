@@ -16,6 +16,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -390,6 +391,18 @@ class Bench final : public Resolver {
     bool done{false};
   };
   std::vector<PendingFault> pending_faults_;
+
+  // Real-time runs: every real device, watched by the supervisor on the stations' verdicts
+  // (Observation::device_ok); reported as the run's `devices-answer` criterion.
+  struct DeviceWatch {
+    std::size_t slot{0};
+    std::size_t kind{0};                                       // Observation::device_ok's index
+    std::string name;                                          // "avatar/right/ft"
+    double last_ok{std::numeric_limits<double>::quiet_NaN()};  // [s]
+    double lost_at{std::numeric_limits<double>::quiet_NaN()};  // [s] first cycle without it
+  };
+  std::vector<DeviceWatch> device_watch_;
+  [[nodiscard]] CriterionResult devicesAnswered() const;
 };
 
 }  // namespace hil::engine

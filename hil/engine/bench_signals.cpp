@@ -190,6 +190,7 @@ void Bench::fillObservation(TimeNs now) noexcept {
       const double gain = operator_[idx(s->side)]->config().arm.feedback_gain;
       obs_.rendered_force[idx(s->side)] = c.rendering ? gain * c.H_F_avatar.head<3>().norm() : 0.0;
       obs_.glove_present[idx(s->side)] = c.glove_ok;
+      obs_.device_ok[i] = {c.arm_ok, c.ft_ok, false, c.glove_ok};
       obs_.brake_engaged[idx(s->side)] = c.glove.brake_engaged;
     } else if (s->station == Station::kAvatar && avatar_[idx(s->side)]) {
       const AvatarCycle& c = avCycle(*s);
@@ -203,6 +204,7 @@ void Bench::fillObservation(TimeNs now) noexcept {
       a.wrote = c.wrote;
 
       obs_.avatar_palm_W[idx(s->side)] = world_->pose(s->hand_body);
+      obs_.device_ok[i] = {c.arm_ok, c.ft_ok, c.hand_ok, false};
     }
   }
   if (threaded_) {

@@ -81,7 +81,10 @@ struct Observation {
   std::array<double, 2> rendered_force{};  ///< [N] per side (operator)
   std::array<std::array<bool, 5>, 2> brake_engaged{};
   std::array<bool, 2> glove_present{};
-  std::vector<Isometry3d> objects_W;        ///< by object index (Resolver)
+  std::vector<Isometry3d> objects_W;  ///< by object index (Resolver)
+  /// Whether each device of each arm slot answered this cycle as its station judges it (read
+  /// ok and, for sampled devices, fresh): [arm index][arm, ft, hand, glove].
+  std::array<std::array<bool, 4>, 4> device_ok{};
   std::array<Isometry3d, 2> avatar_palm_W;  ///< avatar palms in the world, by side
   const SignalBus* bus{nullptr};
   const EventTimes* events{nullptr};

@@ -96,7 +96,8 @@ void Bench::checkConditions(TimeNs now) noexcept {
 
 std::vector<CriterionResult> Bench::finish(bool completed) {
   std::vector<CriterionResult> out;
-  for (auto& c : criteria_) out.push_back(c->finish(obs_, completed));
+  for (auto& c : criteria_) out.push_back(c->finish(threaded_ ? sup_obs_ : obs_, completed));
+  if (threaded_ && !device_watch_.empty()) out.push_back(devicesAnswered());
   return out;
 }
 

@@ -24,6 +24,7 @@
 // its callback. Sample ages (F/T freshness, link staleness) are thus judged on the wall clock.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <string>
 
@@ -186,6 +187,7 @@ void Bench::publishFrame(std::uint64_t tick, TimeNs now) noexcept {
   f.obs.glove_present = obs_.glove_present;
   std::copy(obs_.objects_W.begin(), obs_.objects_W.end(), f.obs.objects_W.begin());
   f.obs.avatar_palm_W = obs_.avatar_palm_W;
+  f.obs.device_ok = obs_.device_ok;
   std::copy(w_times_.fired.begin(), w_times_.fired.end(), f.fired.begin());
   std::copy(w_times_.ends.begin(), w_times_.ends.end(), f.ends.begin());
   frames_->publish();
@@ -221,6 +223,7 @@ void Bench::superviseFrame(const Frame& f) noexcept {
   sup_obs_.glove_present = f.obs.glove_present;
   std::copy(f.obs.objects_W.begin(), f.obs.objects_W.end(), sup_obs_.objects_W.begin());
   sup_obs_.avatar_palm_W = f.obs.avatar_palm_W;
+  sup_obs_.device_ok = f.obs.device_ok;
   std::copy(f.fired.begin(), f.fired.end(), event_times_.fired.begin());
   std::copy(f.ends.begin(), f.ends.end(), event_times_.ends.begin());
 
@@ -251,7 +254,43 @@ void Bench::superviseFrame(const Frame& f) noexcept {
     }
   }
   for (auto& c : criteria_) c->observe(sup_obs_);
+  for (DeviceWatch& d : device_watch_) {
+    if (sup_obs_.device_ok[d.slot][d.kind]) {
+      d.last_ok = sup_obs_.t;
+    } else if (!std::isnan(d.last_ok) && std::isnan(d.lost_at)) {
+      d.lost_at = sup_obs_.t;  // it answered before: it stopped (a device not yet up is not)
+    }
+  }
   record(f.tick, f.now, sup_bus_);
+}
+
+CriterionResult Bench::devicesAnswered() const {
+  CriterionResult r;
+  r.id = "devices-answer";
+  r.type = "devices";
+  r.description = "every real device keeps answering (checked in every real-time run)";
+  r.expected = "all " + std::to_string(device_watch_.size()) + " real device(s) answer to the end";
+  r.passed = true;
+  std::string lost;
+  for (const DeviceWatch& d : device_watch_) {
+    if (std::isnan(d.last_ok)) {
+      r.passed = false;
+      lost += (lost.empty() ? "" : "; ") + d.name + " never answered";
+      continue;
+    }
+    if (std::isnan(d.lost_at)) continue;
+    r.passed = false;
+    if (!r.t) r.t = d.lost_at;
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  " stopped answering at t = %.3f s (last good cycle %.3f s): its station "
+                  "took its safe state then",
+                  d.lost_at, d.last_ok);
+    lost += (lost.empty() ? "" : "; ") + d.name + buf;
+    r.figures.push_back({d.name + "_lost_at", d.lost_at, "s"});
+  }
+  r.actual = r.passed ? "all answered" : lost;
+  return r;
 }
 
 void Bench::runRealtime(const RunOptions& options, ScenarioResult& result) {
@@ -279,6 +318,20 @@ void Bench::runRealtime(const RunOptions& options, ScenarioResult& result) {
 
   emulators_.startRun();
   emulators_.pump(world_->time());
+  for (std::size_t i = 0; i < slots_.size(); ++i) {
+    const ArmSlot* s = slots_[i].get();
+    if (!s) continue;
+    const std::string name =
+        std::string(scenario::toString(s->station)) + "/" + scenario::toString(s->side) + "/";
+    const std::pair<const devices::DeviceInstance*, const char*> real[] = {
+        {&s->real_arm, "arm"},
+        {&s->real_ft, "ft"},
+        {&s->real_hand, "hand"},
+        {&s->real_glove, "glove"}};
+    for (std::size_t k = 0; k < 4; ++k) {
+      if (real[k].first->driver) device_watch_.push_back({i, k, name + real[k].second});
+    }
+  }
   // Start a little ahead, so every thread is up before the first deadline.
   t0_ = drivers::monotonicNs() + 5 * kPeriodNs;
   for (auto& sp : slots_) {
