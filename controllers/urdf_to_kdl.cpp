@@ -211,6 +211,10 @@ KDL::RigidBodyInertia toKdlInertia(const urdf::Inertial& inertial) {
   return KDL::RigidBodyInertia(inertial.mass, X_LI.p, I_com_L);
 }
 
+KDL::RigidBodyInertia subtreeInertia(const urdf::Link& link) {
+  return inertiaHangingFrom(link, std::string(), link.name);
+}
+
 UrdfChain urdfToKdlChain(const urdf::ModelInterface& model, std::string_view source_name,
                          const std::string& base_link, const std::string& tip_link,
                          const UrdfChainOptions& options) {

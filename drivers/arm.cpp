@@ -27,4 +27,16 @@ void checkCollisionThresholds(const CollisionThresholds& t) {
   check(t.lower_force, t.upper_force, "force");
 }
 
+void checkArmLoad(const ArmLoad& load) {
+  if (!std::isfinite(load.mass) || load.mass < 0.0) {
+    throw std::invalid_argument("setLoad: the mass must be finite and >= 0 kg");
+  }
+  for (double x : load.F_x_Cload) {
+    if (!std::isfinite(x)) throw std::invalid_argument("setLoad: F_x_Cload is not finite");
+  }
+  for (double x : load.I_load) {
+    if (!std::isfinite(x)) throw std::invalid_argument("setLoad: I_load is not finite");
+  }
+}
+
 }  // namespace hil::drivers

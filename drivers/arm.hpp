@@ -28,6 +28,8 @@
 //    catches it, reports the errors through read(), and restarts control() after recovery.
 #pragma once
 
+#include <array>
+
 #include "controllers/device_types.hpp"
 #include "drivers/device.hpp"
 
@@ -36,6 +38,17 @@ namespace hil::drivers {
 using controllers::ArmCommand;
 using controllers::ArmState;
 using controllers::CollisionThresholds;
+
+/// A payload on the flange, as FCI's setLoad takes it (libfranka: load_mass, F_x_Cload,
+/// load_inertia). On a real Panda the load comes on top of the end effector configured in Desk;
+/// a bench station whose hand is not a Franka Hand sets Desk's end effector to none and gives
+/// everything beyond the flange (sensor and hand) as the load.
+struct ArmLoad {
+  double mass{0.0};                   ///< m_load [kg]
+  std::array<double, 3> F_x_Cload{};  ///< its centre of mass in the flange frame F [m]
+  /// Its inertia about the centre of mass, F's axes, column-major 3x3 [kg m^2].
+  std::array<double, 9> I_load{};
+};
 
 /// What a self-clocked device calls once per cycle, on its loop thread. Real-time.
 class CycleSink {
@@ -60,6 +73,12 @@ class Arm : public CommandedDevice<ArmState, ArmCommand> {
 
   /// Not real-time (a blocking call on the real arm). setCollisionBehavior's meaning.
   virtual void setCollisionBehavior(const CollisionThresholds& thresholds) = 0;
+
+  /// Not real-time (a blocking call on the real arm: at configure time, never in a loop step).
+  /// FCI's setLoad: replaces the payload the arm's model carries, so that from then on the
+  /// gravity compensation write() adds (and the external-torque estimate) include `load`.
+  /// @throws std::invalid_argument for a negative mass or a non-finite value (checkArmLoad).
+  virtual void setLoad(const ArmLoad& load) = 0;
 
   /// The user stop (the external activation device's button): pressed, the arm brakes and
   /// reports kUserStopped, commands are refused; released, it returns to idle (or to its
@@ -86,5 +105,9 @@ class Arm : public CommandedDevice<ArmState, ArmCommand> {
 /// What every arm's setCollisionBehavior() accepts (FCI's rule): each threshold finite and
 /// 0 <= lower <= upper. Not real-time. @throws std::invalid_argument naming the first offender.
 void checkCollisionThresholds(const CollisionThresholds& t);
+
+/// What every arm's setLoad() accepts: mass >= 0 and every value finite. Not real-time.
+/// @throws std::invalid_argument naming the first offender.
+void checkArmLoad(const ArmLoad& load);
 
 }  // namespace hil::drivers

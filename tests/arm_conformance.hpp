@@ -21,6 +21,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <stdexcept>
 
 #include "drivers/arm.hpp"
 
@@ -198,6 +199,39 @@ TYPED_TEST_P(ArmConformance, TwentyMissedCommandsAreACommunicationViolation) {
   EXPECT_LT(s.control_command_success_rate, 1.0);
 }
 
+// setLoad changes what the arm's gravity compensation carries. Both rigs stand the arm upright
+// (O's z up), so the weight of a point mass at the flange origin, vertical, loads no torque on
+// joint 1 (vertical axis) and none on joint 7 (the flange origin lies on its axis), and some on
+// the shoulder and elbow. The difference of two loads is measured (not one load against the
+// mounted hand, which the suite does not know), each at the start of a motion, where tau_J is
+// what the arm applies to hold still: gravity, with the load set. setLoad is sent outside a
+// motion (FCI refuses it in one; the driver queues it meanwhile).
+TYPED_TEST_P(ArmConformance, SetLoadChangesTheGravityCompensation) {
+  this->start();
+  const auto heldTorque = [this](double mass) {
+    this->arm().setLoad({mass, {0.0, 0.0, 0.0}, {}});
+    for (int i = 0; i < 3; ++i) this->rig_->cycle();  // a queued load goes out between loops
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_TRUE(this->writeZero().ok());
+      this->rig_->cycle();
+    }
+    const controllers::ArmState s = this->read();
+    EXPECT_EQ(s.robot_mode, controllers::RobotMode::kMove);
+    controllers::ArmCommand finish;
+    finish.motion_finished = true;
+    EXPECT_TRUE(this->arm().write(this->rig_->now(), finish).ok());
+    for (int i = 0; i < 3; ++i) this->rig_->cycle();
+    return s.tau_J;
+  };
+  const std::array<double, 7> light = heldTorque(1.0);
+  const std::array<double, 7> heavy = heldTorque(3.0);  // 2 kg more at the flange origin
+  EXPECT_NEAR(heavy[0] - light[0], 0.0, 0.02);
+  EXPECT_NEAR(heavy[6] - light[6], 0.0, 0.02);
+  EXPECT_GT(std::abs(heavy[1] - light[1]), 1.0);  // the shoulder lifts 19.6 N more
+  EXPECT_GT(std::abs(heavy[3] - light[3]), 1.0);  // and so does the elbow
+  EXPECT_THROW(this->arm().setLoad({std::nan(""), {0.0, 0.0, 0.0}, {}}), std::invalid_argument);
+}
+
 // An arm whose user stop a program can press (a simulated one) brakes, reports kUserStopped
 // and refuses commands until it is released; one whose button only a person can press (a real
 // Panda) refuses the request and carries on.
@@ -228,6 +262,7 @@ REGISTER_TYPED_TEST_SUITE_P(ArmConformance, LifecycleAndRefusalsWhileInactive,
                             TimeIsStrictlyIncreasing, TorqueDiscontinuityAbortsTheMotion,
                             ReflexRefusesUntilRecoveryEnds,
                             TwentyMissedCommandsAreACommunicationViolation,
-                            UserStopPressedOnlyWhereScriptable);
+                            UserStopPressedOnlyWhereScriptable,
+                            SetLoadChangesTheGravityCompensation);
 
 }  // namespace hil::test

@@ -22,6 +22,7 @@ class RecordingArm final : public Arm {
 
   Status requestAutomaticErrorRecovery() noexcept override { return Status::Ok(); }
   void setCollisionBehavior(const CollisionThresholds&) override {}
+  void setLoad(const ArmLoad&) override {}
 
  protected:
   void onConfigure() override {

@@ -133,6 +133,81 @@ TEST(SimArm, ZeroTorqueHoldsStillForTenSeconds) {
   }
 }
 
+// --- setLoad --------------------------------------------------------------------------------
+
+TEST(SimArm, SetLoadAddsThePointMassTorqueToGravityCompensation) {
+  // A bare Panda (nothing beyond the flange): setLoad(m at c) must add, on each joint i, the
+  // torque that holds a point mass m at c against gravity: tau_i = z_i . ((p_c - o_i) x m g_up),
+  // with o_i, z_i joint i's origin and axis (link i's frame: the Panda's joints turn about
+  // their link's z axis), all read off the world's own link poses.
+  WorldDescription d;
+  AssemblyDescription a;
+  a.urdf_path = std::string(HIL_SOURCE_DIR) + "/fixtures/urdf/panda.urdf";
+  d.assemblies.push_back(a);
+  for (const Vector7d& q0 : kConfigs) {
+    World world(d);
+    world.setArmState(world.arm("panda_link0"), q0);
+    SimArm arm(world, "sim/panda", {});
+    arm.configure();
+    arm.activate();
+    ArmCommand zero;
+    ArmState s0, s1;
+    for (int i = 0; i < 3; ++i) {
+      ASSERT_TRUE(arm.write(world.time(), zero).ok());
+      world.step();
+    }
+    ASSERT_TRUE(arm.read(world.time(), s0).ok());
+    const double m = 2.5;                   // [kg]
+    const Vector3d F_c(0.04, -0.03, 0.12);  // [m], in the flange frame
+    arm.setLoad({m, {F_c.x(), F_c.y(), F_c.z()}, {}});
+    Vector7d expected;
+    const Isometry3d X_WF = world.pose(world.body("panda_link8"));
+    const Vector3d p_c = X_WF * F_c;
+    const Vector3d f_up = -m * world.gravity_W();
+    for (int i = 0; i < kArmJoints; ++i) {
+      const Isometry3d X_Wi = world.pose(world.body("panda_link" + std::to_string(i + 1)));
+      expected[i] = X_Wi.linear().col(2).dot((p_c - X_Wi.translation()).cross(f_up));
+    }
+    ASSERT_TRUE(arm.write(world.time(), zero).ok());
+    world.step();
+    ASSERT_TRUE(arm.read(world.time(), s1).ok());
+    // The arm was at rest: tau_J of the step is tau_g (+ the load), so the difference is the
+    // load's torque alone (to what 1 ms of motion and the joint damping change).
+    const Vector7d measured = toVector(s1.tau_J) - toVector(s0.tau_J);
+    EXPECT_LT(std::abs(expected[0]), 1e-9) << "joint 1 is vertical: no torque from weight";
+    for (int i = 0; i < kArmJoints; ++i) {
+      EXPECT_NEAR(measured[i], expected[i], 1e-3) << "joint " << i + 1 << " at " << q0.transpose();
+    }
+    EXPECT_GT(expected.cwiseAbs().maxCoeff(), 1.0);  // the case is not a trivial zero
+  }
+}
+
+TEST(SimArm, SetLoadReplacesTheMountedLoadAsFciDoes) {
+  // The fixture mounts, beyond the flange, the sensor (0.347 kg, centre 0.025 m along F's z)
+  // and the hand (1.0 kg, 0.05 + 0.06 m along z): by hand, 1.347 kg at
+  // (0.347 * 0.025 + 1.0 * 0.11) / 1.347 = 0.0881032 m. The arm starts with that load set (a
+  // zero command holds: ZeroTorqueHoldsStillForTenSeconds), and setLoad replaces it.
+  {
+    Bench b;  // no load at all: the 13 N of sensor and hand are uncompensated, the hand sinks
+    const Vector3d p0 = b.handPosition();
+    b.arm().setLoad({0.0, {0, 0, 0}, {}});
+    for (int i = 0; i < 200; ++i) ASSERT_TRUE(b.zeroTorqueCycle().ok()) << b.describe();
+    EXPECT_LT((b.handPosition() - p0).z(), -5e-3) << "uncompensated, the hand must sink";
+  }
+  {
+    Bench b;  // the true load, given explicitly: it holds as well as the default
+    const Vector3d p0 = b.handPosition();
+    b.arm().setLoad({1.347, {0, 0, (0.347 * 0.025 + 1.0 * 0.11) / 1.347}, {}});
+    double worst = 0.0;
+    for (int i = 0; i < 2000; ++i) {
+      ASSERT_TRUE(b.zeroTorqueCycle().ok()) << b.describe();
+      worst = std::max(worst, (b.handPosition() - p0).norm());
+    }
+    EXPECT_LT(worst, 1e-3);
+  }
+  EXPECT_THROW(Bench().arm().setLoad({-1.0, {0, 0, 0}, {}}), std::invalid_argument);
+}
+
 TEST(SimArm, WithFrictionSimulatedAndCompensatedItStillHolds) {
   // The published friction model acts in the joints and FCI-style compensation adds it back to
   // tau_c: the two cancel, so a zero command still holds (and tau_J, being link-side, is tau_g).

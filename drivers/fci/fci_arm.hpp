@@ -11,6 +11,7 @@
 //   Robot::control(Torques(const RobotState&, Duration), limit_rate, cutoff_frequency)
 //                                                     the loop while a motion runs
 //   Robot::setCollisionBehavior(lower/upper torque [7], lower/upper force [6])
+//   Robot::setLoad(load_mass, F_x_Cload [3], load_inertia [9])
 //   Robot::automaticErrorRecovery()
 //   Torques(std::array<double, 7>), MotionFinished(Torques)
 //   ControlException, NetworkException, Exception (what())
@@ -38,10 +39,10 @@
 //              kAutomaticErrorRecovery meanwhile) and reads again. The next write() restarts
 //              control(), whose first command is checked against zero torque as a new motion.
 //
-// Collision thresholds: setCollisionBehavior() is a blocking command that FCI refuses while
-// a motion runs. With no loop running it is sent at once; otherwise it is queued and the loop
-// thread sends it between two loops (at once when reading, at the end of the motion when
-// moving).
+// Collision thresholds and the load: setCollisionBehavior() and setLoad() are blocking
+// commands that FCI refuses while a motion runs. With no loop running each is sent at once;
+// otherwise it is queued and the loop thread sends it between two loops (at once when reading,
+// at the end of the motion when moving).
 //
 // Threads: read(), write(), requestAutomaticErrorRecovery() and the lifecycle calls are meant
 // for the loop thread (from inside sink.onCycle, as the bench does), or for any one thread
@@ -172,6 +173,20 @@ class FciArmT final : public Arm {
     sendThresholds(t);
   }
 
+  /// Not real-time. @throws std::invalid_argument (checkArmLoad); std::runtime_error if
+  /// libfranka refuses (with no loop running).
+  void setLoad(const ArmLoad& load) override {
+    checkArmLoad(load);
+    std::unique_lock lock(mutex_);
+    if (!robot_) throw ConfigurationError(name() + ": setLoad before configure()");
+    if (loop_running_) {
+      pending_load_ = load;
+      load_pending_.store(true);
+      return;
+    }
+    sendLoad(load);
+  }
+
   /// Runs the loop described at the top of the file. Not real-time itself; its callbacks are.
   void runSelfClocked(CycleSink& sink) override {
     {
@@ -191,6 +206,13 @@ class FciArmT final : public Arm {
             t = pending_thresholds_;
           }
           sendThresholds(t);
+        } else if (load_pending_.exchange(false)) {
+          ArmLoad load;
+          {
+            std::unique_lock lock(mutex_);
+            load = pending_load_;
+          }
+          sendLoad(load);
         } else if (recovery_requested_.load()) {
           recovery_requested_.store(false);
           robot_->automaticErrorRecovery();
@@ -326,6 +348,14 @@ class FciArmT final : public Arm {
     }
   }
 
+  void sendLoad(const ArmLoad& load) {
+    try {
+      robot_->setLoad(load.mass, load.F_x_Cload, load.I_load);
+    } catch (const typename Franka::Exception& e) {
+      throw std::runtime_error(name() + ": setLoad refused: " + e.what());
+    }
+  }
+
   [[nodiscard]] bool wantMotion() const noexcept {
     return active() && start_requested_ && !stop_.load() &&
            (state_.robot_mode == controllers::RobotMode::kIdle ||
@@ -376,7 +406,7 @@ class FciArmT final : public Arm {
     deliver();
     account(started);
     return !(stop_.load() || wantMotion() || recovery_requested_.load() ||
-             thresholds_pending_.load());
+             thresholds_pending_.load() || load_pending_.load());
   }
 
   Torques controlCycle(const RobotState& s) noexcept {
@@ -420,11 +450,14 @@ class FciArmT final : public Arm {
   RobotState raw_state_{};
 
   // Shared with other threads.
-  std::mutex mutex_;  ///< robot_'s lifetime, loop_running_, finalized_, pending_thresholds_
+  /// robot_'s lifetime, loop_running_, finalized_, pending_thresholds_, pending_load_
+  std::mutex mutex_;
   bool loop_running_{false};
   bool finalized_{false};
   controllers::CollisionThresholds pending_thresholds_;
   std::atomic<bool> thresholds_pending_{false};
+  ArmLoad pending_load_;
+  std::atomic<bool> load_pending_{false};
   std::atomic<bool> stop_{false};
   std::atomic<bool> recovery_requested_{false};
 

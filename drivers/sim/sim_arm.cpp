@@ -114,6 +114,7 @@ void SimArm::onConfigure() {
   world_.armJointState(arm_, q_, dq_);
   q_prev_ = q_;
   dq_prev_ = dq_;
+  if (load_) applyLoad();
   updateModel();
   resetEstimator();
   mode_ = user_stop_ ? RobotMode::kUserStopped : RobotMode::kIdle;
@@ -205,6 +206,37 @@ void SimArm::setCollisionBehavior(const controllers::CollisionThresholds& thresh
   config_.thresholds = thresholds;
 }
 
+void SimArm::setLoad(const drivers::ArmLoad& load) {
+  drivers::checkArmLoad(load);
+  load_ = load;
+  if (!model_) return;  // applied at configure()
+  applyLoad();
+  updateModel();
+  fillState(world_.time());
+}
+
+void SimArm::applyLoad() {
+  if (!urdf_load_known_) {
+    // What the URDF mounts beyond the flange, in F: the load the device model folds in. The
+    // URDF file is the world's for this arm (parsed here, once: setLoad is a configure call).
+    const ArmInfo& info = world_.armInfo(arm_);
+    const urdf::ModelInterfaceSharedPtr urdf = controllers::parseUrdfFile(info.urdf_path);
+    const urdf::LinkConstSharedPtr flange = urdf->getLink(info.flange_link);
+    KDL::RigidBodyInertia beyond = KDL::RigidBodyInertia::Zero();
+    for (const urdf::JointSharedPtr& j : flange->child_joints) {
+      beyond = beyond + controllers::toKdlFrame(j->parent_to_joint_origin_transform) *
+                            controllers::subtreeInertia(*urdf->getLink(j->child_link_name));
+    }
+    urdf_load_mass_ = beyond.getMass();
+    F_c_urdf_load_ = Vector3d(beyond.getCOG().x(), beyond.getCOG().y(), beyond.getCOG().z());
+    urdf_load_known_ = true;
+  }
+  load_mass_ = load_->mass;
+  F_c_load_ = Vector3d(load_->F_x_Cload[0], load_->F_x_Cload[1], load_->F_x_Cload[2]);
+  load_differs_ = true;
+  g_load_.setZero();
+}
+
 void SimArm::setUserStop(bool pressed) noexcept {
   user_stop_ = pressed;
   if (pressed) {
@@ -258,6 +290,20 @@ void SimArm::updateModel() noexcept {
     O_J_EE_.col(i).head<3>() += O_J_F.col(i).tail<3>().cross(r);
   }
   m.gravity(d, q_, g_);
+  if (load_differs_) {
+    // A point mass m at c (in F) needs tau = J_c^T (-m g_O), with the linear rows of J_c those
+    // of J_F moved to c: v_c = v_F + w x r, r = R_OF c.
+    const Vector3d r_load = O_X_F.linear() * F_c_load_;
+    const Vector3d r_urdf = O_X_F.linear() * F_c_urdf_load_;
+    const Vector3d g_O = m.gravity_O();
+    for (int i = 0; i < kArmJoints; ++i) {
+      const Vector3d v = O_J_F.col(i).head<3>();
+      const Vector3d w = O_J_F.col(i).tail<3>();
+      g_load_[i] = -(v + w.cross(r_load)).dot(load_mass_ * g_O) +
+                   (v + w.cross(r_urdf)).dot(urdf_load_mass_ * g_O);
+    }
+    g_ += g_load_;
+  }
 }
 
 void SimArm::beforeStep(TimeNs /*t_end*/) noexcept {
@@ -310,7 +356,8 @@ void SimArm::afterStep(TimeNs t_end) noexcept {
   // matrix and the Coriolis vector separately would cost two.
   Vector7d tau_model;
   model_->inverseDynamics(*data_, q_prev_, dq_prev_, ddq_filtered_, tau_model);
-  const Vector7d tau_ext = tau_J_ - tau_model;
+  // The model the robot estimates with carries the load set (g_load_ is still that of q_prev).
+  const Vector7d tau_ext = tau_J_ - tau_model - g_load_;
   tau_ext_filtered_ += lowpassGain(config_.tau_ext_cutoff_hz) * (tau_ext - tau_ext_filtered_);
 
   updateModel();

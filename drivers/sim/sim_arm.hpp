@@ -17,6 +17,11 @@
 //  - a reflex brakes the arm; requestAutomaticErrorRecovery() waits until the arm is at rest,
 //    then takes recovery_duration_s before commands are accepted again (mode kIdle).
 //  - setUserStop(): kUserStopped, brakes, commands refused.
+//  - setLoad(): the payload FCI's model carries. The arm starts as a station whose load was set
+//    right: its model folds in what the URDF mounts beyond the flange (Desk's end effector
+//    "none", the load that URDF's). setLoad replaces that load, as FCI's does: tau_g and the
+//    external-torque estimate then use the new one, while the world still carries the URDF's
+//    bodies, so a load set wrong moves the arm as it would move the real one.
 //
 // Clocking (Clocking::kBench): the arm is a StepHook of its World. Per 1 ms cycle:
 //   arm.read(now, state) -> controller -> arm.write(now, command) -> world.step()
@@ -69,6 +74,9 @@ class SimArm final : public drivers::Arm, private StepHook {
   [[nodiscard]] drivers::Status requestAutomaticErrorRecovery() noexcept override;
   /// @throws std::invalid_argument unless 0 <= lower <= upper and all finite.
   void setCollisionBehavior(const controllers::CollisionThresholds& thresholds) override;
+  /// Not real-time (parses the arm's URDF once, for the load it replaces). Before configure()
+  /// the load is kept and applied there. @throws std::invalid_argument (checkArmLoad).
+  void setLoad(const drivers::ArmLoad& load) override;
 
   /// Real-time. The user-stop button: kUserStopped and brakes while pressed; released -> kIdle
   /// (or kReflex if errors are pending).
@@ -110,6 +118,7 @@ class SimArm final : public drivers::Arm, private StepHook {
   void fillState(TimeNs t) noexcept;
   void resetEstimator() noexcept;
   [[nodiscard]] Vector7d frictionTorque(const Vector7d& dq) const noexcept;
+  void applyLoad();
 
   World& world_;
   SimArmConfig config_;
@@ -153,6 +162,15 @@ class SimArm final : public drivers::Arm, private StepHook {
   Vector7d ddq_filtered_{Vector7d::Zero()};
   Vector7d tau_ext_filtered_{Vector7d::Zero()};
   Vector6d O_F_ext_{Vector6d::Zero()}, K_F_ext_{Vector6d::Zero()};
+
+  // setLoad(): gravity of the load set minus that of the URDF's, each a point mass at its
+  // centre of mass in F (the inertia does not enter gravity; the estimator ignores its change).
+  std::optional<drivers::ArmLoad> load_;
+  bool load_differs_{false};
+  bool urdf_load_known_{false};
+  double load_mass_{0.0}, urdf_load_mass_{0.0};                            ///< [kg]
+  Vector3d F_c_load_{Vector3d::Zero()}, F_c_urdf_load_{Vector3d::Zero()};  ///< [m]
+  Vector7d g_load_{Vector7d::Zero()};  ///< tau_g(load set) - tau_g(URDF's load) at q [Nm]
 
   controllers::ArmState state_;
 };

@@ -190,6 +190,7 @@ class FaultyArm final : public FaultWrapper<drivers::Arm, drivers::Arm> {
   void setCollisionBehavior(const controllers::CollisionThresholds& thresholds) override {
     inner_.setCollisionBehavior(thresholds);
   }
+  void setLoad(const drivers::ArmLoad& load) override { inner_.setLoad(load); }
   [[nodiscard]] drivers::Status pressUserStop(bool pressed) noexcept override {
     return inner_.pressUserStop(pressed);
   }

@@ -273,6 +273,19 @@ void Robot::setCollisionBehavior(const std::array<double, 7>& lower_torque_thres
   }
 }
 
+void Robot::setLoad(double load_mass, const std::array<double, 3>& F_x_Cload,
+                    const std::array<double, 9>& load_inertia) {
+  if (impl_->robot.loop_running) {
+    throw CommandException(
+        "libfranka: Set Load command rejected: command not possible in the current mode");
+  }
+  try {
+    impl_->robot.arm().setLoad({load_mass, F_x_Cload, load_inertia});
+  } catch (const std::invalid_argument& e) {
+    throw CommandException(std::string("libfranka: Set Load command rejected: ") + e.what());
+  }
+}
+
 void Robot::automaticErrorRecovery() {
   Impl& r = *impl_;
   if (r.robot.loop_running) throw InvalidOperationException("libfranka: a loop is running");

@@ -50,6 +50,14 @@ class Robot {
                             const std::array<double, 6>& lower_force_thresholds,
                             const std::array<double, 6>& upper_force_thresholds);
 
+  /// Sets the payload the robot's model carries (replacing the one before): mass [kg], its
+  /// centre of mass in the flange frame [m], its inertia [kg m^2] column-major. The stand-in
+  /// passes it to the simulated arm's setLoad. @throw CommandException while a motion runs, or
+  /// for values the robot refuses (non-finite, negative mass).
+  void setLoad(double load_mass,
+               const std::array<double, 3>& F_x_Cload,  // NOLINT(readability-identifier-naming)
+               const std::array<double, 9>& load_inertia);
+
   /// Blocks until the recovery is done. @throw CommandException if the robot refuses it.
   void automaticErrorRecovery();
 
