@@ -5,9 +5,9 @@
 #   hil::runtime   clocks and loops (lockstep clock, absolute-deadline pacer, RNG)  runtime/
 #   hil::bench     the one-device bench routines of `hil bench`                     bench/
 #   hil::devices   the device registry and the simulation-backed wire emulators     devices/
+#   hil::calibration  the F/T calibration routine, runner and file                  calibration/
 #   hil::scenario  the scenario model, parser and signal table                      scenario/
 #   hil::record    MCAP writer and signal recorder                                  record/
-#   hil::calibration  the F/T calibration routine, runner and file                  calibration/
 #   hil::engine    the bench of a scenario, stations, actions, criteria, the loop   engine/, link/
 #   hil::report    JUnit, JSON, summary, report pages and the renderer              report/, render/
 #   hil::cli       the hil command: run (batch, shards), check, signals, inspect    cli/
@@ -50,6 +50,14 @@ endif()
 hil_library(hil_devices devices devices/registry.cpp devices/emulation.cpp)
 target_link_libraries(hil_devices PUBLIC hil::bench hil::sim hil::drivers Threads::Threads)
 
+hil_library(hil_calibration calibration
+  calibration/calibration_file.cpp
+  calibration/ft_calibration_routine.cpp
+  calibration/calibrate_sim.cpp
+  calibration/calibration_runner.cpp
+)
+target_link_libraries(hil_calibration PUBLIC hil::drivers hil::sim PRIVATE yaml-cpp)
+
 hil_library(hil_scenario scenario
   scenario/scenario.cpp
   scenario/signals.cpp
@@ -60,18 +68,11 @@ hil_library(hil_scenario scenario
   scenario/parser_events.cpp
   scenario/parser_criteria.cpp
 )
-target_link_libraries(hil_scenario PUBLIC hil::devices PRIVATE yaml-cpp)
+# The parser reads a scenario's F/T calibration files (calibration: FILE) as the engine gets them.
+target_link_libraries(hil_scenario PUBLIC hil::devices hil::calibration PRIVATE yaml-cpp)
 
 hil_library(hil_record record record/mcap_writer.cpp record/recorder.cpp)
 target_link_libraries(hil_record PUBLIC hil::scenario hil::util)
-
-hil_library(hil_calibration calibration
-  calibration/calibration_file.cpp
-  calibration/ft_calibration_routine.cpp
-  calibration/calibrate_sim.cpp
-  calibration/calibration_runner.cpp
-)
-target_link_libraries(hil_calibration PUBLIC hil::drivers hil::sim PRIVATE yaml-cpp)
 
 hil_library(hil_engine engine
   engine/result.cpp

@@ -200,6 +200,60 @@ criteria:
        std::nullopt,
        {{5, 11, "the left ft sensor needs the left arm"}}},
 
+      // A real arm carries real devices: a simulated sensor (at its value, 58 characters in) or
+      // a hand left to the default sim (at the station's mapping) cannot be mounted on it.
+      {"SimulatedSensorOnARealArm",
+       framed(R"(stations:
+  avatar: {arms: {right: "fci://172.16.0.2"}, ft: {right: sim}, hands: {right: none}}
+calibration: {}
+)"),
+       1,
+       {{5, 59,
+         "ft: right is sim, but it is mounted on a real arm (fci://172.16.0.2): must be "
+         "real"}}},
+      {"DefaultSimulatedHandOnARealArm",
+       framed(R"(stations:
+  avatar: {arms: {right: "fci://172.16.0.2"}, ft: {right: "hexe://192.168.1.1"}}
+calibration: {avatar: {right: calibration/avatar-right-biased.yaml}}
+)"),
+       1,
+       {{5, 11, "hands: right is sim, but it is mounted on a real arm"}}},
+
+      // --- calibration
+      // A real sensor without its calibration file: at the URI ("  avatar: {ft: {right: " = 23).
+      {"RealSensorWithoutCalibration",
+       framed(R"(stations:
+  avatar: {ft: {right: "hexe://192.168.1.1"}}
+)"),
+       1,
+       {{5, 24,
+         "'hexe://192.168.1.1' is a real F/T sensor without a calibration: run `hil "
+         "calibrate-ft"}}},
+      // "calibration: {avatar: {left: " is 29 characters, "...{right: " 30.
+      {"CalibrationOfASideWithoutSensor",
+       framed(R"(stations:
+  avatar: {ft: {left: none}}
+calibration: {avatar: {left: calibration/avatar-right-biased.yaml}}
+)"),
+       1,
+       {{6, 30, "the avatar left side has no F/T sensor to calibrate"}}},
+      {"MissingCalibrationFile",
+       framed(R"(calibration: {avatar: {right: calibration/no-such.yaml}}
+)"),
+       1,
+       {{4, 31, "calibration: avatar: right 'calibration/no-such.yaml' not found"}}},
+      // The calibration file's own position follows the scenario's: mass is on its line 4.
+      {"MalformedCalibrationFile",
+       framed(R"(calibration: {avatar: {right: calibration/malformed.yaml}}
+)"),
+       1,
+       {{4, 31, "calibration/malformed.yaml:4:7: mass must be a number, got 'heavy'"}}},
+      {"CalibrationKeysAreStationsAndSides",
+       framed(R"(calibration: {avatar: {middle: calibration/avatar-right-biased.yaml}}
+)"),
+       std::nullopt,
+       {{4, 24, "unknown key 'middle'"}}},
+
       // --- events
       {"TwoTriggers",
        framed(R"(events:
@@ -541,6 +595,19 @@ TEST(ScenarioParser, FullFileReadsEveryValue) {
   EXPECT_TRUE(av.ft[L].simulated());  // a side left out of {left, right} is simulated
   EXPECT_EQ(av.hands[R].scheme(), "svh");
   EXPECT_EQ(av.hands[L].uri, "smp+can://can0?module=12");
+  EXPECT_EQ(av.ft[R].where.line, 12);  // where the file binds it
+  EXPECT_EQ(av.ft[R].where.column, 17);
+  // The calibration file, read: its values as written (tests/data/scenarios/calibration).
+  ASSERT_TRUE(av.ft_calibration[R].has_value());
+  EXPECT_FALSE(av.ft_calibration[L].has_value());
+  EXPECT_FALSE(op.ft_calibration[R].has_value());
+  const FtCalibrationFile& cal = *av.ft_calibration[R];
+  EXPECT_EQ(cal.file, (kDataDir / "calibration" / "avatar-right-biased.yaml").lexically_normal());
+  EXPECT_EQ(cal.force_bias, (Vec3{1.5, -2.0, 3.0}));
+  EXPECT_EQ(cal.torque_bias, (Vec3{0.1, -0.05, 0.2}));
+  EXPECT_EQ(cal.mass, 1.3);
+  EXPECT_EQ(cal.com, (Vec3{-0.001153846154, 0, 0.100769230769}));
+  EXPECT_EQ(cal.where.line, 14);
 
   EXPECT_EQ(s.link.up.latency, 0.002);
   EXPECT_EQ(s.link.down.latency, 0.004);  // the down override

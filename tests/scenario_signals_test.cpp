@@ -54,9 +54,9 @@ TEST(ScenarioSignals, AbsentAndRealDevices) {
   stations.avatar.arms[static_cast<std::size_t>(Side::kLeft)].kind = DeviceBinding::Kind::kNone;
   stations.avatar.ft[static_cast<std::size_t>(Side::kLeft)].kind = DeviceBinding::Kind::kNone;
   stations.operator_station.arms[static_cast<std::size_t>(Side::kRight)] =
-      DeviceBinding{DeviceBinding::Kind::kReal, "fci://172.16.0.3"};
+      DeviceBinding{DeviceBinding::Kind::kReal, "fci://172.16.0.3", {}};
   stations.avatar.hands[static_cast<std::size_t>(Side::kRight)] =
-      DeviceBinding{DeviceBinding::Kind::kReal, "smp+can://can0?module=12"};
+      DeviceBinding{DeviceBinding::Kind::kReal, "smp+can://can0?module=12", {}};
   const auto signals = listSignals(stations);
   // 72 - avatar left arm (9) - avatar left ft (2) - operator right human (4: a real arm, a real
   // person) = 57.

@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <fstream>
 #include <iomanip>
 #include <set>
@@ -24,7 +25,9 @@ std::string where(const std::string& source, const YAML::Mark& mark) {
 double number(const std::string& source, const YAML::Node& node, const char* key) {
   if (!node.IsScalar()) fail(source, node, std::string(key) + " must be a number");
   try {
-    return node.as<double>();
+    const double value = node.as<double>();
+    if (!std::isfinite(value)) fail(source, node, std::string(key) + " must be a finite number");
+    return value;
   } catch (const YAML::Exception&) {
     fail(source, node, std::string(key) + " must be a number, got '" + node.Scalar() + "'");
   }

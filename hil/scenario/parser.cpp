@@ -232,8 +232,8 @@ void parseControllers(ParseState& state, const YAML::Node& node) {
 void parseRoot(ParseState& state, const YAML::Node& root) {
   MapReader top(state.ctx, root, "scenario file");
   if (!top.valid()) return;
-  top.allowOnly({"scenario", "description", "duration", "seed", "world", "stations", "link",
-                 "controllers", "operator", "events", "criteria"});
+  top.allowOnly({"scenario", "description", "duration", "seed", "world", "stations", "calibration",
+                 "link", "controllers", "operator", "events", "criteria"});
 
   if (const auto node = top.required("scenario")) {
     if (auto name = readString(state.ctx, *node, "scenario (the name)")) {
@@ -256,6 +256,10 @@ void parseRoot(ParseState& state, const YAML::Node& root) {
     if (auto path = readFixture(state, *node, "world file")) state.scenario.world = *path;
   }
   if (const auto node = top.get("stations")) parseStations(state, *node);
+  {
+    const auto node = top.get("calibration");
+    parseCalibration(state, node ? &*node : nullptr);
+  }
   state.signals = listSignals(state.scenario.stations);
   if (const auto node = top.get("link")) parseLink(state, *node);
   if (const auto node = top.get("controllers")) parseControllers(state, *node);

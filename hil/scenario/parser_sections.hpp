@@ -3,13 +3,13 @@
 // file's mistakes are reported together:
 //
 //   parser.cpp           the top level, link and controllers; fixtures, times and signals
-//   parser_stations.cpp  stations (device bindings, the URI schemes) and references to their arms
-//                        and devices
+//   parser_stations.cpp  stations (device bindings, the URI schemes), the F/T calibration files,
+//                        and references to their arms and devices
 //   parser_operator.cpp  the modelled human: hand and finger keyframes, recorded motions
 //   parser_events.cpp    events: triggers and every action
 //   parser_criteria.cpp  criteria
 //
-// The sections run in file order (stations, link, controllers, operator, events, criteria), and
+// The sections run in file order (stations, calibration, link, controllers, operator, events, criteria), and
 // each may rely on what the ones before it left in the ParseState.
 #pragma once
 
@@ -65,6 +65,9 @@ struct ParseState {
 // --- stations (parser_stations.cpp) ----------------------------------------------------------
 
 void parseStations(ParseState& state, const YAML::Node& node);
+/// `calibration:` (may be absent: null), after the stations; also refuses a real F/T sensor
+/// that has no calibration file.
+void parseCalibration(ParseState& state, const YAML::Node* node);
 
 [[nodiscard]] std::optional<Station> stationOf(std::string_view s);
 [[nodiscard]] std::optional<Side> sideOf(std::string_view s);

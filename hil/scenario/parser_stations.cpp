@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "hil/calibration/calibration_file.hpp"
 #include "hil/devices/registry.hpp"
 #include "hil/scenario/parser_sections.hpp"
 
@@ -52,8 +53,9 @@ std::optional<DeviceBinding> readBinding(ParseState& state, const YAML::Node& no
     return std::nullopt;
   }
   const std::string& value = node.Scalar();
-  if (value == "sim") return DeviceBinding{DeviceBinding::Kind::kSim, {}};
-  if (value == "none") return DeviceBinding{DeviceBinding::Kind::kNone, {}};
+  const SourceLocation where = locationOf(node.Mark());
+  if (value == "sim") return DeviceBinding{DeviceBinding::Kind::kSim, {}, where};
+  if (value == "none") return DeviceBinding{DeviceBinding::Kind::kNone, {}, where};
   const std::vector<std::string_view> schemes = driverSchemes(key.kind);
   const auto sep = value.find("://");
   if (sep == std::string::npos || sep == 0 || sep + 3 == value.size()) {
@@ -77,7 +79,53 @@ std::optional<DeviceBinding> readBinding(ParseState& state, const YAML::Node& no
                               value + "\", left: sim}");
     return std::nullopt;
   }
-  return DeviceBinding{DeviceBinding::Kind::kReal, value};
+  return DeviceBinding{DeviceBinding::Kind::kReal, value, where};
+}
+
+/// Whether `calibration:` names a file for this side (read or not).
+bool hasCalibrationKey(const YAML::Node& node, Station station, Side side) {
+  if (!node.IsMap()) return false;
+  const YAML::Node sides = node[toString(station)];
+  return sides && sides.IsMap() && sides[toString(side)];
+}
+
+/// A YAML position back from a SourceLocation, for errors about a binding read earlier.
+YAML::Mark markOf(const SourceLocation& at) {
+  YAML::Mark mark = YAML::Mark::null_mark();
+  if (at.line > 0) {
+    mark.pos = 0;
+    mark.line = at.line - 1;
+    mark.column = at.column - 1;
+  }
+  return mark;
+}
+
+/// One calibration file, read and checked (calibration_file.hpp); nullopt after an error.
+std::optional<FtCalibrationFile> readCalibration(ParseState& state, const YAML::Node& node,
+                                                 const std::string& what) {
+  const auto path = readFixture(state, node, what);
+  if (!path) return std::nullopt;
+  FtCalibrationFile out;
+  out.file = *path;
+  out.where = locationOf(node.Mark());
+  if (!state.ctx.options().check_fixtures) return out;
+  try {
+    const calibration::CalibrationFile file = calibration::readCalibrationFile(path->string());
+    const controllers::FtCalibration& c = file.result.calibration;
+    out.force_bias = {c.force_bias.x(), c.force_bias.y(), c.force_bias.z()};
+    out.torque_bias = {c.torque_bias.x(), c.torque_bias.y(), c.torque_bias.z()};
+    out.mass = c.mass;
+    out.com = {c.com_S.x(), c.com_S.y(), c.com_S.z()};
+    return out;
+  } catch (const calibration::CalibrationFileError& e) {
+    state.ctx.error(node,
+                    what + ": not a calibration file hil calibrate-ft would write: " + e.what());
+  } catch (const std::exception& e) {
+    // yaml-cpp's conversions (a key that is not text) throw its own exceptions.
+    state.ctx.error(
+        node, what + ": cannot read the calibration file " + path->string() + ": " + e.what());
+  }
+  return std::nullopt;
 }
 
 }  // namespace
@@ -118,13 +166,76 @@ void parseStations(ParseState& state, const YAML::Node& node) {
       }
     }
     // The sensor and the hand sit on the arm's flange: without the arm there is nothing to
-    // carry them.
+    // carry them, and on a real arm they are real (the world can simulate neither on it).
     for (const Side side : kSides) {
       const auto s = static_cast<std::size_t>(side);
-      if (devices.arms[s].present() || !devices.ft[s].present()) continue;
-      state.ctx.error(*station_node, map.what() + ": the " + toString(side) +
-                                         " ft sensor needs the " + toString(side) +
-                                         " arm it is mounted on (arms is none there)");
+      if (!devices.arms[s].present() && devices.ft[s].present()) {
+        state.ctx.error(*station_node, map.what() + ": the " + toString(side) +
+                                           " ft sensor needs the " + toString(side) +
+                                           " arm it is mounted on (arms is none there)");
+      }
+      if (devices.arms[s].kind != DeviceBinding::Kind::kReal) continue;
+      const std::pair<const char*, const DeviceBinding*> mounted[] = {{"ft", &devices.ft[s]},
+                                                                      {"hands", &devices.hands[s]}};
+      for (const auto& [key, b] : mounted) {
+        if (!b->simulated()) continue;
+        state.ctx.error(b->where.line > 0 ? markOf(b->where) : station_node->Mark(),
+                        map.what() + ": " + key + ": " + toString(side) + " is sim, but it is " +
+                            "mounted on a real arm (" + devices.arms[s].uri +
+                            "): must be real (give its URI, or none)");
+      }
+    }
+  }
+}
+
+void parseCalibration(ParseState& state, const YAML::Node* node) {
+  Stations& stations = state.scenario.stations;
+  if (node) {
+    MapReader top(state.ctx, *node, "calibration");
+    if (top.valid()) {
+      top.allowOnly({"operator", "avatar"});
+      for (const Station station : kStations) {
+        const auto station_node = top.get(toString(station));
+        if (!station_node) continue;
+        MapReader sides(state.ctx, *station_node, std::string("calibration: ") + toString(station));
+        if (!sides.valid()) continue;
+        sides.allowOnly({"left", "right"});
+        for (const Side side : kSides) {
+          const auto file_node = sides.get(toString(side));
+          if (!file_node) continue;
+          const std::string what = sides.what() + ": " + toString(side);
+          if (!stations.binding(station, side, DeviceKind::kFt).present() ||
+              !stations.binding(station, side, DeviceKind::kArm).present()) {
+            state.ctx.error(*file_node, what + ": the " + std::string(toString(station)) + " " +
+                                            toString(side) +
+                                            " side has no F/T sensor to calibrate (ft is none "
+                                            "there, or its arm is)");
+            continue;
+          }
+          auto& slot = (station == Station::kOperator ? stations.operator_station : stations.avatar)
+                           .ft_calibration[static_cast<std::size_t>(side)];
+          slot = readCalibration(state, *file_node, what);
+        }
+      }
+    }
+  }
+  // A real sensor reads its bias and the weight of its hand: without the calibration its
+  // wrench is not the contact's. (A file that failed to read has its own error already.)
+  for (const Station station : kStations) {
+    const StationDevices& devices = stations.of(station);
+    for (const Side side : kSides) {
+      const DeviceBinding& ft = devices.ft[static_cast<std::size_t>(side)];
+      if (ft.kind != DeviceBinding::Kind::kReal) continue;
+      if (devices.ft_calibration[static_cast<std::size_t>(side)]) continue;
+      if (node && hasCalibrationKey(*node, station, side)) continue;
+      const std::string st = toString(station);
+      const std::string sd = toString(side);
+      state.ctx.error(markOf(ft.where),
+                      "stations: " + st + ": ft: " + sd + ": '" + ft.uri +
+                          "' is a real F/T sensor without a calibration: run `hil calibrate-ft "
+                          "--arm <its arm's URI> --ft " +
+                          ft.uri + " --out FILE` and name the file in `calibration: {" + st +
+                          ": {" + sd + ": FILE}}`");
     }
   }
 }

@@ -49,7 +49,8 @@ inline constexpr std::array<Station, 2> kStations{Station::kOperator, Station::k
 struct DeviceBinding {
   enum class Kind : std::uint8_t { kSim, kReal, kNone };
   Kind kind{Kind::kSim};
-  std::string uri;  ///< the real device's URI (kReal only), e.g. "fci://172.16.0.2"
+  std::string uri;       ///< the real device's URI (kReal only), e.g. "fci://172.16.0.2"
+  SourceLocation where;  ///< where the file binds it (none for a default)
 
   [[nodiscard]] bool present() const noexcept { return kind != Kind::kNone; }
   [[nodiscard]] bool simulated() const noexcept { return kind == Kind::kSim; }
@@ -60,18 +61,33 @@ struct DeviceBinding {
 /// Per-side bindings of one device kind. Index with `static_cast<size_t>(Side)`.
 using SideBindings = std::array<DeviceBinding, 2>;
 
+/// A side's F/T calibration (`calibration: {<station>: {<side>: FILE}}`, a file `hil
+/// calibrate-ft` writes; read by the parser): the sensor's bias and the load mounted beyond it,
+/// in the sensor frame S. Model and units: controllers/ft_calibration.hpp.
+struct FtCalibrationFile {
+  std::filesystem::path file;  ///< resolved to an existing, well-formed file
+  Vec3 force_bias{};           ///< [N]
+  Vec3 torque_bias{};          ///< [Nm]
+  double mass{0.0};            ///< beyond the sensor [kg]
+  Vec3 com{};                  ///< centre of that mass in S [m]
+  SourceLocation where;        ///< of the file name in the scenario
+};
+
 struct StationDevices {
   SideBindings arms;
   SideBindings ft;
   SideBindings gloves;  ///< operator only; always kNone on the avatar
   SideBindings hands;   ///< avatar only; always kNone on the operator
+  /// Per side (index with `static_cast<size_t>(Side)`); unset: the engine compensates a
+  /// simulated sensor with its URDF's load and zero bias (a real one must have a file).
+  std::array<std::optional<FtCalibrationFile>, 2> ft_calibration;
 };
 
 /// Default: every device simulated (the operator has no hands, the avatar no gloves).
 struct Stations {
   Stations() {
-    operator_station.hands.fill(DeviceBinding{DeviceBinding::Kind::kNone, {}});
-    avatar.gloves.fill(DeviceBinding{DeviceBinding::Kind::kNone, {}});
+    operator_station.hands.fill(DeviceBinding{DeviceBinding::Kind::kNone, {}, {}});
+    avatar.gloves.fill(DeviceBinding{DeviceBinding::Kind::kNone, {}, {}});
   }
   StationDevices operator_station;
   StationDevices avatar;

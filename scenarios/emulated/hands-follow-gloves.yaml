@@ -9,6 +9,7 @@ seed: 6
 world: fixtures/worlds/bimanual.yaml
 stations:
   avatar: {ft: {right: "hexe://127.0.0.1:30152"}, hands: {left: "smp+can://can0?module=12"}}
+calibration: {avatar: {right: fixtures/calibration/avatar-right.yaml}}  # a real sensor needs one
 operator:
   right:
     fingers:

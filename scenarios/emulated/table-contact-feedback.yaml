@@ -9,6 +9,7 @@ seed: 2
 world: fixtures/worlds/bimanual.yaml
 stations:
   avatar: {ft: {right: "hexe://127.0.0.1:30151"}, hands: {left: "smp+can://can0?module=12"}}
+calibration: {avatar: {right: fixtures/calibration/avatar-right.yaml}}  # a real sensor needs one
 link: {latency: 0.002, jitter: 0.0005}
 operator:
   right:

@@ -3,7 +3,8 @@
 # inside hil/ each folder includes only from the folders of the targets below its own:
 #
 #   util <- runtime <- bench <- devices <- scenario <- record <- engine <- report <- cli
-#   (link/ belongs to the engine, render/ to the report; calibration sits beside bench)
+#   (link/ belongs to the engine, render/ to the report; calibration sits beside bench, and the
+#   scenario parser reads calibration files with it)
 #
 # Controllers include no simulator, socket, thread or clock header and nothing from drivers/ or
 # hil/; drivers nothing from hil/. hil::controllers links only Eigen, KDL and urdfdom.
@@ -24,7 +25,7 @@ declare -A allowed=(
   [calibration]="runtime util"
   [bench]="runtime util"
   [devices]="bench runtime util"
-  [scenario]="devices bench runtime util"
+  [scenario]="devices calibration bench runtime util"
   [record]="scenario devices bench runtime util"
   [link]="runtime util"
   [engine]="link record scenario devices calibration bench runtime util"

@@ -15,7 +15,10 @@ run() {  # name
   echo $?
 }
 
-scenario fci '  avatar: {arms: {right: "fci://172.16.0.2", left: sim}}'
+# A real arm carries its real sensor (with its calibration) and no simulated hand.
+mounted='ft: {right: "hexe://192.168.1.1"}, hands: {right: "svh:///dev/ttyUSB0"}}'
+calibration="calibration: {avatar: {right: $PWD/fixtures/calibration/avatar-right.yaml}}"
+scenario fci "  avatar: {arms: {right: \"fci://172.16.0.2\", left: sim}, $mounted\n$calibration"
 rc=$(run fci)
 check "fci:// without libfranka: exit 2" '[ "$rc" -eq 2 ]'
 check "fci:// without libfranka: says hil was built without libfranka" \
@@ -23,7 +26,7 @@ check "fci:// without libfranka: says hil was built without libfranka" \
 check "fci:// without libfranka: names the URI" 'grep -q "fci://172.16.0.2" "$tmp/fci.err"'
 check "fci:// without libfranka: nothing ran" '! grep -q "passed\|failed" "$tmp/fci.out"'
 
-scenario fciport '  avatar: {arms: {right: "fci://172.16.0.2:1337", left: sim}}'
+scenario fciport "  avatar: {arms: {right: \"fci://172.16.0.2:1337\", left: sim}, $mounted\n$calibration"
 rc=$(run fciport)
 check "fci:// with a port: exit 2" '[ "$rc" -eq 2 ]'
 check "fci:// with a port: says FCI's ports are fixed" 'grep -q "fixed ports" "$tmp/fciport.err"'

@@ -11,6 +11,7 @@ stations:
     arms: {right: "fci://172.16.0.2", left: sim}
     ft: {right: "hexe://192.168.1.1"}
     hands: {right: "svh:///dev/ttyUSB0", left: "smp+can://can0?module=12"}
+calibration: {avatar: {right: ../calibration/avatar-right-biased.yaml}}
 link:
   latency: 0.002
   jitter: 0.0005
