@@ -1,8 +1,10 @@
 // The scenario engine with real-device URIs: what `hil run` opens, when, and what --emulate does.
-//   - validation (checkRunnable) opens no real device: an RDT "sensor" (a plain UDP socket)
-//     hears nothing from it, and `hil run` then opens the sensor once (one driver socket);
-//   - smp+can:// without --emulate fails validation with a message that names the file, says
-//     there are no CAN sockets here and points at --emulate; svh:// with --emulate is refused;
+//   - a wrist sensor or a hand is real exactly when its arm is: a real one on a simulated arm
+//     fails validation without --emulate (file:line:column of its URI, the message points at
+//     --emulate), and validation opens nothing: an RDT "sensor" (a plain UDP socket) hears
+//     nothing from it, neither from checkRunnable nor from `hil run`, which exits 2; with
+//     --emulate the same scenario validates (no emulator started); svh:// with --emulate is
+//     refused;
 //   - --emulate with a sensor's real (non-loopback) address runs against an emulator on a free
 //     loopback port, through the real driver (its records are counted);
 //   - a wire that breaks mid-run (the emulator stopped or silent) ends in the expected failed
@@ -38,10 +40,15 @@ scenario::Scenario parse(const std::string& text, const std::string& name = "tes
   return *r.scenario;
 }
 
-std::string shortScenario(const std::string& stations, double duration = 1.0) {
+/// A real avatar right sensor needs its calibration file: the URDF's own load, zero bias.
+const std::string kRightCalibration =
+    "calibration: {avatar: {right: fixtures/calibration/avatar-right.yaml}}\n";
+
+std::string shortScenario(const std::string& stations, double duration = 1.0,
+                          const std::string& more = "") {
   return "scenario: short\nduration: " + std::to_string(duration) +
-         "\nworld: fixtures/worlds/bimanual.yaml\nstations:\n  " + stations +
-         "\ncriteria:\n  - {id: calm, type: no_reflex, arm: all}\n";
+         "\nworld: fixtures/worlds/bimanual.yaml\nstations:\n  " + stations + "\n" + more +
+         "criteria:\n  - {id: calm, type: no_reflex, arm: all}\n";
 }
 
 scenario::Scenario load(const std::string& relative) {
@@ -95,59 +102,83 @@ struct SilentSensor {
   std::uint16_t port{0};
 };
 
-TEST(EngineRealDevices, ValidationOpensNoRealDeviceAndRunOpensItOnce) {
+TEST(EngineRealDevices, ARealSensorOnASimulatedArmNeedsEmulateAndValidationOpensNothing) {
   SilentSensor sensor;
   const std::string uri = "hexe://127.0.0.1:" + std::to_string(sensor.port);
-  const scenario::Scenario s = parse(shortScenario("avatar: {ft: {right: \"" + uri + "\"}}"));
-  EXPECT_NO_THROW(checkRunnable(s));
+  // Line 5 is the stations' line; "  avatar: {ft: {right: " is 23 characters.
+  const scenario::Scenario s =
+      parse(shortScenario("avatar: {ft: {right: \"" + uri + "\"}}", 1.0, kRightCalibration));
+  try {
+    checkRunnable(s);
+    FAIL() << "a real sensor on a simulated arm validated without --emulate";
+  } catch (const SetupError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("scenarios/test.yaml:5:24: avatar/right ft '" + uri +
+                     "' is real, but it is mounted on a simulated arm"),
+              std::string::npos)
+        << m;
+    EXPECT_NE(m.find("--emulate"), std::string::npos) << m;
+  }
   EXPECT_TRUE(sensor.drain(200).empty()) << "validation sent something to the sensor";
 
-  // `hil run`: validation, then the run. The driver asks for the stream and waits 500 ms for
-  // a record; the silent sensor sends none, so the run breaks off saying so.
+  // `hil run`: the same refusal before anything runs (exit 2), the sensor still unopened.
   const std::string file = ::testing::TempDir() + "engine_emulation_silent.yaml";
   {
     std::ofstream out(file);
     out << "scenario: short\nduration: 1.0\nworld: " << kRoot
         << "/fixtures/worlds/bimanual.yaml\nstations:\n  avatar: {ft: {right: \"" << uri
-        << "\"}}\ncriteria:\n  - {id: calm, type: no_reflex, arm: all}\n";
+        << "\"}}\ncalibration: {avatar: {right: " << kRoot
+        << "/fixtures/calibration/avatar-right.yaml}}\ncriteria:\n  - {id: calm, type: "
+           "no_reflex, arm: all}\n";
   }
   cli::RunCommandOptions options;
   options.paths = {file};
   std::ostringstream out;
   std::ostringstream err;
-  EXPECT_EQ(cli::runCommand(options, out, err), 1) << err.str();
-  const std::string said = out.str() + err.str();
-  EXPECT_NE(said.find("no record from the sensor"), std::string::npos) << said;
-  const std::multiset<std::uint16_t> from = sensor.drain(200);
-  ASSERT_FALSE(from.empty());
-  // One driver socket, i.e. one configure: every request came from the same port.
-  EXPECT_EQ(std::set<std::uint16_t>(from.begin(), from.end()).size(), 1u);
-}
+  EXPECT_EQ(cli::runCommand(options, out, err), 2) << err.str();
+  EXPECT_NE(err.str().find("mounted on a simulated arm"), std::string::npos) << err.str();
+  EXPECT_TRUE(sensor.drain(200).empty()) << "hil run opened the sensor it refused";
 
-TEST(EngineRealDevices, SmpCanWithoutEmulateExplainsItselfBeforeAnythingRuns) {
-  const scenario::Scenario s =
-      parse(shortScenario("avatar: {hands: {left: \"smp+can://can0?module=12\"}}"), "smp.yaml");
-  const int probe = ::socket(PF_CAN, SOCK_RAW, 1 /* CAN_RAW */);
-  if (probe >= 0) ::close(probe);
-  try {
-    checkRunnable(s);
-    if (probe < 0) FAIL() << "no SetupError on a kernel without CAN sockets";
-  } catch (const SetupError& e) {
-    const std::string m = e.what();
-    EXPECT_NE(m.find("scenarios/smp.yaml: avatar/left hand 'smp+can://can0?module=12'"),
-              std::string::npos)
-        << m;
-    if (probe < 0) {
-      EXPECT_NE(m.find("this kernel has no CAN sockets"), std::string::npos) << m;
-    } else {
-      EXPECT_NE(m.find("no CAN interface 'can0'"), std::string::npos) << m;
-    }
-    EXPECT_NE(m.find("--emulate"), std::string::npos) << m;
-  }
-  // With --emulate the same scenario validates (the emulator is not started for it).
+  // With --emulate it validates, still without a datagram (no emulator is started for it).
   RunOptions emulate;
   emulate.emulate = true;
   EXPECT_NO_THROW(checkRunnable(s, emulate));
+  EXPECT_TRUE(sensor.drain(200).empty());
+}
+
+TEST(EngineRealDevices, ARealHandOnASimulatedArmNeedsEmulate) {
+  // smp+can:// on the simulated left arm: refused without --emulate before any CAN socket is
+  // probed (the kernel's missing CAN, which `hil bench` reports, never comes up); with
+  // --emulate it validates. "  avatar: {hands: {left: " is 25 characters.
+  const scenario::Scenario s =
+      parse(shortScenario("avatar: {hands: {left: \"smp+can://can0?module=12\"}}"), "smp.yaml");
+  try {
+    checkRunnable(s);
+    FAIL() << "a real hand on a simulated arm validated without --emulate";
+  } catch (const SetupError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("scenarios/smp.yaml:5:26: avatar/left hand 'smp+can://can0?module=12' is "
+                     "real, but it is mounted on a simulated arm"),
+              std::string::npos)
+        << m;
+    EXPECT_NE(m.find("--emulate"), std::string::npos) << m;
+  }
+  RunOptions emulate;
+  emulate.emulate = true;
+  EXPECT_NO_THROW(checkRunnable(s, emulate));
+}
+
+TEST(EngineRealDevices, ARealGloveMayBeWornOnASimulatedArm) {
+  // A glove is on a person's hand, not on the arm: real on a simulated operator arm is fine as
+  // far as the assembly goes (what is missing here is SGCore, which the message names).
+  const scenario::Scenario s =
+      parse(shortScenario("operator: {gloves: {right: \"senseglove://right\"}}"));
+  try {
+    checkRunnable(s);
+  } catch (const SetupError& e) {
+    EXPECT_EQ(std::string(e.what()).find("mounted on a simulated arm"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(EngineRealDevices, EmulateRefusesTheSvhAndBadUris) {
@@ -162,8 +193,8 @@ TEST(EngineRealDevices, EmulateRefusesTheSvhAndBadUris) {
     EXPECT_NE(std::string(e.what()).find("no simulation-backed SVH emulator"), std::string::npos)
         << e.what();
   }
-  const scenario::Scenario bad_rate =
-      parse(shortScenario("avatar: {ft: {right: \"hexe://127.0.0.1:30199?rate=300\"}}"));
+  const scenario::Scenario bad_rate = parse(shortScenario(
+      "avatar: {ft: {right: \"hexe://127.0.0.1:30199?rate=300\"}}", 1.0, kRightCalibration));
   EXPECT_THROW(checkRunnable(bad_rate, emulate), SetupError);
   EXPECT_THROW(checkRunnable(bad_rate), SetupError);
 }
@@ -174,7 +205,7 @@ TEST(EngineRealDevices, EmulateRedirectsARealSensorAddressToALoopbackEmulator) {
   const scenario::Scenario s = parse(shortScenario(
       "avatar: {ft: {right: \"hexe://192.0.2.10?rate=1000&filter=15\"}, hands: {left: "
       "\"smp+can://can0?module=20\"}}",
-      1.5));
+      1.5, kRightCalibration));
   RunOptions options;
   options.emulate = true;
   const ScenarioResult r = runScenario(s, options);

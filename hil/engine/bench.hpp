@@ -162,6 +162,9 @@ class Bench final : public Resolver {
   void buildGlove(ArmSlot& s);
   void startDevices(ArmSlot& s);
   void buildStations();
+  /// The wrist sensor's calibration for the side's station (the scenario's file, or the URDF's
+  /// load with zero bias); with a file, the calibrated load also goes to the arm (setLoad).
+  [[nodiscard]] controllers::FtCalibration wristCalibration(ArmSlot& s, const sim::ArmInfo& info);
   void buildSignals();
   void buildEvents();
   void buildCriteria();

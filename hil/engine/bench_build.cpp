@@ -19,45 +19,118 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-/// Mass and centre of mass of everything beyond the F/T sensor frame, from the URDF: what a
-/// perfect calibration (hil calibrate-ft) of a simulated sensor would find, with zero bias.
-controllers::FtCalibration calibrationFromUrdf(const std::string& urdf_path,
-                                               const std::string& sensor_link) {
-  std::ifstream in(urdf_path);
-  std::stringstream text;
-  text << in.rdbuf();
-  const urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(text.str());
-  controllers::FtCalibration cal;
-  if (!model) return cal;
-  const urdf::LinkConstSharedPtr sensor = model->getLink(sensor_link);
-  if (!sensor) return cal;
-  double mass = 0.0;
-  Vector3d moment = Vector3d::Zero();
-  struct Item {
-    urdf::LinkConstSharedPtr link;
-    Isometry3d X_SL;
-  };
-  std::vector<Item> stack{{sensor, Isometry3d::Identity()}};
-  while (!stack.empty()) {
-    const Item it = stack.back();
-    stack.pop_back();
-    if (it.link->inertial) {
-      const auto& o = it.link->inertial->origin.position;
-      mass += it.link->inertial->mass;
-      moment += it.link->inertial->mass * (it.X_SL * Vector3d(o.x, o.y, o.z));
+// --- what the wrist sensor and the arm are told about the load they carry ---------------------
+//
+// The assembly beyond the flange F is the sensor's own body (between F and the sensor frame S)
+// and, beyond S, the tool: the hand (avatar) or the glove's adapter (operator).
+//  - The stations compensate the sensor's reading for its bias and for the weight of the tool
+//    beyond S: all the sensor feels of gravity (its own body is on the flange side of the
+//    measurement). That is what a calibration file holds (hil calibrate-ft estimates it from
+//    the sensor's own readings) and, without one, what the URDF mounts beyond S with zero bias:
+//    a simulated sensor sees exactly the URDF's tool, so that is its perfect calibration.
+//  - The arm carries everything beyond F, sensor body included: its gravity compensation
+//    (FCI's setLoad, as the paper configures it) gets the calibrated tool plus the sensor's own
+//    mass from the URDF, with centre of mass in F. The calibration measures no inertia: the
+//    load's inertia is the URDF's, about the load's centre of mass.
+// Without a calibration file nothing is sent: a simulated arm already carries its URDF's load
+// (drivers/sim/sim_arm.hpp), and a real arm keeps what it was set to.
+
+/// X_FS: the sensor frame in the flange frame, through the fixed joints between them.
+Isometry3d flangeToSensor(const urdf::ModelInterface& model, const std::string& flange,
+                          const std::string& sensor) {
+  Isometry3d X = Isometry3d::Identity();
+  for (urdf::LinkConstSharedPtr link = model.getLink(sensor); link && link->name != flange;
+       link = link->getParent()) {
+    if (!link->parent_joint) {
+      throw SetupError(sensor + " is not beyond the flange " + flange + " in the arm's URDF");
     }
-    for (const auto& j : it.link->child_joints) {
-      const auto& p = j->parent_to_joint_origin_transform.position;
-      const auto& r = j->parent_to_joint_origin_transform.rotation;
-      Isometry3d X_PJ = Isometry3d::Identity();
-      X_PJ.linear() = Eigen::Quaterniond(r.w, r.x, r.y, r.z).toRotationMatrix();
-      X_PJ.translation() = Vector3d(p.x, p.y, p.z);
-      stack.push_back({model->getLink(j->child_link_name), it.X_SL * X_PJ});
-    }
+    const auto& o = link->parent_joint->parent_to_joint_origin_transform;
+    Isometry3d X_PC = Isometry3d::Identity();
+    X_PC.linear() = Eigen::Quaterniond(o.rotation.w, o.rotation.x, o.rotation.y, o.rotation.z)
+                        .toRotationMatrix();
+    X_PC.translation() = Vector3d(o.position.x, o.position.y, o.position.z);
+    X = X_PC * X;
   }
-  cal.mass = mass;
-  if (mass > 0.0) cal.com_S = moment / mass;
+  return X;
+}
+
+Vector3d toEigen(const KDL::Vector& v) { return Vector3d(v.x(), v.y(), v.z()); }
+
+/// Everything beyond `link` (its own inertia excluded), in `link`'s frame.
+KDL::RigidBodyInertia beyond(const urdf::ModelInterface& model, const std::string& link) {
+  KDL::RigidBodyInertia I = KDL::RigidBodyInertia::Zero();
+  const urdf::LinkConstSharedPtr l = model.getLink(link);
+  if (!l) return I;
+  for (const urdf::JointSharedPtr& j : l->child_joints) {
+    I = I + controllers::toKdlFrame(j->parent_to_joint_origin_transform) *
+                controllers::subtreeInertia(*model.getLink(j->child_link_name));
+  }
+  return I;
+}
+
+/// What the URDF mounts beyond the F/T sensor frame, with zero bias: what a perfect
+/// calibration (hil calibrate-ft) of a simulated sensor would find.
+controllers::FtCalibration calibrationFromUrdf(const urdf::ModelInterface& model,
+                                               const std::string& sensor_link) {
+  const KDL::RigidBodyInertia I_S = controllers::subtreeInertia(*model.getLink(sensor_link));
+  controllers::FtCalibration cal;
+  cal.mass = I_S.getMass();
+  if (cal.mass > 0.0) cal.com_S = toEigen(I_S.getCOG());
   return cal;
+}
+
+controllers::FtCalibration calibrationFromFile(const scenario::FtCalibrationFile& f) {
+  controllers::FtCalibration cal;
+  cal.force_bias = Vector3d(f.force_bias[0], f.force_bias[1], f.force_bias[2]);
+  cal.torque_bias = Vector3d(f.torque_bias[0], f.torque_bias[1], f.torque_bias[2]);
+  cal.mass = f.mass;
+  cal.com_S = Vector3d(f.com[0], f.com[1], f.com[2]);
+  return cal;
+}
+
+/// The arm's load for a calibrated wrist (see above): the calibrated tool plus the sensor's body.
+drivers::ArmLoad armLoad(const urdf::ModelInterface& model, const sim::ArmInfo& info,
+                         const controllers::FtCalibration& cal) {
+  const Isometry3d X_FS = flangeToSensor(model, info.flange_link, info.ft_sensor_frame);
+  KDL::Frame kdl_X_FS;
+  for (int r = 0; r < 3; ++r) {
+    kdl_X_FS.p(r) = X_FS.translation()[r];
+    for (int c = 0; c < 3; ++c) kdl_X_FS.M(r, c) = X_FS.linear()(r, c);
+  }
+  const KDL::RigidBodyInertia tool_urdf_F =
+      kdl_X_FS * controllers::subtreeInertia(*model.getLink(info.ft_sensor_frame));
+  const KDL::RigidBodyInertia sensor_body_F =
+      beyond(model, info.flange_link) + (-1.0) * tool_urdf_F;
+  // The tool as calibrated, with the URDF tool's inertia about its own centre of mass.
+  const Vector3d F_c_tool = X_FS * cal.com_S;
+  const double m_sensor = sensor_body_F.getMass();
+  const double m = m_sensor + cal.mass;
+  drivers::ArmLoad load;
+  load.mass = m;
+  if (m <= 0.0) return load;
+  const Vector3d F_c_sensor =
+      m_sensor > 0.0 ? toEigen(sensor_body_F.getCOG()) : Vector3d::Zero().eval();
+  const Vector3d F_c = (m_sensor * F_c_sensor + cal.mass * F_c_tool) / m;
+  // Inertias about F's origin add; then back to the load's centre of mass (parallel axes).
+  const auto aboutOrigin = [](const KDL::RigidBodyInertia& I) {
+    const KDL::RotationalInertia R = I.getRotationalInertia();
+    Eigen::Matrix3d out;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) out(r, c) = R.data[3 * r + c];
+    return out;
+  };
+  const auto shift = [](double mass, const Vector3d& c) {
+    return (mass * (c.squaredNorm() * Eigen::Matrix3d::Identity() - c * c.transpose())).eval();
+  };
+  const double m_tool_urdf = tool_urdf_F.getMass();
+  const Vector3d F_c_tool_urdf =
+      m_tool_urdf > 0.0 ? toEigen(tool_urdf_F.getCOG()) : Vector3d::Zero().eval();
+  const Eigen::Matrix3d I_tool_c = aboutOrigin(tool_urdf_F) - shift(m_tool_urdf, F_c_tool_urdf);
+  const Eigen::Matrix3d I_O = aboutOrigin(sensor_body_F) + I_tool_c + shift(cal.mass, F_c_tool);
+  const Eigen::Matrix3d I_c = I_O - shift(m, F_c);
+  for (int i = 0; i < 3; ++i) load.F_x_Cload[static_cast<std::size_t>(i)] = F_c[i];
+  Eigen::Map<Eigen::Matrix3d>(load.I_load.data()) = I_c;  // column-major, as libfranka's
+  return load;
 }
 
 /// The arm's joint positions as the world starts them [rad].
@@ -178,6 +251,24 @@ void Bench::buildWorld() {
   }
 }
 
+controllers::FtCalibration Bench::wristCalibration(ArmSlot& s, const sim::ArmInfo& info) {
+  const urdf::ModelInterface& model = *urdfs_.at(info.urdf_path);
+  const auto& file = sc_.stations.of(s.station).ft_calibration[idx(s.side)];
+  if (!file) return calibrationFromUrdf(model, info.ft_sensor_frame);
+  const controllers::FtCalibration cal = calibrationFromFile(*file);
+  // The load goes to the arm now, at configure time: setLoad blocks on a real arm. A real arm
+  // is configured only for the run (checkRunnable opens no device).
+  if (s.sim_arm || mode_ == BenchMode::kRun) {
+    try {
+      s.arm->setLoad(armLoad(model, info, cal));
+    } catch (const std::exception& e) {
+      throw SetupError(where(sc_, file->where) + "the calibrated load (" + file->file.string() +
+                       ") cannot go to the arm: " + e.what());
+    }
+  }
+  return cal;
+}
+
 void Bench::buildStations() {
   for (Side side : scenario::kSides) {
     ArmSlot* op = slot(Station::kOperator, side);
@@ -202,7 +293,7 @@ void Bench::buildStations() {
       // as convenient for this mounting (the paper's q_n), not the floor-mounted Panda's.
       cfg.arm.q_nullspace = startPosture(*av);
       cfg.X_RA = av->X_WR.inverse() * av->X_WO;
-      cfg.ft_calibration = calibrationFromUrdf(info.urdf_path, info.ft_sensor_frame);
+      cfg.ft_calibration = wristCalibration(*av, info);
       cfg.hand_mapping = mapping;
       avatar_[idx(side)] =
           std::make_unique<AvatarSideStation>(*av->arm, *av->ft, av->hand.get(), av->model, cfg);
@@ -213,7 +304,7 @@ void Bench::buildStations() {
       cfg.sensor_link = info.ft_sensor_frame;
       cfg.hand_link = info.ee_link;
       cfg.arm.q_nullspace = startPosture(*op);
-      cfg.arm.ft_calibration = calibrationFromUrdf(info.urdf_path, info.ft_sensor_frame);
+      cfg.arm.ft_calibration = wristCalibration(*op, info);
       if (op_opts.predictive_model) cfg.arm.predictive_model = *op_opts.predictive_model;
       if (op_opts.force_gain) cfg.arm.force_gain = *op_opts.force_gain;
       if (op_opts.feedback_gain) cfg.arm.feedback_gain = *op_opts.feedback_gain;

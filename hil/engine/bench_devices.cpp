@@ -60,6 +60,20 @@ void Bench::buildSlot(Station station, Side side) {
   const std::string base = st + "/" + sd + "_panda_link0";
   const DeviceBinding& arm_b = sc_.stations.binding(station, side, DeviceKind::kArm);
   if (!arm_b.present()) return;
+  // A wrist sensor or a hand is mounted on its arm, so it is real exactly when its arm is, or
+  // emulated from the same world with --emulate (its twin then moves with the simulated arm).
+  // A real arm with a simulated sensor or hand the parser refuses; a glove is worn by a person
+  // and may be real on a simulated operator arm.
+  if (arm_b.simulated() && !emulate_) {
+    for (const DeviceKind kind : {DeviceKind::kFt, DeviceKind::kHand}) {
+      const DeviceBinding& b = sc_.stations.binding(station, side, kind);
+      if (b.kind != DeviceBinding::Kind::kReal) continue;
+      throw SetupError(where(sc_, b.where) + st + "/" + sd + " " + deviceWord(kind) + " '" + b.uri +
+                       "' is real, but it is mounted on a simulated arm: a wrist sensor or a "
+                       "hand is real exactly when its arm is. Run with --emulate (it is then "
+                       "emulated from the same world), make the arm real, or make it sim");
+    }
+  }
   if (!world_->hasBody(base)) {
     throw SetupError(sc_.world.string() + ": the world has no " + st + " " + sd + " arm ('" + base +
                      "'), but the scenario's stations use it");

@@ -8,9 +8,9 @@
 #     nothing lost, no restart);
 #   - figures agree within tolerances worked out from the wire (below);
 #   - same seed, same recording bytes with the emulators too (the wire is deterministic);
-#   - breaking the wire fails clearly and promptly: smp+can:// without --emulate (no CAN sockets
-#     on this kernel: exit 2, the file named, nothing run) and hexe:// with nothing listening
-#     (the run breaks off after the driver's 500 ms wait for a first record, exit 1).
+#   - without --emulate the same scenarios are refused at once (exit 2, file:line:column, nothing
+#     run): their real sensor and hand sit on simulated arms, and a wrist sensor or a hand is
+#     real exactly when its arm is.
 # Run from the repository root: bash tests/cli/emulated_scenarios.sh path/to/hil
 source "$(dirname "$0")/lib/harness.bash" "$@"
 
@@ -96,29 +96,29 @@ check "emulated: recording is not empty" \
   '[ "$(stat -c %s "$tmp/a/hands-follow-gloves-emulated.mcap")" -gt 100000 ]'
 rm -rf "$tmp/a" "$tmp/b"
 
-# 4a. smp+can:// without --emulate: there are no CAN sockets here (on a machine with SocketCAN
-# but no can0 the message names the interface instead). Exit 2 before anything runs.
+# 4a. Without --emulate the real devices of these scenarios sit on simulated arms: a wrist sensor
+# or a hand is real exactly when its arm is, so validation refuses (the first one built, the
+# left hand, at its URI's line and column) and points at --emulate. Exit 2 before anything runs.
 start=$(date +%s)
 timeout 120 "$hil" run scenarios/emulated/hands-follow-gloves.yaml >"$tmp/out" 2>"$tmp/err"; rc=$?
-check "no --emulate, smp+can: exit 2 (not a hang: rc $rc)" '[ $rc -eq 2 ]'
-check "no --emulate, smp+can: the file, the device and the reason" \
-  'grep -qE "^scenarios/emulated/hands-follow-gloves.yaml: avatar/left hand .smp\+can://can0\?module=12.: (this kernel has no CAN sockets|no CAN interface .can0.)" "$tmp/err"'
-check "no --emulate, smp+can: points at --emulate" 'grep -q -- "--emulate" "$tmp/err"'
-check "no --emulate, smp+can: nothing run" '! grep -q "scenario " "$tmp/out"'
+check "no --emulate: exit 2 (not a hang: rc $rc)" '[ $rc -eq 2 ]'
+check "no --emulate: the file, line, column, the device and the reason" \
+  'grep -qE "^scenarios/emulated/hands-follow-gloves.yaml:11:[0-9]+: avatar/left hand .smp\+can://can0\?module=12. is real, but it is mounted on a simulated arm" "$tmp/err"'
+check "no --emulate: points at --emulate" 'grep -q -- "--emulate" "$tmp/err"'
+check "no --emulate: nothing run" '! grep -q "scenario " "$tmp/out"'
 cat "$tmp/err"
 
-# 4b. hexe:// with nobody at the address (no --emulate, the hand simulated): the driver waits
-# 500 ms for a first record, then the run breaks off with the reason; exit 1, promptly.
+# 4b. The same for the sensor alone (the hand simulated): refused at once, never waiting on a
+# sensor that nobody serves.
 sed -e "s|^world: fixtures/|world: $PWD/fixtures/|" \
+    -e "s|right: fixtures/calibration/|right: $PWD/fixtures/calibration/|" \
     -e 's|, hands: {left: "smp+can://can0?module=12"}||' \
   scenarios/emulated/table-contact-feedback.yaml >"$tmp/nobody.yaml"
 timeout 120 "$hil" run "$tmp/nobody.yaml" --junit "$tmp/nobody.xml" >"$tmp/out" 2>"$tmp/err"; rc=$?
 end=$(date +%s)
-check "no --emulate, hexe with nobody listening: exit 1 (not a hang: rc $rc)" '[ $rc -eq 1 ]'
-check "no --emulate, hexe: the run broke off saying why" \
-  'grep -q "no record from the sensor at 127.0.0.1:30151 within 500 ms" "$tmp/out" "$tmp/err"'
-check "no --emulate, hexe: JUnit completed case fails" \
-  'grep -A2 "name=\"completed\"" "$tmp/nobody.xml" | grep -qE "<(failure|error) "'
-check "both broken wires reported within 60 s" '[ $((end - start)) -lt 60 ]'
+check "no --emulate, hexe on a simulated arm: exit 2 (not a hang: rc $rc)" '[ $rc -eq 2 ]'
+check "no --emulate, hexe: says why" \
+  'grep -q "avatar/right ft .hexe://127.0.0.1:30151. is real, but it is mounted on a simulated arm" "$tmp/err"'
+check "both refusals within 60 s" '[ $((end - start)) -lt 60 ]'
 
 exit $fail
