@@ -13,6 +13,7 @@ stations:
     arms: {right: "fci://127.0.0.2"}
     ft: {right: "hexe://127.0.0.1:30171"}
     hands: {right: none}
+calibration: {avatar: {right: ../../../fixtures/calibration/avatar-right.yaml}}
 link: {latency: 0.002, jitter: 0.0005}
 operator:
   right:
