@@ -27,7 +27,7 @@ configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/hil/version.
 
 hil_library(hil_util util util/text.cpp)
 
-hil_library(hil_runtime runtime runtime/sim_clock.cpp runtime/pacer.cpp)
+hil_library(hil_runtime runtime runtime/sim_clock.cpp runtime/pacer.cpp runtime/realtime_config.cpp)
 target_link_libraries(hil_runtime PUBLIC hil::controllers Threads::Threads)
 
 # The arm bench routine (hil/bench/arm_bench.hpp) on its own: it needs only the driver

@@ -25,6 +25,7 @@
 #include "hil/devices/registry.hpp"
 #include "hil/devices/sim_arm_port.hpp"
 #include "hil/engine/engine.hpp"
+#include "hil/runtime/realtime_config.hpp"
 #include "hil/scenario/parser.hpp"
 #include "tests/support/franka_shim/sim_robot.hpp"
 
@@ -96,8 +97,14 @@ TEST_F(RealtimeFci, SelfClockedArmRunsInRealTimeWithItsTwinsVerdicts) {
   ASSERT_NO_THROW(checkRunnable(fci, options));
   const ScenarioResult twin = runScenario(sim, options);
   ASSERT_TRUE(twin.completed) << twin.error;
+  // With --rt where this process may have it (as root in CI), without where not: the run is
+  // the same either way, only its figures say which.
+  options.rt.enabled = true;
+  const bool rt_permitted = runtime::probeRealtime(options.rt).empty();
   const ScenarioResult r = runScenario(fci, options);
   ASSERT_TRUE(r.completed) << r.error;
+  EXPECT_EQ(figure(r, "rt_loops"), rt_permitted ? 2.0 : 0.0);  // the world's and the arm's
+  EXPECT_EQ(figure(r, "rt_memory_locked"), rt_permitted ? 1.0 : 0.0);
   for (const Figure& f : r.figures)
     std::cout << "  " << f.name << " = " << f.value << ' ' << f.unit << '\n';  // NOLINT
 
@@ -126,6 +133,29 @@ TEST_F(RealtimeFci, SelfClockedArmRunsInRealTimeWithItsTwinsVerdicts) {
         << ")";
   }
   for (const CriterionResult& c : twin.criteria) EXPECT_TRUE(c.passed) << c.id << ": " << c.actual;
+}
+
+// --rt=enforce refuses a run it cannot give real-time scheduling, before anything runs; here
+// by a priority SCHED_FIFO does not have (what a missing permission gives is the same path).
+TEST_F(RealtimeFci, RtEnforceRefusesWhatItCannotHave) {
+  const scenario::Scenario fci = load("tests/data/realtime/push-fci.yaml");
+  RunOptions options;
+  options.emulate = true;
+  options.rt = {true, true, 0, {}};
+  try {
+    checkRunnable(fci, options);
+    FAIL() << "no SetupError";
+  } catch (const SetupError& e) {
+    EXPECT_NE(std::string(e.what()).find("--rt=enforce"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("priority 0 is not in 1..99"), std::string::npos)
+        << e.what();
+  }
+  options.rt = {true, true, 80, {12345}};
+  EXPECT_THROW(checkRunnable(fci, options), SetupError);  // no such CPU
+  // A real-time factor other than 1 with a self-clocked arm is refused too.
+  options.rt = {};
+  options.realtime = 2.0;
+  EXPECT_THROW(checkRunnable(fci, options), SetupError);
 }
 
 // A wire that goes silent mid-run: the RDT emulator behind the avatar's right wrist sensor stops

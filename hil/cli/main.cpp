@@ -79,6 +79,18 @@ int main(int argc, char** argv) {
       ") run against in-process wire emulators backed by the simulated devices; the real "
       "drivers talk to them over their real wire (loopback UDP, a socket pair)";
   run_cmd->add_flag("--emulate", run_opts.emulate, emulate_help);
+  std::string run_rt;
+  run_cmd
+      ->add_option("--rt", run_rt,
+                   "real-time runs: lock memory, SCHED_FIFO for the loop threads (and CPUs with "
+                   "--rt-cpus); without permission a warning, or exit 2 with --rt=enforce")
+      ->expected(0, 1);
+  run_cmd->add_option("--rt-priority", run_opts.rt.priority,
+                      "SCHED_FIFO priority of the arm loops, 1..99 (world loop: one less; "
+                      "default 80)");
+  run_cmd->add_option("--rt-cpus", run_opts.rt.cpus,
+                      "CPUs for the loops, in order world, arm loops (cycled)")
+      ->delimiter(',');
 
   // ---- bench: one device at a time (hil/bench/bench.hpp) ----
   std::string bench_uri;
@@ -255,6 +267,14 @@ int main(int argc, char** argv) {
           std::cerr << "hil run: --realtime needs a factor > 0\n";
           return 2;
         }
+      }
+      if (run_cmd->count("--rt") > 0) {
+        if (!run_rt.empty() && run_rt != "enforce") {
+          std::cerr << "hil run: --rt takes no value or 'enforce', not '" << run_rt << "'\n";
+          return 2;
+        }
+        run_opts.rt.enabled = true;
+        run_opts.rt.enforce = run_rt == "enforce";
       }
       if (seed_opt->count() > 0) run_opts.seed = run_seed;
       if (seeds_opt->count() > 0) run_opts.seeds = run_seeds;

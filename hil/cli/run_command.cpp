@@ -70,6 +70,13 @@ int runCommand(const RunCommandOptions& options, std::ostream& out, std::ostream
   run_options.realtime = options.realtime;
   run_options.stop = &stopRequested;
   run_options.emulate = options.emulate;
+  run_options.rt = options.rt;
+  if (options.rt.enabled && !options.rt.enforce) {
+    if (const std::string why = runtime::probeRealtime(options.rt); !why.empty()) {
+      err << "hil run: --rt: " << why << "; the loops run without real-time scheduling "
+          << "(--rt=enforce refuses to run instead)\n";
+    }
+  }
 
   // Everything is validated, and every bench built once without its real devices, before
   // anything runs: a mistake in the last file must not cost the time of the first ones, and a

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "hil/runtime/realtime_config.hpp"
+
 namespace hil::cli {
 
 struct RunCommandOptions {
@@ -29,6 +31,8 @@ struct RunCommandOptions {
   /// Real-device URIs of emulatable kinds run against in-process wire emulators backed by the
   /// simulated devices (engine.hpp, RunOptions::emulate).
   bool emulate{false};
+  /// `--rt[=enforce]`, `--rt-priority`, `--rt-cpus` (engine.hpp, RunOptions::rt).
+  runtime::RtOptions rt;
 };
 
 [[nodiscard]] int runCommand(const RunCommandOptions& options, std::ostream& out,

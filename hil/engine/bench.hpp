@@ -381,6 +381,8 @@ class Bench final : public Resolver {
   Observation sup_obs_;
   runtime::LoopStats world_stats_, sup_stats_;
   std::uint64_t frames_dropped_{0}, fire_requests_lost_{0};
+  std::atomic<int> rt_loops_{0};  // loop threads that got SCHED_FIFO (--rt)
+  bool rt_memory_locked_{false};
   std::vector<TimeNs> sup_fire_at_;      // supervisor: a condition's pending fire time (-1 none)
   std::vector<std::uint8_t> sup_state_;  // supervisor: 0 waiting, 1 edge seen, 2 posted
   std::vector<std::uint8_t> sup_was_true_;

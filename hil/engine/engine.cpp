@@ -260,6 +260,11 @@ ScenarioResult runScenario(const scenario::Scenario& scenario, const RunOptions&
 }
 
 void checkRunnable(const scenario::Scenario& scenario, const RunOptions& options) {
+  if (options.rt.enabled && options.rt.enforce) {
+    if (const std::string why = runtime::probeRealtime(options.rt); !why.empty()) {
+      throw SetupError(scenario.file.string() + ": --rt=enforce: no real-time scheduling: " + why);
+    }
+  }
   if (Bench::needsRealtime(scenario, options) && options.realtime > 0.0 &&
       options.realtime != 1.0) {
     throw SetupError(

@@ -39,6 +39,7 @@
 
 #include "hil/engine/result.hpp"
 #include "hil/engine/run_observer.hpp"
+#include "hil/runtime/realtime_config.hpp"
 #include "hil/scenario/scenario.hpp"
 
 namespace hil::engine {
@@ -82,6 +83,11 @@ struct RunOptions {
     double at_s{0.0};  ///< [s] simulated time
   };
   std::vector<EmulatorFault> emulator_faults;
+
+  /// `--rt`: locked memory and SCHED_FIFO (and CPUs) for the real-time runtime's loops. Without
+  /// permission the loops run as they are (the command line warns first); with `enforce`,
+  /// checkRunnable refuses.
+  runtime::RtOptions rt;
 };
 
 /// Runs one scenario to its end (or until it breaks off). Never throws: a failure to set up

@@ -339,11 +339,23 @@ void Bench::runRealtime(const RunOptions& options, ScenarioResult& result) {
     ArmSlot& s = *sp;
     s.loop = std::make_unique<SelfClockedLoop>(*this, s, t0_);
   }
-  std::thread world([this, &options, ticks] { worldLoop(options, ticks); });
+  // --rt: what the loops get (a refusal was warned about, or refused, before the run).
+  const runtime::RtOptions& rt = options.rt;
+  const auto cpuFor = [&rt](std::size_t loop) {
+    return rt.cpus.empty() ? -1 : rt.cpus[loop % rt.cpus.size()];
+  };
+  if (rt.enabled) rt_memory_locked_ = runtime::lockMemory().empty();
+  std::thread world([this, &options, ticks, &rt, cpuFor] {
+    if (rt.enabled) rt_loops_ += runtime::makeThreadRealtime(rt.priority - 1, cpuFor(0)).empty();
+    worldLoop(options, ticks);
+  });
+  std::size_t loop_index = 0;
   for (auto& sp : slots_) {
     if (!sp || !sp->loop) continue;
     ArmSlot& s = *sp;
-    s.loop->thread = std::thread([&s] {
+    const int cpu = cpuFor(++loop_index);
+    s.loop->thread = std::thread([this, &s, &rt, cpu] {
+      if (rt.enabled) rt_loops_ += runtime::makeThreadRealtime(rt.priority, cpu).empty();
       try {
         drivers::sleepUntilNs(s.loop->t0());
         s.arm->runSelfClocked(*s.loop);
@@ -422,6 +434,8 @@ void Bench::realtimeFigures(ScenarioResult& result) const {
   }
   result.figures.push_back(
       {"supervisor_frames_dropped", static_cast<double>(frames_dropped_), "frames"});
+  result.figures.push_back({"rt_loops", static_cast<double>(rt_loops_.load()), "threads"});
+  result.figures.push_back({"rt_memory_locked", rt_memory_locked_ ? 1.0 : 0.0, ""});
 }
 
 }  // namespace hil::engine
