@@ -88,8 +88,9 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--rt-priority", run_opts.rt.priority,
                       "SCHED_FIFO priority of the arm loops, 1..99 (world loop: one less; "
                       "default 80)");
-  run_cmd->add_option("--rt-cpus", run_opts.rt.cpus,
-                      "CPUs for the loops, in order world, arm loops (cycled)")
+  run_cmd
+      ->add_option("--rt-cpus", run_opts.rt.cpus,
+                   "CPUs for the loops, in order world, arm loops (cycled)")
       ->delimiter(',');
 
   // ---- bench: one device at a time (hil/bench/bench.hpp) ----

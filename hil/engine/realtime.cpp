@@ -30,6 +30,7 @@
 
 #include "drivers/monotonic_clock.hpp"
 #include "hil/engine/bench.hpp"
+#include "hil/runtime/cycle_probe.hpp"
 
 namespace hil::engine {
 
@@ -82,6 +83,8 @@ void TorqueRateTracker::track(bool wrote, const std::array<double, 7>& tau) noex
 }
 
 void SelfClockedLoop::onCycle(TimeNs device_now, TimeNs /*dt*/) noexcept {
+  runtime::CycleProbe* probe = runtime::g_cycle_probe.load(std::memory_order_relaxed);
+  if (probe) probe->begin(runtime::LoopKind::kArm);
   const TimeNs wall = drivers::monotonicNs();
   const TimeNs now = wall - t0_;
   // Lateness against the device's own grid: how much later than its earliest callback, relative
@@ -118,6 +121,7 @@ void SelfClockedLoop::onCycle(TimeNs device_now, TimeNs /*dt*/) noexcept {
     snapshot.publish();
   }
   stats.cycle(offset - offset_min_, drivers::monotonicNs() - wall, kPeriodNs);
+  if (probe) probe->end(runtime::LoopKind::kArm);
 }
 
 void Bench::threadedCycle(TimeNs now) noexcept {
@@ -198,6 +202,8 @@ void Bench::worldLoop(const RunOptions& /*options*/, std::uint64_t ticks) noexce
     const TimeNs deadline = t0_ + static_cast<TimeNs>(k) * kPeriodNs;
     drivers::sleepUntilNs(deadline);
     const TimeNs woke = drivers::monotonicNs();
+    runtime::CycleProbe* probe = runtime::g_cycle_probe.load(std::memory_order_relaxed);
+    if (probe) probe->begin(runtime::LoopKind::kWorld);
     const TimeNs now = world_->time();
     if (k < ticks) {
       applyEmulatorFaults(now);
@@ -211,6 +217,7 @@ void Bench::worldLoop(const RunOptions& /*options*/, std::uint64_t ticks) noexce
     world_->step();
     emulators_.pump(world_->time());
     world_stats_.cycle(woke - deadline, drivers::monotonicNs() - woke, kPeriodNs);
+    if (probe) probe->end(runtime::LoopKind::kWorld);
   }
 }
 
