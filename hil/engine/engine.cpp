@@ -218,6 +218,33 @@ void Bench::linkFigures(ScenarioResult& result) const {
   }
 }
 
+namespace {
+
+/// Real-time runs: fault actions on a device of a self-clocked arm's side would be applied by the
+/// world loop while the arm's loop reads that device; not supported yet (a person pulls the
+/// cable of a real device; emulator faults reach the wire instead). "" or why.
+std::string realtimeActionProblem(const scenario::Scenario& s) {
+  const auto selfClocked = [&s](const scenario::DeviceRef& d) {
+    const DeviceBinding& b = s.stations.binding(d.station, d.side, DeviceKind::kArm);
+    if (b.kind != DeviceBinding::Kind::kReal) return false;
+    const devices::DeviceEntry* e = devices::findDeviceForUri(b.uri);
+    return e && e->clocking == drivers::Clocking::kSelf;
+  };
+  for (const scenario::Event& e : s.events) {
+    const scenario::DeviceRef* ref = nullptr;
+    if (const auto* a = std::get_if<scenario::SensorFaultAction>(&e.action)) ref = &a->sensor;
+    if (const auto* a = std::get_if<scenario::DeviceFaultAction>(&e.action)) ref = &a->device;
+    if (ref && selfClocked(*ref)) {
+      return where(s, e.where) + "event '" + e.id +
+             "': fault actions on the devices of a self-clocked arm's side are not supported in " +
+             "real-time runs yet (the arm's own loop reads them)";
+    }
+  }
+  return "";
+}
+
+}  // namespace
+
 ScenarioResult runScenario(const scenario::Scenario& scenario, const RunOptions& options) {
   ScenarioResult result;
   result.name = scenario.name;
@@ -227,6 +254,11 @@ ScenarioResult runScenario(const scenario::Scenario& scenario, const RunOptions&
   const auto t0 = std::chrono::steady_clock::now();
   std::unique_ptr<Bench> bench;
   try {
+    if (Bench::needsRealtime(scenario, options)) {
+      if (const std::string why = realtimeActionProblem(scenario); !why.empty()) {
+        throw SetupError(why);
+      }
+    }
     bench = std::make_unique<Bench>(scenario, result.seed, BenchMode::kRun, options.emulate);
     if (Bench::needsRealtime(scenario, options)) {
       bench->runRealtime(options, result);
@@ -260,6 +292,11 @@ ScenarioResult runScenario(const scenario::Scenario& scenario, const RunOptions&
 }
 
 void checkRunnable(const scenario::Scenario& scenario, const RunOptions& options) {
+  if (Bench::needsRealtime(scenario, options)) {
+    if (const std::string why = realtimeActionProblem(scenario); !why.empty()) {
+      throw SetupError(why);
+    }
+  }
   if (options.rt.enabled && options.rt.enforce) {
     if (const std::string why = runtime::probeRealtime(options.rt); !why.empty()) {
       throw SetupError(scenario.file.string() + ": --rt=enforce: no real-time scheduling: " + why);
