@@ -113,14 +113,23 @@ if(HIL_BUILD_BENCHMARKS)
   file(GLOB HIL_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cpp)
   foreach(src IN LISTS HIL_BENCH_SOURCES)
     get_filename_component(name ${src} NAME_WE)
+    if(name STREQUAL "realtime_bench" AND HIL_HAVE_FRANKA)
+      continue()  # links the libfranka stand-in, which would clash with the real library
+    endif()
     add_executable(${name} ${src})
     target_link_libraries(${name} PRIVATE hil::cli benchmark::benchmark hil_warnings)
     target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
     target_compile_definitions(${name} PRIVATE HIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    if(name STREQUAL "realtime_bench")
+      target_link_libraries(${name} PRIVATE hil_franka_shim)
+    endif()
     add_test(NAME bench_smoke.${name}
              COMMAND ${name} --benchmark_min_time=0.001 --benchmark_repetitions=1
              WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
     set_tests_properties(bench_smoke.${name} PROPERTIES LABELS bench_smoke)
+    if(name STREQUAL "realtime_bench")
+      set_tests_properties(bench_smoke.${name} PROPERTIES RUN_SERIAL TRUE)
+    endif()
   endforeach()
 endif()
 

@@ -20,56 +20,16 @@
 #include <memory>
 #include <string>
 
-#include "drivers/fci/franka_api.hpp"
-#include "hil/devices/emulation.hpp"
-#include "hil/devices/registry.hpp"
-#include "hil/devices/sim_arm_port.hpp"
 #include "hil/engine/engine.hpp"
 #include "hil/runtime/realtime_config.hpp"
 #include "hil/scenario/parser.hpp"
-#include "tests/support/franka_shim/sim_robot.hpp"
+#include "tests/support/stand_in_fci.hpp"
 
 namespace hil::engine {
 namespace {
 
 const std::string kRoot = HIL_SOURCE_DIR;
 
-/// The simulated Panda behind the stand-in: pumped by the world loop, faultable as an emulator.
-class StandInRobot final : public devices::EmulatorHandle, public devices::PumpedDevice {
- public:
-  StandInRobot(sim::SimArm& arm, const sim::World& world, const std::string& address)
-      : world_(world), port_(arm), robot_(port_, arm) {
-    robot_.registerAt(address);
-  }
-  void pumpCommands() noexcept override { port_.pumpCommands(world_.time()); }
-  void pump() noexcept override { port_.pump(world_.time()); }
-  void setSilent(bool silent) override { port_.setSilent(silent); }
-  void stop() override { port_.setSilent(true); }
-
- private:
-  const sim::World& world_;
-  devices::SimArmPort port_;
-  franka_shim::SimRobot robot_;
-};
-
-devices::DeviceInstance makeStandInFci(const devices::DeviceContext& c) {
-  devices::DeviceInstance d;
-  auto twin = std::make_unique<sim::SimArm>(*c.world, c.name + "/twin", c.sim_arm);
-  const std::string host = c.uri.substr(std::string("fci://").size());
-  auto robot = std::make_unique<StandInRobot>(*twin, *c.world, host.substr(0, host.find('?')));
-  c.emulators->add(static_cast<devices::PumpedDevice&>(*robot));
-  auto driver =
-      std::make_unique<drivers::fci::FciArm>(c.name, drivers::fci::FciArmConfig{c.uri, {}});
-  d.arm = driver.get();
-  d.driver = std::move(driver);
-  d.emulator = std::move(robot);
-  d.twin = std::move(twin);
-  return d;
-}
-
-devices::DeviceInstance refuseReal(const devices::DeviceContext& c) {
-  throw devices::DeviceError(c.what + ": the stand-in has no real robot");
-}
 
 scenario::Scenario load(const std::string& relative) {
   const scenario::ParseResult r = scenario::parseScenarioFile(kRoot + "/" + relative);
@@ -86,7 +46,7 @@ double figure(const ScenarioResult& r, const std::string& name) {
 
 class RealtimeFci : public ::testing::Test {
  protected:
-  devices::ScopedFactoryOverride fci_{"fci", refuseReal, makeStandInFci};
+  test::StandInFci fci_;
 };
 
 TEST_F(RealtimeFci, SelfClockedArmRunsInRealTimeWithItsTwinsVerdicts) {
