@@ -24,7 +24,6 @@ namespace {
 
 const std::string kRoot = HIL_SOURCE_DIR;
 
-
 class CountingProbe final : public runtime::CycleProbe {
  public:
   static constexpr int kWarmUp = 100;

@@ -30,7 +30,6 @@ namespace {
 
 const std::string kRoot = HIL_SOURCE_DIR;
 
-
 scenario::Scenario load(const std::string& relative) {
   const scenario::ParseResult r = scenario::parseScenarioFile(kRoot + "/" + relative);
   EXPECT_TRUE(r.ok()) << (r.errors.empty() ? "" : r.errors.front().str());
