@@ -55,7 +55,14 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
     continue()  # links the libfranka stand-in, which would clash with the real library
   endif()
   add_executable(${name} ${src})
-  if(name MATCHES "^engine_realtime_")
+  if(name STREQUAL "runtime_buffers_test" OR name STREQUAL "arm_model_threads_test")
+    # Lean: only what they test, so the ThreadSanitizer build of scripts/tsan.sh (in CI) compiles
+    # the controllers and nothing above them.
+    target_link_libraries(${name} PRIVATE hil::runtime hil::controllers GTest::gtest
+                          GTest::gtest_main hil_warnings)
+    target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+    target_compile_definitions(${name} PRIVATE HIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  elseif(name MATCHES "^engine_realtime_")
     # The engine with the FCI driver over the libfranka stand-in (hil::cli plus the shim).
     target_link_libraries(${name} PRIVATE hil_test_support hil_franka_shim)
   elseif(name MATCHES "^fci_")

@@ -145,5 +145,26 @@ TEST_F(RealtimeFci, ASilentSensorIsNamedAndItsStationIsSafeWithin100Ms) {
   EXPECT_EQ(d.actual.find("avatar/right/arm"), std::string::npos) << d.actual;
 }
 
+// The arm's own wire goes silent at 6 s (the robot stops sending states): the driver's loop
+// stops calling back, and after 20 cycles without it (FCI's own tolerance for lost packets)
+// the arm, and what its station reads, count as not answering; libfranka's 100 ms receive
+// timeout then ends the driver's loop. The run completes and devices-answer names the arm.
+TEST_F(RealtimeFci, ASilentArmIsNamedWithin100Ms) {
+  const scenario::Scenario fci = load("tests/data/realtime/push-fci.yaml");
+  RunOptions options;
+  options.emulate = true;
+  options.emulator_faults.push_back(
+      {"avatar/right/arm", RunOptions::EmulatorFault::Kind::kSilent, 6.0});
+  const ScenarioResult r = runScenario(fci, options);
+  ASSERT_TRUE(r.completed) << r.error;
+  const CriterionResult& d = r.criteria.back();
+  ASSERT_EQ(d.id, "devices-answer");
+  EXPECT_FALSE(d.passed);
+  EXPECT_NE(d.actual.find("avatar/right/arm stopped answering"), std::string::npos) << d.actual;
+  ASSERT_TRUE(d.t.has_value());
+  EXPECT_GE(*d.t, 6.0);
+  EXPECT_LE(*d.t, 6.0 + 0.1) << d.actual;
+}
+
 }  // namespace
 }  // namespace hil::engine

@@ -192,6 +192,9 @@ struct ArmSlot {
   std::unique_ptr<SelfClockedLoop> loop;
   /// Real-time runs, the other arms: their torque rate, tracked by the world loop.
   TorqueRateTracker world_rate;
+  /// Real-time runs, self-clocked arms: world cycles since the arm's loop last published (its
+  /// device stopped delivering states, or the loop ended).
+  std::uint32_t loop_silent_cycles{0};
 };
 
 /// An event's state during the run.
@@ -287,6 +290,8 @@ class Bench final : public Resolver {
   [[nodiscard]] const AvatarCycle& avCycle(const ArmSlot& s) const noexcept;
   [[nodiscard]] Vector6d opHumanWrench(const ArmSlot& s) const noexcept;
   [[nodiscard]] controllers::AvatarArmMode avMode(const ArmSlot& s) const noexcept;
+  /// A self-clocked arm's loop has not run for 20 world cycles, outside an error recovery.
+  [[nodiscard]] bool loopSilent(const ArmSlot& s) const noexcept;
   /// Fills obs_ from this cycle (signals, stations, world) without the criteria seeing it.
   void fillObservation(TimeNs now) noexcept;
   void fire(EventState& e, TimeNs now) noexcept;

@@ -163,6 +163,17 @@ controllers::AvatarArmMode Bench::avMode(const ArmSlot& s) const noexcept {
   return s.loop ? s.loop->snapshot.front().av_mode : avatar_[idx(s.side)]->output().mode;
 }
 
+bool Bench::loopSilent(const ArmSlot& s) const noexcept {
+  if (!s.loop || s.loop_silent_cycles < 20) return false;
+  const SlotSnapshot& last = s.loop->snapshot.front();
+  const controllers::ArmState& arm = s.station == Station::kAvatar ? last.av.arm : last.op.arm;
+  const bool recovering =
+      arm.robot_mode == controllers::RobotMode::kReflex ||
+      arm.robot_mode == controllers::RobotMode::kAutomaticErrorRecovery ||
+      (s.station == Station::kAvatar && last.av_mode == controllers::AvatarArmMode::kRecovering);
+  return !recovering;
+}
+
 void Bench::observe(TimeNs now) noexcept {
   fillObservation(now);
   for (auto& c : criteria_) c->observe(obs_);
@@ -212,7 +223,12 @@ void Bench::fillObservation(TimeNs now) noexcept {
       ArmSlot* s = slots_[i].get();
       if (!s) continue;
       ArmObservation& a = obs_.arms[i];
+      if (loopSilent(*s)) a.state_valid = false;
       a.rate_by_loop = true;
+      // A self-clocked arm's loop that has not run for as long as FCI tolerates lost packets
+      // (20 cycles): its arm, and the devices its station reads, are not answering. Except
+      // while libfranka's error recovery runs: a blocking command, no callbacks meanwhile.
+      if (loopSilent(*s)) obs_.device_ok[i] = {};
       if (s->loop) {
         a.max_torque_rate = s->loop->snapshot.front().max_torque_rate;
       } else {

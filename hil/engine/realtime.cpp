@@ -172,7 +172,8 @@ void Bench::threadedCycle(TimeNs now) noexcept {
     if (av->step(now, up, down_msg_[idx(side)])) down_[idx(side)]->send(now, down_msg_[idx(side)]);
   }
   for (auto& s : slots_) {
-    if (s && s->loop) (void)s->loop->snapshot.fetch();
+    if (!s || !s->loop) continue;
+    s->loop_silent_cycles = s->loop->snapshot.fetch() ? 0 : s->loop_silent_cycles + 1;
   }
   updateSignals(now);
   fillObservation(now);
