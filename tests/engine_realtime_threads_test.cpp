@@ -16,7 +16,9 @@
 
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <iostream>
+#include <iterator>
 #include <memory>
 #include <string>
 
@@ -164,6 +166,33 @@ TEST_F(RealtimeFci, ASilentArmIsNamedWithin100Ms) {
   ASSERT_TRUE(d.t.has_value());
   EXPECT_GE(*d.t, 6.0);
   EXPECT_LE(*d.t, 6.0 + 0.1) << d.actual;
+}
+
+// scenarios/hil/avatar-arm-push-recovery.yaml as shipped, against the stand-in (its fci:// at
+// 172.16.0.2 is the stand-in's name, nothing leaves the process) and an RDT emulator (its
+// hexe://192.168.1.1 becomes a free loopback port under --emulate), cut to 10 s, with a scripted
+// push at 3 s standing in for the person: its criteria pass, and its condition event fires on
+// the arm's own reflex.
+TEST_F(RealtimeFci, TheShippedAvatarPushScenarioPassesAgainstTheStandIn) {
+  const std::string file = kRoot + "/scenarios/hil/avatar-arm-push-recovery.yaml";
+  std::ifstream in(file);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string duration = "duration: 60.0";
+  ASSERT_NE(text.find(duration), std::string::npos);
+  text.replace(text.find(duration), duration.size(), "duration: 10.0");
+  const std::string events = "events:\n";
+  ASSERT_NE(text.find(events), std::string::npos);
+  text.insert(text.find(events) + events.size(),
+              "  - {id: person, at: 3.0, action: push, body: avatar/right/palm, "
+              "force: [0, 0, -60], duration: 0.2}\n");
+  const scenario::ParseResult p = scenario::parseScenarioText(text, file);
+  ASSERT_TRUE(p.ok()) << (p.errors.empty() ? "" : p.errors.front().str());
+  RunOptions options;
+  options.emulate = true;
+  const ScenarioResult r = runScenario(*p.scenario, options);
+  ASSERT_TRUE(r.completed) << r.error;
+  for (const CriterionResult& c : r.criteria) EXPECT_TRUE(c.passed) << c.id << ": " << c.actual;
+  EXPECT_EQ(r.criteria.back().id, "devices-answer");
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 //   Robot::setCollisionBehavior(lower/upper torque [7], lower/upper force [6])
 //   Robot::setLoad(load_mass, F_x_Cload [3], load_inertia [9])
 //   Robot::automaticErrorRecovery()
+//   Robot::loadModel(), Model::coriolis(const RobotState&), Model::zeroJacobian(Frame, state)
 //   Torques(std::array<double, 7>), MotionFinished(Torques)
 //   ControlException, NetworkException, Exception (what())
 //
@@ -133,8 +134,8 @@ class FciArmT final : public Arm {
                                 controllers::Jacobian& O_J_EE) const noexcept {
     if (!model_) return false;
     try {
-      const std::array<double, 7> c_a = model_->coriolis(raw_state_, raw_state_.I_total,
-                                                         raw_state_.m_total, raw_state_.F_x_Ctotal);
+      // libfranka 0.9: the state's own overload, with the total load the robot reports.
+      const std::array<double, 7> c_a = model_->coriolis(raw_state_);
       const std::array<double, 42> J_a =
           model_->zeroJacobian(Franka::Frame::kEndEffector, raw_state_);
       for (int j = 0; j < 7; ++j) {

@@ -18,6 +18,7 @@ add_library(hil_sim
   world_urdf.cpp
   world_visit.cpp
   sim_arm.cpp
+  kinematic_arm.cpp
   sim_ft_sensor.cpp
   sim_hand.cpp
   sim_glove.cpp

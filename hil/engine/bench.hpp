@@ -27,6 +27,7 @@
 #include "controllers/pose_math.hpp"
 #include "controllers/types.hpp"
 #include "controllers/urdf_to_kdl.hpp"
+#include "drivers/sim/kinematic_arm.hpp"
 #include "drivers/sim/sim_arm.hpp"
 #include "drivers/sim/sim_ft_sensor.hpp"
 #include "drivers/sim/sim_glove.hpp"
@@ -137,8 +138,9 @@ class SelfClockedLoop final : public drivers::CycleSink {
   runtime::SpscQueue<Envelope<link::UpMessage>, 64> up_in, up_out;
   runtime::SpscQueue<Envelope<link::DownMessage>, 64> down_in, down_out;
   runtime::TripleBuffer<SlotSnapshot> snapshot;
-  runtime::LoopStats stats;  ///< this loop's own (read after it has stopped)
-  std::uint64_t outbox_full{0};
+  runtime::LoopStats stats;      ///< this loop's own (read after it has stopped)
+  std::uint64_t outbox_full{0};  ///< messages this loop could not hand over (its thread's)
+  std::uint64_t inbox_full{0};   ///< messages the world loop could not deliver (the world's)
   std::thread thread;
   std::string error;  ///< what ended runSelfClocked by an exception (read after join)
 
@@ -175,6 +177,9 @@ struct ArmSlot {
   std::unique_ptr<sim::SimFtSensor> sim_ft;
   std::unique_ptr<sim::SimHand> sim_hand;
   std::unique_ptr<sim::SimGlove> sim_glove;
+  // A real arm's body in the world, following its measured joints (none for a simulated arm or
+  // an emulated one, whose twin is in the world).
+  std::unique_ptr<sim::KinematicArm> kinematic;
   // Real devices from the registry (each with its emulator and simulated twin under --emulate).
   devices::DeviceInstance real_arm, real_ft, real_hand, real_glove;
   // Fault injection around whichever device the slot has (declared last: destroyed first).

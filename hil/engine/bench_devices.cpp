@@ -148,6 +148,9 @@ void Bench::buildArm(ArmSlot& s, const std::string& base, const urdf::ModelInter
     c.sim_arm = cfg;
     s.real_arm = makeReal(DeviceKind::kArm, b, c);
     arm = s.real_arm.arm;
+    // A real arm (no emulated twin in this world): its links in the world follow its measured
+    // joints (drivers/sim/kinematic_arm.hpp), so objects, hands and criteria see it.
+    if (!s.real_arm.twin) s.kinematic = std::make_unique<sim::KinematicArm>(*world_, s.arm_id);
   }
   s.arm = std::make_unique<FaultyArm>(*arm, *s.arm_faults);
 }

@@ -153,7 +153,7 @@ void Bench::threadedCycle(TimeNs now) noexcept {
     if (!op) continue;
     const std::optional<link::DownMessage> down = down_[idx(side)]->receive(now);
     if (s->loop) {
-      if (down && !s->loop->down_in.push({now, *down})) ++s->loop->outbox_full;
+      if (down && !s->loop->down_in.push({now, *down})) ++s->loop->inbox_full;
       continue;
     }
     if (now < s->stalled_until.load(std::memory_order_relaxed)) continue;
@@ -165,7 +165,7 @@ void Bench::threadedCycle(TimeNs now) noexcept {
     if (!av) continue;
     const std::optional<link::UpMessage> up = up_[idx(side)]->receive(now);
     if (s->loop) {
-      if (up && !s->loop->up_in.push({now, *up})) ++s->loop->outbox_full;
+      if (up && !s->loop->up_in.push({now, *up})) ++s->loop->inbox_full;
       continue;
     }
     if (now < s->stalled_until.load(std::memory_order_relaxed)) continue;
@@ -174,6 +174,14 @@ void Bench::threadedCycle(TimeNs now) noexcept {
   for (auto& s : slots_) {
     if (!s || !s->loop) continue;
     s->loop_silent_cycles = s->loop->snapshot.fetch() ? 0 : s->loop_silent_cycles + 1;
+    const SlotSnapshot& snap = s->loop->snapshot.front();
+    const OperatorCycle& op = snap.op;
+    const AvatarCycle& av = snap.av;
+    const bool ok = s->station == Station::kAvatar ? av.arm_ok : op.arm_ok;
+    const controllers::ArmState& a = s->station == Station::kAvatar ? av.arm : op.arm;
+    if (s->kinematic && snap.valid && ok) {
+      s->kinematic->follow(controllers::toVector(a.q), controllers::toVector(a.dq));
+    }
   }
   updateSignals(now);
   fillObservation(now);
@@ -436,9 +444,13 @@ void Bench::realtimeFigures(ScenarioResult& result) const {
   add("loop_supervisor", sup_stats_);
   for (const auto& sp : slots_) {
     if (!sp || !sp->loop) continue;
-    add("loop_" + std::string(scenario::toString(sp->station)) + "_" +
-            scenario::toString(sp->side) + "_arm",
-        sp->loop->stats);
+    const std::string loop = "loop_" + std::string(scenario::toString(sp->station)) + "_" +
+                             scenario::toString(sp->side) + "_arm";
+    add(loop, sp->loop->stats);
+    // Link messages a full queue refused (64 deep: only a loop stalled for 64 ms fills one).
+    result.figures.push_back({loop + "_messages_refused",
+                              static_cast<double>(sp->loop->outbox_full + sp->loop->inbox_full),
+                              "messages"});
   }
   result.figures.push_back(
       {"supervisor_frames_dropped", static_cast<double>(frames_dropped_), "frames"});

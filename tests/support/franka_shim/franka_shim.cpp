@@ -429,13 +429,18 @@ std::array<double, 42> Model::zeroJacobian(Frame frame, const RobotState& robot_
   return out;
 }
 
-std::array<double, 7> Model::coriolis(const RobotState& robot_state,
-                                      const std::array<double, 9>& /*load_inertia*/,
-                                      double /*load_mass*/,
-                                      const std::array<double, 3>& /*F_x_Cload*/) const noexcept {
+std::array<double, 7> Model::coriolis(const RobotState& robot_state) const noexcept {
+  return coriolis(robot_state.q, robot_state.dq, robot_state.I_total, robot_state.m_total,
+                  robot_state.F_x_Ctotal);
+}
+
+std::array<double, 7> Model::coriolis(const std::array<double, 7>& q,
+                                      const std::array<double, 7>& dq,
+                                      const std::array<double, 9>& /*I_total*/, double /*m_total*/,
+                                      const std::array<double, 3>& /*F_x_Ctotal*/) const noexcept {
   hil::controllers::Vector7d c;
-  workspace_->model->coriolis(workspace_->data, hil::controllers::toVector(robot_state.q),
-                              hil::controllers::toVector(robot_state.dq), c);
+  workspace_->model->coriolis(workspace_->data, hil::controllers::toVector(q),
+                              hil::controllers::toVector(dq), c);
   std::array<double, 7> out{};
   for (std::size_t j = 0; j < 7; ++j) out[j] = c[static_cast<Eigen::Index>(j)];
   return out;

@@ -1,9 +1,11 @@
 // Stand-in for libfranka 0.9's <franka/model.h> (see robot.h here for what the stand-in is).
 // The subset the FCI driver uses: Frame, Robot::loadModel(), Model::zeroJacobian and
-// Model::coriolis with libfranka's signatures. Behind it, the simulated arm's own model
+// Model::coriolis with libfranka 0.9.2's signatures (include/franka/model.h of the 0.9.2 tag:
+// coriolis(const RobotState&) and coriolis(q, dq, I_total, m_total, F_x_Ctotal); the
+// load-argument overload of older releases is gone). Behind it, the simulated arm's own model
 // (SimArm::model(): the Panda plus its mounted hand, end effector = flange), evaluated with the
-// Model's own data: the load arguments of coriolis() are accepted and not used, because the
-// simulated arm's model already carries its load. Test support only.
+// Model's own data: the load arguments are accepted and not used, because the simulated arm's
+// model already carries its load. Test support only.
 #pragma once
 
 #include <array>
@@ -39,10 +41,12 @@ class Model {
 
   /// 6x7, column-major, reference point at the frame's origin, base frame axes.
   std::array<double, 42> zeroJacobian(Frame frame, const franka::RobotState& robot_state) const;
-  /// c = C(q, dq) dq [Nm].
-  std::array<double, 7> coriolis(const franka::RobotState& robot_state,
-                                 const std::array<double, 9>& load_inertia, double load_mass,
-                                 const std::array<double, 3>& F_x_Cload)  // NOLINT
+  /// c = C(q, dq) dq [Nm], with the total load the state reports (libfranka 0.9's).
+  std::array<double, 7> coriolis(const franka::RobotState& robot_state) const noexcept;
+  /// The same at explicit q, dq and total load (libfranka 0.9's second overload).
+  std::array<double, 7> coriolis(const std::array<double, 7>& q, const std::array<double, 7>& dq,
+                                 const std::array<double, 9>& I_total,                     // NOLINT
+                                 double m_total, const std::array<double, 3>& F_x_Ctotal)  // NOLINT
       const noexcept;
 
   Model(const Model&) = delete;
