@@ -35,13 +35,13 @@ target_link_libraries(hil_runtime PUBLIC hil::controllers Threads::Threads)
 # must not link the real driver) can run the very routine `hil bench fci://` runs.
 add_library(hil_arm_bench STATIC bench/arm_bench.cpp)
 target_include_directories(hil_arm_bench PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(hil_arm_bench PUBLIC hil::drivers PRIVATE hil_warnings)
+target_link_libraries(hil_arm_bench PUBLIC hil::drivers hil::util PRIVATE hil_warnings)
 
 # The glove routine (hil/bench/glove_bench.hpp) likewise, for the tests that compile the
 # SenseGlove driver against the SGCore stand-in.
 add_library(hil_glove_bench STATIC bench/glove_bench.cpp)
 target_include_directories(hil_glove_bench PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(hil_glove_bench PUBLIC hil::drivers PRIVATE hil_warnings)
+target_link_libraries(hil_glove_bench PUBLIC hil::drivers hil::util PRIVATE hil_warnings)
 
 hil_library(hil_bench bench bench/bench.cpp)
 target_link_libraries(hil_bench PUBLIC hil_arm_bench hil_glove_bench hil::drivers hil::sim)

@@ -6,6 +6,7 @@
 
 #include "controllers/pose_math.hpp"
 #include "drivers/monotonic_clock.hpp"
+#include "hil/util/text.hpp"
 
 namespace hil::bench {
 
@@ -17,11 +18,7 @@ using controllers::ArmState;
 using controllers::RobotMode;
 using controllers::Vector7d;
 
-std::string fixed(double v, int decimals) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
-}
+using util::fixedNumber;
 
 std::string errorNames(const ArmErrors& errors) {
   std::string names;
@@ -50,7 +47,7 @@ bool thresholdsWellFormed(const controllers::CollisionThresholds& t) {
 template <std::size_t N>
 std::string list(const std::array<double, N>& a, int decimals) {
   std::string s;
-  for (std::size_t i = 0; i < N; ++i) s += (i ? " " : "") + fixed(a[i], decimals);
+  for (std::size_t i = 0; i < N; ++i) s += (i ? " " : "") + fixedNumber(a[i], decimals);
   return s;
 }
 
@@ -326,21 +323,24 @@ int runArmBench(drivers::Arm& arm, const std::string& uri, const ArmBenchOptions
   // --- read-only figures ---
   out << "mode_start " << controllers::toString(sink.mode_start_) << " errors "
       << errorNames(sink.errors_start_) << '\n';
-  out << "duration_s " << fixed(stream_wall_s, 3) << " (wall clock of the read-only stream)\n";
+  out << "duration_s " << fixedNumber(stream_wall_s, 3)
+      << " (wall clock of the read-only stream)\n";
   out << "states " << sink.stamps.count() << '\n';
   const RunningStats& si = sink.stamps.intervalMs();
-  out << "stamp_rate_hz " << fixed(sink.stamps.rateHz(), 2) << '\n';
-  out << "stamp_interval_ms mean " << fixed(si.mean, 4) << " jitter " << fixed(si.stddev(), 4)
-      << " max " << fixed(si.n > 0 ? si.max : 0.0, 4) << " missing " << sink.stamps.missing()
-      << " out_of_order " << sink.stamps.outOfOrder() << '\n';
+  out << "stamp_rate_hz " << fixedNumber(sink.stamps.rateHz(), 2) << '\n';
+  out << "stamp_interval_ms mean " << fixedNumber(si.mean, 4) << " jitter "
+      << fixedNumber(si.stddev(), 4) << " max " << fixedNumber(si.n > 0 ? si.max : 0.0, 4)
+      << " missing " << sink.stamps.missing() << " out_of_order " << sink.stamps.outOfOrder()
+      << '\n';
   const RunningStats& ai = sink.arrivals.intervalMs();
-  out << "arrival_rate_hz " << fixed(sink.arrivals.rateHz(), 2) << '\n';
-  out << "arrival_interval_ms mean " << fixed(ai.mean, 4) << " jitter " << fixed(ai.stddev(), 4)
-      << " max " << fixed(ai.n > 0 ? ai.max : 0.0, 4) << " (wall clock at the state's delivery)\n";
+  out << "arrival_rate_hz " << fixedNumber(sink.arrivals.rateHz(), 2) << '\n';
+  out << "arrival_interval_ms mean " << fixedNumber(ai.mean, 4) << " jitter "
+      << fixedNumber(ai.stddev(), 4) << " max " << fixedNumber(ai.n > 0 ? ai.max : 0.0, 4)
+      << " (wall clock at the state's delivery)\n";
   for (std::size_t j = 0; j < 7; ++j) {
     const RunningStats& r = sink.tau_ext_rest[j];
-    out << "tau_ext joint " << j + 1 << " mean " << fixed(r.mean, 6) << " std "
-        << fixed(r.stddev(), 6) << " max_abs " << fixed(r.max_abs, 6) << " Nm\n";
+    out << "tau_ext joint " << j + 1 << " mean " << fixedNumber(r.mean, 6) << " std "
+        << fixedNumber(r.stddev(), 6) << " max_abs " << fixedNumber(r.max_abs, 6) << " Nm\n";
   }
   const controllers::CollisionThresholds& th = o.thresholds;
   const bool thresholds_ok = thresholdsWellFormed(th);
@@ -376,7 +376,7 @@ int runArmBench(drivers::Arm& arm, const std::string& uri, const ArmBenchOptions
   if (sink.stamps.count() < 2)
     why = "no state";
   else if (!rate_ok)
-    why = "state rate off 1 kHz by more than " + fixed(o.rate_tolerance * 100, 0) + " %";
+    why = "state rate off 1 kHz by more than " + fixedNumber(o.rate_tolerance * 100, 0) + " %";
   else if (sink.not_ok_reads_ > 0)
     why = "non-Ok reads";
   else if (!mode_ok)
@@ -397,10 +397,10 @@ int runArmBench(drivers::Arm& arm, const std::string& uri, const ArmBenchOptions
   // --- the move ---
   if (o.move) {
     const SwingProfile& sw = o.swing;
-    out << "move_plan joint 7 amplitude_rad " << fixed(sw.amplitude_rad, 6) << " segment_s "
-        << fixed(sw.segment_s, 3) << " duration_s " << fixed(sw.durationS(), 3)
-        << " peak_velocity_rad_s " << fixed(sw.peakVelocity(), 6) << " guard_rad_s "
-        << fixed(o.move_velocity_guard, 3) << '\n';
+    out << "move_plan joint 7 amplitude_rad " << fixedNumber(sw.amplitude_rad, 6) << " segment_s "
+        << fixedNumber(sw.segment_s, 3) << " duration_s " << fixedNumber(sw.durationS(), 3)
+        << " peak_velocity_rad_s " << fixedNumber(sw.peakVelocity(), 6) << " guard_rad_s "
+        << fixedNumber(o.move_velocity_guard, 3) << '\n';
     out << "move_gains stiffness_Nm_rad " << list(o.stiffness, 1) << " damping_Nms_rad "
         << list(o.damping, 1) << '\n';
     // Refuse before anything moves: the plan beyond the documented limits or near them, a
@@ -418,8 +418,8 @@ int runArmBench(drivers::Arm& arm, const std::string& uri, const ArmBenchOptions
       refuse = "the arm is not idle (mode " +
                std::string(controllers::toString(mode_after_stream)) + ")";
     else if (up.status != LimitStatus::kOk || down.status != LimitStatus::kOk)
-      refuse =
-          "joint 7 would come within " + fixed(o.near_limit_fraction * 100, 0) + " % of a limit";
+      refuse = "joint 7 would come within " + fixedNumber(o.near_limit_fraction * 100, 0) +
+               " % of a limit";
     else if (sw.peakVelocity() > o.move_velocity_guard)
       refuse = "the plan's peak speed is above the guard";
     if (!refuse.empty()) {
@@ -448,12 +448,12 @@ int runArmBench(drivers::Arm& arm, const std::string& uri, const ArmBenchOptions
       const RunningStats& ro = sink.reached_offset_rad_;
       const double rms =
           std::sqrt(te.mean * te.mean + (te.n > 1 ? te.m2 / static_cast<double>(te.n) : 0.0));
-      out << "move_cycles " << sink.move_cycles_ << " time_s " << fixed(sink.move_time_s_, 3)
+      out << "move_cycles " << sink.move_cycles_ << " time_s " << fixedNumber(sink.move_time_s_, 3)
           << '\n';
-      out << "move_reached_rad min " << fixed(ro.n ? ro.min : 0.0, 6) << " max "
-          << fixed(ro.n ? ro.max : 0.0, 6) << " (joint 7, from where it started)\n";
-      out << "move_tracking_error_rad max_abs " << fixed(te.max_abs, 6) << " rms " << fixed(rms, 6)
-          << " (joint 7)\n";
+      out << "move_reached_rad min " << fixedNumber(ro.n ? ro.min : 0.0, 6) << " max "
+          << fixedNumber(ro.n ? ro.max : 0.0, 6) << " (joint 7, from where it started)\n";
+      out << "move_tracking_error_rad max_abs " << fixedNumber(te.max_abs, 6) << " rms "
+          << fixedNumber(rms, 6) << " (joint 7)\n";
       out << "move_hold_error_rad " << list(sink.move_hold_error_max_, 6)
           << " (max |q - q_start|, joints 1-7)\n";
       out << "move_peak_velocity_rad_s " << list(sink.move_dq_max_, 6) << '\n';
@@ -477,11 +477,11 @@ int runArmBench(drivers::Arm& arm, const std::string& uri, const ArmBenchOptions
   // --- limits over the whole run ---
   for (std::size_t j = 0; j < 7; ++j) {
     const JointLimitMargin& m = sink.margin_worst_[j];
-    out << "joint " << j + 1 << " q_start_rad " << fixed(sink.q_start_[j], 6) << " lower_rad "
-        << fixed(kPandaQMin[j], 4) << " upper_rad " << fixed(kPandaQMax[j], 4) << " margin_min_rad "
-        << fixed(m.margin_rad, 6) << " to " << (m.nearer_is_upper ? "upper" : "lower")
-        << " margin_pct " << fixed(m.margin_fraction * 100.0, 2) << " status " << toString(m.status)
-        << '\n';
+    out << "joint " << j + 1 << " q_start_rad " << fixedNumber(sink.q_start_[j], 6) << " lower_rad "
+        << fixedNumber(kPandaQMin[j], 4) << " upper_rad " << fixedNumber(kPandaQMax[j], 4)
+        << " margin_min_rad " << fixedNumber(m.margin_rad, 6) << " to "
+        << (m.nearer_is_upper ? "upper" : "lower") << " margin_pct "
+        << fixedNumber(m.margin_fraction * 100.0, 2) << " status " << toString(m.status) << '\n';
     if (m.status != LimitStatus::kOk) {
       ok = false;
       if (why.empty())

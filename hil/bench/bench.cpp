@@ -27,7 +27,9 @@
 #include "drivers/svh/svh_hand.hpp"
 #include "drivers/svh/svh_uri.hpp"
 #include "hil/bench/arm_bench.hpp"
+#include "hil/bench/arm_bench_math.hpp"
 #include "hil/bench/glove_bench.hpp"
+#include "hil/util/text.hpp"
 
 namespace hil::bench {
 
@@ -38,29 +40,9 @@ using controllers::TimeNs;
 using drivers::monotonicNs;
 using drivers::sleepUntilNs;
 
-std::string fixed(double v, int decimals) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
-}
+using util::fixedNumber;
 
-/// Running mean and variance (Welford), so a long run keeps no samples.
-struct Running {
-  std::uint64_t n{0};
-  double mean{0};
-  double m2{0};
-  double max{-INFINITY};
-  void add(double x) {
-    ++n;
-    const double d = x - mean;
-    mean += d / static_cast<double>(n);
-    m2 += d * (x - mean);
-    max = std::max(max, x);
-  }
-  [[nodiscard]] double stddev() const {
-    return n > 1 ? std::sqrt(m2 / static_cast<double>(n - 1)) : 0.0;
-  }
-};
+using Running = RunningStats;
 
 }  // namespace
 
@@ -100,9 +82,9 @@ int benchFt(const std::string& uri, const BenchOptions& o, std::ostream& out, st
       << ")" << (o.emulator ? ", emulator on loopback" : "") << '\n';
   if (o.emulator) {
     out << "emulator wrench";
-    for (const double v : o.emulator_wrench) out << ' ' << fixed(v, 6);
-    out << " noise " << fixed(o.emulator_force_noise, 6) << ' ' << fixed(o.emulator_torque_noise, 6)
-        << '\n';
+    for (const double v : o.emulator_wrench) out << ' ' << fixedNumber(v, 6);
+    out << " noise " << fixedNumber(o.emulator_force_noise, 6) << ' '
+        << fixedNumber(o.emulator_torque_noise, 6) << '\n';
   }
   drivers::RdtFtSensorConfig c;
   c.uri = device_uri;
@@ -153,20 +135,20 @@ int benchFt(const std::string& uri, const BenchOptions& o, std::ostream& out, st
   const double run_s = static_cast<double>(t_stop - t0) * 1e-9;
   const double rate = run_s > 0 ? static_cast<double>(counters.received - received0) / run_s : 0.0;
   (void)t_first;
-  out << "duration_s " << fixed(run_s, 3) << '\n';
+  out << "duration_s " << fixedNumber(run_s, 3) << '\n';
   out << "samples " << samples
       << " (distinct records seen by the 200 us polls; statistics below)\n";
-  out << "rate_hz " << fixed(rate, 2) << '\n';
-  out << "interval_ms mean " << fixed(interval_ms.mean, 4) << " jitter "
-      << fixed(interval_ms.stddev(), 4) << " max "
-      << fixed(interval_ms.n > 0 ? interval_ms.max : 0.0, 4) << '\n';
+  out << "rate_hz " << fixedNumber(rate, 2) << '\n';
+  out << "interval_ms mean " << fixedNumber(interval_ms.mean, 4) << " jitter "
+      << fixedNumber(interval_ms.stddev(), 4) << " max "
+      << fixedNumber(interval_ms.n > 0 ? interval_ms.max : 0.0, 4) << '\n';
   out << "counters received " << counters.received << " gaps " << counters.gaps << " lost "
       << counters.lost << " stale " << counters.stale << " malformed " << counters.malformed
       << " status_errors " << counters.status_errors << '\n';
   constexpr std::array<const char*, 6> kAxis{"Fx", "Fy", "Fz", "Tx", "Ty", "Tz"};
   for (std::size_t k = 0; k < 6; ++k) {
-    out << "axis " << kAxis[k] << " mean " << fixed(axis[k].mean, 6) << " std "
-        << fixed(axis[k].stddev(), 6) << (k < 3 ? " N" : " Nm") << '\n';
+    out << "axis " << kAxis[k] << " mean " << fixedNumber(axis[k].mean, 6) << " std "
+        << fixedNumber(axis[k].stddev(), 6) << (k < 3 ? " N" : " Nm") << '\n';
   }
   out << "not_ok_reads " << not_ok << '\n';
   // Reads before the first record are expected to be Ok (activate waited for it); any non-Ok
@@ -193,7 +175,7 @@ int runHandRoutine(drivers::Hand& hand, const std::string& device_uri, const Ben
     err << "hil: bench: " << device_uri << ": " << e.what() << '\n';
     return 2;
   }
-  out << "homed_s " << fixed(static_cast<double>(monotonicNs() - t_config) * 1e-9, 3) << '\n';
+  out << "homed_s " << fixedNumber(static_cast<double>(monotonicNs() - t_config) * 1e-9, 3) << '\n';
   try {
     hand.activate();
   } catch (const std::exception& e) {
@@ -262,11 +244,12 @@ int runHandRoutine(drivers::Hand& hand, const std::string& device_uri, const Ben
     }
     const bool ok = reached == static_cast<int>(kFractions.size());
     all_ok = all_ok && ok;
-    out << "channel " << i << ' ' << info.name << " range_rad " << fixed(info.position_max, 4)
-        << " limit_A " << fixed(info.current_limit, 3) << " reached " << reached << '/'
-        << kFractions.size() << " settle_s_max " << fixed(worst_settle_s, 3) << " error_rad_max "
-        << fixed(worst_error, 6) << " peak_current_A " << fixed(peak_current, 4)
-        << " mean_current_A " << fixed(mean_current.mean, 4) << '\n';
+    out << "channel " << i << ' ' << info.name << " range_rad " << fixedNumber(info.position_max, 4)
+        << " limit_A " << fixedNumber(info.current_limit, 3) << " reached " << reached << '/'
+        << kFractions.size() << " settle_s_max " << fixedNumber(worst_settle_s, 3)
+        << " error_rad_max " << fixedNumber(worst_error, 6) << " peak_current_A "
+        << fixedNumber(peak_current, 4) << " mean_current_A " << fixedNumber(mean_current.mean, 4)
+        << '\n';
   }
   out << "not_ok_cycles " << not_ok << '\n';
   hand.deactivate();
@@ -393,9 +376,9 @@ int benchArm(const std::string& uri, const BenchOptions& o, std::ostream& out, s
     if (push && t_move_s >= at) w.applyExternalForce(ee, f_W, w.pose(ee).translation());
   };
   if (push) {
-    out << "emulator push_N " << fixed(o.emulator_push_N[0], 3) << ' '
-        << fixed(o.emulator_push_N[1], 3) << ' ' << fixed(o.emulator_push_N[2], 3) << " from_s "
-        << fixed(o.emulator_push_at_s, 3) << " into the move\n";
+    out << "emulator push_N " << fixedNumber(o.emulator_push_N[0], 3) << ' '
+        << fixedNumber(o.emulator_push_N[1], 3) << ' ' << fixedNumber(o.emulator_push_N[2], 3)
+        << " from_s " << fixedNumber(o.emulator_push_at_s, 3) << " into the move\n";
   }
   // Bench-clocked: one world step per cycle, paced on absolute 1 ms deadlines, as a real
   // arm's stream would arrive.

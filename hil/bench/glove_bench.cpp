@@ -8,6 +8,8 @@
 #include <ostream>
 
 #include "drivers/monotonic_clock.hpp"
+#include "hil/bench/arm_bench_math.hpp"
+#include "hil/util/text.hpp"
 
 namespace hil::bench {
 
@@ -27,29 +29,9 @@ constexpr std::array<const char*, kGloveJointsPerFinger> kJointNames{"abduction"
 constexpr TimeNs kCycle = 1'000'000;       // [ns] the routine reads every 1 ms
 constexpr TimeNs kBrakeAck = 200'000'000;  // [ns] a brake must be reported within this
 
-std::string fixed(double v, int decimals) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
-}
+using util::fixedNumber;
 
-/// Running mean and variance (Welford).
-struct Running {
-  std::uint64_t n{0};
-  double mean{0};
-  double m2{0};
-  double max{0};
-  void add(double x) {
-    ++n;
-    const double d = x - mean;
-    mean += d / static_cast<double>(n);
-    m2 += d * (x - mean);
-    max = n == 1 ? x : std::max(max, x);
-  }
-  [[nodiscard]] double stddev() const {
-    return n > 1 ? std::sqrt(m2 / static_cast<double>(n - 1)) : 0.0;
-  }
-};
+using Running = RunningStats;
 
 /// Reads every 1 ms until `until` returns true or `timeout` passes; the last state in `s`.
 /// Returns the wait [ns], or -1 on a timeout. Counts non-Ok reads in `not_ok`.
@@ -99,7 +81,7 @@ int runGloveBench(drivers::Glove& glove, const std::string& uri, const GloveBenc
   }
   out << "instructions open and close the hand, every finger through its whole range, during "
          "the "
-      << fixed(o.duration_s, 1) << " s stream\n";
+      << fixedNumber(o.duration_s, 1) << " s stream\n";
 
   // ---- the stream ----
   std::array<double, kGloveJoints> lo{};
@@ -130,18 +112,20 @@ int runGloveBench(drivers::Glove& glove, const std::string& uri, const GloveBenc
     ++samples;
   }
   const double run_s = static_cast<double>(drivers::monotonicNs() - t0) * 1e-9;
-  out << "duration_s " << fixed(run_s, 3) << '\n';
+  out << "duration_s " << fixedNumber(run_s, 3) << '\n';
   out << "samples " << samples << " (new samples from the driver; statistics below)\n";
-  out << "rate_hz " << fixed(static_cast<double>(samples) / run_s, 2) << '\n';
-  out << "interval_ms mean " << fixed(interval_ms.mean, 4) << " jitter "
-      << fixed(interval_ms.stddev(), 4) << " max " << fixed(interval_ms.max, 4) << '\n';
-  out << "updates " << updates << " rate_hz " << fixed(static_cast<double>(updates) / run_s, 2)
+  out << "rate_hz " << fixedNumber(static_cast<double>(samples) / run_s, 2) << '\n';
+  out << "interval_ms mean " << fixedNumber(interval_ms.mean, 4) << " jitter "
+      << fixedNumber(interval_ms.stddev(), 4) << " max " << fixedNumber(interval_ms.max, 4) << '\n';
+  out << "updates " << updates << " rate_hz "
+      << fixedNumber(static_cast<double>(updates) / run_s, 2)
       << " (samples whose angles changed)\n";
   for (std::size_t f = 0; f < kFingers; ++f) {
     out << "finger " << f << ' ' << kFingerNames[f];
     for (std::size_t j = 0; j < kGloveJointsPerFinger; ++j) {
       const std::size_t k = f * kGloveJointsPerFinger + j;
-      out << ' ' << kJointNames[j] << "_rad " << fixed(lo[k], 5) << ' ' << fixed(hi[k], 5);
+      out << ' ' << kJointNames[j] << "_rad " << fixedNumber(lo[k], 5) << ' '
+          << fixedNumber(hi[k], 5);
     }
     out << '\n';
   }
@@ -176,9 +160,9 @@ int runGloveBench(drivers::Glove& glove, const std::string& uri, const GloveBenc
       const bool ok = engaged >= 0 && released >= 0;
       brakes_ok = brakes_ok && ok;
       out << "brake " << f << ' ' << kFingerNames[f] << " engaged_ms "
-          << (engaged >= 0 ? fixed(static_cast<double>(engaged) * 1e-6, 1) : "none")
-          << " flex1_gain_rad " << fixed(gain, 5) << " released_ms "
-          << (released >= 0 ? fixed(static_cast<double>(released) * 1e-6, 1) : "none")
+          << (engaged >= 0 ? fixedNumber(static_cast<double>(engaged) * 1e-6, 1) : "none")
+          << " flex1_gain_rad " << fixedNumber(gain, 5) << " released_ms "
+          << (released >= 0 ? fixedNumber(static_cast<double>(released) * 1e-6, 1) : "none")
           << (ok ? "" : " NOT_ACKNOWLEDGED") << '\n';
     }
   }

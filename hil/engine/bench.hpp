@@ -61,6 +61,12 @@ using scenario::Station;
 inline constexpr TimeNs kCycleNs = sim::kStepNs;
 
 [[nodiscard]] inline std::size_t idx(Side side) noexcept { return static_cast<std::size_t>(side); }
+/// Whether the scenario's arm on that side is a real self-clocked one (fci://): it runs on its
+/// own loop thread in a real-time run.
+[[nodiscard]] bool isSelfClockedArm(const scenario::Scenario& s, Station station, Side side);
+/// Whether a `when:` condition holds for the bus's current value (NaN: not produced, never).
+[[nodiscard]] bool conditionHolds(const SignalBus& bus, SignalId signal,
+                                  const scenario::SignalCondition& c) noexcept;
 [[nodiscard]] TimeNs toNs(double s) noexcept;
 /// "file:line:column: " of a scenario position (just "file: " where it has none).
 [[nodiscard]] std::string where(const scenario::Scenario& s, const scenario::SourceLocation& at);
@@ -147,9 +153,8 @@ class SelfClockedLoop final : public drivers::CycleSink {
  private:
   Bench& bench_;
   ArmSlot& slot_;
-  TimeNs t0_;                  // bench clock origin on CLOCK_MONOTONIC [ns]
-  TimeNs offset_min_{-1};      // min over cycles of (wall - device time): the grid [ns]
-  TimeNs last_device_now_{0};  // [ns]
+  TimeNs t0_;              // bench clock origin on CLOCK_MONOTONIC [ns]
+  TimeNs offset_min_{-1};  // min over cycles of (wall - device time): the grid [ns]
   TorqueRateTracker rate_;
 };
 

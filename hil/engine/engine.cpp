@@ -76,15 +76,18 @@ void Bench::cycle(TimeNs now) noexcept {
   observe(now);
 }
 
+bool conditionHolds(const SignalBus& bus, SignalId signal,
+                    const scenario::SignalCondition& c) noexcept {
+  const double v = bus.component(signal, c.component);
+  return !std::isnan(v) &&
+         (c.comparison == scenario::SignalCondition::Comparison::kAbove ? v > c.threshold
+                                                                        : v < c.threshold);
+}
+
 void Bench::checkConditions(TimeNs now) noexcept {
   for (EventState& e : events_) {
     if (e.fired || e.edge_seen || !e.event->when) continue;
-    const scenario::SignalCondition& c = *e.event->when;
-    const double v = bus_.component(e.signal, c.component);
-    const bool holds =
-        !std::isnan(v) &&
-        (c.comparison == scenario::SignalCondition::Comparison::kAbove ? v > c.threshold
-                                                                       : v < c.threshold);
+    const bool holds = conditionHolds(bus_, e.signal, *e.event->when);
     if (holds && !e.was_true) {
       e.edge_seen = true;
       e.fire_at = now + toNs(e.event->delay);
@@ -224,17 +227,11 @@ namespace {
 /// world loop while the arm's loop reads that device; not supported yet (a person pulls the
 /// cable of a real device; emulator faults reach the wire instead). "" or why.
 std::string realtimeActionProblem(const scenario::Scenario& s) {
-  const auto selfClocked = [&s](const scenario::DeviceRef& d) {
-    const DeviceBinding& b = s.stations.binding(d.station, d.side, DeviceKind::kArm);
-    if (b.kind != DeviceBinding::Kind::kReal) return false;
-    const devices::DeviceEntry* e = devices::findDeviceForUri(b.uri);
-    return e && e->clocking == drivers::Clocking::kSelf;
-  };
   for (const scenario::Event& e : s.events) {
     const scenario::DeviceRef* ref = nullptr;
     if (const auto* a = std::get_if<scenario::SensorFaultAction>(&e.action)) ref = &a->sensor;
     if (const auto* a = std::get_if<scenario::DeviceFaultAction>(&e.action)) ref = &a->device;
-    if (ref && selfClocked(*ref)) {
+    if (ref && isSelfClockedArm(s, ref->station, ref->side)) {
       return where(s, e.where) + "event '" + e.id +
              "': fault actions on the devices of a self-clocked arm's side are not supported in " +
              "real-time runs yet (the arm's own loop reads them)";

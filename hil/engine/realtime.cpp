@@ -53,16 +53,20 @@ bool hasRealDevice(const scenario::Scenario& s) {
 bool hasSelfClockedArm(const scenario::Scenario& s) {
   for (Station st : {Station::kOperator, Station::kAvatar}) {
     for (Side side : scenario::kSides) {
-      const DeviceBinding& b = s.stations.binding(st, side, DeviceKind::kArm);
-      if (b.kind != DeviceBinding::Kind::kReal) continue;
-      const devices::DeviceEntry* e = devices::findDeviceForUri(b.uri);
-      if (e && e->clocking == drivers::Clocking::kSelf) return true;
+      if (isSelfClockedArm(s, st, side)) return true;
     }
   }
   return false;
 }
 
 }  // namespace
+
+bool isSelfClockedArm(const scenario::Scenario& s, Station station, Side side) {
+  const DeviceBinding& b = s.stations.binding(station, side, DeviceKind::kArm);
+  if (b.kind != DeviceBinding::Kind::kReal) return false;
+  const devices::DeviceEntry* e = devices::findDeviceForUri(b.uri);
+  return e && e->clocking == drivers::Clocking::kSelf;
+}
 
 bool Bench::needsRealtime(const scenario::Scenario& s, const RunOptions& o) {
   if (!hasRealDevice(s)) return false;
@@ -91,7 +95,6 @@ void SelfClockedLoop::onCycle(TimeNs device_now, TimeNs /*dt*/) noexcept {
   // to the device's clock, this one came.
   const TimeNs offset = wall - device_now;
   if (offset_min_ < 0 || offset < offset_min_) offset_min_ = offset;
-  last_device_now_ = device_now;
   if (now >= slot_.stalled_until.load(std::memory_order_relaxed)) {
     SlotSnapshot& snap = snapshot.back();
     if (slot_.station == Station::kOperator) {
@@ -249,12 +252,7 @@ void Bench::superviseFrame(const Frame& f) noexcept {
     EventState& e = events_[i];
     if (!e.event->when || sup_state_[i] == 2 || !std::isnan(f.fired[i])) continue;
     if (sup_state_[i] == 0) {
-      const scenario::SignalCondition& c = *e.event->when;
-      const double v = sup_bus_.component(e.signal, c.component);
-      const bool holds =
-          !std::isnan(v) &&
-          (c.comparison == scenario::SignalCondition::Comparison::kAbove ? v > c.threshold
-                                                                         : v < c.threshold);
+      const bool holds = conditionHolds(sup_bus_, e.signal, *e.event->when);
       if (holds && !sup_was_true_[i]) {
         sup_state_[i] = 1;
         sup_fire_at_[i] = f.now + toNs(e.event->delay);
