@@ -125,8 +125,18 @@ check_hand() {  # file channels
     if (peak < 0.075 || peak > 0.092) { print "peak current not 0.08 A + noise: " $0; bad = 1 }
     if (mean < 0.03 || mean > 0.085) { print "mean current outside 0.03 .. 0.085 A: " $0; bad = 1 }
   } END { exit bad }' "$1" || { echo "FAIL: $1: channel figures"; fail=1; }
-  grep -q "^result ok" "$1" || { echo "FAIL: $1: result not ok"; fail=1; }
+  grep -q "^result ok" "$1" && return
+  # Every move reached, but some cycles were not Ok: that is the driver saying the hand fell
+  # silent, which is right if the emulator itself was held up (a loaded CI machine descheduled
+  # it for 150 ms once). Whether it was is known when it stops and prints its skipped steps, so
+  # the verdict waits for that; an emulator that kept time makes this a failure.
+  if grep -q "non-Ok cycles during the run" "$1.err"; then
+    not_ok_pending="$not_ok_pending $1"
+  else
+    echo "FAIL: $1: result not ok"; fail=1
+  fi
 }
+not_ok_pending=""
 timeout 120 "$hil" bench "svh://$pty" >"$tmp/svh" 2>"$tmp/svh.err"
 rc=$?
 check "bench svh over the printed pty exits 0" '[ $rc -eq 0 ]'
@@ -166,6 +176,14 @@ cat "$tmp/emu.err"  # the loop's lateness and each device's figures
 check "SIGTERM: says so with the loop's figures" \
   'grep -q "stopped by SIGTERM after .* steps, wake-up late p99" "$tmp/emu.err"'
 check "SIGTERM: the socket file is removed" '[ ! -e "$sock" ]'
+if [ -n "$not_ok_pending" ]; then
+  skipped=$(sed -n 's/.* \([0-9][0-9]*\) steps skipped$/\1/p' "$tmp/emu.err")
+  if [ "${skipped:-0}" -gt 0 ]; then
+    echo "note:$not_ok_pending: non-Ok cycles while the emulator skipped $skipped steps (held up)"
+  else
+    echo "FAIL:$not_ok_pending: non-Ok cycles although the emulator kept time"; fail=1
+  fi
+fi
 
 # ---- another loopback address, SIGINT, a stale socket ------------------------------------------
 python3 -c "import socket, sys; socket.socket(socket.AF_UNIX, socket.SOCK_SEQPACKET).bind(sys.argv[1])" \
