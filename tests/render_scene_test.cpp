@@ -269,6 +269,66 @@ TEST(RenderScene, CaptureSceneTakesTheWorldFileObjects) {
   EXPECT_GT(arm_parts, 4 * 7);  // every moving link of the four arms has at least one shape
 }
 
+// A posed template must be what captureScene gives at the sample's instant: the second way of
+// getting the same scene (visitShapes at the world's poses) is the reference, primitive by
+// primitive. The world moves in between (the arms fall under gravity with no torque, the
+// objects settle), a parked cube is left out and then spawned.
+void expectSameScene(const Scene& posed, const Scene& direct) {
+  ASSERT_EQ(posed.primitives.size(), direct.primitives.size());
+  for (std::size_t i = 0; i < direct.primitives.size(); ++i) {
+    const Primitive& a = posed.primitives[i];
+    const Primitive& b = direct.primitives[i];
+    EXPECT_EQ(a.kind, b.kind) << i;
+    EXPECT_TRUE(a.colour == b.colour) << i;
+    EXPECT_NEAR((a.X_WP.translation() - b.X_WP.translation()).norm(), 0.0, 1e-9) << i;
+    EXPECT_NEAR((a.X_WP.linear() - b.X_WP.linear()).norm(), 0.0, 1e-9) << i;
+    EXPECT_EQ(a.half_extents, b.half_extents) << i;
+    EXPECT_EQ(a.radius, b.radius) << i;
+  }
+  ASSERT_EQ(posed.contacts.size(), direct.contacts.size());
+  for (std::size_t k = 0; k < direct.contacts.size(); ++k) {
+    EXPECT_EQ(posed.contacts[k].p_W, direct.contacts[k].p_W);
+    EXPECT_EQ(posed.contacts[k].force, direct.contacts[k].force);
+  }
+}
+
+TEST(RenderScene, APosedTemplateIsTheSceneCapturedAtTheSamplesInstant) {
+  hil::sim::WorldDescription d = hil::sim::loadWorldFile(kFixtures + "/worlds/bimanual.yaml");
+  bool parked = false;
+  for (hil::sim::ObjectDescription& o : d.objects) {
+    if (o.name == "cube") parked = o.parked = true;
+  }
+  ASSERT_TRUE(parked);
+  hil::sim::World world(d);
+  const hil::render::SceneTemplate t = hil::render::captureSceneTemplate(world);
+  hil::sim::PoseSample sample;
+  world.preparePoseSample(sample);
+  for (int k = 0; k < 300; ++k) world.step();
+  world.samplePoses(sample);
+  ASSERT_TRUE(sample.valid);
+  const Scene before = hil::render::captureScene(world);
+  expectSameScene(hil::render::poseScene(t, sample), before);
+  // The template was taken at t = 0: its arm links must have moved since, or this proves little.
+  double moved = 0.0;
+  for (std::size_t i = 0; i < t.scene.primitives.size() && i < before.primitives.size(); ++i) {
+    moved = std::max(
+        moved, (t.scene.primitives[i].X_WP.translation() - before.primitives[i].X_WP.translation())
+                   .norm());
+  }
+  EXPECT_GT(moved, 0.01);
+  EXPECT_GT(t.scene.primitives.size(), before.primitives.size());  // the parked cube's box
+
+  // Spawned: in both, at its spawn pose (0.05 m box resting on the table top at z 0.72).
+  Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+  X_WB.translation() = Eigen::Vector3d(1.05, -0.30, 0.746);
+  world.spawnObject(world.body("cube"), X_WB);
+  for (int k = 0; k < 50; ++k) world.step();
+  world.samplePoses(sample);
+  const Scene after = hil::render::captureScene(world);
+  EXPECT_EQ(after.primitives.size(), before.primitives.size() + 1);
+  expectSameScene(hil::render::poseScene(t, sample), after);
+}
+
 TEST(RenderScene, HeadCameraSeesTheTableMiddleAtTheImageCentre) {
   const hil::sim::World world(hil::sim::loadWorldFile(kFixtures + "/worlds/bimanual.yaml"));
   const Scene s = hil::render::captureScene(world);

@@ -231,6 +231,8 @@ struct ShapeOwner {
   int arm{-1};   ///< kArmLink: the arm's index
   int link{-2};  ///< kArmLink: -1 the base, 0..6 the moving links, 7 the hand beyond the sensor
   bool parked{false};  ///< an object waiting out of the way for spawnObject: not in the scene
+  /// The collision object's index in the world's order (what PoseSample::X_WO is indexed by).
+  int object{-1};
 };
 
 class ShapeVisitor {
@@ -252,6 +254,18 @@ class ContactVisitor {
  public:
   virtual ~ContactVisitor() = default;
   virtual void contact(const ContactPointInfo& point) = 0;
+};
+/// The world's moving state at one instant, for a reader on another thread (a real-time run's
+/// report draws from it while the world loop steps): the pose of every collision object, which
+/// objects are parked, and the contact points. A shape's geometry does not change during a run,
+/// so a reader that captured the shapes once (visitShapes, before the run) needs only this.
+/// Sized once by World::preparePoseSample; World::samplePoses fills it without allocating.
+struct PoseSample {
+  std::vector<Isometry3d> X_WO;            ///< per collision object, its frame O in W [m]
+  std::vector<std::uint8_t> parked;        ///< per collision object: 1 if parked
+  std::vector<ContactPointInfo> contacts;  ///< the first contact_count are this instant's
+  std::size_t contact_count{0};
+  bool valid{false};  ///< false: the world's objects changed since preparation (nothing sampled)
 };
 // --- end shapes for rendering ----------------------------------------------------------------
 
@@ -382,6 +396,11 @@ class World {
   void visitShapes(ShapeVisitor& visitor) const;
   /// Calls `visitor` once per contact point of the last step.
   void visitContacts(ContactVisitor& visitor) const;
+  /// Sizes `sample` for this world's collision objects and up to `max_contacts` contact points
+  /// (more are left out, the sample keeping the strongest first is not worth the sort).
+  void preparePoseSample(PoseSample& sample, std::size_t max_contacts = 256) const;
+  /// Real-time: fills a prepared sample with the poses and contacts after the last step.
+  void samplePoses(PoseSample& sample) const noexcept;
   // --- end shapes for rendering ---
 
  private:

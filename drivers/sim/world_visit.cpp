@@ -141,6 +141,7 @@ void World::visitShapes(ShapeVisitor& visitor) const {
     const btCollisionObject* o = all[i];
     if (!o->getCollisionShape()) continue;
     ShapeOwner owner;
+    owner.object = i;
     const auto it =
         std::find_if(named.begin(), named.end(), [o](const auto& n) { return n.first == o; });
     if (it != named.end()) {
@@ -197,20 +198,57 @@ void World::padImpulse(PadId pad, Vector3d& p_W, Vector3d& L_W) const noexcept {
 }
 // --- end hands' contact sensing ---
 
+namespace {
+ContactPointInfo contactInfo(const btPersistentManifold& m, int k) noexcept {
+  const bool sensing = !m.getBody0()->hasContactResponse() || !m.getBody1()->hasContactResponse();
+  const btManifoldPoint& pt = m.getContactPoint(k);
+  ContactPointInfo c;
+  c.p_W = toEigen(pt.getPositionWorldOnB());
+  c.n_W = toEigen(pt.m_normalWorldOnB);
+  c.normal_force = sensing ? 0.0 : pt.getAppliedImpulse() / kStepS;
+  c.distance = pt.getDistance();
+  c.sensing = sensing;
+  return c;
+}
+}  // namespace
+
 void World::visitContacts(ContactVisitor& visitor) const {
   const btCollisionDispatcher& d = impl_->dispatcher;
   for (int i = 0; i < d.getNumManifolds(); ++i) {
     const btPersistentManifold& m = *d.getManifoldByIndexInternal(i);
-    const bool sensing = !m.getBody0()->hasContactResponse() || !m.getBody1()->hasContactResponse();
+    for (int k = 0; k < m.getNumContacts(); ++k) visitor.contact(contactInfo(m, k));
+  }
+}
+void World::preparePoseSample(PoseSample& sample, std::size_t max_contacts) const {
+  const std::size_t n = static_cast<std::size_t>(impl_->world.getCollisionObjectArray().size());
+  sample.X_WO.assign(n, Isometry3d::Identity());
+  sample.parked.assign(n, 0);
+  sample.contacts.assign(max_contacts, ContactPointInfo{});
+  sample.contact_count = 0;
+  sample.valid = false;
+}
+
+void World::samplePoses(PoseSample& sample) const noexcept {
+  const Impl& w = *impl_;
+  const btCollisionObjectArray& all = w.world.getCollisionObjectArray();
+  sample.valid = static_cast<std::size_t>(all.size()) == sample.X_WO.size();
+  sample.contact_count = 0;
+  if (!sample.valid) return;
+  for (int i = 0; i < all.size(); ++i) {
+    sample.X_WO[static_cast<std::size_t>(i)] = toEigen(all[i]->getWorldTransform());
+    sample.parked[static_cast<std::size_t>(i)] = 0;
+  }
+  for (const Impl::BodyEntry& b : w.bodies) {
+    if (!b.parked || !b.object) continue;
+    const int index = b.object->getWorldArrayIndex();
+    if (index >= 0 && index < all.size()) sample.parked[static_cast<std::size_t>(index)] = 1;
+  }
+  const btCollisionDispatcher& d = w.dispatcher;
+  for (int i = 0; i < d.getNumManifolds(); ++i) {
+    const btPersistentManifold& m = *d.getManifoldByIndexInternal(i);
     for (int k = 0; k < m.getNumContacts(); ++k) {
-      const btManifoldPoint& pt = m.getContactPoint(k);
-      ContactPointInfo c;
-      c.p_W = toEigen(pt.getPositionWorldOnB());
-      c.n_W = toEigen(pt.m_normalWorldOnB);
-      c.normal_force = sensing ? 0.0 : pt.getAppliedImpulse() / kStepS;
-      c.distance = pt.getDistance();
-      c.sensing = sensing;
-      visitor.contact(c);
+      if (sample.contact_count == sample.contacts.size()) return;
+      sample.contacts[sample.contact_count++] = contactInfo(m, k);
     }
   }
 }

@@ -9,12 +9,23 @@ namespace hil::render {
 
 namespace {
 
+/// Whether a contact point is drawn: solver contacts with at least the options' force.
+bool drawn(const sim::ContactPointInfo& c, const CaptureOptions& options) {
+  return !c.sensing && c.normal_force >= options.min_contact_force;
+}
+
 class Collector final : public sim::ShapeVisitor, public sim::ContactVisitor {
  public:
   Collector(Scene& scene, const CaptureOptions& options) : scene_(scene), options_(options) {}
+  /// For a template: parked objects too, and each primitive's object and pose in it.
+  Collector(SceneTemplate& t, const sim::PoseSample& at)
+      : scene_(t.scene), options_(kTemplateOptions), template_(&t), at_(&at) {}
 
   void shape(const sim::ShapeOwner& owner, const sim::ShapePrimitive& s) override {
-    if (owner.parked) return;
+    // The colour first: objects are coloured in the world's order, parked ones counted, so an
+    // object keeps its colour when another one is spawned.
+    const Rgb colour = colourOf(owner);
+    if (owner.parked && !template_) return;
     Primitive p;
     p.X_WP = s.X_WP;
     p.half_extents = s.half_extents;
@@ -37,12 +48,17 @@ class Collector final : public sim::ShapeVisitor, public sim::ContactVisitor {
         break;
       }
     }
-    p.colour = colourOf(owner);
+    p.colour = colour;
+    if (template_) {
+      template_->object.push_back(owner.object);
+      template_->X_OP.push_back(at_->X_WO[static_cast<std::size_t>(owner.object)].inverse() *
+                                p.X_WP);
+    }
     scene_.primitives.push_back(std::move(p));
   }
 
   void contact(const sim::ContactPointInfo& c) override {
-    if (c.sensing || c.normal_force < options_.min_contact_force) return;
+    if (!drawn(c, options_)) return;
     scene_.contacts.push_back({c.p_W, c.n_W, c.normal_force});
   }
 
@@ -78,8 +94,11 @@ class Collector final : public sim::ShapeVisitor, public sim::ContactVisitor {
     return palette::kObjects[static_cast<std::size_t>(objects_ - 1) % n];
   }
 
+  static constexpr CaptureOptions kTemplateOptions{};
   Scene& scene_;
   const CaptureOptions& options_;
+  SceneTemplate* template_{nullptr};
+  const sim::PoseSample* at_{nullptr};
   std::string last_object_;
   int objects_{0};
 };
@@ -91,6 +110,42 @@ Scene captureScene(const sim::World& world, const CaptureOptions& options) {
   Collector c(scene, options);
   world.visitShapes(c);
   if (options.contacts) world.visitContacts(c);
+  return scene;
+}
+
+SceneTemplate captureSceneTemplate(const sim::World& world) {
+  sim::PoseSample at;
+  world.preparePoseSample(at, 0);
+  world.samplePoses(at);
+  SceneTemplate t;
+  Collector c(t, at);
+  world.visitShapes(c);
+  return t;
+}
+
+Scene poseScene(const SceneTemplate& t, const sim::PoseSample& sample,
+                const CaptureOptions& options) {
+  Scene scene;
+  scene.floor = t.scene.floor;
+  scene.floor_z = t.scene.floor_z;
+  scene.primitives.reserve(t.scene.primitives.size());
+  for (std::size_t i = 0; i < t.scene.primitives.size(); ++i) {
+    const auto o = static_cast<std::size_t>(t.object[i]);
+    if (!sample.valid || o >= sample.X_WO.size()) {
+      scene.primitives.push_back(t.scene.primitives[i]);
+      continue;
+    }
+    if (sample.parked[o]) continue;
+    Primitive p = t.scene.primitives[i];
+    p.X_WP = sample.X_WO[o] * t.X_OP[i];
+    scene.primitives.push_back(std::move(p));
+  }
+  if (!sample.valid || !options.contacts) return scene;
+  for (std::size_t k = 0; k < sample.contact_count; ++k) {
+    const sim::ContactPointInfo& c = sample.contacts[k];
+    if (!drawn(c, options)) continue;
+    scene.contacts.push_back({c.p_W, c.n_W, c.normal_force});
+  }
   return scene;
 }
 

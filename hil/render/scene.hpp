@@ -12,7 +12,8 @@
 
 namespace hil::sim {
 class World;
-}
+struct PoseSample;
+}  // namespace hil::sim
 
 namespace hil::render {
 
@@ -74,5 +75,20 @@ struct CaptureOptions {
 /// Every collision primitive of the world at its current pose (sim::World::visitShapes), with
 /// the palette's colours; parked objects are left out. Not real-time (allocates).
 [[nodiscard]] Scene captureScene(const sim::World& world, const CaptureOptions& options = {});
+
+/// A world's shapes captured once (before a real-time run), to be posed later from the
+/// sim::PoseSample a world loop publishes: the report of a run whose world steps on another
+/// thread never reads the world itself.
+struct SceneTemplate {
+  Scene scene;                          ///< every primitive, parked ones too, as captured
+  std::vector<int> object;              ///< per primitive: its collision object (sample index)
+  std::vector<Eigen::Isometry3d> X_OP;  ///< per primitive: its frame P in that object's frame O
+};
+/// Not real-time (allocates); reads the world, so call it while nothing steps it.
+[[nodiscard]] SceneTemplate captureSceneTemplate(const sim::World& world);
+/// The template at the sample's poses, with its contacts: what captureScene would have given
+/// at the instant of the sample. An invalid sample gives the template's poses, no contacts.
+[[nodiscard]] Scene poseScene(const SceneTemplate& scene, const sim::PoseSample& sample,
+                              const CaptureOptions& options = {});
 
 }  // namespace hil::render
