@@ -14,15 +14,24 @@
 // the real driver would clash with it (tests/CMakeLists.txt).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <iterator>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
+#include <unistd.h>
+
+#include "drivers/sim/world.hpp"
 #include "hil/engine/engine.hpp"
+#include "hil/render/scene.hpp"
+#include "hil/report/report_observer.hpp"
 #include "hil/runtime/realtime_config.hpp"
 #include "hil/scenario/parser.hpp"
 #include "tests/support/stand_in_fci.hpp"
@@ -193,6 +202,111 @@ TEST_F(RealtimeFci, TheShippedAvatarPushScenarioPassesAgainstTheStandIn) {
   ASSERT_TRUE(r.completed) << r.error;
   for (const CriterionResult& c : r.criteria) EXPECT_TRUE(c.passed) << c.id << ": " << c.actual;
   EXPECT_EQ(r.criteria.back().id, "devices-answer");
+}
+
+// What the report of a real-time run sees: the supervisor calls the observer with its sampled
+// bus and the world's sampled poses (the world itself steps on its own thread). The probe
+// forwards everything to the real ReportObserver and checks, beside it, that the calls come in
+// time order, that the events arrive with the world's firing times, and that the sampled poses
+// are live: the avatar's right hand moves by the 5 cm the operator script commands (0.05 m
+// along x from 0 to 2 s; the tracking criterion bounds the error by 2 cm), the left one not.
+class ProbeObserver final : public RunObserver {
+ public:
+  explicit ProbeObserver(RunObserver& inner) : inner_(inner) {}
+  void usePoseSamples(const sim::PoseSample* poses) override {
+    poses_ = poses;
+    inner_.usePoseSamples(poses);
+  }
+  void onStart(const scenario::Scenario& sc, const sim::World& world,
+               const SignalBus& bus) override {
+    shapes_ = render::captureSceneTemplate(world);
+    inner_.onStart(sc, world, bus);
+  }
+  void onCycle(double t, const SignalBus& bus) override {
+    ordered_ = ordered_ && t > last_t_;
+    last_t_ = t;
+    ++cycles_;
+    valid_ = valid_ && poses_ && poses_->valid;
+    if (poses_ && t >= 0.1 && at_0_1_.primitives.empty())
+      at_0_1_ = render::poseScene(shapes_, *poses_);
+    if (poses_ && t >= 2.5 && at_2_5_.primitives.empty())
+      at_2_5_ = render::poseScene(shapes_, *poses_);
+    inner_.onCycle(t, bus);
+  }
+  void onEvent(const std::string& id, double t) override {
+    events_.emplace_back(id, t);
+    inner_.onEvent(id, t);
+  }
+  void onFinish(const ScenarioResult& result) override { inner_.onFinish(result); }
+
+  /// The largest displacement of a hand primitive (palette::kHand) on the side y < 0 or y > 0.
+  [[nodiscard]] double handMoved(bool right) const {
+    double moved = 0.0;
+    for (std::size_t i = 0; i < at_0_1_.primitives.size() && i < at_2_5_.primitives.size(); ++i) {
+      const render::Primitive& a = at_0_1_.primitives[i];
+      if (!(a.colour == render::palette::kHand) || (a.X_WP.translation().y() < 0) != right)
+        continue;
+      moved =
+          std::max(moved, (at_2_5_.primitives[i].X_WP.translation() - a.X_WP.translation()).norm());
+    }
+    return moved;
+  }
+
+  RunObserver& inner_;
+  const sim::PoseSample* poses_{nullptr};
+  render::SceneTemplate shapes_;
+  render::Scene at_0_1_, at_2_5_;
+  std::vector<std::pair<std::string, double>> events_;
+  double last_t_{-1.0};
+  std::size_t cycles_{0};
+  bool ordered_{true}, valid_{true};
+};
+
+TEST_F(RealtimeFci, TheReportOfARealTimeRunDrawsFromSampledPoses) {
+  scenario::Scenario fci = load("tests/data/realtime/push-fci.yaml");
+  fci.duration = 3.5;  // the push at 3 s and the reflex it causes, seen by condition
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("hil_rt_report_" + std::to_string(::getpid()));
+  report::ReportOptions ro;
+  ro.dir = dir;
+  ro.video = false;
+  report::ReportObserver page(ro);
+  ProbeObserver probe(page);
+  RunOptions options;
+  options.emulate = true;
+  options.observer = &probe;
+  const ScenarioResult r = runScenario(fci, options);
+  ASSERT_TRUE(r.completed) << r.error;
+  for (const Figure& f : r.figures)
+    EXPECT_EQ(f.name.find("observer failed"), std::string::npos) << f.name;
+  // Every sampled frame the supervisor took (it may skip some; it counts them).
+  EXPECT_GE(static_cast<double>(probe.cycles_) + figure(r, "supervisor_frames_dropped"), 3500.0);
+  EXPECT_TRUE(probe.ordered_);
+  EXPECT_TRUE(probe.valid_);
+  // The push is scheduled at 3 s (the world fires it at its 3000th cycle); the reflex event
+  // comes by condition after it, within the 20 ms the stops criterion allows plus a frame.
+  ASSERT_EQ(probe.events_.size(), 2U);
+  EXPECT_EQ(probe.events_[0].first, "push");
+  EXPECT_NEAR(probe.events_[0].second, 3.0, 1e-9);
+  EXPECT_EQ(probe.events_[1].first, "reflex-seen");
+  EXPECT_GT(probe.events_[1].second, 3.0);
+  EXPECT_LT(probe.events_[1].second, 3.0 + 0.02 + 0.002);
+  EXPECT_NEAR(probe.handMoved(true), 0.05, 0.015);
+  EXPECT_LT(probe.handMoved(false), 0.005);
+
+  // The page: the criteria, the event frames at the world's times, the end, and images.
+  const std::filesystem::path html = dir / "push-fci.html";
+  ASSERT_EQ(page.pagePath(), html);
+  std::ifstream in(html);
+  const std::string h((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const CriterionResult& c : r.criteria) EXPECT_NE(h.find(c.id), std::string::npos) << c.id;
+  EXPECT_NE(h.find(": start"), std::string::npos);
+  EXPECT_NE(h.find("t = 3.000 s: event push"), std::string::npos);
+  EXPECT_NE(h.find(": event reflex-seen"), std::string::npos);
+  EXPECT_NE(h.find("t = 3.500 s: end"), std::string::npos);
+  EXPECT_NE(h.find("src=\"data:image/png;base64,iVBORw0KGgo"), std::string::npos);
+  EXPECT_NE(h.find("\"id\":\"tracking\""), std::string::npos);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -36,7 +36,7 @@ void Bench::fire(EventState& e, TimeNs now) noexcept {
   // criteria read) and the supervisor tells the observer.
   EventTimes& times = threaded_ ? w_times_ : event_times_;
   times.fired[i] = static_cast<double>(now) * 1e-9;
-  if (observer_ && !threaded_) {
+  if (!threaded_ && observer_) {  // threaded: observer_ is the supervisor's
     try {
       observer_->onEvent(e.event->id, event_times_.fired[i]);
     } catch (...) {

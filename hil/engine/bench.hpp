@@ -233,6 +233,7 @@ struct Frame {
   std::vector<double> values;
   Observation obs;
   std::vector<double> fired, ends;
+  sim::PoseSample poses;  ///< sampled only when an observer draws the world (a report)
 };
 
 class Bench final : public Resolver {
@@ -246,6 +247,8 @@ class Bench final : public Resolver {
   [[nodiscard]] static bool needsRealtime(const scenario::Scenario& s, const RunOptions& o);
   void runRealtime(const RunOptions& options, ScenarioResult& result);
   [[nodiscard]] bool threaded() const noexcept { return threaded_; }
+  /// Why the observer was dropped during a real-time run ("" if it was not).
+  [[nodiscard]] const std::string& observerError() const noexcept { return observer_error_; }
   [[nodiscard]] std::vector<CriterionResult> finish(bool completed);
 
   // Resolver
@@ -290,6 +293,7 @@ class Bench final : public Resolver {
   void threadedCycle(TimeNs now) noexcept;
   void publishFrame(std::uint64_t tick, TimeNs now) noexcept;
   void superviseFrame(const Frame& f) noexcept;
+  void observeFrame(const Frame& f) noexcept;
   void realtimeFigures(ScenarioResult& result) const;
 
   // --- the loop (engine.cpp, actions.cpp, bench_signals.cpp) -----------------------------------
@@ -394,6 +398,9 @@ class Bench final : public Resolver {
   EventTimes w_times_;
   SignalBus sup_bus_;
   Observation sup_obs_;
+  sim::PoseSample sup_poses_;   // what the observer draws from (usePoseSamples)
+  bool sample_poses_{false};    // set before the loops start: the world loop samples its poses
+  std::string observer_error_;  // the observer threw: it is not called again
   runtime::LoopStats world_stats_, sup_stats_;
   std::uint64_t frames_dropped_{0}, fire_requests_lost_{0};
   std::atomic<int> rt_loops_{0};  // loop threads that got SCHED_FIFO (--rt)

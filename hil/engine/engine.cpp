@@ -267,7 +267,9 @@ ScenarioResult runScenario(const scenario::Scenario& scenario, const RunOptions&
     result.error = e.what();
   }
   if (bench) result.criteria = bench->finish(result.completed);
-  if (bench && options.observer && !bench->threaded()) {
+  if (bench && !bench->observerError().empty()) {
+    result.figures.push_back({"observer failed: " + bench->observerError(), 0.0, ""});
+  } else if (bench && options.observer) {
     try {
       options.observer->onFinish(result);
     } catch (const std::exception& e) {

@@ -206,6 +206,7 @@ void Bench::publishFrame(std::uint64_t tick, TimeNs now) noexcept {
   f.obs.device_ok = obs_.device_ok;
   std::copy(w_times_.fired.begin(), w_times_.fired.end(), f.fired.begin());
   std::copy(w_times_.ends.begin(), w_times_.ends.end(), f.ends.begin());
+  if (sample_poses_) world_->samplePoses(f.poses);
   frames_->publish();
 }
 
@@ -233,6 +234,30 @@ void Bench::worldLoop(const RunOptions& /*options*/, std::uint64_t ticks) noexce
   }
 }
 
+void Bench::observeFrame(const Frame& f) noexcept {
+  const sim::PoseSample& p = f.poses;
+  std::copy(p.X_WO.begin(), p.X_WO.end(), sup_poses_.X_WO.begin());
+  std::copy(p.parked.begin(), p.parked.end(), sup_poses_.parked.begin());
+  std::copy(p.contacts.begin(), p.contacts.end(), sup_poses_.contacts.begin());
+  sup_poses_.contact_count = p.contact_count;
+  sup_poses_.valid = p.valid;
+  try {
+    // Events the world loop fired since the last frame the supervisor saw (it may skip frames:
+    // the times are the world's, so markers and frames still land where the events were).
+    for (std::size_t i = 0; i < events_.size(); ++i) {
+      if (std::isnan(event_times_.fired[i]) && !std::isnan(f.fired[i])) {
+        observer_->onEvent(events_[i].event->id, f.fired[i]);
+      }
+    }
+    observer_->onCycle(static_cast<double>(f.now) * 1e-9, sup_bus_);
+  } catch (const std::exception& e) {
+    observer_error_ = e.what();
+  } catch (...) {
+    observer_error_ = "unknown exception";
+  }
+  if (!observer_error_.empty()) observer_ = nullptr;  // never stops the run; the result says so
+}
+
 void Bench::superviseFrame(const Frame& f) noexcept {
   sup_bus_.assignRaw(f.values);
   sup_obs_.t = f.obs.t;
@@ -243,6 +268,7 @@ void Bench::superviseFrame(const Frame& f) noexcept {
   std::copy(f.obs.objects_W.begin(), f.obs.objects_W.end(), sup_obs_.objects_W.begin());
   sup_obs_.avatar_palm_W = f.obs.avatar_palm_W;
   sup_obs_.device_ok = f.obs.device_ok;
+  if (observer_) observeFrame(f);
   std::copy(f.fired.begin(), f.fired.end(), event_times_.fired.begin());
   std::copy(f.ends.begin(), f.ends.end(), event_times_.ends.begin());
 
@@ -309,7 +335,14 @@ CriterionResult Bench::devicesAnswered() const {
 
 void Bench::runRealtime(const RunOptions& options, ScenarioResult& result) {
   threaded_ = true;
-  observer_ = nullptr;  // the report's scenes read the world: not from another thread (README)
+  // The observer (a report) runs on the supervisor; it draws from sampled poses, never the world.
+  observer_ = options.observer;
+  sample_poses_ = observer_ != nullptr;
+  if (observer_) {
+    world_->preparePoseSample(sup_poses_);
+    observer_->usePoseSamples(&sup_poses_);
+    observer_->onStart(sc_, *world_, bus_);
+  }
   openRecording(options, result);
   resolveEmulatorFaults(options);
   const std::uint64_t ticks = static_cast<std::uint64_t>(std::llround(sc_.duration * 1000.0));
@@ -328,6 +361,7 @@ void Bench::runRealtime(const RunOptions& options, ScenarioResult& result) {
   proto.obs = obs_;
   proto.fired = event_times_.fired;
   proto.ends = event_times_.ends;
+  if (sample_poses_) proto.poses = sup_poses_;
   frames_ = std::make_unique<runtime::TripleBuffer<Frame>>(proto);
 
   emulators_.startRun();

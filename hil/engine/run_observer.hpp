@@ -2,8 +2,9 @@
 // key signals, rendered key frames), a live viewer. The engine calls it from its loop; an
 // observer that wants to keep data decimates it (onCycle comes at 1 kHz) and keeps memory
 // bounded by design. Not real-time: anything may happen in onStart and onFinish; onCycle and
-// onEvent run on the loop and should be cheap (rendering a frame on an event is fine in a CI
-// run; a real-time run with real devices should not attach a renderer).
+// onEvent run on the loop in a lockstep run and should be cheap. A real-time run calls them
+// off the loops, from the supervisor with its sampled copy of the bus, and hands the observer
+// the world's poses instead of the world (usePoseSamples).
 #pragma once
 
 #include <string>
@@ -14,13 +15,19 @@
 
 namespace hil::sim {
 class World;
-}
+struct PoseSample;
+}  // namespace hil::sim
 
 namespace hil::engine {
 
 class RunObserver {
  public:
   virtual ~RunObserver() = default;
+  /// Real-time runs only, before onStart. From onStart's return on the world steps on another
+  /// thread and must not be read; `*poses` holds its poses at the instant of each onCycle and
+  /// onEvent call (the supervisor's sampled copy, sim::PoseSample), and still at onFinish.
+  /// Observers that do not draw the world ignore it.
+  virtual void usePoseSamples(const sim::PoseSample* poses) { (void)poses; }
   /// The bench is built, nothing has run. `world` lives until onFinish returns.
   virtual void onStart(const scenario::Scenario& scenario, const sim::World& world,
                        const SignalBus& bus) = 0;

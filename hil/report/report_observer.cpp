@@ -72,6 +72,8 @@ struct PendingFrame {
 struct ReportObserver::Impl {
   ReportOptions options;
   const sim::World* world{nullptr};
+  const sim::PoseSample* poses{nullptr};  ///< real-time runs: read these, not the world
+  render::SceneTemplate shapes;           ///< real-time runs: captured at onStart
   std::string name, description;
   std::unique_ptr<SeriesStore> series;
   std::vector<Probe> probes;
@@ -226,10 +228,15 @@ struct ReportObserver::Impl {
     name = sc.name;
     description = sc.description;
     world = &w;
+    if (poses && options.render) shapes = render::captureSceneTemplate(w);
     snapshot_interval = 1.0 / options.snapshot_hz;
     next_snapshot = 0.0;
     snapshots.clear();
     snapshots.reserve(options.max_snapshots);
+  }
+
+  [[nodiscard]] render::Scene scene() const {
+    return poses ? render::poseScene(shapes, *poses) : render::captureScene(*world);
   }
 
   void takeSnapshot(double t) {
@@ -243,7 +250,7 @@ struct ReportObserver::Impl {
       next_snapshot = snapshots.back().t + snapshot_interval;
       if (t < next_snapshot) return;
     }
-    snapshots.push_back({t, render::captureScene(*world)});
+    snapshots.push_back({t, scene()});
     next_snapshot += snapshot_interval;
     if (next_snapshot <= t) next_snapshot = t + snapshot_interval;
   }
@@ -282,7 +289,7 @@ struct ReportObserver::Impl {
         }
       }
       frames.push_back({result.simulated_s, result.completed ? "end" : "the run broke off here",
-                        !result.completed, true, render::captureScene(*world)});
+                        !result.completed, true, scene()});
       std::stable_sort(frames.begin(), frames.end(),
                        [](const PendingFrame& a, const PendingFrame& b) { return a.t < b.t; });
     }
@@ -363,6 +370,8 @@ void ReportObserver::onStart(const scenario::Scenario& scenario, const sim::Worl
   if (impl_->options.render) impl_->takeSnapshot(0.0);
 }
 
+void ReportObserver::usePoseSamples(const sim::PoseSample* poses) { impl_->poses = poses; }
+
 void ReportObserver::onCycle(double t, const engine::SignalBus& bus) {
   Impl& r = *impl_;
   for (std::size_t i = 0; i < r.probes.size(); ++i) r.values[i] = r.probes[i].value(bus);
@@ -375,7 +384,7 @@ void ReportObserver::onEvent(const std::string& id, double t) {
   r.event_markers.push_back({t, id, false});
   ++r.events_seen;
   if (!r.options.render || r.event_frames.size() >= r.options.max_key_frames) return;
-  r.event_frames.push_back({t, "event " + id, false, false, render::captureScene(*r.world)});
+  r.event_frames.push_back({t, "event " + id, false, false, r.scene()});
 }
 
 void ReportObserver::onFinish(const engine::ScenarioResult& result) { impl_->finish(result); }

@@ -3,6 +3,8 @@
 // During the run (cheap, on the loop): each cycle the key signals are reduced into decimated
 // series (series.hpp; 50 Hz, bounded); every 100 ms of simulated time, and at each event, the
 // world's geometry is captured as a render::Scene (a few hundred bytes per body, no pixels).
+// In a real-time run (usePoseSamples) the shapes are captured once at onStart and posed from
+// the sampled poses after that: the world, stepping on its own thread, is never read.
 // At the end (onFinish, off the loop): the key frames are rendered (start, each event, the
 // moment each failed criterion failed, the end) from two cameras, an MP4 of the whole run is
 // made from the snapshots when ffmpeg is on the PATH, and DIR/<stem>.html is written
@@ -56,6 +58,7 @@ class ReportObserver final : public engine::RunObserver {
   ReportObserver(const ReportObserver&) = delete;
   ReportObserver& operator=(const ReportObserver&) = delete;
 
+  void usePoseSamples(const sim::PoseSample* poses) override;
   void onStart(const scenario::Scenario& scenario, const sim::World& world,
                const engine::SignalBus& bus) override;
   void onCycle(double t, const engine::SignalBus& bus) override;
