@@ -1,7 +1,7 @@
 // Runs the F/T calibration routine against any arm and sensor behind the driver interfaces:
-// the simulated ones on the bench's clock, or real ones paced to the wall clock (a real FCI arm
-// would clock itself; its driver comes with the FCI issue). The cycle is FCI's:
-//   arm.read -> ft.read -> routine.step -> libfranka-style torque rate limit -> arm.write -> tick
+// the simulated ones on the bench's clock, bench-clocked real ones paced to the wall clock, or
+// a self-clocked arm (FCI) inside its own loop's callback. The cycle is FCI's:
+//   arm.read -> ft.read -> routine.step -> libfranka-style torque rate limit -> arm.write
 #pragma once
 
 #include <functional>
@@ -30,5 +30,13 @@ using CycleTick = std::function<controllers::TimeNs()>;
                                             FtCalibrationRoutine& routine,
                                             controllers::TimeNs start, const CycleTick& tick,
                                             double timeout_s);
+
+/// The same procedure on a self-clocked arm (drivers::Clocking::kSelf): runs the arm's loop on
+/// the calling thread (arm.runSelfClocked) with one cycle per state the arm delivers, and ends
+/// it when the procedure is done. `timeout_s` is the arm's time. Both devices must be active;
+/// throws as runCalibration does, and whatever runSelfClocked throws (a lost connection).
+[[nodiscard]] CalibrationRun runCalibrationSelfClocked(drivers::Arm& arm, drivers::FtSensor& ft,
+                                                       FtCalibrationRoutine& routine,
+                                                       double timeout_s);
 
 }  // namespace hil::calibration

@@ -13,8 +13,7 @@
 #include <vector>
 
 #include "hil/bench/bench.hpp"
-#include "hil/calibration/calibrate_sim.hpp"
-#include "hil/calibration/calibration_file.hpp"
+#include "hil/cli/calibrate_command.hpp"
 #include "hil/cli/commands.hpp"
 #include "hil/cli/emulate_command.hpp"
 #include "hil/cli/inspect.hpp"
@@ -196,30 +195,27 @@ int main(int argc, char** argv) {
   signals->add_option("file", signals_file, "scenario file")->required();
   signals->add_flag("--names", signals_names_only, "print only the names, one a line");
 
-  hil::calibration::SimCalibrationOptions cal;
-  cal.urdf_path = "fixtures/urdf/panda_ft_hand.urdf";
-  std::string cal_out;
-  std::string cal_sensor = "sim/ft";
+  hil::cli::CalibrateFtOptions cal;
   std::vector<double> cal_bias;
   auto* calibrate = app.add_subcommand(
       "calibrate-ft",
       "Run the F/T calibration (20 static poses, 100 samples each; bias, mass and centre of mass "
-      "by least squares) on the simulated arm and sensor, and write a calibration file.");
+      "by least squares) on the simulated arm and sensor, or on a real arm and the sensor on its "
+      "wrist, and write a calibration file.");
   calibrate->add_option("--urdf", cal.urdf_path,
-                        "arm with *ft_sensor_frame (default: panda_ft_hand)");
+                        "arm with *ft_sensor_frame (default: panda_ft_hand); for real devices "
+                        "the mounted arm's model");
   calibrate->add_option("--base", cal.arm_base_link, "the arm's base link");
   calibrate->add_option("--bias", cal_bias, "simulated sensor bias: Fx Fy Fz Tx Ty Tz [N, Nm]")
       ->expected(6);
   calibrate->add_option("--seed", cal.seed, "seed of the simulated sensor noise");
-  calibrate->add_option("--sensor", cal_sensor, "name written into the file");
-  calibrate->add_option("--out", cal_out, "calibration file to write")->required();
-  std::string cal_arm = "sim";
-  std::string cal_ft = "sim";
+  calibrate->add_option("--sensor", cal.sensor_name, "name written into the file");
+  calibrate->add_option("--out", cal.out, "calibration file to write")->required();
   calibrate->add_option(
-      "--arm", cal_arm,
+      "--arm", cal.arm,
       "arm: sim (default) or a device URI (" + hil::devices::schemeList(&kArm) + ")");
   calibrate->add_option(
-      "--ft", cal_ft,
+      "--ft", cal.ft,
       "F/T sensor: sim (default) or a device URI (" + hil::devices::schemeList(&kFt) + ")");
 
   try {
@@ -233,33 +229,8 @@ int main(int argc, char** argv) {
     if (*inspect)
       return hil::cli::inspectFixtures(inspect_files, inspect_base, inspect_tip, std::cout);
     if (*calibrate) {
-      if (cal_arm != "sim" || cal_ft != "sim") {
-        // The routine and its runner work on any Arm and FtSensor (hil/calibration/
-        // calibration_runner.hpp); what is missing for real devices is the FCI arm driver,
-        // which needs libfranka 0.9 (not in Debian). Say so before touching any device.
-        if (cal_arm == "sim") {
-          std::cerr << "hil: calibrate-ft: a real sensor (" << cal_ft
-                    << ") needs the real arm it is mounted on; --arm sim drives a simulated one\n";
-        } else if (const hil::devices::DeviceEntry* arm = hil::devices::findDeviceForUri(cal_arm);
-                   arm && arm->kind == DeviceKind::kArm) {
-          std::cerr << "hil: calibrate-ft: " << cal_arm << ": "
-                    << (arm->built ? "the calibration runner does not drive a self-clocked arm yet"
-                                   : arm->not_built)
-                    << '\n';
-        } else {
-          std::cerr << "hil: calibrate-ft: " << cal_arm << ": unknown arm URI (expected "
-                    << hil::devices::schemeList(&kArm) << ")\n";
-        }
-        return 2;
-      }
-      for (std::size_t i = 0; i < cal_bias.size() && i < 6; ++i) cal.sensor_bias[i] = cal_bias[i];
-      const hil::calibration::SimCalibrationRun run =
-          hil::calibration::calibrateSimulatedSensor(cal);
-      hil::calibration::CalibrationFile file{cal_sensor, run.result, run.poses};
-      hil::calibration::writeCalibrationFile(cal_out, file);
-      std::cout << hil::calibration::calibrationFileText(file) << "# " << run.poses << " poses in "
-                << run.simulated_s << " s of simulated time; written to " << cal_out << '\n';
-      return 0;
+      for (std::size_t i = 0; i < cal_bias.size() && i < 6; ++i) cal.sim_bias[i] = cal_bias[i];
+      return hil::cli::calibrateFtCommand(cal, std::cout, std::cerr);
     }
     if (*run_cmd) {
       if (run_cmd->count("--realtime") > 0) {
