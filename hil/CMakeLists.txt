@@ -9,6 +9,9 @@
 #   hil::calibration  the F/T calibration routine, runner and file                  calibration/
 #   hil::scenario  the scenario model, parser and signal table                      scenario/
 #   hil::record    MCAP writer and signal recorder                                  record/
+#   hil::link      the link over authenticated UDP (wire layout, libsodium AEAD,    link/udp_*
+#                  replay window, clock estimator, key files, the endpoint); the
+#                  in-process link and the messages are headers the engine includes
 #   hil::engine    the bench of a scenario, stations, actions, criteria, the loop   engine/, link/
 #   hil::report    JUnit, JSON, summary, report pages and the renderer              report/, render/
 #   hil::cli       the hil command: run (batch, shards), check, signals, inspect,   cli/
@@ -82,6 +85,12 @@ target_link_libraries(hil_scenario PUBLIC hil::devices hil::calibration PRIVATE 
 hil_library(hil_record record record/mcap_writer.cpp record/recorder.cpp)
 target_link_libraries(hil_record PUBLIC hil::scenario hil::util)
 
+# The link over UDP: libsodium (Debian's libsodium-dev) for XChaCha20-Poly1305 and random bytes.
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
+hil_library(hil_link link link/udp_wire.cpp link/udp_crypto.cpp link/udp_clock.cpp
+  link/udp_key.cpp link/udp_endpoint.cpp)
+target_link_libraries(hil_link PUBLIC hil::runtime PRIVATE PkgConfig::SODIUM)
+
 hil_library(hil_engine engine
   engine/result.cpp
   engine/human.cpp
@@ -124,7 +133,8 @@ set_source_files_properties(report/report_page.cpp PROPERTIES
 
 hil_library(hil_cli cli cli/run_command.cpp cli/batch.cpp cli/commands.cpp cli/inspect.cpp
   cli/emulate_command.cpp)
-target_link_libraries(hil_cli PUBLIC hil::report hil::engine hil::calibration hil::devices)
+target_link_libraries(hil_cli PUBLIC hil::report hil::engine hil::calibration hil::devices
+  hil::link)
 
 add_executable(hil cli/main.cpp)
 target_include_directories(hil PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)

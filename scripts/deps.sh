@@ -7,7 +7,7 @@ HIL_PACKAGES=(
   build-essential cmake pkg-config ninja-build
   libeigen3-dev liborocos-kdl-dev liburdfdom-dev
   libbullet-dev libyaml-cpp-dev libcli11-dev
-  libosmesa6-dev libpng-dev
+  libosmesa6-dev libpng-dev libsodium-dev
   chromium
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 libxml2-utils clang-format
