@@ -86,7 +86,7 @@ hil_library(hil_record record record/mcap_writer.cpp record/recorder.cpp)
 target_link_libraries(hil_record PUBLIC hil::scenario hil::util)
 
 # The link over UDP: libsodium (Debian's libsodium-dev) for XChaCha20-Poly1305 and random bytes.
-pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET GLOBAL libsodium)
 hil_library(hil_link link link/udp_wire.cpp link/udp_crypto.cpp link/udp_clock.cpp
   link/udp_key.cpp link/udp_endpoint.cpp)
 target_link_libraries(hil_link PUBLIC hil::runtime PRIVATE PkgConfig::SODIUM)

@@ -62,6 +62,13 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
                           GTest::gtest_main hil_warnings)
     target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
     target_compile_definitions(${name} PRIVATE HIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  elseif(name MATCHES "^link_udp_")
+    # The UDP link alone (hil::link and libsodium, which the crypto test calls directly to
+    # check the layout independently of our sealing code).
+    target_link_libraries(${name} PRIVATE hil::link PkgConfig::SODIUM GTest::gtest
+                          GTest::gtest_main hil_warnings)
+    target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+    target_compile_definitions(${name} PRIVATE HIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   elseif(name MATCHES "^engine_realtime_")
     # The engine with the FCI driver over the libfranka stand-in (hil::cli plus the shim).
     target_link_libraries(${name} PRIVATE hil_test_support hil_franka_shim)

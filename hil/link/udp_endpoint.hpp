@@ -10,7 +10,9 @@
 // send(now, side, m): the message goes through the side's impairment first, if one is set
 // (the very InProcessLink the in-process transport uses, with its seeded latency, jitter,
 // loss, reordering and outages, so a scenario's link script means the same on both transports);
-// what that releases by `now` is serialized, sealed and sent with one sendto. service(now)
+// what that releases by `now` is serialized, sealed and sent with one sendto (of several
+// released at once only the newest, the one InProcessLink::receive hands out: the receiving
+// station sees what it would see in process). service(now)
 // releases what is due without sending anything new (call it every cycle when an impairment
 // may hold messages). Without an impairment, send() transmits at once.
 //
