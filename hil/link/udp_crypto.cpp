@@ -76,4 +76,40 @@ std::ptrdiff_t open(const Key& key, const wire::Header& h, std::span<const std::
   return static_cast<std::ptrdiff_t>(got);
 }
 
+namespace {
+
+template <typename Rx>
+Refusal openAny(const Key& key, std::span<const std::uint8_t> bytes, std::size_t size,
+                std::span<std::uint8_t> plaintext, wire::Header& h, Rx& m) noexcept {
+  switch (wire::decodeHeader(bytes, h)) {
+    case wire::HeaderError::kNone: break;
+    case wire::HeaderError::kTruncated: return Refusal::kTruncated;
+    case wire::HeaderError::kWrongVersion: return Refusal::kWrongVersion;
+    case wire::HeaderError::kBadMagic:
+    case wire::HeaderError::kBadField: return Refusal::kMalformed;
+  }
+  if (h.type != wire::kTypeOf<Rx>) return Refusal::kMalformed;  // e.g. our own, reflected
+  constexpr std::size_t kSize = wire::kDatagramSizeOf<Rx>;
+  if (size < kSize) return Refusal::kTruncated;
+  if (size > kSize || bytes.size() != kSize) return Refusal::kOversized;
+  constexpr std::size_t kPayload = wire::kPayloadSizeOf<Rx>;
+  if (plaintext.size() < kPayload ||
+      open(key, h, bytes, plaintext) != static_cast<std::ptrdiff_t>(kPayload)) {
+    return Refusal::kBadTag;
+  }
+  if (!wire::decodePayload(plaintext.first(kPayload), m)) return Refusal::kMalformed;
+  return Refusal::kNone;
+}
+
+}  // namespace
+
+Refusal openDatagram(const Key& key, std::span<const std::uint8_t> bytes, std::size_t size,
+                     std::span<std::uint8_t> plaintext, wire::Header& h, UpMessage& m) noexcept {
+  return openAny(key, bytes, size, plaintext, h, m);
+}
+Refusal openDatagram(const Key& key, std::span<const std::uint8_t> bytes, std::size_t size,
+                     std::span<std::uint8_t> plaintext, wire::Header& h, DownMessage& m) noexcept {
+  return openAny(key, bytes, size, plaintext, h, m);
+}
+
 }  // namespace hil::link

@@ -77,4 +77,26 @@ class Sealer {
                                   std::span<const std::uint8_t> datagram,
                                   std::span<std::uint8_t> plaintext) noexcept;
 
+/// Why a received datagram was refused, as the endpoint counts it (udp_endpoint.hpp).
+enum class Refusal : std::uint8_t {
+  kNone,
+  kTruncated,     ///< shorter than its type's size (or than magic and version)
+  kOversized,     ///< longer than its type's size
+  kMalformed,     ///< bad magic, type, side, reserved byte, or a payload byte (after the tag)
+  kWrongVersion,  ///< our magic, another version
+  kBadTag,        ///< authentication failed
+};
+
+/// The whole receive-side decoding of one datagram expecting message type Rx: header, length,
+/// tag (header as additional data), payload. `bytes` is what was read (at most the buffer),
+/// `size` the datagram's real length (recvfrom with MSG_TRUNC), `plaintext` scratch of at
+/// least kMaxPayloadSize bytes. On kNone, `h` and `m` hold the datagram. Pure, noexcept,
+/// allocation-free (the fuzz target's entry point).
+[[nodiscard]] Refusal openDatagram(const Key& key, std::span<const std::uint8_t> bytes,
+                                   std::size_t size, std::span<std::uint8_t> plaintext,
+                                   wire::Header& h, UpMessage& m) noexcept;
+[[nodiscard]] Refusal openDatagram(const Key& key, std::span<const std::uint8_t> bytes,
+                                   std::size_t size, std::span<std::uint8_t> plaintext,
+                                   wire::Header& h, DownMessage& m) noexcept;
+
 }  // namespace hil::link

@@ -192,35 +192,14 @@ void UdpEndpoint<Tx, Rx>::handle(TimeNs now, std::size_t size,
                                  const LoopbackAddress& from) noexcept {
   const std::span<const std::uint8_t> bytes(rx_buf_.data(), std::min(size, rx_buf_.size()));
   wire::Header h;
-  switch (wire::decodeHeader(bytes, h)) {
-    case wire::HeaderError::kNone: break;
-    case wire::HeaderError::kTruncated: ++rx_.truncated; return;
-    case wire::HeaderError::kWrongVersion: ++rx_.wrong_version; return;
-    case wire::HeaderError::kBadMagic:
-    case wire::HeaderError::kBadField: ++rx_.malformed; return;
-  }
-  if (h.type != wire::kTypeOf<Rx>) {
-    ++rx_.malformed;  // e.g. our own datagrams reflected back at us
-    return;
-  }
-  constexpr std::size_t kSize = wire::kDatagramSizeOf<Rx>;
-  if (size < kSize) {
-    ++rx_.truncated;
-    return;
-  }
-  if (size > kSize) {
-    ++rx_.oversized;
-    return;
-  }
-  constexpr std::size_t kPayload = wire::kPayloadSizeOf<Rx>;
-  if (open(key_, h, bytes, payload_) != static_cast<std::ptrdiff_t>(kPayload)) {
-    ++rx_.bad_tag;
-    return;
-  }
   Rx m;
-  if (!wire::decodePayload(std::span<const std::uint8_t>(payload_.data(), kPayload), m)) {
-    ++rx_.malformed;
-    return;
+  switch (openDatagram(key_, bytes, size, payload_, h, m)) {
+    case Refusal::kNone: break;
+    case Refusal::kTruncated: ++rx_.truncated; return;
+    case Refusal::kOversized: ++rx_.oversized; return;
+    case Refusal::kMalformed: ++rx_.malformed; return;
+    case Refusal::kWrongVersion: ++rx_.wrong_version; return;
+    case Refusal::kBadTag: ++rx_.bad_tag; return;
   }
   SideState& s = at(h.side);
   switch (s.window.accept(h.packet)) {
