@@ -5,6 +5,7 @@
 #include <ostream>
 #include <system_error>
 
+#include "hil/link/udp_key.hpp"
 #include "hil/scenario/parser.hpp"
 #include "hil/scenario/signals.hpp"
 
@@ -92,6 +93,18 @@ int runSignals(const std::string& file, bool names_only, std::ostream& out, std:
         << s.size << "  " << std::setw(7) << s.unit << "  " << std::setw(7)
         << (std::to_string(static_cast<int>(s.rate_hz)) + " Hz") << "  " << s.description << '\n';
   }
+  return 0;
+}
+
+int runKeygen(const std::string& file, std::ostream& out, std::ostream& err) {
+  try {
+    link::writeKeyFile(file);
+  } catch (const link::KeyFileError& e) {
+    err << "hil keygen: " << e.what() << '\n';
+    return 2;
+  }
+  out << "wrote a 32-byte link key to " << file << " (mode 0600); copy it to the other station "
+      << "over a channel you trust\n";
   return 0;
 }
 

@@ -1,5 +1,5 @@
-// `hil check` and `hil signals` (SCENARIOS.md "The command"), kept out of main.cpp so that
-// tests can call them. Exit codes: 0 ok, 2 bad input.
+// `hil check`, `hil signals` and `hil keygen` (SCENARIOS.md "The command"), kept out of main.cpp
+// so that tests can call them. Exit codes: 0 ok, 2 bad input.
 #pragma once
 
 #include <filesystem>
@@ -22,5 +22,9 @@ namespace hil::cli {
 /// Lists the signals a scenario records (name, values, unit, rate, meaning), or only the names.
 [[nodiscard]] int runSignals(const std::string& file, bool names_only, std::ostream& out,
                              std::ostream& err);
+
+/// Writes a new link key file (32 random bytes, mode 0600; hil/link/udp_key.hpp). 0 written,
+/// 2 refused (the file exists, or cannot be created), with the reason on `err`.
+[[nodiscard]] int runKeygen(const std::string& file, std::ostream& out, std::ostream& err);
 
 }  // namespace hil::cli

@@ -196,6 +196,13 @@ int main(int argc, char** argv) {
   signals->add_option("file", signals_file, "scenario file")->required();
   signals->add_flag("--names", signals_names_only, "print only the names, one a line");
 
+  std::string keygen_file;
+  auto* keygen = app.add_subcommand(
+      "keygen",
+      "Write a new pre-shared key for the link between the stations over UDP: 32 random bytes, "
+      "mode 0600. Refuses an existing file. Exit 0 written, 2 refused.");
+  keygen->add_option("file", keygen_file, "key file to create")->required();
+
   hil::calibration::SimCalibrationOptions cal;
   cal.urdf_path = "fixtures/urdf/panda_ft_hand.urdf";
   std::string cal_out;
@@ -315,6 +322,7 @@ int main(int argc, char** argv) {
       return hil::cli::emulateCommand(emulate_opts, std::cout, std::cerr);
     }
     if (*check) return hil::cli::runCheck(check_paths, std::cout, std::cerr);
+    if (*keygen) return hil::cli::runKeygen(keygen_file, std::cout, std::cerr);
     if (*signals) {
       return hil::cli::runSignals(signals_file, signals_names_only, std::cout, std::cerr);
     }
