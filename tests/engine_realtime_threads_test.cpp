@@ -204,6 +204,48 @@ TEST_F(RealtimeFci, TheShippedAvatarPushScenarioPassesAgainstTheStandIn) {
   EXPECT_EQ(r.criteria.back().id, "devices-answer");
 }
 
+// scenarios/hil/operator-station-feels-avatar.yaml as shipped but for its gloves (SenseGloves
+// need SGCore: simulated here) and its length (cut to the script's 9 s): both operator arms
+// `fci://` over the stand-in, each on its own thread, their wrist sensors `hexe://` against
+// RDT emulators, the avatar simulated. The modelled person holds the emulated arms' handles and
+// brings the avatar's palm onto the block: the contact is felt within 100 ms, nothing stops.
+// Without --emulate the shipped calibration files (measured_on: simulation) are refused for the
+// real sensors, naming the file and hil calibrate-ft.
+TEST_F(RealtimeFci, TheShippedOperatorStationScenarioPassesAgainstTheStandIn) {
+  const std::string file = kRoot + "/scenarios/hil/operator-station-feels-avatar.yaml";
+  std::ifstream in(file);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto replace = [&text](const std::string& from, const std::string& to) {
+    ASSERT_NE(text.find(from), std::string::npos) << from;
+    text.replace(text.find(from), from.size(), to);
+  };
+  replace("duration: 60.0", "duration: 9.0");
+  const scenario::ParseResult shipped = scenario::parseScenarioText(text, file);
+  ASSERT_TRUE(shipped.ok()) << (shipped.errors.empty() ? "" : shipped.errors.front().str());
+  replace(R"(gloves: {left: "senseglove://left", right: "senseglove://right"})",
+          "gloves: {left: sim, right: sim}");
+  const scenario::ParseResult p = scenario::parseScenarioText(text, file);
+  ASSERT_TRUE(p.ok()) << (p.errors.empty() ? "" : p.errors.front().str());
+
+  const std::string m = simulatedCalibrationProblem(*p.scenario, RunOptions{});
+  EXPECT_NE(m.find("operator-left.yaml was measured on a simulated sensor"), std::string::npos)
+      << m;
+  EXPECT_NE(m.find("hil calibrate-ft --arm <its arm's URI> --ft hexe://192.168.2.3"),
+            std::string::npos)
+      << m;
+  EXPECT_EQ(m.find(file + ":24:"), 0U) << m;  // where the scenario names the file
+
+  RunOptions options;
+  options.emulate = true;
+  ASSERT_NO_THROW(checkRunnable(*p.scenario, options));
+  const ScenarioResult r = runScenario(*p.scenario, options);
+  ASSERT_TRUE(r.completed) << r.error;
+  for (const CriterionResult& c : r.criteria) EXPECT_TRUE(c.passed) << c.id << ": " << c.actual;
+  EXPECT_EQ(r.criteria.back().id, "devices-answer");
+  EXPECT_GT(figure(r, "loop_operator_left_arm_cycles"), 8'000.0);
+  EXPECT_GT(figure(r, "loop_operator_right_arm_cycles"), 8'000.0);
+}
+
 // What the report of a real-time run sees: the supervisor calls the observer with its sampled
 // bus and the world's sampled poses (the world itself steps on its own thread). The probe
 // forwards everything to the real ReportObserver and checks, beside it, that the calls come in

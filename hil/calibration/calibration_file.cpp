@@ -53,6 +53,7 @@ std::string calibrationFileText(const CalibrationFile& file) {
   out << "# F/T calibration written by hil calibrate-ft: bias and the load mounted after the\n"
          "# sensor, in the sensor frame (controllers/ft_calibration.hpp has the model).\n";
   out << "sensor: " << (file.sensor.empty() ? "unnamed" : file.sensor) << '\n';
+  out << "measured_on: " << (file.simulated ? "simulation" : "device") << '\n';
   out << "force_bias: ";
   writeVector(out, c.force_bias);
   out << "        # N\ntorque_bias: ";
@@ -93,6 +94,12 @@ CalibrationFile parseCalibrationFile(const std::string& text, const std::string&
     seen.insert(key);
     if (key == "sensor") {
       file.sensor = value.as<std::string>();
+    } else if (key == "measured_on") {
+      const std::string on = value.IsScalar() ? value.Scalar() : "";
+      if (on != "simulation" && on != "device") {
+        fail(source, value, "measured_on must be 'simulation' or 'device'");
+      }
+      file.simulated = on == "simulation";
     } else if (key == "force_bias") {
       c.force_bias = vector3(source, value, "force_bias");
     } else if (key == "torque_bias") {
@@ -122,7 +129,7 @@ CalibrationFile parseCalibrationFile(const std::string& text, const std::string&
     } else {
       fail(source, entry.first,
            "unknown key '" + key +
-               "' (expected sensor, force_bias, "
+               "' (expected sensor, measured_on, force_bias, "
                "torque_bias, mass, com, poses, residuals)");
     }
   }

@@ -29,6 +29,11 @@ struct CalibrationFile {
   std::string sensor;
   controllers::FtCalibrationResult result;
   int poses{0};
+  /// `measured_on: simulation`: the file describes a simulated sensor (hil calibrate-ft on the
+  /// simulated arm, or a fixture written by hand). A real sensor has its own bias, so `hil run`
+  /// refuses such a file for a real one (engine::checkRunnable). A file without the key, or with
+  /// `measured_on: device`, was measured on a device.
+  bool simulated{false};
 };
 
 /// @throws CalibrationFileError if the file cannot be written.

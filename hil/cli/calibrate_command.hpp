@@ -25,7 +25,7 @@ struct CalibrateFtOptions {
   std::string arm_base_link{"panda_link0"};
   std::string arm{"sim"};             ///< "sim" or an arm's URI
   std::string ft{"sim"};              ///< "sim" or an F/T sensor's URI
-  std::string sensor_name{"sim/ft"};  ///< written into the file
+  std::string sensor_name;  ///< written into the file; "" = "sim/ft", or the F/T sensor's URI
   std::string out;                    ///< the calibration file to write
   std::array<double, 6> sim_bias{};   ///< the simulated sensor's bias [N, Nm]
   std::uint64_t seed{1};              ///< the simulated sensor's noise

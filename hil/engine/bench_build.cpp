@@ -327,7 +327,9 @@ void Bench::buildStations() {
       cfg.avatar_hand_link = av_hand;
       operator_[idx(side)] = std::make_unique<OperatorSideStation>(
           *op->arm, *op->ft, op->glove.get(), op->model, av ? av->model : op->model, cfg);
-      if (op->sim_arm) {
+      // The modelled person holds a handle the world's physics moves: the simulated arm's, or
+      // an emulated arm's twin (--emulate). A real arm has a real person at its handle.
+      if (op->sim_arm || op->real_arm.twin) {
         const scenario::OperatorSide& script = sc_.operator_script.sides[idx(side)];
         const Isometry3d X_SH0 = op->X_WS.inverse() * world_->pose(op->hand_body);
         try {

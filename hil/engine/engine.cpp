@@ -290,6 +290,27 @@ ScenarioResult runScenario(const scenario::Scenario& scenario, const RunOptions&
   return result;
 }
 
+std::string simulatedCalibrationProblem(const scenario::Scenario& scenario,
+                                        const RunOptions& options) {
+  if (options.emulate) return {};  // an emulated sensor is the simulated one
+  for (const scenario::Station station : scenario::kStations) {
+    const scenario::StationDevices& devices = scenario.stations.of(station);
+    for (const scenario::Side side : scenario::kSides) {
+      const auto i = static_cast<std::size_t>(side);
+      const scenario::DeviceBinding& ft = devices.ft[i];
+      const auto& cal = devices.ft_calibration[i];
+      if (ft.kind != scenario::DeviceBinding::Kind::kReal || !cal || !cal->simulated) continue;
+      return where(scenario, cal->where) + "calibration: " + scenario::toString(station) + ": " +
+             scenario::toString(side) + ": " + cal->file.filename().string() +
+             " was measured on a simulated sensor (measured_on: simulation), and " + ft.uri +
+             " is a real one: run `hil calibrate-ft --arm <its arm's URI> --ft " + ft.uri +
+             " --out FILE` and name that file (with --emulate the sensor is simulated and the "
+             "file fits)";
+    }
+  }
+  return {};
+}
+
 void checkRunnable(const scenario::Scenario& scenario, const RunOptions& options) {
   if (Bench::needsRealtime(scenario, options)) {
     if (const std::string why = realtimeActionProblem(scenario); !why.empty()) {
@@ -314,6 +335,9 @@ void checkRunnable(const scenario::Scenario& scenario, const RunOptions& options
     throw;
   } catch (const std::exception& e) {
     throw SetupError(scenario.file.string() + ": " + e.what());
+  }
+  if (const std::string why = simulatedCalibrationProblem(scenario, options); !why.empty()) {
+    throw SetupError(why);
   }
 }
 

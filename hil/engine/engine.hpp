@@ -100,4 +100,11 @@ struct RunOptions {
 /// file and position.
 void checkRunnable(const scenario::Scenario& scenario, const RunOptions& options = {});
 
+/// What checkRunnable says, after the devices' own checks, of a real F/T sensor whose
+/// calibration file was measured on a simulated one (`measured_on: simulation`: its bias and
+/// load are not the real sensor's, and would be rendered as contact forces), "" if nothing:
+/// file:line:column, the file, the sensor and the `hil calibrate-ft` that makes the right one.
+[[nodiscard]] std::string simulatedCalibrationProblem(const scenario::Scenario& scenario,
+                                                      const RunOptions& options);
+
 }  // namespace hil::engine

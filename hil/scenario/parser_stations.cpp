@@ -116,6 +116,7 @@ std::optional<FtCalibrationFile> readCalibration(ParseState& state, const YAML::
     out.torque_bias = {c.torque_bias.x(), c.torque_bias.y(), c.torque_bias.z()};
     out.mass = c.mass;
     out.com = {c.com_S.x(), c.com_S.y(), c.com_S.z()};
+    out.simulated = file.simulated;
     return out;
   } catch (const calibration::CalibrationFileError& e) {
     state.ctx.error(node,

@@ -70,6 +70,7 @@ struct FtCalibrationFile {
   Vec3 torque_bias{};          ///< [Nm]
   double mass{0.0};            ///< beyond the sensor [kg]
   Vec3 com{};                  ///< centre of that mass in S [m]
+  bool simulated{false};       ///< `measured_on: simulation`: not for a real sensor
   SourceLocation where;        ///< of the file name in the scenario
 };
 
