@@ -480,6 +480,7 @@ TEST(SimArm, JointHardStopsHoldAgainstFullTorque) {
   cfg.thresholds = cartesianOnly(1e4, 1e4);
   cfg.thresholds.lower_torque.fill(1e4);
   cfg.thresholds.upper_torque.fill(1e4);
+  cfg.joint_position_limits = false;  // the stops behind FCI's limits (the next tests)
   Bench b(cfg, q0);
   RateLimitedPd pd;
   const ArmInfo& info = b.world().armInfo(b.arm().armId());
@@ -500,6 +501,87 @@ TEST(SimArm, JointHardStopsHoldAgainstFullTorque) {
   EXPECT_LT(worst_over, 2e-3);  // [rad]
   EXPECT_NEAR(b.state().q[3], info.q_max[3], 2e-3);
   EXPECT_NEAR(b.state().q[6], info.q_min[6], 2e-3);
+}
+
+// FCI's joint position limits, the published figures (libfranka.md 5): joint 4's upper limit
+// -0.0698 rad, joint 1's lower one -2.8973 rad. A PD law holds the other joints; the joint under
+// test is pushed toward its limit with a constant torque.
+struct LimitRun {
+  bool reflex{false};
+  double q_before{-1e9};  ///< [rad] the joint's last position while the motion ran
+  double q_at{-1e9};      ///< [rad] where the reflex caught it
+};
+
+LimitRun pushToLimit(Bench& b, const Vector7d& q0, int joint, double push) {
+  RateLimitedPd pd;
+  LimitRun r;
+  for (int i = 0; i < 3000 && !r.reflex; ++i) {
+    const drivers::Status st = b.cycle([&](const ArmState& s) {
+      const double last = pd.last[joint];
+      Vector7d tau = pd(s, q0, Vector7d::Zero());
+      tau[joint] = std::clamp(push, last - 0.9, last + 0.9);  // ramped in below 1000 Nm/s
+      pd.last[joint] = tau[joint];
+      return tau;
+    });
+    EXPECT_TRUE(st.ok()) << b.describe();
+    if (b.state().robot_mode == RobotMode::kMove) {
+      r.q_before = b.state().q[static_cast<std::size_t>(joint)];
+    } else {
+      r.reflex = true;
+      r.q_at = b.state().q[static_cast<std::size_t>(joint)];
+    }
+  }
+  return r;
+}
+
+TEST(SimArm, JointPositionLimitViolationAtFcisUpperLimit) {
+  Vector7d q0 = pandaReadyPose();
+  q0[3] = -0.0798;  // 10 mrad below joint 4's upper limit
+  Bench b(SimArmConfig{}, q0);
+  const LimitRun r = pushToLimit(b, q0, 3, 8.0);  // +8 Nm: toward the upper limit
+  ASSERT_TRUE(r.reflex) << b.describe();
+  EXPECT_EQ(b.state().robot_mode, RobotMode::kReflex);
+  EXPECT_TRUE(b.state().last_motion_errors.test(ArmError::joint_position_limits_violation));
+  EXPECT_LT(r.q_before, -0.0698);                           // the motion ran up to the limit ...
+  EXPECT_GT(r.q_before, -0.0698 - 2e-3);                    // ... right up to it
+  EXPECT_NEAR(r.q_at, -0.0698, 1e-3);                       // and ended there
+  for (int i = 0; i < 500; ++i) (void)b.zeroTorqueCycle();  // refused: the brakes hold
+  EXPECT_LT(toVector(b.state().dq).cwiseAbs().maxCoeff(), 1e-3);
+  EXPECT_LT(b.state().q[3], -0.0698 + 1e-3);
+}
+
+TEST(SimArm, JointPositionLimitViolationAtFcisLowerLimit) {
+  Vector7d q0 = pandaReadyPose();
+  q0[0] = -2.8873;  // 10 mrad above joint 1's lower limit
+  Bench b(SimArmConfig{}, q0);
+  const LimitRun r = pushToLimit(b, q0, 0, -10.0);  // -10 Nm about the base's vertical axis
+  ASSERT_TRUE(r.reflex) << b.describe();
+  EXPECT_TRUE(b.state().last_motion_errors.test(ArmError::joint_position_limits_violation));
+  EXPECT_GT(r.q_before, -2.8973);
+  EXPECT_LT(r.q_before, -2.8973 + 2e-3);
+  EXPECT_NEAR(r.q_at, -2.8973, 1e-3);
+}
+
+TEST(SimArm, NoPositionLimitViolationJustInsideTheLimit) {
+  // 2 mrad inside joint 4's upper limit, held there for a second: the motion goes on.
+  Vector7d q0 = pandaReadyPose();
+  q0[3] = -0.0718;
+  Bench b(SimArmConfig{}, q0);
+  RateLimitedPd pd;
+  for (int i = 0; i < 1000; ++i) {
+    ASSERT_TRUE(b.cycle([&](const ArmState& s) { return pd(s, q0, Vector7d::Zero()); }).ok())
+        << "cycle " << i << ": " << b.describe();
+  }
+  EXPECT_EQ(b.state().robot_mode, RobotMode::kMove);
+  EXPECT_NEAR(b.state().q[3], -0.0718, 5e-4);
+}
+
+TEST(SimArm, FciLimitsAreThePublishedOnes) {
+  // libfranka.md 5 ("Limits for Panda"), typed in again here rather than taken from the code.
+  const std::array<double, 7> q_min{-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973};
+  const std::array<double, 7> q_max{2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973};
+  EXPECT_EQ(kFciQMin, q_min);
+  EXPECT_EQ(kFciQMax, q_max);
 }
 
 TEST(SimArm, VelocityNeverExceedsItsLimitByMoreThanFivePercent) {

@@ -406,6 +406,19 @@ void SimArm::afterStep(TimeNs t_end) noexcept {
        (dq_.cwiseAbs().array() > dq_max_.array() * (1.0 + 1e-9)).any())) {
     abortMotion(ArmError::joint_velocity_violation);
   }
+  // Position limits: FCI stops a motion whose joint reaches its limit. The hard stop sits at the
+  // URDF's limit (the same figures for the fixtures' Panda); if it acted in this step, the
+  // joint would have passed it, so that counts as reaching it too.
+  if (mode_ == RobotMode::kMove && config_.joint_position_limits) {
+    Vector7d tau_stop;
+    world_.armLimitTorque(arm_, tau_stop);
+    bool reached = (tau_stop.cwiseAbs().array() > 1e-9).any();
+    for (int i = 0; i < kArmJoints; ++i) {
+      const auto j = static_cast<std::size_t>(i);
+      reached = reached || q_[i] >= kFciQMax[j] || q_[i] <= kFciQMin[j];
+    }
+    if (reached) abortMotion(ArmError::joint_position_limits_violation);
+  }
   if (mode_ == RobotMode::kMove && finish_after_step_) {
     mode_ = RobotMode::kIdle;  // motion_finished: the loop ends, the arm holds
     finish_after_step_ = false;

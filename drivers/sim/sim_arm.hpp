@@ -8,6 +8,10 @@
 //  - joint hard stops (Bullet joint limits); the drive's velocity cap at dq_max acting (the joint
 //    would have passed it in this step), or |dq| > dq_max -> joint_velocity_violation, which
 //    ends the motion like a reflex.
+//  - joint position limits at FCI's published values (libfranka.md 5, kFciQMin / kFciQMax): a
+//    joint that reaches one, or a hard stop (the URDF limits) that acts, in a motion ->
+//    joint_position_limits_violation, which ends the motion like a reflex before the stop has
+//    to hold the arm.
 //  - tau_ext_hat_filtered = lowpass(tau_J - (M ddq + C dq + g)) (one Newton-Euler pass of the
 //    same chain), ddq from the low-passed finite
 //    difference of dq; O_F_ext_hat_K = (J_O^T)^+ tau_ext at the EE; thresholds as
@@ -48,6 +52,14 @@ using controllers::ArmError;
 using controllers::ArmErrors;
 using controllers::RobotMode;
 
+/// The Panda's joint position limits as FCI enforces them [rad] (libfranka.md 5, Franka's
+/// "Limits for Panda"; the datasheet's ranges -166..166, -101..101, -166..166, -176..-4,
+/// -166..166, -1..215, -166..166 deg round to them).
+inline constexpr std::array<double, 7> kFciQMin{-2.8973, -1.7628, -2.8973, -3.0718,
+                                                -2.8973, -0.0175, -2.8973};
+inline constexpr std::array<double, 7> kFciQMax{2.8973, 1.7628, 2.8973, -0.0698,
+                                                2.8973, 3.7525, 2.8973};
+
 struct SimArmConfig {
   std::string base_link{"panda_link0"};  ///< the arm in the world, by its base link
   std::string ee_link;                   ///< EE = K frame; "" takes the world's (hand_frame)
@@ -60,6 +72,9 @@ struct SimArmConfig {
   double recovery_duration_s{0.3};  ///< automatic error recovery once at rest [s]
   double rest_velocity{1e-3};       ///< |dq| below this on every joint is "at rest" [rad/s]
   double brake_torque_factor{2.0};  ///< brake holding torque = factor * tau_max per joint
+  /// FCI's joint position limits (joint_position_limits_violation). Off only to test the hard
+  /// stops behind them.
+  bool joint_position_limits{true};
   controllers::CollisionThresholds thresholds{};
   /// The device's model, as deviceModel() builds it for this arm (shared: a bench that builds
   /// its arms' models from one parse per URDF hands it in); null: built at configure().
