@@ -56,10 +56,10 @@ const AvatarArmOutput& AvatarArmController::step(const ArmState& state,
     // No model evaluation on garbage: command nothing and let FCI's gravity compensation hold
     // the arm; the state machine resumes with the next finite state.
     out_.command.tau_J.fill(0.0);
-    out_.tau_cmd.setZero();
-    out_.tau_init.setZero();
-    out_.tau_na.setZero();
-    out_.tau_ca.setZero();
+    out_.terms.tau_cmd.setZero();
+    out_.terms.tau_init.setZero();
+    out_.terms.tau_na.setZero();
+    out_.terms.tau_ca.setZero();
     return out_;
   }
   out_.X_OH = model_->pose(data_, q, hand_);
@@ -125,10 +125,10 @@ const AvatarArmOutput& AvatarArmController::step(const ArmState& state,
   out_.stopped = out_.mode == AvatarArmMode::kStopped || out_.mode == AvatarArmMode::kRecovering;
 
   // --- torques -------------------------------------------------------------------------------
-  out_.tau_cmd.setZero();
-  out_.tau_init.setZero();
-  out_.tau_na.setZero();
-  out_.tau_ca.setZero();
+  out_.terms.tau_cmd.setZero();
+  out_.terms.tau_init.setZero();
+  out_.terms.tau_na.setZero();
+  out_.terms.tau_ca.setZero();
   if (out_.stopped) {
     // The arm refuses commands while stopped; send zero so the first accepted command after
     // recovery starts from rest (libfranka's advice: tau_d = 0 at start).
@@ -150,20 +150,21 @@ const AvatarArmOutput& AvatarArmController::step(const ArmState& state,
   const Vector7d tau_spring = O_J_H_.transpose() * (-(config_.stiffness.asDiagonal() * delta_p) -
                                                     config_.damping.asDiagonal() * dx);
   if (out_.mode == AvatarArmMode::kTeleop) {
-    out_.tau_cmd = tau_spring;
+    out_.terms.tau_cmd = tau_spring;
   } else {
-    out_.tau_init = tau_spring;
+    out_.terms.tau_init = tau_spring;
   }
 
   // tau_na: elbow pull toward the convenient pose, in the null space of J.
   const Vector7d tau_0 =
       config_.nullspace_stiffness * (config_.q_nullspace - q) - config_.nullspace_damping * dq;
-  out_.tau_na = projectToNullspace(O_J_H_, tau_0, config_.singularity_damping);
+  out_.terms.tau_na = projectToNullspace(O_J_H_, tau_0, config_.singularity_damping);
 
   // tau_ca: Coriolis from the model.
-  model_->coriolis(data_, q, dq, out_.tau_ca);
+  model_->coriolis(data_, q, dq, out_.terms.tau_ca);
 
-  const Vector7d tau_a = out_.tau_cmd + out_.tau_init + out_.tau_na + out_.tau_ca;  // eq. tau_a
+  const Vector7d tau_a = out_.terms.tau_cmd + out_.terms.tau_init + out_.terms.tau_na +
+                         out_.terms.tau_ca;  // eq. tau_a
   out_.command.tau_J = toArray(tau_a);
   out_.command.motion_finished = false;
   return out_;

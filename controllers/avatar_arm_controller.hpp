@@ -70,6 +70,16 @@ struct AvatarArmCommandInput {
   Isometry3d X_OH_goal{Isometry3d::Identity()};  ///< goal hand pose in the arm base O
 };
 
+/// The terms of eq. tau_a as one cycle computed them (the signals avatar/<side>/ctrl/*):
+/// tau_a = tau_cmd + tau_init + tau_na + tau_ca. tau_cmd is the spring in kTeleop, tau_init the
+/// same law toward the fading pose in kHold and kInit; all zero while stopped.
+struct AvatarArmTerms {
+  Vector7d tau_cmd{Vector7d::Zero()};   ///< [Nm]
+  Vector7d tau_init{Vector7d::Zero()};  ///< [Nm]
+  Vector7d tau_na{Vector7d::Zero()};    ///< null-space pull [Nm]
+  Vector7d tau_ca{Vector7d::Zero()};    ///< Coriolis [Nm]
+};
+
 struct AvatarArmOutput {
   ArmCommand command;  ///< tau_a, to the arm (gravity excluded)
   AvatarArmMode mode{AvatarArmMode::kHold};
@@ -81,10 +91,7 @@ struct AvatarArmOutput {
   double init_progress{0.0};  ///< fade s in [0, 1] (1 outside kInit once teleoperating)
   Isometry3d X_OH_d{Isometry3d::Identity()};  ///< the spring's equilibrium this cycle
   Isometry3d X_OH{Isometry3d::Identity()};    ///< measured hand pose
-  Vector7d tau_cmd{Vector7d::Zero()};
-  Vector7d tau_init{Vector7d::Zero()};
-  Vector7d tau_na{Vector7d::Zero()};
-  Vector7d tau_ca{Vector7d::Zero()};
+  AvatarArmTerms terms;
 };
 
 class AvatarArmController {

@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 
+#include <limits>
 #include <utility>
 
 #include "controllers/pose_math.hpp"
@@ -50,12 +51,14 @@ const OperatorArmOutput& OperatorArmController::step(const OperatorArmInput& in)
     // compensation holds the arm) and keep the last commanded pose for the avatar.
     out_.input_fault = true;
     out_.command.tau_J.fill(0.0);
-    out_.tau_cmd.setZero();
-    out_.tau_h.setZero();
-    out_.tau_lo.setZero();
-    out_.tau_la.setZero();
-    out_.tau_no.setZero();
-    out_.tau_co.setZero();
+    out_.terms.tau_cmd.setZero();
+    out_.terms.tau_h.setZero();
+    out_.terms.tau_lo.setZero();
+    out_.terms.tau_la.setZero();
+    out_.terms.tau_no.setZero();
+    out_.terms.tau_co.setZero();
+    out_.terms.alpha.setOnes();
+    out_.terms.q_avatar_pred.setConstant(std::numeric_limits<double>::quiet_NaN());
     return out_;
   }
   const Isometry3d X_OH = op_model_->pose(op_data_, q, op_hand_);
@@ -65,30 +68,30 @@ const OperatorArmOutput& OperatorArmController::step(const OperatorArmInput& in)
   out_.X_RH_d = config_.X_RO * X_OH;
 
   // tau_cmd = J^T F: sensor reading minus bias and mounted weight, moved into H.
-  out_.tau_cmd.setZero();
+  out_.terms.tau_cmd.setZero();
   out_.H_F_human.setZero();
   if (ft_ok) {
     const Isometry3d X_OS = op_model_->pose(op_data_, q, op_sensor_);
     const Vector3d g_S = X_OS.linear().transpose() * op_model_->gravity_O();
     const Vector6d S_F = config_.ft_calibration.compensate(S_F_raw, g_S);
     out_.H_F_human = wrenchToFrame(S_F, X_OS.inverse() * X_OH);
-    out_.tau_cmd = config_.force_gain * (H_J_O_.transpose() * out_.H_F_human);
+    out_.terms.tau_cmd = config_.force_gain * (H_J_O_.transpose() * out_.H_F_human);
   }
 
   // tau_h: the avatar's wrench, already in H.
-  out_.tau_h.setZero();
+  out_.terms.tau_h.setZero();
   if (wrench_ok) {
-    out_.tau_h = config_.feedback_gain * (H_J_O_.transpose() * in.H_F_avatar);
+    out_.terms.tau_h = config_.feedback_gain * (H_J_O_.transpose() * in.H_F_avatar);
   }
 
   // tau_lo and alpha on the operator's own joints.
   const LimitAvoidanceResult lo =
       limitAvoidance(q, dq, op_model_->limits(), config_.operator_limits);
-  out_.tau_lo = lo.tau_lo;
-  out_.alpha = lo.alpha;
+  out_.terms.tau_lo = lo.tau_lo;
+  out_.terms.alpha = lo.alpha;
 
   // tau_la: predictive avatar model.
-  out_.tau_la.setZero();
+  out_.terms.tau_la.setZero();
   out_.tau_la_model.setZero();
   if (config_.predictive_model && q_avatar_ok) {
     // The commanded pose in the avatar arm's base: X_AH = X_RA^-1 X_RH.
@@ -97,7 +100,7 @@ const OperatorArmOutput& OperatorArmController::step(const OperatorArmInput& in)
     for (int k = 0; k < config_.ik_iterations; ++k) {
       q_pred += av_model_->ikStep(av_data_, q_pred, X_AH_d, av_hand_, config_.ik_lambda);
     }
-    out_.q_avatar_pred = q_pred;
+    out_.terms.q_avatar_pred = q_pred;
     out_.dq_avatar_pred = dq_avatar_filter_.update(q_pred);
     const LimitAvoidanceResult la =
         limitAvoidance(q_pred, out_.dq_avatar_pred, av_model_->limits(), config_.avatar_limits);
@@ -109,23 +112,25 @@ const OperatorArmOutput& OperatorArmController::step(const OperatorArmInput& in)
       const Matrix6d JJt = H_J_A_ * H_J_A_.transpose() +
                            config_.pinv_lambda * config_.pinv_lambda * Matrix6d::Identity();
       const Vector6d H_F_la = JJt.ldlt().solve(H_J_A_ * out_.tau_la_model);
-      out_.tau_la = H_J_O_.transpose() * H_F_la;  // eq. tau_la
+      out_.terms.tau_la = H_J_O_.transpose() * H_F_la;  // eq. tau_la
     }
   } else {
     dq_avatar_filter_.reset();
+    out_.terms.q_avatar_pred.setConstant(std::numeric_limits<double>::quiet_NaN());
   }
 
   // tau_no: elbow pull in the null space of the hand Jacobian (body Jacobian: same null space
   // as the zero Jacobian).
   const Vector7d tau_0 =
       config_.nullspace_stiffness * (config_.q_nullspace - q) - config_.nullspace_damping * dq;
-  out_.tau_no = projectToNullspace(H_J_O_, tau_0, config_.nullspace_lambda);
+  out_.terms.tau_no = projectToNullspace(H_J_O_, tau_0, config_.nullspace_lambda);
 
   // tau_co.
-  op_model_->coriolis(op_data_, q, dq, out_.tau_co);
+  op_model_->coriolis(op_data_, q, dq, out_.terms.tau_co);
 
-  const Vector7d tau_o = out_.alpha.cwiseProduct(out_.tau_cmd) + out_.tau_h + out_.tau_lo +
-                         out_.tau_la + out_.tau_no + out_.tau_co;  // eq. tau_o
+  const Vector7d tau_o = out_.terms.alpha.cwiseProduct(out_.terms.tau_cmd) + out_.terms.tau_h +
+                         out_.terms.tau_lo + out_.terms.tau_la + out_.terms.tau_no +
+                         out_.terms.tau_co;  // eq. tau_o
   out_.command.tau_J = toArray(tau_o);
   out_.command.motion_finished = false;
   return out_;

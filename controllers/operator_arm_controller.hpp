@@ -25,6 +25,7 @@
 // Real-time: step() is noexcept and allocation-free.
 #pragma once
 
+#include <limits>
 #include <memory>
 #include <string_view>
 
@@ -68,20 +69,28 @@ struct OperatorArmInput {
   bool q_avatar_valid{false};
 };
 
+/// The terms of eq. tau_o as one cycle computed them (the signals operator/<side>/ctrl/*):
+/// tau_o = alpha tau_cmd + tau_h + tau_lo + tau_la + tau_no + tau_co, element-wise in alpha.
+struct OperatorArmTerms {
+  Vector7d tau_cmd{Vector7d::Zero()};  ///< J^T F, before alpha [Nm]
+  Vector7d alpha{Vector7d::Ones()};    ///< per-joint scale of tau_cmd, in [0, 1]
+  Vector7d tau_h{Vector7d::Zero()};    ///< rendered avatar wrench [Nm]
+  Vector7d tau_lo{Vector7d::Zero()};   ///< the operator arm's own limit avoidance [Nm]
+  Vector7d tau_la{Vector7d::Zero()};   ///< the predictive avatar model's avoidance [Nm]
+  Vector7d tau_no{Vector7d::Zero()};   ///< null-space pull [Nm]
+  Vector7d tau_co{Vector7d::Zero()};   ///< Coriolis [Nm]
+  /// Predicted next avatar joints [rad]; NaN in a cycle without a prediction (model off, no
+  /// avatar joints received).
+  Vector7d q_avatar_pred{Vector7d::Constant(std::numeric_limits<double>::quiet_NaN())};
+};
+
 struct OperatorArmOutput {
   ArmCommand command;                         ///< tau_o, to the arm (gravity excluded)
   Isometry3d X_RH_d{Isometry3d::Identity()};  ///< commanded hand pose for the avatar, in R
   Vector6d H_F_human{Vector6d::Zero()};       ///< operator's compensated wrench in H [N, Nm]
-  Vector7d tau_cmd{Vector7d::Zero()};         ///< before alpha
-  Vector7d alpha{Vector7d::Ones()};
-  Vector7d tau_h{Vector7d::Zero()};
-  Vector7d tau_lo{Vector7d::Zero()};
-  Vector7d tau_la{Vector7d::Zero()};
-  Vector7d tau_la_model{Vector7d::Zero()};  ///< avoidance torque on the avatar model
-  Vector7d tau_no{Vector7d::Zero()};
-  Vector7d tau_co{Vector7d::Zero()};
-  Vector7d q_avatar_pred{Vector7d::Zero()};   ///< predicted next avatar joints [rad]
-  Vector7d dq_avatar_pred{Vector7d::Zero()};  ///< their filtered derivative [rad/s]
+  OperatorArmTerms terms;
+  Vector7d tau_la_model{Vector7d::Zero()};    ///< avoidance torque on the avatar model [Nm]
+  Vector7d dq_avatar_pred{Vector7d::Zero()};  ///< filtered derivative of q_avatar_pred [rad/s]
   /// Some input was not finite this cycle and was left out: the arm state (then the command is
   /// zero torque and X_RH_d keeps its last value), the F/T sample (no tau_cmd), the avatar's
   /// wrench (no tau_h) or joints (no tau_la).

@@ -59,8 +59,8 @@ TEST_F(AvatarArm, StartsHoldingWhereTheArmIs) {
   const AvatarArmOutput& out = run({});
   EXPECT_EQ(out.mode, AvatarArmMode::kHold);
   EXPECT_TRUE(out.X_OH_d.isApprox(reference.pose(ref_data, q, hand), 1e-12));
-  EXPECT_NEAR(out.tau_init.norm(), 0.0, 1e-9);  // at the equilibrium and at rest: no spring
-  EXPECT_NEAR(out.tau_cmd.norm(), 0.0, 1e-12);
+  EXPECT_NEAR(out.terms.tau_init.norm(), 0.0, 1e-9);  // at the equilibrium and at rest: no spring
+  EXPECT_NEAR(out.terms.tau_cmd.norm(), 0.0, 1e-12);
 }
 
 TEST_F(AvatarArm, FadesLinearlyOverThreeSecondsThenFollows) {
@@ -77,13 +77,13 @@ TEST_F(AvatarArm, FadesLinearlyOverThreeSecondsThenFollows) {
   EXPECT_NEAR(
       (mid.X_OH_d.translation() - (X_start.translation() + Vector3d(0.05, -0.02, 0.01))).norm(),
       0.0, 1e-9);
-  EXPECT_NEAR(mid.tau_cmd.norm(), 0.0, 1e-12);  // during the fade the spring is tau_init
-  EXPECT_GT(mid.tau_init.norm(), 1.0);
+  EXPECT_NEAR(mid.terms.tau_cmd.norm(), 0.0, 1e-12);  // during the fade the spring is tau_init
+  EXPECT_GT(mid.terms.tau_init.norm(), 1.0);
   for (int k = 0; k < 1500; ++k) run(in);
   const AvatarArmOutput& done = run(in);
   EXPECT_EQ(done.mode, AvatarArmMode::kTeleop);
   EXPECT_TRUE(done.X_OH_d.isApprox(X_goal, 1e-12));
-  EXPECT_NEAR(done.tau_init.norm(), 0.0, 1e-12);
+  EXPECT_NEAR(done.terms.tau_init.norm(), 0.0, 1e-12);
 }
 
 TEST_F(AvatarArm, SpringTorqueIsJacobianTransposeOfStiffnessTimesError) {
@@ -109,7 +109,7 @@ TEST_F(AvatarArm, SpringTorqueIsJacobianTransposeOfStiffnessTimesError) {
   const Jacobian J = test::numericZeroJacobian(reference, ref_data, q, hand);
   Vector7d coriolis;
   reference.coriolis(ref_data, q, Vector7d::Zero(), coriolis);
-  EXPECT_NEAR((out.tau_cmd - J.transpose() * F).norm(), 0.0, 1e-5);
+  EXPECT_NEAR((out.terms.tau_cmd - J.transpose() * F).norm(), 0.0, 1e-5);
   EXPECT_NEAR((toVector(out.command.tau_J) - J.transpose() * F).norm(), 0.0, 1e-5);
 }
 
@@ -122,7 +122,7 @@ TEST_F(AvatarArm, NullspacePullDoesNotPushTheHand) {
   EXPECT_GT(tau_0.norm(), 1.0);
   // The hand wrench this torque would exert (least squares) is near zero relative to tau_0's.
   const Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> JT(J.transpose());
-  const Vector6d F_na = JT.solve(out.tau_na);
+  const Vector6d F_na = JT.solve(out.terms.tau_na);
   const Vector6d F_0 = JT.solve(tau_0);
   EXPECT_LT(F_na.norm(), 0.01 * F_0.norm());
 }

@@ -63,6 +63,7 @@ void expectSameResult(const ScenarioResult& a, const ScenarioResult& b) {
   EXPECT_EQ(a.file, b.file);
   EXPECT_EQ(a.seed, b.seed);
   EXPECT_EQ(a.completed, b.completed);
+  EXPECT_EQ(a.negative_control, b.negative_control);
   EXPECT_EQ(a.error, b.error);
   EXPECT_TRUE(same(a.duration_s, b.duration_s));
   EXPECT_TRUE(same(a.simulated_s, b.simulated_s));
@@ -77,6 +78,7 @@ void expectSameResult(const ScenarioResult& a, const ScenarioResult& b) {
     EXPECT_EQ(x.type, y.type);
     EXPECT_EQ(x.description, y.description);
     EXPECT_EQ(x.passed, y.passed);
+    EXPECT_EQ(x.expect_fail, y.expect_fail);
     EXPECT_EQ(x.expected, y.expected);
     EXPECT_EQ(x.actual, y.actual);
     ASSERT_EQ(x.t.has_value(), y.t.has_value());
@@ -211,6 +213,7 @@ ScenarioResult richResult() {
   r.simulated_s = std::nan("");
   r.wall_s = -0.0;
   r.recording = "";
+  r.negative_control = true;
   r.figures = {{"", HUGE_VAL, ""},
                {"neg inf", -HUGE_VAL, "m"},
                {"tiny", 5e-324, "s"},
@@ -220,6 +223,7 @@ ScenarioResult richResult() {
   with_t.type = "reflex";
   with_t.description = "";
   with_t.passed = true;
+  with_t.expect_fail = true;
   with_t.expected = "\"quoted\"";
   with_t.actual = "";
   with_t.t = 0.1 + 0.2;
@@ -238,12 +242,13 @@ ScenarioResult richResult() {
 
 TEST(ResultWire, EmptyResultLayoutByHand) {
   // Payload: name, file (8 + 8: empty strings), seed (8), completed (1), error (8), three
-  // doubles (24), criteria count (8), figures count (8), recording (8) = 81 bytes.
+  // doubles (24), criteria count (8), figures count (8), recording (8), negative_control (1)
+  // = 82 bytes.
   const std::string bytes = hil::cli::serializeResult(ScenarioResult{});
-  ASSERT_EQ(bytes.size(), 8u + 8u + 81u);
+  ASSERT_EQ(bytes.size(), 8u + 8u + 82u);
   EXPECT_EQ(bytes.substr(0, 8), "HILRES01");
-  EXPECT_EQ(bytes.substr(8, 8), std::string("\x51\0\0\0\0\0\0\0", 8));  // 81, little-endian
-  EXPECT_EQ(bytes.substr(16), std::string(81, '\0'));                   // every field zero or empty
+  EXPECT_EQ(bytes.substr(8, 8), std::string("\x52\0\0\0\0\0\0\0", 8));  // 82, little-endian
+  EXPECT_EQ(bytes.substr(16), std::string(82, '\0'));                   // every field zero or empty
   ScenarioResult seeded;
   seeded.seed = 0x0102030405060708ull;
   seeded.completed = true;
@@ -252,13 +257,13 @@ TEST(ResultWire, EmptyResultLayoutByHand) {
 }
 
 TEST(ResultWire, ManySmallestCriteriaFitTheSizeBound) {
-  // An empty criterion takes 58 bytes: id, type, description, expected, actual (5 x 8),
-  // passed and has_t (2), an empty figure list (8), line and column (2 x 4). A record of
+  // An empty criterion takes 59 bytes: id, type, description, expected, actual (5 x 8),
+  // passed, has_t and expect_fail (3), an empty figure list (8), line and column (2 x 4). A record of
   // nothing but such criteria must pass the decoder's "count fits in the rest" check.
   ScenarioResult r;
   r.criteria.resize(1000);
   const std::string bytes = hil::cli::serializeResult(r);
-  EXPECT_EQ(bytes.size(), 8u + 8u + 81u + 1000u * 58u);
+  EXPECT_EQ(bytes.size(), 8u + 8u + 82u + 1000u * 59u);
   EXPECT_EQ(hil::cli::deserializeResult(bytes).criteria.size(), 1000u);
 }
 

@@ -96,10 +96,10 @@ TEST_F(Fixture, TauCmdIsJacobianTransposeOfTheCompensatedHandWrench) {
   const OperatorArmOutput& out = c.step(in);
   EXPECT_NEAR((out.H_F_human - H_F_human).norm(), 0.0, 1e-9);
   const Jacobian H_J = numericBodyJacobian(ref, ref_data, q, hand);
-  EXPECT_NEAR((out.tau_cmd - H_J.transpose() * H_F_human).norm(), 0.0, 1e-5);
-  EXPECT_TRUE(out.alpha.isOnes());
+  EXPECT_NEAR((out.terms.tau_cmd - H_J.transpose() * H_F_human).norm(), 0.0, 1e-5);
+  EXPECT_TRUE(out.terms.alpha.isOnes());
   // Nothing else acts at rest, away from limits, with no avatar data: tau_o = tau_cmd.
-  EXPECT_NEAR((toVector(out.command.tau_J) - out.tau_cmd).norm(), 0.0, 1e-9);
+  EXPECT_NEAR((toVector(out.command.tau_J) - out.terms.tau_cmd).norm(), 0.0, 1e-9);
 }
 
 TEST_F(Fixture, TauHRendersTheAvatarWrench) {
@@ -110,7 +110,7 @@ TEST_F(Fixture, TauHRendersTheAvatarWrench) {
   in.H_F_avatar << 0, 0, -12, 0, 0.3, 0;  // the avatar's table pushes its palm
   const OperatorArmOutput& out = c.step(in);
   const Jacobian H_J = numericBodyJacobian(ref, ref_data, q, hand);
-  EXPECT_NEAR((out.tau_h - H_J.transpose() * in.H_F_avatar).norm(), 0.0, 1e-5);
+  EXPECT_NEAR((out.terms.tau_h - H_J.transpose() * in.H_F_avatar).norm(), 0.0, 1e-5);
 }
 
 TEST_F(Fixture, AlphaRemovesTauCmdAtAJointHalfwayIntoItsLimitZone) {
@@ -121,11 +121,11 @@ TEST_F(Fixture, AlphaRemovesTauCmdAtAJointHalfwayIntoItsLimitZone) {
   in.ft_valid = true;
   in.ft.S_F = {0, 0, 10, 0, 0, 0};
   const OperatorArmOutput& out = c.step(in);
-  EXPECT_NEAR(out.alpha[3], 0.0, 1e-12);
-  EXPECT_NEAR(out.tau_lo[3], -5.7296, 1e-4);  // beta_p (1/5deg - 1/10deg)
+  EXPECT_NEAR(out.terms.alpha[3], 0.0, 1e-12);
+  EXPECT_NEAR(out.terms.tau_lo[3], -5.7296, 1e-4);  // beta_p (1/5deg - 1/10deg)
   const Vector7d tau = toVector(out.command.tau_J);
-  EXPECT_NEAR(tau[3], out.tau_lo[3] + out.tau_co[3], 1e-9);   // tau_cmd gone at joint 4
-  EXPECT_NEAR(tau[0], out.tau_cmd[0] + out.tau_co[0], 1e-9);  // untouched at joint 1
+  EXPECT_NEAR(tau[3], out.terms.tau_lo[3] + out.terms.tau_co[3], 1e-9);   // tau_cmd gone at joint 4
+  EXPECT_NEAR(tau[0], out.terms.tau_cmd[0] + out.terms.tau_co[0], 1e-9);  // untouched at joint 1
 }
 
 TEST_F(Fixture, PredictiveModelFindsTheCommandedAvatarPoseAndWarnsOfItsLimit) {
@@ -144,30 +144,30 @@ TEST_F(Fixture, PredictiveModelFindsTheCommandedAvatarPoseAndWarnsOfItsLimit) {
   in.q_avatar[1] += 0.03;
   const OperatorArmOutput& out = c.step(in);
   // The prediction reaches the commanded hand pose (its joints may differ in the null space).
-  EXPECT_NEAR((ref.pose(ref_data, out.q_avatar_pred, hand).translation() -
+  EXPECT_NEAR((ref.pose(ref_data, out.terms.q_avatar_pred, hand).translation() -
                ref.pose(ref_data, q, hand).translation())
                   .norm(),
               0.0, 1e-5);
   // Joint 1 of the prediction is inside the 10 deg zone, so the avoidance acts on it.
-  ASSERT_LT(ref.limits().q_max[0] - out.q_avatar_pred[0], 10 * kDeg);
+  ASSERT_LT(ref.limits().q_max[0] - out.terms.q_avatar_pred[0], 10 * kDeg);
   // Limit avoidance on the prediction, by hand: beta_p (1/d - 1/10deg), pushing down.
-  const double d = ref.limits().q_max[0] - out.q_avatar_pred[0];
+  const double d = ref.limits().q_max[0] - out.terms.q_avatar_pred[0];
   EXPECT_NEAR(out.tau_la_model[0], -(1.0 / d - 1.0 / (10 * kDeg)), 1e-9);
   // tau_la = J_O^T (J_A^T)^+ tau_la-model, with a second pseudo-inverse (complete orthogonal
   // decomposition, undamped) and finite-difference Jacobians.
-  const Jacobian J_A = numericBodyJacobian(ref, ref_data, out.q_avatar_pred, hand);
+  const Jacobian J_A = numericBodyJacobian(ref, ref_data, out.terms.q_avatar_pred, hand);
   const Jacobian J_O = numericBodyJacobian(ref, ref_data, q, hand);
   const Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> JAt(J_A.transpose());
   const Vector6d F_la = JAt.solve(out.tau_la_model);
   const Vector7d expected = J_O.transpose() * F_la;
-  EXPECT_NEAR((out.tau_la - expected).norm(), 0.0, 0.02 * expected.norm());
+  EXPECT_NEAR((out.terms.tau_la - expected).norm(), 0.0, 0.02 * expected.norm());
   // It pushes the operator's hand so as to move joint 1 away from the limit: the joint-space
   // torque, seen through the shared hand frame, has a negative joint-1 component.
-  EXPECT_LT(out.tau_la[0], 0.0);
+  EXPECT_LT(out.terms.tau_la[0], 0.0);
   // Without the model: no tau_la.
   OperatorArmController off(model(), "ft_sensor_frame", "hand_frame", model(), "hand_frame",
                             quietConfig());
-  EXPECT_TRUE(off.step(in).tau_la.isZero());
+  EXPECT_TRUE(off.step(in).terms.tau_la.isZero());
 }
 
 TEST_F(Fixture, ElbowPullStaysInTheNullSpace) {
@@ -179,8 +179,8 @@ TEST_F(Fixture, ElbowPullStaysInTheNullSpace) {
   const Jacobian H_J = numericBodyJacobian(ref, ref_data, q, hand);
   const Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> JT(H_J.transpose());
   const Vector7d tau_0 = 3.0 * (cfg.q_nullspace - q);
-  EXPECT_LT(Vector6d(JT.solve(out.tau_no)).norm(), 0.01 * Vector6d(JT.solve(tau_0)).norm());
-  EXPECT_GT(out.tau_no.norm(), 0.1);
+  EXPECT_LT(Vector6d(JT.solve(out.terms.tau_no)).norm(), 0.01 * Vector6d(JT.solve(tau_0)).norm());
+  EXPECT_GT(out.terms.tau_no.norm(), 0.1);
 }
 
 }  // namespace
@@ -204,9 +204,9 @@ TEST_F(Fixture, NonFiniteInputNeverReachesTheTorque) {
   const OperatorArmOutput& out = c.step(in);
   EXPECT_TRUE(out.input_fault);
   EXPECT_TRUE(toVector(out.command.tau_J).allFinite());
-  EXPECT_TRUE(out.tau_cmd.isZero());
-  EXPECT_TRUE(out.tau_h.isZero());
-  EXPECT_TRUE(out.tau_la.isZero());
+  EXPECT_TRUE(out.terms.tau_cmd.isZero());
+  EXPECT_TRUE(out.terms.tau_h.isZero());
+  EXPECT_TRUE(out.terms.tau_la.isZero());
   const Isometry3d X_last = out.X_RH_d;
   in = input();
   in.arm.dq[1] = std::nan("");

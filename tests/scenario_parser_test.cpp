@@ -107,6 +107,31 @@ const std::vector<BadFile>& badFiles() {
        "scenario: t\nduration: \"10\"\nworld: worlds/test-world.yaml\n" + kTail,
        std::nullopt,
        {{2, 11, "must be a number"}}},
+      // --- expect: a negative control names criteria. "expect: {fail: [within_limits-1, " is
+      // 33 characters: the misspelt id starts in column 34.
+      {"ExpectNamesAnUnknownCriterion",
+       framed("") + "expect: {fail: [within_limits-1, within_limit-1]}\n",
+       1,
+       {{6, 34,
+         "expect: fail: no criterion has the id 'within_limit-1' (did you mean "
+         "'within_limits-1'?)"}}},
+      {"ExpectListsACriterionTwice",
+       framed("") + "expect: {fail: [within_limits-1, within_limits-1]}\n",
+       1,
+       {{6, 34, "criterion 'within_limits-1' is listed twice"}}},
+      {"ExpectFailIsAListOfIds",
+       framed("") + "expect: {fail: within_limits-1, pass: []}\n",
+       2,
+       {{6, 16, "expect: fail must be a list of one or more criterion ids"},
+        {6, 33, "unknown key 'pass'"}}},
+      {"ExpectFailIsNotEmpty",
+       framed("") + "expect: {fail: []}\n",
+       1,
+       {{6, 16, "must be a list of one or more criterion ids"}}},
+      {"ExpectWithoutFail",
+       framed("") + "expect: {}\n",
+       1,
+       {{6, 9, "missing required key 'fail'"}}},
       {"OutOfRangeDuration",
        "scenario: t\nduration: -1\nworld: worlds/test-world.yaml\n" + kTail,
        std::nullopt,
@@ -725,6 +750,20 @@ TEST(ScenarioParser, FullFileReadsEveryValue) {
   EXPECT_FALSE(signal.min.has_value());
   EXPECT_EQ(signal.max, 0.25);
   EXPECT_EQ(s.criteria[10].id, "signal-11");
+}
+
+TEST(ScenarioParser, ExpectFailNamesTheControlsCriteria) {
+  const ParseResult r = parseScenarioText(
+      headed("criteria:\n  - {id: safe, type: within_limits, arm: all}\n"
+             "  - {type: no_reflex, arm: all}\n  - {type: no_reflex, arm: avatar/right}\n"
+             "expect: {fail: [no_reflex-3, safe]}\n"),
+      kInlineFile);
+  ASSERT_TRUE(r.ok()) << dump(r.errors);
+  EXPECT_TRUE(r.scenario->has_expect);
+  EXPECT_EQ(r.scenario->expect_fail, (std::vector<std::string>{"no_reflex-3", "safe"}));
+  const ParseResult plain = parseScenarioText(framed(""), kInlineFile);
+  ASSERT_TRUE(plain.ok()) << dump(plain.errors);
+  EXPECT_FALSE(plain.scenario->has_expect);
 }
 
 TEST(ScenarioParser, MarkEventsAnchorCriteria) {

@@ -19,9 +19,11 @@ const SignalInfo* find(const std::vector<SignalInfo>& signals, const std::string
 TEST(ScenarioSignals, EverythingSimulated) {
   const auto signals = listSignals(Stations{});
   // Per operator side: arm 7 (q, dq, tau_J, tau_c, tau_ext, mode, palm_pose), ft 2, glove 4,
-  // human 4 = 17. Per avatar side: arm 9 (the 7 + palm_pose_d, controller_mode), ft 2, hand 3
-  // = 14. Link: 5 per direction. 2 * 17 + 2 * 14 + 2 * 5 = 72.
-  EXPECT_EQ(signals.size(), 72U);
+  // human 4, ctrl 8 (tau_cmd, tau_h, tau_lo, tau_la, tau_no, tau_co, alpha, q_avatar_pred) = 25.
+  // Per avatar side: arm 9 (the 7 + palm_pose_d, controller_mode), ft 2, hand 3, ctrl 5
+  // (tau_cmd, tau_init, tau_na, tau_ca, state) = 19. Link: 5 per direction.
+  // 2 * 25 + 2 * 19 + 2 * 5 = 98.
+  EXPECT_EQ(signals.size(), 98U);
   EXPECT_TRUE(std::is_sorted(signals.begin(), signals.end(),
                              [](const auto& a, const auto& b) { return a.name < b.name; }));
   for (const char* name : {"avatar/right/arm/q", "avatar/right/arm/tau_c", "avatar/right/arm/mode",
@@ -47,6 +49,33 @@ TEST(ScenarioSignals, EverythingSimulated) {
   EXPECT_EQ(find(signals, "avatar/right/hand/current")->size, 9U);
   EXPECT_EQ(find(signals, "avatar/left/hand/current")->size, 5U);
   EXPECT_EQ(find(signals, "operator/left/glove/angle")->size, 20U);
+
+  // The controllers' terms: the paper's symbols, 7 joint values each, at the arms' 1 kHz.
+  for (const char* side : {"left", "right"}) {
+    const std::string op = std::string("operator/") + side + "/ctrl/";
+    for (const char* term :
+         {"tau_cmd", "tau_h", "tau_lo", "tau_la", "tau_no", "tau_co", "alpha", "q_avatar_pred"}) {
+      const SignalInfo* s = find(signals, op + term);
+      ASSERT_NE(s, nullptr) << op + term;
+      EXPECT_EQ(s->size, 7U) << op + term;
+      EXPECT_EQ(s->rate_hz, 1000.0) << op + term;
+    }
+    const std::string av = std::string("avatar/") + side + "/ctrl/";
+    for (const char* term : {"tau_cmd", "tau_init", "tau_na", "tau_ca"}) {
+      const SignalInfo* s = find(signals, av + term);
+      ASSERT_NE(s, nullptr) << av + term;
+      EXPECT_EQ(s->size, 7U) << av + term;
+      EXPECT_EQ(s->unit, "Nm") << av + term;
+      EXPECT_EQ(s->rate_hz, 1000.0) << av + term;
+    }
+    ASSERT_NE(find(signals, av + "state"), nullptr);
+    EXPECT_EQ(find(signals, av + "state")->size, 1U);
+  }
+  EXPECT_EQ(find(signals, "operator/right/ctrl/tau_lo")->unit, "Nm");
+  EXPECT_EQ(find(signals, "operator/right/ctrl/alpha")->unit, "1");
+  EXPECT_EQ(find(signals, "operator/right/ctrl/q_avatar_pred")->unit, "rad");
+  EXPECT_EQ(find(signals, "avatar/right/ctrl/tau_lo"), nullptr);      // the operator's term
+  EXPECT_EQ(find(signals, "operator/right/ctrl/tau_init"), nullptr);  // the avatar's
 }
 
 TEST(ScenarioSignals, AbsentAndRealDevices) {
@@ -58,10 +87,12 @@ TEST(ScenarioSignals, AbsentAndRealDevices) {
   stations.avatar.hands[static_cast<std::size_t>(Side::kRight)] =
       DeviceBinding{DeviceBinding::Kind::kReal, "smp+can://can0?module=12", {}};
   const auto signals = listSignals(stations);
-  // 72 - avatar left arm (9) - avatar left ft (2) - operator right human (4: a real arm, a real
-  // person) = 57.
-  EXPECT_EQ(signals.size(), 57U);
+  // 98 - avatar left arm (9) and its controller (5) - avatar left ft (2) - operator right human
+  // (4: a real arm, a real person) = 78. The real operator arm keeps its controller's terms.
+  EXPECT_EQ(signals.size(), 78U);
   EXPECT_EQ(find(signals, "avatar/left/arm/q"), nullptr);
+  EXPECT_EQ(find(signals, "avatar/left/ctrl/tau_cmd"), nullptr);
+  EXPECT_NE(find(signals, "operator/right/ctrl/tau_lo"), nullptr);
   EXPECT_NE(find(signals, "avatar/left/hand/position"), nullptr);
   EXPECT_EQ(find(signals, "operator/right/human/force"), nullptr);
   EXPECT_NE(find(signals, "operator/right/arm/q"), nullptr);
@@ -72,6 +103,12 @@ TEST(ScenarioSignals, NameForm) {
   EXPECT_FALSE(signalNameError("avatar/right/arm/q").has_value());
   EXPECT_FALSE(signalNameError("link/down/delay").has_value());
   EXPECT_FALSE(signalNameError("operator/left/human/force").has_value());
+  EXPECT_FALSE(signalNameError("operator/left/ctrl/tau_lo").has_value());
+  EXPECT_FALSE(signalNameError("avatar/right/ctrl/state").has_value());
+  EXPECT_TRUE(signalNameError("operator/left/ctrl/tau_x").has_value());
+  // tau_cmd is both controllers' quantity: listed once.
+  const std::string known = *signalNameError("operator/left/ctrl/tau_x");
+  EXPECT_EQ(known.find("tau_cmd"), known.rfind("tau_cmd")) << known;
   for (const char* bad :
        {"", "avatar", "avatar/right/q", "avatar/right/arm/q/x", "robot/right/arm/q",
         "avatar/middle/arm/q", "avatar/right/leg/q", "avatar/right/arm/qq", "link/up",

@@ -301,6 +301,8 @@ std::string progressLine(std::size_t done, std::size_t total, const ScenarioResu
                      (r.passed() ? "PASS" : "FAIL") + " " + fixedNumber(r.wall_s, 1) + " s";
   if (!r.completed) {
     line += " (broke off: " + terminalSafe(r.error.empty() ? "no reason given" : r.error) + ")";
+  } else if (!r.passed() && r.negative_control) {
+    line += " (" + terminalSafe(r.expectationMismatch()) + ")";
   } else if (!r.passed()) {
     std::size_t failed = 0;
     for (const auto& c : r.criteria) failed += c.passed ? 0 : 1;
@@ -430,9 +432,11 @@ std::string serializeResult(const ScenarioResult& r) {
     w.figures(c.figures);
     w.i32(c.line);
     w.i32(c.column);
+    w.boolean(c.expect_fail);
   }
   w.figures(r.figures);
   w.str(r.recording);
+  w.boolean(r.negative_control);
   const std::string payload = w.take();
   Writer frame;
   std::string out(kMagic);
@@ -468,10 +472,10 @@ ScenarioResult deserializeResult(std::string_view bytes) {
   r.duration_s = in.f64();
   r.simulated_s = in.f64();
   r.wall_s = in.f64();
-  // The smallest criterion: 5 empty strings (id, type, description, expected, actual), 2
-  // bools (passed, has_t; no t), an empty figure list and 2 ints. A lower bound, or valid
-  // records with many small criteria would be refused.
-  r.criteria.resize(in.count(5 * 8 + 2 + 8 + 2 * 4));
+  // The smallest criterion: 5 empty strings (id, type, description, expected, actual), 3
+  // bools (passed, has_t, expect_fail; no t), an empty figure list and 2 ints. A lower bound,
+  // or valid records with many small criteria would be refused.
+  r.criteria.resize(in.count(5 * 8 + 3 + 8 + 2 * 4));
   for (CriterionResult& c : r.criteria) {
     c.id = in.str();
     c.type = in.str();
@@ -483,9 +487,11 @@ ScenarioResult deserializeResult(std::string_view bytes) {
     c.figures = in.figures();
     c.line = in.i32();
     c.column = in.i32();
+    c.expect_fail = in.boolean();
   }
   r.figures = in.figures();
   r.recording = in.str();
+  r.negative_control = in.boolean();
   in.end();
   return r;
 }

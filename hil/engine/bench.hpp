@@ -88,6 +88,10 @@ struct SideSignals {
   SignalId hand_position, hand_position_c, hand_current;
   SignalId glove_angle, glove_flexion, glove_brake, glove_brake_engaged;
   SignalId human_force, human_torque, human_target, human_flexion;
+  // The controllers' terms (ctrl/*): operator eq. tau_o, avatar eq. tau_a.
+  SignalId op_tau_cmd, op_tau_h, op_tau_lo, op_tau_la, op_tau_no, op_tau_co, op_alpha,
+      op_q_avatar_pred;
+  SignalId av_tau_cmd, av_tau_init, av_tau_na, av_tau_ca, av_state;
 };
 
 struct LinkSignals {

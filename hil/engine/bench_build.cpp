@@ -311,6 +311,10 @@ void Bench::buildStations() {
       if (op_opts.force_gain) cfg.arm.force_gain = *op_opts.force_gain;
       if (op_opts.feedback_gain) cfg.arm.feedback_gain = *op_opts.feedback_gain;
       if (op_opts.hand_feedback) cfg.hand_feedback = *op_opts.hand_feedback;
+      if (op_opts.limit_avoidance_gain) {
+        cfg.arm.operator_limits.beta_p *= *op_opts.limit_avoidance_gain;
+        cfg.arm.operator_limits.beta_v *= *op_opts.limit_avoidance_gain;
+      }
       if (op_opts.limit_avoidance && !*op_opts.limit_avoidance) {
         // Off: no avoidance torque and no scaling of tau_cmd (zero-width activation bands).
         cfg.arm.operator_limits.beta_p = cfg.arm.operator_limits.beta_v = 0.0;

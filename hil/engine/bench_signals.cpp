@@ -54,6 +54,22 @@ void Bench::buildSignals() {
     g.human_torque = bus_.find(p + "human/torque");
     g.human_target = bus_.find(p + "human/target");
     g.human_flexion = bus_.find(p + "human/flexion");
+    if (s->station == Station::kOperator) {
+      g.op_tau_cmd = bus_.find(p + "ctrl/tau_cmd");
+      g.op_tau_h = bus_.find(p + "ctrl/tau_h");
+      g.op_tau_lo = bus_.find(p + "ctrl/tau_lo");
+      g.op_tau_la = bus_.find(p + "ctrl/tau_la");
+      g.op_tau_no = bus_.find(p + "ctrl/tau_no");
+      g.op_tau_co = bus_.find(p + "ctrl/tau_co");
+      g.op_alpha = bus_.find(p + "ctrl/alpha");
+      g.op_q_avatar_pred = bus_.find(p + "ctrl/q_avatar_pred");
+    } else {
+      g.av_tau_cmd = bus_.find(p + "ctrl/tau_cmd");
+      g.av_tau_init = bus_.find(p + "ctrl/tau_init");
+      g.av_tau_na = bus_.find(p + "ctrl/tau_na");
+      g.av_tau_ca = bus_.find(p + "ctrl/tau_ca");
+      g.av_state = bus_.find(p + "ctrl/state");
+    }
   }
   for (int up = 0; up < 2; ++up) {
     LinkSignals& l = up ? link_up_sig_ : link_down_sig_;
@@ -80,6 +96,17 @@ void Bench::updateSignals(TimeNs now) noexcept {
       bus_.set(g.tau_c, c.command.tau_J);
       bus_.set(g.wrench_raw, c.ft.S_F);
       bus_.set(g.wrench, opHumanWrench(s));
+      if (c.arm_ok) {
+        const controllers::OperatorArmTerms& k = c.terms;
+        bus_.set(g.op_tau_cmd, k.tau_cmd);
+        bus_.set(g.op_tau_h, k.tau_h);
+        bus_.set(g.op_tau_lo, k.tau_lo);
+        bus_.set(g.op_tau_la, k.tau_la);
+        bus_.set(g.op_tau_no, k.tau_no);
+        bus_.set(g.op_tau_co, k.tau_co);
+        bus_.set(g.op_alpha, k.alpha);
+        bus_.set(g.op_q_avatar_pred, k.q_avatar_pred);
+      }
       if (c.glove_ok) {
         bus_.set(g.glove_angle, c.glove.angle);
         std::array<double, 5> engaged{};
@@ -104,6 +131,14 @@ void Bench::updateSignals(TimeNs now) noexcept {
       bus_.set(g.wrench_raw, c.ft.S_F);
       bus_.set(g.wrench, c.H_F);
       bus_.set(g.controller_mode, static_cast<double>(avMode(s)));
+      if (c.arm_ok) {
+        const controllers::AvatarArmTerms& k = c.terms;
+        bus_.set(g.av_tau_cmd, k.tau_cmd);
+        bus_.set(g.av_tau_init, k.tau_init);
+        bus_.set(g.av_tau_na, k.tau_na);
+        bus_.set(g.av_tau_ca, k.tau_ca);
+        bus_.set(g.av_state, static_cast<double>(avMode(s)));
+      }
       if (c.command_received) {
         bus_.set(g.palm_pose_d, poseVector(s.X_WS.inverse() * s.X_WR * c.X_RH_d));
       }

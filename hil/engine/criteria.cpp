@@ -204,6 +204,7 @@ class NoReflexEval final : public Base {
       if (o.arms[a].mode == controllers::RobotMode::kReflex) {
         t_first_ = o.t;
         arm_ = a;
+        errors_ = o.arms[a].state_valid ? o.arms[a].state.current_errors : controllers::ArmErrors{};
         return;
       }
     }
@@ -212,7 +213,15 @@ class NoReflexEval final : public Base {
     const std::string expected =
         "no reflex of " + armsName(spec_.arm) + " during " + window_.describe(last);
     if (!std::isnan(t_first_)) {
-      return verdict(false, expected, "reflex of " + armName(arm_), t_first_);
+      // The arm's own errors say which reflex it was (e.g. joint_position_limits_violation).
+      std::string why;
+      for (std::size_t i = 0; i < controllers::kArmErrorCount; ++i) {
+        const auto e = static_cast<controllers::ArmError>(i);
+        if (errors_.test(e)) why += (why.empty() ? "" : ", ") + std::string(toString(e));
+      }
+      return verdict(false, expected,
+                     "reflex of " + armName(arm_) + (why.empty() ? "" : " (" + why + ")"),
+                     t_first_);
     }
     if (!window_.isWholeRun() && !window_.opened(last)) {
       return verdict(false, expected, "the window never opened");
@@ -226,6 +235,7 @@ class NoReflexEval final : public Base {
   WindowEval window_;
   double t_first_{kNaN};
   std::size_t arm_{0};
+  controllers::ArmErrors errors_;
 };
 
 class RecoveredEval final : public Base {

@@ -1,4 +1,5 @@
 #include "hil/engine/engine.hpp"
+#include <algorithm>
 
 // The loop: one cycle of the lockstep contract (engine.hpp), the run around it (pacing,
 // recording, the emulators' clock), and runScenario / checkRunnable.
@@ -267,6 +268,11 @@ ScenarioResult runScenario(const scenario::Scenario& scenario, const RunOptions&
     result.error = e.what();
   }
   if (bench) result.criteria = bench->finish(result.completed);
+  result.negative_control = scenario.has_expect;
+  for (CriterionResult& c : result.criteria) {
+    c.expect_fail = std::find(scenario.expect_fail.begin(), scenario.expect_fail.end(), c.id) !=
+                    scenario.expect_fail.end();
+  }
   if (bench && options.observer && !bench->threaded()) {
     try {
       options.observer->onFinish(result);

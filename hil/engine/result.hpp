@@ -23,6 +23,9 @@ struct CriterionResult {
   std::string type;         ///< `tracking`, `reflex`, ...
   std::string description;  ///< from the scenario file, may be empty
   bool passed{false};
+  /// Listed in the scenario's `expect: fail` (a negative control): the scenario passes only if
+  /// this criterion fails. `passed` stays the criterion's own verdict.
+  bool expect_fail{false};
   std::string expected;  ///< human-readable with units, e.g. "error <= 0.020 m"
   std::string actual;    ///< e.g. "0.034 m"
   /// [s] the moment that decided the verdict: the first violation, or the event it waited for.
@@ -43,6 +46,8 @@ struct ScenarioResult {
   /// could not be opened, SIGINT); `error` says why. Criteria are then reported as evaluated so
   /// far, and the JUnit `completed` case fails.
   bool completed{false};
+  /// The scenario has `expect: {fail: [...]}`: a negative control (see passed()).
+  bool negative_control{false};
   std::string error;
   double duration_s{0.0};   ///< [s] scheduled
   double simulated_s{0.0};  ///< [s] reached
@@ -51,13 +56,18 @@ struct ScenarioResult {
   std::vector<Figure> figures;  ///< e.g. real-time factor, pacing jitter, link counters
   std::string recording;        ///< MCAP file written, if any
 
+  /// The scenario's verdict: it completed and every criterion's verdict is the expected one
+  /// (a pass, or for a negative control's listed criteria a failure).
   [[nodiscard]] bool passed() const noexcept {
     if (!completed) return false;
     for (const auto& c : criteria) {
-      if (!c.passed) return false;
+      if (c.passed == c.expect_fail) return false;
     }
     return true;
   }
+  /// What the negative control's expectation found, e.g. "expected to fail: a, b; failed: a;
+  /// passed unexpectedly: b". Empty when every verdict is the expected one.
+  [[nodiscard]] std::string expectationMismatch() const;
 };
 
 }  // namespace hil::engine

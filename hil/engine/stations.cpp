@@ -110,6 +110,7 @@ bool OperatorSideStation::step(TimeNs now, const std::optional<link::DownMessage
   c.rendering = in.avatar_wrench_valid;
   c.H_F_avatar = in.H_F_avatar;
   out_ = &controller_.step(in);
+  c.terms = out_->terms;
   c.command = out_->command;
   if (config_.rate_limit_from_state) tau_last_ = receivedTorque(c.arm);
   c.command.tau_J = controllers::toArray(rateLimited(out_->command.tau_J, tau_last_));
@@ -186,6 +187,7 @@ bool AvatarSideStation::step(TimeNs now, const std::optional<link::UpMessage>& u
     in.age = c.command_age;
     in.X_OH_goal = config_.X_RA.inverse() * c.X_RH_d;
     out_ = &controller_.step(c.arm, in);
+    c.terms = out_->terms;
     if (out_->request_recovery) (void)arm_.requestAutomaticErrorRecovery();
     c.command = out_->command;
     if (config_.rate_limit_from_state) tau_last_ = receivedTorque(c.arm);

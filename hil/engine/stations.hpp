@@ -79,7 +79,8 @@ struct OperatorCycle {
   bool avatar_fresh{false};  ///< a down message within stale_timeout
   bool rendering{false};     ///< the avatar wrench went into tau_h this cycle
   controllers::Vector6d H_F_avatar{controllers::Vector6d::Zero()};  ///< as received, in H
-  double down_age{0.0};  ///< [s] age of the newest down message (inf if none yet)
+  double down_age{0.0};                 ///< [s] age of the newest down message (inf if none yet)
+  controllers::OperatorArmTerms terms;  ///< of the controller's last step (arm_ok cycles)
 };
 
 class OperatorSideStation {
@@ -145,6 +146,7 @@ struct AvatarCycle {
   bool command_received{false};           ///< any operator message so far
   double command_age{0.0};                ///< [s]
   controllers::Isometry3d X_RH_d{controllers::Isometry3d::Identity()};  ///< as received
+  controllers::AvatarArmTerms terms;  ///< of the controller's last step (arm_ok cycles)
 };
 
 class AvatarSideStation {

@@ -75,6 +75,7 @@ void criterion(std::string& out, const CriterionResult& c, bool last) {
   out += in + "\"type\": " + jsonString(c.type) + ",\n";
   out += in + "\"description\": " + jsonString(c.description) + ",\n";
   out += in + "\"passed\": " + boolean(c.passed) + ",\n";
+  out += in + "\"expect_fail\": " + boolean(c.expect_fail) + ",\n";
   out += in + "\"expected\": " + jsonString(c.expected) + ",\n";
   out += in + "\"actual\": " + jsonString(c.actual) + ",\n";
   out += in + "\"t\": " + (c.t ? jsonNumber(*c.t) : std::string("null")) + ",\n";
@@ -95,6 +96,7 @@ void scenario(std::string& out, const ScenarioResult& r, bool last) {
   out += in + "\"seed\": " + std::to_string(r.seed) + ",\n";
   out += in + "\"passed\": " + boolean(r.passed()) + ",\n";
   out += in + "\"completed\": " + boolean(r.completed) + ",\n";
+  out += in + "\"negative_control\": " + boolean(r.negative_control) + ",\n";
   out += in + "\"error\": " + jsonString(r.error) + ",\n";
   out += in + "\"duration_s\": " + jsonNumber(r.duration_s) + ",\n";
   out += in + "\"simulated_s\": " + jsonNumber(r.simulated_s) + ",\n";

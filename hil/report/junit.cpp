@@ -84,12 +84,30 @@ void property(std::string& out, std::string_view name, std::string_view value) {
   out += "/>\n";
 }
 
+// A negative control has one test case more, `expect`, whose failure counts as one.
+std::size_t testCount(const ScenarioResult& r) {
+  return r.criteria.size() + 1 + (r.negative_control ? 1 : 0);
+}
+
+std::size_t failureCount(const ScenarioResult& r) {
+  const bool expect_failed = r.negative_control && !r.expectationMismatch().empty();
+  return failedCriteria(r) + (expect_failed ? 1 : 0);
+}
+
+std::string expectedFailures(const ScenarioResult& r) {
+  std::string ids;
+  for (const CriterionResult& c : r.criteria) {
+    if (c.expect_fail) ids += (ids.empty() ? "" : ", ") + c.id;
+  }
+  return ids;
+}
+
 void writeSuite(std::string& out, const ScenarioResult& r, RunNaming naming) {
   const std::string name = suiteName(r, naming);
   out += "  <testsuite";
   attr(out, "name", name);
-  attr(out, "tests", std::to_string(r.criteria.size() + 1));
-  attr(out, "failures", std::to_string(failedCriteria(r)));
+  attr(out, "tests", std::to_string(testCount(r)));
+  attr(out, "failures", std::to_string(failureCount(r)));
   attr(out, "errors", r.completed ? "0" : "1");
   attr(out, "skipped", "0");
   attr(out, "time", seconds(r.wall_s));
@@ -99,6 +117,7 @@ void writeSuite(std::string& out, const ScenarioResult& r, RunNaming naming) {
   property(out, "duration_s", shortestNumber(r.duration_s));
   property(out, "simulated_s", shortestNumber(r.simulated_s));
   property(out, "completed", r.completed ? "true" : "false");
+  if (r.negative_control) property(out, "expect.fail", expectedFailures(r));
   if (!r.recording.empty()) property(out, "recording", r.recording);
   for (const Figure& f : r.figures) property(out, "figure." + f.name, figureValue(f));
   out += "    </properties>\n";
@@ -115,6 +134,10 @@ void writeSuite(std::string& out, const ScenarioResult& r, RunNaming naming) {
                          ": " + c.type + " criterion '" + c.id + "' failed\n";
       if (!c.description.empty()) body += c.description + "\n";
       body += message + "\n" + figureLines(c.figures);
+      if (c.expect_fail) {
+        body += "(expected: this scenario is a negative control that needs '" + c.id +
+                "' to fail; its verdict is the 'expect' test case)\n";
+      }
       out += "      <failure";
       attr(out, "message", message);
       attr(out, "type", c.type);
@@ -124,6 +147,27 @@ void writeSuite(std::string& out, const ScenarioResult& r, RunNaming naming) {
     out += "      <system-out>" +
            xmlEscape(message + "\n" + figureLines(c.figures), XmlContext::text) + "</system-out>\n";
     out += "    </testcase>\n";
+  }
+
+  if (r.negative_control) {
+    // The scenario's own verdict: exactly the listed criteria failed.
+    out += "    <testcase";
+    attr(out, "classname", name);
+    attr(out, "name", "expect");
+    attr(out, "time", "0");
+    const std::string mismatch = r.expectationMismatch();
+    if (mismatch.empty()) {
+      out += ">\n      <system-out>" +
+             xmlEscape("expected to fail: " + expectedFailures(r) + "; exactly these failed\n",
+                       XmlContext::text) +
+             "</system-out>\n    </testcase>\n";
+    } else {
+      out += ">\n      <failure";
+      attr(out, "message", mismatch);
+      attr(out, "type", "expect");
+      out += ">" + xmlEscape(r.file + ": negative control: " + mismatch + "\n", XmlContext::text) +
+             "</failure>\n    </testcase>\n";
+    }
   }
 
   out += "    <testcase";
@@ -154,8 +198,8 @@ std::string junitXml(const std::vector<ScenarioResult>& results, RunNaming namin
   std::size_t errors = 0;
   double wall = 0.0;
   for (const auto& r : results) {
-    tests += r.criteria.size() + 1;
-    failures += failedCriteria(r);
+    tests += testCount(r);
+    failures += failureCount(r);
     errors += r.completed ? 0 : 1;
     if (std::isfinite(r.wall_s) && r.wall_s > 0) wall += r.wall_s;
   }

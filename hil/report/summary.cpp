@@ -58,9 +58,14 @@ std::string rtf(const ScenarioResult& r) {
 
 void appendFailures(std::string& out, const ScenarioResult& r, const std::string& indent) {
   for (const auto& c : r.criteria) {
+    if (c.passed && c.expect_fail) {
+      out += indent + "PASS " + terminalSafe(c.id) + " (" + terminalSafe(c.type) +
+             "), expected to fail (negative control): " + terminalSafe(c.message()) + "\n";
+    }
     if (c.passed) continue;
     out += indent + "FAIL " + terminalSafe(c.id) + " (" + terminalSafe(c.type) +
-           "): " + terminalSafe(c.message()) + "\n";
+           "): " + terminalSafe(c.message()) +
+           (c.expect_fail ? " [expected: negative control]" : "") + "\n";
   }
   if (!r.completed) {
     out += indent + "broke off at t = " + fixedNumber(r.simulated_s, 3) + " s of " +

@@ -190,8 +190,8 @@ void parseControllers(ParseState& state, const YAML::Node& node) {
   if (const auto op = controllers.get("operator")) {
     MapReader map(state.ctx, *op, "controllers: operator");
     if (map.valid()) {
-      map.allowOnly(
-          {"predictive_model", "limit_avoidance", "force_gain", "feedback_gain", "hand_feedback"});
+      map.allowOnly({"predictive_model", "limit_avoidance", "limit_avoidance_gain", "force_gain",
+                     "feedback_gain", "hand_feedback"});
       OperatorControllerOptions& o = state.scenario.controllers.operator_arm;
       if (const auto v = map.get("predictive_model")) {
         o.predictive_model = readBool(state.ctx, *v, keyWhat(map, "predictive_model"));
@@ -199,6 +199,8 @@ void parseControllers(ParseState& state, const YAML::Node& node) {
       if (const auto v = map.get("limit_avoidance")) {
         o.limit_avoidance = readBool(state.ctx, *v, keyWhat(map, "limit_avoidance"));
       }
+      optionalNumber(state.ctx, map, "limit_avoidance_gain", Range::kNonNegative,
+                     o.limit_avoidance_gain);
       optionalNumber(state.ctx, map, "force_gain", Range::kNonNegative, o.force_gain);
       optionalNumber(state.ctx, map, "feedback_gain", Range::kNonNegative, o.feedback_gain);
       if (const auto v = map.get("hand_feedback")) {
@@ -233,7 +235,7 @@ void parseRoot(ParseState& state, const YAML::Node& root) {
   MapReader top(state.ctx, root, "scenario file");
   if (!top.valid()) return;
   top.allowOnly({"scenario", "description", "duration", "seed", "world", "stations", "calibration",
-                 "link", "controllers", "operator", "events", "criteria"});
+                 "link", "controllers", "operator", "events", "criteria", "expect"});
 
   if (const auto node = top.required("scenario")) {
     if (auto name = readString(state.ctx, *node, "scenario (the name)")) {
@@ -266,6 +268,7 @@ void parseRoot(ParseState& state, const YAML::Node& root) {
   if (const auto node = top.get("operator")) parseOperator(state, *node);
   if (const auto node = top.get("events")) parseEvents(state, *node);
   if (const auto node = top.required("criteria")) parseCriteria(state, *node);
+  if (const auto node = top.get("expect")) parseExpect(state, *node);
 }
 
 }  // namespace

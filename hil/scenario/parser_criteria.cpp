@@ -241,6 +241,7 @@ void parseCriteria(ParseState& state, const YAML::Node& node) {
       criterion.id = *type + "-" + std::to_string(i + 1);
     }
     if (!criterion.id.empty()) {
+      state.known_criterion_ids.insert(criterion.id);
       const auto [seen, inserted] = first_line.emplace(criterion.id, locationOf(id_at.Mark()).line);
       if (!inserted) {
         state.ctx.error(id_at, "criterion id '" + criterion.id + "' is used twice (first at line " +
@@ -259,6 +260,37 @@ void parseCriteria(ParseState& state, const YAML::Node& node) {
     if (state.ctx.errorCount() == errors_before)
       state.scenario.criteria.push_back(std::move(criterion));
   }
+}
+
+void parseExpect(ParseState& state, const YAML::Node& node) {
+  MapReader expect(state.ctx, node, "expect");
+  if (!expect.valid()) return;
+  expect.allowOnly({"fail"});
+  const auto fail = expect.required("fail");
+  if (!fail) return;
+  const std::string what = keyWhat(expect, "fail");
+  if (!fail->IsSequence() || fail->size() == 0) {
+    state.ctx.error(
+        *fail, what + " must be a list of one or more criterion ids, not " + describeKind(*fail));
+    return;
+  }
+  std::vector<std::string_view> ids(state.known_criterion_ids.begin(),
+                                    state.known_criterion_ids.end());
+  std::vector<std::string>& out = state.scenario.expect_fail;
+  for (std::size_t i = 0; i < fail->size(); ++i) {
+    const YAML::Node item = (*fail)[i];
+    const auto id = readIdentifier(state.ctx, item, what + "[" + std::to_string(i) + "]");
+    if (!id) continue;
+    if (state.known_criterion_ids.count(*id) == 0) {
+      state.ctx.error(item, what + ": no criterion has the id '" + *id + "'" +
+                                suggestion(*id, ids) + "; criteria: " + joined(ids));
+    } else if (std::find(out.begin(), out.end(), *id) != out.end()) {
+      state.ctx.error(item, what + ": criterion '" + *id + "' is listed twice");
+    } else {
+      out.push_back(*id);
+    }
+  }
+  state.scenario.has_expect = true;
 }
 
 }  // namespace hil::scenario::parsing

@@ -7,7 +7,7 @@
 //                        and references to their arms and devices
 //   parser_operator.cpp  the modelled human: hand and finger keyframes, recorded motions
 //   parser_events.cpp    events: triggers and every action
-//   parser_criteria.cpp  criteria
+//   parser_criteria.cpp  criteria, and expect (the negative controls naming them)
 //
 // The sections run in file order (stations, calibration, link, controllers, operator, events, criteria), and
 // each may rely on what the ones before it left in the ParseState.
@@ -40,6 +40,8 @@ struct ParseState {
   /// Every event id read, also of events left out for their errors, so that criteria naming
   /// them do not add a second, misleading error.
   std::set<std::string> known_event_ids;
+  /// The same for criteria (`expect: fail` names them).
+  std::set<std::string> known_criterion_ids;
 };
 
 // --- shared readers (parser.cpp) -------------------------------------------------------------
@@ -86,6 +88,8 @@ void parseCalibration(ParseState& state, const YAML::Node* node);
 
 void parseOperator(ParseState& state, const YAML::Node& node);  // parser_operator.cpp
 void parseEvents(ParseState& state, const YAML::Node& node);    // parser_events.cpp
+/// `expect:` (after the criteria): `fail: [criterion ids]`, a negative control.
+void parseExpect(ParseState& state, const YAML::Node& node);
 void parseCriteria(ParseState& state, const YAML::Node& node);  // parser_criteria.cpp
 
 }  // namespace hil::scenario::parsing

@@ -116,9 +116,12 @@ struct Link {
 struct OperatorControllerOptions {
   std::optional<bool> predictive_model;  ///< tau_la (the predictive avatar model) on or off
   std::optional<bool> limit_avoidance;   ///< the operator's joint-limit avoidance on or off
-  std::optional<double> force_gain;      ///< scale of tau_cmd (1 = the paper's J^T F)
-  std::optional<double> feedback_gain;   ///< scale of the rendered avatar wrench tau_h
-  std::optional<bool> hand_feedback;     ///< the glove brakes from the avatar's finger currents
+  /// Scale of tau_lo's gains beta_p, beta_v (1 = the controller's); 0: no avoidance torque,
+  /// while alpha still scales tau_cmd near a limit.
+  std::optional<double> limit_avoidance_gain;
+  std::optional<double> force_gain;     ///< scale of tau_cmd (1 = the paper's J^T F)
+  std::optional<double> feedback_gain;  ///< scale of the rendered avatar wrench tau_h
+  std::optional<bool> hand_feedback;    ///< the glove brakes from the avatar's finger currents
 };
 
 struct AvatarControllerOptions {
@@ -425,6 +428,10 @@ struct Scenario {
   OperatorScript operator_script;
   std::vector<Event> events;
   std::vector<Criterion> criteria;
+  /// `expect: {fail: [...]}`: a negative control. The run passes only when exactly these
+  /// criteria fail (and it completes); each still reports its own verdict.
+  bool has_expect{false};
+  std::vector<std::string> expect_fail;
 
   [[nodiscard]] const Event* findEvent(std::string_view id) const noexcept;
 };

@@ -54,6 +54,31 @@ constexpr std::array kTable{
     SignalSpec{"human", "target", 7, "m, -", 1000, kHuman,
                "scripted palm target: x y z [m], quaternion x y z w"},
     SignalSpec{"human", "flexion", 5, "1", 1000, kHuman, "scripted finger flexion"},
+    SignalSpec{"ctrl", "tau_cmd", 7, "Nm", 1000, kOp,
+               "operator controller: J^T F, the operator's wrist wrench in H, before alpha"},
+    SignalSpec{"ctrl", "tau_h", 7, "Nm", 1000, kOp,
+               "operator controller: J^T F_avatar, the rendered avatar wrench"},
+    SignalSpec{"ctrl", "tau_lo", 7, "Nm", 1000, kOp,
+               "operator controller: the operator arm's own joint-limit avoidance"},
+    SignalSpec{"ctrl", "tau_la", 7, "Nm", 1000, kOp,
+               "operator controller: limit avoidance of the predictive avatar model, mapped "
+               "onto the operator arm"},
+    SignalSpec{"ctrl", "tau_no", 7, "Nm", 1000, kOp, "operator controller: null-space pull"},
+    SignalSpec{"ctrl", "tau_co", 7, "Nm", 1000, kOp, "operator controller: Coriolis"},
+    SignalSpec{"ctrl", "alpha", 7, "1", 1000, kOp,
+               "operator controller: per-joint scale of tau_cmd near a limit, 0 .. 1; "
+               "tau_o = alpha tau_cmd + tau_h + tau_lo + tau_la + tau_no + tau_co"},
+    SignalSpec{"ctrl", "q_avatar_pred", 7, "rad", 1000, kOp,
+               "operator controller: predicted avatar joints (NaN without a prediction)"},
+    SignalSpec{"ctrl", "tau_cmd", 7, "Nm", 1000, kAv,
+               "avatar controller: Cartesian impedance toward the command (teleop); "
+               "tau_a = tau_cmd + tau_init + tau_na + tau_ca"},
+    SignalSpec{"ctrl", "tau_init", 7, "Nm", 1000, kAv,
+               "avatar controller: the same law toward the held or fading pose (hold, init)"},
+    SignalSpec{"ctrl", "tau_na", 7, "Nm", 1000, kAv, "avatar controller: null-space pull"},
+    SignalSpec{"ctrl", "tau_ca", 7, "Nm", 1000, kAv, "avatar controller: Coriolis"},
+    SignalSpec{"ctrl", "state", 1, "enum", 1000, kAv,
+               "avatar controller state: 0 hold, 1 init, 2 teleop, 3 stopped, 4 recovering"},
     SignalSpec{"link", "delay", 1, "s", 1000, kLink,
                "age of the newest message the receiver has (since it was sent)"},
     SignalSpec{"link", "outage", 1, "0/1", 1000, kLink, "1 while an outage holds"},
@@ -71,6 +96,7 @@ std::optional<DeviceKind> deviceOf(std::string_view device) {
   if (device == "ft") return DeviceKind::kFt;
   if (device == "glove") return DeviceKind::kGlove;
   if (device == "hand") return DeviceKind::kHand;
+  if (device == "ctrl") return DeviceKind::kArm;  // a station side's controller runs its arm
   return std::nullopt;
 }
 
@@ -92,9 +118,12 @@ std::vector<std::string_view> split(std::string_view name) {
 }
 
 std::string quantitiesOf(std::string_view device) {
+  std::vector<std::string_view> seen;  // tau_cmd is a quantity of both stations' controllers
   std::string list;
   for (const SignalSpec& spec : kTable) {
     if (spec.device != device) continue;
+    if (std::find(seen.begin(), seen.end(), spec.quantity) != seen.end()) continue;
+    seen.push_back(spec.quantity);
     if (!list.empty()) list += ", ";
     list += spec.quantity;
   }
@@ -179,8 +208,8 @@ std::optional<std::string> signalNameError(std::string_view name) {
   }
   const std::string_view device = parts[2];
   if (device != "arm" && device != "ft" && device != "glove" && device != "hand" &&
-      device != "human") {
-    return "unknown device '" + std::string(device) + "' (arm, ft, glove, hand, human)";
+      device != "human" && device != "ctrl") {
+    return "unknown device '" + std::string(device) + "' (arm, ft, glove, hand, human, ctrl)";
   }
   if (!known(device, parts[3])) {
     return "unknown " + std::string(device) + " quantity '" + std::string(parts[3]) +

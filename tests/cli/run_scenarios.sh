@@ -7,6 +7,9 @@
 #     arm in time (push-reflex-recovery's `stops` fails; the arm, shoved, may still stop later
 #     on a velocity limit); with hand feedback off grasp-carry-bar's and peg-in-hole's glove brakes
 #     never engage;
+#   - negative controls (`expect: {fail: [...]}`): tau_lo's gain 0 makes operator-limit-avoidance
+#     fail as its control does; a control whose listed criteria pass fails; an unknown id is
+#     bad input;
 #   - bad input: exit 2, file:line:column, nothing run;
 #   - same seed, same recording bytes; another seed, other bytes.
 # Run from the repository root: bash tests/cli/run_scenarios.sh path/to/hil
@@ -19,9 +22,12 @@ check "ci + safety pass (exit 0)" '[ $rc -eq 0 ]'
 [ $rc -eq 0 ] || cat "$tmp/out"
 criteria=$(cat scenarios/ci/*.yaml scenarios/safety/*.yaml | grep -cE "^  - \{?(id: [^,]+, )?type: |^  - type: ")
 scenarios=$(ls scenarios/ci/*.yaml scenarios/safety/*.yaml | wc -l)
+controls=$(cat scenarios/ci/*.yaml scenarios/safety/*.yaml | grep -c "^expect:")
 cases=$(grep -c "<testcase " "$tmp/all.xml")
-check "a testcase per criterion plus completed per scenario ($criteria + $scenarios)" \
-  '[ "$cases" -eq $((criteria + scenarios)) ]'
+check "a testcase per criterion, completed per scenario, expect per negative control ($criteria + $scenarios + $controls)" \
+  '[ "$cases" -eq $((criteria + scenarios + controls)) ]'
+check "negative controls present and passing (expect cases without failure)" \
+  '[ "$controls" -ge 2 ] && [ "$(grep -c "name=\"expect\" time=\"0\">" "$tmp/all.xml")" -eq "$controls" ] && ! grep -q "type=\"expect\"" "$tmp/all.xml"'
 
 # A copy of a scenario with the sed expression $2 applied, its fixture paths made absolute
 # (the copy lives in $tmp), run; its output in $tmp/out, its exit code in $rc.
@@ -50,6 +56,27 @@ run_variant scenarios/ci/peg-in-hole.yaml "$no_feedback" peg-no-feedback
 check "peg-in-hole, hand feedback off: exit 1" '[ $rc -eq 1 ]'
 check "peg-in-hole, hand feedback off: only 'brakes-on' fails" \
   'grep -q "FAIL brakes-on (brake): expected left glove: index brake engaged" "$tmp/out" && [ "$(grep -c "FAIL" "$tmp/out")" -eq 2 ]'
+
+# 2c. Negative controls. The operator's limit avoidance broken on purpose (tau_lo's gain 0)
+# makes the positive scenario fail where its control says it must; and a control whose listed
+# criteria pass (tau_lo switched back on) fails, naming them, while JUnit keeps each verdict.
+run_variant scenarios/ci/operator-limit-avoidance.yaml \
+  's/^operator:/controllers:\n  operator: {limit_avoidance_gain: 0}\noperator:/' olo-gain0
+check "tau_lo gain 0: operator-limit-avoidance fails (exit 1)" '[ $rc -eq 1 ]'
+check "tau_lo gain 0: the elbow reaches its limit and the arm stops" \
+  'grep -q "FAIL no-stop (no_reflex)" "$tmp/out" && grep -q "FAIL elbow-margin (signal)" "$tmp/out" && grep -q "FAIL tau-lo-acts (signal)" "$tmp/out" && ! grep -q "FAIL operator-safe" "$tmp/out"'
+sed -e "s|^world: fixtures/|world: $PWD/fixtures/|" -e 's/limit_avoidance: false/limit_avoidance: true/' \
+  scenarios/ci/operator-limit-avoidance-off.yaml >"$tmp/olo-control-broken.yaml"
+"$hil" run "$tmp/olo-control-broken.yaml" --junit "$tmp/control.xml" >"$tmp/out" 2>"$tmp/err"; rc=$?
+check "a control whose criteria pass: exit 1" '[ $rc -eq 1 ]'
+check "a control whose criteria pass: says which" \
+  'grep -q "PASS no-stop (no_reflex), expected to fail" "$tmp/out" && grep -q "FAIL" "$tmp/out"'
+check "a control whose criteria pass: JUnit expect case fails, criteria pass" \
+  'grep -q "type=\"expect\"" "$tmp/control.xml" && ! grep -q "type=\"no_reflex\"" "$tmp/control.xml"'
+printf "scenario: x\nduration: 1\nworld: $PWD/fixtures/worlds/bimanual.yaml\ncriteria:\n  - {id: calm, type: no_reflex, arm: all}\nexpect: {fail: [calm, clam]}\n" >"$tmp/bad-expect.yaml"
+"$hil" run "$tmp/bad-expect.yaml" >"$tmp/out" 2>"$tmp/err"; rc=$?
+check "expect naming an unknown criterion: exit 2 at its line and column" \
+  '[ $rc -eq 2 ] && grep -q "^$tmp/bad-expect.yaml:6:23: expect: fail: no criterion has the id .clam." "$tmp/err"'
 
 # 3. Bad input: nothing runs.
 printf "scenario: x\nduration: 1\nworld: $PWD/fixtures/worlds/bimanual.yaml\ncriteria:\n  - {type: reflex, arm: avatar/right, after: nowhere, within: 0.1}\n" >"$tmp/bad.yaml"
