@@ -691,6 +691,61 @@ TEST(Junit, DocumentForTwoScenarios) {
   EXPECT_EQ(hil::report::junitXml(sampleResults()), expected);
 }
 
+TEST(Junit, NegativeControlKeepsEachVerdictAndAddsExpect) {
+  // A control that needs `reached` to fail: it failed, `calm` passed. Written out by hand.
+  ScenarioResult r;
+  r.name = "limit-off";
+  r.file = "ci/limit-off.yaml";
+  r.completed = true;
+  r.negative_control = true;
+  r.wall_s = 0.5;
+  CriterionResult reached;
+  reached.id = "reached";
+  reached.type = "no_reflex";
+  reached.passed = false;
+  reached.expect_fail = true;
+  reached.expected = "no reflex";
+  reached.actual = "reflex";
+  reached.line = 9;
+  reached.column = 5;
+  CriterionResult calm = reached;
+  calm.id = "calm";
+  calm.passed = true;
+  calm.expect_fail = false;
+  calm.actual = "no reflex";
+  r.criteria = {reached, calm};
+  EXPECT_TRUE(r.passed());
+  const std::string doc = hil::report::junitXml({r});
+  EXPECT_NO_THROW(XmlParser(doc).parse());
+  EXPECT_NE(doc.find("<testsuite name=\"limit-off\" tests=\"4\" failures=\"1\" errors=\"0\""),
+            std::string::npos)
+      << doc;
+  EXPECT_NE(doc.find("<property name=\"expect.fail\" value=\"reached\"/>"), std::string::npos);
+  EXPECT_NE(doc.find("<failure message=\"expected no reflex, actual reflex\" type=\"no_reflex\">"),
+            std::string::npos);
+  EXPECT_NE(doc.find("<testcase classname=\"limit-off\" name=\"expect\" time=\"0\">\n"
+                     "      <system-out>expected to fail: reached; exactly these failed\n"),
+            std::string::npos)
+      << doc;
+
+  // Now `reached` passes too: the control failed, and says so in its expect case.
+  r.criteria[0].passed = true;
+  EXPECT_FALSE(r.passed());
+  EXPECT_EQ(r.expectationMismatch(),
+            "expected to fail: reached; passed, expected to fail: reached");
+  const std::string bad = hil::report::junitXml({r});
+  EXPECT_NE(bad.find("tests=\"4\" failures=\"1\""), std::string::npos) << bad;
+  EXPECT_NE(bad.find("<failure message=\"expected to fail: reached; passed, expected to fail: "
+                     "reached\" type=\"expect\">"),
+            std::string::npos)
+      << bad;
+  // And another criterion failing as well is a mismatch of its own.
+  r.criteria[0].passed = false;
+  r.criteria[1].passed = false;
+  EXPECT_FALSE(r.passed());
+  EXPECT_EQ(r.expectationMismatch(), "expected to fail: reached; failed, not expected to: calm");
+}
+
 TEST(Junit, NoScenariosIsStillAValidDocument) {
   const std::string doc = hil::report::junitXml({});
   EXPECT_EQ(doc,
@@ -878,6 +933,7 @@ TEST(JsonReport, DocumentForOneScenario) {
       "      \"seed\": 7,\n"
       "      \"passed\": true,\n"
       "      \"completed\": true,\n"
+      "      \"negative_control\": false,\n"
       "      \"error\": \"\",\n"
       "      \"duration_s\": 20,\n"
       "      \"simulated_s\": 20,\n"
@@ -892,6 +948,7 @@ TEST(JsonReport, DocumentForOneScenario) {
       "        \"type\": \"reflex\",\n"
       "        \"description\": \"\",\n"
       "        \"passed\": true,\n"
+      "        \"expect_fail\": false,\n"
       "        \"expected\": \"reflex within 0.020 s\",\n"
       "        \"actual\": \"0.004 s\",\n"
       "        \"t\": 5.004,\n"

@@ -207,6 +207,11 @@ TEST(ReportObserver, WritesThePageOfARun) {
   EXPECT_NE(h.find("\"id\":\"tracking\""), std::string::npos);
   EXPECT_NE(h.find("\"id\":\"joints-operator-right\""), std::string::npos);
   EXPECT_NE(h.find("\"id\":\"link\""), std::string::npos);
+  // The controllers' terms, one chart per arm, a column per term.
+  EXPECT_NE(h.find("\"id\":\"ctrl-operator-right\""), std::string::npos);
+  EXPECT_NE(h.find("\"id\":\"ctrl-avatar-left\""), std::string::npos);
+  EXPECT_NE(h.find("right tau_lo"), std::string::npos);
+  EXPECT_NE(h.find("left tau_init"), std::string::npos);
   fs::remove_all(dir);
 }
 

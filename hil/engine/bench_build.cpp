@@ -314,6 +314,7 @@ void Bench::buildStations() {
       if (op_opts.limit_avoidance_gain) {
         cfg.arm.operator_limits.beta_p *= *op_opts.limit_avoidance_gain;
         cfg.arm.operator_limits.beta_v *= *op_opts.limit_avoidance_gain;
+        cfg.arm.operator_limits.tau_sat *= *op_opts.limit_avoidance_gain;  // at and past a limit
       }
       if (op_opts.limit_avoidance && !*op_opts.limit_avoidance) {
         // Off: no avoidance torque and no scaling of tau_cmd (zero-width activation bands).

@@ -28,7 +28,7 @@ using engine::SignalId;
 
 /// How one plotted value is computed from the bus each cycle.
 struct Probe {
-  enum class Kind { kDistance3, kNorm3, kNormalised, kScaled };
+  enum class Kind { kDistance3, kNorm3, kNorm, kMin, kNormalised, kScaled };
   Kind kind{Kind::kScaled};
   SignalId a, b;
   std::size_t index{0};
@@ -47,6 +47,16 @@ struct Probe {
       case Kind::kNorm3:
         if (va.size() < 3) return kNaN;
         return scale * std::sqrt(va[0] * va[0] + va[1] * va[1] + va[2] * va[2]);
+      case Kind::kNorm: {
+        double sum = 0.0;
+        for (double x : va) sum += x * x;
+        return scale * std::sqrt(sum);
+      }
+      case Kind::kMin: {
+        double m = va.empty() ? kNaN : va[0];
+        for (double x : va) m = std::min(m, x);
+        return scale * m;
+      }
       case Kind::kNormalised: return index < va.size() ? (va[index] - lo) / (hi - lo) : kNaN;
       case Kind::kScaled: return index < va.size() ? scale * va[index] : kNaN;
     }
@@ -181,6 +191,48 @@ struct ReportObserver::Impl {
         }
         charts.push_back(c);
       }
+    }
+
+    // The controllers' terms (ctrl/*): which one pushes, and how hard (norms over the joints).
+    for (const char* side : sides) {
+      const std::string p = std::string("operator/") + side + "/ctrl/";
+      ChartSpec c{std::string("ctrl-operator-") + side,
+                  std::string("Operator controller terms: operator/") + side,
+                  "torque norm [Nm]",
+                  {},
+                  std::nullopt,
+                  false,
+                  "tau_o = alpha tau_cmd + tau_h + tau_lo + tau_la + tau_no + tau_co (norms over "
+                  "the 7 joints); alpha min: the smallest per-joint scale of tau_cmd (0 .. 1)."};
+      for (const char* term : {"tau_cmd", "tau_h", "tau_lo", "tau_la", "tau_no", "tau_co"}) {
+        const SignalId id = bus.find(p + term);
+        if (!id.valid()) continue;
+        c.columns.push_back(add(std::string(side) + " " + term, R::kMaxAbs,
+                                {Probe::Kind::kNorm, id, {}, 0, 0, 1, 1.0}));
+      }
+      const SignalId alpha = bus.find(p + "alpha");
+      if (alpha.valid()) {
+        c.columns.push_back(add(std::string(side) + " alpha min", R::kLast,
+                                {Probe::Kind::kMin, alpha, {}, 0, 0, 1, 1.0}));
+      }
+      charts.push_back(c);
+    }
+    for (const char* side : sides) {
+      const std::string p = std::string("avatar/") + side + "/ctrl/";
+      ChartSpec c{std::string("ctrl-avatar-") + side,
+                  std::string("Avatar controller terms: avatar/") + side,
+                  "torque norm [Nm]",
+                  {},
+                  std::nullopt,
+                  false,
+                  "tau_a = tau_cmd + tau_init + tau_na + tau_ca (norms over the 7 joints)."};
+      for (const char* term : {"tau_cmd", "tau_init", "tau_na", "tau_ca"}) {
+        const SignalId id = bus.find(p + term);
+        if (!id.valid()) continue;
+        c.columns.push_back(add(std::string(side) + " " + term, R::kMaxAbs,
+                                {Probe::Kind::kNorm, id, {}, 0, 0, 1, 1.0}));
+      }
+      charts.push_back(c);
     }
 
     ChartSpec modes{"modes",

@@ -116,7 +116,7 @@ struct Link {
 struct OperatorControllerOptions {
   std::optional<bool> predictive_model;  ///< tau_la (the predictive avatar model) on or off
   std::optional<bool> limit_avoidance;   ///< the operator's joint-limit avoidance on or off
-  /// Scale of tau_lo's gains beta_p, beta_v (1 = the controller's); 0: no avoidance torque,
+  /// Scale of tau_lo (its gains beta_p, beta_v and saturation; 1 = the controller's); 0: none,
   /// while alpha still scales tau_cmd near a limit.
   std::optional<double> limit_avoidance_gain;
   std::optional<double> force_gain;     ///< scale of tau_cmd (1 = the paper's J^T F)
