@@ -196,7 +196,7 @@ TEST(EngineCtrlSignals, TermsAddUpAndTauLoFollowsThePapersLaw) {
   EXPECT_GT(s.compared, 9000);   // the rate limiter acts in few cycles
   EXPECT_LT(s.worst_sum, 1e-9);  // eq. tau_o, term by term
   // The avatar's command moves by more than the limiter's 1 Nm per cycle in most cycles of
-  // this run (a wrist joint's torque alternates; see the README): fewer cycles to compare.
+  // this run (README, "What is not done"): fewer cycles to compare.
   EXPECT_GT(s.avatar_compared, 1000);
   EXPECT_LT(s.worst_avatar, 1e-9);  // eq. tau_a
   EXPECT_LT(s.worst_lo, 1e-9);      // the paper's law, from arm/q and arm/dq
