@@ -147,6 +147,27 @@ TEST(ReportPage, PageCarriesCriteriaDataAndUplot) {
   EXPECT_EQ(count(h, "<script type=\"application/json\" id=\"report-data\">"), 1U);
 }
 
+TEST(ReportPage, NegativeControlShowsEachVerdictAndTheExpectation) {
+  PageData p;
+  p.result = sampleResult("limit-off", false);
+  p.result.negative_control = true;
+  p.result.criteria[0].expect_fail = true;
+  const std::string h = scenarioPageHtml(p);
+  // The control passes (felt failed, as expected); the row still says FAIL.
+  EXPECT_NE(h.find("<h1>limit-off <span class=\"verdict pass\">PASS</span></h1>"),
+            std::string::npos);
+  EXPECT_NE(h.find("<span class=\"verdict fail\">FAIL</span><br><span class=\"meta\">expected "
+                   "to fail</span>"),
+            std::string::npos);
+  EXPECT_NE(h.find("A negative control: it passes only when exactly the criteria marked"),
+            std::string::npos);
+  p.result.criteria[0].passed = true;  // now it did not fail: the control fails, saying why
+  const std::string bad = scenarioPageHtml(p);
+  EXPECT_NE(bad.find("<h1>limit-off <span class=\"verdict fail\">FAIL</span></h1>"),
+            std::string::npos);
+  EXPECT_NE(bad.find("passed, expected to fail: felt"), std::string::npos);
+}
+
 TEST(ReportPage, IndexLinksThePagesThatExist) {
   const fs::path dir = tempDir("hil_report_index");
   std::ofstream(dir / "alpha.html") << "page";

@@ -336,7 +336,15 @@ std::string scenarioPageHtml(const PageData& p) {
   }
   h += "<pre id=\"js-errors\" hidden></pre>\n";
 
-  h += "<h2>Criteria</h2>\n<table id=\"criteria\">\n<tr><th>criterion</th><th>type</th>"
+  h += "<h2>Criteria</h2>\n";
+  if (r.negative_control) {
+    // The scenario's verdict is the expectation; each row keeps the criterion's own.
+    const std::string mismatch = r.expectationMismatch();
+    h += "<p class=\"meta\">A negative control: it passes only when exactly the criteria marked "
+         "\"expected to fail\" fail. " +
+         htmlEscape(mismatch.empty() ? std::string("They did.") : mismatch) + "</p>\n";
+  }
+  h += "<table id=\"criteria\">\n<tr><th>criterion</th><th>type</th>"
        "<th>expected</th><th>actual</th><th>at</th><th>verdict</th></tr>\n";
   for (const engine::CriterionResult& c : r.criteria) {
     h += std::string("<tr class=\"") + (c.passed ? "pass-row" : "fail-row") + "\"><td>" +
@@ -350,7 +358,9 @@ std::string scenarioPageHtml(const PageData& p) {
            seconds(*c.t) + "</a>";
     }
     h += std::string("</td><td><span class=\"verdict ") + (c.passed ? "pass" : "fail") + "\">" +
-         (c.passed ? "PASS" : "FAIL") + "</span></td></tr>\n";
+         (c.passed ? "PASS" : "FAIL") + "</span>";
+    if (c.expect_fail) h += "<br><span class=\"meta\">expected to fail</span>";
+    h += "</td></tr>\n";
   }
   if (r.criteria.empty()) h += "<tr><td colspan=\"6\">no criteria</td></tr>\n";
   h += "</table>\n";
