@@ -35,7 +35,7 @@ target_link_libraries(hil_franka_shim PUBLIC hil::sim Threads::Threads PRIVATE h
 add_library(hil_sgcore_shim STATIC support/sgcore_shim/sgcore_shim.cpp)
 target_include_directories(hil_sgcore_shim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support/sgcore_shim
   ${PROJECT_SOURCE_DIR})
-target_link_libraries(hil_sgcore_shim PUBLIC hil::sim Threads::Threads PRIVATE hil_warnings)
+target_link_libraries(hil_sgcore_shim PUBLIC hil::sim hil::runtime Threads::Threads PRIVATE hil_warnings)
 
 # The sanitizer build: LeakSanitizer reports leaks inside system libraries too; the ones we
 # cannot fix are suppressed, each with its reason, in sanitizers/lsan.supp.
@@ -51,8 +51,12 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
   if((HIL_SANITIZE OR HIL_TSAN) AND name MATCHES "_alloc_test$")
     continue()
   endif()
-  if(name MATCHES "^engine_realtime_" AND HIL_HAVE_FRANKA)
+  if(name MATCHES "^engine_realtime_" AND NOT name STREQUAL "engine_realtime_glove_test"
+     AND HIL_HAVE_FRANKA)
     continue()  # links the libfranka stand-in, which would clash with the real library
+  endif()
+  if(name STREQUAL "engine_realtime_glove_test" AND HIL_HAVE_SGCORE)
+    continue()  # links the SGCore stand-in, which would clash with the real SDK
   endif()
   add_executable(${name} ${src})
   if(name STREQUAL "runtime_buffers_test" OR name STREQUAL "arm_model_threads_test")
@@ -69,6 +73,9 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
                           GTest::gtest_main hil_warnings)
     target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
     target_compile_definitions(${name} PRIVATE HIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  elseif(name STREQUAL "engine_realtime_glove_test")
+    # The engine with the SenseGlove driver over the SGCore stand-in.
+    target_link_libraries(${name} PRIVATE hil_test_support hil_sgcore_shim)
   elseif(name MATCHES "^engine_realtime_")
     # The engine with the FCI driver over the libfranka stand-in (hil::cli plus the shim).
     target_link_libraries(${name} PRIVATE hil_test_support hil_franka_shim)

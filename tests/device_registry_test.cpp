@@ -142,7 +142,20 @@ TEST(DeviceRegistry, FactoriesBuildTheDriverOrSayWhyNot) {
   if (!drivers::kFciDriverBuilt) {
     EXPECT_NE(fci.find("hil was built without libfranka"), std::string::npos) << fci;
   } else {
-    EXPECT_NE(fci.find("cannot run in lockstep"), std::string::npos) << fci;
+    EXPECT_EQ(fci, "(built)");  // the real driver, run on the real-time runtime
+  }
+  // Emulated, neither a self-clocked arm nor a glove has an in-process emulator (the tests put
+  // stand-ins behind their schemes); each says what to use instead.
+  EXPECT_NE(refusal(findDevice("fci"), true, "fci://127.0.0.2").find("use sim for this arm"),
+            std::string::npos);
+  EXPECT_NE(
+      refusal(findDevice("senseglove"), true, "senseglove://right").find("has no wire emulator"),
+      std::string::npos);
+  const std::string glove = refusal(findDevice("senseglove"), false, "senseglove://right");
+  if (!drivers::kSenseGloveDriverBuilt) {
+    EXPECT_NE(glove.find("SGCore"), std::string::npos) << glove;
+  } else {
+    EXPECT_EQ(glove, "(built)");
   }
   // SocketCAN: a kernel without AF_CAN (this one) or without the interface both refuse.
   const std::string can = refusal(findDevice("smp+can"), false, "smp+can://hilnosuch0?module=1");

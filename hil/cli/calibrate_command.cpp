@@ -117,7 +117,8 @@ int calibrateReal(const CalibrateFtOptions& o, std::ostream& out, std::ostream& 
     ft.deactivate();
     arm.shutdown();
     ft.shutdown();
-    written({o.sensor_name.empty() ? o.ft : o.sensor_name, run.result, run.poses}, o.out, run.duration_s, "the arm's time", out);
+    written({o.sensor_name.empty() ? o.ft : o.sensor_name, run.result, run.poses}, o.out,
+            run.duration_s, "the arm's time", out);
     return 0;
   } catch (const std::exception& e) {
     err << "hil: calibrate-ft: " << e.what() << '\n';
@@ -148,8 +149,8 @@ int calibrateFtCommand(const CalibrateFtOptions& o, std::ostream& out, std::ostr
     sim.seed = o.seed;
     sim.timeout_s = o.timeout_s;
     const calibration::SimCalibrationRun run = calibration::calibrateSimulatedSensor(sim);
-    written({o.sensor_name.empty() ? "sim/ft" : o.sensor_name, run.result, run.poses, true}, o.out, run.simulated_s, "simulated time",
-            out);
+    written({o.sensor_name.empty() ? "sim/ft" : o.sensor_name, run.result, run.poses, true}, o.out,
+            run.simulated_s, "simulated time", out);
     return 0;
   } catch (const std::exception& e) {
     err << "hil: calibrate-ft: " << e.what() << '\n';

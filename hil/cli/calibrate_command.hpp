@@ -23,13 +23,13 @@ namespace hil::cli {
 struct CalibrateFtOptions {
   std::string urdf_path{"fixtures/urdf/panda_ft_hand.urdf"};
   std::string arm_base_link{"panda_link0"};
-  std::string arm{"sim"};             ///< "sim" or an arm's URI
-  std::string ft{"sim"};              ///< "sim" or an F/T sensor's URI
+  std::string arm{"sim"};   ///< "sim" or an arm's URI
+  std::string ft{"sim"};    ///< "sim" or an F/T sensor's URI
   std::string sensor_name;  ///< written into the file; "" = "sim/ft", or the F/T sensor's URI
-  std::string out;                    ///< the calibration file to write
-  std::array<double, 6> sim_bias{};   ///< the simulated sensor's bias [N, Nm]
-  std::uint64_t seed{1};              ///< the simulated sensor's noise
-  double timeout_s{300.0};            ///< device time before giving up [s]
+  std::string out;          ///< the calibration file to write
+  std::array<double, 6> sim_bias{};  ///< the simulated sensor's bias [N, Nm]
+  std::uint64_t seed{1};             ///< the simulated sensor's noise
+  double timeout_s{300.0};           ///< device time before giving up [s]
   /// Real devices: the procedure (poses, speeds, settling); the default is the 20 poses of
   /// calibration::defaultCalibrationPoses() at their default speeds.
   calibration::FtCalibrationRoutineConfig routine;

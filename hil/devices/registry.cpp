@@ -16,6 +16,12 @@
 #include "drivers/rdt/rdt_ft_sensor.hpp"
 #include "drivers/rdt/rdt_protocol.hpp"
 #include "drivers/senseglove/senseglove_uri.hpp"
+#ifdef HIL_HAVE_FRANKA
+#include "drivers/fci/franka_api.hpp"
+#endif
+#ifdef HIL_HAVE_SGCORE
+#include "drivers/senseglove/sgcore_api.hpp"
+#endif
 #include "drivers/sim/world.hpp"
 #include "drivers/smp/smp_emulator.hpp"
 #include "drivers/smp/smp_hand.hpp"
@@ -45,12 +51,26 @@ std::string validateFci(std::string_view uri) { return drivers::fci::parseFciUri
 DeviceInstance makeFci(const DeviceContext& c) {
   if (const std::string why = validateFci(c.uri); !why.empty()) refuse(c, why);
   if (!drivers::kFciDriverBuilt) refuse(c, drivers::kFciNotBuilt);
-  // The FCI arm clocks itself (libfranka's control loop calls the bench), while a scenario
-  // runs in lockstep with the simulated world, which no real arm can follow.
+#ifdef HIL_HAVE_FRANKA
+  // Self-clocked: the engine runs it on the real-time runtime, its station stepping inside
+  // libfranka's callback on the arm's own loop thread (hil/engine/realtime.cpp). Constructing
+  // it opens nothing; configure() connects.
+  DeviceInstance d;
+  auto arm = std::make_unique<drivers::fci::FciArm>(
+      c.name, drivers::fci::FciArmConfig{c.uri, std::nullopt});
+  d.arm = arm.get();
+  d.driver = std::move(arm);
+  return d;
+#else
+  refuse(c, drivers::kFciNotBuilt);
+#endif
+}
+
+DeviceInstance makeFciEmulated(const DeviceContext& c) {
+  if (const std::string why = validateFci(c.uri); !why.empty()) refuse(c, why);
   refuse(c,
-         "a real FCI arm cannot run in lockstep with the simulated world; bench it with "
-         "`hil bench " +
-             c.uri + "`");
+         "fci:// has no in-process emulator in hil run --emulate yet (the tests put the FCI "
+         "driver over the libfranka stand-in there); use sim for this arm");
 }
 
 // --- F/T sensors over RDT --------------------------------------------------------------------
@@ -235,16 +255,36 @@ std::string validateGlove(std::string_view uri) {
 DeviceInstance makeGlove(const DeviceContext& c) {
   if (const std::string why = validateGlove(c.uri); !why.empty()) refuse(c, why);
   if (!drivers::kSenseGloveDriverBuilt) refuse(c, drivers::kSenseGloveNotBuilt);
+#ifdef HIL_HAVE_SGCORE
+  // Bench-clocked: the operator station reads its newest sample every cycle; the driver's
+  // worker talks to SenseCom. Its sample age is judged on the wall clock: a glove whose data
+  // stop is disconnected after 80 ms, which keeps a vanished glove's report (and the
+  // station's safe state: no hand command, brakes released) inside 100 ms.
+  drivers::senseglove::SenseGloveConfig cfg;
+  cfg.uri = c.uri;
+  cfg.timeout = 80'000'000;  // [ns]; SenseCom updates at 60 Hz or more
+  DeviceInstance d;
+  auto glove = std::make_unique<drivers::senseglove::SenseGloveDriver>(c.name, cfg);
+  d.glove = glove.get();
+  d.driver = std::move(glove);
+  return d;
+#else
+  refuse(c, drivers::kSenseGloveNotBuilt);
+#endif
+}
+
+DeviceInstance makeGloveEmulated(const DeviceContext& c) {
+  if (const std::string why = validateGlove(c.uri); !why.empty()) refuse(c, why);
   refuse(c,
-         "the SenseGlove driver is not wired into hil run yet (its samples run on the wall "
-         "clock); use sim for this glove");
+         "senseglove:// has no wire emulator (SGCore reads SenseCom's shared memory, not a wire "
+         "the bench could serve); use sim for this glove");
 }
 
 const DeviceEntry kRegistry[] = {
     {"fci", DeviceKind::kArm, "Franka Emika Panda over FCI (libfranka 0.9)",
      "fci://HOST[?realtime=enforce|ignore&limit_rate=on|off&cutoff_hz=HZ]", 0,
      drivers::Clocking::kSelf, drivers::kFciDriverBuilt, drivers::kFciNotBuilt, validateFci,
-     makeFci, makeFci, false, bench::benchArm, nullptr, nullptr},
+     makeFci, makeFciEmulated, false, bench::benchArm, nullptr, nullptr},
     {"hexe", DeviceKind::kFt, "OnRobot HEX-E/H F/T sensor, RDT over UDP",
      "hexe://HOST[:PORT][?rate=HZ&filter=HZ&counts_per_force=C&counts_per_torque=C&timeout_ms=MS]",
      0, drivers::Clocking::kBench, true, "", validateRdt, makeRdt, makeRdtEmulated, true,
@@ -268,7 +308,7 @@ const DeviceEntry kRegistry[] = {
     {"senseglove", DeviceKind::kGlove, "SenseGlove DK1 over SGCore",
      "senseglove://right|left[?port=/dev/ttyACMn]", 0, drivers::Clocking::kBench,
      drivers::kSenseGloveDriverBuilt, drivers::kSenseGloveNotBuilt, validateGlove, makeGlove,
-     makeGlove, false, bench::benchGlove, nullptr, nullptr},
+     makeGloveEmulated, false, bench::benchGlove, nullptr, nullptr},
 };
 
 }  // namespace

@@ -29,6 +29,7 @@
 #include "drivers/hand.hpp"
 #include "drivers/sim/sim_arm.hpp"
 #include "drivers/sim/sim_ft_sensor.hpp"
+#include "drivers/sim/sim_glove.hpp"
 #include "drivers/sim/sim_hand.hpp"
 #include "hil/devices/device_kind.hpp"
 
@@ -64,6 +65,7 @@ struct DeviceContext {
   sim::SimArmConfig sim_arm;
   sim::SimFtSensorConfig sim_ft;
   sim::SimHandConfig sim_hand;
+  sim::SimGloveConfig sim_glove;
 };
 
 /// A device built from a URI. Members are destroyed bottom-up: the driver first (it talks to

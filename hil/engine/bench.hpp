@@ -186,6 +186,8 @@ struct ArmSlot {
   std::unique_ptr<sim::SimFtSensor> sim_ft;
   std::unique_ptr<sim::SimHand> sim_hand;
   std::unique_ptr<sim::SimGlove> sim_glove;
+  sim::SimGlove* worn_glove{nullptr};  // the simulated glove the modelled person's hand flexes:
+                                       // sim_glove, or an emulated glove's twin
   // A real arm's body in the world, following its measured joints (none for a simulated arm or
   // an emulated one, whose twin is in the world).
   std::unique_ptr<sim::KinematicArm> kinematic;

@@ -205,15 +205,19 @@ void Bench::buildHand(ArmSlot& s, const std::string& base) {
 void Bench::buildGlove(ArmSlot& s) {
   const DeviceBinding& b = sc_.stations.binding(s.station, s.side, DeviceKind::kGlove);
   drivers::Glove* glove = nullptr;
+  sim::SimGloveConfig cfg;
+  cfg.seed = deviceSeed(seed_, kStreamGlove + armIndex(s.station, s.side));
   if (b.simulated()) {
-    sim::SimGloveConfig cfg;
-    cfg.seed = deviceSeed(seed_, kStreamGlove + armIndex(s.station, s.side));
     const std::string name = slotName(s);
     s.sim_glove = std::make_unique<sim::SimGlove>(*world_, name + "/glove", cfg);
     glove = s.sim_glove.get();
+    s.worn_glove = s.sim_glove.get();
   } else if (b.present()) {
-    s.real_glove = makeReal(DeviceKind::kGlove, b, deviceContext(s, DeviceKind::kGlove, b.uri));
+    devices::DeviceContext c = deviceContext(s, DeviceKind::kGlove, b.uri);
+    c.sim_glove = cfg;
+    s.real_glove = makeReal(DeviceKind::kGlove, b, c);
     glove = s.real_glove.glove;
+    s.worn_glove = dynamic_cast<sim::SimGlove*>(s.real_glove.twin.get());
   }
   if (glove) s.glove = std::make_unique<FaultyGlove>(*glove, *s.glove_faults);
 }
@@ -230,6 +234,7 @@ void Bench::startDevices(ArmSlot& s) {
     if (s.sim_hand) f(static_cast<drivers::Device&>(*s.hand));
     if (s.real_hand.twin) f(*s.real_hand.twin);
     if (s.sim_glove) f(static_cast<drivers::Device&>(*s.glove));
+    if (s.real_glove.twin) f(*s.real_glove.twin);
   };
   simulated([](drivers::Device& d) { d.configure(); });
   simulated([](drivers::Device& d) { d.activate(); });

@@ -113,7 +113,7 @@ void Bench::updateSignals(TimeNs now) noexcept {
         for (std::size_t f = 0; f < 5; ++f) engaged[f] = c.glove.brake_engaged[f] ? 1.0 : 0.0;
         bus_.set(g.glove_brake_engaged, engaged);
       }
-      if (s.sim_glove) bus_.set(g.glove_flexion, s.sim_glove->flexion());
+      if (s.worn_glove) bus_.set(g.glove_flexion, s.worn_glove->flexion());
       std::array<double, 5> brake{};
       for (std::size_t f = 0; f < 5; ++f) brake[f] = c.brakes.brake[f] ? 1.0 : 0.0;
       bus_.set(g.glove_brake, brake);

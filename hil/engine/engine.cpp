@@ -41,7 +41,7 @@ void Bench::applyHuman(TimeNs now) noexcept {
     const HumanTarget target = h->sample(t);
     const HumanWrench w = h->wrench(target, X_SH, S_v, R_SW * W_omega);
     human_target_[idx(side)] = target;
-    if (op->sim_glove) op->sim_glove->setHumanFlexion(target.flexion);
+    if (op->worn_glove) op->worn_glove->setHumanFlexion(target.flexion);
     human_wrench_[idx(side)] = w;
     world_->applyExternalForce(op->hand_body, op->X_WS.linear() * w.S_f, X_WH.translation());
     world_->applyExternalTorque(op->hand_body, op->X_WS.linear() * w.S_m);
@@ -140,6 +140,7 @@ void Bench::resolveEmulatorFaults(const RunOptions& options) {
       if (f.device == prefix + "arm") p.emulator = sp->real_arm.emulator.get();
       if (f.device == prefix + "ft") p.emulator = sp->real_ft.emulator.get();
       if (f.device == prefix + "hand") p.emulator = sp->real_hand.emulator.get();
+      if (f.device == prefix + "glove") p.emulator = sp->real_glove.emulator.get();
     }
     if (!p.emulator) {
       throw SetupError("emulator fault: '" + f.device + "' is not emulated in this run");

@@ -335,6 +335,16 @@ CriterionResult Bench::devicesAnswered() const {
 
 void Bench::runRealtime(const RunOptions& options, ScenarioResult& result) {
   threaded_ = true;
+  // The supervisor's copies, sized once, and first: finish() reads them even when the set-up
+  // below throws.
+  sup_bus_ = bus_;
+  sup_obs_ = obs_;
+  sup_obs_.bus = &sup_bus_;
+  sup_obs_.events = &event_times_;
+  w_times_ = event_times_;
+  sup_state_.assign(events_.size(), 0);
+  sup_was_true_.assign(events_.size(), 0);
+  sup_fire_at_.assign(events_.size(), 0);
   // The observer (a report) runs on the supervisor; it draws from sampled poses, never the world.
   observer_ = options.observer;
   sample_poses_ = observer_ != nullptr;
@@ -347,15 +357,6 @@ void Bench::runRealtime(const RunOptions& options, ScenarioResult& result) {
   resolveEmulatorFaults(options);
   const std::uint64_t ticks = static_cast<std::uint64_t>(std::llround(sc_.duration * 1000.0));
 
-  // The supervisor's copies, sized once.
-  sup_bus_ = bus_;
-  sup_obs_ = obs_;
-  sup_obs_.bus = &sup_bus_;
-  sup_obs_.events = &event_times_;
-  w_times_ = event_times_;
-  sup_state_.assign(events_.size(), 0);
-  sup_was_true_.assign(events_.size(), 0);
-  sup_fire_at_.assign(events_.size(), 0);
   Frame proto;
   proto.values.assign(bus_.raw().size(), 0.0);
   proto.obs = obs_;

@@ -20,11 +20,31 @@ std::vector<sgcore_shim::SimGloveDevice*> g_devices;
 namespace sgcore_shim {
 
 SimGloveDevice::SimGloveDevice(hil::sim::World& world, hil::sim::SimGlove& glove, bool right)
-    : right_handed(right), world_(world), glove_(glove) {
+    : right_handed(right), world_(world), stepped_world_(&world), glove_(glove) {
   glove_.configure();
   glove_.activate();
   std::lock_guard lock(g_devices_mutex);
   g_devices.push_back(this);
+}
+
+SimGloveDevice::SimGloveDevice(const hil::sim::World& world, hil::sim::SimGlove& glove, bool right,
+                               bool /*paced*/)
+    : right_handed(right), world_(world), glove_(glove), paced_(true) {
+  std::lock_guard lock(g_devices_mutex);
+  g_devices.push_back(this);
+}
+
+void SimGloveDevice::pumpCommands() noexcept {
+  const std::uint32_t word = brake_word_.exchange(0, std::memory_order_acq_rel);
+  if ((word & (1U << 31)) == 0) return;
+  hil::controllers::GloveCommand c;
+  for (std::size_t f = 0; f < 5; ++f) c.brake[f] = (word & (1U << f)) != 0;
+  (void)glove_.write(world_.time(), c);
+}
+
+void SimGloveDevice::pump() noexcept {
+  (void)glove_.read(world_.time(), states_.back());
+  states_.publish();
 }
 
 SimGloveDevice::~SimGloveDevice() {
@@ -37,7 +57,7 @@ bool SimGloveDevice::senseComRunning() { return g_sensecom_running.load(); }
 
 void SimGloveDevice::step(int n) {
   std::lock_guard lock(mutex_);
-  for (int i = 0; i < n; ++i) world_.step();
+  for (int i = 0; i < n && stepped_world_; ++i) stepped_world_->step();
 }
 
 void SimGloveDevice::setHumanFlexion(const hil::sim::SimGlove::Flexion& flexion) {
@@ -63,15 +83,23 @@ int SimGloveDevice::hapticsReceived() {
 }
 
 void SimGloveDevice::setSilent(bool silent) {
+  paced_silent_.store(silent);  // paced: the world loop's fault action, which must not wait
+  if (paced_) return;
   std::lock_guard lock(mutex_);
   silent_ = silent;
 }
 
 bool SimGloveDevice::shimGetSensorData(std::vector<std::vector<float>>& angles) {
-  std::lock_guard lock(mutex_);
+  std::lock_guard lock(mutex_);  // the driver's worker is this path's one caller
   if (silent_) return false;
   hil::controllers::GloveState s;
-  (void)glove_.read(world_.time(), s);
+  if (paced_) {
+    if (paced_silent_.load()) return false;
+    (void)states_.fetch();
+    s = states_.front();
+  } else {
+    (void)glove_.read(world_.time(), s);
+  }
   angles.assign(5, std::vector<float>(4, 0.0f));
   for (std::size_t f = 0; f < 5; ++f) {
     for (std::size_t j = 0; j < 4; ++j) angles[f][j] = static_cast<float>(s.angle[f * 4 + j]);
@@ -83,6 +111,12 @@ bool SimGloveDevice::shimSendLevels(const std::array<int, 5>& levels) {
   std::lock_guard lock(mutex_);
   levels_ = levels;
   ++haptics_;
+  if (paced_) {
+    std::uint32_t word = 1U << 31;
+    for (std::size_t f = 0; f < 5; ++f) word |= levels[f] > 0 ? 1U << f : 0U;
+    brake_word_.store(word, std::memory_order_release);
+    return true;
+  }
   hil::controllers::GloveCommand c;
   for (std::size_t f = 0; f < 5; ++f) c.brake[f] = levels[f] > 0;
   return glove_.write(world_.time(), c).ok();
