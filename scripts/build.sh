@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Configures and builds the bench in build/ with Ninja (warnings are errors). Used by main.sh
-# and test.sh.
+# (which builds only the hil command: `scripts/build.sh hil`) and test.sh (everything).
+#   scripts/build.sh [TARGET...]   only these targets (default: all)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/deps.sh
@@ -12,4 +13,6 @@ fi
 # session 6), and CI has 20 minutes. For a debugger, configure build/ yourself with the default.
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHIL_STRICT=ON \
   "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -DNDEBUG"
-cmake --build build -j "$(nproc)"
+targets=()
+for t in "$@"; do targets+=(--target "$t"); done
+cmake --build build -j "$(nproc)" "${targets[@]}"

@@ -5,7 +5,7 @@
 # 2 bad input). Extra arguments go to hil run (e.g. --jobs 2, --record build/results/mcap).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/build.sh
+bash scripts/build.sh hil  # the main job needs the command only, not the tests and benchmarks
 mkdir -p build/results
 exec ./build/hil/hil run scenarios/ci --junit build/results/ci-junit.xml \
   --json build/results/ci.json --report build/results/report "$@"
