@@ -7,5 +7,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh hil  # the main job needs the command only, not the tests and benchmarks
 mkdir -p build/results
-exec ./build/hil/hil run scenarios/ci --junit build/results/ci-junit.xml \
-  --json build/results/ci.json --report build/results/report "$@"
+status=0
+./build/hil/hil run scenarios/ci --junit build/results/ci-junit.xml \
+  --json build/results/ci.json --report build/results/report "$@" || status=$?
+echo "main: report in build/results/report/index.html (JUnit: build/results/ci-junit.xml," \
+  "JSON: build/results/ci.json)"
+exit "$status"
