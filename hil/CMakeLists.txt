@@ -107,17 +107,35 @@ target_link_libraries(hil_engine
   PUBLIC hil::scenario hil::devices hil::record hil::runtime hil::calibration)
 
 # ---- rendering and reports (hil/render, hil/report) ------------------------------------------
-# OSMesa draws offscreen (no display, no GPU); libpng writes the frames; uPlot (vendored in
-# third_party/uplot) is embedded into the binary so report pages work offline.
+# OSMesa draws offscreen (no display, no GPU); libpng writes the frames; uPlot, the charting
+# library, comes from the npm registry at the version hil/report/uplot/package-lock.json pins
+# (npm ci checks its integrity hash) and is embedded into the binary, so report pages work
+# offline and `hil` needs no node at run time.
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(LIBPNG REQUIRED IMPORTED_TARGET libpng)
-set(HIL_UPLOT_DIR ${PROJECT_SOURCE_DIR}/third_party/uplot)
-set(HIL_UPLOT_FILES ${HIL_UPLOT_DIR}/uPlot.iife.min.js ${HIL_UPLOT_DIR}/uPlot.min.css
+find_program(HIL_NPM npm)
+if(NOT HIL_NPM)
+  message(FATAL_ERROR "npm is needed to fetch uPlot for the report pages (scripts/deps.sh "
+                      "installs it; Debian: apt-get install nodejs npm)")
+endif()
+set(HIL_UPLOT_NPM ${CMAKE_CURRENT_BINARY_DIR}/uplot)
+set(HIL_UPLOT_DIR ${HIL_UPLOT_NPM}/node_modules/uplot)
+set(HIL_UPLOT_FILES ${HIL_UPLOT_DIR}/dist/uPlot.iife.min.js ${HIL_UPLOT_DIR}/dist/uPlot.min.css
     ${HIL_UPLOT_DIR}/LICENSE)
+set(HIL_UPLOT_LOCK ${CMAKE_CURRENT_SOURCE_DIR}/report/uplot/package-lock.json)
+add_custom_command(OUTPUT ${HIL_UPLOT_FILES}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${HIL_UPLOT_NPM}
+  COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_SOURCE_DIR}/report/uplot/package.json
+          ${HIL_UPLOT_LOCK} ${HIL_UPLOT_NPM}
+  COMMAND ${HIL_NPM} ci --prefix ${HIL_UPLOT_NPM} --no-audit --no-fund --prefer-offline
+          --loglevel=error
+  COMMAND ${CMAKE_COMMAND} -E touch ${HIL_UPLOT_FILES}
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/report/uplot/package.json ${HIL_UPLOT_LOCK}
+  COMMENT "Fetching uPlot (npm ci, pinned by hil/report/uplot/package-lock.json)" VERBATIM)
 set(HIL_UPLOT_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/hil/report/uplot_assets.cpp)
 add_custom_command(OUTPUT ${HIL_UPLOT_CPP}
   COMMAND ${CMAKE_COMMAND} -DOUT=${HIL_UPLOT_CPP} -DNAMES=uplotJs|uplotCss|uplotLicense
-          "-DFILES=${HIL_UPLOT_DIR}/uPlot.iife.min.js|${HIL_UPLOT_DIR}/uPlot.min.css|${HIL_UPLOT_DIR}/LICENSE"
+          "-DFILES=${HIL_UPLOT_DIR}/dist/uPlot.iife.min.js|${HIL_UPLOT_DIR}/dist/uPlot.min.css|${HIL_UPLOT_DIR}/LICENSE"
           -P ${CMAKE_CURRENT_SOURCE_DIR}/report/embed.cmake
   DEPENDS ${HIL_UPLOT_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/report/embed.cmake
   COMMENT "Embedding uPlot into the report writer" VERBATIM)

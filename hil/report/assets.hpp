@@ -1,5 +1,6 @@
-// The vendored uPlot (third_party/uplot, its version and licence there), embedded at build time
-// by hil/report/embed.cmake.
+// uPlot (the npm package at the version hil/report/uplot/package-lock.json pins; MIT, its
+// licence is uplotLicense()), fetched with npm ci and embedded at build time by
+// hil/report/embed.cmake.
 #pragma once
 
 #include <string_view>

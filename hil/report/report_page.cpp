@@ -273,7 +273,7 @@ void appendHead(std::string& h, std::string_view title, bool with_uplot) {
   h += kCss;
   h += "</style>\n";
   if (with_uplot) {
-    h += "<style>/* uPlot (third_party/uplot, MIT) */\n";
+    h += "<style>/* uPlot from npm (hil/report/uplot), MIT */\n";
     h += uplotCss();
     h += "</style>\n";
   }
@@ -409,7 +409,7 @@ std::string scenarioPageHtml(const PageData& p) {
   // The data; '<' is escaped inside JSON strings, so the block cannot end early.
   h += "<script type=\"application/json\" id=\"report-data\">";
   h += dataJson(p);
-  h += "</script>\n<script>/* uPlot (third_party/uplot, MIT) */\n";
+  h += "</script>\n<script>/* uPlot from npm (hil/report/uplot), MIT */\n";
   h += uplotJs();
   h += "</script>\n<script>";
   h += kPageScript;
