@@ -204,6 +204,38 @@ TEST_F(RealtimeFci, TheShippedAvatarPushScenarioPassesAgainstTheStandIn) {
   EXPECT_EQ(r.criteria.back().id, "devices-answer");
 }
 
+// The whole avatar station behind real drivers against emulators of one world, in real time:
+// both arms self-clocked over the stand-in, each on its own thread; both wrist sensors over
+// RDT on loopback UDP; the left hand (SIH) over SMP on a socket pair (tests/data/realtime/
+// avatar-{sim,real}.yaml). The run takes the wall time it simulates (within 5 %) and gives its
+// all-simulated twin's verdicts, with every real device answering. (The right hand, an SVH, is
+// left out: its driver homes every channel against a hard stop at configure, which needs a
+// world that steps; `hil emulate svh://` serves that, in cli.emulate.)
+TEST_F(RealtimeFci, TheWholeAvatarStationGivesItsTwinsVerdictsInRealTime) {
+  const scenario::Scenario sim = load("tests/data/realtime/avatar-sim.yaml");
+  const scenario::Scenario real = load("tests/data/realtime/avatar-real.yaml");
+  RunOptions options;
+  options.emulate = true;
+  const ScenarioResult twin = runScenario(sim, options);
+  ASSERT_TRUE(twin.completed) << twin.error;
+  for (const CriterionResult& c : twin.criteria) EXPECT_TRUE(c.passed) << c.id << ": " << c.actual;
+  ASSERT_NO_THROW(checkRunnable(real, options));
+  const ScenarioResult r = runScenario(real, options);
+  ASSERT_TRUE(r.completed) << r.error;
+  EXPECT_GT(r.wall_s, 8.0 * 0.95);
+  EXPECT_LT(r.wall_s, 8.0 * 1.05 + 2.0);
+  EXPECT_GT(figure(r, "loop_avatar_left_arm_cycles"), 7'500.0);
+  EXPECT_GT(figure(r, "loop_avatar_right_arm_cycles"), 7'500.0);
+  ASSERT_EQ(r.criteria.size(), twin.criteria.size() + 1);
+  EXPECT_EQ(r.criteria.back().id, "devices-answer");
+  EXPECT_TRUE(r.criteria.back().passed) << r.criteria.back().actual;
+  for (std::size_t i = 0; i < twin.criteria.size(); ++i) {
+    EXPECT_EQ(r.criteria[i].passed, twin.criteria[i].passed)
+        << r.criteria[i].id << ": " << r.criteria[i].actual << " (twin: " << twin.criteria[i].actual
+        << ")";
+  }
+}
+
 // scenarios/hil/operator-station-feels-avatar.yaml as shipped but for its gloves (SenseGloves
 // need SGCore: simulated here) and its length (cut to the script's 9 s): both operator arms
 // `fci://` over the stand-in, each on its own thread, their wrist sensors `hexe://` against
