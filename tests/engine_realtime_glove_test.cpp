@@ -14,6 +14,7 @@
 
 #include <fstream>
 #include <iterator>
+#include <optional>
 #include <string>
 
 #include "hil/engine/engine.hpp"
@@ -41,6 +42,15 @@ scenario::Scenario withThePersonsFingers() {
   return *p.scenario;
 }
 
+/// --emulate --realtime, with `fault` (if any) at an emulator.
+RunOptions inRealTime(std::optional<RunOptions::EmulatorFault> fault = std::nullopt) {
+  RunOptions options;
+  options.emulate = true;
+  options.realtime = 1.0;
+  if (fault) options.emulator_faults.push_back(*fault);
+  return options;
+}
+
 class RealtimeGlove : public ::testing::Test {
  protected:
   test::StandInGlove glove_;
@@ -48,9 +58,7 @@ class RealtimeGlove : public ::testing::Test {
 
 TEST_F(RealtimeGlove, TheShippedGloveScenarioPassesThroughTheSenseGloveDriver) {
   const scenario::Scenario sc = withThePersonsFingers();
-  RunOptions options;
-  options.emulate = true;
-  options.realtime = 1.0;
+  const RunOptions options = inRealTime();
   ASSERT_NO_THROW(checkRunnable(sc, options));
   const ScenarioResult r = runScenario(sc, options);
   ASSERT_TRUE(r.completed) << r.error;
@@ -64,12 +72,8 @@ TEST_F(RealtimeGlove, TheShippedGloveScenarioPassesThroughTheSenseGloveDriver) {
 TEST_F(RealtimeGlove, ASilentGloveIsNamedWithin100Ms) {
   scenario::Scenario sc = withThePersonsFingers();
   sc.duration = 4.0;  // before the grasp: only the watch is at stake
-  RunOptions options;
-  options.emulate = true;
-  options.realtime = 1.0;
-  options.emulator_faults.push_back(
-      {"operator/right/glove", RunOptions::EmulatorFault::Kind::kSilent, 2.0});
-  const ScenarioResult r = runScenario(sc, options);
+  const ScenarioResult r = runScenario(
+      sc, inRealTime({{"operator/right/glove", RunOptions::EmulatorFault::Kind::kSilent, 2.0}}));
   ASSERT_TRUE(r.completed) << r.error;
   const CriterionResult& d = r.criteria.back();
   ASSERT_EQ(d.id, "devices-answer");
@@ -86,12 +90,8 @@ TEST_F(RealtimeGlove, ASilentGloveIsNamedWithin100Ms) {
 // once left the supervisor's copies unset, and finishing the criteria crashed).
 TEST_F(RealtimeGlove, AFaultForADeviceNotEmulatedStopsTheRunBeforeItStarts) {
   const scenario::Scenario sc = withThePersonsFingers();
-  RunOptions options;
-  options.emulate = true;
-  options.realtime = 1.0;
-  options.emulator_faults.push_back(
-      {"operator/left/glove", RunOptions::EmulatorFault::Kind::kSilent, 1.0});
-  const ScenarioResult r = runScenario(sc, options);
+  const ScenarioResult r = runScenario(
+      sc, inRealTime({{"operator/left/glove", RunOptions::EmulatorFault::Kind::kSilent, 1.0}}));
   EXPECT_FALSE(r.completed);
   EXPECT_NE(r.error.find("'operator/left/glove' is not emulated in this run"), std::string::npos)
       << r.error;

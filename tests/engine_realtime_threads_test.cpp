@@ -54,6 +54,18 @@ double figure(const ScenarioResult& r, const std::string& name) {
   return std::nan("");
 }
 
+/// The twin's criteria, verdict by verdict, then the real-time run's own: every device answered.
+void expectTheTwinsVerdicts(const ScenarioResult& r, const ScenarioResult& twin) {
+  ASSERT_EQ(r.criteria.size(), twin.criteria.size() + 1);
+  EXPECT_EQ(r.criteria.back().id, "devices-answer");
+  EXPECT_TRUE(r.criteria.back().passed) << r.criteria.back().actual;
+  for (std::size_t i = 0; i < twin.criteria.size(); ++i) {
+    EXPECT_EQ(r.criteria[i].passed, twin.criteria[i].passed)
+        << r.criteria[i].id << ": " << r.criteria[i].actual << " (twin: " << twin.criteria[i].actual
+        << ")";
+  }
+}
+
 class RealtimeFci : public ::testing::Test {
  protected:
   test::StandInFci fci_;
@@ -93,15 +105,7 @@ TEST_F(RealtimeFci, SelfClockedArmRunsInRealTimeWithItsTwinsVerdicts) {
   EXPECT_LT(r.wall_s, 10.0 * 1.05 + 2.0);
   EXPECT_GT(r.wall_s, 10.0 * 0.95);
 
-  // The twin's criteria, then the real-time run's own: every real device answered.
-  ASSERT_EQ(r.criteria.size(), twin.criteria.size() + 1);
-  EXPECT_EQ(r.criteria.back().id, "devices-answer");
-  EXPECT_TRUE(r.criteria.back().passed) << r.criteria.back().actual;
-  for (std::size_t i = 0; i < twin.criteria.size(); ++i) {
-    EXPECT_EQ(r.criteria[i].passed, twin.criteria[i].passed)
-        << r.criteria[i].id << ": " << r.criteria[i].actual << " (twin: " << twin.criteria[i].actual
-        << ")";
-  }
+  expectTheTwinsVerdicts(r, twin);
   for (const CriterionResult& c : twin.criteria) EXPECT_TRUE(c.passed) << c.id << ": " << c.actual;
 }
 
@@ -226,14 +230,7 @@ TEST_F(RealtimeFci, TheWholeAvatarStationGivesItsTwinsVerdictsInRealTime) {
   EXPECT_LT(r.wall_s, 8.0 * 1.05 + 2.0);
   EXPECT_GT(figure(r, "loop_avatar_left_arm_cycles"), 7'500.0);
   EXPECT_GT(figure(r, "loop_avatar_right_arm_cycles"), 7'500.0);
-  ASSERT_EQ(r.criteria.size(), twin.criteria.size() + 1);
-  EXPECT_EQ(r.criteria.back().id, "devices-answer");
-  EXPECT_TRUE(r.criteria.back().passed) << r.criteria.back().actual;
-  for (std::size_t i = 0; i < twin.criteria.size(); ++i) {
-    EXPECT_EQ(r.criteria[i].passed, twin.criteria[i].passed)
-        << r.criteria[i].id << ": " << r.criteria[i].actual << " (twin: " << twin.criteria[i].actual
-        << ")";
-  }
+  expectTheTwinsVerdicts(r, twin);
 }
 
 // scenarios/hil/operator-station-feels-avatar.yaml as shipped but for its gloves (SenseGloves
