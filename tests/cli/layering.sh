@@ -70,10 +70,13 @@ check() {
       fail=1
       continue
     fi
+    local include_re='#include *"hil/([a-z_]+)/'
     while IFS= read -r line; do
       file=${line%%:*}
-      inc=$(sed -nE 's/.*#include *"hil\/([a-z_]+)\/.*/\1/p' <<<"$line")
-      [ -z "$inc" ] || [ "$inc" = "$name" ] && continue
+      # bash's own match, not a sed per line: the self-test runs this over the tree many times
+      [[ $line =~ $include_re ]] || continue
+      inc=${BASH_REMATCH[1]}
+      [ "$inc" = "$name" ] && continue
       # the generated version header (hil/version.hpp) has no folder: anyone may use it
       target=" ${allowed[$name]} "
       if [[ "$target" != *" $inc "* ]]; then
