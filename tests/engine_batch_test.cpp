@@ -69,6 +69,7 @@ void expectSameResult(const ScenarioResult& a, const ScenarioResult& b) {
   EXPECT_TRUE(same(a.simulated_s, b.simulated_s));
   EXPECT_TRUE(same(a.wall_s, b.wall_s));
   EXPECT_EQ(a.recording, b.recording);
+  EXPECT_EQ(a.recording_error, b.recording_error);
   expectSameFigures(a.figures, b.figures);
   ASSERT_EQ(a.criteria.size(), b.criteria.size());
   for (std::size_t i = 0; i < a.criteria.size(); ++i) {
@@ -214,6 +215,7 @@ ScenarioResult richResult() {
   r.wall_s = -0.0;
   r.recording = "";
   r.negative_control = true;
+  r.recording_error = "the recording stopped at t = 1.234 s: write to 'x' failed: File too large";
   r.figures = {{"", HUGE_VAL, ""},
                {"neg inf", -HUGE_VAL, "m"},
                {"tiny", 5e-324, "s"},
@@ -242,13 +244,13 @@ ScenarioResult richResult() {
 
 TEST(ResultWire, EmptyResultLayoutByHand) {
   // Payload: name, file (8 + 8: empty strings), seed (8), completed (1), error (8), three
-  // doubles (24), criteria count (8), figures count (8), recording (8), negative_control (1)
-  // = 82 bytes.
+  // doubles (24), criteria count (8), figures count (8), recording (8), negative_control (1),
+  // recording_error (8) = 90 bytes.
   const std::string bytes = hil::cli::serializeResult(ScenarioResult{});
-  ASSERT_EQ(bytes.size(), 8u + 8u + 82u);
+  ASSERT_EQ(bytes.size(), 8u + 8u + 90u);
   EXPECT_EQ(bytes.substr(0, 8), "HILRES01");
-  EXPECT_EQ(bytes.substr(8, 8), std::string("\x52\0\0\0\0\0\0\0", 8));  // 82, little-endian
-  EXPECT_EQ(bytes.substr(16), std::string(82, '\0'));                   // every field zero or empty
+  EXPECT_EQ(bytes.substr(8, 8), std::string("\x5a\0\0\0\0\0\0\0", 8));  // 90, little-endian
+  EXPECT_EQ(bytes.substr(16), std::string(90, '\0'));                   // every field zero or empty
   ScenarioResult seeded;
   seeded.seed = 0x0102030405060708ull;
   seeded.completed = true;
@@ -263,7 +265,7 @@ TEST(ResultWire, ManySmallestCriteriaFitTheSizeBound) {
   ScenarioResult r;
   r.criteria.resize(1000);
   const std::string bytes = hil::cli::serializeResult(r);
-  EXPECT_EQ(bytes.size(), 8u + 8u + 82u + 1000u * 59u);
+  EXPECT_EQ(bytes.size(), 8u + 8u + 90u + 1000u * 59u);
   EXPECT_EQ(hil::cli::deserializeResult(bytes).criteria.size(), 1000u);
 }
 

@@ -746,6 +746,41 @@ TEST(Junit, NegativeControlKeepsEachVerdictAndAddsExpect) {
   EXPECT_EQ(r.expectationMismatch(), "expected to fail: reached; failed, not expected to: calm");
 }
 
+TEST(Junit, AFailedRecordingIsACaseOfItsOwn) {
+  // Every criterion passed, but the recording stopped at 1.5 s (a full disk): the scenario
+  // fails, by one extra `recording` case whose failure says why; JSON and summary say so too.
+  ScenarioResult r;
+  r.name = "rec";
+  r.file = "ci/rec.yaml";
+  r.completed = true;
+  r.recording = "out/rec.mcap";
+  r.recording_error = "the recording stopped at t = 1.500 s: write to 'out/rec.mcap' failed";
+  CriterionResult ok;
+  ok.id = "calm";
+  ok.type = "no_reflex";
+  ok.passed = true;
+  r.criteria = {ok};
+  EXPECT_FALSE(r.passed());
+  const std::string doc = hil::report::junitXml({r});
+  EXPECT_NO_THROW(XmlParser(doc).parse());
+  // Cases: calm, recording, completed.
+  EXPECT_NE(doc.find("<testsuite name=\"rec\" tests=\"3\" failures=\"1\" errors=\"0\""),
+            std::string::npos)
+      << doc;
+  EXPECT_NE(doc.find("<testcase classname=\"rec\" name=\"recording\" time=\"0\">\n"
+                     "      <failure message=\"the recording stopped at t = 1.500 s: write to "
+                     "&apos;out/rec.mcap&apos; failed\" type=\"recording\">"),
+            std::string::npos)
+      << doc;
+  EXPECT_NE(hil::report::jsonReport({r}).find(
+                "\"recording_error\": \"the recording stopped at t = 1.500 s"),
+            std::string::npos);
+  r.recording_error.clear();
+  EXPECT_TRUE(r.passed());
+  EXPECT_EQ(hil::report::junitXml({r}).find("<testcase classname=\"rec\" name=\"recording\""),
+            std::string::npos);
+}
+
 TEST(Junit, NoScenariosIsStillAValidDocument) {
   const std::string doc = hil::report::junitXml({});
   EXPECT_EQ(doc,
@@ -939,6 +974,7 @@ TEST(JsonReport, DocumentForOneScenario) {
       "      \"simulated_s\": 20,\n"
       "      \"wall_s\": 1.25,\n"
       "      \"recording\": \"\",\n"
+      "      \"recording_error\": \"\",\n"
       "      \"figures\": [\n"
       "        {\"name\": \"real_time_factor\", \"value\": 16, \"unit\": \"\"}\n"
       "      ],\n"

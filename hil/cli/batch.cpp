@@ -325,7 +325,7 @@ constexpr std::string_view kMagic = "HILRES01";
 static_assert(sizeof(Figure) == 72, "Figure changed: update the result serialization");
 static_assert(sizeof(CriterionResult) == 216,
               "CriterionResult changed: update the result serialization");
-static_assert(sizeof(ScenarioResult) == 216,
+static_assert(sizeof(ScenarioResult) == 248,
               "ScenarioResult changed: update the result serialization");
 #endif
 
@@ -437,6 +437,7 @@ std::string serializeResult(const ScenarioResult& r) {
   w.figures(r.figures);
   w.str(r.recording);
   w.boolean(r.negative_control);
+  w.str(r.recording_error);
   const std::string payload = w.take();
   Writer frame;
   std::string out(kMagic);
@@ -492,6 +493,7 @@ ScenarioResult deserializeResult(std::string_view bytes) {
   r.figures = in.figures();
   r.recording = in.str();
   r.negative_control = in.boolean();
+  r.recording_error = in.str();
   in.end();
   return r;
 }

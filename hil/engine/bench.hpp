@@ -382,6 +382,9 @@ class Bench final : public Resolver {
   std::vector<record::SignalHandle> record_handles_;
   std::vector<std::uint64_t> record_period_;
   std::unique_ptr<record::Recorder> recorder_;
+  // The first write that failed stops the recording (a full disk does not empty itself); the
+  // run goes on. NaN: none failed [s].
+  double recording_failed_at_{std::numeric_limits<double>::quiet_NaN()};
   LinkSignals link_up_sig_, link_down_sig_;
 
   std::vector<EventState> events_;

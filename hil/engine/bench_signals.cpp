@@ -277,10 +277,13 @@ void Bench::fillObservation(TimeNs now) noexcept {
 }
 
 void Bench::record(std::uint64_t tick, TimeNs now, const SignalBus& bus) noexcept {
-  if (!recorder_) return;
+  if (!recorder_ || !std::isnan(recording_failed_at_)) return;
   for (std::size_t i = 0; i < record_handles_.size(); ++i) {
     if (tick % record_period_[i] != 0) continue;
-    (void)recorder_->record(record_handles_[i], now, bus.values(SignalId{static_cast<int>(i)}));
+    if (!recorder_->record(record_handles_[i], now, bus.values(SignalId{static_cast<int>(i)}))) {
+      recording_failed_at_ = static_cast<double>(now) * 1e-9;
+      return;
+    }
   }
 }
 

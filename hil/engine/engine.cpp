@@ -10,6 +10,7 @@
 
 #include "hil/engine/bench.hpp"
 #include "hil/runtime/pacer.hpp"
+#include "hil/util/text.hpp"
 
 namespace hil::engine {
 
@@ -124,9 +125,17 @@ void Bench::openRecording(const RunOptions& options, ScenarioResult& result) {
 }
 
 void Bench::closeRecording(ScenarioResult& result) {
-  if (recorder_ && !recorder_->close()) {
-    if (result.error.empty()) result.error = "recording: " + recorder_->error();
+  if (!recorder_) return;
+  if (!std::isnan(recording_failed_at_)) {
+    // Nothing more goes to a file that refused a write; what reached it stays readable to its
+    // last complete chunk (the writer flushes each chunk whole).
+    result.recording_error =
+        "the recording stopped at t = " + util::fixedNumber(recording_failed_at_, 3) +
+        " s: " + recorder_->error();
+    recorder_->abandon();
+    return;
   }
+  if (!recorder_->close()) result.recording_error = "closing the recording: " + recorder_->error();
 }
 
 void Bench::resolveEmulatorFaults(const RunOptions& options) {

@@ -55,11 +55,14 @@ struct ScenarioResult {
   std::vector<CriterionResult> criteria;
   std::vector<Figure> figures;  ///< e.g. real-time factor, pacing jitter, link counters
   std::string recording;        ///< MCAP file written, if any
+  /// The recording failed (a write error: a full disk): it stopped there, the run went on and
+  /// its criteria were judged; the scenario fails with this message (JUnit case `recording`).
+  std::string recording_error;
 
   /// The scenario's verdict: it completed and every criterion's verdict is the expected one
   /// (a pass, or for a negative control's listed criteria a failure).
   [[nodiscard]] bool passed() const noexcept {
-    if (!completed) return false;
+    if (!completed || !recording_error.empty()) return false;
     for (const auto& c : criteria) {
       if (c.passed == c.expect_fail) return false;
     }

@@ -595,6 +595,13 @@ bool McapWriter::close() noexcept {
   return close_result_;
 }
 
+void McapWriter::abandon() noexcept {
+  if (closed_) return;
+  closed_ = true;
+  close_result_ = false;
+  (void)sink_->close();
+}
+
 McapCounts McapWriter::counts() const noexcept {
   return {message_count_, static_cast<std::uint32_t>(chunk_indexes_.size()), position_};
 }

@@ -178,6 +178,10 @@ class McapWriter {
   /// Not async-signal-safe: a SIGINT/SIGTERM handler only sets a flag, and the loop that sees
   /// the flag calls close(). Returns false (see error()) if any byte could not be written.
   [[nodiscard]] bool close() noexcept;
+  /// Stops writing without finishing the file (no last chunk, no summary): after a write that
+  /// failed (a full disk), finishing would append to a torn record. The sink is closed; what
+  /// reached the file stays readable by a streaming reader up to its last complete chunk.
+  void abandon() noexcept;
 
   [[nodiscard]] bool closed() const noexcept { return closed_; }
   [[nodiscard]] bool ok() const noexcept { return error_.empty(); }

@@ -68,6 +68,8 @@ class Recorder {
 
   /// Finishes the file (summary and footer). Idempotent. See McapWriter::close().
   [[nodiscard]] bool close() noexcept { return writer_->close(); }
+  /// Stops writing: the file keeps what reached it (McapWriter::abandon()).
+  void abandon() noexcept { writer_->abandon(); }
 
   /// The first error met (a rejected sample or a writer failure), empty when none.
   [[nodiscard]] std::string error() const;

@@ -102,6 +102,7 @@ void scenario(std::string& out, const ScenarioResult& r, bool last) {
   out += in + "\"simulated_s\": " + jsonNumber(r.simulated_s) + ",\n";
   out += in + "\"wall_s\": " + jsonNumber(r.wall_s) + ",\n";
   out += in + "\"recording\": " + jsonString(r.recording) + ",\n";
+  out += in + "\"recording_error\": " + jsonString(r.recording_error) + ",\n";
   out += in + "\"figures\": ";
   figures(out, r.figures, in);
   out += ",\n" + in + "\"criteria\": ";

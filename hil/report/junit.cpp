@@ -86,12 +86,12 @@ void property(std::string& out, std::string_view name, std::string_view value) {
 
 // A negative control has one test case more, `expect`, whose failure counts as one.
 std::size_t testCount(const ScenarioResult& r) {
-  return r.criteria.size() + 1 + (r.negative_control ? 1 : 0);
+  return r.criteria.size() + 1 + (r.negative_control ? 1 : 0) + (r.recording_error.empty() ? 0 : 1);
 }
 
 std::size_t failureCount(const ScenarioResult& r) {
   const bool expect_failed = r.negative_control && !r.expectationMismatch().empty();
-  return failedCriteria(r) + (expect_failed ? 1 : 0);
+  return failedCriteria(r) + (expect_failed ? 1 : 0) + (r.recording_error.empty() ? 0 : 1);
 }
 
 std::string expectedFailures(const ScenarioResult& r) {
@@ -168,6 +168,19 @@ void writeSuite(std::string& out, const ScenarioResult& r, RunNaming naming) {
       out += ">" + xmlEscape(r.file + ": negative control: " + mismatch + "\n", XmlContext::text) +
              "</failure>\n    </testcase>\n";
     }
+  }
+
+  if (!r.recording_error.empty()) {
+    // Only when it failed: a run's cases are its criteria and `completed` otherwise.
+    out += "    <testcase";
+    attr(out, "classname", name);
+    attr(out, "name", "recording");
+    attr(out, "time", "0");
+    out += ">\n      <failure";
+    attr(out, "message", r.recording_error);
+    attr(out, "type", "recording");
+    out += ">" + xmlEscape(r.recording + ": " + r.recording_error + "\n", XmlContext::text) +
+           "</failure>\n    </testcase>\n";
   }
 
   out += "    <testcase";

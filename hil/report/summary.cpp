@@ -67,6 +67,9 @@ void appendFailures(std::string& out, const ScenarioResult& r, const std::string
            "): " + terminalSafe(c.message()) +
            (c.expect_fail ? " [expected: negative control]" : "") + "\n";
   }
+  if (!r.recording_error.empty()) {
+    out += indent + "RECORDING FAILED: " + terminalSafe(r.recording_error) + "\n";
+  }
   if (!r.completed) {
     out += indent + "broke off at t = " + fixedNumber(r.simulated_s, 3) + " s of " +
            fixedNumber(r.duration_s, 3) +
