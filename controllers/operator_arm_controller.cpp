@@ -46,6 +46,11 @@ const OperatorArmOutput& OperatorArmController::step(const OperatorArmInput& in)
   const bool q_avatar_ok = in.q_avatar_valid && in.q_avatar.allFinite();
   out_.input_fault = (in.ft_valid && !ft_ok) || (in.avatar_wrench_valid && !wrench_ok) ||
                      (in.q_avatar_valid && !q_avatar_ok);
+  if (q_avatar_ok) {
+    out_.terms.q_avatar = in.q_avatar;
+  } else {
+    out_.terms.q_avatar.setConstant(std::numeric_limits<double>::quiet_NaN());
+  }
   if (!q.allFinite() || !dq.allFinite()) {
     // Nothing sensible can be computed from a garbage state: command nothing (FCI's gravity
     // compensation holds the arm) and keep the last commanded pose for the avatar.

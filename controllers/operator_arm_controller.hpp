@@ -82,6 +82,10 @@ struct OperatorArmTerms {
   /// Predicted next avatar joints [rad]; NaN in a cycle without a prediction (model off, no
   /// avatar joints received).
   Vector7d q_avatar_pred{Vector7d::Constant(std::numeric_limits<double>::quiet_NaN())};
+  /// The measured avatar joints the model was updated with this cycle, as received over the
+  /// link (its input, not a term) [rad]; NaN without fresh finite avatar joints. Beside
+  /// q_avatar_pred it shows how far the prediction runs ahead of the measurement (Fig. 6).
+  Vector7d q_avatar{Vector7d::Constant(std::numeric_limits<double>::quiet_NaN())};
 };
 
 struct OperatorArmOutput {

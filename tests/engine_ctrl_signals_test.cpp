@@ -71,6 +71,9 @@ struct Stats {
   bool spring_split{true};  ///< tau_cmd only in teleop (2), tau_init only outside it
   int pred_finite{0}, pred_nan{0};
   double tau_la_max{0.0};
+  // ctrl/q_avatar against avatar/right/arm/q of the cycle before: cycles where it is that,
+  // something else, NaN.
+  int q_avatar_previous{0}, q_avatar_other{0}, q_avatar_nan{0};
 };
 
 class Check final : public RunObserver {
@@ -86,6 +89,9 @@ class Check final : public RunObserver {
       av_.push_back(bus.find(a + "ctrl/" + n));
       EXPECT_TRUE(av_.back().valid()) << n;
     }
+    op_q_avatar_ = bus.find(o + "ctrl/q_avatar");
+    EXPECT_TRUE(op_q_avatar_.valid());
+    av_q_ = bus.find(a + "arm/q");
     op_q_ = bus.find(o + "arm/q");
     op_dq_ = bus.find(o + "arm/dq");
     op_tau_c_ = bus.find(o + "arm/tau_c");
@@ -140,6 +146,18 @@ class Check final : public RunObserver {
     }
     s.tau_la_max = std::max(s.tau_la_max, tau_la.cwiseAbs().maxCoeff());
 
+    // The received avatar joints are exactly the avatar's measured ones of the cycle before.
+    av_q_history_.insert(av_q_history_.begin(), vec(bus.values(av_q_)));
+    if (av_q_history_.size() > 2) av_q_history_.pop_back();
+    const Vec7 q_received = vec(bus.values(op_q_avatar_));
+    if (!q_received.allFinite()) {
+      ++s.q_avatar_nan;
+    } else if (av_q_history_.size() == 2 && av_q_history_[1] == q_received) {
+      ++s.q_avatar_previous;
+    } else {
+      ++s.q_avatar_other;
+    }
+
     // Avatar.
     const Vec7 a_cmd = vec(bus.values(av_[0])), a_init = vec(bus.values(av_[1]));
     const Vec7 a_na = vec(bus.values(av_[2])), a_ca = vec(bus.values(av_[3]));
@@ -165,6 +183,8 @@ class Check final : public RunObserver {
  private:
   std::vector<SignalId> op_, av_;
   SignalId op_q_, op_dq_, op_tau_c_, av_tau_c_, av_mode_, op_mode_, av_arm_mode_;
+  SignalId op_q_avatar_, av_q_;
+  std::vector<Vec7> av_q_history_;  // avatar/right/arm/q of the previous cycles, newest first
   Vec7 last_tau_c_{Vec7::Zero()}, av_last_{Vec7::Zero()};
   bool have_last_{false}, have_av_last_{false};
 };
@@ -212,6 +232,12 @@ TEST(EngineCtrlSignals, TermsAddUpAndTauLoFollowsThePapersLaw) {
   // avatar message on (before it, NaN).
   EXPECT_GT(s.pred_finite, 9900);
   EXPECT_GT(s.pred_nan, 0);
+  // The model's input, ctrl/q_avatar, is the avatar's arm/q of the cycle before, exactly: the
+  // ideal link of this scenario delivers at once, and in a cycle the operator side steps
+  // before the avatar side (engine.cpp), so it has what the avatar sent one cycle earlier.
+  EXPECT_EQ(s.q_avatar_other, 0);
+  EXPECT_GT(s.q_avatar_previous, 9900);
+  EXPECT_GT(s.q_avatar_nan, 0);  // before the first avatar message
 }
 
 TEST(EngineCtrlSignals, SwitchedOffTermsAreZeroOrNaN) {
@@ -224,6 +250,9 @@ TEST(EngineCtrlSignals, SwitchedOffTermsAreZeroOrNaN) {
   EXPECT_LT(s.worst_alpha, 1e-9);  // alpha still scales tau_cmd near the limit
   EXPECT_EQ(s.pred_finite, 0);     // no prediction: NaN throughout
   EXPECT_EQ(s.tau_la_max, 0.0);
+  // The measurement is received with the model off too.
+  EXPECT_EQ(s.q_avatar_other, 0);
+  EXPECT_GT(s.q_avatar_previous, 9900);
 }
 
 }  // namespace

@@ -19,11 +19,12 @@ const SignalInfo* find(const std::vector<SignalInfo>& signals, const std::string
 TEST(ScenarioSignals, EverythingSimulated) {
   const auto signals = listSignals(Stations{});
   // Per operator side: arm 7 (q, dq, tau_J, tau_c, tau_ext, mode, palm_pose), ft 2, glove 4,
-  // human 4, ctrl 8 (tau_cmd, tau_h, tau_lo, tau_la, tau_no, tau_co, alpha, q_avatar_pred) = 25.
+  // human 4, ctrl 9 (tau_cmd, tau_h, tau_lo, tau_la, tau_no, tau_co, alpha, q_avatar_pred,
+  // q_avatar) = 26.
   // Per avatar side: arm 9 (the 7 + palm_pose_d, controller_mode), ft 2, hand 3, ctrl 5
   // (tau_cmd, tau_init, tau_na, tau_ca, state) = 19. Link: 5 per direction.
-  // 2 * 25 + 2 * 19 + 2 * 5 = 98.
-  EXPECT_EQ(signals.size(), 98U);
+  // 2 * 26 + 2 * 19 + 2 * 5 = 100.
+  EXPECT_EQ(signals.size(), 100U);
   EXPECT_TRUE(std::is_sorted(signals.begin(), signals.end(),
                              [](const auto& a, const auto& b) { return a.name < b.name; }));
   for (const char* name : {"avatar/right/arm/q", "avatar/right/arm/tau_c", "avatar/right/arm/mode",
@@ -53,8 +54,8 @@ TEST(ScenarioSignals, EverythingSimulated) {
   // The controllers' terms: the paper's symbols, 7 joint values each, at the arms' 1 kHz.
   for (const char* side : {"left", "right"}) {
     const std::string op = std::string("operator/") + side + "/ctrl/";
-    for (const char* term :
-         {"tau_cmd", "tau_h", "tau_lo", "tau_la", "tau_no", "tau_co", "alpha", "q_avatar_pred"}) {
+    for (const char* term : {"tau_cmd", "tau_h", "tau_lo", "tau_la", "tau_no", "tau_co", "alpha",
+                             "q_avatar_pred", "q_avatar"}) {
       const SignalInfo* s = find(signals, op + term);
       ASSERT_NE(s, nullptr) << op + term;
       EXPECT_EQ(s->size, 7U) << op + term;
@@ -74,6 +75,8 @@ TEST(ScenarioSignals, EverythingSimulated) {
   EXPECT_EQ(find(signals, "operator/right/ctrl/tau_lo")->unit, "Nm");
   EXPECT_EQ(find(signals, "operator/right/ctrl/alpha")->unit, "1");
   EXPECT_EQ(find(signals, "operator/right/ctrl/q_avatar_pred")->unit, "rad");
+  EXPECT_EQ(find(signals, "operator/right/ctrl/q_avatar")->unit, "rad");
+  EXPECT_EQ(find(signals, "avatar/right/ctrl/q_avatar"), nullptr);    // the operator's input
   EXPECT_EQ(find(signals, "avatar/right/ctrl/tau_lo"), nullptr);      // the operator's term
   EXPECT_EQ(find(signals, "operator/right/ctrl/tau_init"), nullptr);  // the avatar's
 }
@@ -87,9 +90,9 @@ TEST(ScenarioSignals, AbsentAndRealDevices) {
   stations.avatar.hands[static_cast<std::size_t>(Side::kRight)] =
       DeviceBinding{DeviceBinding::Kind::kReal, "smp+can://can0?module=12", {}};
   const auto signals = listSignals(stations);
-  // 98 - avatar left arm (9) and its controller (5) - avatar left ft (2) - operator right human
-  // (4: a real arm, a real person) = 78. The real operator arm keeps its controller's terms.
-  EXPECT_EQ(signals.size(), 78U);
+  // 100 - avatar left arm (9) and its controller (5) - avatar left ft (2) - operator right human
+  // (4: a real arm, a real person) = 80. The real operator arm keeps its controller's terms.
+  EXPECT_EQ(signals.size(), 80U);
   EXPECT_EQ(find(signals, "avatar/left/arm/q"), nullptr);
   EXPECT_EQ(find(signals, "avatar/left/ctrl/tau_cmd"), nullptr);
   EXPECT_NE(find(signals, "operator/right/ctrl/tau_lo"), nullptr);

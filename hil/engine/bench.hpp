@@ -90,7 +90,7 @@ struct SideSignals {
   SignalId human_force, human_torque, human_target, human_flexion;
   // The controllers' terms (ctrl/*): operator eq. tau_o, avatar eq. tau_a.
   SignalId op_tau_cmd, op_tau_h, op_tau_lo, op_tau_la, op_tau_no, op_tau_co, op_alpha,
-      op_q_avatar_pred;
+      op_q_avatar_pred, op_q_avatar;
   SignalId av_tau_cmd, av_tau_init, av_tau_na, av_tau_ca, av_state;
 };
 

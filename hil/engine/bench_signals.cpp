@@ -63,6 +63,7 @@ void Bench::buildSignals() {
       g.op_tau_co = bus_.find(p + "ctrl/tau_co");
       g.op_alpha = bus_.find(p + "ctrl/alpha");
       g.op_q_avatar_pred = bus_.find(p + "ctrl/q_avatar_pred");
+      g.op_q_avatar = bus_.find(p + "ctrl/q_avatar");
     } else {
       g.av_tau_cmd = bus_.find(p + "ctrl/tau_cmd");
       g.av_tau_init = bus_.find(p + "ctrl/tau_init");
@@ -106,6 +107,7 @@ void Bench::updateSignals(TimeNs now) noexcept {
         bus_.set(g.op_tau_co, k.tau_co);
         bus_.set(g.op_alpha, k.alpha);
         bus_.set(g.op_q_avatar_pred, k.q_avatar_pred);
+        bus_.set(g.op_q_avatar, k.q_avatar);
       }
       if (c.glove_ok) {
         bus_.set(g.glove_angle, c.glove.angle);

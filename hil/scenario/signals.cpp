@@ -70,6 +70,9 @@ constexpr std::array kTable{
                "tau_o = alpha tau_cmd + tau_h + tau_lo + tau_la + tau_no + tau_co"},
     SignalSpec{"ctrl", "q_avatar_pred", 7, "rad", 1000, kOp,
                "operator controller: predicted avatar joints (NaN without a prediction)"},
+    SignalSpec{"ctrl", "q_avatar", 7, "rad", 1000, kOp,
+               "operator controller: measured avatar joints as received, the predictive "
+               "model's input (NaN without fresh avatar joints)"},
     SignalSpec{"ctrl", "tau_cmd", 7, "Nm", 1000, kAv,
                "avatar controller: Cartesian impedance toward the command (teleop); "
                "tau_a = tau_cmd + tau_init + tau_na + tau_ca"},

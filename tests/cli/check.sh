@@ -53,10 +53,10 @@ check "signals lists avatar/right/arm/q with its unit and rate" \
 check "signals lists the controllers' terms (operator tau_lo, avatar state)" \
   'grep -qE "^operator/right/ctrl/tau_lo +7 +Nm +1000 Hz" <<<"$out" && grep -qE "^avatar/left/ctrl/state +1 +enum +1000 Hz" <<<"$out"'
 names=$("$hil" signals --names "$data/good/minimal.yaml")
-# 72 device, human and link signals (scenario_signals_test counts them) + ctrl: 8 per operator
-# side, 5 per avatar side = 98.
-check "signals --names: 98 names" '[ "$(wc -l <<<"$names")" -eq 98 ]'
-check "signals --names: 26 controller terms" '[ "$(grep -c "/ctrl/" <<<"$names")" -eq 26 ]'
+# 72 device, human and link signals (scenario_signals_test counts them) + ctrl: 9 per operator
+# side (the 8 terms and the received avatar joints q_avatar), 5 per avatar side = 100.
+check "signals --names: 100 names" '[ "$(wc -l <<<"$names")" -eq 100 ]'
+check "signals --names: 28 controller signals" '[ "$(grep -c "/ctrl/" <<<"$names")" -eq 28 ]'
 err=$("$hil" signals "$data/bad/unknown-key.yaml" 2>&1 >/dev/null); rc=$?
 check "signals of an invalid file: exit 2 with the error" '[ $rc -eq 2 ] && grep -q ":6:3: " <<<"$err"'
 
