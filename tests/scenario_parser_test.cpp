@@ -831,5 +831,67 @@ TEST(ScenarioParser, NeverCrashesOnOddShapes) {
   }
 }
 
+// --- lead ---------------------------------------------------------------------------------------
+
+/// A lead criterion in block form, one key a line (line 5 on), with `extra` lines after
+/// min_lead; `during` is the last line.
+std::string leadDoc(std::string_view extra, std::string_view during = "[1.0, 2.0]",
+                    std::string_view reference = "operator/right/ctrl/q_avatar") {
+  return kHead + "criteria:\n  - type: lead\n    signal: operator/right/ctrl/q_avatar_pred\n" +
+         "    reference: " + std::string(reference) + "\n    component: 0\n" +
+         "    min_lead: 0.1\n    max_error: 0.02\n" + std::string(extra) +
+         "    during: " + std::string(during) + "\n";
+}
+
+TEST(ScenarioParser, LeadCriterion) {
+  const ParseResult r =
+      parseScenarioText(leadDoc("    search: 0.4\n    max_lead: 0.3\n"), kInlineFile);
+  ASSERT_TRUE(r.ok()) << dump(r.errors);
+  const auto& lead = as<LeadCriterion>(r.scenario->criteria[0].spec);
+  EXPECT_EQ(lead.signal, "operator/right/ctrl/q_avatar_pred");
+  EXPECT_EQ(lead.reference, "operator/right/ctrl/q_avatar");
+  EXPECT_EQ(lead.component.index, 0U);
+  EXPECT_EQ(lead.min_lead, 0.1);
+  EXPECT_EQ(lead.max_lead, 0.3);
+  EXPECT_EQ(lead.max_error, 0.02);
+  EXPECT_EQ(lead.search, 0.4);
+  EXPECT_EQ(lead.during.t0, 1.0);
+  EXPECT_EQ(r.scenario->criteria[0].id, "lead-1");
+  // search defaults to 0.5 s.
+  const ParseResult d = parseScenarioText(leadDoc(""), kInlineFile);
+  ASSERT_TRUE(d.ok()) << dump(d.errors);
+  EXPECT_EQ(as<LeadCriterion>(d.scenario->criteria[0].spec).search, 0.5);
+}
+
+TEST(ScenarioParser, LeadCriterionMistakes) {
+  // "    during: " is 12 characters: the window starts in column 13, on line 11, or 12 after
+  // one extra line. 0.2 - 0.4 < 0: the reference before the window is not in the run.
+  EXPECT_TRUE(
+      hasError(parseScenarioText(leadDoc("    search: 0.4\n", "[0.2, 2.0]"), kInlineFile).errors,
+               12, 13, "less than search (0.4 s) after the start"));
+  // 9.8 + 0.5 > 10 (the duration).
+  EXPECT_TRUE(hasError(parseScenarioText(leadDoc("", "[1.0, 9.8]"), kInlineFile).errors, 11, 13,
+                       "less than search (0.5 s) before the end of the run"));
+  // A window that ends before it starts.
+  EXPECT_TRUE(hasError(parseScenarioText(leadDoc("", "[2.0, 1.0]"), kInlineFile).errors, 11, 13,
+                       "must end after it starts"));
+  // max_lead below min_lead; "    max_lead: " is 14 characters.
+  EXPECT_TRUE(hasError(parseScenarioText(leadDoc("    max_lead: 0.05\n"), kInlineFile).errors, 11,
+                       15, "is below min_lead = 0.1 s"));
+  // A lead the search cannot reach: at the criterion (line 5, after "  - ").
+  EXPECT_TRUE(hasError(parseScenarioText(leadDoc("    max_lead: 0.7\n"), kInlineFile).errors, 5, 5,
+                       "does not reach the lead asked for (0.7 s)"));
+  // Signals of different sizes; "    reference: " is 15 characters.
+  EXPECT_TRUE(
+      hasError(parseScenarioText(leadDoc("", "[1.0, 2.0]", "link/down/delay"), kInlineFile).errors,
+               7, 16, "link/down/delay has 1 values and operator/right/ctrl/q_avatar_pred 7"));
+  // Required keys.
+  const std::string missing = kHead +
+                              "criteria:\n  - {type: lead, signal: link/up/delay, reference: "
+                              "link/down/delay, min_lead: 0, during: [1, 2]}\n";
+  EXPECT_TRUE(hasError(parseScenarioText(missing, kInlineFile).errors, 5, 5,
+                       "missing required key 'max_error'"));
+}
+
 }  // namespace
 }  // namespace hil::scenario

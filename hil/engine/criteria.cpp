@@ -1,11 +1,13 @@
 #include "hil/engine/criteria.hpp"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
 #include <limits>
 #include <stdexcept>
+#include <utility>
 
 namespace hil::engine {
 namespace {
@@ -674,7 +676,127 @@ class SignalEval final : public Base {
   double lo_{kInf}, hi_{-kInf}, t_lo_{0.0}, t_hi_{0.0}, t_nan_{kNaN};
 };
 
+// --- lead --------------------------------------------------------------------------------------
+
+class LeadEval final : public Base {
+ public:
+  LeadEval(const scenario::Criterion& c, const scenario::LeadCriterion& s, const EventTimes& e,
+           const Resolver& r)
+      : Base(c, e),
+        spec_(s),
+        signal_(r.signal(s.signal)),
+        reference_(r.signal(s.reference)),
+        m_(static_cast<std::size_t>(std::llround(s.search / kCycle))),
+        n_(static_cast<std::size_t>(std::llround((s.during.t1 - s.during.t0) / kCycle)) + 1) {
+    for (const auto& [id, name] :
+         {std::pair{signal_, s.signal}, std::pair{reference_, s.reference}}) {
+      if (!id.valid()) {
+        throw std::runtime_error("criterion '" + c.id + "': this run does not record '" + name +
+                                 "' (see hil signals)");
+      }
+    }
+    // Allocated here, off the loop: observe() only appends within these capacities.
+    s_.reserve(n_ + 1);
+    r_.reserve(n_ + 2 * m_ + 3);
+  }
+  void observe(const Observation& o) noexcept override {
+    const double t0 = spec_.during.t0, t1 = spec_.during.t1;
+    if (o.t >= t0 - spec_.search - kHalfCycle && o.t <= t1 + spec_.search + kHalfCycle &&
+        r_.size() < r_.capacity()) {
+      const double v = o.bus->component(reference_, spec_.component);
+      if (std::isnan(v) && std::isnan(t_nan_)) t_nan_ = o.t, nan_name_ = &spec_.reference;
+      if (r_.empty()) r_t0_ = o.t;
+      r_.push_back(v);
+    }
+    if (o.t >= t0 - kHalfCycle && o.t <= t1 + kHalfCycle && s_.size() < s_.capacity()) {
+      const double v = o.bus->component(signal_, spec_.component);
+      if (std::isnan(v) && std::isnan(t_nan_)) t_nan_ = o.t, nan_name_ = &spec_.signal;
+      if (s_.empty()) s_t0_ = o.t;
+      s_.push_back(v);
+    }
+  }
+  CriterionResult finish(const Observation& last, bool) override {
+    const std::string unit = last.bus->info(signal_).unit;
+    std::string expected = fmt("%s leads %s by >= %.3f s", name(spec_.signal).c_str(),
+                               name(spec_.reference).c_str(), spec_.min_lead);
+    if (spec_.max_lead) expected += fmt(" and <= %.3f s", *spec_.max_lead);
+    expected += fmt(" with RMS error <= %.4g %s during [%.3f, %.3f] s (shifts up to +-%.3f s)",
+                    spec_.max_error, unit.c_str(), spec_.during.t0, spec_.during.t1, spec_.search);
+    if (s_.empty() || r_.empty()) return verdict(false, expected, "the window never opened");
+    if (!std::isnan(t_nan_)) {
+      return verdict(false, expected, "no value (NaN) of " + *nan_name_, t_nan_);
+    }
+    // The reference around the window, symmetric: as many cycles before s_'s first sample as
+    // after its last (the run's first or last cycle may fall just outside t0 - search or
+    // t1 + search; the parser kept the window that far from both ends).
+    const long before = std::lround((s_t0_ - r_t0_) / kCycle);
+    const long after = static_cast<long>(r_.size()) - before - static_cast<long>(s_.size());
+    const long m = std::min({before, after, static_cast<long>(m_)});
+    const double largest =
+        std::max(std::abs(spec_.min_lead), spec_.max_lead ? std::abs(*spec_.max_lead) : 0.0);
+    if (m < 0 || static_cast<double>(m) * kCycle < largest - kHalfCycle) {
+      return verdict(false, expected, "the run ended before the window and the search closed");
+    }
+    const std::span<const double> r(r_.data() + (before - m),
+                                    s_.size() + 2 * static_cast<std::size_t>(m));
+    const LeadFit fit = fitLead(s_, r, static_cast<std::size_t>(m));
+    const double lead = static_cast<double>(fit.shift) * kCycle;
+    figure("lead", lead, "s");
+    figure("rms_error", fit.rms, unit);
+    figure("rms_error_unshifted", fit.rms_at_zero, unit);
+    const std::string actual = fmt("leads by %.3f s with RMS error %.4g %s (unshifted: %.4g)", lead,
+                                   fit.rms, unit.c_str(), fit.rms_at_zero);
+    const bool ok = lead >= spec_.min_lead - kHalfCycle &&
+                    (!spec_.max_lead || lead <= *spec_.max_lead + kHalfCycle) &&
+                    fit.rms <= spec_.max_error;
+    return verdict(ok, expected, actual);
+  }
+
+ private:
+  static constexpr double kCycle = 1e-3;  // [s] one observation per cycle
+  std::string name(const std::string& signal) const {
+    using Kind = scenario::SignalCondition::Component::Kind;
+    if (!spec_.component_given) return signal;
+    switch (spec_.component.kind) {
+      case Kind::kIndex: return signal + fmt("[%zu]", spec_.component.index);
+      case Kind::kNorm: return signal + " (norm)";
+      case Kind::kMax: return signal + " (max)";
+      case Kind::kMin: return signal + " (min)";
+    }
+    return signal;
+  }
+  scenario::LeadCriterion spec_;
+  SignalId signal_, reference_;
+  std::size_t m_, n_;
+  std::vector<double> s_, r_;
+  double s_t0_{0.0}, r_t0_{0.0};  // [s] times of the first samples kept
+  double t_nan_{kNaN};
+  const std::string* nan_name_{nullptr};
+};
+
 }  // namespace
+
+LeadFit fitLead(std::span<const double> s, std::span<const double> r, std::size_t m) {
+  const auto rms = [&](long k) {
+    double sum = 0.0;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const double e = s[i] - r[static_cast<std::size_t>(static_cast<long>(i + m) + k)];
+      sum += e * e;
+    }
+    return std::sqrt(sum / static_cast<double>(s.size()));
+  };
+  LeadFit fit;
+  fit.rms_at_zero = rms(0);
+  fit.rms = fit.rms_at_zero;
+  // Outward from 0 (0, 1, -1, 2, -2, ...): a shift replaces the best only when clearly better.
+  for (long d = 1; d <= static_cast<long>(m); ++d) {
+    for (const long k : {d, -d}) {
+      const double e = rms(k);
+      if (e < fit.rms * (1.0 - 1e-12)) fit.rms = e, fit.shift = k;
+    }
+  }
+  return fit;
+}
 
 std::string armName(std::size_t index) {
   static constexpr const char* kNames[] = {"operator/left", "operator/right", "avatar/left",
@@ -716,6 +838,8 @@ std::unique_ptr<CriterionEvaluator> makeEvaluator(const scenario::Criterion& c,
           return std::make_unique<GraspEval>(c, spec, e, r, d);
         } else if constexpr (std::is_same_v<T, scenario::ObjectPoseCriterion>) {
           return std::make_unique<ObjectPoseEval>(c, spec, e, r);
+        } else if constexpr (std::is_same_v<T, scenario::LeadCriterion>) {
+          return std::make_unique<LeadEval>(c, spec, e, r);
         } else {
           return std::make_unique<SignalEval>(c, spec, e, r, d);
         }

@@ -22,11 +22,14 @@
 //                       window opened (no slip), and it was within 0.15 m of the palm then
 //   object_pose         the object's centre at time `at`
 //   signal              every value of the component in the window within [min, max]
+//   lead                the shift that best aligns signal with reference (least squares over
+//                       whole cycles, fitLead below) and the RMS error at that shift
 #pragma once
 
 #include <array>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -109,6 +112,19 @@ class CriterionEvaluator {
   /// end; a window that did not close yet then fails as "not reached").
   [[nodiscard]] virtual CriterionResult finish(const Observation& last, bool completed) = 0;
 };
+
+/// The best alignment of two equally sampled signals: shift k (samples) minimising
+/// rms(k) = sqrt(mean_i (s[i] - r[i + m + k])^2) over k in [-m, m], where r holds
+/// s.size() + 2 m samples and r[i + m] was taken at the time of s[i]. k > 0: s runs k samples
+/// ahead of r (s(t) = r(t + k dt)). Among shifts whose rms is equal (to 1e-12 relative), the
+/// one nearest 0 wins, so two flat signals have lead 0.
+struct LeadFit {
+  long shift{0};            ///< [samples]
+  double rms{0.0};          ///< rms(shift)
+  double rms_at_zero{0.0};  ///< rms(0): the error without the shift
+};
+/// Not real-time. @pre r.size() == s.size() + 2 m, s not empty.
+[[nodiscard]] LeadFit fitLead(std::span<const double> s, std::span<const double> r, std::size_t m);
 
 /// Not real-time. `events` must outlive the evaluator (the engine owns both for the run).
 /// @throws std::runtime_error for a name the bench cannot resolve.

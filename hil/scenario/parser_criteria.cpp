@@ -1,6 +1,7 @@
 // The criteria block: what a run must show, each criterion type with its own keys, naming the
 // events, arms, devices and signals the sections before it defined.
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <map>
 #include <optional>
@@ -23,7 +24,7 @@ std::optional<Side> readSide(ParseState& state, const YAML::Node& node, const st
 const std::vector<std::string_view>& criterionTypes() {
   static const std::vector<std::string_view> kTypes{
       "reflex", "no_reflex",     "recovered", "tracking",    "holds_pose", "feedback",
-      "brake",  "within_limits", "grasp",     "object_pose", "signal"};
+      "brake",  "within_limits", "grasp",     "object_pose", "signal",     "lead"};
   return kTypes;
 }
 
@@ -37,6 +38,10 @@ std::vector<std::string_view> criterionKeys(std::string_view type) {
   if (type == "grasp") return {"object", "hand", "during"};
   if (type == "object_pose") return {"object", "xyz", "tolerance", "at"};
   if (type == "signal") return {"signal", "component", "min", "max", "reaches", "during"};
+  if (type == "lead") {
+    return {"signal",   "reference", "component", "min_lead",
+            "max_lead", "max_error", "search",    "during"};
+  }
   return {};
 }
 
@@ -81,6 +86,68 @@ Window readWindow(ParseState& state, const MapReader& map, bool required) {
   }
   state.ctx.error(*node, what + " must be [t0, t1] (s) or an event id, got " + describeKind(*node));
   return w;
+}
+
+LeadCriterion parseLead(ParseState& state, const MapReader& m) {
+  LeadCriterion c;
+  const SignalInfo* signal = nullptr;
+  const SignalInfo* reference = nullptr;
+  if (const auto n = m.required("signal")) signal = readSignal(state, *n, keyWhat(m, "signal"));
+  if (const auto n = m.required("reference")) {
+    reference = readSignal(state, *n, keyWhat(m, "reference"));
+  }
+  c.component_given = m.has("component");
+  if (signal != nullptr && reference != nullptr) {
+    c.signal = signal->name;
+    c.reference = reference->name;
+    if (signal->size != reference->size) {
+      state.ctx.error(*m.get("reference"), keyWhat(m, "reference") + ": " + reference->name +
+                                               " has " + std::to_string(reference->size) +
+                                               " values and " + signal->name + " " +
+                                               std::to_string(signal->size) +
+                                               "; the component picks the same one of both");
+    } else if (const auto comp = readComponent(state, m, *signal)) {
+      c.component = *comp;
+    }
+  }
+  c.min_lead = requiredNumber(state.ctx, m, "min_lead", Range::kAny, "s").value_or(0.0);
+  optionalNumber(state.ctx, m, "max_lead", Range::kAny, c.max_lead, "s");
+  c.max_error = requiredNumber(state.ctx, m, "max_error", Range::kPositive).value_or(1.0);
+  optionalNumber(state.ctx, m, "search", Range::kPositive, c.search, "s");
+  if (c.max_lead && *c.max_lead < c.min_lead) {
+    state.ctx.error(*m.get("max_lead"), keyWhat(m, "max_lead") + " = " + formatNumber(*c.max_lead) +
+                                            " s is below min_lead = " + formatNumber(c.min_lead) +
+                                            " s");
+  }
+  const double largest = std::max(std::abs(c.min_lead), c.max_lead ? std::abs(*c.max_lead) : 0.0);
+  if (largest > c.search) {
+    state.ctx.error(m.get("search").value_or(m.node()),
+                    m.what() + ": search = " + formatNumber(c.search) +
+                        " s does not reach the lead asked for (" + formatNumber(largest) +
+                        " s); raise search");
+  }
+  c.during = readWindow(state, m, true);
+  if (c.during.kind == Window::Kind::kEvent) {
+    state.ctx.error(*m.get("during"), keyWhat(m, "during") +
+                                          ": a lead criterion needs a window of times [t0, t1] "
+                                          "(the reference is recorded around it)");
+  } else if (c.during.kind == Window::Kind::kTimes && c.during.t0 < c.during.t1) {
+    if (c.during.t0 - c.search < -1e-9) {
+      state.ctx.error(*m.get("during"), keyWhat(m, "during") + ": the window starts at " +
+                                            formatNumber(c.during.t0) + " s, less than search (" +
+                                            formatNumber(c.search) +
+                                            " s) after the start: the reference is needed from "
+                                            "t0 - search on");
+    } else if (state.duration_known && c.during.t1 + c.search > state.scenario.duration + 1e-9) {
+      state.ctx.error(*m.get("during"), keyWhat(m, "during") + ": the window ends at " +
+                                            formatNumber(c.during.t1) + " s, less than search (" +
+                                            formatNumber(c.search) +
+                                            " s) before the end of the run (duration " +
+                                            formatNumber(state.scenario.duration) +
+                                            " s): the reference is needed up to t1 + search");
+    }
+  }
+  return c;
 }
 
 CriterionSpec parseCriterion(ParseState& state, const MapReader& m, const std::string& type) {
@@ -189,6 +256,7 @@ CriterionSpec parseCriterion(ParseState& state, const MapReader& m, const std::s
     if (const auto n = m.required("at")) c.at = readTime(state, *n, keyWhat(m, "at")).value_or(0.0);
     return c;
   }
+  if (type == "lead") return parseLead(state, m);
   // signal
   SignalCriterion c;
   if (const auto n = m.required("signal")) {

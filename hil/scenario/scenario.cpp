@@ -100,6 +100,7 @@ const char* criterionTypeName(const CriterionSpec& spec) noexcept {
                         [](const GraspCriterion&) { return "grasp"; },
                         [](const ObjectPoseCriterion&) { return "object_pose"; },
                         [](const SignalCriterion&) { return "signal"; },
+                        [](const LeadCriterion&) { return "lead"; },
                     },
                     spec);
 }

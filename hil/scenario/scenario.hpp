@@ -400,10 +400,27 @@ struct SignalCriterion {
   Window during;
 };
 
+/// `signal` runs ahead of `reference` in time: the shift tau (a whole number of 1 ms cycles in
+/// [-search, search]) that minimises the RMS of signal(t) - reference(t + tau) over the window
+/// is at least min_lead (and at most max_lead), and that RMS is at most max_error. E.g. the
+/// predicted avatar joints against the measured ones received on the operator side (Fig. 6).
+struct LeadCriterion {
+  std::string signal;                    ///< the one that should lead
+  std::string reference;                 ///< the one it should lead
+  SignalCondition::Component component;  ///< of both; default index 0 (scalar signals)
+  bool component_given{false};
+  double min_lead{0.0};            ///< [s]
+  std::optional<double> max_lead;  ///< [s]
+  double max_error{0.0};           ///< RMS at the best shift, in the signals' unit, > 0
+  double search{0.5};              ///< [s] the largest |tau| tried
+  Window during;                   ///< kTimes only: [t0, t1], with t0 - search >= 0 and
+                                   ///< t1 + search <= duration (the reference is needed there)
+};
+
 using CriterionSpec =
     std::variant<ReflexCriterion, NoReflexCriterion, RecoveredCriterion, TrackingCriterion,
                  HoldsPoseCriterion, FeedbackCriterion, BrakeCriterion, WithinLimitsCriterion,
-                 GraspCriterion, ObjectPoseCriterion, SignalCriterion>;
+                 GraspCriterion, ObjectPoseCriterion, SignalCriterion, LeadCriterion>;
 
 [[nodiscard]] const char* criterionTypeName(const CriterionSpec& spec) noexcept;
 
