@@ -233,6 +233,10 @@ TEST(ReportObserver, WritesThePageOfARun) {
   EXPECT_NE(h.find("\"id\":\"ctrl-avatar-left\""), std::string::npos);
   EXPECT_NE(h.find("right tau_lo"), std::string::npos);
   EXPECT_NE(h.find("left tau_init"), std::string::npos);
+  // Fig. 6: the avatar's q1 measured and predicted, as the operator side has them.
+  EXPECT_NE(h.find("\"id\":\"predictive-model-right\""), std::string::npos);
+  EXPECT_NE(h.find("right q1 measured"), std::string::npos);
+  EXPECT_NE(h.find("right q1 predicted"), std::string::npos);
   fs::remove_all(dir);
 }
 

@@ -219,6 +219,30 @@ struct ReportObserver::Impl {
       }
       charts.push_back(c);
     }
+    // Fig. 6: the avatar's joint 1 as the operator side has it, measured (received over the
+    // link, behind by the link and the avatar's execution lag) and predicted by the model.
+    for (const char* side : sides) {
+      const std::string p = std::string("operator/") + side + "/ctrl/";
+      const SignalId measured = bus.find(p + "q_avatar"), predicted = bus.find(p + "q_avatar_pred");
+      if (!measured.valid() || !predicted.valid()) continue;
+      ChartSpec c{std::string("predictive-model-") + side,
+                  std::string("Predictive avatar model (Fig. 6): avatar/") + side +
+                      " q1 seen on the operator side",
+                  "q1 [rad]",
+                  {},
+                  std::nullopt,
+                  false,
+                  "ctrl/q_avatar: the avatar's measured joint 1 as the operator controller "
+                  "received it; ctrl/q_avatar_pred: the predictive model's joint 1 (a gap where "
+                  "there is no prediction: model off, no avatar joints yet). The prediction runs "
+                  "ahead of the measurement by the avatar's execution lag (the paper: up to "
+                  "200 ms)."};
+      c.columns.push_back(add(std::string(side) + " q1 measured", R::kLast,
+                              {Probe::Kind::kScaled, measured, {}, 0, 0, 1, 1.0}));
+      c.columns.push_back(add(std::string(side) + " q1 predicted", R::kLast,
+                              {Probe::Kind::kScaled, predicted, {}, 0, 0, 1, 1.0}));
+      charts.push_back(c);
+    }
     for (const char* side : sides) {
       const std::string p = std::string("avatar/") + side + "/ctrl/";
       ChartSpec c{std::string("ctrl-avatar-") + side,

@@ -67,6 +67,11 @@ if ! grep -q 'data-js-errors="0"' <<<"$body"; then
   fail=1
 fi
 if ! grep -q "data-charts=\"$charts\"" <<<"$body"; then echo "FAIL: not every chart was drawn"; fail=1; fi
+# Among them Fig. 6: the avatar's q1 measured and predicted on the operator side.
+if ! grep -q '"id":"predictive-model-right","title"' "$report/table-contact-feedback.html"; then
+  echo "FAIL: no predictive-model chart (Fig. 6) on the page"
+  fail=1
+fi
 if [ "$charts" -lt 5 ] || [ "$canvases" -ne "$charts" ]; then
   echo "FAIL: expected one uPlot canvas per chart (at least 5 charts)"
   fail=1
