@@ -2,7 +2,8 @@
 # `hil run --report DIR` end to end: two scenarios in two child processes (--jobs 2) write their
 # pages, the parent the index; the pages carry everything inline (no http(s) resource). Then
 # Debian's headless Chromium opens a page: the script in it must have drawn every chart (one
-# uPlot <canvas> each, data-status="ok" on <body>) without a JavaScript error
+# uPlot <canvas> each, data-status="ok" on <body>; the Fig. 6 chart, predictive-model-right,
+# among them) without a JavaScript error
 # (data-js-errors="0", and no "Uncaught" on the console), and takes a screenshot (kept in
 # $HIL_REPORT_ARTIFACTS when that is set). Without a Chromium that runs, the browser part is
 # skipped with a message saying so.
