@@ -8,7 +8,7 @@
 #     on a velocity limit); with hand feedback off grasp-carry-bar's and peg-in-hole's glove brakes
 #     never engage;
 #   - negative controls (`expect: {fail: [...]}`): tau_lo's gain 0 makes operator-limit-avoidance
-#     fail as its control does; a control whose listed criteria pass fails; an unknown id is
+#     fail as its control does, and the predictive model off predictive-limit-avoidance; a control whose listed criteria pass fails; an unknown id is
 #     bad input;
 #   - bad input: exit 2, file:line:column, nothing run;
 #   - same seed, same recording bytes; another seed, other bytes.
@@ -73,6 +73,12 @@ check "a control whose criteria pass: says which" \
   'grep -q "PASS no-stop (no_reflex), expected to fail" "$tmp/out" && grep -q "FAIL" "$tmp/out"'
 check "a control whose criteria pass: JUnit expect case fails, criteria pass" \
   'grep -q "type=\"expect\"" "$tmp/control.xml" && ! grep -q "type=\"no_reflex\"" "$tmp/control.xml"'
+# The predictive model switched off in the positive scenario: the avatar's wrist runs into its
+# limit, as in its control.
+run_variant scenarios/ci/predictive-limit-avoidance.yaml 's/predictive_model: true/predictive_model: false/' pla-off
+check "predictive model off: predictive-limit-avoidance fails (exit 1)" '[ $rc -eq 1 ]'
+check "predictive model off: the avatar's wrist reaches its limit and the arm stops" \
+  'grep -q "FAIL avatar-no-stop (no_reflex)" "$tmp/out" && grep -q "FAIL wrist-margin (signal)" "$tmp/out" && ! grep -q "FAIL within_limits-5" "$tmp/out"'
 printf "scenario: x\nduration: 1\nworld: $PWD/fixtures/worlds/bimanual.yaml\ncriteria:\n  - {id: calm, type: no_reflex, arm: all}\nexpect: {fail: [calm, clam]}\n" >"$tmp/bad-expect.yaml"
 "$hil" run "$tmp/bad-expect.yaml" >"$tmp/out" 2>"$tmp/err"; rc=$?
 check "expect naming an unknown criterion: exit 2 at its line and column" \
