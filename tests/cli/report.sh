@@ -2,7 +2,8 @@
 # `hil run --report DIR` end to end: two scenarios in two child processes (--jobs 2) write their
 # pages, the parent the index; the pages carry everything inline (no http(s) resource). Then
 # Debian's headless Chromium opens a page: the script in it must have drawn every chart (one
-# uPlot <canvas> each, data-status="ok" on <body>) without a JavaScript error
+# uPlot <canvas> each, data-status="ok" on <body>; the Fig. 6 chart, predictive-model-right,
+# among them) without a JavaScript error
 # (data-js-errors="0", and no "Uncaught" on the console), and takes a screenshot (kept in
 # $HIL_REPORT_ARTIFACTS when that is set). Without a Chromium that runs, the browser part is
 # skipped with a message saying so.
@@ -67,6 +68,11 @@ if ! grep -q 'data-js-errors="0"' <<<"$body"; then
   fail=1
 fi
 if ! grep -q "data-charts=\"$charts\"" <<<"$body"; then echo "FAIL: not every chart was drawn"; fail=1; fi
+# Among them Fig. 6: the avatar's q1 measured and predicted on the operator side.
+if ! grep -q '"id":"predictive-model-right","title"' "$report/table-contact-feedback.html"; then
+  echo "FAIL: no predictive-model chart (Fig. 6) on the page"
+  fail=1
+fi
 if [ "$charts" -lt 5 ] || [ "$canvases" -ne "$charts" ]; then
   echo "FAIL: expected one uPlot canvas per chart (at least 5 charts)"
   fail=1
