@@ -249,6 +249,12 @@ void SimArm::setUserStop(bool pressed) noexcept {
   state_.robot_mode = mode_;
 }
 
+void SimArm::raiseReflex(ArmError error) noexcept {
+  if (mode_ != RobotMode::kMove) return;
+  abortMotion(error);
+  fillState(world_.time());
+}
+
 void SimArm::abortMotion(ArmError error) noexcept {
   current_errors_.set(error);
   last_motion_errors_.set(error);

@@ -102,6 +102,11 @@ class SimArm final : public drivers::Arm, private StepHook {
     return drivers::Status::Ok();
   }
   [[nodiscard]] bool userStopScriptable() const noexcept override { return true; }
+  /// Real-time. Ends a running motion with `error`, as the arm's own checks do (flags in
+  /// current and last-motion errors, kReflex, brakes): for checks that live on the robot's side
+  /// of FCI but outside this model of it (an FCI server's motion-generator and communication
+  /// checks, hil/devices/fci_server.hpp). Outside a motion it does nothing.
+  void raiseReflex(ArmError error) noexcept;
 
   [[nodiscard]] ArmId armId() const noexcept { return arm_; }
   [[nodiscard]] const SimArmConfig& config() const noexcept { return config_; }
