@@ -58,7 +58,8 @@ if(HIL_HAVE_SGCORE)
   target_link_libraries(hil_bench PUBLIC hil::senseglove)
 endif()
 
-hil_library(hil_devices devices devices/registry.cpp devices/emulation.cpp devices/standalone.cpp)
+hil_library(hil_devices devices devices/registry.cpp devices/emulation.cpp devices/standalone.cpp
+  devices/fci_wire.cpp devices/fci_server.cpp)
 target_link_libraries(hil_devices PUBLIC hil::bench hil::sim hil::drivers Threads::Threads)
 
 hil_library(hil_calibration calibration
