@@ -135,10 +135,13 @@ TEST(StandaloneEmulators, ServeRefusesWhatItCannotServeNamingThePart) {
             std::string::npos);
   EXPECT_NE(refusal("hexe://127.0.0.1:0/x").find("unexpected path '/x'"), std::string::npos);
   EXPECT_NE(refusal("svh://?a=1").find("write svh:// alone"), std::string::npos);
-  EXPECT_EQ(refusal("fci://127.0.0.1"),
-            "'fci://127.0.0.1': scheme 'fci': no standalone emulator for it (hil emulate serves "
-            "hexe://, netft://, svh://, smp+unix://)");
-  EXPECT_NE(refusal("senseglove://right").find("no standalone emulator"), std::string::npos);
+  EXPECT_NE(refusal("fci://10.0.0.2").find("host '10.0.0.2' is not an IPv4 loopback address"),
+            std::string::npos);
+  EXPECT_NE(refusal("fci://127.0.0.2?realtime=ignore").find("write fci://ADDRESS alone"),
+            std::string::npos);
+  EXPECT_EQ(refusal("senseglove://right"),
+            "'senseglove://right': scheme 'senseglove': no standalone emulator for it (hil "
+            "emulate serves fci://, hexe://, netft://, svh://, smp+unix://)");
   EXPECT_NE(refusal("127.0.0.1:49152").find("not a device URI"), std::string::npos);
   // A socket path in a folder that does not exist: refused, nothing created.
   EXPECT_NE(refusal("smp+unix:///tmp/hil-no-such-folder/x.sock").find("cannot listen there"),

@@ -244,7 +244,7 @@ const DeviceEntry kRegistry[] = {
     {"fci", DeviceKind::kArm, "Franka Emika Panda over FCI (libfranka 0.9)",
      "fci://HOST[?realtime=enforce|ignore&limit_rate=on|off&cutoff_hz=HZ]", 0,
      drivers::Clocking::kSelf, drivers::kFciDriverBuilt, drivers::kFciNotBuilt, validateFci,
-     makeFci, makeFci, false, bench::benchArm, nullptr, nullptr},
+     makeFci, makeFci, false, bench::benchArm, nullptr, serveFci},
     {"hexe", DeviceKind::kFt, "OnRobot HEX-E/H F/T sensor, RDT over UDP",
      "hexe://HOST[:PORT][?rate=HZ&filter=HZ&counts_per_force=C&counts_per_torque=C&timeout_ms=MS]",
      0, drivers::Clocking::kBench, true, "", validateRdt, makeRdt, makeRdtEmulated, true,

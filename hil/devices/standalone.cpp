@@ -13,8 +13,10 @@
 #include <utility>
 
 #include "drivers/device_uri.hpp"
+#include "drivers/fci/fci_uri.hpp"
 #include "drivers/rdt/rdt_emulator.hpp"
 #include "drivers/rdt/rdt_protocol.hpp"
+#include "drivers/sim/sim_arm.hpp"
 #include "drivers/sim/sim_ft_sensor.hpp"
 #include "drivers/sim/sim_hand.hpp"
 #include "drivers/sim/world.hpp"
@@ -23,6 +25,7 @@
 #include "drivers/smp/smp_protocol.hpp"
 #include "drivers/svh/svh_emulator.hpp"
 #include "hil/devices/emulation.hpp"
+#include "hil/devices/fci_server.hpp"
 #include "hil/devices/registry.hpp"
 
 namespace hil::devices {
@@ -174,6 +177,40 @@ class ServedSmpUnix final : public ServedDevice {
   std::uint64_t connections_{0};
 };
 
+// --- the Panda over FCI ------------------------------------------------------------------------
+
+class ServedFci final : public ServedDevice {
+ public:
+  ServedFci(std::string address, std::unique_ptr<sim::SimArm> twin,
+            std::unique_ptr<FciServer> server)
+      : address_(std::move(address)), twin_(std::move(twin)), server_(std::move(server)) {}
+  ~ServedFci() override { server_.reset(); }  // before the arm it drives
+  ServedFci(const ServedFci&) = delete;
+  ServedFci& operator=(const ServedFci&) = delete;
+
+  [[nodiscard]] std::string endpoint() const override {
+    return "fci: " + address_ + ":" + std::to_string(server_->tcpPort()) + " (UDP port " +
+           std::to_string(server_->udpPort()) + ")";
+  }
+  void beforeStep(TimeNs t) noexcept override { server_->beforeStep(t); }
+  void afterStep(TimeNs t) noexcept override { server_->afterStep(t); }
+  [[nodiscard]] std::string summary() const override {
+    const FciServerStats s = server_->stats();
+    return std::to_string(s.connections) + " connections (" +
+           std::to_string(s.refused_connections) + " refused, " +
+           std::to_string(s.protocol_errors) + " closed for bad input), " +
+           std::to_string(s.motions) + " motions, " + std::to_string(s.states_sent) +
+           " states sent, " + std::to_string(s.commands_received) + " commands, " +
+           std::to_string(s.missed_commands) + " missed, " + std::to_string(s.bad_datagrams) +
+           " bad datagrams";
+  }
+
+ private:
+  std::string address_;
+  std::unique_ptr<sim::SimArm> twin_;
+  std::unique_ptr<FciServer> server_;
+};
+
 /// Binds and listens at `path`; a stale socket there (nobody listening) is removed first.
 int listenUnix(const std::string& uri, const std::string& path) {
   sockaddr_un addr{};
@@ -261,6 +298,37 @@ std::unique_ptr<ServedDevice> serveRdt(const std::string& uri, StandaloneEmulato
   auto emulator = std::make_unique<drivers::rdt::RdtEmulator>(std::move(ec));
   return std::make_unique<ServedRdt>(drivers::uriScheme(uri), ep.host, std::move(twin),
                                      std::move(emulator));
+}
+
+std::unique_ptr<ServedDevice> serveFci(const std::string& uri, StandaloneEmulators& host) {
+  const drivers::fci::FciUriParse parsed = drivers::fci::parseFciUri(uri);
+  if (!parsed.ok) refuse(uri, parsed.error);
+  if (const drivers::DeviceUriParse u = drivers::parseDeviceUri(uri);
+      u.ok && !u.uri.query.empty()) {
+    refuse(uri, "query: its keys are the driver's (libfranka's side); write fci://ADDRESS alone");
+  }
+  const std::string& host_name = parsed.endpoint.host;
+  in_addr address{};
+  if (::inet_pton(AF_INET, host_name.c_str(), &address) != 1 ||
+      (ntohl(address.s_addr) >> 24) != 127) {
+    refuse(uri, "host '" + host_name +
+                    "' is not an IPv4 loopback address (hil emulate serves 127.0.0.0/8 only; "
+                    "libfranka always connects to TCP port 1337, so give each arm its own "
+                    "address, e.g. 127.0.0.2)");
+  }
+  for (const auto& d : host.devices()) {
+    if (dynamic_cast<const ServedFci*>(d.get()) != nullptr) {
+      refuse(uri, "the arm is already served over FCI (one fci:// per arm)");
+    }
+  }
+  sim::SimArmConfig twin_cfg;
+  twin_cfg.base_link = host.armBaseLink();
+  auto twin = std::make_unique<sim::SimArm>(host.world(), uri, twin_cfg);
+  start(*twin);
+  FciServerConfig sc;
+  sc.address = ntohl(address.s_addr);
+  auto server = std::make_unique<FciServer>(host.world(), *twin, sc);
+  return std::make_unique<ServedFci>(host_name, std::move(twin), std::move(server));
 }
 
 std::unique_ptr<ServedDevice> serveSvhPty(const std::string& uri, StandaloneEmulators& host) {

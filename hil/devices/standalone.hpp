@@ -7,6 +7,10 @@
 //   netft://ADDR[:PORT][?...] defaults to RDT's 49152; 0 = an ephemeral port, printed), its
 //                             samples a SimFtSensor's at the arm's wrist (SimFtSampleSource);
 //                             the URI's rate, filter and counts as `hil run --emulate` takes them.
+//   fci://ADDR                the arm itself as a SimArm behind FCI protocol 5 (FciServer,
+//                             pumped): TCP ADDR:1337 (127.0.0.0/8 only; libfranka knows no
+//                             other port) and the 1 kHz UDP stream; the arm leaves its brakes
+//                             while a motion runs. One fci:// per arm.
 //   svh://                    SvhEmulator (pumped) on a new pseudo-terminal (its path printed),
 //                             the channels a SimHand (SVH, 9 channels) on the arm through
 //                             SimHandChannelPhysics, so the driver homes against hard stops.
@@ -112,6 +116,8 @@ class StandaloneEmulators {
 // the URI by its driver's rules plus the emulator's (loopback only; no path for svh://) and
 // throws DeviceError naming the part that is wrong.
 [[nodiscard]] std::unique_ptr<ServedDevice> serveRdt(const std::string& uri,
+                                                     StandaloneEmulators& host);
+[[nodiscard]] std::unique_ptr<ServedDevice> serveFci(const std::string& uri,
                                                      StandaloneEmulators& host);
 [[nodiscard]] std::unique_ptr<ServedDevice> serveSvhPty(const std::string& uri,
                                                         StandaloneEmulators& host);

@@ -231,6 +231,72 @@ awk -v m="$mass3" '$1 == "axis" { v[$2] = $4 } END {
 stop_emulator TERM
 check "--world: SIGTERM exit 0" '[ $stop_rc -eq 0 ]'
 
+# ---- the Panda over FCI protocol 5 ----------------------------------------------------------------
+# A client written here from the protocol page (it cannot replace libfranka): Connect, 100 states
+# one millisecond apart (message_id + 1 each), then a joint position motion of joint 1 by
+# +0.05 rad (cosine, 1 s) tracked by the internal joint impedance controller: the arm leaves its
+# brakes and ends within 2e-3 rad of the target; the second Move response is 0 (success).
+start_emulator "$tmp/emu4.out" "$tmp/emu4.err" fci://127.0.17.2
+rc=$?
+check "fci://127.0.17.2: serving" '[ $rc -eq 0 ]'
+check "fci line names the address, port 1337 and the UDP port" \
+  'grep -Eqx "fci: 127\.0\.17\.2:1337 \(UDP port [0-9]+\)" "$tmp/emu4.out"'
+timeout 60 python3 - >"$tmp/fci" 2>&1 <<'PY'
+import math, socket, struct
+tcp = socket.create_connection(("127.0.17.2", 1337), timeout=5)
+udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+udp.bind(("127.0.0.1", 0))
+udp.settimeout(2)
+def recv_exact(n):
+    b = b""
+    while len(b) < n:
+        chunk = tcp.recv(n - len(b))
+        assert chunk, "connection closed"
+        b += chunk
+    return b
+def response():
+    command, cid, size = struct.unpack("<III", recv_exact(12))
+    return command, cid, recv_exact(size - 12)
+tcp.sendall(struct.pack("<IIIHH", 0, 1, 16, 5, udp.getsockname()[1]))
+command, cid, payload = response()
+assert (command, cid, payload[0], struct.unpack("<H", payload[1:3])[0]) == (0, 1, 0, 5), payload
+def state():
+    data, server = udp.recvfrom(4096)
+    assert len(data) == 2373, len(data)
+    return data, server
+ids = [struct.unpack_from("<Q", state()[0], 0)[0] for _ in range(100)]
+assert all(b - a == 1 for a, b in zip(ids, ids[1:])), ids
+q = lambda s: struct.unpack_from("<7d", s, 1184)
+tcp.sendall(struct.pack("<IIIII6d", 1, 2, 68, 0, 0, 10, 3.12, 2 * math.pi, 10, 3.12, 2 * math.pi))
+assert response()[2][0] == 1  # motion started
+while True:
+    s, server = state()
+    if s[2364] == 2 and s[2280] == 1 and s[2281] == 0:
+        break
+q0, t0 = q(s), struct.unpack_from("<Q", s, 0)[0]
+while s[2280] != 0:
+    t = (struct.unpack_from("<Q", s, 0)[0] - t0) * 1e-3
+    f = 1.0 if t >= 1 else 0.5 * (1 - math.cos(math.pi * t))
+    q_c = (q0[0] + 0.05 * f,) + q0[1:]
+    cmd = struct.pack("<Q7d7d16d6d2d??7d", struct.unpack_from("<Q", s, 0)[0], *q_c, *[0] * 7,
+                      *[0] * 16, *[0] * 6, 0, 0, False, t >= 1.3, *[0] * 7)
+    assert len(cmd) == 370
+    udp.sendto(cmd, server)
+    s, server = state()
+    assert s[2364] == 2 or s[2280] == 0, "robot mode %d" % s[2364]
+command, cid, payload = response()
+assert (command, cid, payload[0]) == (1, 2, 0), (command, cid, payload)
+print("joint 1 moved %.6f rad" % (q(s)[0] - q0[0]))
+assert abs(q(s)[0] - q0[0] - 0.05) < 2e-3
+PY
+rc=$?
+cat "$tmp/fci"
+check "fci: connect, the 1 kHz stream and a joint motion to its target" '[ $rc -eq 0 ]'
+stop_emulator TERM
+check "fci: SIGTERM exit 0" '[ $stop_rc -eq 0 ]'
+check "fci: the summary counts the client and its motion" \
+  'grep -q "fci: 127.0.17.2:1337.*: 1 connections .* 1 motions" "$tmp/emu4.err"'
+
 # ---- bad input: exit 2, the URI and the part named, nothing left behind ---------------------------
 expect2() {  # pattern args...
   local pattern="$1"
@@ -244,7 +310,8 @@ expect2 "'hexe://10.1.2.3:49152': host '10.1.2.3' is not an IPv4 loopback addres
 expect2 "host 'localhost' is not an IPv4 loopback address" hexe://localhost
 expect2 "port '70000'" hexe://127.0.0.1:70000
 expect2 "unknown query key 'speed'" "hexe://127.0.0.1:0?speed=3"
-expect2 "'fci://127.0.0.1': scheme 'fci': no standalone emulator" fci://127.0.0.1
+expect2 "'fci://10.0.0.2': host '10.0.0.2' is not an IPv4 loopback address" fci://10.0.0.2
+expect2 "scheme 'senseglove': no standalone emulator" senseglove://right
 expect2 "scheme 'smp+can': no standalone emulator .*smp+unix://" "smp+can://can0?module=12"
 expect2 "scheme 'foo' is not a device's" foo://bar
 expect2 "path '/dev/ttyUSB0': write svh:// alone" svh:///dev/ttyUSB0
