@@ -19,6 +19,7 @@
 
 #include <arpa/inet.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cmath>
@@ -76,7 +77,9 @@ class ServedPanda {
         }
         world_->step();
         server_->afterStep(world_->time());
-        deadline += 1'000'000;
+        // Late (a loaded machine): go on from now rather than catch up back to back. The robot
+        // never runs steps in a burst, and a client would get no time to answer them.
+        deadline = std::max(deadline + 1'000'000, drivers::monotonicNs());
         drivers::sleepUntilNs(deadline);
       }
     });
@@ -291,7 +294,7 @@ TEST(ServedFci, JointPositionMotionReachesItsTargetAndFinishes) {
   std::array<double, 7> target{};
   for (std::size_t i = 0; i < 7; ++i) target[i] = q0[i] + delta[i];
   const std::uint32_t id = startMove(c, 0, 0, s);  // joint impedance, joint position
-  const std::uint64_t t0 = s.message_id();
+  std::uint64_t t0 = 0;      // the first state answered, as libfranka's time starts at 0 there
   constexpr double T = 1.5;  // [s]
   int echoed = 0, checked = 0;
   std::array<double, 7> last_sent{};
@@ -305,6 +308,7 @@ TEST(ServedFci, JointPositionMotionReachesItsTargetAndFinishes) {
           for (std::size_t i = 0; i < 7; ++i) same = same && st.q_d(i) == last_sent[i];
           echoed += same ? 1 : 0;
         }
+        if (t0 == 0) t0 = st.message_id();
         const double t = static_cast<double>(st.message_id() - t0) * 1e-3;
         const double f = t >= T ? 1.0 : 0.5 * (1.0 - std::cos(std::numbers::pi * t / T));
         std::array<double, 7> q_c{};
@@ -317,15 +321,18 @@ TEST(ServedFci, JointPositionMotionReachesItsTargetAndFinishes) {
       [](const State& st) { return st.motion_generator_mode() == 0; });
   const std::optional<Response> done = responseTo(c, id);
   ASSERT_TRUE(done.has_value());
-  EXPECT_EQ(done->status(), 0);  // success
+  EXPECT_EQ(done->status(), 0) << "errors " << s.errorList() << " at " << s.message_id() - t0
+                               << " ms; missed " << panda.stats().missed_commands << ", stale "
+                               << panda.stats().stale_commands;  // success
   EXPECT_EQ(s.robot_mode(), kIdle);
   EXPECT_FALSE(s.anyError());
   for (std::size_t i = 0; i < 7; ++i) {
     EXPECT_NEAR(s.q(i), target[i], 2e-3) << "joint " << i + 1;
   }
   // The state's q_d is the command it applied, bit for bit.
+  // (a state after a late command shows the extrapolated point instead)
   EXPECT_GT(checked, 2000);
-  EXPECT_GE(echoed, checked - 5);
+  EXPECT_GE(echoed, checked - static_cast<int>(panda.stats().missed_commands) - 5);
   EXPECT_GT(s.control_command_success_rate(), 0.9);
 }
 
@@ -516,10 +523,11 @@ TEST(ServedFci, MissedCommandsAreCountedAndTwentyInARowAreAViolation) {
       },
       [&](const State& st) { return first != 0 && st.message_id() - first >= 80; });
   EXPECT_EQ(s.robot_mode(), kMove);
-  // The state that shows cycle 80 counts cycles 0..79 (the 80th is not due yet).
-  EXPECT_NEAR(s.control_command_success_rate(), 70.0 / 80.0, 2.5 / 80.0);
-  // 10 when the world keeps time; a cycle it ran late, back to back, is not counted.
-  EXPECT_NEAR(static_cast<double>(panda.stats().missed_commands), 10.0, 2.0);
+  // The state that shows cycle 80 counts cycles 0..79: 70 of 80 when this client kept time
+  // (LockstepSuccessRateIsExact has the exact figure); a loaded machine can only add misses.
+  EXPECT_LE(s.control_command_success_rate(), 71.0 / 80.0);
+  EXPECT_GE(s.control_command_success_rate(), 0.5);
+  EXPECT_GE(panda.stats().missed_commands, 9u);
   // Silence: the 20th missing command ends the motion.
   const TimeNs silent_from = drivers::monotonicNs();
   for (int i = 0; i < 200 && s.robot_mode() == kMove; ++i) ASSERT_TRUE(c.receiveState(s));
@@ -528,6 +536,73 @@ TEST(ServedFci, MissedCommandsAreCountedAndTwentyInARowAreAViolation) {
   EXPECT_TRUE(s.error(kCommunication));
   EXPECT_TRUE(s.reflex_reason(kCommunication));
   EXPECT_GT(silent_ms, 15.0);  // about 20 ms of states came first
+  const std::optional<Response> r = responseTo(c, move);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->status(), 6);
+}
+
+// The same count without the wall clock: the world stepped in this thread, each state answered
+// (or not) before the next step, the robot's millisecond slept where a command is to be missed.
+TEST(ServedFci, LockstepSuccessRateIsExact) {
+  sim::WorldDescription d;
+  d.source = std::string(HIL_SOURCE_DIR) + "/fixtures/urdf/panda_ft_hand.urdf";
+  sim::AssemblyDescription a;
+  a.urdf_path = d.source;
+  d.assemblies.push_back(a);
+  sim::World world(d);
+  sim::SimArm arm(world, "panda", sim::SimArmConfig{});
+  arm.configure();
+  arm.activate();
+  FciServerConfig config;
+  config.address = 0x7F00100A;  // 127.0.16.10
+  FciServer server(world, arm, config);
+  auto step = [&] {
+    server.beforeStep(world.time());
+    world.step();
+    server.afterStep(world.time());
+  };
+  FciTestClient c("127.0.16.10", 1337);
+  std::vector<std::uint8_t> p(4);
+  test::putAt(p.data(), 0, std::uint16_t{5});
+  test::putAt(p.data(), 2, c.udpPort());
+  c.request(0, p);
+  step();
+  ASSERT_TRUE(c.receive().has_value());
+  State s;
+  ASSERT_TRUE(c.receiveState(s));
+  const std::uint32_t move = c.request(1, movePayload(2, 1));
+  step();
+  ASSERT_TRUE(c.receive().has_value());
+  // Cycle k answers the state of cycle k - 1; cycles 50..59 go unanswered.
+  std::vector<double> rate;
+  for (int k = 0; k < 200; ++k) {
+    ASSERT_TRUE(c.newestState(s, 100));
+    rate.push_back(s.control_command_success_rate());
+    if ((k >= 50 && k < 60) || k >= 100) {
+      drivers::sleepNs(600'000);  // the state is due: its answer is missed
+    } else {
+      CommandOut out;
+      out.message_id(s.message_id());
+      out.tau_J_d({});
+      c.send(out);
+    }
+    if (s.robot_mode() != kMove) break;
+    step();
+  }
+  // rate[k] is read at iteration k: the window holds the k cycles that took the answers of
+  // iterations 0..k-1 (the first answer starts it), the last 100 of them once full.
+  EXPECT_EQ(rate[50], 1.0);
+  EXPECT_DOUBLE_EQ(rate[60], 50.0 / 60.0);
+  EXPECT_DOUBLE_EQ(rate[80], 70.0 / 80.0);
+  EXPECT_DOUBLE_EQ(rate[100], 90.0 / 100.0);
+  EXPECT_DOUBLE_EQ(rate[110], 80.0 / 100.0);  // iterations 10..109: misses 50..59, 100..109
+  // Silent from iteration 100 on: the 20th missed cycle ends the motion, which the state read
+  // at iteration 120 shows.
+  EXPECT_EQ(s.robot_mode(), kReflex);
+  EXPECT_TRUE(s.error(kCommunication));
+  EXPECT_EQ(rate.size(), 121u);
+  EXPECT_EQ(server.stats().missed_commands, 30u);
+  step();
   const std::optional<Response> r = responseTo(c, move);
   ASSERT_TRUE(r.has_value());
   EXPECT_EQ(r->status(), 6);

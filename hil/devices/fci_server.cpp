@@ -310,14 +310,14 @@ class FciServer::Impl {
       }
       if (n > 0) in_len_ += static_cast<std::size_t>(n);
     }
-    while (client_fd_ >= 0 && !close_after_flush_ && in_len_ >= fci::kHeaderSize) {
-      const fci::Header h = fci::decodeHeader(
-          std::span<const std::uint8_t, fci::kHeaderSize>(in_.data(), fci::kHeaderSize));
-      if (fci::checkRequestHeader(h) != fci::HeaderCheck::kOk) {
+    while (client_fd_ >= 0 && !close_after_flush_) {
+      const fci::Framing f = fci::frameRequest(std::span<const std::uint8_t>(in_.data(), in_len_));
+      if (f.kind == fci::Framing::Kind::kBad) {
         protocolError();
         return;
       }
-      if (in_len_ < h.size) break;
+      if (f.kind == fci::Framing::Kind::kIncomplete) break;
+      const fci::Header& h = f.header;
       bump(c_.requests);
       handle(h, std::span<const std::uint8_t>(in_.data() + fci::kHeaderSize,
                                               h.size - fci::kHeaderSize));

@@ -99,6 +99,19 @@ HeaderCheck checkRequestHeader(const Header& header) noexcept {
   return HeaderCheck::kOk;
 }
 
+Framing frameRequest(std::span<const std::uint8_t> received) noexcept {
+  Framing f;
+  if (received.size() < kHeaderSize) return f;
+  f.header = decodeHeader(received.first<kHeaderSize>());
+  f.check = checkRequestHeader(f.header);
+  if (f.check != HeaderCheck::kOk) {
+    f.kind = Framing::Kind::kBad;
+  } else if (received.size() >= f.header.size) {
+    f.kind = Framing::Kind::kRequest;
+  }
+  return f;
+}
+
 ConnectRequest decodeConnect(Payload p) noexcept {
   ByteReader r(p);
   ConnectRequest c;

@@ -61,6 +61,19 @@ enum class HeaderCheck : std::uint8_t { kOk, kUnknownCommand, kWrongSize };
 /// A request header is good when it names a command and its size is that command's.
 [[nodiscard]] HeaderCheck checkRequestHeader(const Header& header) noexcept;
 
+/// The TCP byte stream's next request, from what has been received so far.
+struct Framing {
+  enum class Kind : std::uint8_t {
+    kIncomplete,  ///< fewer bytes than a header, or than the header's size: wait for more
+    kBad,         ///< the header names no command, or a size that is not its command's
+    kRequest,     ///< a whole request: header, then header.size - 12 payload bytes
+  };
+  Kind kind{Kind::kIncomplete};
+  Header header;
+  HeaderCheck check{HeaderCheck::kOk};  ///< why kBad
+};
+[[nodiscard]] Framing frameRequest(std::span<const std::uint8_t> received) noexcept;
+
 // --- requests (payloads of the sizes kRequestPayload gives; shorter input reads as zeros) -----
 
 struct ConnectRequest {
