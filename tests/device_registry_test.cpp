@@ -24,7 +24,7 @@ TEST(DeviceRegistry, OneEntryPerSchemeWithItsKindAndChannels) {
     bool serves;  // `hil emulate` has a standalone emulator for it
   };
   const Expected expected[] = {
-      {"fci", DeviceKind::kArm, 0, drivers::Clocking::kSelf, false, false},
+      {"fci", DeviceKind::kArm, 0, drivers::Clocking::kSelf, false, true},
       {"hexe", DeviceKind::kFt, 0, drivers::Clocking::kBench, true, true},
       {"netft", DeviceKind::kFt, 0, drivers::Clocking::kBench, true, true},
       {"svh", DeviceKind::kHand, 9, drivers::Clocking::kBench, false, true},

@@ -158,9 +158,11 @@ int main(int argc, char** argv) {
           ") behind their real wire protocol until SIGINT or SIGTERM, for `hil bench` or a "
           "scenario in another process: RDT over UDP at a loopback ADDR:PORT (port 0: an "
           "ephemeral one), the SVH on a new pseudo-terminal, SMP frames on a Unix socket at "
-          "PATH. Each device's address is printed on stdout, one line each. The devices are "
-          "mounted on a simulated Panda holding its start posture, stepped at 1 kHz on the wall "
-          "clock. Exit 0 when stopped, 2 bad input.");
+          "PATH, the Panda itself over FCI protocol 5 (libfranka 0.9) at a loopback ADDR "
+          "(TCP port 1337). Each device's address is printed on stdout, one line each. The "
+          "devices are mounted on a simulated Panda holding its start posture (off its brakes "
+          "while an FCI motion runs), stepped at 1 kHz on the wall clock. Exit 0 when stopped, "
+          "2 bad input.");
   emulate->add_option("uris", emulate_opts.uris, "device URIs to serve")->required();
   emulate->add_option("--urdf", emulate_opts.host.urdf_path,
                       "single-arm URDF the devices are mounted on (default "
@@ -216,7 +218,8 @@ int main(int argc, char** argv) {
   calibrate->add_option("--bias", cal_bias, "simulated sensor bias: Fx Fy Fz Tx Ty Tz [N, Nm]")
       ->expected(6);
   calibrate->add_option("--seed", cal.seed, "seed of the simulated sensor noise");
-  calibrate->add_option("--sensor", cal.sensor_name, "name written into the file (default: sim/ft, or the --ft URI)");
+  calibrate->add_option("--sensor", cal.sensor_name,
+                        "name written into the file (default: sim/ft, or the --ft URI)");
   calibrate->add_option("--out", cal.out, "calibration file to write")->required();
   calibrate->add_option(
       "--arm", cal.arm,

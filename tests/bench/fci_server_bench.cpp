@@ -1,0 +1,118 @@
+// The FCI server's own work per 1 ms cycle (hil/devices/fci_server.hpp): beforeStep (TCP
+// service, the datagrams drained, the motion step writing the SimArm) plus afterStep (the
+// state read, the RobotState datagram filled, encoded and sent), with a client on loopback
+// answering every state in a torque motion (external controller, the most common libfranka
+// use) or in a joint position motion (the internal impedance controller and the desired pose
+// through the model). The physics step between them and the client's work are not timed.
+//
+// Budget (issue 16): p99 <= 100 us per arm per cycle, so four arms fit one core. Reported as
+// manual time per cycle plus p50_us / p99_us counters over the run.
+#include <arpa/inet.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "drivers/monotonic_clock.hpp"
+#include "drivers/sim/sim_arm.hpp"
+#include "drivers/sim/world.hpp"
+#include "hil/devices/fci_server.hpp"
+#include "tests/support/fci_test_client.hpp"
+
+namespace hil::devices {
+namespace {
+
+void serverCycle(benchmark::State& state, std::uint32_t controller, std::uint32_t generator,
+                 std::uint32_t address) {
+  sim::WorldDescription d;
+  d.source = std::string(HIL_SOURCE_DIR) + "/fixtures/urdf/panda_ft_hand.urdf";
+  sim::AssemblyDescription a;
+  a.urdf_path = d.source;
+  d.assemblies.push_back(a);
+  sim::World world(d);
+  sim::SimArm arm(world, "panda", sim::SimArmConfig{});
+  arm.configure();
+  arm.activate();
+  FciServerConfig config;
+  config.address = address;
+  FciServer server(world, arm, config);
+  std::vector<double> cycle_us;
+  cycle_us.reserve(1'000'000);
+  auto step = [&](bool timed) {
+    const TimeNs t0 = drivers::monotonicNs();
+    server.beforeStep(world.time());
+    const TimeNs t1 = drivers::monotonicNs();
+    world.step();
+    const TimeNs t2 = drivers::monotonicNs();
+    server.afterStep(world.time());
+    const TimeNs t3 = drivers::monotonicNs();
+    const double us = static_cast<double>((t1 - t0) + (t3 - t2)) * 1e-3;
+    if (timed) {
+      state.SetIterationTime(us * 1e-6);
+      if (cycle_us.size() < cycle_us.capacity()) cycle_us.push_back(us);
+    }
+  };
+  in_addr ip{};
+  ip.s_addr = htonl(address);
+  char text[INET_ADDRSTRLEN];
+  ::inet_ntop(AF_INET, &ip, text, sizeof text);
+  test::FciTestClient client(text, 1337);
+  std::vector<std::uint8_t> p(4);
+  test::putAt(p.data(), 0, std::uint16_t{5});
+  test::putAt(p.data(), 2, client.udpPort());
+  client.request(0, p);
+  step(false);
+  if (!client.receive()) {
+    state.SkipWithError("no Connect response");
+    return;
+  }
+  test::State s;
+  (void)client.receiveState(s);
+  std::vector<std::uint8_t> move(56, 0);
+  test::putAt(move.data(), 0, controller);
+  test::putAt(move.data(), 4, generator);
+  for (std::size_t i = 0; i < 6; ++i) test::putAt(move.data(), 8 + 8 * i, 1.0);
+  client.request(1, move);
+  step(false);
+  (void)client.receive();
+  std::array<double, 7> hold{};
+  (void)client.newestState(s, 100);
+  for (std::size_t i = 0; i < 7; ++i) hold[i] = s.q(i);
+  for (auto _ : state) {
+    test::CommandOut out;
+    out.message_id(s.message_id());
+    out.q_c(hold);
+    client.send(out);
+    step(true);
+    if (!client.newestState(s, 100) || s.robot_mode() != 2) {
+      state.SkipWithError("the motion ended");
+      return;
+    }
+  }
+  std::sort(cycle_us.begin(), cycle_us.end());
+  if (!cycle_us.empty()) {
+    state.counters["p50_us"] = cycle_us[cycle_us.size() / 2];
+    state.counters["p99_us"] = cycle_us[cycle_us.size() * 99 / 100];
+    state.counters["max_us"] = cycle_us.back();
+  }
+  state.counters["missed"] = static_cast<double>(server.stats().missed_commands);
+}
+
+void BM_ServerCycleTorqueMotion(benchmark::State& state) {
+  serverCycle(state, 2, 1, 0x7F001201);  // external controller, joint velocity; 127.0.18.1
+}
+BENCHMARK(BM_ServerCycleTorqueMotion)->UseManualTime()->Unit(benchmark::kMicrosecond);
+
+void BM_ServerCycleJointPositionMotion(benchmark::State& state) {
+  serverCycle(state, 0, 0, 0x7F001202);  // joint impedance, joint position; 127.0.18.2
+}
+BENCHMARK(BM_ServerCycleJointPositionMotion)->UseManualTime()->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace hil::devices
+
+BENCHMARK_MAIN();
