@@ -185,6 +185,17 @@ State answer(FciTestClient& c, int cycles, Make make, Until until) {
   return s;
 }
 
+/// Waits (at most 2 s) until `pred()`.
+template <typename Pred>
+bool eventually(Pred pred) {
+  const TimeNs until = drivers::monotonicNs() + 2'000'000'000;
+  while (!pred()) {
+    if (drivers::monotonicNs() > until) return false;
+    drivers::sleepNs(1'000'000);
+  }
+  return true;
+}
+
 // Craig's DH transform of one link: RotX(alpha) TransX(a) RotZ(theta) TransZ(d).
 Eigen::Matrix4d dh(double a, double d, double alpha, double theta) {
   const double ca = std::cos(alpha), sa = std::sin(alpha), ct = std::cos(theta),
@@ -608,6 +619,42 @@ TEST(ServedFci, LockstepSuccessRateIsExact) {
   EXPECT_EQ(r->status(), 6);
 }
 
+TEST(ServedFci, AClientGoneInAMotionLeavesTheArmBrakedForTheNext) {
+  ServedPanda panda("127.0.16.11");
+  {
+    FciTestClient c("127.0.16.11", 1337);
+    State s;
+    connectAndRead(c, s);
+    startMove(c, 2, 1, s);
+    s = answer(
+        c, 100, [](const State&, CommandOut& out) { out.tau_J_d({}); },
+        [](const State&) { return false; });
+    EXPECT_EQ(s.robot_mode(), kMove);
+  }  // the program ends without finishing its motion
+  ASSERT_TRUE(eventually([&] { return !panda.stats().connected; }));
+  EXPECT_FALSE(panda.stats().in_motion);
+  FciTestClient c("127.0.16.11", 1337);
+  State s;
+  connectAndRead(c, s);
+  ASSERT_TRUE(c.freshState(s));
+  EXPECT_EQ(s.robot_mode(), kIdle);
+  EXPECT_EQ(s.motion_generator_mode(), 0);
+  EXPECT_FALSE(s.anyError());
+  const std::uint32_t move = startMove(c, 0, 0, s);
+  const std::array<double, 7> hold = q(s);
+  int k = 0;
+  s = answer(
+      c, 1000,
+      [&](const State&, CommandOut& out) {
+        out.q_c(hold);
+        out.finished(++k > 100);
+      },
+      [](const State& st) { return st.motion_generator_mode() == 0; });
+  const std::optional<Response> r = responseTo(c, move);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->status(), 0);
+}
+
 TEST(ServedFci, StopMovePreemptsTheMotion) {
   ServedPanda panda("127.0.16.7");
   FciTestClient c("127.0.16.7", 1337);
@@ -688,17 +735,6 @@ TEST(ServedFci, SettersAnswerAsTheRobotAndShowInTheState) {
   const std::optional<Response> r = responseTo(c, id);
   ASSERT_TRUE(r.has_value());
   EXPECT_EQ(r->status(), 1);
-}
-
-/// Waits (at most 2 s) until `pred()`.
-template <typename Pred>
-bool eventually(Pred pred) {
-  const TimeNs until = drivers::monotonicNs() + 2'000'000'000;
-  while (!pred()) {
-    if (drivers::monotonicNs() > until) return false;
-    drivers::sleepNs(1'000'000);
-  }
-  return true;
 }
 
 TEST(ServedFci, MalformedInputClosesThatConnectionAndTheServerKeepsServing) {
