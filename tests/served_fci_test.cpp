@@ -408,6 +408,65 @@ TEST(ServedFci, MotionGeneratorChecksEndTheMotionThenRecoveryAllowsTheNext) {
   }
 }
 
+// A Cartesian pose motion (joint impedance controller, Cartesian position generator): the EE
+// 5 cm along O's x and back up 3 cm along z (cosine, 1.5 s), its orientation held; the EE ends
+// within 2 mm and 1e-3 rad of the target. Then a 1 cm jump in 1 ms (10 m/s > 1.7 m/s) is a
+// Cartesian velocity-limit violation (wire index 18).
+TEST(ServedFci, CartesianPoseMotionReachesItsTargetAndItsLimitsAreChecked) {
+  ServedPanda panda("127.0.16.12");
+  FciTestClient c("127.0.16.12", 1337);
+  State s;
+  connectAndRead(c, s);
+  std::uint32_t id = startMove(c, 0, 2, s);
+  std::array<double, 16> start{};
+  for (std::size_t i = 0; i < 16; ++i) start[i] = s.at(1944, i);  // O_T_EE_c, as libfranka's
+  const std::array<double, 3> delta{0.05, 0.0, 0.03};             // examples start from it
+  std::uint64_t t0 = 0;
+  constexpr double T = 1.5;
+  auto pose = [&](double f) {
+    std::array<double, 16> p = start;
+    for (std::size_t i = 0; i < 3; ++i) p[12 + i] += delta[i] * f;
+    return p;
+  };
+  auto put = [](CommandOut& out, const std::array<double, 16>& p) {
+    for (std::size_t i = 0; i < 16; ++i) test::putAt(out.raw.data(), 120 + 8 * i, p[i]);
+  };
+  s = answer(
+      c, 2600,
+      [&](const State& st, CommandOut& out) {
+        if (t0 == 0) t0 = st.message_id();
+        const double t = static_cast<double>(st.message_id() - t0) * 1e-3;
+        const double f = t >= T ? 1.0 : 0.5 * (1.0 - std::cos(std::numbers::pi * t / T));
+        put(out, pose(f));
+        out.finished(t >= T + 0.8);
+      },
+      [](const State& st) { return st.motion_generator_mode() == 0; });
+  std::optional<Response> r = responseTo(c, id);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->status(), 0) << "errors " << s.errorList();
+  EXPECT_EQ(s.robot_mode(), kIdle);
+  const std::array<double, 16> target = pose(1.0);
+  for (std::size_t i = 12; i < 15; ++i) EXPECT_NEAR(s.O_T_EE(i), target[i], 2e-3) << i;
+  for (std::size_t i = 0; i < 11; ++i) EXPECT_NEAR(s.O_T_EE(i), target[i], 1e-3) << i;
+
+  id = startMove(c, 0, 2, s);
+  for (std::size_t i = 0; i < 16; ++i) start[i] = s.at(1944, i);
+  int k = 0;
+  s = answer(
+      c, 200,
+      [&](const State&, CommandOut& out) {
+        std::array<double, 16> p = start;
+        if (++k > 10) p[12] += 0.01;
+        put(out, p);
+      },
+      [](const State& st) { return st.robot_mode() != kMove; });
+  EXPECT_EQ(s.robot_mode(), kReflex);
+  EXPECT_TRUE(s.reflex_reason(18)) << s.errorList();
+  r = responseTo(c, id);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->status(), 6);
+}
+
 TEST(ServedFci, ZeroTorqueHoldsTheArmAndATorqueJumpIsADiscontinuity) {
   ServedPanda panda("127.0.16.4");
   FciTestClient c("127.0.16.4", 1337);

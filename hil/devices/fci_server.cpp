@@ -577,9 +577,7 @@ class FciServer::Impl {
     const auto controller = static_cast<fci::MoveController>(r.controller_mode);
     const auto generator = static_cast<fci::MoveGenerator>(r.motion_generator_mode);
     if (in_motion_ || last_.robot_mode != RobotMode::kIdle ||
-        controller == fci::MoveController::kCartesianImpedance ||
-        generator == fci::MoveGenerator::kCartesianPosition ||
-        generator == fci::MoveGenerator::kCartesianVelocity) {
+        controller == fci::MoveController::kCartesianImpedance) {
       respondStatus(Command::kMove, id, kMoveNotPossible);
       return;
     }
@@ -599,6 +597,9 @@ class FciServer::Impl {
     dq_d_.setZero();
     ddq_d_.setZero();
     tau_last_.setZero();
+    X_c_ = toIsometry(wire_.O_T_EE);  // exactly what the last state showed as O_T_EE_c
+    v_c_.setZero();
+    a_c_.setZero();
     have_command_ = false;
     bump(c_.motions);
     respondStatus(Command::kMove, id, kMoveStarted);
@@ -666,7 +667,9 @@ class FciServer::Impl {
 
     // The motion generator: the command's trajectory point, checked, or extrapolated.
     Vector7d q_c, dq_c, ddq_c;
-    if (answered) {
+    if (cartesian()) {
+      if (!cartesianStep(answered, q_c, dq_c, ddq_c)) return;
+    } else if (answered) {
       const fci::WireCommand& c = command_;
       if (generator_ == fci::MoveGenerator::kJointPosition) {
         q_c = Eigen::Map<const Vector7d>(c.q_c.data());
@@ -712,6 +715,100 @@ class FciServer::Impl {
     c.motion_finished = finishing_;
     (void)arm_.write(t, c);  // a torque-rate violation: the SimArm ends the motion itself
     tau_last_ = tau;
+  }
+
+  bool cartesian() const noexcept {
+    return generator_ == fci::MoveGenerator::kCartesianPosition ||
+           generator_ == fci::MoveGenerator::kCartesianVelocity;
+  }
+
+  /// The Cartesian generators: the commanded EE pose (or the pose the commanded twist reaches),
+  /// checked as FCI checks it (start pose, the Panda's Cartesian velocity, acceleration and jerk
+  /// limits on the translation's and the rotation's norms, libfranka.md 5), then taken to the
+  /// joints by damped least squares from the last desired configuration, whose joint limits are
+  /// checked in turn. False when a check ended the motion.
+  bool cartesianStep(bool answered, Vector7d& q_c, Vector7d& dq_c, Vector7d& ddq_c) noexcept {
+    using Vector6d = Eigen::Matrix<double, 6, 1>;
+    Isometry3d X = X_c_;
+    Vector6d v, a;
+    if (answered) {
+      const fci::WireCommand& c = command_;
+      if (generator_ == fci::MoveGenerator::kCartesianPosition) {
+        if (!homogeneous(c.O_T_EE_c)) {
+          arm_.raiseReflex(ArmError::cartesian_position_motion_generator_invalid_frame);
+          return false;
+        }
+        X = toIsometry(c.O_T_EE_c);
+        v.head<3>() = (X.translation() - X_c_.translation()) / kDt;
+        const Eigen::AngleAxisd w(X.linear() * X_c_.linear().transpose());
+        v.tail<3>() = w.axis() * w.angle() / kDt;
+      } else {
+        v = Eigen::Map<const Vector6d>(c.O_dP_EE_c.data());
+        if (!v.allFinite()) {
+          arm_.raiseReflex(ArmError::cartesian_motion_generator_velocity_limits_violation);
+          return false;
+        }
+        X = integrate(X_c_, v);
+      }
+      a = (v - v_c_) / kDt;
+      const Vector6d j = (a - a_c_) / kDt;
+      const double tol = 1.0 + kLimitTolerance;
+      std::optional<ArmError> e;
+      if (generator_ == fci::MoveGenerator::kCartesianPosition && first_point_ &&
+          (v.head<3>().norm() > 1.7 * tol || v.tail<3>().norm() > 2.5 * tol)) {
+        e = ArmError::cartesian_position_motion_generator_start_pose_invalid;
+      } else if (v.head<3>().norm() > 1.7 * tol || v.tail<3>().norm() > 2.5 * tol) {
+        e = ArmError::cartesian_motion_generator_velocity_limits_violation;
+      } else if (a.head<3>().norm() > 13.0 * tol || a.tail<3>().norm() > 25.0 * tol) {
+        e = ArmError::cartesian_motion_generator_velocity_discontinuity;
+      } else if (j.head<3>().norm() > 6500.0 * tol || j.tail<3>().norm() > 12500.0 * tol) {
+        e = ArmError::cartesian_motion_generator_acceleration_discontinuity;
+      }
+      if (e) {
+        arm_.raiseReflex(*e);
+        return false;
+      }
+      if (c.motion_generation_finished) finishing_ = true;
+      first_point_ = false;
+    } else {
+      a = a_c_;  // extrapolated at constant acceleration, as the joint generators are
+      v = v_c_ + a * kDt;
+      X = integrate(X_c_, v);
+    }
+    X_c_ = X;
+    v_c_ = v;
+    a_c_ = a;
+    // The joints: two damped least-squares steps toward the flange pose (a millisecond's motion
+    // is small: they converge far below the checks' resolution).
+    const Isometry3d X_OF_d = X * (F_T_NE_ * NE_T_EE_).inverse();
+    q_c = q_d_;
+    for (int i = 0; i < 2; ++i) q_c += model_->ikStep(data_, q_c, X_OF_d, flange_, 1e-4);
+    dq_c = (q_c - q_d_) / kDt;
+    ddq_c = (dq_c - dq_d_) / kDt;
+    for (int i = 0; i < 7; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      std::optional<ArmError> e;
+      if (!std::isfinite(q_c[i]) || q_c[i] > sim::kFciQMax[k] || q_c[i] < sim::kFciQMin[k]) {
+        e = ArmError::cartesian_motion_generator_joint_position_limits_violation;
+      } else if (std::abs(dq_c[i]) > kDqMax[k] * (1.0 + kLimitTolerance)) {
+        e = ArmError::cartesian_motion_generator_joint_velocity_limits_violation;
+      }
+      if (e) {
+        arm_.raiseReflex(*e);
+        return false;
+      }
+    }
+    return true;
+  }
+
+  static Isometry3d integrate(const Isometry3d& X, const Eigen::Matrix<double, 6, 1>& v) {
+    Isometry3d out = X;
+    out.translation() += v.head<3>() * kDt;
+    const Eigen::Vector3d w = v.tail<3>() * kDt;
+    const double angle = w.norm();
+    if (angle > 0.0)
+      out.linear() = Eigen::AngleAxisd(angle, w / angle).toRotationMatrix() * X.linear();
+    return out;
   }
 
   std::optional<ArmError> checkTrajectory(const Vector7d& q, const Vector7d& dq,
@@ -867,9 +964,18 @@ class FciServer::Impl {
       w.O_T_EE_d = w.O_T_EE;
       w.O_dP_EE_d = {};
     }
-    w.O_T_EE_c = w.O_T_EE_d;
-    w.O_dP_EE_c = w.O_dP_EE_d;
-    w.O_ddP_EE_c = {};
+    if (in_motion_ && cartesian()) {
+      // The Cartesian generator's own point: what libfranka's rate limiter continues from.
+      w.O_T_EE_c = toPose(X_c_);
+      for (int i = 0; i < 6; ++i) {
+        w.O_dP_EE_c[static_cast<std::size_t>(i)] = v_c_[i];
+        w.O_ddP_EE_c[static_cast<std::size_t>(i)] = a_c_[i];
+      }
+    } else {
+      w.O_T_EE_c = w.O_T_EE_d;
+      w.O_dP_EE_c = w.O_dP_EE_d;
+      w.O_ddP_EE_c = {};
+    }
     // The SimArm's wrench acts at NE, expressed in O; FCI's is at K: the same force, its moment
     // about K (M_K = M_NE + (p_NE - p_K) x F), then expressed in K.
     const Vector3d F(s.O_F_ext_hat_K[0], s.O_F_ext_hat_K[1], s.O_F_ext_hat_K[2]);
@@ -968,6 +1074,9 @@ class FciServer::Impl {
   int window_pos_{0};
   Vector7d q_d_{Vector7d::Zero()}, dq_d_{Vector7d::Zero()}, ddq_d_{Vector7d::Zero()};
   Vector7d tau_last_{Vector7d::Zero()};
+  Isometry3d X_c_{Isometry3d::Identity()};  // the Cartesian generator's EE pose in O
+  Eigen::Matrix<double, 6, 1> v_c_{Eigen::Matrix<double, 6, 1>::Zero()};  // its twist
+  Eigen::Matrix<double, 6, 1> a_c_{Eigen::Matrix<double, 6, 1>::Zero()};  // its acceleration
   bool aer_pending_{false};
   std::uint32_t aer_id_{0};
 };

@@ -17,8 +17,11 @@
 //    limits, velocity and acceleration discontinuities, libfranka.md 5's limits), tracked by the
 //    robot's internal joint impedance controller (K from SetJointImpedance) or ignored by the
 //    external controller (torque from the client, without gravity: the SimArm adds gravity and
-//    checks the torque rate, 1000 Nm/s). Cartesian generators and the Cartesian impedance
-//    controller are refused (Move status 3) for now.
+//    checks the torque rate, 1000 Nm/s). The Cartesian pose and velocity generators are checked
+//    on the EE's translation and rotation (start pose, 1.7 m/s and 2.5 rad/s, 13 m/s^2 and 25
+//    rad/s^2, 6500 m/s^3 and 12500 rad/s^3) and taken to the joints by damped least squares
+//    (whose joint position and velocity limits are checked too), then tracked like a joint
+//    motion. The Cartesian impedance controller is refused (Move status 3) for now.
 //  - A missed command: the motion generator is extrapolated at constant acceleration, the
 //    external controller's last torque reused; control_command_success_rate is the share of the
 //    motion's last 100 cycles answered (counted from the first answer); 20 in a row end the
