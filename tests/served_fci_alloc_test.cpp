@@ -1,8 +1,9 @@
 // The FCI server's cycle allocates nothing: beforeStep/afterStep in lockstep with the world in
 // the test's own thread (no wall clock: each command is sent before the next step), while a
 // client connected over loopback runs a joint position motion, then falls silent until the
-// communication check ends the motion, then asks for recovery; the TCP requests and responses
-// of all of it go through the same cycles.
+// communication check ends the motion, then asks for recovery, then runs a Cartesian pose motion
+// on the Cartesian impedance controller; the TCP requests and responses of all of it go through
+// the same cycles.
 #include <gtest/gtest.h>
 
 #include <arpa/inet.h>
@@ -92,6 +93,35 @@ TEST(ServedFciAlloc, TheServerCycleAllocatesNothing) {
   for (int k = 0; k < 1000; ++k) step();
   r = client.receive();
   ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->status(), 0);
+
+  // A Cartesian pose motion on the Cartesian impedance controller (the IK and the operational-
+  // space inertia each cycle), held for 200 cycles, then finished.
+  client.drainStates();  // the socket buffer filled up meanwhile: only old states are queued
+  test::putAt(move.data(), 0, std::uint32_t{1});
+  test::putAt(move.data(), 4, std::uint32_t{2});
+  const std::uint32_t cartesian = client.request(1, move);
+  step();
+  r = client.receive();
+  ASSERT_TRUE(r && r->status() == 1);
+  ASSERT_TRUE(client.newestState(s, 100));  // the state after the Move step
+  std::array<double, 16> pose{};
+  for (std::size_t i = 0; i < 16; ++i) pose[i] = s.at(1944, i);  // O_T_EE_c
+  for (int k = 0; k < 400 && s.motion_generator_mode() != 0; ++k) {
+    step();
+    ASSERT_TRUE(client.newestState(s, 100));
+    test::CommandOut out;
+    out.message_id(s.message_id());
+    for (std::size_t i = 0; i < 16; ++i) test::putAt(out.raw.data(), 120 + 8 * i, pose[i]);
+    out.finished(k > 200);
+    client.send(out);
+  }
+  EXPECT_EQ(s.motion_generator_mode(), 0);
+  EXPECT_EQ(s.robot_mode(), 1) << s.errorList();
+  step();
+  r = client.receive();
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->command_id, cartesian);
   EXPECT_EQ(r->status(), 0);
   EXPECT_EQ(allocations, 0u);
   EXPECT_EQ(server.stats().protocol_errors, 0u);

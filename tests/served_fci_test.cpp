@@ -338,7 +338,7 @@ TEST(ServedFci, JointPositionMotionReachesItsTargetAndFinishes) {
   EXPECT_EQ(s.robot_mode(), kIdle);
   EXPECT_FALSE(s.anyError());
   for (std::size_t i = 0; i < 7; ++i) {
-    EXPECT_NEAR(s.q(i), target[i], 2e-3) << "joint " << i + 1;
+    EXPECT_NEAR(s.q(i), target[i], 1e-5) << "joint " << i + 1;  // seen: 3e-13
   }
   // The state's q_d is the command it applied, bit for bit.
   // (a state after a late command shows the extrapolated point instead)
@@ -408,16 +408,16 @@ TEST(ServedFci, MotionGeneratorChecksEndTheMotionThenRecoveryAllowsTheNext) {
   }
 }
 
-// A Cartesian pose motion (joint impedance controller, Cartesian position generator): the EE
-// 5 cm along O's x and back up 3 cm along z (cosine, 1.5 s), its orientation held; the EE ends
-// within 2 mm and 1e-3 rad of the target. Then a 1 cm jump in 1 ms (10 m/s > 1.7 m/s) is a
+// A Cartesian pose motion (Cartesian position generator, on `controller`): the EE
+// 5 cm along O's x and up 3 cm along z (cosine, 1.5 s), its orientation held; the EE ends
+// within 1e-5 of the target pose (the arm converges while it holds; the brakes then keep it). Then a 1 cm jump in 1 ms (10 m/s > 1.7 m/s) is a
 // Cartesian velocity-limit violation (wire index 18).
-TEST(ServedFci, CartesianPoseMotionReachesItsTargetAndItsLimitsAreChecked) {
-  ServedPanda panda("127.0.16.12");
-  FciTestClient c("127.0.16.12", 1337);
+void cartesianPoseMotion(const char* address, std::uint32_t controller) {
+  ServedPanda panda(address);
+  FciTestClient c(address, 1337);
   State s;
   connectAndRead(c, s);
-  std::uint32_t id = startMove(c, 0, 2, s);
+  std::uint32_t id = startMove(c, controller, 2, s);
   std::array<double, 16> start{};
   for (std::size_t i = 0; i < 16; ++i) start[i] = s.at(1944, i);  // O_T_EE_c, as libfranka's
   const std::array<double, 3> delta{0.05, 0.0, 0.03};             // examples start from it
@@ -446,10 +446,11 @@ TEST(ServedFci, CartesianPoseMotionReachesItsTargetAndItsLimitsAreChecked) {
   EXPECT_EQ(r->status(), 0) << "errors " << s.errorList();
   EXPECT_EQ(s.robot_mode(), kIdle);
   const std::array<double, 16> target = pose(1.0);
-  for (std::size_t i = 12; i < 15; ++i) EXPECT_NEAR(s.O_T_EE(i), target[i], 2e-3) << i;
-  for (std::size_t i = 0; i < 11; ++i) EXPECT_NEAR(s.O_T_EE(i), target[i], 1e-3) << i;
+  // Seen: 2e-13 m on the joint impedance controller, 1.1e-7 m on the Cartesian one.
+  for (std::size_t i = 12; i < 15; ++i) EXPECT_NEAR(s.O_T_EE(i), target[i], 1e-5) << i;
+  for (std::size_t i = 0; i < 11; ++i) EXPECT_NEAR(s.O_T_EE(i), target[i], 1e-5) << i;
 
-  id = startMove(c, 0, 2, s);
+  id = startMove(c, controller, 2, s);
   for (std::size_t i = 0; i < 16; ++i) start[i] = s.at(1944, i);
   int k = 0;
   s = answer(
@@ -465,6 +466,15 @@ TEST(ServedFci, CartesianPoseMotionReachesItsTargetAndItsLimitsAreChecked) {
   r = responseTo(c, id);
   ASSERT_TRUE(r.has_value());
   EXPECT_EQ(r->status(), 6);
+}
+
+TEST(ServedFci, CartesianPoseMotionReachesItsTargetAndItsLimitsAreChecked) {
+  cartesianPoseMotion("127.0.16.12", 0);  // on the joint impedance controller
+}
+
+// The same on the internal Cartesian impedance controller (K_x Desk's 3000 N/m, 300 Nm/rad).
+TEST(ServedFci, CartesianImpedanceControllerTracksTheCartesianPoseMotion) {
+  cartesianPoseMotion("127.0.16.13", 1);
 }
 
 TEST(ServedFci, ZeroTorqueHoldsTheArmAndATorqueJumpIsADiscontinuity) {

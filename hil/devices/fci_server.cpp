@@ -16,6 +16,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <Eigen/Cholesky>
+
 #include "controllers/urdf_to_kdl.hpp"
 #include "drivers/byte_io.hpp"
 #include "drivers/monotonic_clock.hpp"
@@ -53,6 +55,7 @@ constexpr double kInternalTorqueStep = 1.0 - 1e-6;  // [Nm per cycle]
 // Desk's defaults (libfranka.md 4: the example values, which are the robot's defaults).
 constexpr std::array<double, 7> kDefaultKTheta{3000, 3000, 3000, 2500, 2500, 2000, 2000};
 constexpr std::array<double, 6> kDefaultKx{3000, 3000, 3000, 300, 300, 300};
+constexpr double kNullspaceDamping = 1.0;  // [Nm s/rad] the Cartesian controller's joint damping
 
 // Move statuses (research_interface::robot::Move::Status).
 constexpr std::uint8_t kMoveSuccess = 0, kMoveStarted = 1, kMovePreempted = 2, kMoveNotPossible = 3,
@@ -576,8 +579,7 @@ class FciServer::Impl {
     }
     const auto controller = static_cast<fci::MoveController>(r.controller_mode);
     const auto generator = static_cast<fci::MoveGenerator>(r.motion_generator_mode);
-    if (in_motion_ || last_.robot_mode != RobotMode::kIdle ||
-        controller == fci::MoveController::kCartesianImpedance) {
+    if (in_motion_ || last_.robot_mode != RobotMode::kIdle) {
       respondStatus(Command::kMove, id, kMoveNotPossible);
       return;
     }
@@ -707,6 +709,8 @@ class FciServer::Impl {
       } else {
         tau = tau_last_;  // FCI reuses the last torque
       }
+    } else if (controller_ == fci::MoveController::kCartesianImpedance) {
+      tau = cartesianImpedance();
     } else {
       tau = jointImpedance();
     }
@@ -863,6 +867,58 @@ class FciServer::Impl {
       double v = K * (q_d_[i] - q[i]) + D * (dq_d_[i] - dq[i]);
       v = std::clamp(v, tau_last_[i] - kInternalTorqueStep, tau_last_[i] + kInternalTorqueStep);
       tau[i] = std::clamp(v, -info.tau_max[i], info.tau_max[i]);
+    }
+    return tau;
+  }
+
+  /// The robot's internal Cartesian impedance controller: F = K_x e + D (v_d - v) at the EE
+  /// (e: the translation and the rotation vector from the measured to the desired pose, in O),
+  /// tau = J^T F, D critically damped on the diagonal of the EE's operational-space inertia,
+  /// a little joint damping for the redundant joint's motion, at the motors' torque rate.
+  Vector7d cartesianImpedance() noexcept {
+    using Vector6d = Eigen::Matrix<double, 6, 1>;
+    const Vector7d q = Eigen::Map<const Vector7d>(last_.q.data());
+    const Vector7d dq = Eigen::Map<const Vector7d>(last_.dq.data());
+    const Isometry3d F_T_EE = F_T_NE_ * NE_T_EE_;
+    const Isometry3d O_T_F = model_->pose(data_, q, flange_);
+    const Isometry3d O_T_EE = O_T_F * F_T_EE;
+    model_->zeroJacobian(data_, q, flange_, J_);
+    const Vector3d r = O_T_EE.translation() - O_T_F.translation();
+    for (int i = 0; i < 7; ++i) J_.col(i).head<3>() += J_.col(i).tail<3>().cross(r);
+    Isometry3d X_d;
+    Vector6d v_d;
+    if (cartesian()) {
+      X_d = X_c_;
+      v_d = v_c_;
+    } else {
+      X_d = model_->pose(data_, q_d_, flange_) * F_T_EE;
+      model_->zeroJacobian(data_, q_d_, flange_, J_d_);
+      const Vector3d r_d = X_d.translation() - (X_d * F_T_EE.inverse()).translation();
+      for (int i = 0; i < 7; ++i) J_d_.col(i).head<3>() += J_d_.col(i).tail<3>().cross(r_d);
+      v_d = J_d_ * dq_d_;
+    }
+    Vector6d e;
+    e.head<3>() = X_d.translation() - O_T_EE.translation();
+    const Eigen::AngleAxisd w(X_d.linear() * O_T_EE.linear().transpose());
+    e.tail<3>() = w.axis() * w.angle();
+    model_->mass(data_, q, M_);
+    const Matrix7d M_inv = M_.ldlt().solve(Matrix7d::Identity());
+    const Eigen::Matrix<double, 6, 6> Lambda =
+        (J_ * M_inv * J_.transpose()).ldlt().solve(Eigen::Matrix<double, 6, 6>::Identity());
+    const Vector6d v = J_ * dq;
+    Vector6d F;
+    for (int i = 0; i < 6; ++i) {
+      const double K = K_x_[static_cast<std::size_t>(i)];
+      const double D = 2.0 * std::sqrt(K * std::max(Lambda(i, i), 0.0));
+      F[i] = K * e[i] + D * (v_d[i] - v[i]);
+    }
+    const sim::ArmInfo& info = world_.armInfo(arm_.armId());
+    const Vector7d tau_d = J_.transpose() * F - kNullspaceDamping * dq;
+    Vector7d tau;
+    for (int i = 0; i < 7; ++i) {
+      const double u = std::clamp(tau_d[i], tau_last_[i] - kInternalTorqueStep,
+                                  tau_last_[i] + kInternalTorqueStep);
+      tau[i] = std::clamp(u, -info.tau_max[i], info.tau_max[i]);
     }
     return tau;
   }
@@ -1025,7 +1081,7 @@ class FciServer::Impl {
   controllers::ArmData data_;
   controllers::FrameId flange_{};
   Matrix7d M_;
-  Jacobian J_;
+  Jacobian J_, J_d_;
   Counters c_;
 
   // Sockets and buffers.

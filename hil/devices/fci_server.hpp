@@ -9,7 +9,8 @@
 //    address and the UDP port it sent, message_id = the world's time in ms.
 //  - Move starts a motion in robot mode Idle (status 1 "motion started" at once; the next state
 //    shows robot_mode Move and the requested modes, in the state's own enums); libfranka's
-//    first two states of a motion go unanswered, so commands are expected from then on.
+//    first two states of a motion go unanswered, so the success rate counts from the first
+//    answer.
 //    Each step the newest RobotCommand answering the newest state is taken; a late one (it
 //    answers an older state) is dropped, as FCI drops it. Motion generators: joint position and
 //    joint velocity, with FCI's motion-generator checks on the commanded trajectory (backward
@@ -21,7 +22,8 @@
 //    on the EE's translation and rotation (start pose, 1.7 m/s and 2.5 rad/s, 13 m/s^2 and 25
 //    rad/s^2, 6500 m/s^3 and 12500 rad/s^3) and taken to the joints by damped least squares
 //    (whose joint position and velocity limits are checked too), then tracked like a joint
-//    motion. The Cartesian impedance controller is refused (Move status 3) for now.
+//    motion. The internal Cartesian impedance controller (K from SetCartesianImpedance) tracks
+//    the EE pose of any generator.
 //  - A missed command: the motion generator is extrapolated at constant acceleration, the
 //    external controller's last torque reused; control_command_success_rate is the share of the
 //    motion's last 100 cycles answered (counted from the first answer); 20 in a row end the

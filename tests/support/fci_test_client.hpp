@@ -229,13 +229,17 @@ class FciTestClient {
   /// A state sent after this call: what is queued is dropped first (as libfranka's readOnce()
   /// does; a socket buffer that filled up while nobody read holds only old states).
   bool freshState(State& s, int timeout_ms = 1000) {
+    drainStates();
+    return receiveState(s, timeout_ms);
+  }
+  /// Drops every state queued.
+  void drainStates() {
     State old;
     for (;;) {
       pollfd p{udp_, POLLIN, 0};
-      if (::poll(&p, 1, 0) <= 0) break;
+      if (::poll(&p, 1, 0) <= 0) return;
       (void)receiveState(old, 0);
     }
-    return receiveState(s, timeout_ms);
   }
 
   /// Sends `bytes` to the address the states come from.
