@@ -857,6 +857,11 @@ TEST(ServedFci, MalformedInputClosesThatConnectionAndTheServerKeepsServing) {
     EXPECT_TRUE(c.closedByServer());
   }
   EXPECT_TRUE(counted());
+  {  // a client that says nothing (the test server's timeout: 200 ms)
+    FciTestClient c("127.0.16.9", 1337);
+    EXPECT_TRUE(c.closedByServer());
+  }
+  EXPECT_TRUE(counted());
   // Still serving: a proper client, and a second one is turned away meanwhile.
   FciTestClient c("127.0.16.9", 1337);
   State s;
@@ -873,7 +878,7 @@ TEST(ServedFci, MalformedInputClosesThatConnectionAndTheServerKeepsServing) {
   for (int i = 0; i < 20; ++i) ASSERT_TRUE(c.receiveState(s));
   const FciServerStats st = panda.stats();
   EXPECT_EQ(st.bad_datagrams, 3u);
-  EXPECT_EQ(st.protocol_errors, 5u);
+  EXPECT_EQ(st.protocol_errors, 6u);
   EXPECT_EQ(st.refused_connections, 1u);
   EXPECT_TRUE(st.connected);
   EXPECT_EQ(s.robot_mode(), kIdle);

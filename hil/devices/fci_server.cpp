@@ -288,8 +288,17 @@ class FciServer::Impl {
       }
       const int one = 1;
       (void)::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+      // A client that vanished without closing (a pulled cable) must not hold the robot:
+      // keepalive probes after 1 s idle, every 1 s, 3 unanswered close it (libfranka's own
+      // settings for its side).
+      const int idle_s = 1, interval_s = 1, probes = 3;
+      (void)::setsockopt(fd, SOL_SOCKET, SO_KEEPALIVE, &one, sizeof one);
+      (void)::setsockopt(fd, IPPROTO_TCP, TCP_KEEPIDLE, &idle_s, sizeof idle_s);
+      (void)::setsockopt(fd, IPPROTO_TCP, TCP_KEEPINTVL, &interval_s, sizeof interval_s);
+      (void)::setsockopt(fd, IPPROTO_TCP, TCP_KEEPCNT, &probes, sizeof probes);
       client_fd_ = fd;
       peer_ = peer;
+      accepted_at_ = drivers::monotonicNs();
       in_len_ = 0;
       out_len_ = 0;
       partial_since_ = 0;
@@ -328,6 +337,11 @@ class FciServer::Impl {
       std::memmove(in_.data(), in_.data() + h.size, in_len_ - h.size);
       in_len_ -= h.size;
       partial_since_ = 0;
+    }
+    if (client_fd_ >= 0 && !connected_ && !close_after_flush_ &&
+        drivers::monotonicNs() - accepted_at_ > config_.partial_timeout_ns) {
+      protocolError();  // no Connect in time: a client that says nothing holds no robot
+      return;
     }
     if (client_fd_ >= 0 && in_len_ > 0) {
       const TimeNs now = drivers::monotonicNs();
@@ -1092,6 +1106,7 @@ class FciServer::Impl {
   std::array<std::uint8_t, 512> in_{};  // the longest request is 428 bytes
   std::size_t in_len_{0};
   TimeNs partial_since_{0};
+  TimeNs accepted_at_{0};  // wall clock of the client's accept [ns]
   std::array<std::uint8_t, 4096> out_{};
   std::size_t out_len_{0};
   bool defer_flush_{false};

@@ -41,8 +41,9 @@
 //    inactive limit; LoadModelLibrary answers status 1 (error): no model library is served yet.
 //
 // Bad input: a request whose header names no command or a size that is not its command's, a
-// request before Connect, a message that stays incomplete for `partial_timeout_ns`, closes that
-// connection; the server keeps listening. A second client while one is connected is closed at
+// request before Connect, a message that stays incomplete for `partial_timeout_ns`, a client
+// that has not sent Connect by then, closes that connection (so does TCP keepalive for a client
+// that vanished); the server keeps listening. A second client while one is connected is closed at
 // once. Datagrams of the wrong size, from another address, or answering no state are dropped
 // and counted.
 //
@@ -69,7 +70,8 @@ using controllers::TimeNs;
 struct FciServerConfig {
   std::uint32_t address{0x7F000001};          ///< IPv4, host order; 127.0.0.0/8 only
   std::uint16_t tcp_port{fci::kCommandPort};  ///< libfranka knows no other; 0 = ephemeral (tests)
-  TimeNs partial_timeout_ns{1'000'000'000};   ///< an incomplete message this old closes [ns]
+  /// An incomplete message this old, or a connection this old without Connect, closes [ns].
+  TimeNs partial_timeout_ns{1'000'000'000};
 };
 
 /// Counters (any thread may read them).
