@@ -218,8 +218,7 @@ int main(int argc, char** argv) {
   calibrate->add_option("--bias", cal_bias, "simulated sensor bias: Fx Fy Fz Tx Ty Tz [N, Nm]")
       ->expected(6);
   calibrate->add_option("--seed", cal.seed, "seed of the simulated sensor noise");
-  calibrate->add_option("--sensor", cal.sensor_name,
-                        "name written into the file (default: sim/ft, or the --ft URI)");
+  calibrate->add_option("--sensor", cal.sensor_name, "name written into the file (default: sim/ft, or the --ft URI)");
   calibrate->add_option("--out", cal.out, "calibration file to write")->required();
   calibrate->add_option(
       "--arm", cal.arm,
