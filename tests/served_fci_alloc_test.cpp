@@ -8,6 +8,7 @@
 
 #include <arpa/inet.h>
 
+#include <array>
 #include <memory>
 #include <numbers>
 
@@ -57,6 +58,33 @@ TEST(ServedFciAlloc, TheServerCycleAllocatesNothing) {
   test::State s;
   ASSERT_TRUE(client.receiveState(s));
 
+  // Setters on the loop: SetLoad (the URDF's own: 1.347 kg at z 0.118675 / 1.347 m) and
+  // SetCollisionBehavior (Desk's defaults in all eight arrays), which change nothing physical.
+  std::vector<std::uint8_t> load(104, 0);
+  test::putAt(load.data(), 0, 1.347);
+  test::putAt(load.data(), 24, 0.118675 / 1.347);
+  client.request(10, load);
+  std::vector<std::uint8_t> thresholds;
+  const std::array<double, 7> torque{20, 20, 18, 18, 16, 14, 12};
+  const std::array<double, 6> force{20, 20, 20, 25, 25, 25};
+  for (int k = 0; k < 4; ++k) {
+    for (const double v : torque) {
+      thresholds.resize(thresholds.size() + 8);
+      test::putAt(thresholds.data(), thresholds.size() - 8, v);
+    }
+  }
+  for (int k = 0; k < 4; ++k) {
+    for (const double v : force) {
+      thresholds.resize(thresholds.size() + 8);
+      test::putAt(thresholds.data(), thresholds.size() - 8, v);
+    }
+  }
+  client.request(4, thresholds);
+  step();
+  for (int i = 0; i < 2; ++i) {
+    r = client.receive();
+    ASSERT_TRUE(r && r->status() == 0);
+  }
   std::vector<std::uint8_t> move(56, 0);  // joint impedance, joint position
   for (std::size_t i = 0; i < 6; ++i) test::putAt(move.data(), 8 + 8 * i, 1.0);
   const std::uint32_t id = client.request(1, move);
@@ -71,7 +99,7 @@ TEST(ServedFciAlloc, TheServerCycleAllocatesNothing) {
     step();
     ASSERT_TRUE(client.newestState(s, 100));
     if (k == 1) {
-      for (std::size_t i = 0; i < 7; ++i) hold[i] = s.q(i);
+      for (std::size_t i = 0; i < 7; ++i) hold[i] = s.q_d(i);  // where the motion starts
     }
     if (k >= 1 && k < 400) {  // answer, then fall silent
       test::CommandOut out;

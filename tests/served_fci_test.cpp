@@ -139,6 +139,13 @@ std::array<double, 7> q(const State& s) {
   return out;
 }
 
+/// q_d: where a motion starts from (libfranka's examples take it as the initial position).
+std::array<double, 7> q_d(const State& s) {
+  std::array<double, 7> out{};
+  for (std::size_t i = 0; i < 7; ++i) out[i] = s.q_d(i);
+  return out;
+}
+
 /// Connects with version 5 and reads the first state.
 void connectAndRead(FciTestClient& c, State& s) {
   ASSERT_TRUE(c.tcpConnected());
@@ -571,7 +578,7 @@ TEST(ServedFci, APushIsACartesianReflexRecoveredBeforeTheNextMotion) {
 
   // The next motion: hold the position 0.2 s, finish.
   const std::uint32_t next = startMove(c, 0, 0, s);
-  const std::array<double, 7> hold = q(s);
+  const std::array<double, 7> hold = q_d(s);
   k = 0;
   s = answer(
       c, 1000,
@@ -710,7 +717,7 @@ TEST(ServedFci, AClientGoneInAMotionLeavesTheArmBrakedForTheNext) {
   EXPECT_EQ(s.motion_generator_mode(), 0);
   EXPECT_FALSE(s.anyError());
   const std::uint32_t move = startMove(c, 0, 0, s);
-  const std::array<double, 7> hold = q(s);
+  const std::array<double, 7> hold = q_d(s);
   int k = 0;
   s = answer(
       c, 1000,
@@ -730,7 +737,7 @@ TEST(ServedFci, StopMovePreemptsTheMotion) {
   State s;
   connectAndRead(c, s);
   const std::uint32_t move = startMove(c, 0, 0, s);
-  const std::array<double, 7> hold = q(s);
+  const std::array<double, 7> hold = q_d(s);
   s = answer(
       c, 100, [&](const State&, CommandOut& out) { out.q_c(hold); },
       [](const State&) { return false; });
@@ -792,7 +799,7 @@ TEST(ServedFci, SettersAnswerAsTheRobotAndShowInTheState) {
   EXPECT_LT((poseAt(s, 8) - flangeByDh(q(s)) * F_T_EE).cwiseAbs().maxCoeff(), 1e-6);
   // Setters are refused during a motion.
   startMove(c, 0, 0, s);
-  const std::array<double, 7> hold = q(s);
+  const std::array<double, 7> hold = q_d(s);
   std::uint32_t id = 0;
   s = answer(
       c, 50,

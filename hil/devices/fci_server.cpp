@@ -263,7 +263,7 @@ class FciServer::Impl {
     load_.mass = m;
     for (int i = 0; i < 3; ++i) load_.F_x_Cload[static_cast<std::size_t>(i)] = c[i];
     Eigen::Map<Eigen::Matrix3d>(load_.I_load.data()) = I;  // column-major
-    if (m > 0.0) arm_.setLoad(load_);
+    arm_.setLoad(load_);
   }
 
   // --- TCP ---------------------------------------------------------------------------------------
