@@ -6,13 +6,17 @@
 // through the model). The physics step between them and the client's work are not timed.
 //
 // Budget (issue 16): p99 <= 100 us per arm per cycle, so four arms fit one core. Reported as
-// manual time per cycle plus p50_us / p99_us counters over the run.
+// manual time per cycle plus p50_us / p99_us counters over the run. BM_StateStreamJitter: the
+// stream's period as a client sees it (below).
 #include <arpa/inet.h>
 
 #include <algorithm>
+#include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -111,6 +115,63 @@ void BM_ServerCycleJointPositionMotion(benchmark::State& state) {
   serverCycle(state, 0, 0, 0x7F001202);  // joint impedance, joint position; 127.0.18.2
 }
 BENCHMARK(BM_ServerCycleJointPositionMotion)->UseManualTime()->Unit(benchmark::kMicrosecond);
+
+// The state stream's period as a client sees it: the world and the server stepped at 1 kHz
+// against absolute wall-clock deadlines in a thread (as `hil emulate` steps them), the client
+// timing the arrival of each RobotState. Reports the deviation of the arrival intervals from
+// 1 ms (p50, p99, max) over 2 s; the target is p99 <= 200 us (not a real-time kernel here).
+void BM_StateStreamJitter(benchmark::State& state) {
+  sim::WorldDescription d;
+  d.source = std::string(HIL_SOURCE_DIR) + "/fixtures/urdf/panda_ft_hand.urdf";
+  sim::AssemblyDescription a;
+  a.urdf_path = d.source;
+  d.assemblies.push_back(a);
+  sim::World world(d);
+  sim::SimArm arm(world, "panda", sim::SimArmConfig{});
+  arm.configure();
+  arm.activate();
+  FciServerConfig config;
+  config.address = 0x7F001203;  // 127.0.18.3
+  FciServer server(world, arm, config);
+  std::atomic<bool> stop{false};
+  std::thread loop([&] {
+    TimeNs deadline = drivers::monotonicNs();
+    while (!stop.load()) {
+      server.beforeStep(world.time());
+      world.step();
+      server.afterStep(world.time());
+      deadline += 1'000'000;
+      drivers::sleepUntilNs(deadline);
+    }
+  });
+  test::FciTestClient client("127.0.18.3", 1337);
+  std::vector<double> dev_us;
+  if (client.connect(5)) {
+    test::State s;
+    for (auto _ : state) {
+      dev_us.clear();
+      (void)client.receiveState(s);
+      TimeNs last = drivers::monotonicNs();
+      for (int i = 0; i < 2000; ++i) {
+        if (!client.receiveState(s)) break;
+        const TimeNs now = drivers::monotonicNs();
+        dev_us.push_back(std::abs(static_cast<double>(now - last - 1'000'000)) * 1e-3);
+        last = now;
+      }
+    }
+  } else {
+    state.SkipWithError("no Connect response");
+  }
+  stop.store(true);
+  loop.join();
+  std::sort(dev_us.begin(), dev_us.end());
+  if (!dev_us.empty()) {
+    state.counters["p50_us"] = dev_us[dev_us.size() / 2];
+    state.counters["p99_us"] = dev_us[dev_us.size() * 99 / 100];
+    state.counters["max_us"] = dev_us.back();
+  }
+}
+BENCHMARK(BM_StateStreamJitter)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace hil::devices
