@@ -69,8 +69,9 @@ DeviceInstance makeFci(const DeviceContext& c) {
 DeviceInstance makeFciEmulated(const DeviceContext& c) {
   if (const std::string why = validateFci(c.uri); !why.empty()) refuse(c, why);
   refuse(c,
-         "fci:// has no in-process emulator in hil run --emulate yet (the tests put the FCI "
-         "driver over the libfranka stand-in there); use sim for this arm");
+         "fci:// has no in-process emulator in hil run --emulate yet (`hil emulate "
+         "fci://ADDR` serves the simulated Panda over FCI to a libfranka program in another "
+         "process); use sim for this arm");
 }
 
 // --- F/T sensors over RDT --------------------------------------------------------------------
@@ -284,7 +285,7 @@ const DeviceEntry kRegistry[] = {
     {"fci", DeviceKind::kArm, "Franka Emika Panda over FCI (libfranka 0.9)",
      "fci://HOST[?realtime=enforce|ignore&limit_rate=on|off&cutoff_hz=HZ]", 0,
      drivers::Clocking::kSelf, drivers::kFciDriverBuilt, drivers::kFciNotBuilt, validateFci,
-     makeFci, makeFciEmulated, false, bench::benchArm, nullptr, nullptr},
+     makeFci, makeFciEmulated, false, bench::benchArm, nullptr, serveFci},
     {"hexe", DeviceKind::kFt, "OnRobot HEX-E/H F/T sensor, RDT over UDP",
      "hexe://HOST[:PORT][?rate=HZ&filter=HZ&counts_per_force=C&counts_per_torque=C&timeout_ms=MS]",
      0, drivers::Clocking::kBench, true, "", validateRdt, makeRdt, makeRdtEmulated, true,
