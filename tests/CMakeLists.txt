@@ -55,7 +55,8 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
      AND HIL_HAVE_FRANKA)
     continue()  # links the libfranka stand-in, which would clash with the real library
   endif()
-  if(name STREQUAL "engine_realtime_glove_test" AND HIL_HAVE_SGCORE)
+  if((name STREQUAL "engine_realtime_glove_test" OR name STREQUAL "engine_realtime_threads_test")
+     AND HIL_HAVE_SGCORE)
     continue()  # links the SGCore stand-in, which would clash with the real SDK
   endif()
   add_executable(${name} ${src})
@@ -79,6 +80,9 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
   elseif(name MATCHES "^engine_realtime_")
     # The engine with the FCI driver over the libfranka stand-in (hil::cli plus the shim).
     target_link_libraries(${name} PRIVATE hil_test_support hil_franka_shim)
+    if(name STREQUAL "engine_realtime_threads_test")
+      target_link_libraries(${name} PRIVATE hil_sgcore_shim)  # the operator station's gloves
+    endif()
   elseif(name MATCHES "^fci_")
     target_link_libraries(${name} PRIVATE hil_test_support_drivers hil_franka_shim)
     if(name STREQUAL "fci_arm_bench_test")

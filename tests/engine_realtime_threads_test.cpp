@@ -35,6 +35,7 @@
 #include "hil/runtime/realtime_config.hpp"
 #include "hil/scenario/parser.hpp"
 #include "tests/support/stand_in_fci.hpp"
+#include "tests/support/stand_in_glove.hpp"
 
 namespace hil::engine {
 namespace {
@@ -233,26 +234,26 @@ TEST_F(RealtimeFci, TheWholeAvatarStationGivesItsTwinsVerdictsInRealTime) {
   expectTheTwinsVerdicts(r, twin);
 }
 
-// scenarios/hil/operator-station-feels-avatar.yaml as shipped but for its gloves (SenseGloves
-// need SGCore: simulated here) and its length (cut to the script's 9 s): both operator arms
-// `fci://` over the stand-in, each on its own thread, their wrist sensors `hexe://` against
-// RDT emulators, the avatar simulated. The modelled person holds the emulated arms' handles and
-// brings the avatar's palm onto the block: the contact is felt within 100 ms, nothing stops.
-// Without --emulate the shipped calibration files (measured_on: simulation) are refused for the
-// real sensors, naming the file and hil calibrate-ft.
+// scenarios/hil/operator-station-feels-avatar.yaml as shipped but for its length (cut to the
+// script's 9 s): both operator arms `fci://` over the stand-in, each on its own thread, their
+// wrist sensors `hexe://` against RDT emulators, both gloves `senseglove://` through the
+// SenseGlove driver over the SGCore stand-in (tests/support/stand_in_glove.hpp), the avatar
+// simulated. The modelled person holds the emulated arms' handles and brings the avatar's palm
+// onto the block: the contact is felt within 100 ms, nothing stops. Without --emulate the
+// shipped calibration files (measured_on: simulation) are refused for the real sensors, naming
+// the file and hil calibrate-ft; and a simulated glove on a self-clocked arm's side is refused
+// (its station would read it from the arm's thread while the world loop steps it: the race
+// ThreadSanitizer found when this test used simulated gloves).
 TEST_F(RealtimeFci, TheShippedOperatorStationScenarioPassesAgainstTheStandIn) {
+  test::StandInGlove gloves;
   const std::string file = kRoot + "/scenarios/hil/operator-station-feels-avatar.yaml";
   std::ifstream in(file);
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const auto replace = [&text](const std::string& from, const std::string& to) {
-    ASSERT_NE(text.find(from), std::string::npos) << from;
-    text.replace(text.find(from), from.size(), to);
+  const auto replace = [](std::string& t, const std::string& from, const std::string& to) {
+    ASSERT_NE(t.find(from), std::string::npos) << from;
+    t.replace(t.find(from), from.size(), to);
   };
-  replace("duration: 60.0", "duration: 9.0");
-  const scenario::ParseResult shipped = scenario::parseScenarioText(text, file);
-  ASSERT_TRUE(shipped.ok()) << (shipped.errors.empty() ? "" : shipped.errors.front().str());
-  replace(R"(gloves: {left: "senseglove://left", right: "senseglove://right"})",
-          "gloves: {left: sim, right: sim}");
+  replace(text, "duration: 60.0", "duration: 9.0");
   const scenario::ParseResult p = scenario::parseScenarioText(text, file);
   ASSERT_TRUE(p.ok()) << (p.errors.empty() ? "" : p.errors.front().str());
 
@@ -263,6 +264,22 @@ TEST_F(RealtimeFci, TheShippedOperatorStationScenarioPassesAgainstTheStandIn) {
             std::string::npos)
       << m;
   EXPECT_EQ(m.find(file + ":24:"), 0U) << m;  // where the scenario names the file
+
+  std::string simulated_gloves = text;
+  replace(simulated_gloves, R"(gloves: {left: "senseglove://left", right: "senseglove://right"})",
+          "gloves: {left: sim, right: sim}");
+  const scenario::ParseResult sim = scenario::parseScenarioText(simulated_gloves, file);
+  ASSERT_TRUE(sim.ok());
+  RunOptions emulated;
+  emulated.emulate = true;
+  try {
+    checkRunnable(*sim.scenario, emulated);
+    FAIL() << "a simulated glove on a self-clocked arm's side was accepted";
+  } catch (const SetupError& e) {
+    EXPECT_NE(std::string(e.what()).find("gloves: left: a simulated glove on a self-clocked arm"),
+              std::string::npos)
+        << e.what();
+  }
 
   RunOptions options;
   options.emulate = true;

@@ -5,6 +5,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <array>
 #include <cerrno>
 #include <cstring>
 #include <ostream>
@@ -317,24 +318,40 @@ const DeviceEntry kRegistry[] = {
 std::span<const DeviceEntry> deviceRegistry() noexcept { return kRegistry; }
 
 namespace {
-// The one ScopedFactoryOverride's entry (tests only).
-DeviceEntry g_override{};
-bool g_override_active = false;
+// The ScopedFactoryOverrides' entries (tests only): one per scheme at a time.
+constexpr std::size_t kMaxOverrides = 4;
+std::array<DeviceEntry, kMaxOverrides> g_overrides{};
+std::array<bool, kMaxOverrides> g_override_active{};
+
+const DeviceEntry* overrideOf(std::string_view scheme) noexcept {
+  for (std::size_t i = 0; i < kMaxOverrides; ++i) {
+    if (g_override_active[i] && g_overrides[i].scheme == scheme) return &g_overrides[i];
+  }
+  return nullptr;
+}
 }  // namespace
 
 ScopedFactoryOverride::ScopedFactoryOverride(std::string_view scheme, MakeDevice make_real,
                                              MakeDevice make_emulated) {
   const DeviceEntry* e = findDevice(scheme);
-  if (!e || g_override_active) throw std::logic_error("ScopedFactoryOverride: bad use");
-  g_override = *e;
-  g_override.built = true;
-  g_override.make_real = make_real;
-  g_override.make_emulated = make_emulated;
-  g_override.has_emulator = make_emulated != nullptr;
-  g_override_active = true;
+  std::size_t free = kMaxOverrides;
+  for (std::size_t i = 0; i < kMaxOverrides; ++i) {
+    if (!g_override_active[i] && free == kMaxOverrides) free = i;
+  }
+  if (!e || overrideOf(e->scheme) || free == kMaxOverrides) {
+    throw std::logic_error("ScopedFactoryOverride: bad use");
+  }
+  DeviceEntry& o = g_overrides[free];
+  o = *e;
+  o.built = true;
+  o.make_real = make_real;
+  o.make_emulated = make_emulated;
+  o.has_emulator = make_emulated != nullptr;
+  g_override_active[free] = true;
+  slot_ = free;
 }
 
-ScopedFactoryOverride::~ScopedFactoryOverride() { g_override_active = false; }
+ScopedFactoryOverride::~ScopedFactoryOverride() { g_override_active[slot_] = false; }
 
 const DeviceEntry* findDevice(std::string_view scheme) noexcept {
   for (const DeviceEntry& e : kRegistry) {
@@ -344,7 +361,10 @@ const DeviceEntry* findDevice(std::string_view scheme) noexcept {
       const char c = scheme[i];
       same = (c >= 'A' && c <= 'Z' ? static_cast<char>(c - 'A' + 'a') : c) == e.scheme[i];
     }
-    if (same) return g_override_active && g_override.scheme == e.scheme ? &g_override : &e;
+    if (same) {
+      const DeviceEntry* o = overrideOf(e.scheme);
+      return o ? o : &e;
+    }
   }
   return nullptr;
 }

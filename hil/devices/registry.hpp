@@ -139,13 +139,16 @@ struct DeviceEntry {
 /// Test seam: while it lives, `scheme`'s entry builds its devices with these factories and
 /// counts as built. The tests put the FCI driver over the libfranka stand-in here (the real
 /// driver needs libfranka, which this machine cannot have); nothing in hil itself uses it. One
-/// at a time; set up and torn down off any run.
+/// per scheme at a time (up to four schemes); set up and torn down off any run.
 class ScopedFactoryOverride {
  public:
   ScopedFactoryOverride(std::string_view scheme, MakeDevice make_real, MakeDevice make_emulated);
   ~ScopedFactoryOverride();
   ScopedFactoryOverride(const ScopedFactoryOverride&) = delete;
   ScopedFactoryOverride& operator=(const ScopedFactoryOverride&) = delete;
+
+ private:
+  std::size_t slot_{0};
 };
 
 /// `hil bench URI`: the entry's routine; exit 2 with a message for an unknown scheme or a

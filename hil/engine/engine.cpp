@@ -248,6 +248,19 @@ std::string realtimeActionProblem(const scenario::Scenario& s) {
              "real-time runs yet (the arm's own loop reads them)";
     }
   }
+  // A simulated glove is stepped by the world loop; a self-clocked operator arm's station would
+  // read it from the arm's own thread (ThreadSanitizer found the race). A real glove's driver
+  // hands its samples across threads itself.
+  for (const scenario::Side side : scenario::kSides) {
+    if (!isSelfClockedArm(s, scenario::Station::kOperator, side)) continue;
+    const scenario::DeviceBinding& g =
+        s.stations.binding(scenario::Station::kOperator, side, devices::DeviceKind::kGlove);
+    if (!g.simulated()) continue;
+    return where(s, g.where) + "stations: operator: gloves: " + scenario::toString(side) +
+           ": a simulated glove on a self-clocked arm's side is not supported in real-time runs "
+           "(the world loop steps it while the arm's own loop would read it): give that side a "
+           "real glove (senseglove://...) or none";
+  }
   return "";
 }
 
