@@ -18,24 +18,16 @@
 #include "hil/devices/fci_server.hpp"
 #include "tests/support/alloc_counter.hpp"
 #include "tests/support/fci_test_client.hpp"
+#include "tests/support/served_panda.hpp"
 
 namespace hil::devices {
 namespace {
 
 TEST(ServedFciAlloc, TheServerCycleAllocatesNothing) {
   ASSERT_TRUE(test::allocationCountingActive());
-  sim::WorldDescription d;
-  d.source = std::string(HIL_SOURCE_DIR) + "/fixtures/urdf/panda_ft_hand.urdf";
-  sim::AssemblyDescription a;
-  a.urdf_path = d.source;
-  d.assemblies.push_back(a);
-  sim::World world(d);
-  sim::SimArm arm(world, "panda", sim::SimArmConfig{});
-  arm.configure();
-  arm.activate();
-  FciServerConfig c;
-  c.address = 0x7F001014;  // 127.0.16.20
-  FciServer server(world, arm, c);
+  test::ServedPandaRig rig(0x7F001014);  // 127.0.16.20
+  sim::World& world = rig.world;
+  FciServer& server = rig.server;
   std::size_t allocations = 0;
   auto step = [&] {
     const test::AllocationCounter counter;

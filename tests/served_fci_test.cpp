@@ -33,6 +33,7 @@
 #include "drivers/sim/world.hpp"
 #include "hil/devices/fci_server.hpp"
 #include "tests/support/fci_test_client.hpp"
+#include "tests/support/served_panda.hpp"
 
 namespace hil::devices {
 namespace {
@@ -51,12 +52,7 @@ constexpr std::uint8_t kIdle = 1, kMove = 2, kReflex = 4;
 class ServedPanda {
  public:
   explicit ServedPanda(const char* address, TimeNs partial_timeout_ns = 200'000'000) {
-    sim::WorldDescription d;
-    d.source = std::string(HIL_SOURCE_DIR) + "/fixtures/urdf/panda_ft_hand.urdf";
-    sim::AssemblyDescription a;
-    a.urdf_path = d.source;
-    d.assemblies.push_back(a);
-    world_ = std::make_unique<sim::World>(d);
+    world_ = std::make_unique<sim::World>(test::servedPandaWorld());
     arm_ = std::make_unique<sim::SimArm>(*world_, "panda", sim::SimArmConfig{});
     arm_->configure();
     arm_->activate();
@@ -631,18 +627,9 @@ TEST(ServedFci, MissedCommandsAreCountedAndTwentyInARowAreAViolation) {
 // The same count without the wall clock: the world stepped in this thread, each state answered
 // (or not) before the next step, the robot's millisecond slept where a command is to be missed.
 TEST(ServedFci, LockstepSuccessRateIsExact) {
-  sim::WorldDescription d;
-  d.source = std::string(HIL_SOURCE_DIR) + "/fixtures/urdf/panda_ft_hand.urdf";
-  sim::AssemblyDescription a;
-  a.urdf_path = d.source;
-  d.assemblies.push_back(a);
-  sim::World world(d);
-  sim::SimArm arm(world, "panda", sim::SimArmConfig{});
-  arm.configure();
-  arm.activate();
-  FciServerConfig config;
-  config.address = 0x7F00100A;  // 127.0.16.10
-  FciServer server(world, arm, config);
+  test::ServedPandaRig rig(0x7F00100A);  // 127.0.16.10
+  sim::World& world = rig.world;
+  FciServer& server = rig.server;
   auto step = [&] {
     server.beforeStep(world.time());
     world.step();

@@ -26,24 +26,16 @@
 #include "drivers/sim/world.hpp"
 #include "hil/devices/fci_server.hpp"
 #include "tests/support/fci_test_client.hpp"
+#include "tests/support/served_panda.hpp"
 
 namespace hil::devices {
 namespace {
 
 void serverCycle(benchmark::State& state, std::uint32_t controller, std::uint32_t generator,
                  std::uint32_t address) {
-  sim::WorldDescription d;
-  d.source = std::string(HIL_SOURCE_DIR) + "/fixtures/urdf/panda_ft_hand.urdf";
-  sim::AssemblyDescription a;
-  a.urdf_path = d.source;
-  d.assemblies.push_back(a);
-  sim::World world(d);
-  sim::SimArm arm(world, "panda", sim::SimArmConfig{});
-  arm.configure();
-  arm.activate();
-  FciServerConfig config;
-  config.address = address;
-  FciServer server(world, arm, config);
+  test::ServedPandaRig rig(address);
+  sim::World& world = rig.world;
+  FciServer& server = rig.server;
   std::vector<double> cycle_us;
   cycle_us.reserve(1'000'000);
   auto step = [&](bool timed) {
@@ -121,18 +113,9 @@ BENCHMARK(BM_ServerCycleJointPositionMotion)->UseManualTime()->Unit(benchmark::k
 // timing the arrival of each RobotState. Reports the deviation of the arrival intervals from
 // 1 ms (p50, p99, max) over 2 s; the target is p99 <= 200 us (not a real-time kernel here).
 void BM_StateStreamJitter(benchmark::State& state) {
-  sim::WorldDescription d;
-  d.source = std::string(HIL_SOURCE_DIR) + "/fixtures/urdf/panda_ft_hand.urdf";
-  sim::AssemblyDescription a;
-  a.urdf_path = d.source;
-  d.assemblies.push_back(a);
-  sim::World world(d);
-  sim::SimArm arm(world, "panda", sim::SimArmConfig{});
-  arm.configure();
-  arm.activate();
-  FciServerConfig config;
-  config.address = 0x7F001203;  // 127.0.18.3
-  FciServer server(world, arm, config);
+  test::ServedPandaRig rig(0x7F001203);  // 127.0.18.3
+  sim::World& world = rig.world;
+  FciServer& server = rig.server;
   std::atomic<bool> stop{false};
   std::thread loop([&] {
     TimeNs deadline = drivers::monotonicNs();
