@@ -121,11 +121,13 @@ foreach(script IN LISTS HIL_CLI_TESTS)
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.${name} PROPERTIES LABELS cli ${sanitizer_env})
 endforeach()
-# Both install and read tests/mcap/node_modules (npm ci replaces the folder): never at once.
+# These install and read tests/mcap/node_modules (npm ci replaces the folder): never at once.
 set_tests_properties(cli.mcap_reader cli.mcap_run PROPERTIES RESOURCE_LOCK mcap_node_modules)
 # scenarios/emulated put their emulators on fixed loopback UDP ports (30151, 30152): the tests
-# that run those scenarios must not run at once, or one of them finds its port taken.
-set_tests_properties(cli.emulated_scenarios PROPERTIES RESOURCE_LOCK emulated_scenario_ports)
+# that run those scenarios must not run at once, or one of them finds its port taken. This one
+# also reads tests/mcap/node_modules.
+set_tests_properties(cli.emulated_scenarios PROPERTIES RESOURCE_LOCK
+                     "emulated_scenario_ports;mcap_node_modules")
 # hil bench runs the real drivers against emulator threads with the drivers' 100 ms no-reply
 # timeout on the wall clock; next to another test on a 2-core machine the emulator thread can
 # be starved that long (seen: 51 cycles reported disconnected). It runs alone.

@@ -27,7 +27,7 @@ TEST(DeviceRegistry, OneEntryPerSchemeWithItsKindAndChannels) {
       {"fci", DeviceKind::kArm, 0, drivers::Clocking::kSelf, false, true},
       {"hexe", DeviceKind::kFt, 0, drivers::Clocking::kBench, true, true},
       {"netft", DeviceKind::kFt, 0, drivers::Clocking::kBench, true, true},
-      {"svh", DeviceKind::kHand, 9, drivers::Clocking::kBench, false, true},
+      {"svh", DeviceKind::kHand, 9, drivers::Clocking::kBench, true, true},
       {"smp+can", DeviceKind::kHand, 5, drivers::Clocking::kBench, true, false},
       {"smp+unix", DeviceKind::kHand, 5, drivers::Clocking::kBench, true, true},
       {"senseglove", DeviceKind::kGlove, 0, drivers::Clocking::kBench, false, false},
@@ -70,7 +70,7 @@ TEST(DeviceRegistry, SchemesByKind) {
   EXPECT_EQ(schemesOf(DeviceKind::kFt), (std::vector<std::string_view>{"hexe", "netft"}));
   const DeviceKind hand = DeviceKind::kHand;
   EXPECT_EQ(schemeList(&hand), "svh://, smp+can://, smp+unix://");
-  EXPECT_EQ(schemeList(nullptr, true), "hexe://, netft://, smp+can://, smp+unix://");
+  EXPECT_EQ(schemeList(nullptr, true), "hexe://, netft://, svh://, smp+can://, smp+unix://");
 }
 
 TEST(DeviceRegistry, ValidateUsesEachDriversRules) {
@@ -134,9 +134,11 @@ TEST(DeviceRegistry, FactoriesBuildTheDriverOrSayWhyNot) {
             prefix +
                 "hexe://host?speed=1': unknown query key 'speed' (known: rate, filter, "
                 "counts_per_force, counts_per_torque, timeout_ms)");
-  EXPECT_NE(refusal(findDevice("svh"), true, "svh:///dev/ttyUSB0")
-                .find("--emulate has no simulation-backed SVH emulator"),
-            std::string::npos);
+  // hil check (open = false) builds the SVH driver for --emulate without its emulator (no pty).
+  EXPECT_EQ(refusal(findDevice("svh"), true, "svh:///dev/ttyUSB0"), "(built)");
+  EXPECT_EQ(refusal(findDevice("svh"), true, "svh://"),
+            "f.yaml: avatar/right x 'svh://': bad URI 'svh://': path: missing serial device path "
+            "(expected svh://<serial device path>, e.g. svh:///dev/ttyUSB0)");
   const std::string fci = refusal(findDevice("fci"), false, "fci://127.0.0.2");
   EXPECT_EQ(fci.substr(0, prefix.size()), prefix);
   if (!drivers::kFciDriverBuilt) {

@@ -181,18 +181,15 @@ TEST(EngineRealDevices, ARealGloveMayBeWornOnASimulatedArm) {
   }
 }
 
-TEST(EngineRealDevices, EmulateRefusesTheSvhAndBadUris) {
+// The SVH has an emulator (a pseudo-terminal; the scenario's device path is replaced by it), so
+// --emulate validates it; without --emulate it is a real hand on a simulated arm.
+TEST(EngineRealDevices, EmulateTakesTheSvhAndRefusesBadUris) {
   RunOptions emulate;
   emulate.emulate = true;
   const scenario::Scenario svh =
       parse(shortScenario("avatar: {hands: {right: \"svh:///dev/ttyUSB0\"}}"));
-  try {
-    checkRunnable(svh, emulate);
-    FAIL() << "svh:// with --emulate validated";
-  } catch (const SetupError& e) {
-    EXPECT_NE(std::string(e.what()).find("no simulation-backed SVH emulator"), std::string::npos)
-        << e.what();
-  }
+  EXPECT_NO_THROW(checkRunnable(svh, emulate));
+  EXPECT_THROW(checkRunnable(svh), SetupError);
   const scenario::Scenario bad_rate = parse(shortScenario(
       "avatar: {ft: {right: \"hexe://127.0.0.1:30199?rate=300\"}}", 1.0, kRightCalibration));
   EXPECT_THROW(checkRunnable(bad_rate, emulate), SetupError);

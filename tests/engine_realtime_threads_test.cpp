@@ -211,11 +211,10 @@ TEST_F(RealtimeFci, TheShippedAvatarPushScenarioPassesAgainstTheStandIn) {
 
 // The whole avatar station behind real drivers against emulators of one world, in real time:
 // both arms self-clocked over the stand-in, each on its own thread; both wrist sensors over
-// RDT on loopback UDP; the left hand (SIH) over SMP on a socket pair (tests/data/realtime/
-// avatar-{sim,real}.yaml). The run takes the wall time it simulates (within 5 %) and gives its
-// all-simulated twin's verdicts, with every real device answering. (The right hand, an SVH, is
-// left out: its driver homes every channel against a hard stop at configure, which needs a
-// world that steps; `hil emulate svh://` serves that, in cli.emulate.)
+// RDT on loopback UDP; the left hand (SIH) over SMP on a socket pair; the right hand (SVH) over
+// its serial protocol on a pseudo-terminal, homed at configure against the emulator's hard stops
+// (tests/data/realtime/avatar-{sim,real}.yaml). The run takes the wall time it simulates
+// (within 5 %) and gives its all-simulated twin's verdicts, with every real device answering.
 TEST_F(RealtimeFci, TheWholeAvatarStationGivesItsTwinsVerdictsInRealTime) {
   const scenario::Scenario sim = load("tests/data/realtime/avatar-sim.yaml");
   const scenario::Scenario real = load("tests/data/realtime/avatar-real.yaml");

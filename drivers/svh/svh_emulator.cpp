@@ -264,6 +264,7 @@ void SvhEmulator::handle(const Frame& frame) {
     case Command::kSetTarget: {
       std::int32_t t = 0;
       if (decodeTarget(frame, t)) drive_.target_ticks[ch] = t;
+      if (config_.pumped) physics_->command(drive_);
       reply(encodeFeedback(idx, command, ch, {position_ticks_[ch], current_mA_[ch]}));
       break;
     }
@@ -271,6 +272,7 @@ void SvhEmulator::handle(const Frame& frame) {
     case Command::kSetTargetAll: {
       std::array<std::int32_t, kChannels> t{};
       if (decodeTargetAll(frame, t)) drive_.target_ticks = t;
+      if (config_.pumped) physics_->command(drive_);
       reply(encodeFeedbackAll(idx, command, all));
       break;
     }

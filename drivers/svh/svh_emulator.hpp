@@ -54,6 +54,9 @@ class ChannelPhysics {
   virtual ~ChannelPhysics() = default;
   /// Advances 1 ms under `drive`.
   virtual void step(const ChannelDrive& drive) = 0;
+  /// New set points arrived between steps (pumped mode): physics whose mechanics live elsewhere
+  /// (a simulated hand stepped by its world) pass them on before the next step. Default: none.
+  virtual void command(const ChannelDrive& /*drive*/) {}
   /// Encoder positions [ticks] and motor currents [mA] now.
   virtual void measure(std::array<std::int32_t, kChannels>& position_ticks,
                        std::array<std::int16_t, kChannels>& current_mA) const = 0;

@@ -72,10 +72,13 @@ double openOffsetTicks(const svh::HomeSettings& home) {
 /// |ticks2rad| [rad/tick].
 double radPerTick(const svh::HomeSettings& home) { return std::fabs(svh::ticksToRadFactor(home)); }
 
+/// Larger than any channel's travel [ticks]: a set-up step goes all the way.
+constexpr double kSetupStepTicks = 1e9;
+
 }  // namespace
 
 SimHandChannelPhysics::SimHandChannelPhysics(sim::SimHand& hand, const sim::World& world)
-    : hand_(&hand), world_(&world) {
+    : hand_(&hand), world_(&world), t_setup_(world.time()) {
   controllers::HandState state;
   (void)hand_->read(world_->time(), state);  // a hand that reports nothing starts at 0
   for (std::size_t i = 0; i < svh::kChannels; ++i) {
@@ -89,8 +92,9 @@ SimHandChannelPhysics::SimHandChannelPhysics(sim::SimHand& hand, const sim::Worl
 }
 
 void SimHandChannelPhysics::step(const svh::ChannelDrive& drive) {
+  if (setup_ && world_->time() != t_setup_) setup_ = false;  // the world moves: the run began
   controllers::HandState state;
-  const bool fresh = hand_->read(world_->time(), state).ok();
+  const bool fresh = !setup_ && hand_->read(world_->time(), state).ok();
   for (std::size_t i = 0; i < svh::kChannels; ++i) {
     const svh::HomeSettings& home = svh::kChannelSpecs[i].home;
     const double d = home.direction;
@@ -110,7 +114,11 @@ void SimHandChannelPhysics::step(const svh::ChannelDrive& drive) {
     const double cap = svh::SimpleChannelPhysics::kFreeCurrentFraction * limit;
     const double free_mA = std::clamp(
         svh::SimpleChannelPhysics::kCurrentPerErrorTick * limit * (target - position), -cap, cap);
-    const double max_step = std::max(0.0, static_cast<double>(drive.dwmx[i]));
+    // In set-up a channel reaches its target in one step (header): the state set-up ends in
+    // then depends on the driver's last targets only, not on how many steps the wall clock ran.
+    const double max_step =
+        setup_ ? kSetupStepTicks : std::max(0.0, static_cast<double>(drive.dwmx[i]));
+    const double q_step = max_step * k;  // [rad]
     if (u_target >= u0) {
       if (u_low_[i] < u0) {  // back up to the open soft limit first
         u_low_[i] = std::min(u0, u_low_[i] + max_step);
@@ -119,11 +127,13 @@ void SimHandChannelPhysics::step(const svh::ChannelDrive& drive) {
       } else {
         command_.position_d[i] =
             std::clamp((u_target - u0) * k, 0.0, hand_->channel(i).position_max);
-        current_[i] = hand_mA;
+        if (setup_) q_[i] += std::clamp(command_.position_d[i] - q_[i], -q_step, q_step);
+        current_[i] = setup_ ? free_mA : hand_mA;
       }
     } else if (q_[i] > 0.0) {  // open the simulated hand to its 0 first
       command_.position_d[i] = 0.0;
-      current_[i] = hand_mA;
+      if (setup_) q_[i] = std::max(0.0, q_[i] - q_step);
+      current_[i] = setup_ ? free_mA : hand_mA;
     } else {
       command_.position_d[i] = 0.0;
       const double goal = std::max(u_target, 0.0);
@@ -131,6 +141,27 @@ void SimHandChannelPhysics::step(const svh::ChannelDrive& drive) {
       const bool blocked = u_target < 0.0 && u_low_[i] <= 0.0;
       current_[i] = blocked ? (target > position ? limit : -limit) : free_mA;
     }
+    if (setup_ && std::fabs(current_[i]) < limit) {  // free motion: the error left after the step
+      const double after = hard_stop_[i] - d * (u_low_[i] + q_[i] / k);
+      current_[i] = std::clamp(
+          svh::SimpleChannelPhysics::kCurrentPerErrorTick * limit * (target - after), -cap, cap);
+    }
+  }
+  if (!setup_) (void)hand_->write(world_->time(), command_);  // refused only while inactive
+}
+
+void SimHandChannelPhysics::command(const svh::ChannelDrive& drive) {
+  // Also in set-up: the world does not step then, so only the last set point before its first
+  // step moves the SimHand, and that is the run's first command (cycle 0 writes before it).
+  for (std::size_t i = 0; i < svh::kChannels; ++i) {
+    const svh::HomeSettings& home = svh::kChannelSpecs[i].home;
+    const double u_target =
+        home.direction * (hard_stop_[i] - static_cast<double>(drive.target_ticks[i]));
+    const double u0 = openOffsetTicks(home);
+    // Only a channel in its soft range takes the SimHand's set point (step() has the rest).
+    if (!drive.enabled[i] || u_target < u0 || u_low_[i] < u0) continue;
+    command_.position_d[i] =
+        std::clamp((u_target - u0) * radPerTick(home), 0.0, hand_->channel(i).position_max);
   }
   (void)hand_->write(world_->time(), command_);  // refused only while inactive
 }
@@ -181,12 +212,14 @@ void EmulatorSet::pump(TimeNs t_sim) noexcept { pumpAt(offset_ + t_sim); }
 
 void EmulatorSet::pumpCommands(TimeNs t_sim) noexcept {
   for (drivers::smp::SmpEmulator* e : smp_) e->pump(offset_ + t_sim);
+  for (drivers::svh::SvhEmulator* e : svh_) e->pump(offset_ + t_sim);
   for (PumpedDevice* d : pumped_) d->pumpCommands();
 }
 
 void EmulatorSet::pumpAt(TimeNs t_emulator) noexcept {
   for (drivers::rdt::RdtEmulator* e : rdt_) e->pump(t_emulator);
   for (drivers::smp::SmpEmulator* e : smp_) e->pump(t_emulator);
+  for (drivers::svh::SvhEmulator* e : svh_) e->pump(t_emulator);
   for (PumpedDevice* d : pumped_) d->pump();
 }
 

@@ -121,8 +121,8 @@ class PumpedDevice {
 };
 
 /// SVH channel mechanics from a SimHand (kind SVH: the SVH driver's nine channels, in its
-/// order), for the pumped SvhEmulator of `hil emulate svh://` (standalone.hpp), whose world
-/// steps on its own (unlike --emulate's, which stands still while a driver configures).
+/// order), for the pumped SvhEmulator of `hil emulate svh://` (standalone.hpp) and of
+/// `hil run --emulate` (registry.cpp).
 ///
 /// Encoder. Channel i's travel, in ticks u from its hard stop (u >= 0), is the hard stop itself,
 /// then u0 ticks to the open soft limit (u0 = -max_offset for homing direction +1, min_offset
@@ -137,12 +137,23 @@ class PumpedDevice {
 /// SimpleChannelPhysics models a channel: a target there first opens the SimHand to 0, then
 /// moves at dwmx ticks per step, free-motion current 0.3 x limit x error / 5000 ticks capped at
 /// 0.3 x limit, and pressing into the hard stop the limit: what homing looks for. A disabled
-/// channel holds, current 0. Emulator thread (pump) only; the hand must be active.
+/// channel holds, current 0.
+/// Set-up. While the world's time stays where it was at construction (`hil run --emulate`
+/// configures the drivers before the world moves), the soft range is modelled here too, and
+/// every target is reached in one step (currents as above, from the error after the step):
+/// the SimHand is neither read nor commanded. Homing opens each channel, finds the hard stop
+/// and drives it to its idle position, which is where the SimHand starts, so the model ends
+/// where the SimHand is, whatever the wall clock did during set-up (the run's recording must
+/// not depend on it); from the first step of a moving world on, the SimHand is the channel.
+/// Emulator thread (pump) only; the hand must be active.
 class SimHandChannelPhysics final : public drivers::svh::ChannelPhysics {
  public:
   /// Reads the hand's start positions (at the world's time) for the encoder's zero.
   SimHandChannelPhysics(sim::SimHand& hand, const sim::World& world);
   void step(const drivers::svh::ChannelDrive& drive) override;
+  /// Targets in the soft range reach the SimHand before the world's next step, as a simulated
+  /// hand's write() does (the wire then adds no delay in simulated time to the command).
+  void command(const drivers::svh::ChannelDrive& drive) override;
   void measure(std::array<std::int32_t, drivers::svh::kChannels>& position_ticks,
                std::array<std::int16_t, drivers::svh::kChannels>& current_mA) const override;
 
@@ -155,6 +166,8 @@ class SimHandChannelPhysics final : public drivers::svh::ChannelPhysics {
   Channels q_{};          // the SimHand's position [rad]
   Channels current_{};    // [mA], in the encoder's sense
   controllers::HandCommand command_;
+  TimeNs t_setup_;    // [ns] the world's time at construction
+  bool setup_{true};  // the world has not moved since construction
 };
 
 /// An emulator as a bench owns it: pumped through the EmulatorSet it was added to, and
@@ -185,9 +198,10 @@ class EmulatorSet {
  public:
   void add(drivers::rdt::RdtEmulator& emulator) { rdt_.push_back(&emulator); }
   void add(drivers::smp::SmpEmulator& emulator) { smp_.push_back(&emulator); }
+  void add(drivers::svh::SvhEmulator& emulator) { svh_.push_back(&emulator); }
   void add(PumpedDevice& device) { pumped_.push_back(&device); }
   [[nodiscard]] bool empty() const noexcept {
-    return rdt_.empty() && smp_.empty() && pumped_.empty();
+    return rdt_.empty() && smp_.empty() && svh_.empty() && pumped_.empty();
   }
 
   /// Off the loop. Runs `work` (a driver's configure and activate) in a worker thread while this
@@ -201,7 +215,7 @@ class EmulatorSet {
   /// each physics step, and once before the first cycle.
   void pump(TimeNs t_sim) noexcept;
   /// Real-time. Before a physics step at `t_sim`: pumps the emulators whose simulated device
-  /// takes commands (SMP), so what the cycle wrote reaches it before the step. An RDT sensor
+  /// takes commands (SMP, SVH), so what the cycle wrote reaches it before the step. An RDT sensor
   /// takes none the step could use; its requests are answered by the pump after the step.
   void pumpCommands(TimeNs t_sim) noexcept;
   /// The emulators' clock at simulated time `t_sim` [ns].
@@ -212,6 +226,7 @@ class EmulatorSet {
 
   std::vector<drivers::rdt::RdtEmulator*> rdt_;
   std::vector<drivers::smp::SmpEmulator*> smp_;
+  std::vector<drivers::svh::SvhEmulator*> svh_;
   std::vector<PumpedDevice*> pumped_;
   TimeNs setup_clock_{0};  // [ns] wall time spent pumping during set-up
   TimeNs offset_{0};       // [ns] emulator time at t_sim = 0

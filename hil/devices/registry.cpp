@@ -145,22 +145,51 @@ void rdtFigures(const drivers::Device& driver, std::vector<WireFigure>& out) {
 
 std::string validateSvh(std::string_view uri) { return drivers::svh::parseSvhUri(uri).error; }
 
-DeviceInstance makeSvh(const DeviceContext& c) {
-  if (const std::string why = validateSvh(c.uri); !why.empty()) refuse(c, why);
-  drivers::SvhHandConfig cfg;
-  cfg.uri = c.uri;
+DeviceInstance svhDriver(const DeviceContext& c, drivers::SvhHandConfig cfg) {
   DeviceInstance d;
-  auto hand = std::make_unique<drivers::SvhHand>(c.name, cfg);
+  auto hand = std::make_unique<drivers::SvhHand>(c.name, std::move(cfg));
   d.hand = hand.get();
   d.driver = std::move(hand);
   return d;
 }
 
+DeviceInstance makeSvh(const DeviceContext& c) {
+  if (const std::string why = validateSvh(c.uri); !why.empty()) refuse(c, why);
+  drivers::SvhHandConfig cfg;
+  cfg.uri = c.uri;
+  return svhDriver(c, std::move(cfg));
+}
+
+/// The driver against an SvhEmulator on a pseudo-terminal, its channels moved by a simulated
+/// SVH. The scenario's device path is replaced by the emulator's pty. Homing needs no stepping
+/// world: the twin starts open (q = 0), and the stretch between the open soft limit and the
+/// hard stop, which the SimHand does not have, is the channel physics' own (emulation.hpp), so
+/// the driver finds its hard stops while the world stands still during set-up.
 DeviceInstance makeSvhEmulated(const DeviceContext& c) {
-  refuse(c,
-         "--emulate has no simulation-backed SVH emulator (the SVH driver homes every "
-         "channel against its hard stop at configure, which the simulated hand cannot do "
-         "while the world stands still); use sim for this hand");
+  if (const std::string why = validateSvh(c.uri); !why.empty()) refuse(c, why);
+  drivers::SvhHandConfig cfg;
+  cfg.uri = c.uri;
+  if (!c.open) return svhDriver(c, std::move(cfg));
+  sim::SimHandConfig twin_cfg = c.sim_hand;
+  twin_cfg.kind = sim::SimHandConfig::Kind::kSvh;
+  auto twin = std::make_unique<sim::SimHand>(*c.world, c.name + " (emulated)", twin_cfg);
+  drivers::svh::SvhEmulatorConfig ec;
+  ec.pumped = true;
+  ec.physics = std::make_unique<SimHandChannelPhysics>(*twin, *c.world);
+  auto emulator = std::make_unique<drivers::svh::SvhEmulator>(std::move(ec));
+  cfg.uri = "svh://" + emulator->slavePath();
+  // The driver's frame rate limit and its feedback polls run on the wall clock (emulation.hpp):
+  // the station's 100 Hz hand period keeps the serial line's budget in simulated time, and
+  // every target frame is answered with the feedback, so a poll would only add a reply whose
+  // timing is the wall clock's (and a run's recording must not depend on it). One comes when
+  // nothing was sent for the whole timeout, as before the driver would give up.
+  cfg.min_command_interval = 0;
+  cfg.feedback_poll_interval = cfg.timeout / 2;
+  c.emulators->add(*emulator);
+  DeviceInstance d = svhDriver(c, std::move(cfg));
+  d.twin = std::move(twin);
+  d.emulator = std::make_unique<OwnedEmulator<drivers::svh::SvhEmulator>>(std::move(emulator));
+  return d;
 }
 
 // --- hands of SMP modules over SocketCAN -----------------------------------------------------
@@ -296,7 +325,7 @@ const DeviceEntry kRegistry[] = {
      0, drivers::Clocking::kBench, true, "", validateRdt, makeRdt, makeRdtEmulated, true,
      bench::benchFt, rdtFigures, serveRdt},
     {"svh", DeviceKind::kHand, "Schunk SVH five-finger hand over serial", "svh:///dev/ttyUSBn", 9,
-     drivers::Clocking::kBench, true, "", validateSvh, makeSvh, makeSvhEmulated, false,
+     drivers::Clocking::kBench, true, "", validateSvh, makeSvh, makeSvhEmulated, true,
      bench::benchSvh, nullptr, serveSvhPty},
     {"smp+can", DeviceKind::kHand, "Schunk SIH hand of SMP modules over SocketCAN",
      "smp+can://INTERFACE?module=ID[&period_ms=P&timeout_ms=T]", drivers::smp::kSihChannels,

@@ -1,14 +1,15 @@
 scenario: hands-follow-gloves-emulated
 description: >
-  scenarios/ci/hands-follow-gloves.yaml with the avatar's left hand (SIH) behind its real SMP/CAN
-  driver and the right wrist sensor behind the HEX-E RDT driver. Run with `hil run --emulate`:
-  the driver talks SMP to five emulated modules backed by the simulated SIH, and the channels
-  must follow the glove as with sim.
+  scenarios/ci/hands-follow-gloves.yaml with both avatar hands behind their real drivers (the left
+  SIH over SMP/CAN, the right SVH over its serial protocol) and the right wrist sensor behind the
+  HEX-E RDT driver. Run with `hil run --emulate`: the SMP driver talks to five emulated modules
+  backed by the simulated SIH, the SVH driver homes and drives nine channels of the simulated SVH
+  through a pseudo-terminal, and the channels must follow the gloves as with sim.
 duration: 10.0
 seed: 6
 world: fixtures/worlds/bimanual.yaml
 stations:
-  avatar: {ft: {right: "hexe://127.0.0.1:30152"}, hands: {left: "smp+can://can0?module=12"}}
+  avatar: {ft: {right: "hexe://127.0.0.1:30152"}, hands: {left: "smp+can://can0?module=12", right: "svh:///dev/ttyUSB0"}}
 calibration: {avatar: {right: fixtures/calibration/avatar-right.yaml}}  # a real sensor needs one
 operator:
   right:

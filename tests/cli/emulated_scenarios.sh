@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
 # `hil run --emulate` on scenarios/emulated: the avatar's right wrist sensor is a HEX-E
-# (hexe://127.0.0.1:PORT, the RDT driver over UDP on loopback) and its left hand an SIH on SMP/CAN
-# (smp+can://can0?module=12, the SMP driver over a socket pair), each served by its wire emulator
-# backed by the simulated device, in lockstep. Checks:
+# (hexe://127.0.0.1:PORT, the RDT driver over UDP on loopback), its left hand an SIH on SMP/CAN
+# (smp+can://can0?module=12, the SMP driver over a socket pair) and, in hands-follow-gloves, its
+# right hand an SVH (svh:///dev/ttyUSB0, the SVH driver on the emulator's pseudo-terminal, homed
+# at configure), each served by its wire emulator backed by the simulated device, in lockstep.
+# Checks:
 #   - the emulated set and the sim originals (scenarios/ci) both pass, with the same criteria
 #     passing, and the real wires carried the data (records and states counted by the drivers,
 #     nothing lost, no restart);
-#   - figures agree within tolerances worked out from the wire (below);
+#   - figures agree within tolerances worked out from the wire (below); the SVH's positions are
+#     sim's one hand period later, within a tick (below);
 #   - same seed, same recording bytes with the emulators too (the wire is deterministic);
 #   - without --emulate the same scenarios are refused at once (exit 2, file:line:column, nothing
 #     run): their real sensor and hand sit on simulated arms, and a wrist sensor or a hand is
@@ -74,7 +77,8 @@ for name in sorted(sim):
           f"hand {sfig(e, 'wire_avatar_left_hand_restarts')}")
     print(f"     {name}: wall {e['wall_s']:.2f} s emulated, {s['wall_s']:.2f} s sim")
 hand_tol = 8.73e-5 + 6.7e-8  # [rad]
-for cid in ("left-closed", "left-open", "right-closed", "right-open"):
+# The right hand (SVH) is compared as a trace in 2b: its feedback comes one hand period late.
+for cid in ("left-closed", "left-open"):
     for f in ("min", "max"):
         a = fig(crit(emu["hands-follow-gloves"], cid), f)
         b = fig(crit(sim["hands-follow-gloves"], cid), f)
@@ -87,8 +91,28 @@ for cid, f in (("felt", "peak_force"), ("bounded-contact", "max")):
 sys.exit(0 if ok else 1)
 EOF
 
-# 3. Deterministic over the wire: same seed, same bytes.
+# 2b. The SVH over its serial line, against the simulated SVH. The driver gets the hand's
+# feedback only as the reply to its target frame (a real SVH answers every frame with its state
+# at once), so what the station reads at a 100 Hz hand cycle is the state of the previous one:
+# 10 ms late. Commands add no delay (the emulator passes each target to the simulated hand before
+# the next physics step, as its write() would). So every recorded position is sim's 10 ms earlier,
+# within the wire's quantisation: half a tick on the target and half a tick on the feedback, one
+# tick k = range / (max_offset - min_offset) per channel, from the SVH's home settings
+# (drivers/svh/svh_protocol.hpp, kChannelSpecs, in channel order).
 "$hil" run scenarios/emulated/hands-follow-gloves.yaml --emulate --record "$tmp/a" >/dev/null 2>&1
+"$hil" run scenarios/ci/hands-follow-gloves.yaml --record "$tmp/sim" >/dev/null 2>&1
+if [ ! -d tests/mcap/node_modules/@mcap/core ]; then
+  (cd tests/mcap && npm ci --prefer-offline --no-audit --no-fund --loglevel=error) || {
+    echo "FAIL: npm ci in tests/mcap failed"; exit 1; }
+fi
+svh_ticks="$(python3 -c "print(','.join(repr(r / t) for r, t in [(0.97, 170000), (0.99, 145000),
+  (1.33, 45000), (0.8, 40000), (1.33, 45000), (0.8, 40000), (0.98, 45000), (0.98, 45000),
+  (0.58, 45000)]))")"
+check "svh: every position is sim's one hand period earlier, within a tick" \
+  '(cd tests/mcap && node check_lag.mjs "$tmp/sim/hands-follow-gloves.mcap" \
+     "$tmp/a/hands-follow-gloves-emulated.mcap" /avatar/right/hand/position 0.01 990 "$svh_ticks")'
+
+# 3. Deterministic over the wire: same seed, same bytes.
 "$hil" run scenarios/emulated/hands-follow-gloves.yaml --emulate --record "$tmp/b" >/dev/null 2>&1
 check "emulated: identical recording bytes on a second run" \
   'cmp -s "$tmp/a/hands-follow-gloves-emulated.mcap" "$tmp/b/hands-follow-gloves-emulated.mcap"'
@@ -103,7 +127,7 @@ start=$(date +%s)
 timeout 120 "$hil" run scenarios/emulated/hands-follow-gloves.yaml >"$tmp/out" 2>"$tmp/err"; rc=$?
 check "no --emulate: exit 2 (not a hang: rc $rc)" '[ $rc -eq 2 ]'
 check "no --emulate: the file, line, column, the device and the reason" \
-  'grep -qE "^scenarios/emulated/hands-follow-gloves.yaml:11:[0-9]+: avatar/left hand .smp\+can://can0\?module=12. is real, but it is mounted on a simulated arm" "$tmp/err"'
+  'grep -qE "^scenarios/emulated/hands-follow-gloves.yaml:12:[0-9]+: avatar/left hand .smp\+can://can0\?module=12. is real, but it is mounted on a simulated arm" "$tmp/err"'
 check "no --emulate: points at --emulate" 'grep -q -- "--emulate" "$tmp/err"'
 check "no --emulate: nothing run" '! grep -q "scenario " "$tmp/out"'
 cat "$tmp/err"
