@@ -58,9 +58,17 @@ if(HIL_HAVE_SGCORE)
   target_link_libraries(hil_bench PUBLIC hil::senseglove)
 endif()
 
+# The model library the FCI server serves (devices/franka_model/CMakeLists.txt): built with the
+# devices, its path in the build tree known to the server (its fallback when the library is not
+# next to the running executable).
+add_subdirectory(devices/franka_model)
 hil_library(hil_devices devices devices/registry.cpp devices/emulation.cpp devices/standalone.cpp
   devices/fci_wire.cpp devices/fci_server.cpp)
 target_link_libraries(hil_devices PUBLIC hil::bench hil::sim hil::drivers Threads::Threads)
+add_dependencies(hil_devices hil_franka_model)
+target_compile_definitions(hil_devices PRIVATE
+  HIL_MODEL_LIBRARY_NAME="$<TARGET_FILE_NAME:hil_franka_model>"
+  HIL_MODEL_LIBRARY_BUILD_PATH="$<TARGET_FILE:hil_franka_model>")
 
 hil_library(hil_calibration calibration
   calibration/calibration_file.cpp
