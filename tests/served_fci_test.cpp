@@ -774,8 +774,10 @@ TEST(ServedFci, SettersAnswerAsTheRobotAndShowInTheState) {
     ASSERT_TRUE(r.has_value());
     EXPECT_EQ(r->payload.size(), 154u);
   }
-  // LoadModelLibrary is not served yet: status 1 (error).
-  EXPECT_EQ(status(13, {0, 0}), 1);
+  // LoadModelLibrary: status 0 and the library for x64 Linux, status 1 for ARM64
+  // (tests/served_fci_model_test.cpp checks the library itself).
+  EXPECT_EQ(status(13, {0, 0}), 0);
+  EXPECT_EQ(status(13, {3, 0}), 1);
   ASSERT_TRUE(c.newestState(s));
   ASSERT_TRUE(c.newestState(s));
   EXPECT_EQ(s.m_load(), 0.5);

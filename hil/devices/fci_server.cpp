@@ -11,10 +11,15 @@
 #include <bitset>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <Eigen/Cholesky>
 
@@ -128,6 +133,42 @@ int boundSocket(int type, std::uint32_t address, std::uint16_t port) {
   return fd;
 }
 
+/// Where the model library is when FciServerConfig names none: next to the running executable
+/// (an installed hil, and the build tree's, beside which the build puts it), else where the
+/// build made it (the tests' executables, elsewhere in the build tree).
+std::string defaultModelLibraryPath() {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const std::filesystem::path beside = exe.parent_path() / HIL_MODEL_LIBRARY_NAME;
+    if (std::filesystem::exists(beside, ec)) return beside.string();
+  }
+  return HIL_MODEL_LIBRARY_BUILD_PATH;
+}
+
+/// The file's bytes, or the reason there are none in `error`.
+std::vector<std::uint8_t> readModelLibrary(const std::string& path, std::string& error) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    error = "cannot open it (" + std::string(std::strerror(errno)) + ")";
+    return {};
+  }
+  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                  std::istreambuf_iterator<char>());
+  if (in.bad()) {
+    error = "cannot read it";
+    return {};
+  }
+  // libfranka writes what it gets to a file and dlopen()s it: serve nothing that is not one.
+  static constexpr std::array<std::uint8_t, 4> kElfMagic{0x7F, 'E', 'L', 'F'};
+  if (bytes.size() < kElfMagic.size() ||
+      !std::equal(kElfMagic.begin(), kElfMagic.end(), bytes.begin())) {
+    error = "not a shared library (no ELF header)";
+    return {};
+  }
+  return bytes;
+}
+
 std::uint16_t localPort(int fd) {
   sockaddr_in a{};
   socklen_t len = sizeof a;
@@ -155,6 +196,7 @@ class FciServer::Impl {
     // EE as the world mounts it (the URDF's hand frame) is Desk's nominal end effector NE.
     F_T_NE_ = model_->pose(data_, q, flange_).inverse() * toIsometry(s.O_T_EE);
     initialLoad();
+    loadModelLibrary(config.model_library_path);
     listen_fd_ = boundSocket(SOCK_STREAM, config.address, config.tcp_port);
     if (::listen(listen_fd_, 4) != 0) {
       const int err = errno;
@@ -216,6 +258,8 @@ class FciServer::Impl {
     s.stale_commands = c_.stale_commands.load(std::memory_order_relaxed);
     s.missed_commands = c_.missed_commands.load(std::memory_order_relaxed);
     s.motions = c_.motions.load(std::memory_order_relaxed);
+    s.model_libraries_sent = c_.model_sent.load(std::memory_order_relaxed);
+    s.model_library_errors = c_.model_errors.load(std::memory_order_relaxed);
     s.connected = c_.connected.load(std::memory_order_relaxed);
     s.in_motion = c_.in_motion.load(std::memory_order_relaxed);
     return s;
@@ -225,7 +269,7 @@ class FciServer::Impl {
   struct Counters {
     std::atomic<std::uint64_t> connections{0}, refused{0}, protocol_errors{0}, requests{0},
         states_sent{0}, commands_received{0}, bad_datagrams{0}, foreign_datagrams{0},
-        stale_commands{0}, missed_commands{0}, motions{0};
+        stale_commands{0}, missed_commands{0}, motions{0}, model_sent{0}, model_errors{0};
     std::atomic<bool> connected{false}, in_motion{false};
   };
   static void bump(std::atomic<std::uint64_t>& c) noexcept {
@@ -266,6 +310,54 @@ class FciServer::Impl {
     arm_.setLoad(load_);
   }
 
+  // --- the model library -------------------------------------------------------------------------
+
+  void loadModelLibrary(const std::string& configured) {
+    model_info_.path = configured.empty() ? defaultModelLibraryPath() : configured;
+    model_library_ = readModelLibrary(model_info_.path, model_info_.error);
+    model_info_.bytes = model_library_.size();
+    if (model_library_.empty()) {
+      const std::uint32_t a = config_.address;
+      std::fprintf(stderr,
+                   "FCI server %u.%u.%u.%u: no model library to serve: %s: %s; LoadModelLibrary "
+                   "will answer status 1 (error), so franka::Model cannot be loaded\n",
+                   a >> 24, (a >> 16) & 0xFFu, (a >> 8) & 0xFFu, a & 0xFFu,
+                   model_info_.path.c_str(), model_info_.error.c_str());
+    }
+  }
+
+ public:
+  const FciModelLibrary& modelLibrary() const noexcept { return model_info_; }
+
+ private:
+  /// LoadModelLibrary: the library for x64 Linux (libfranka's own build), status 1 otherwise.
+  void answerModelLibrary(std::uint32_t id, const fci::LoadModelLibraryRequest& r) noexcept {
+    constexpr std::uint8_t kX64 = 0, kLinux = 0, kSuccess = 0, kError = 1;
+    if (r.architecture != kX64 || r.system != kLinux || model_library_.empty()) {
+      bump(c_.model_errors);
+      respondStatus(Command::kLoadModelLibrary, id, kError);
+      return;
+    }
+    if (client_fd_ < 0) return;
+    if (libraries_queued_ == library_at_.size()) {  // asked again and again, never reading
+      closeClient();
+      return;
+    }
+    const std::uint8_t status = kSuccess;
+    const std::size_t n = fci::encodeResponse(
+        Command::kLoadModelLibrary, id, std::span<const std::uint8_t>(&status, 1),
+        std::span<std::uint8_t>(out_.data() + out_len_, out_.size() - out_len_),
+        model_library_.size());
+    if (n == 0) {
+      closeClient();
+      return;
+    }
+    out_len_ += n;
+    library_at_[libraries_queued_++] = out_len_;  // the file follows the status byte
+    bump(c_.model_sent);
+    if (!defer_flush_) flushOut();
+  }
+
   // --- TCP ---------------------------------------------------------------------------------------
 
   void serviceTcp() noexcept {
@@ -301,6 +393,8 @@ class FciServer::Impl {
       accepted_at_ = drivers::monotonicNs();
       in_len_ = 0;
       out_len_ = 0;
+      libraries_queued_ = 0;
+      library_sent_ = 0;
       partial_since_ = 0;
       close_after_flush_ = false;
       bump(c_.connections);
@@ -365,6 +459,8 @@ class FciServer::Impl {
     closeFd(client_fd_);
     in_len_ = 0;
     out_len_ = 0;
+    libraries_queued_ = 0;
+    library_sent_ = 0;
     close_after_flush_ = false;
   }
 
@@ -385,17 +481,34 @@ class FciServer::Impl {
     respond(command, id, std::span<const std::uint8_t>(&status, 1));
   }
 
+  /// Sends what the socket takes: out_'s bytes up to the next place a model library goes
+  /// (library_at_), then the library from model_library_, then on.
   void flushOut() noexcept {
     if (client_fd_ < 0) return;
-    while (out_len_ > 0) {
-      const ssize_t n = ::send(client_fd_, out_.data(), out_len_, MSG_DONTWAIT | MSG_NOSIGNAL);
+    while (out_len_ > 0 || libraries_queued_ > 0) {
+      const std::size_t upto = libraries_queued_ > 0 ? library_at_[0] : out_len_;
+      const bool library = upto == 0;
+      const std::uint8_t* from = library ? model_library_.data() + library_sent_ : out_.data();
+      const std::size_t len = library ? model_library_.size() - library_sent_ : upto;
+      const ssize_t n = ::send(client_fd_, from, len, MSG_DONTWAIT | MSG_NOSIGNAL);
       if (n <= 0) {
         if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) return;
         closeClient();
         return;
       }
-      std::memmove(out_.data(), out_.data() + n, out_len_ - static_cast<std::size_t>(n));
-      out_len_ -= static_cast<std::size_t>(n);
+      const auto sent = static_cast<std::size_t>(n);
+      if (library) {
+        library_sent_ += sent;
+        if (library_sent_ == model_library_.size()) {
+          library_sent_ = 0;
+          --libraries_queued_;
+          for (std::size_t i = 0; i < libraries_queued_; ++i) library_at_[i] = library_at_[i + 1];
+        }
+        continue;
+      }
+      std::memmove(out_.data(), out_.data() + sent, out_len_ - sent);
+      out_len_ -= sent;
+      for (std::size_t i = 0; i < libraries_queued_; ++i) library_at_[i] -= sent;
     }
     if (close_after_flush_) closeClient();
   }
@@ -574,7 +687,7 @@ class FciServer::Impl {
         }
         return;
       case Command::kLoadModelLibrary:
-        respondStatus(command, h.command_id, 1);  // no model library served yet
+        answerModelLibrary(h.command_id, fci::decodeLoadModelLibrary(p));
         return;
     }
   }
@@ -1110,6 +1223,13 @@ class FciServer::Impl {
   std::array<std::uint8_t, 4096> out_{};
   std::size_t out_len_{0};
   bool defer_flush_{false};
+  // The model library, read when the server is built, and the places in out_ where a copy of
+  // it goes out (after each LoadModelLibrary's status byte).
+  std::vector<std::uint8_t> model_library_;
+  FciModelLibrary model_info_;
+  std::array<std::size_t, 4> library_at_{};
+  std::size_t libraries_queued_{0};
+  std::size_t library_sent_{0};  // bytes of the first queued copy already sent
   std::array<std::uint8_t, 512> udp_in_{};
   std::array<std::uint8_t, fci::kStateSize> state_out_{};
   fci::WireState wire_;
@@ -1162,5 +1282,6 @@ FciServer::~FciServer() = default;
 void FciServer::beforeStep(TimeNs t) noexcept { impl_->beforeStep(t); }
 void FciServer::afterStep(TimeNs t) noexcept { impl_->afterStep(t); }
 FciServerStats FciServer::stats() const noexcept { return impl_->stats(); }
+const FciModelLibrary& FciServer::modelLibrary() const noexcept { return impl_->modelLibrary(); }
 
 }  // namespace hil::devices

@@ -38,7 +38,15 @@
 //  - Setters (SetCollisionBehavior, SetJointImpedance, SetCartesianImpedance, SetGuidingMode,
 //    SetEEToK, SetNEToEE, SetLoad, SetFilters): refused (status 1) during a motion, status 2 for
 //    an invalid argument, else applied and reported in the state. GetCartesianLimit answers an
-//    inactive limit; LoadModelLibrary answers status 1 (error): no model library is served yet.
+//    inactive limit.
+//  - LoadModelLibrary for x64 and Linux answers status 0 followed by the model library's bytes
+//    (header size 12 + 1 + the file's size): hil_franka_model (hil/devices/franka_model/), the
+//    bench's Panda model with libfranka 0.9's symbols, read once when the server is built from
+//    FciServerConfig::model_library_path, or by default from next to the running executable,
+//    else from where the build made it. Any other architecture or system, or no file to serve,
+//    answers status 1 (error); a missing file is said on stderr when the server is built.
+//    The file goes out as the socket takes it, over as many steps as it needs; responses
+//    answered meanwhile follow it.
 //
 // Bad input: a request whose header names no command or a size that is not its command's, a
 // request before Connect, a message that stays incomplete for `partial_timeout_ns`, a client
@@ -56,8 +64,10 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <string>
 
 #include "controllers/arm_model.hpp"
 #include "drivers/sim/sim_arm.hpp"
@@ -72,6 +82,15 @@ struct FciServerConfig {
   std::uint16_t tcp_port{fci::kCommandPort};  ///< libfranka knows no other; 0 = ephemeral (tests)
   /// An incomplete message this old, or a connection this old without Connect, closes [ns].
   TimeNs partial_timeout_ns{1'000'000'000};
+  /// The model library LoadModelLibrary serves; empty: the default (see the file comment).
+  std::string model_library_path;
+};
+
+/// The model library a server serves (what it read when it was built).
+struct FciModelLibrary {
+  std::string path;      ///< the file it read, or tried to
+  std::size_t bytes{0};  ///< its size; 0: none is served
+  std::string error;     ///< why none is served (empty when one is)
 };
 
 /// Counters (any thread may read them).
@@ -81,14 +100,16 @@ struct FciServerStats {
   std::uint64_t protocol_errors{0};      ///< connections closed for bad framing or order
   std::uint64_t requests{0};             ///< well-formed requests handled
   std::uint64_t states_sent{0};
-  std::uint64_t commands_received{0};  ///< datagrams taken as a cycle's command
-  std::uint64_t bad_datagrams{0};      ///< wrong size
-  std::uint64_t foreign_datagrams{0};  ///< not from the connected client's address and port
-  std::uint64_t stale_commands{0};     ///< answered an older state (late) or none sent
-  std::uint64_t missed_commands{0};    ///< cycles of a motion without an answer
-  std::uint64_t motions{0};            ///< Move commands started
-  bool connected{false};               ///< a client has connected with version 5
-  bool in_motion{false};               ///< between Move accepted and the motion's end
+  std::uint64_t commands_received{0};     ///< datagrams taken as a cycle's command
+  std::uint64_t bad_datagrams{0};         ///< wrong size
+  std::uint64_t foreign_datagrams{0};     ///< not from the connected client's address and port
+  std::uint64_t stale_commands{0};        ///< answered an older state (late) or none sent
+  std::uint64_t missed_commands{0};       ///< cycles of a motion without an answer
+  std::uint64_t motions{0};               ///< Move commands started
+  std::uint64_t model_libraries_sent{0};  ///< LoadModelLibrary answered with the library
+  std::uint64_t model_library_errors{0};  ///< LoadModelLibrary answered with status 1
+  bool connected{false};                  ///< a client has connected with version 5
+  bool in_motion{false};                  ///< between Move accepted and the motion's end
 };
 
 class FciServer {
@@ -108,6 +129,7 @@ class FciServer {
   [[nodiscard]] std::uint16_t tcpPort() const noexcept { return tcp_port_; }
   [[nodiscard]] std::uint16_t udpPort() const noexcept { return udp_port_; }
   [[nodiscard]] FciServerStats stats() const noexcept;
+  [[nodiscard]] const FciModelLibrary& modelLibrary() const noexcept;
 
  private:
   class Impl;

@@ -1,6 +1,7 @@
 #include "hil/devices/fci_wire.hpp"
 
 #include <cstring>
+#include <limits>
 
 #include "drivers/byte_io.hpp"
 
@@ -180,14 +181,14 @@ void decodeDoubles(Payload p, std::span<double> out) noexcept {
 }
 
 std::size_t encodeResponse(Command command, std::uint32_t command_id,
-                           std::span<const std::uint8_t> payload,
-                           std::span<std::uint8_t> out) noexcept {
+                           std::span<const std::uint8_t> payload, std::span<std::uint8_t> out,
+                           std::size_t tail_size) noexcept {
   const std::size_t size = kHeaderSize + payload.size();
-  if (out.size() < size) return 0;
+  if (out.size() < size || tail_size > std::numeric_limits<std::uint32_t>::max() - size) return 0;
   ByteWriter w(out);
   w.u32(static_cast<std::uint32_t>(command));
   w.u32(command_id);
-  w.u32(static_cast<std::uint32_t>(size));
+  w.u32(static_cast<std::uint32_t>(size + tail_size));
   if (!payload.empty()) std::memcpy(out.data() + kHeaderSize, payload.data(), payload.size());
   return size;
 }

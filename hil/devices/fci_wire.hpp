@@ -126,11 +126,13 @@ using Payload = std::span<const std::uint8_t>;
 /// SetFilters 5) into out[0..n).
 void decodeDoubles(Payload p, std::span<double> out) noexcept;
 
-/// A response: header (same command and id, size = 12 + payload) and `payload` into `out`.
-/// Returns the bytes written, or 0 if `out` is too small.
+/// A response: header (same command and id, size = 12 + payload + `tail_size`) and `payload`
+/// into `out`; the `tail_size` bytes that follow (LoadModelLibrary's file, after its status)
+/// are the caller's to send. Returns the bytes written, or 0 if `out` is too small.
 [[nodiscard]] std::size_t encodeResponse(Command command, std::uint32_t command_id,
                                          std::span<const std::uint8_t> payload,
-                                         std::span<std::uint8_t> out) noexcept;
+                                         std::span<std::uint8_t> out,
+                                         std::size_t tail_size = 0) noexcept;
 
 // --- the 1 kHz stream ---------------------------------------------------------------------------
 

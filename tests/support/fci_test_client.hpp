@@ -170,7 +170,7 @@ class FciTestClient {
     r.command = getAt<std::uint32_t>(h.data(), 0);
     r.command_id = getAt<std::uint32_t>(h.data(), 4);
     r.size = getAt<std::uint32_t>(h.data(), 8);
-    if (r.size < 12 || r.size > 1 << 20) return std::nullopt;
+    if (r.size < 12 || r.size > 1 << 26) return std::nullopt;  // the model library is large
     r.payload.resize(r.size - 12);
     if (!r.payload.empty() && !readExactly(r.payload.data(), r.payload.size(), timeout_ms)) {
       return std::nullopt;
