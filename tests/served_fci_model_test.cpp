@@ -504,5 +504,164 @@ TEST(ServedFciModel, TheServedLibraryExportsLibfrankasSymbolsAndAgreesWithArmMod
       worst_pose, worst_dh, worst_J, worst_Jfd, worst_M, worst_c, worst_g, worst_id);
 }
 
+// What libfranka's Model computes from the served state (Model::mass(state) passes q and the
+// state's total load; m_ee is 0 here, so the total is the load) is what the served arm's own
+// model (SimArm::model(), the Panda with its hand folded in) computes.
+TEST(ServedFciModel, TheLibraryOnTheServedStateAgreesWithTheServedArm) {
+  const PumpedPanda panda(0x7F001302);  // 127.0.19.2
+  FciTestClient c("127.0.19.2", 1337);
+  ASSERT_TRUE(c.tcpConnected());
+  const std::optional<Response> connected = c.connect();
+  ASSERT_TRUE(connected && connected->status() == 0);
+  const std::optional<Response> r = askForLibrary(c, 0, 0);
+  ASSERT_TRUE(r && r->status() == 0);
+  const Library lib(std::vector<std::uint8_t>(r->payload.begin() + 1, r->payload.end()));
+  ASSERT_NE(lib.handle, nullptr) << lib.error;
+  const Symbols f(lib);
+  ASSERT_TRUE(f.complete());
+  test::State s;
+  ASSERT_TRUE(c.freshState(s));
+  ASSERT_EQ(s.m_ee(), 0.0);
+  ASSERT_GT(s.m_load(), 1.0);  // the URDF's sensor and hand: 1.347 kg
+
+  Vector7d q;
+  for (std::size_t i = 0; i < 7; ++i) q(static_cast<int>(i)) = s.q(i);
+  std::array<double, 9> I_load{};
+  std::array<double, 3> F_x_C{}, g{};
+  std::array<double, 16> F_T_EE{}, O_T_EE{};
+  for (std::size_t i = 0; i < 9; ++i) I_load[i] = s.I_load(i);
+  for (std::size_t i = 0; i < 3; ++i) {
+    F_x_C[i] = s.F_x_Cload(i);
+    g[i] = s.O_ddP_O(i);
+  }
+  for (std::size_t i = 0; i < 16; ++i) {
+    F_T_EE[i] = s.F_T_EE(i);
+    O_T_EE[i] = s.O_T_EE(i);
+  }
+  const ArmModel& served = *panda.arm().model();
+  ArmData d = served.makeData();
+  const Vector7d dq = (Vector7d() << 0.5, -0.4, 0.3, -0.6, 0.7, -0.2, 0.9).finished();  // [rad/s]
+
+  std::array<double, 16> T{};
+  f.O_T_EE(q.data(), F_T_EE.data(), T.data());
+  EXPECT_LT(maxAbs(poseOut(T) - poseOut(O_T_EE)), kTol);
+  std::array<double, 42> J{};
+  f.O_J[7](q.data(), J.data());
+  Jacobian O_J_F;
+  served.zeroJacobian(d, q, served.tipFrame(), O_J_F);
+  EXPECT_LT(maxAbs(jacobianOut(J) - O_J_F), kTol);
+
+  std::array<double, 49> M{};
+  f.mass(q.data(), I_load.data(), s.m_load(), F_x_C.data(), M.data());
+  Matrix7d M_served;
+  served.mass(d, q, M_served);
+  EXPECT_LT(maxAbs(Eigen::Map<const Matrix7d>(M.data()) - M_served), kTol);
+  std::array<double, 7> v{};
+  Vector7d v_served;
+  f.coriolis(q.data(), dq.data(), I_load.data(), s.m_load(), F_x_C.data(), v.data());
+  served.coriolis(d, q, dq, v_served);
+  EXPECT_LT(maxAbs(Eigen::Map<const Vector7d>(v.data()) - v_served), kTol);
+  f.gravity(q.data(), g.data(), s.m_load(), F_x_C.data(), v.data());
+  served.gravity(d, q, v_served);
+  EXPECT_LT(maxAbs(Eigen::Map<const Vector7d>(v.data()) - v_served), kTol);
+}
+
+// libfranka asks for its own build's architecture and system; the library is an x64 Linux one.
+TEST(ServedFciModel, AnotherArchitectureOrSystemGetsTheErrorStatus) {
+  const PumpedPanda panda(0x7F001303);  // 127.0.19.3
+  FciTestClient c("127.0.19.3", 1337);
+  ASSERT_TRUE(c.tcpConnected());
+  ASSERT_TRUE(c.connect().has_value());
+  // x86, ARM, ARM64 on Linux; x64 on Windows; an architecture the protocol does not name.
+  const std::array<std::array<std::uint8_t, 2>, 5> others{{{1, 0}, {2, 0}, {3, 0}, {0, 1}, {4, 0}}};
+  for (const auto& [architecture, system] : others) {
+    const std::optional<Response> r = askForLibrary(c, architecture, system);
+    ASSERT_TRUE(r.has_value());
+    EXPECT_EQ(r->status(), 1) << int{architecture} << "/" << int{system};
+    EXPECT_EQ(r->size, 13u);  // the status alone
+  }
+  const std::optional<Response> r = askForLibrary(c, 0, 0);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->status(), 0);
+  EXPECT_EQ(r->payload.size(), 1 + panda.server().modelLibrary().bytes);
+  const FciServerStats stats = panda.server().stats();
+  EXPECT_EQ(stats.model_library_errors, 5u);
+  EXPECT_EQ(stats.model_libraries_sent, 1u);
+}
+
+// The file is larger than the server's response buffer and goes out from its own, as the socket
+// takes it (in one step or in several): what is asked after it, even before the client reads
+// it, comes after it, and each copy comes whole.
+TEST(ServedFciModel, ResponsesAskedWhileTheLibraryGoesOutFollowIt) {
+  const PumpedPanda panda(0x7F001304);  // 127.0.19.4
+  FciTestClient c("127.0.19.4", 1337);
+  ASSERT_TRUE(c.tcpConnected());
+  ASSERT_TRUE(c.connect().has_value());
+  const std::vector<std::uint8_t> file = fileBytes(panda.server().modelLibrary().path);
+  ASSERT_GT(file.size(), 4096u);
+  std::vector<std::uint8_t> filters(40);
+  for (std::size_t i = 0; i < 5; ++i) test::putAt(filters.data(), 8 * i, 100.0);
+  const std::uint32_t first = c.request(kLoadModelLibrary, {0, 0});
+  const std::uint32_t second = c.request(kLoadModelLibrary, {0, 0});
+  const std::uint32_t setter = c.request(11, filters);  // SetFilters
+  for (const std::uint32_t id : {first, second}) {
+    const std::optional<Response> r = c.receive(3000);
+    ASSERT_TRUE(r.has_value());
+    EXPECT_EQ(r->command_id, id);
+    EXPECT_EQ(r->status(), 0);
+    EXPECT_TRUE(std::equal(file.begin(), file.end(), r->payload.begin() + 1, r->payload.end()));
+  }
+  const std::optional<Response> r = c.receive(3000);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->command_id, setter);
+  EXPECT_EQ(r->status(), 0);
+}
+
+// No file to serve: the error status, the reason on stderr when the server is built, and the
+// server serves on.
+TEST(ServedFciModel, WithoutAFileTheErrorStatusAndTheReasonInTheLog) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("hil_model_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "not_a_library.so") << "not an ELF file\n";
+  struct Missing {
+    std::string path, reason;
+  };
+  const std::array<Missing, 2> cases{
+      {{(dir / "missing.so").string(), "cannot open it"},
+       {(dir / "not_a_library.so").string(), "not a shared library"}}};
+  std::uint32_t address = 0x7F001305;  // 127.0.19.5, .6
+  for (const Missing& k : cases) {
+    SCOPED_TRACE(k.path);
+    FciServerConfig config;
+    config.model_library_path = k.path;
+    testing::internal::CaptureStderr();
+    const PumpedPanda panda(address, config);
+    const std::string log = testing::internal::GetCapturedStderr();
+    EXPECT_NE(log.find(k.path), std::string::npos) << log;
+    EXPECT_NE(log.find(k.reason), std::string::npos) << log;
+    EXPECT_NE(log.find("status 1"), std::string::npos) << log;
+    EXPECT_EQ(panda.server().modelLibrary().path, k.path);
+    EXPECT_EQ(panda.server().modelLibrary().bytes, 0u);
+    EXPECT_NE(panda.server().modelLibrary().error.find(k.reason), std::string::npos);
+
+    const std::string ip = "127.0.19." + std::to_string(address & 0xFF);
+    FciTestClient c(ip, 1337);
+    ASSERT_TRUE(c.tcpConnected());
+    ASSERT_TRUE(c.connect().has_value());
+    const std::optional<Response> r = askForLibrary(c, 0, 0);
+    ASSERT_TRUE(r.has_value());
+    EXPECT_EQ(r->status(), 1);
+    EXPECT_EQ(r->size, 13u);
+    std::vector<std::uint8_t> filters(40);
+    for (std::size_t i = 0; i < 5; ++i) test::putAt(filters.data(), 8 * i, 100.0);
+    const std::optional<Response> after = responseTo(c, c.request(11, filters));
+    ASSERT_TRUE(after.has_value());
+    EXPECT_EQ(after->status(), 0);
+    ++address;
+  }
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace hil::devices

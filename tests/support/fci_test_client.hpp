@@ -52,6 +52,7 @@ struct State {
   double NE_T_EE(std::size_t i) const { return at(648, i); }
   double m_ee() const { return at(776, 0); }
   double m_load() const { return at(880, 0); }
+  double I_load(std::size_t i) const { return at(888, i); }
   double F_x_Cload(std::size_t i) const { return at(960, i); }
   double elbow(std::size_t i) const { return at(984, i); }
   double tau_J(std::size_t i) const { return at(1016, i); }

@@ -6,6 +6,16 @@
 // (SimArm::model(): the Panda plus its mounted hand, end effector = flange), evaluated with the
 // Model's own data: the load arguments are accepted and not used, because the simulated arm's
 // model already carries its load. Test support only.
+//
+// Not (yet) the served model library (hil/devices/franka_model/, what a real libfranka loads
+// from the FCI server): backing this Model by dlopen() of that file would need the stand-in's
+// RobotState to carry what libfranka's does and this one leaves out (F_T_EE, and m_total,
+// F_x_Ctotal, I_total = the URDF's parts beyond the flange, plus setLoad's), so that c_NE and
+// O_J_J9 get the load and the EE the simulated arm folds into its own model. When the stand-in
+// talks FCI over the wire (issue 16, item 6), Robot::loadModel() should fetch the library with
+// LoadModelLibrary as libfranka does, which makes the driver's model the served one by
+// construction; tests/served_fci_model_test.cpp already shows the library on the served state
+// agreeing with the served arm's model at 1e-9.
 #pragma once
 
 #include <array>
