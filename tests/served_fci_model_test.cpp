@@ -31,7 +31,6 @@
 #include <fstream>
 #include <iterator>
 #include <memory>
-#include <numbers>
 #include <random>
 #include <set>
 #include <string>
@@ -43,6 +42,7 @@
 #include "drivers/monotonic_clock.hpp"
 #include "hil/devices/franka_model/franka_model.hpp"
 #include "tests/support/fci_test_client.hpp"
+#include "tests/support/panda_dh.hpp"
 #include "tests/support/served_panda.hpp"
 
 namespace hil::devices {
@@ -291,31 +291,11 @@ std::string loadedUrdf(const std::string& panda, const Case& c) {
   return out;
 }
 
-// Craig's DH transform of one link: RotX(alpha) TransX(a) RotZ(theta) TransZ(d).
-Matrix4d dh(double a, double d, double alpha, double theta) {
-  const double ca = std::cos(alpha), sa = std::sin(alpha), ct = std::cos(theta),
-               st = std::sin(theta);
-  Matrix4d T;
-  T << ct, -st, 0, a, st * ca, ct * ca, -sa, -d * sa, st * sa, ct * sa, ca, d * ca, 0, 0, 0, 1;
-  return T;
-}
-
-/// O_T_Jk from the Panda's DH table (libfranka.md 5), k = 1..8 (8: the flange, 0.107 m on z).
+/// O_T_Jk from the Panda's DH table, k = 1..8.
 Matrix4d frameByDh(const Vector7d& q, int k) {
-  const double pi = std::numbers::pi;
-  const std::array<std::array<double, 3>, 7> table{{{0, 0.333, 0},
-                                                    {0, 0, -pi / 2},
-                                                    {0, 0.316, pi / 2},
-                                                    {0.0825, 0, pi / 2},
-                                                    {-0.0825, 0.384, -pi / 2},
-                                                    {0, 0, pi / 2},
-                                                    {0.088, 0, pi / 2}}};
-  Matrix4d T = Matrix4d::Identity();
-  for (int i = 0; i < std::min(k, 7); ++i) {
-    const auto& row = table[static_cast<std::size_t>(i)];
-    T = T * dh(row[0], row[1], row[2], q(i));
-  }
-  return k == 8 ? Matrix4d(T * dh(0, 0.107, 0, 0)) : T;
+  std::array<double, 7> qa{};
+  for (std::size_t i = 0; i < 7; ++i) qa[i] = q(static_cast<int>(i));
+  return test::pandaFrameByDh(qa, k);
 }
 
 double maxAbs(const Eigen::MatrixXd& a) { return a.cwiseAbs().maxCoeff(); }

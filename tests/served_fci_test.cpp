@@ -33,6 +33,7 @@
 #include "drivers/sim/world.hpp"
 #include "hil/devices/fci_server.hpp"
 #include "tests/support/fci_test_client.hpp"
+#include "tests/support/panda_dh.hpp"
 #include "tests/support/served_panda.hpp"
 
 namespace hil::devices {
@@ -199,28 +200,7 @@ bool eventually(Pred pred) {
   return true;
 }
 
-// Craig's DH transform of one link: RotX(alpha) TransX(a) RotZ(theta) TransZ(d).
-Eigen::Matrix4d dh(double a, double d, double alpha, double theta) {
-  const double ca = std::cos(alpha), sa = std::sin(alpha), ct = std::cos(theta),
-               st = std::sin(theta);
-  Eigen::Matrix4d T;
-  T << ct, -st, 0, a, st * ca, ct * ca, -sa, -d * sa, st * sa, ct * sa, ca, d * ca, 0, 0, 0, 1;
-  return T;
-}
-
-Eigen::Matrix4d flangeByDh(const std::array<double, 7>& q) {
-  const double pi = std::numbers::pi;
-  const std::array<std::array<double, 3>, 7> table{{{0, 0.333, 0},
-                                                    {0, 0, -pi / 2},
-                                                    {0, 0.316, pi / 2},
-                                                    {0.0825, 0, pi / 2},
-                                                    {-0.0825, 0.384, -pi / 2},
-                                                    {0, 0, pi / 2},
-                                                    {0.088, 0, pi / 2}}};
-  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
-  for (std::size_t i = 0; i < 7; ++i) T = T * dh(table[i][0], table[i][1], table[i][2], q[i]);
-  return T * dh(0, 0.107, 0, 0);
-}
+Eigen::Matrix4d flangeByDh(const std::array<double, 7>& q) { return test::pandaFrameByDh(q, 8); }
 
 Eigen::Matrix4d poseAt(const State& s, std::size_t offset) {
   Eigen::Matrix4d T;
