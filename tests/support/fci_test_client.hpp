@@ -52,6 +52,7 @@ struct State {
   double NE_T_EE(std::size_t i) const { return at(648, i); }
   double m_ee() const { return at(776, 0); }
   double m_load() const { return at(880, 0); }
+  double I_load(std::size_t i) const { return at(888, i); }
   double F_x_Cload(std::size_t i) const { return at(960, i); }
   double elbow(std::size_t i) const { return at(984, i); }
   double tau_J(std::size_t i) const { return at(1016, i); }
@@ -170,7 +171,7 @@ class FciTestClient {
     r.command = getAt<std::uint32_t>(h.data(), 0);
     r.command_id = getAt<std::uint32_t>(h.data(), 4);
     r.size = getAt<std::uint32_t>(h.data(), 8);
-    if (r.size < 12 || r.size > 1 << 20) return std::nullopt;
+    if (r.size < 12 || r.size > 1 << 26) return std::nullopt;  // the model library is large
     r.payload.resize(r.size - 12);
     if (!r.payload.empty() && !readExactly(r.payload.data(), r.payload.size(), timeout_ms)) {
       return std::nullopt;
