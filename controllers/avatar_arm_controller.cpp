@@ -36,6 +36,12 @@ void AvatarArmController::enter(AvatarArmMode to, TimeNs now, const char* reason
   mode_since_ = now;
 }
 
+bool commandFresh(const AvatarArmConfig& config, const AvatarArmCommandInput& input) noexcept {
+  // Written so that a NaN age or arrival time is not fresh.
+  return input.received && input.since_arrival <= config.stale_timeout &&
+         input.age <= config.max_command_age;
+}
+
 namespace {
 bool armStopped(RobotMode m) noexcept {
   return m == RobotMode::kReflex || m == RobotMode::kUserStopped ||
@@ -50,7 +56,8 @@ const AvatarArmOutput& AvatarArmController::step(const ArmState& state,
   const Vector7d dq = toVector(state.dq);
   out_.request_recovery = false;
   const bool state_ok = q.allFinite() && dq.allFinite();
-  const bool goal_ok = input.X_OH_goal.matrix().allFinite() && std::isfinite(input.age);
+  const bool goal_ok = input.X_OH_goal.matrix().allFinite() && std::isfinite(input.age) &&
+                       std::isfinite(input.since_arrival);
   out_.input_fault = !state_ok || !goal_ok;
   if (!state_ok) {
     // No model evaluation on garbage: command nothing and let FCI's gravity compensation hold
@@ -72,7 +79,12 @@ const AvatarArmOutput& AvatarArmController::step(const ArmState& state,
     mode_since_ = now;
   }
 
-  const bool fresh = input.received && goal_ok && input.age <= config_.stale_timeout;
+  const bool fresh = goal_ok && commandFresh(config_, input);
+  // The pose at the cut: the last cycle a command arrived in (see the header, "Stale commands").
+  if (input.received && input.since_arrival <= 0.0) {
+    X_OH_arrival_ = out_.X_OH;
+    have_arrival_ = true;
+  }
   const bool stopped = armStopped(state.robot_mode);
 
   // --- transitions ---------------------------------------------------------------------------
@@ -87,7 +99,9 @@ const AvatarArmOutput& AvatarArmController::step(const ArmState& state,
         X_OH_start_ = X_OH_hold_;  // fade from the equilibrium we hold: no torque step
         enter(AvatarArmMode::kInit, now, "command received");
       } else if (out_.mode != AvatarArmMode::kHold && !fresh) {
-        X_OH_hold_ = out_.X_OH;  // stop where the arm is, not where it was told to go
+        // Stop where the arm was when the last command arrived: not where it was told to go,
+        // nor where it has got to since.
+        X_OH_hold_ = have_arrival_ ? X_OH_arrival_ : out_.X_OH;
         enter(AvatarArmMode::kHold, now, input.received ? "command stale" : "no command");
       }
       break;

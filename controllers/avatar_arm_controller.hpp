@@ -14,6 +14,7 @@
 //   kHold ----fresh command----> kInit --fade done--> kTeleop
 //     ^  ^                        |                     |
 //     |  +--------command stale---+---------------------+
+//     |       (hold where the arm was when the last command arrived)
 //     |
 //   kRecovering <--recovery_delay-- kStopped <--reflex / user stop-- (any)
 //     (arm back in idle/move: hold the pose it is in, then fade in again)
@@ -23,6 +24,23 @@
 //  kTeleop    follow the commanded pose.
 //  kStopped   the arm stopped in a reflex (or a user stop); report it to the operator side.
 //  kRecovering after recovery_delay, ask once for automatic error recovery and wait.
+//
+// Stale commands. The operator sends a command every 1 ms cycle, so the avatar judges a command
+// on its arrival: stale once nothing new has arrived for `stale_timeout` (20 ms, 20 missed link
+// periods, the same number of missed packets after which FCI itself aborts a motion). A link's
+// latency delays every message alike and leaves the arrivals 1 ms apart, so latency alone never
+// reads as an outage; a real gap does after 20 ms. Random loss at the worst rate the bench
+// soaks (50 %) has 20 in a row with probability 0.5^20 = 1e-6 per cycle, and a jitter of a few
+// ms cannot open a 20 ms gap. The message's age (latency included) is bounded separately and
+// generously (`max_command_age`): a link that delivers steadily but half a second late is not an
+// outage, and is still not one to act on.
+//
+// The hold taken on a stale command is the measured hand pose of the last cycle in which a
+// command arrived: where the arm was at the cut, not where it is when the cut is noticed (it
+// moved on for 20 ms) nor the last commanded pose (which the arm trails by about v D/S plus
+// the latency, 2 mm at 3 cm/s, and which may lie inside what the arm was pressing on). The arm
+// overshoots that pose by what it travels in the 20 ms and is pulled back to it, so the drift
+// after a cut is bounded by about v * 20 ms plus the spring's overshoot, and ends near zero.
 //
 // Bad input: a non-finite arm state or goal never reaches the torque; see
 // AvatarArmOutput::input_fault.
@@ -46,10 +64,13 @@ struct AvatarArmConfig {
   Vector6d stiffness{(Vector6d() << 800, 800, 800, 40, 40, 40).finished()};
   /// D: damping [N s/m, Nm s/rad]; 2 sqrt(S) (critical for a unit apparent mass) by default.
   Vector6d damping{(Vector6d() << 56.6, 56.6, 56.6, 12.6, 12.6, 12.6).finished()};
-  double init_duration{3.0};   ///< [s] fade from the held pose to the command
-  double stale_timeout{0.1};   ///< [s] a command older than this is no command
-  double recovery_delay{0.5};  ///< [s] from the reflex to the recovery request (operator told)
-  double recovery_retry{2.0};  ///< [s] ask again if the arm is still stopped after this
+  double init_duration{3.0};  ///< [s] fade from the held pose to the command
+  /// [s] no new command arrived for this long: the command is stale (20 periods of the 1 kHz
+  /// link; judged on arrival, see above)
+  double stale_timeout{0.02};
+  double max_command_age{0.5};  ///< [s] a command sent longer ago than this is stale too
+  double recovery_delay{0.5};   ///< [s] from the reflex to the recovery request (operator told)
+  double recovery_retry{2.0};   ///< [s] ask again if the arm is still stopped after this
   /// Convenient joint pose for the null-space pull: elbow slightly stretched out [rad].
   Vector7d q_nullspace{(Vector7d() << 0.0, -0.3, 0.0, -1.8, 0.0, 1.6, 0.785).finished()};
   double nullspace_stiffness{5.0};  ///< [Nm/rad]
@@ -65,10 +86,17 @@ enum class AvatarArmMode : std::uint8_t { kHold, kInit, kTeleop, kStopped, kReco
 
 /// The operator's command as the avatar station has it this cycle.
 struct AvatarArmCommandInput {
-  bool received{false};  ///< any command has arrived since start
-  double age{0.0};       ///< [s] since the newest command was sent (link latency included)
+  bool received{false};       ///< any command has arrived since start
+  double age{0.0};            ///< [s] since the newest command was sent (link latency included)
+  double since_arrival{0.0};  ///< [s] since the newest command arrived (0: this cycle)
   Isometry3d X_OH_goal{Isometry3d::Identity()};  ///< goal hand pose in the arm base O
 };
+
+/// Real-time. Whether `input` is a command to act on: received, arrived within stale_timeout
+/// and sent within max_command_age (the goal's finiteness is the controller's own check). The
+/// station asks the same of the hand command that came with it.
+[[nodiscard]] bool commandFresh(const AvatarArmConfig& config,
+                                const AvatarArmCommandInput& input) noexcept;
 
 /// The terms of eq. tau_a as one cycle computed them (the signals avatar/<side>/ctrl/*):
 /// tau_a = tau_cmd + tau_init + tau_na + tau_ca. tau_cmd is the spring in kTeleop, tau_init the
@@ -119,8 +147,10 @@ class AvatarArmController {
   AvatarArmConfig config_;
   AvatarArmOutput out_;
   TransitionLog log_;
-  Isometry3d X_OH_hold_{Isometry3d::Identity()};   // kHold's equilibrium
-  Isometry3d X_OH_start_{Isometry3d::Identity()};  // kInit's starting pose
+  Isometry3d X_OH_hold_{Isometry3d::Identity()};     // kHold's equilibrium
+  Isometry3d X_OH_start_{Isometry3d::Identity()};    // kInit's starting pose
+  Isometry3d X_OH_arrival_{Isometry3d::Identity()};  // measured when the last command arrived
+  bool have_arrival_{false};
   TimeNs mode_since_{0};
   TimeNs last_request_{0};
   bool first_step_{true};

@@ -155,19 +155,89 @@ TEST(PoseMath, NullspaceProjectorMatchesTheDampedPseudoInverse) {
   }
 }
 
-TEST_F(AvatarArm, StaleCommandHoldsWhereTheArmIsAndFadesInAgain) {
+// Staleness is judged on arrival: 20 ms (20 periods of the 1 kHz link) without a new command
+// is an outage; a command arriving every cycle is not stale however late it is, up to the
+// 0.5 s age bound.
+TEST_F(AvatarArm, StaleAfterTwentyMissedLinkPeriodsNotForLatency) {
   run({});
-  Isometry3d X_goal = reference.pose(ref_data, q, hand);
-  AvatarArmCommandInput in = commandTo(X_goal);
+  AvatarArmCommandInput in = commandTo(reference.pose(ref_data, q, hand));
   for (int k = 0; k < 3100; ++k) run(in);
   ASSERT_EQ(controller.mode(), AvatarArmMode::kTeleop);
-  q[0] += 0.05;    // the arm has moved a little since
-  in.age = 0.150;  // link outage: newest command is 150 ms old
+  // 300 ms of latency, every message 1 ms after the previous one: still teleoperating (the
+  // old 0.1 s age rule held the arm forever at this latency).
+  in.age = 0.300;
+  for (int k = 0; k < 1000; ++k) ASSERT_EQ(run(in).mode, AvatarArmMode::kTeleop) << k;
+  in.age = 0.500;
+  EXPECT_EQ(run(in).mode, AvatarArmMode::kTeleop);  // the age bound, inclusive
+  in.age = 0.501;
+  EXPECT_EQ(run(in).mode, AvatarArmMode::kHold);
+  in.age = 0.002;
+  EXPECT_EQ(run(in).mode, AvatarArmMode::kInit);
+  for (int k = 0; k < 3100; ++k) run(in);
+  ASSERT_EQ(controller.mode(), AvatarArmMode::kTeleop);
+  // A gap: 20 ms since the last arrival is still fresh, 21 ms is not.
+  in.since_arrival = 0.020;
+  EXPECT_EQ(run(in).mode, AvatarArmMode::kTeleop);
+  in.since_arrival = 0.021;
   const AvatarArmOutput& hold = run(in);
   EXPECT_EQ(hold.mode, AvatarArmMode::kHold);
-  EXPECT_TRUE(hold.X_OH_d.isApprox(reference.pose(ref_data, q, hand), 1e-12));
-  in.age = 0.003;
+  const Transition* last = controller.transitions().at(controller.transitions().total() - 1);
+  ASSERT_NE(last, nullptr);
+  EXPECT_STREQ(last->reason, "command stale");
+  in.since_arrival = 0.0;
   EXPECT_EQ(run(in).mode, AvatarArmMode::kInit);
+}
+
+TEST(AvatarArmFresh, ReceivedArrivedWithinTheTimeoutAndNotTooOld) {
+  const AvatarArmConfig cfg;  // 0.02 s, 0.5 s
+  AvatarArmCommandInput in;
+  EXPECT_FALSE(commandFresh(cfg, in));  // nothing received yet
+  in.received = true;
+  EXPECT_TRUE(commandFresh(cfg, in));
+  in.since_arrival = 0.0201;
+  EXPECT_FALSE(commandFresh(cfg, in));
+  in.since_arrival = 0.0;
+  in.age = 0.5001;
+  EXPECT_FALSE(commandFresh(cfg, in));
+  in.age = std::nan("");
+  EXPECT_FALSE(commandFresh(cfg, in));
+  in.age = 0.0;
+  in.since_arrival = std::nan("");
+  EXPECT_FALSE(commandFresh(cfg, in));
+}
+
+// The hold on a stale command is where the arm was when the last command arrived, not where it
+// is when the gap is noticed 21 ms later.
+TEST_F(AvatarArm, StaleCommandHoldsWhereTheArmWasAtTheLastArrival) {
+  run({});
+  AvatarArmCommandInput in = commandTo(reference.pose(ref_data, q, hand));
+  for (int k = 0; k < 3100; ++k) run(in);
+  ASSERT_EQ(controller.mode(), AvatarArmMode::kTeleop);
+  q[0] += 0.01;  // the cycle of the last arrival: the arm is here
+  run(in);
+  const Isometry3d X_cut = reference.pose(ref_data, q, hand);
+  for (int k = 1; k <= 20; ++k) {  // nothing new arrives; the arm moves on, 1 mrad per ms
+    q[0] += 0.001;
+    in.since_arrival = 0.001 * k;
+    ASSERT_EQ(run(in).mode, AvatarArmMode::kTeleop) << k;
+  }
+  q[0] += 0.001;
+  in.since_arrival = 0.021;
+  const AvatarArmOutput& hold = run(in);
+  ASSERT_EQ(hold.mode, AvatarArmMode::kHold);
+  const Isometry3d X_now = reference.pose(ref_data, q, hand);
+  // Joint 1 (the base z axis) turned 21 mrad since the cut: the hand moved along a chord of
+  // 2 r sin(10.5 mrad) = 0.021 r, over 6 mm for the hand more than 0.3 m off that axis.
+  const double r = X_cut.translation().head<2>().norm();
+  ASSERT_GT(r, 0.3);
+  EXPECT_NEAR((X_now.translation() - X_cut.translation()).norm(), 2.0 * r * std::sin(0.0105), 1e-9);
+  EXPECT_TRUE(hold.X_OH_d.isApprox(X_cut, 1e-12));
+  for (int k = 0; k < 100; ++k) EXPECT_TRUE(run(in).X_OH_d.isApprox(X_cut, 1e-12));
+  // A command again: the fade starts from the held pose (s = 0 in the first cycle).
+  in.since_arrival = 0.0;
+  const AvatarArmOutput& init = run(in);
+  ASSERT_EQ(init.mode, AvatarArmMode::kInit);
+  EXPECT_TRUE(init.X_OH_d.isApprox(X_cut, 1e-12));
 }
 
 TEST_F(AvatarArm, ReflexIsReportedRecoveryRequestedOnceThenFadeIn) {

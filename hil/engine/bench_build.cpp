@@ -286,6 +286,7 @@ void Bench::buildStations() {
       if (av_opts.damping) cfg.arm.damping = Eigen::Map<const Vector6d>(av_opts.damping->data());
       if (av_opts.init_duration) cfg.arm.init_duration = *av_opts.init_duration;
       if (av_opts.stale_timeout) cfg.arm.stale_timeout = *av_opts.stale_timeout;
+      if (av_opts.max_command_age) cfg.arm.max_command_age = *av_opts.max_command_age;
       if (av_opts.recovery_delay) cfg.arm.recovery_delay = *av_opts.recovery_delay;
       if (av_opts.recovery_retry) cfg.arm.recovery_retry = *av_opts.recovery_retry;
       cfg.sensor_link = info.ft_sensor_frame;
@@ -328,6 +329,7 @@ void Bench::buildStations() {
         av_hand = world_->armInfo(av->arm_id).ee_link;
         cfg.arm.X_RA = av->X_WR.inverse() * av->X_WO;
         cfg.stale_timeout = avatar_[idx(side)]->config().arm.stale_timeout;
+        cfg.max_data_age = avatar_[idx(side)]->config().arm.max_command_age;
       }
       cfg.avatar_hand_link = av_hand;
       operator_[idx(side)] = std::make_unique<OperatorSideStation>(

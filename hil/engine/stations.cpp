@@ -74,9 +74,17 @@ bool OperatorSideStation::step(TimeNs now, const std::optional<link::DownMessage
   const drivers::Status ft_status = ft_.read(now, c.ft);
   c.ft_ok = ft_status.ok() && fresh(ft_watch_, c.ft.sequence, now, config_.ft_timeout) &&
             finite(c.ft.S_F);
-  if (down) down_ = down;
+  if (down) {
+    down_ = down;
+    down_arrived_ = now;
+  }
   c.down_age = down_ ? ageOf(now, down_->sent) : std::numeric_limits<double>::infinity();
-  c.avatar_fresh = down_.has_value() && c.down_age <= config_.stale_timeout;
+  // Judged on arrival, as the avatar judges its commands (controllers/avatar_arm_controller.hpp,
+  // "Stale commands"): latency is not an outage, a gap of stale_timeout is.
+  c.down_since_arrival =
+      down_ ? ageOf(now, down_arrived_) : std::numeric_limits<double>::infinity();
+  c.avatar_fresh = down_.has_value() && c.down_since_arrival <= config_.stale_timeout &&
+                   c.down_age <= config_.max_data_age;
 
   // Glove -> hand command; finger currents -> brakes. Without fresh avatar data no brake
   // stays engaged: a brake that cannot be released by the avatar would trap the finger.
@@ -150,9 +158,18 @@ bool AvatarSideStation::step(TimeNs now, const std::optional<link::UpMessage>& u
                              link::DownMessage& down) noexcept {
   AvatarCycle& c = cycle_;
   c.arm_ok = arm_.read(now, c.arm).ok();
-  if (up) up_ = up;
+  if (up) {
+    up_ = up;
+    up_arrived_ = now;
+  }
   c.command_received = up_.has_value();
   c.command_age = up_ ? ageOf(now, up_->sent) : std::numeric_limits<double>::infinity();
+  c.command_since_arrival = up_ ? ageOf(now, up_arrived_) : std::numeric_limits<double>::infinity();
+  controllers::AvatarArmCommandInput in;
+  in.received = c.command_received;
+  in.age = c.command_age;
+  in.since_arrival = c.command_since_arrival;
+  const bool command_fresh = controllers::commandFresh(config_.arm, in);
   if (up_) c.X_RH_d = controllers::toIsometry(up_->X_RH_d);
 
   // Wrist F/T: bias and hand weight removed (gravity in S from the measured pose), then the
@@ -174,7 +191,7 @@ bool AvatarSideStation::step(TimeNs now, const std::optional<link::UpMessage>& u
   // Hand at its own rate: newest command from the operator, then the state for the feedback.
   if (hand_ != nullptr && now >= next_hand_) {
     next_hand_ = now + config_.hand_period;
-    if (up_ && up_->hand_valid && c.command_age <= config_.arm.stale_timeout) {
+    if (up_ && up_->hand_valid && command_fresh) {
       c.hand_command = up_->hand;
       (void)hand_->write(now, c.hand_command);
     }
@@ -182,9 +199,6 @@ bool AvatarSideStation::step(TimeNs now, const std::optional<link::UpMessage>& u
   }
 
   if (c.arm_ok) {
-    controllers::AvatarArmCommandInput in;
-    in.received = up_.has_value();
-    in.age = c.command_age;
     in.X_OH_goal = config_.X_RA.inverse() * c.X_RH_d;
     out_ = &controller_.step(c.arm, in);
     c.terms = out_->terms;

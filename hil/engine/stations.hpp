@@ -17,7 +17,9 @@
 // Safe state: a device that reports kDisconnected (or a bad status) is not used: no wrist force
 // means no tau_cmd (the arm only carries itself), no avatar data means no feedback torque, no
 // glove means no new hand command (the avatar hand holds), an arm that cannot be read is not
-// written (FCI then stops it). Messages older than `stale_timeout` are ignored.
+// written (FCI then stops it). A message is stale when nothing newer has arrived for
+// `stale_timeout` (20 ms: 20 periods of the 1 kHz link, judged on arrival so that latency is
+// not an outage) or when it was sent more than the maximum age ago; stale data is ignored.
 //
 // Real-time: step() is noexcept and allocation-free.
 #pragma once
@@ -54,8 +56,11 @@ struct OperatorSideConfig {
   std::string hand_link;                        ///< e.g. "right_hand_frame"
   std::string avatar_hand_link;                 ///< the avatar side's hand frame
   controllers::HandMappingConfig hand_mapping;  ///< glove -> the avatar hand of this side
-  double stale_timeout{0.1};                    ///< [s] avatar data older than this is not rendered
-  double ft_timeout{0.01};  ///< [s] no new F/T sample for this long: sensor not valid
+  /// [s] nothing new from the avatar for this long (on arrival): its data is not rendered.
+  /// The avatar's own stale_timeout (bench_build copies it).
+  double stale_timeout{0.02};
+  double max_data_age{0.5};  ///< [s] avatar data sent longer ago than this is not rendered
+  double ft_timeout{0.01};   ///< [s] no new F/T sample for this long: sensor not valid
   /// The glove brakes from the avatar's finger currents; off, they stay released (the paper's
   /// user study without haptic feedback).
   bool hand_feedback{true};
@@ -76,10 +81,11 @@ struct OperatorCycle {
   bool glove_ok{false};
   controllers::GloveState glove;
   controllers::GloveCommand brakes;
-  bool avatar_fresh{false};  ///< a down message within stale_timeout
+  bool avatar_fresh{false};  ///< a down message arrived within stale_timeout, not too old
   bool rendering{false};     ///< the avatar wrench went into tau_h this cycle
   controllers::Vector6d H_F_avatar{controllers::Vector6d::Zero()};  ///< as received, in H
   double down_age{0.0};                 ///< [s] age of the newest down message (inf if none yet)
+  double down_since_arrival{0.0};       ///< [s] since it arrived (inf if none yet)
   controllers::OperatorArmTerms terms;  ///< of the controller's last step (arm_ok cycles)
 };
 
@@ -114,6 +120,7 @@ class OperatorSideStation {
   OperatorCycle cycle_;
   SampleWatch ft_watch_;
   std::optional<link::DownMessage> down_;
+  TimeNs down_arrived_{0};  ///< [ns] when down_ arrived
   controllers::Vector7d tau_last_{controllers::Vector7d::Zero()};
   controllers::HandCommand hand_;
   bool hand_valid_{false};
@@ -144,7 +151,8 @@ struct AvatarCycle {
   controllers::HandState hand;
   controllers::HandCommand hand_command;  ///< last written
   bool command_received{false};           ///< any operator message so far
-  double command_age{0.0};                ///< [s]
+  double command_age{0.0};                ///< [s] since the newest command was sent
+  double command_since_arrival{0.0};      ///< [s] since it arrived (inf if none yet)
   controllers::Isometry3d X_RH_d{controllers::Isometry3d::Identity()};  ///< as received
   controllers::AvatarArmTerms terms;  ///< of the controller's last step (arm_ok cycles)
 };
@@ -183,6 +191,7 @@ class AvatarSideStation {
   AvatarCycle cycle_;
   SampleWatch ft_watch_;
   std::optional<link::UpMessage> up_;
+  TimeNs up_arrived_{0};  ///< [ns] when up_ arrived
   controllers::Vector7d tau_last_{controllers::Vector7d::Zero()};
   TimeNs next_hand_{0};
   std::uint32_t seq_{0};

@@ -211,8 +211,8 @@ void parseControllers(ParseState& state, const YAML::Node& node) {
   if (const auto av = controllers.get("avatar")) {
     MapReader map(state.ctx, *av, "controllers: avatar");
     if (map.valid()) {
-      map.allowOnly({"stiffness", "damping", "init_duration", "stale_timeout", "recovery_delay",
-                     "recovery_retry"});
+      map.allowOnly({"stiffness", "damping", "init_duration", "stale_timeout", "max_command_age",
+                     "recovery_delay", "recovery_retry"});
       AvatarControllerOptions& a = state.scenario.controllers.avatar_arm;
       if (const auto v = map.get("stiffness")) {
         a.stiffness = readArray<6>(state.ctx, *v, keyWhat(map, "stiffness"), Range::kNonNegative);
@@ -222,6 +222,7 @@ void parseControllers(ParseState& state, const YAML::Node& node) {
       }
       optionalNumber(state.ctx, map, "init_duration", Range::kNonNegative, a.init_duration, "s");
       optionalNumber(state.ctx, map, "stale_timeout", Range::kPositive, a.stale_timeout, "s");
+      optionalNumber(state.ctx, map, "max_command_age", Range::kPositive, a.max_command_age, "s");
       optionalNumber(state.ctx, map, "recovery_delay", Range::kNonNegative, a.recovery_delay, "s");
       optionalNumber(state.ctx, map, "recovery_retry", Range::kPositive, a.recovery_retry, "s");
     }

@@ -126,12 +126,13 @@ struct OperatorControllerOptions {
 };
 
 struct AvatarControllerOptions {
-  std::optional<Vec6> stiffness;         ///< [N/m x3, Nm/rad x3] hand-frame spring
-  std::optional<Vec6> damping;           ///< [N s/m x3, Nm s/rad x3]
-  std::optional<double> init_duration;   ///< [s] fade from the held pose to the command
-  std::optional<double> stale_timeout;   ///< [s] a command older than this is no command
-  std::optional<double> recovery_delay;  ///< [s] from the reflex to the recovery request
-  std::optional<double> recovery_retry;  ///< [s] ask again if still stopped after this
+  std::optional<Vec6> stiffness;          ///< [N/m x3, Nm/rad x3] hand-frame spring
+  std::optional<Vec6> damping;            ///< [N s/m x3, Nm s/rad x3]
+  std::optional<double> init_duration;    ///< [s] fade from the held pose to the command
+  std::optional<double> stale_timeout;    ///< [s] no new command arrived for this long: stale
+  std::optional<double> max_command_age;  ///< [s] a command sent longer ago than this: stale
+  std::optional<double> recovery_delay;   ///< [s] from the reflex to the recovery request
+  std::optional<double> recovery_retry;   ///< [s] ask again if still stopped after this
 };
 
 struct ControllerOptions {

@@ -5,7 +5,7 @@ description: >
   2.8973 rad) runs into its limit and the arm stops in joint_position_limits_violation. A
   negative control: avatar-safe, avatar-no-stop and wrist-margin must fail, and tau-la-acts
   (no tau_la at all); the operator arm stays safe. Same link (under 1 ms) and stale timeout
-  (the default 0.1 s) as the positive scenario.
+  (the default) as the positive scenario.
 duration: 6.0
 seed: 4
 world: fixtures/worlds/bimanual.yaml
