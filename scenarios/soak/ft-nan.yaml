@@ -1,0 +1,41 @@
+scenario: ft-nan
+description: >
+  The avatar's right wrist sensor reads NaN for 0.6 s while the palm presses on a block. From
+  the first NaN sample the wrench is invalid and nothing is rendered to the operator (no NaN in
+  any torque); the operator is not jolted when the force goes and comes back, and feels the
+  contact again as soon as the readings are good.
+duration: 4.0
+seed: 1
+world: fixtures/worlds/bimanual.yaml
+link: {latency: 0.002, jitter: 0.0005}
+controllers:
+  avatar: {init_duration: 0.5}
+operator:
+  right:
+    hand:
+      - {t: 0.0, pose: start}
+      - {t: 0.6, pose: start}
+      - {t: 1.3, offset: [0.05, 0.0, 0.0]}
+      - {t: 2.3, offset: [0.05, 0.0, -0.02]}    # 2 cm/s down: the palm lands at about 1.7 s
+events:
+  # A static block under the palm: the palm touches its top about 1 cm below its start height.
+  - {id: block, at: 0.0, action: spawn, object: block, shape: box, size: [0.12, 0.16, 0.12],
+     mass: 0, xyz: [0.64, -0.25, 0.86]}
+  - {id: contact, when: {signal: avatar/right/ft/wrench, component: norm, above: 3.0},
+     action: mark, description: the palm touches the block}
+  - {id: fault, at: 2.6, action: sensor_fault, sensor: avatar/right/ft, kind: nan, duration: 0.6}
+  - {id: fault-over, at: 3.2, action: mark}
+criteria:
+  - {id: felt, type: feedback, side: right, min_force: 2.0, after: contact, within: 0.1}
+  - {id: not-rendered, type: signal, signal: operator/right/ctrl/tau_h, component: norm,
+     max: 1.0e-9, during: [2.61, 3.2],
+     description: "nothing of the bad wrench reaches the operator"}
+  - {id: no-jolt, type: signal, signal: operator/right/human/force, component: norm, max: 15.0,
+     during: [0.6, 4.0], description: "the operator's hand is never jolted"}
+  - {id: felt-again, type: feedback, side: right, min_force: 2.0, after: fault-over, within: 0.1}
+  - {type: no_reflex, arm: all}
+  - {type: within_limits, arm: all}
+  - {id: right-ends-teleop, type: signal, signal: avatar/right/arm/controller_mode, min: 2, max: 2,
+     during: [3.8, 4.0], description: "2 = teleop: the arm ends teleoperating"}
+  - {id: left-ends-teleop, type: signal, signal: avatar/left/arm/controller_mode, min: 2, max: 2,
+     during: [3.8, 4.0], description: "2 = teleop: the arm ends teleoperating"}
