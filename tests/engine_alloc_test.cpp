@@ -27,7 +27,7 @@ namespace {
 
 class CountingObserver final : public RunObserver {
  public:
-  void onStart(const scenario::Scenario&, const sim::World&, const SignalBus&) override {}
+  void onStart(const scenario::Scenario&, const sim::WorldView&, const SignalBus&) override {}
   void onCycle(double t, const SignalBus&) override {
     if (!counter_ && t >= 1.0) counter_.emplace();
     // Read at every cycle, so what the engine allocates after the last one (verdict strings,

@@ -25,7 +25,7 @@ const std::string kRoot = HIL_SOURCE_DIR;
 class Means final : public RunObserver {
  public:
   Means(double from, double to) : from_(from), to_(to) {}
-  void onStart(const scenario::Scenario&, const sim::World&, const SignalBus& bus) override {
+  void onStart(const scenario::Scenario&, const sim::WorldView&, const SignalBus& bus) override {
     wrench_ = bus.find("avatar/right/ft/wrench");
     palm_ = bus.find("avatar/right/arm/palm_pose");
   }

@@ -78,7 +78,7 @@ struct Stats {
 
 class Check final : public RunObserver {
  public:
-  void onStart(const scenario::Scenario&, const sim::World&, const SignalBus& bus) override {
+  void onStart(const scenario::Scenario&, const sim::WorldView&, const SignalBus& bus) override {
     const std::string o = "operator/right/", a = "avatar/right/";
     for (const char* n :
          {"tau_cmd", "tau_h", "tau_lo", "tau_la", "tau_no", "tau_co", "alpha", "q_avatar_pred"}) {

@@ -305,10 +305,10 @@ class ProbeObserver final : public RunObserver {
     poses_ = poses;
     inner_.usePoseSamples(poses);
   }
-  void onStart(const scenario::Scenario& sc, const sim::World& world,
+  void onStart(const scenario::Scenario& sc, const sim::WorldView& worlds,
                const SignalBus& bus) override {
-    shapes_ = render::captureSceneTemplate(world);
-    inner_.onStart(sc, world, bus);
+    shapes_ = render::captureSceneTemplate(worlds);
+    inner_.onStart(sc, worlds, bus);
   }
   void onCycle(double t, const SignalBus& bus) override {
     ordered_ = ordered_ && t > last_t_;

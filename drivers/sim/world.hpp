@@ -27,11 +27,14 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "controllers/device_types.hpp"
@@ -60,6 +63,11 @@ class WorldError : public std::runtime_error {
 
 // --- description ---------------------------------------------------------------------------
 
+/// The two stations of the bench (DESIGN: each owns its own world; they never touch). A world
+/// file names both; the bench builds one World per station from it (stationWorld).
+enum class Station : std::uint8_t { kOperator, kAvatar };
+[[nodiscard]] const char* toString(Station station) noexcept;
+
 /// Surface parameters of a body (Bullet's per-object contact parameters).
 struct SurfaceParameters {
   double friction{0.8};            ///< Coulomb coefficient [-]; Bullet multiplies the two bodies'
@@ -82,6 +90,8 @@ struct AssemblyDescription {
   /// bare panda). Arms not listed start in the Panda's ready pose.
   std::vector<std::pair<std::string, Vector7d>> initial_q;
   SurfaceParameters surface{0.5, 0.0, 1e-3, 1e-3};  ///< arm links and static parts
+  /// The world file's `station:`; unset: the station the name says (stationOf).
+  std::optional<Station> station;
 };
 
 enum class ShapeKind { kBox, kCylinder, kSphere };
@@ -103,6 +113,8 @@ struct ObjectDescription {
   /// Created out of the way (far below the floor, kinematic, touching nothing) until
   /// spawnObject puts it at its pose: a scenario's `spawn` costs no allocation on the loop.
   bool parked{false};
+  /// The world file's `station:`; unset: the avatar's (stationOf).
+  std::optional<Station> station;
 };
 
 /// Solver and contact settings; defaults and their reasons in drivers/sim/README.md.
@@ -125,6 +137,16 @@ struct WorldDescription {
   std::vector<AssemblyDescription> assemblies;
   std::vector<ObjectDescription> objects;
 };
+
+/// Which station's world a part of the world file goes to (drivers/sim/README.md, "Stations"):
+/// its `station:` if given; else an assembly named `operator` or `avatar` goes to that station
+/// (the bench finds a station's arms as `<station>/<side>_panda_link0`), any other assembly and
+/// every object to the avatar's.
+[[nodiscard]] Station stationOf(const AssemblyDescription& assembly) noexcept;
+[[nodiscard]] Station stationOf(const ObjectDescription& object) noexcept;
+/// The part of `description` that belongs to `station`: its assemblies and objects in the
+/// file's order, with the file's gravity and solver (`source` says which station).
+[[nodiscard]] WorldDescription stationWorld(const WorldDescription& description, Station station);
 
 /// Reads a world file (fixtures/worlds/*.yaml). URDF paths in it are relative to the file.
 /// @throws WorldError "<file>:<line>:<column>: <what>".
@@ -404,8 +426,33 @@ class World {
   // --- end shapes for rendering ---
 
  private:
+  friend class WorldView;
   struct Impl;
   std::unique_ptr<Impl> impl_;
+};
+
+/// Worlds that share the frame W and nothing else (a world per station), read together as one
+/// scene: what a renderer draws. Collision objects are numbered through the worlds in order
+/// (ShapeOwner::object, PoseSample::X_WO), contacts listed world after world. A view of one
+/// world is that world. Holds pointers: the worlds must outlive the view.
+class WorldView {
+ public:
+  WorldView() = default;
+  WorldView(const World& world) : worlds_{&world} {}  // NOLINT(google-explicit-constructor)
+  explicit WorldView(std::vector<const World*> worlds) : worlds_(std::move(worlds)) {}
+
+  [[nodiscard]] std::span<const World* const> worlds() const noexcept { return worlds_; }
+  /// As World::visitShapes, world after world.
+  void visitShapes(ShapeVisitor& visitor) const;
+  /// As World::visitContacts, world after world.
+  void visitContacts(ContactVisitor& visitor) const;
+  /// As World::preparePoseSample, for every world's collision objects and `max_contacts` in all.
+  void preparePoseSample(PoseSample& sample, std::size_t max_contacts = 256) const;
+  /// Real-time: as World::samplePoses, every world into its range of the sample.
+  void samplePoses(PoseSample& sample) const noexcept;
+
+ private:
+  std::vector<const World*> worlds_;
 };
 
 }  // namespace hil::sim

@@ -2,6 +2,7 @@
 // file:line:column of the offending node (YAML::Mark is 0-based; we print 1-based, as editors do).
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include <yaml-cpp/yaml.h>
@@ -110,9 +111,41 @@ class Parser {
     }
     if (const YAML::Node list = root["objects"]) {
       if (!list.IsSequence()) fail(list, "'objects' must be a list");
-      for (const YAML::Node& o : list) d.objects.push_back(parseObject(o));
+      for (const YAML::Node& o : list) {
+        d.objects.push_back(parseObject(o));
+        // Scenarios name objects without a station: a name is one object in both worlds.
+        for (std::size_t i = 0; i + 1 < d.objects.size(); ++i) {
+          if (d.objects[i].name == d.objects.back().name) {
+            fail(o["name"], "object name '" + d.objects.back().name + "' is used twice");
+          }
+        }
+      }
     }
     return d;
+  }
+
+  /// `station: operator|avatar`. An assembly named after a station is that station's: the bench
+  /// finds the station's arms by that name, so a `station:` naming the other one contradicts it.
+  std::optional<Station> station(const YAML::Node& map, const std::string& assembly_name) const {
+    const YAML::Node n = map["station"];
+    if (!n) return std::nullopt;
+    const std::string v = n.IsScalar() ? n.as<std::string>() : "";
+    Station st{};
+    if (v == "operator") {
+      st = Station::kOperator;
+    } else if (v == "avatar") {
+      st = Station::kAvatar;
+    } else {
+      fail(n, "'station' must be operator or avatar");
+    }
+    for (const Station named : {Station::kOperator, Station::kAvatar}) {
+      if (assembly_name == toString(named) && st != named) {
+        fail(n, "the assembly '" + assembly_name + "' is the " + toString(named) +
+                    " station's (the bench finds its arms by that name), but 'station' says " + v +
+                    ": rename the assembly or drop the key");
+      }
+    }
+    return st;
   }
 
   void parseSolver(const YAML::Node& s, SolverParameters& p) const {
@@ -149,13 +182,15 @@ class Parser {
   AssemblyDescription parseAssembly(const YAML::Node& a) const {
     if (!a.IsMap()) fail(a, "an assembly is a map with 'urdf'");
     checkKeys(a, {"urdf", "name", "xyz", "rpy", "initial_q", "friction", "restitution",
-                  "rolling_friction", "spinning_friction", "contact_stiffness", "contact_damping"});
+                  "rolling_friction", "spinning_friction", "contact_stiffness", "contact_damping",
+                  "station"});
     AssemblyDescription d;
     const YAML::Node urdf = a["urdf"];
     if (!urdf) fail(a, "assembly without 'urdf'");
     d.urdf_path = resolve(urdf.as<std::string>());
     if (!std::filesystem::exists(d.urdf_path)) fail(urdf, "no such URDF '" + d.urdf_path + "'");
     if (const YAML::Node n = a["name"]) d.name = n.as<std::string>();
+    d.station = station(a, d.name);
     d.X_WR = pose(a, "assembly");
     d.surface = surface(a, d.surface);
     if (const YAML::Node q = a["initial_q"]) {
@@ -180,7 +215,7 @@ class Parser {
     if (!o.IsMap()) fail(o, "an object is a map with 'name' and 'shape'");
     checkKeys(o, {"name", "shape", "size", "radius", "length", "mass", "xyz", "rpy", "friction",
                   "restitution", "rolling_friction", "spinning_friction", "contact_stiffness",
-                  "contact_damping"});
+                  "contact_damping", "station"});
     ObjectDescription d;
     const YAML::Node name = o["name"];
     if (!name) fail(o, "object without 'name'");
@@ -218,6 +253,7 @@ class Parser {
       fail(shape, "unknown shape '" + kind + "' (box, cylinder, sphere)");
     }
     if (const YAML::Node m = o["mass"]) d.mass = nonNegative(m, "mass");
+    d.station = station(o, "");
     d.X_WB = pose(o, "object");
     d.surface = surface(o, d.surface);
     return d;
@@ -229,6 +265,33 @@ class Parser {
 };
 
 }  // namespace
+
+const char* toString(Station station) noexcept {
+  return station == Station::kOperator ? "operator" : "avatar";
+}
+
+Station stationOf(const AssemblyDescription& assembly) noexcept {
+  if (assembly.station) return *assembly.station;
+  return assembly.name == toString(Station::kOperator) ? Station::kOperator : Station::kAvatar;
+}
+
+Station stationOf(const ObjectDescription& object) noexcept {
+  return object.station.value_or(Station::kAvatar);
+}
+
+WorldDescription stationWorld(const WorldDescription& description, Station station) {
+  WorldDescription d;
+  d.source = description.source + " (" + toString(station) + " station)";
+  d.gravity_W = description.gravity_W;
+  d.solver = description.solver;
+  for (const AssemblyDescription& a : description.assemblies) {
+    if (stationOf(a) == station) d.assemblies.push_back(a);
+  }
+  for (const ObjectDescription& o : description.objects) {
+    if (stationOf(o) == station) d.objects.push_back(o);
+  }
+  return d;
+}
 
 WorldDescription parseWorldDescription(std::string_view yaml, std::string_view source_name,
                                        const std::string& base_dir) {

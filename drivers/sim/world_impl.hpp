@@ -205,6 +205,17 @@ struct World::Impl {
     arm.mb->updateCollisionObjectWorldTransforms(world_to_local, local_origin);
   }
 
+  // --- readouts for rendering (world_visit.cpp); `first_object`: this world's first index in
+  // a WorldView's numbering ---
+
+  void visitShapes(ShapeVisitor& visitor, int first_object) const;
+  [[nodiscard]] std::size_t collisionObjectCount() const noexcept {
+    return static_cast<std::size_t>(world.getCollisionObjectArray().size());
+  }
+  /// Writes the poses and parked flags from X_WO[first_object] on and appends the contacts
+  /// after sample.contact_count (as many as fit).
+  void samplePoses(PoseSample& sample, std::size_t first_object) const noexcept;
+
   // --- the step and the lookups (world.cpp, inline there) ---
 
   /// The hand's COM velocity and angular velocity in W, from Bullet's own link velocities.

@@ -119,8 +119,10 @@ void visitPrimitive(const btCollisionShape& shape, const btTransform& X_WS, cons
 
 }  // namespace
 
-void World::visitShapes(ShapeVisitor& visitor) const {
-  const Impl& w = *impl_;
+void World::visitShapes(ShapeVisitor& visitor) const { impl_->visitShapes(visitor, 0); }
+
+void World::Impl::visitShapes(ShapeVisitor& visitor, int first_object) const {
+  const Impl& w = *this;
   // Collision object -> the first body entry that names it (an arm link's group by its first
   // URDF link, the order they were added in).
   std::vector<std::pair<const btCollisionObject*, const Impl::BodyEntry*>> named;
@@ -141,7 +143,7 @@ void World::visitShapes(ShapeVisitor& visitor) const {
     const btCollisionObject* o = all[i];
     if (!o->getCollisionShape()) continue;
     ShapeOwner owner;
-    owner.object = i;
+    owner.object = first_object + i;
     const auto it =
         std::find_if(named.begin(), named.end(), [o](const auto& n) { return n.first == o; });
     if (it != named.end()) {
@@ -220,7 +222,56 @@ void World::visitContacts(ContactVisitor& visitor) const {
   }
 }
 void World::preparePoseSample(PoseSample& sample, std::size_t max_contacts) const {
-  const std::size_t n = static_cast<std::size_t>(impl_->world.getCollisionObjectArray().size());
+  WorldView(*this).preparePoseSample(sample, max_contacts);
+}
+
+void World::samplePoses(PoseSample& sample) const noexcept {
+  sample.valid = impl_->collisionObjectCount() == sample.X_WO.size();
+  sample.contact_count = 0;
+  if (sample.valid) impl_->samplePoses(sample, 0);
+}
+
+void World::Impl::samplePoses(PoseSample& sample, std::size_t first_object) const noexcept {
+  const btCollisionObjectArray& all = world.getCollisionObjectArray();
+  for (int i = 0; i < all.size(); ++i) {
+    const std::size_t o = first_object + static_cast<std::size_t>(i);
+    sample.X_WO[o] = toEigen(all[i]->getWorldTransform());
+    sample.parked[o] = 0;
+  }
+  for (const BodyEntry& b : bodies) {
+    if (!b.parked || !b.object) continue;
+    const int index = b.object->getWorldArrayIndex();
+    if (index >= 0 && index < all.size()) {
+      sample.parked[first_object + static_cast<std::size_t>(index)] = 1;
+    }
+  }
+  const btCollisionDispatcher& d = dispatcher;
+  for (int i = 0; i < d.getNumManifolds(); ++i) {
+    const btPersistentManifold& m = *d.getManifoldByIndexInternal(i);
+    for (int k = 0; k < m.getNumContacts(); ++k) {
+      if (sample.contact_count == sample.contacts.size()) return;
+      sample.contacts[sample.contact_count++] = contactInfo(m, k);
+    }
+  }
+}
+
+// --- several worlds as one scene ---
+
+void WorldView::visitShapes(ShapeVisitor& visitor) const {
+  int first = 0;
+  for (const World* w : worlds_) {
+    w->impl_->visitShapes(visitor, first);
+    first += static_cast<int>(w->impl_->collisionObjectCount());
+  }
+}
+
+void WorldView::visitContacts(ContactVisitor& visitor) const {
+  for (const World* w : worlds_) w->visitContacts(visitor);
+}
+
+void WorldView::preparePoseSample(PoseSample& sample, std::size_t max_contacts) const {
+  std::size_t n = 0;
+  for (const World* w : worlds_) n += w->impl_->collisionObjectCount();
   sample.X_WO.assign(n, Isometry3d::Identity());
   sample.parked.assign(n, 0);
   sample.contacts.assign(max_contacts, ContactPointInfo{});
@@ -228,28 +279,16 @@ void World::preparePoseSample(PoseSample& sample, std::size_t max_contacts) cons
   sample.valid = false;
 }
 
-void World::samplePoses(PoseSample& sample) const noexcept {
-  const Impl& w = *impl_;
-  const btCollisionObjectArray& all = w.world.getCollisionObjectArray();
-  sample.valid = static_cast<std::size_t>(all.size()) == sample.X_WO.size();
+void WorldView::samplePoses(PoseSample& sample) const noexcept {
+  std::size_t n = 0;
+  for (const World* w : worlds_) n += w->impl_->collisionObjectCount();
+  sample.valid = n == sample.X_WO.size();
   sample.contact_count = 0;
   if (!sample.valid) return;
-  for (int i = 0; i < all.size(); ++i) {
-    sample.X_WO[static_cast<std::size_t>(i)] = toEigen(all[i]->getWorldTransform());
-    sample.parked[static_cast<std::size_t>(i)] = 0;
-  }
-  for (const Impl::BodyEntry& b : w.bodies) {
-    if (!b.parked || !b.object) continue;
-    const int index = b.object->getWorldArrayIndex();
-    if (index >= 0 && index < all.size()) sample.parked[static_cast<std::size_t>(index)] = 1;
-  }
-  const btCollisionDispatcher& d = w.dispatcher;
-  for (int i = 0; i < d.getNumManifolds(); ++i) {
-    const btPersistentManifold& m = *d.getManifoldByIndexInternal(i);
-    for (int k = 0; k < m.getNumContacts(); ++k) {
-      if (sample.contact_count == sample.contacts.size()) return;
-      sample.contacts[sample.contact_count++] = contactInfo(m, k);
-    }
+  std::size_t first = 0;
+  for (const World* w : worlds_) {
+    w->impl_->samplePoses(sample, first);
+    first += w->impl_->collisionObjectCount();
   }
 }
 // --- end shapes for rendering ----------------------------------------------------------------

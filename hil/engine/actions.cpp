@@ -110,10 +110,10 @@ void Bench::startSpawn(EventState& e, const scenario::SpawnAction& a) {
   Isometry3d X = Isometry3d::Identity();
   X.linear() = fromRpy(a.rpy);
   X.translation() = Vector3d(a.xyz[0], a.xyz[1], a.xyz[2]);
-  world_->spawnObject(e.body, X);
+  e.body.world->spawnObject(e.body.id, X);
 }
 
-void Bench::startMove(EventState& e) { e.X_start = world_->pose(e.body); }
+void Bench::startMove(EventState& e) { e.X_start = e.body.world->pose(e.body.id); }
 
 void Bench::startLinkOutage(const EventState& e, const scenario::LinkOutageAction& a, TimeNs now) {
   for (int up = 0; up < 2; ++up) {
@@ -202,9 +202,10 @@ void Bench::startControllerStall(const EventState& e, const scenario::Controller
 // --- while in force --------------------------------------------------------------------------
 
 void Bench::pushStep(const EventState& e, const scenario::PushAction& a) {
-  const Isometry3d X = world_->pose(e.body);
-  world_->applyExternalForce(e.body, Vector3d(a.force[0], a.force[1], a.force[2]), X.translation());
-  world_->applyExternalTorque(e.body, Vector3d(a.torque[0], a.torque[1], a.torque[2]));
+  sim::World& w = *e.body.world;
+  const Isometry3d X = w.pose(e.body.id);
+  w.applyExternalForce(e.body.id, Vector3d(a.force[0], a.force[1], a.force[2]), X.translation());
+  w.applyExternalTorque(e.body.id, Vector3d(a.torque[0], a.torque[1], a.torque[2]));
 }
 
 void Bench::moveStep(EventState& e, const scenario::MoveAction& a, TimeNs now) {
@@ -218,7 +219,7 @@ void Bench::moveStep(EventState& e, const scenario::MoveAction& a, TimeNs now) {
   const double s = total > 0.0 ? std::clamp(done / total, 0.0, 1.0) : 1.0;
   if (now >= e.end_at + kCycleNs) return;  // arrived: leave it there
   try {
-    world_->setObjectPose(e.body, controllers::interpolate(e.X_start, X_goal, s));
+    e.body.world->setObjectPose(e.body.id, controllers::interpolate(e.X_start, X_goal, s));
   } catch (...) {}
 }
 

@@ -132,6 +132,13 @@ struct Envelope {
 class Bench;
 struct ArmSlot;
 
+/// A body and the station world it is in (a world per station: a BodyId means something in
+/// its own world only).
+struct WorldBody {
+  sim::World* world{nullptr};
+  sim::BodyId id;
+};
+
 /// The loop of one self-clocked arm in a real-time run (realtime.cpp): the arm's driver calls
 /// onCycle once per device cycle on the arm's own thread, and the slot's station steps there,
 /// inside the device's callback, as the paper's per-arm 1 kHz loops do. Everything it shares
@@ -166,8 +173,9 @@ class SelfClockedLoop final : public drivers::CycleSink {
 struct ArmSlot {
   Station station{Station::kAvatar};
   Side side{Side::kRight};
-  std::string prefix;  // "right_"
-  std::string scope;   // "avatar/"
+  std::string prefix;          // "right_"
+  std::string scope;           // "avatar/"
+  sim::World* world{nullptr};  // its station's world, which holds arm_id and hand_body
   sim::ArmId arm_id;
   sim::BodyId hand_body;                    // the palm frame (hand_frame)
   Isometry3d X_WS{Isometry3d::Identity()};  // station frame S in the world
@@ -223,7 +231,7 @@ struct EventState {
   TimeNs end_at{0};  // for actions with a duration
   SignalId signal;   // condition's signal
   // push: the body; move: start pose; link change: the parameters to restore
-  sim::BodyId body;
+  WorldBody body;
   Isometry3d X_start{Isometry3d::Identity()};
   bool restore_pending{false};
 };
@@ -244,7 +252,8 @@ struct Frame {
 
 class Bench final : public Resolver {
  public:
-  Bench(const scenario::Scenario& s, std::uint64_t seed, BenchMode mode, bool emulate);
+  Bench(const scenario::Scenario& s, std::uint64_t seed, BenchMode mode, bool emulate,
+        RunOptions::WorldLayout layout = RunOptions::WorldLayout::kPerStation);
   ~Bench() override;
 
   void run(const RunOptions& options, ScenarioResult& result);
@@ -268,6 +277,12 @@ class Bench final : public Resolver {
   // --- construction (bench_build.cpp, bench_devices.cpp) ---------------------------------------
   void build();
   void buildWorld();
+  /// The world of a station's bodies (null: the world file has nothing of that station).
+  [[nodiscard]] sim::World* worldOf(Station station) const noexcept {
+    return world_of_[static_cast<std::size_t>(station)];
+  }
+  /// A body by name in whichever world has it (push bodies, objects); world null if none.
+  [[nodiscard]] WorldBody findBody(const std::string& name) const noexcept;
   void buildSlot(Station station, Side side);
   void buildArm(ArmSlot& s, const std::string& base, const urdf::ModelInterface& urdf);
   void buildFtSensor(ArmSlot& s, const std::string& base);
@@ -304,6 +319,11 @@ class Bench final : public Resolver {
 
   // --- the loop (engine.cpp, actions.cpp, bench_signals.cpp) -----------------------------------
   void cycle(TimeNs now) noexcept;
+  /// One 1 ms step of every world, in a fixed order: the operator station's, then the avatar's
+  /// (one world, once, under WorldLayout::kShared). Real-time.
+  void stepWorlds() noexcept;
+  /// Simulated time [ns]: every world's (they step together).
+  [[nodiscard]] TimeNs worldTime() const noexcept { return worlds_.front()->time(); }
   /// The station cycle a slot's signals and observation come from: the station's own, or in a
   /// real-time run for a self-clocked slot, the newest its loop published.
   [[nodiscard]] const OperatorCycle& opCycle(const ArmSlot& s) const noexcept;
@@ -360,8 +380,13 @@ class Bench final : public Resolver {
   BenchMode mode_;
   bool emulate_;
   devices::EmulatorSet emulators_;
-  sim::WorldDescription world_desc_;
-  std::unique_ptr<sim::World> world_;
+  RunOptions::WorldLayout layout_;
+  sim::WorldDescription world_desc_;  // the whole world file, with the parked spawns
+  // A world per station (DESIGN: they never touch), in stepping order (operator, avatar), and
+  // each station's; under kShared one world for both. view_ reads them all as one scene.
+  std::vector<std::unique_ptr<sim::World>> worlds_;
+  std::array<sim::World*, 2> world_of_{};
+  sim::WorldView view_;
   std::array<std::unique_ptr<ArmSlot>, 4> slots_;
   std::map<std::string, urdf::ModelInterfaceSharedPtr> urdfs_;  // by path: one parse per file
   std::array<std::unique_ptr<OperatorSideStation>, 2> operator_;
@@ -391,7 +416,7 @@ class Bench final : public Resolver {
   EventTimes event_times_;
   std::vector<std::unique_ptr<CriterionEvaluator>> criteria_;
   std::vector<std::string> object_names_;
-  std::vector<sim::BodyId> object_ids_;
+  std::vector<WorldBody> object_ids_;
   Observation obs_;
   RunObserver* observer_{nullptr};
 

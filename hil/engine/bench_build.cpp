@@ -140,8 +140,21 @@ Vector7d startPosture(const ArmSlot& s) {
   return controllers::toVector(state.q);
 }
 
-sim::BodyId resolveBody(const sim::World& world, const scenario::Scenario& sc,
-                        const scenario::Event& e, const std::string& name) {
+}  // namespace
+
+WorldBody Bench::findBody(const std::string& name) const noexcept {
+  for (const auto& w : worlds_) {
+    if (w->hasBody(name)) return {w.get(), w->body(name)};
+  }
+  return {};
+}
+
+namespace {
+
+/// `find`: a body by name in whichever world has it (Bench::findBody).
+template <typename Find>
+WorldBody resolveBody(const Find& find, const scenario::Scenario& sc, const scenario::Event& e,
+                      const std::string& name) {
   // `<station>/<side>/<link>`: the link `<side>_<link>` of that station's assembly; `palm` is
   // the palm centre frame (hand_frame). Anything else is an object of the world.
   const auto first = name.find('/');
@@ -151,18 +164,19 @@ sim::BodyId resolveBody(const sim::World& world, const scenario::Scenario& sc,
     if (link == "palm") link = "hand_frame";
     const std::string full =
         name.substr(0, first) + "/" + name.substr(first + 1, second - first - 1) + "_" + link;
-    if (world.hasBody(full)) return world.body(full);
+    if (const WorldBody b = find(full); b.world) return b;
     throw SetupError(where(sc, e.where) + "no body '" + name + "' (looked for the link '" + full +
                      "' in the world)");
   }
-  if (world.hasBody(name)) return world.body(name);
+  if (const WorldBody b = find(name); b.world) return b;
   throw SetupError(where(sc, e.where) + "no body or object '" + name + "' in the world");
 }
 
 }  // namespace
 
-Bench::Bench(const scenario::Scenario& s, std::uint64_t seed, BenchMode mode, bool emulate)
-    : sc_(s), seed_(seed), mode_(mode), emulate_(emulate) {
+Bench::Bench(const scenario::Scenario& s, std::uint64_t seed, BenchMode mode, bool emulate,
+             RunOptions::WorldLayout layout)
+    : sc_(s), seed_(seed), mode_(mode), emulate_(emulate), layout_(layout) {
   build();
 }
 
@@ -172,10 +186,11 @@ std::size_t Bench::object(const std::string& name) {
   for (std::size_t i = 0; i < object_names_.size(); ++i) {
     if (object_names_[i] == name) return i;
   }
-  if (!world_->hasBody(name)) throw std::runtime_error("unknown object '" + name + "'");
+  const WorldBody b = findBody(name);
+  if (!b.world) throw std::runtime_error("unknown object '" + name + "'");
   object_names_.push_back(name);
-  object_ids_.push_back(world_->body(name));
-  obs_.objects_W.push_back(world_->pose(object_ids_.back()));
+  object_ids_.push_back(b);
+  obs_.objects_W.push_back(b.world->pose(b.id));
   return object_names_.size() - 1;
 }
 
@@ -244,11 +259,29 @@ void Bench::buildWorld() {
     o.kinematic = o.mass <= 0.0;
     world_desc_.objects.push_back(o);
   }
+  // A world per station: what belongs to which is the world file's (sim::stationOf). A
+  // station with nothing in the file gets no world. Built and stepped operator first.
   try {
-    world_ = std::make_unique<sim::World>(world_desc_);
+    if (layout_ == RunOptions::WorldLayout::kShared) {
+      worlds_.push_back(std::make_unique<sim::World>(world_desc_));
+      world_of_.fill(worlds_.back().get());
+    } else {
+      for (const Station station : scenario::kStations) {
+        const sim::WorldDescription d =
+            sim::stationWorld(world_desc_, station == Station::kOperator ? sim::Station::kOperator
+                                                                         : sim::Station::kAvatar);
+        if (d.assemblies.empty() && d.objects.empty()) continue;
+        worlds_.push_back(std::make_unique<sim::World>(d));
+        world_of_[static_cast<std::size_t>(station)] = worlds_.back().get();
+      }
+      if (worlds_.empty()) worlds_.push_back(std::make_unique<sim::World>(world_desc_));
+    }
   } catch (const sim::WorldError& e) {
     throw SetupError(e.what());
   }
+  std::vector<const sim::World*> all;
+  for (const auto& w : worlds_) all.push_back(w.get());
+  view_ = sim::WorldView(std::move(all));
 }
 
 controllers::FtCalibration Bench::wristCalibration(ArmSlot& s, const sim::ArmInfo& info) {
@@ -278,7 +311,7 @@ void Bench::buildStations() {
     const controllers::HandMappingConfig mapping =
         side == Side::kRight ? controllers::svhHandMapping() : controllers::sihHandMapping();
     if (av) {
-      const sim::ArmInfo& info = world_->armInfo(av->arm_id);
+      const sim::ArmInfo& info = av->world->armInfo(av->arm_id);
       AvatarSideConfig cfg;
       cfg.rate_limit_from_state = av->arm->clocking() == drivers::Clocking::kSelf;
       if (av_opts.stiffness)
@@ -300,7 +333,7 @@ void Bench::buildStations() {
           std::make_unique<AvatarSideStation>(*av->arm, *av->ft, av->hand.get(), av->model, cfg);
     }
     if (op) {
-      const sim::ArmInfo& info = world_->armInfo(op->arm_id);
+      const sim::ArmInfo& info = op->world->armInfo(op->arm_id);
       OperatorSideConfig cfg;
       cfg.rate_limit_from_state = op->arm->clocking() == drivers::Clocking::kSelf;
       cfg.sensor_link = info.ft_sensor_frame;
@@ -325,7 +358,7 @@ void Bench::buildStations() {
       cfg.hand_mapping = mapping;
       std::string av_hand = info.ee_link;
       if (av) {
-        av_hand = world_->armInfo(av->arm_id).ee_link;
+        av_hand = av->world->armInfo(av->arm_id).ee_link;
         cfg.arm.X_RA = av->X_WR.inverse() * av->X_WO;
         cfg.stale_timeout = avatar_[idx(side)]->config().arm.stale_timeout;
       }
@@ -336,13 +369,13 @@ void Bench::buildStations() {
       // an emulated arm's twin (--emulate). A real arm has a real person at its handle.
       if (op->sim_arm || op->real_arm.twin) {
         const scenario::OperatorSide& script = sc_.operator_script.sides[idx(side)];
-        const Isometry3d X_SH0 = op->X_WS.inverse() * world_->pose(op->hand_body);
+        const Isometry3d X_SH0 = op->X_WS.inverse() * op->world->pose(op->hand_body);
         try {
           human_[idx(side)] = std::make_unique<ModelledHuman>(script, X_SH0);
         } catch (const MotionFileError& e) {
           throw SetupError(e.what());
         }
-        human_last_X_WH_[idx(side)] = world_->pose(op->hand_body);
+        human_last_X_WH_[idx(side)] = op->world->pose(op->hand_body);
       }
     }
     const auto toLink = [](const scenario::LinkParams& p) {
@@ -372,14 +405,15 @@ void Bench::buildEvents() {
         [&](const auto& a) {
           using T = std::decay_t<decltype(a)>;
           if constexpr (std::is_same_v<T, scenario::PushAction>) {
-            st.body = resolveBody(*world_, sc_, e, a.body);
+            st.body =
+                resolveBody([this](const std::string& n) { return findBody(n); }, sc_, e, a.body);
           } else if constexpr (std::is_same_v<T, scenario::SpawnAction>) {
-            st.body = world_->body(a.object);
+            st.body = findBody(a.object);
           } else if constexpr (std::is_same_v<T, scenario::MoveAction>) {
-            if (!world_->hasBody(a.object)) {
+            st.body = findBody(a.object);
+            if (!st.body.world) {
               throw SetupError(where(sc_, e.where) + "no object '" + a.object + "' to move");
             }
-            st.body = world_->body(a.object);
             bool movable = false;
             for (const auto& o : world_desc_.objects) {
               if (o.name == a.object) movable = o.mass > 0.0 || o.kinematic || o.parked;

@@ -34,7 +34,7 @@ devices::DeviceContext Bench::deviceContext(const ArmSlot& s, DeviceKind kind,
   c.what = sc_.file.string() + ": " + name + " " + deviceWord(kind) + " '" + uri + "'";
   c.open = mode_ == BenchMode::kRun;
   // What an emulated device's twin needs (factories without an emulator ignore it).
-  c.world = world_.get();
+  c.world = s.world;
   c.emulators = &emulators_;
   return c;
 }
@@ -74,18 +74,20 @@ void Bench::buildSlot(Station station, Side side) {
                        "emulated from the same world), make the arm real, or make it sim");
     }
   }
-  if (!world_->hasBody(base)) {
-    throw SetupError(sc_.world.string() + ": the world has no " + st + " " + sd + " arm ('" + base +
-                     "'), but the scenario's stations use it");
+  sim::World* world = worldOf(station);
+  if (!world || !world->hasBody(base)) {
+    throw SetupError(sc_.world.string() + ": the " + st + " station's world has no " + sd +
+                     " arm ('" + base + "'), but the scenario's stations use it");
   }
   auto s = std::make_unique<ArmSlot>();
   s->station = station;
   s->side = side;
-  s->arm_id = world_->arm(base);
-  const sim::ArmInfo& info = world_->armInfo(s->arm_id);
+  s->world = world;
+  s->arm_id = world->arm(base);
+  const sim::ArmInfo& info = world->armInfo(s->arm_id);
   s->prefix = info.prefix;
   s->scope = info.scope;
-  s->hand_body = world_->body(info.scope + info.ee_link);
+  s->hand_body = world->body(info.scope + info.ee_link);
   s->X_WO = info.X_WO;
   s->limits = {info.q_min, info.q_max, info.dq_max, info.tau_max};
   urdf::ModelInterfaceSharedPtr& arm_urdf = urdfs_[info.urdf_path];
@@ -93,11 +95,11 @@ void Bench::buildSlot(Station station, Side side) {
   s->model = std::make_shared<const controllers::ArmModel>(
       controllers::ArmModel::fromUrdf(*arm_urdf, info.urdf_path, info.base_link, info.ee_link));
   const std::string root = info.scope + "world";
-  s->X_WS = world_->hasBody(root) ? world_->pose(world_->body(root)) : Isometry3d::Identity();
+  s->X_WS = world->hasBody(root) ? world->pose(world->body(root)) : Isometry3d::Identity();
   // The side's reference frame R: at the palm's start position, with the station's axes, so
   // that moving the operator's palm by d in its station moves the avatar's by d in its own.
   s->X_WR.linear() = s->X_WS.linear();
-  s->X_WR.translation() = world_->pose(s->hand_body).translation();
+  s->X_WR.translation() = world->pose(s->hand_body).translation();
 
   const std::uint64_t dev = armIndex(station, side);
   s->arm_faults =
@@ -127,7 +129,7 @@ void Bench::buildArm(ArmSlot& s, const std::string& base, const urdf::ModelInter
   sim::SimArmConfig cfg;
   cfg.base_link = base;
   cfg.model = std::make_shared<const controllers::ArmModel>(
-      sim::SimArm::deviceModel(*world_, s.arm_id, urdf));
+      sim::SimArm::deviceModel(*s.world, s.arm_id, urdf));
   if (s.station == Station::kOperator) {
     // The operator pushes the handle on purpose: the operator arms' reflex thresholds are
     // set high (joint: the torque limits; Cartesian: 100 N, 30 Nm), as the operator station
@@ -141,7 +143,7 @@ void Bench::buildArm(ArmSlot& s, const std::string& base, const urdf::ModelInter
   drivers::Arm* arm = nullptr;
   if (b.simulated()) {
     const std::string name = slotName(s);
-    s.sim_arm = std::make_unique<sim::SimArm>(*world_, name + "/arm", cfg);
+    s.sim_arm = std::make_unique<sim::SimArm>(*s.world, name + "/arm", cfg);
     arm = s.sim_arm.get();
   } else {
     devices::DeviceContext c = deviceContext(s, DeviceKind::kArm, b.uri);
@@ -150,7 +152,7 @@ void Bench::buildArm(ArmSlot& s, const std::string& base, const urdf::ModelInter
     arm = s.real_arm.arm;
     // A real arm (no emulated twin in this world): its links in the world follow its measured
     // joints (drivers/sim/kinematic_arm.hpp), so objects, hands and criteria see it.
-    if (!s.real_arm.twin) s.kinematic = std::make_unique<sim::KinematicArm>(*world_, s.arm_id);
+    if (!s.real_arm.twin) s.kinematic = std::make_unique<sim::KinematicArm>(*s.world, s.arm_id);
   }
   s.arm = std::make_unique<FaultyArm>(*arm, *s.arm_faults);
 }
@@ -169,7 +171,7 @@ void Bench::buildFtSensor(ArmSlot& s, const std::string& base) {
   sim_cfg.seed = deviceSeed(seed_, kStreamFtSensor + armIndex(s.station, s.side));
   drivers::FtSensor* ft = nullptr;
   if (b.simulated()) {
-    s.sim_ft = std::make_unique<sim::SimFtSensor>(*world_, name + "/ft", sim_cfg);
+    s.sim_ft = std::make_unique<sim::SimFtSensor>(*s.world, name + "/ft", sim_cfg);
     ft = s.sim_ft.get();
   } else {
     devices::DeviceContext c = deviceContext(s, DeviceKind::kFt, b.uri);
@@ -191,7 +193,7 @@ void Bench::buildHand(ArmSlot& s, const std::string& base) {
   drivers::Hand* hand = nullptr;
   if (b.simulated()) {
     const std::string name = slotName(s);
-    s.sim_hand = std::make_unique<sim::SimHand>(*world_, name + "/hand", sim_cfg);
+    s.sim_hand = std::make_unique<sim::SimHand>(*s.world, name + "/hand", sim_cfg);
     hand = s.sim_hand.get();
   } else if (b.present()) {
     devices::DeviceContext c = deviceContext(s, DeviceKind::kHand, b.uri);
@@ -209,7 +211,7 @@ void Bench::buildGlove(ArmSlot& s) {
   cfg.seed = deviceSeed(seed_, kStreamGlove + armIndex(s.station, s.side));
   if (b.simulated()) {
     const std::string name = slotName(s);
-    s.sim_glove = std::make_unique<sim::SimGlove>(*world_, name + "/glove", cfg);
+    s.sim_glove = std::make_unique<sim::SimGlove>(*s.world, name + "/glove", cfg);
     glove = s.sim_glove.get();
     s.worn_glove = s.sim_glove.get();
   } else if (b.present()) {

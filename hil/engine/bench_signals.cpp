@@ -158,7 +158,7 @@ void Bench::updateSignals(TimeNs now) noexcept {
       bus_.set(g.tau_ext, arm->tau_ext_hat_filtered);
       bus_.set(g.mode, static_cast<double>(arm->robot_mode));
     }
-    bus_.set(g.palm_pose, poseVector(s.X_WS.inverse() * world_->pose(s.hand_body)));
+    bus_.set(g.palm_pose, poseVector(s.X_WS.inverse() * s.world->pose(s.hand_body)));
   }
   for (int up = 0; up < 2; ++up) {
     const LinkSignals& l = up ? link_up_sig_ : link_down_sig_;
@@ -224,7 +224,7 @@ void Bench::fillObservation(TimeNs now) noexcept {
     a.present = s != nullptr;
     if (!s) continue;
     a.limits = s->limits;
-    a.X_SH = s->X_WS.inverse() * world_->pose(s->hand_body);
+    a.X_SH = s->X_WS.inverse() * s->world->pose(s->hand_body);
     if (s->station == Station::kOperator && operator_[idx(s->side)]) {
       const OperatorCycle& c = opCycle(*s);
       a.state_valid = c.arm_ok;
@@ -251,7 +251,7 @@ void Bench::fillObservation(TimeNs now) noexcept {
       a.tau_d = c.command.tau_J;
       a.wrote = c.wrote;
 
-      obs_.avatar_palm_W[idx(s->side)] = world_->pose(s->hand_body);
+      obs_.avatar_palm_W[idx(s->side)] = s->world->pose(s->hand_body);
       obs_.device_ok[i] = {c.arm_ok, c.ft_ok, c.hand_ok, false};
     }
   }
@@ -275,7 +275,7 @@ void Bench::fillObservation(TimeNs now) noexcept {
     }
   }
   for (std::size_t i = 0; i < object_ids_.size(); ++i)
-    obs_.objects_W[i] = world_->pose(object_ids_[i]);
+    obs_.objects_W[i] = object_ids_[i].world->pose(object_ids_[i].id);
 }
 
 void Bench::record(std::uint64_t tick, TimeNs now, const SignalBus& bus) noexcept {

@@ -30,10 +30,11 @@ void Bench::applyHuman(TimeNs now) noexcept {
     ModelledHuman* h = human_[idx(side)].get();
     ArmSlot* op = slot(Station::kOperator, side);
     if (!h || !op) continue;
-    const Isometry3d X_WH = world_->pose(op->hand_body);
+    sim::World& world = *op->world;
+    const Isometry3d X_WH = world.pose(op->hand_body);
     const Isometry3d X_SH = op->X_WS.inverse() * X_WH;
     const Eigen::Matrix3d R_SW = op->X_WS.linear().transpose();
-    const Vector3d S_v = R_SW * world_->velocity(op->hand_body);
+    const Vector3d S_v = R_SW * world.velocity(op->hand_body);
     // Angular velocity from the last two poses: the world reports linear velocity only.
     const Vector3d W_omega = controllers::rotationVector(
                                  X_WH.linear() * human_last_X_WH_[idx(side)].linear().transpose()) /
@@ -44,8 +45,8 @@ void Bench::applyHuman(TimeNs now) noexcept {
     human_target_[idx(side)] = target;
     if (op->worn_glove) op->worn_glove->setHumanFlexion(target.flexion);
     human_wrench_[idx(side)] = w;
-    world_->applyExternalForce(op->hand_body, op->X_WS.linear() * w.S_f, X_WH.translation());
-    world_->applyExternalTorque(op->hand_body, op->X_WS.linear() * w.S_m);
+    world.applyExternalForce(op->hand_body, op->X_WS.linear() * w.S_f, X_WH.translation());
+    world.applyExternalTorque(op->hand_body, op->X_WS.linear() * w.S_m);
   }
 }
 
@@ -76,6 +77,12 @@ void Bench::cycle(TimeNs now) noexcept {
   updateSignals(now);
   checkConditions(now);
   observe(now);
+}
+
+void Bench::stepWorlds() noexcept {
+  // The stations' worlds share nothing, so the order only has to be fixed (determinism): the
+  // order they were built in, operator first.
+  for (const auto& w : worlds_) w->step();
 }
 
 bool conditionHolds(const SignalBus& bus, SignalId signal,
@@ -177,7 +184,7 @@ void Bench::applyEmulatorFaults(TimeNs now) noexcept {
 void Bench::run(const RunOptions& options, ScenarioResult& result) {
   openRecording(options, result);
   observer_ = options.observer;
-  if (observer_) observer_->onStart(sc_, *world_, bus_);
+  if (observer_) observer_->onStart(sc_, view_, bus_);
   const std::uint64_t ticks = static_cast<std::uint64_t>(std::llround(sc_.duration * 1000.0));
   std::unique_ptr<runtime::Pacer> pacer;
   if (options.realtime > 0.0) {
@@ -189,7 +196,7 @@ void Bench::run(const RunOptions& options, ScenarioResult& result) {
   // out before the first cycle reads them.
   const bool emulated = !emulators_.empty();
   emulators_.startRun();
-  if (emulated) emulators_.pump(world_->time());
+  if (emulated) emulators_.pump(worldTime());
   for (std::uint64_t k = 0; k < ticks; ++k) {
     if (options.stop && options.stop()) {
       result.error =
@@ -197,15 +204,15 @@ void Bench::run(const RunOptions& options, ScenarioResult& result) {
       break;
     }
     if (pacer) (void)pacer->waitNext();
-    const TimeNs now = world_->time();
+    const TimeNs now = worldTime();
     applyEmulatorFaults(now);
     cycle(now);
     applyDeviceSettings();
     if (observer_) observer_->onCycle(static_cast<double>(now) * 1e-9, bus_);
     record(k, now, bus_);
     if (emulated) emulators_.pumpCommands(now);  // the cycle's commands reach the sim devices
-    world_->step();
-    if (emulated) emulators_.pump(world_->time());  // the new instant's records and states
+    stepWorlds();
+    if (emulated) emulators_.pump(worldTime());  // the new instant's records and states
     result.simulated_s = static_cast<double>(k + 1) * 1e-3;
     if (options.progress && (k + 1) % 1000 == 0) options.progress(result.simulated_s);
   }
@@ -280,7 +287,8 @@ ScenarioResult runScenario(const scenario::Scenario& scenario, const RunOptions&
         throw SetupError(why);
       }
     }
-    bench = std::make_unique<Bench>(scenario, result.seed, BenchMode::kRun, options.emulate);
+    bench = std::make_unique<Bench>(scenario, result.seed, BenchMode::kRun, options.emulate,
+                                    options.world_layout);
     if (Bench::needsRealtime(scenario, options)) {
       bench->runRealtime(options, result);
     } else {

@@ -84,6 +84,13 @@ struct RunOptions {
   };
   std::vector<EmulatorFault> emulator_faults;
 
+  /// How the stations' bodies are laid out in Bullet worlds. kPerStation (the bench's): a world
+  /// per station, each stepped at every tick, operator first (DESIGN; drivers/sim/README.md,
+  /// "Stations"). kShared: both stations in one world, as before issue #17; kept so that a
+  /// benchmark compares the two in one run (not on the command line).
+  enum class WorldLayout : std::uint8_t { kPerStation, kShared };
+  WorldLayout world_layout{WorldLayout::kPerStation};
+
   /// `--rt`: locked memory and SCHED_FIFO (and CPUs) for the real-time runtime's loops. Without
   /// permission the loops run as they are (the command line warns first); with `enforce`,
   /// checkRunnable refuses.

@@ -1,8 +1,9 @@
 // The real-time runtime: what runs a scenario that has a real device (or emulated ones under
 // --realtime). Three kinds of thread, none of which waits for another:
 //
-//   the world loop     (one thread) steps the Bullet world at 1 kHz against absolute deadlines
-//                      on CLOCK_MONOTONIC, and with it the simulated devices, the emulators,
+//   the world loop     (one thread) steps both stations' worlds (operator's first) at 1 kHz
+//                      against absolute deadlines on CLOCK_MONOTONIC, and with them the
+//                      simulated devices, the emulators,
 //                      the modelled human, the actions, the stations of every bench-clocked
 //                      side (simulated arms and bench-clocked real drivers: RDT, SVH, SMP, read
 //                      and written by the station that uses them), and both directions of the
@@ -206,7 +207,7 @@ void Bench::publishFrame(std::uint64_t tick, TimeNs now) noexcept {
   f.obs.device_ok = obs_.device_ok;
   std::copy(w_times_.fired.begin(), w_times_.fired.end(), f.fired.begin());
   std::copy(w_times_.ends.begin(), w_times_.ends.end(), f.ends.begin());
-  if (sample_poses_) world_->samplePoses(f.poses);
+  if (sample_poses_) view_.samplePoses(f.poses);
   frames_->publish();
 }
 
@@ -217,7 +218,7 @@ void Bench::worldLoop(const RunOptions& /*options*/, std::uint64_t ticks) noexce
     const TimeNs woke = drivers::monotonicNs();
     runtime::CycleProbe* probe = runtime::g_cycle_probe.load(std::memory_order_relaxed);
     if (probe) probe->begin(runtime::LoopKind::kWorld);
-    const TimeNs now = world_->time();
+    const TimeNs now = worldTime();
     if (k < ticks) {
       applyEmulatorFaults(now);
       threadedCycle(now);
@@ -227,8 +228,8 @@ void Bench::worldLoop(const RunOptions& /*options*/, std::uint64_t ticks) noexce
       world_done_.store(true, std::memory_order_release);
     }
     emulators_.pumpCommands(now);
-    world_->step();
-    emulators_.pump(world_->time());
+    stepWorlds();
+    emulators_.pump(worldTime());
     world_stats_.cycle(woke - deadline, drivers::monotonicNs() - woke, kPeriodNs);
     if (probe) probe->end(runtime::LoopKind::kWorld);
   }
@@ -349,9 +350,9 @@ void Bench::runRealtime(const RunOptions& options, ScenarioResult& result) {
   observer_ = options.observer;
   sample_poses_ = observer_ != nullptr;
   if (observer_) {
-    world_->preparePoseSample(sup_poses_);
+    view_.preparePoseSample(sup_poses_);
     observer_->usePoseSamples(&sup_poses_);
-    observer_->onStart(sc_, *world_, bus_);
+    observer_->onStart(sc_, view_, bus_);
   }
   openRecording(options, result);
   resolveEmulatorFaults(options);
@@ -366,7 +367,7 @@ void Bench::runRealtime(const RunOptions& options, ScenarioResult& result) {
   frames_ = std::make_unique<runtime::TripleBuffer<Frame>>(proto);
 
   emulators_.startRun();
-  emulators_.pump(world_->time());
+  emulators_.pump(worldTime());
   for (std::size_t i = 0; i < slots_.size(); ++i) {
     const ArmSlot* s = slots_[i].get();
     if (!s) continue;

@@ -4,7 +4,7 @@
 // bounded by design. Not real-time: anything may happen in onStart and onFinish; onCycle and
 // onEvent run on the loop in a lockstep run and should be cheap. A real-time run calls them
 // off the loops, from the supervisor with its sampled copy of the bus, and hands the observer
-// the world's poses instead of the world (usePoseSamples).
+// the worlds' poses instead of the worlds (usePoseSamples).
 #pragma once
 
 #include <string>
@@ -14,7 +14,7 @@
 #include "hil/scenario/scenario.hpp"
 
 namespace hil::sim {
-class World;
+class WorldView;
 struct PoseSample;
 }  // namespace hil::sim
 
@@ -23,13 +23,14 @@ namespace hil::engine {
 class RunObserver {
  public:
   virtual ~RunObserver() = default;
-  /// Real-time runs only, before onStart. From onStart's return on the world steps on another
-  /// thread and must not be read; `*poses` holds its poses at the instant of each onCycle and
-  /// onEvent call (the supervisor's sampled copy, sim::PoseSample), and still at onFinish.
-  /// Observers that do not draw the world ignore it.
+  /// Real-time runs only, before onStart. From onStart's return on the worlds step on another
+  /// thread and must not be read; `*poses` holds their poses at the instant of each onCycle and
+  /// onEvent call (the supervisor's sampled copy, sim::PoseSample, numbered as the WorldView
+  /// numbers them), and still at onFinish. Observers that do not draw the world ignore it.
   virtual void usePoseSamples(const sim::PoseSample* poses) { (void)poses; }
-  /// The bench is built, nothing has run. `world` lives until onFinish returns.
-  virtual void onStart(const scenario::Scenario& scenario, const sim::World& world,
+  /// The bench is built, nothing has run. `worlds`: both stations' worlds, one scene in the
+  /// world frame (sim::WorldView); they live until onFinish returns.
+  virtual void onStart(const scenario::Scenario& scenario, const sim::WorldView& worlds,
                        const SignalBus& bus) = 0;
   /// After every cycle's signals are updated, at simulated time t [s].
   virtual void onCycle(double t, const SignalBus& bus) = 0;

@@ -105,21 +105,21 @@ class Collector final : public sim::ShapeVisitor, public sim::ContactVisitor {
 
 }  // namespace
 
-Scene captureScene(const sim::World& world, const CaptureOptions& options) {
+Scene captureScene(const sim::WorldView& worlds, const CaptureOptions& options) {
   Scene scene;
-  Collector c(scene, options);
-  world.visitShapes(c);
-  if (options.contacts) world.visitContacts(c);
+  Collector c(scene, options);  // one collector: objects are coloured through all the worlds
+  worlds.visitShapes(c);
+  if (options.contacts) worlds.visitContacts(c);
   return scene;
 }
 
-SceneTemplate captureSceneTemplate(const sim::World& world) {
+SceneTemplate captureSceneTemplate(const sim::WorldView& worlds) {
   sim::PoseSample at;
-  world.preparePoseSample(at, 0);
-  world.samplePoses(at);
+  worlds.preparePoseSample(at, 0);
+  worlds.samplePoses(at);
   SceneTemplate t;
   Collector c(t, at);
-  world.visitShapes(c);
+  worlds.visitShapes(c);
   return t;
 }
 

@@ -1,5 +1,5 @@
 // What the renderer draws: a list of coloured primitives with their poses in the world frame W
-// (z up), contact marks, and a floor. A Scene is a value, taken from a sim::World by
+// (z up), contact marks, and a floor. A Scene is a value, taken from the worlds by
 // captureScene or written by hand (tests): it outlives the world, so a report keeps snapshots of
 // a run and renders them after the run, off the simulation loop.
 #pragma once
@@ -11,7 +11,7 @@
 #include <Eigen/Geometry>
 
 namespace hil::sim {
-class World;
+class WorldView;
 struct PoseSample;
 }  // namespace hil::sim
 
@@ -72,9 +72,10 @@ struct CaptureOptions {
   double min_contact_force{0.0};  ///< [N] drop points with less normal force
 };
 
-/// Every collision primitive of the world at its current pose (sim::World::visitShapes), with
-/// the palette's colours; parked objects are left out. Not real-time (allocates).
-[[nodiscard]] Scene captureScene(const sim::World& world, const CaptureOptions& options = {});
+/// Every collision primitive of the worlds (both stations', or one sim::World) at its current
+/// pose (sim::WorldView::visitShapes), with the palette's colours; parked objects are left out.
+/// Not real-time (allocates).
+[[nodiscard]] Scene captureScene(const sim::WorldView& worlds, const CaptureOptions& options = {});
 
 /// A world's shapes captured once (before a real-time run), to be posed later from the
 /// sim::PoseSample a world loop publishes: the report of a run whose world steps on another
@@ -84,8 +85,9 @@ struct SceneTemplate {
   std::vector<int> object;              ///< per primitive: its collision object (sample index)
   std::vector<Eigen::Isometry3d> X_OP;  ///< per primitive: its frame P in that object's frame O
 };
-/// Not real-time (allocates); reads the world, so call it while nothing steps it.
-[[nodiscard]] SceneTemplate captureSceneTemplate(const sim::World& world);
+/// Not real-time (allocates); reads the worlds, so call it while nothing steps them. The sample
+/// must come from the same view (WorldView::samplePoses).
+[[nodiscard]] SceneTemplate captureSceneTemplate(const sim::WorldView& worlds);
 /// The template at the sample's poses, with its contacts: what captureScene would have given
 /// at the instant of the sample. An invalid sample gives the template's poses, no contacts.
 [[nodiscard]] Scene poseScene(const SceneTemplate& scene, const sim::PoseSample& sample,

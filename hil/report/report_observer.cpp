@@ -81,8 +81,8 @@ struct PendingFrame {
 
 struct ReportObserver::Impl {
   ReportOptions options;
-  const sim::World* world{nullptr};
-  const sim::PoseSample* poses{nullptr};  ///< real-time runs: read these, not the world
+  sim::WorldView worlds;                  ///< both stations' (lockstep runs read them)
+  const sim::PoseSample* poses{nullptr};  ///< real-time runs: read these, not the worlds
   render::SceneTemplate shapes;           ///< real-time runs: captured at onStart
   std::string name, description;
   std::unique_ptr<SeriesStore> series;
@@ -104,7 +104,7 @@ struct ReportObserver::Impl {
     return series->addColumn(std::move(label), reduce);
   }
 
-  void setUp(const scenario::Scenario& sc, const sim::World& w, const SignalBus& bus) {
+  void setUp(const scenario::Scenario& sc, const sim::WorldView& w, const SignalBus& bus) {
     using R = SeriesStore::Reduce;
     series = std::make_unique<SeriesStore>(1.0 / options.sample_hz, options.max_points);
     const char* sides[] = {"left", "right"};
@@ -169,11 +169,13 @@ struct ReportObserver::Impl {
         const std::string arm = std::string(station) + "/" + side;
         const SignalId q = bus.find(arm + "/arm/q");
         if (!q.valid()) continue;
+        // The arm's limits from the world that holds it (its station's). A real arm has no
+        // world model: plot radians instead of the share of the range.
         std::optional<sim::ArmInfo> info;
-        try {
-          info = w.armInfo(w.arm(arm + "_panda_link0"));
-        } catch (const sim::WorldError&) {
-          // A real arm has no world model: plot radians instead of the share of the range.
+        for (const sim::World* world : w.worlds()) {
+          if (world->hasBody(arm + "_panda_link0")) {
+            info = world->armInfo(world->arm(arm + "_panda_link0"));
+          }
         }
         ChartSpec c{"joints-" + std::string(station) + "-" + side,
                     "Joint positions within limits: " + arm,
@@ -303,7 +305,7 @@ struct ReportObserver::Impl {
 
     name = sc.name;
     description = sc.description;
-    world = &w;
+    worlds = w;
     if (poses && options.render) shapes = render::captureSceneTemplate(w);
     snapshot_interval = 1.0 / options.snapshot_hz;
     next_snapshot = 0.0;
@@ -312,7 +314,7 @@ struct ReportObserver::Impl {
   }
 
   [[nodiscard]] render::Scene scene() const {
-    return poses ? render::poseScene(shapes, *poses) : render::captureScene(*world);
+    return poses ? render::poseScene(shapes, *poses) : render::captureScene(worlds);
   }
 
   void takeSnapshot(double t) {
@@ -440,9 +442,9 @@ ReportObserver::ReportObserver(ReportOptions options) : impl_(std::make_unique<I
 
 ReportObserver::~ReportObserver() = default;
 
-void ReportObserver::onStart(const scenario::Scenario& scenario, const sim::World& world,
+void ReportObserver::onStart(const scenario::Scenario& scenario, const sim::WorldView& worlds,
                              const engine::SignalBus& bus) {
-  impl_->setUp(scenario, world, bus);
+  impl_->setUp(scenario, worlds, bus);
   if (impl_->options.render) impl_->takeSnapshot(0.0);
 }
 

@@ -59,7 +59,7 @@ class ReportObserver final : public engine::RunObserver {
   ReportObserver& operator=(const ReportObserver&) = delete;
 
   void usePoseSamples(const sim::PoseSample* poses) override;
-  void onStart(const scenario::Scenario& scenario, const sim::World& world,
+  void onStart(const scenario::Scenario& scenario, const sim::WorldView& worlds,
                const engine::SignalBus& bus) override;
   void onCycle(double t, const engine::SignalBus& bus) override;
   void onEvent(const std::string& id, double t) override;
