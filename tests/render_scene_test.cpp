@@ -329,6 +329,37 @@ TEST(RenderScene, APosedTemplateIsTheSceneCapturedAtTheSamplesInstant) {
   expectSameScene(hil::render::poseScene(t, sample), after);
 }
 
+// The same over both stations' worlds (a world per station): the template and the sample come
+// from one WorldView, whose numbering runs through the operator's world, then the avatar's.
+TEST(RenderScene, APosedTemplateOfTwoStationWorldsIsTheirSceneAtTheSamplesInstant) {
+  const hil::sim::WorldDescription d = hil::sim::loadWorldFile(kFixtures + "/worlds/bimanual.yaml");
+  hil::sim::World op(hil::sim::stationWorld(d, hil::sim::Station::kOperator));
+  hil::sim::World av(hil::sim::stationWorld(d, hil::sim::Station::kAvatar));
+  const hil::sim::WorldView view(std::vector<const hil::sim::World*>{&op, &av});
+  const hil::render::SceneTemplate t = hil::render::captureSceneTemplate(view);
+  hil::sim::PoseSample sample;
+  view.preparePoseSample(sample);
+  for (int k = 0; k < 300; ++k) {
+    op.step();
+    av.step();
+  }
+  view.samplePoses(sample);
+  ASSERT_TRUE(sample.valid);
+  const Scene now = hil::render::captureScene(view);
+  expectSameScene(hil::render::poseScene(t, sample), now);
+  // Both stations are in it: the operator's arms and the avatar's, and the table.
+  int operator_parts = 0, avatar_parts = 0, tables = 0;
+  for (const Primitive& p : now.primitives) {
+    operator_parts += p.colour == palette::kOperatorArm;
+    avatar_parts += p.colour == palette::kAvatarArm;
+    tables += p.colour == palette::kTable;
+  }
+  EXPECT_GT(operator_parts, 2 * 7);
+  EXPECT_GT(avatar_parts, 2 * 7);
+  EXPECT_EQ(tables, 1);
+  EXPECT_FALSE(now.contacts.empty());  // the objects resting on the table, in the avatar's world
+}
+
 TEST(RenderScene, HeadCameraSeesTheTableMiddleAtTheImageCentre) {
   const hil::sim::World world(hil::sim::loadWorldFile(kFixtures + "/worlds/bimanual.yaml"));
   const Scene s = hil::render::captureScene(world);

@@ -169,6 +169,153 @@ TEST(SimWorld, LoadsTheBimanualWorldFile) {
   }
 }
 
+// --- a world per station (drivers/sim/README.md, "Stations") ---
+
+TEST(SimWorld, TheBimanualWorldFileSplitsIntoItsTwoStationsByTheDefaultRule) {
+  // No `station:` in the file: the assembly named operator is the operator's; the avatar's
+  // assembly, the table and the three objects are the avatar's.
+  const WorldDescription d = loadWorldFile(kFixtures + "/worlds/bimanual.yaml");
+  const WorldDescription op = stationWorld(d, Station::kOperator);
+  const WorldDescription av = stationWorld(d, Station::kAvatar);
+  ASSERT_EQ(op.assemblies.size(), 1u);
+  EXPECT_EQ(op.assemblies[0].name, "operator");
+  EXPECT_TRUE(op.objects.empty());
+  ASSERT_EQ(av.assemblies.size(), 1u);
+  EXPECT_EQ(av.assemblies[0].name, "avatar");
+  ASSERT_EQ(av.objects.size(), 4u);
+  EXPECT_EQ(av.objects[0].name, "table");
+  EXPECT_EQ(av.gravity_W, d.gravity_W);
+
+  const World whole(d), op_world(op), av_world(av);
+  EXPECT_EQ(op_world.armCount(), 2);
+  EXPECT_EQ(av_world.armCount(), 2);
+  EXPECT_TRUE(op_world.hasBody("operator/right_hand_frame"));
+  EXPECT_FALSE(op_world.hasBody("avatar/right_hand_frame"));
+  EXPECT_FALSE(op_world.hasBody("table"));
+  EXPECT_TRUE(av_world.hasBody("table"));
+  EXPECT_FALSE(av_world.hasBody("operator/left_hand_frame"));
+  // Built alone, a station's bodies are where the whole file puts them (the same frame W).
+  for (const char* link : {"operator/right_hand_frame", "operator/left_panda_link4"}) {
+    EXPECT_TRUE(op_world.pose(op_world.body(link)).isApprox(whole.pose(whole.body(link)), 1e-15))
+        << link;
+  }
+  for (const char* link : {"avatar/left_hand_frame", "can"}) {
+    EXPECT_TRUE(av_world.pose(av_world.body(link)).isApprox(whole.pose(whole.body(link)), 1e-15))
+        << link;
+  }
+}
+
+TEST(SimWorld, StationKeyPlacesABodyAndAContradictionNamesLineAndColumn) {
+  const std::string urdf = "urdf: " + kPandaFtHand + "\n";
+  const WorldDescription d = parseWorldDescription(
+      "assemblies:\n"
+      "  - " +
+          urdf + "  - {" + urdf.substr(0, urdf.size() - 1) +
+          ", name: spare, station: operator}\n"
+          "  - " +
+          urdf +
+          "    name: avatar\n"
+          "objects:\n"
+          "  - {name: handle_rest, shape: sphere, radius: 0.1, station: operator}\n"
+          "  - {name: cup, shape: sphere, radius: 0.1}\n"
+          "  - {name: plate, shape: sphere, radius: 0.1, station: avatar}\n",
+      "w.yaml", "");
+  ASSERT_EQ(d.assemblies.size(), 3u);
+  EXPECT_EQ(stationOf(d.assemblies[0]), Station::kAvatar);    // unnamed: the avatar's
+  EXPECT_EQ(stationOf(d.assemblies[1]), Station::kOperator);  // by its key
+  EXPECT_EQ(stationOf(d.assemblies[2]), Station::kAvatar);    // by its name
+  ASSERT_EQ(d.objects.size(), 3u);
+  EXPECT_EQ(stationOf(d.objects[0]), Station::kOperator);
+  EXPECT_EQ(stationOf(d.objects[1]), Station::kAvatar);
+  EXPECT_EQ(stationOf(d.objects[2]), Station::kAvatar);
+  const WorldDescription op = stationWorld(d, Station::kOperator);
+  ASSERT_EQ(op.assemblies.size(), 1u);
+  EXPECT_EQ(op.assemblies[0].name, "spare");
+  ASSERT_EQ(op.objects.size(), 1u);
+  EXPECT_EQ(op.objects[0].name, "handle_rest");
+
+  const auto error = [](const std::string& yaml) {
+    try {
+      (void)parseWorldDescription(yaml, "w.yaml", "");
+    } catch (const WorldError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no exception");
+  };
+  // "    station: avatar": the value starts in column 14 of line 4.
+  const std::string contradiction =
+      error("assemblies:\n  - " + urdf + "    name: operator\n    station: avatar\n");
+  EXPECT_NE(contradiction.find("w.yaml:4:14: the assembly 'operator' is the operator station's"),
+            std::string::npos)
+      << contradiction;
+  // "  - {name: a, shape: sphere, radius: 0.1, station: kitchen}": column 52.
+  const std::string bad_value =
+      error("objects:\n  - {name: a, shape: sphere, radius: 0.1, station: kitchen}\n");
+  EXPECT_NE(bad_value.find("w.yaml:2:52: 'station' must be operator or avatar"), std::string::npos)
+      << bad_value;
+  // A scenario names objects without their station: a name is one object.
+  const std::string twice = error(
+      "objects:\n  - {name: a, shape: sphere, radius: 0.1}\n"
+      "  - {name: a, shape: sphere, radius: 0.2, station: operator}\n");
+  EXPECT_NE(twice.find("w.yaml:3:12: object name 'a' is used twice"), std::string::npos) << twice;
+}
+
+TEST(SimWorld, AViewOfTwoWorldsNumbersTheirObjectsInOrder) {
+  const WorldDescription d = loadWorldFile(kFixtures + "/worlds/bimanual.yaml");
+  World op(stationWorld(d, Station::kOperator)), av(stationWorld(d, Station::kAvatar));
+  for (int k = 0; k < 200; ++k) {  // the arms sag on their brakes, the objects settle
+    op.step();
+    av.step();
+  }
+  PoseSample s_op, s_av, both;
+  op.preparePoseSample(s_op);
+  av.preparePoseSample(s_av);
+  const WorldView view(std::vector<const World*>{&op, &av});
+  view.preparePoseSample(both, 512);
+  op.samplePoses(s_op);
+  av.samplePoses(s_av);
+  view.samplePoses(both);
+  ASSERT_TRUE(both.valid);
+  ASSERT_EQ(both.X_WO.size(), s_op.X_WO.size() + s_av.X_WO.size());
+  for (std::size_t i = 0; i < s_op.X_WO.size(); ++i) {
+    EXPECT_TRUE(both.X_WO[i].isApprox(s_op.X_WO[i], 0.0)) << i;
+  }
+  for (std::size_t i = 0; i < s_av.X_WO.size(); ++i) {
+    EXPECT_TRUE(both.X_WO[s_op.X_WO.size() + i].isApprox(s_av.X_WO[i], 0.0)) << i;
+  }
+  // The objects resting on the table touch it; the operator's world has nothing touching.
+  EXPECT_EQ(s_op.contact_count, 0u);
+  EXPECT_GT(s_av.contact_count, 0u);
+  EXPECT_EQ(both.contact_count, s_op.contact_count + s_av.contact_count);
+
+  // Shapes: each owner's object index points at its pose in the view's sample.
+  struct Check final : ShapeVisitor {
+    const PoseSample* sample{nullptr};
+    int shapes{0}, objects_past_operator{0};
+    std::size_t operator_objects{0};
+    void shape(const ShapeOwner& owner, const ShapePrimitive&) override {
+      ++shapes;
+      ASSERT_GE(owner.object, 0);
+      ASSERT_LT(static_cast<std::size_t>(owner.object), sample->X_WO.size());
+      if (owner.name == "table") {
+        // fixtures/worlds/bimanual.yaml: the table's centre at (0.75, 0, 0.70).
+        EXPECT_TRUE(sample->X_WO[static_cast<std::size_t>(owner.object)].translation().isApprox(
+            Vector3d(0.75, 0, 0.70), 1e-12));
+      }
+      if (owner.name.starts_with("avatar/") || owner.kind == ShapeOwner::Kind::kObject) {
+        EXPECT_GE(static_cast<std::size_t>(owner.object), operator_objects) << owner.name;
+      }
+      if (owner.name.starts_with("operator/")) {
+        EXPECT_LT(static_cast<std::size_t>(owner.object), operator_objects) << owner.name;
+      }
+    }
+  } check;
+  check.sample = &both;
+  check.operator_objects = s_op.X_WO.size();
+  view.visitShapes(check);
+  EXPECT_GT(check.shapes, 4 * 8);
+}
+
 TEST(SimWorld, SameInputsGiveBitIdenticalStates) {
   auto run = [] {
     WorldDescription d = loadWorldFile(kFixtures + "/worlds/bimanual.yaml");
