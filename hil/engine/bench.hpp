@@ -2,9 +2,9 @@
 // both stations, the link, the modelled human, the signals, events and criteria) and the two
 // halves of its life, each in its own files:
 //
-//   construction  bench_build.cpp (world, stations, events, criteria) and bench_devices.cpp (one
-//                 slot's devices: simulated ones from the world, real ones from the device
-//                 registry, hil/devices/registry.hpp)
+//   construction  bench_build.cpp (a world per station, stations, events, criteria) and
+//                 bench_devices.cpp (one slot's devices: simulated ones from its station's
+//                 world, real ones from the device registry, hil/devices/registry.hpp)
 //   the loop      engine.cpp (cycle and run), actions.cpp (one function per scenario action),
 //                 bench_signals.cpp (the signal bus: handles, values, what criteria observe)
 //
