@@ -9,11 +9,10 @@ namespace {
 enum Finger : int { kThumb = 0, kIndex = 1, kMiddle = 2, kRing = 3, kPinky = 4 };
 enum GloveJoint : int { kAbduction = 0, kFlexion1 = 1, kFlexion2 = 2, kFlexion3 = 3 };
 
-// Human ranges we calibrate against [rad]: MCP/PIP flexion of a fist about 90 degrees, DIP
-// about 70, thumb opposition about 60, finger spread about 20 degrees. These are the defaults;
-// per-operator values come from a calibration file when the bench has one.
+// Human ranges we calibrate against [rad]: MCP/PIP flexion of a fist about 90 degrees, thumb
+// opposition about 60, finger spread about 20 degrees. These are the defaults; per-operator
+// values come from a calibration file when the bench has one.
 constexpr double kFlexMax = 1.5708;
-constexpr double kDipMax = 1.2217;
 constexpr double kThumbOppMax = 1.0472;
 constexpr double kSpreadMax = 0.3491;
 }  // namespace

@@ -4,7 +4,7 @@
 set -euo pipefail
 
 HIL_PACKAGES=(
-  build-essential cmake pkg-config ninja-build
+  build-essential cmake pkg-config ninja-build clang-14 libclang-rt-14-dev
   libeigen3-dev liborocos-kdl-dev liburdfdom-dev
   libbullet-dev libyaml-cpp-dev libcli11-dev
   libosmesa6-dev libpng-dev libsodium-dev

@@ -8,10 +8,14 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 #include "controllers/device_types.hpp"
 
 namespace hil::bench {
+
+/// [any unit] the start of a running minimum (its negative: of a maximum).
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
 using controllers::TimeNs;
 
@@ -75,8 +79,8 @@ struct RunningStats {
   std::uint64_t n{0};
   double mean{0};
   double m2{0};
-  double min{INFINITY};
-  double max{-INFINITY};
+  double min{kInf};
+  double max{-kInf};
   double max_abs{0};
   void add(double x) noexcept {
     ++n;

@@ -33,8 +33,6 @@ constexpr std::uint8_t kOpDataEnd = 0x0F;
 
 constexpr std::array<std::uint8_t, 8> kMagic{0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
 
-// Opcode + uint64 length in front of every record.
-constexpr std::size_t kRecordPrefix = 9;
 // Message content before its data: channel_id u16, sequence u32, log_time u64, publish_time u64.
 constexpr std::size_t kMessageFixed = 2 + 4 + 8 + 8;
 
