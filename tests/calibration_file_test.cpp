@@ -56,6 +56,45 @@ TEST(CalibrationFile, MistakesNameLineAndColumn) {
             "cal.yaml:1:7: mass must not be negative");
 }
 
+// Found by tests/fuzz/calibration_fuzz.cpp: a map where yaml-cpp expects text threw yaml-cpp's
+// own exception ("bad conversion", no file name) instead of a CalibrationFileError.
+TEST(CalibrationFile, ValuesThatAreNotTextAreErrors) {
+  const std::string good =
+      "force_bias: [0, 0, 0]\ntorque_bias: [0, 0, 0]\nmass: 1\ncom: [0, 0, 0]\n";
+  EXPECT_EQ(errorOf("sensor:\n  name: avatar/left/ft\n" + good),
+            "cal.yaml:2:3: sensor must be text");
+  EXPECT_EQ(errorOf("[a, b]: 1\n" + good), "cal.yaml:1:1: a key must be text");
+  EXPECT_EQ(errorOf(good + "residuals: {[x]: 0}\n"), "cal.yaml:5:13: a key must be text");
+}
+
+// A pose count of 1e300 was undefined behaviour (the cast to int); 2.5 was read as 2.
+TEST(CalibrationFile, PosesMustBeAWholeCount) {
+  const std::string good =
+      "force_bias: [0, 0, 0]\ntorque_bias: [0, 0, 0]\nmass: 1\ncom: [0, 0, 0]\n";
+  const std::string why = ": poses must be a whole number of poses, 0..1000000000";
+  EXPECT_EQ(errorOf(good + "poses: 1e300\n"), "cal.yaml:5:8" + why);
+  EXPECT_EQ(errorOf(good + "poses: 2.5\n"), "cal.yaml:5:8" + why);
+  EXPECT_EQ(errorOf(good + "poses: -1\n"), "cal.yaml:5:8" + why);
+  EXPECT_EQ(parseCalibrationFile(good + "poses: 1000000000\n", "cal.yaml").poses, 1000000000);
+}
+
+// Found by the fuzz target's round trip (on hand-written seeds): the writer put the sensor's name
+// into the file as it was, so a name with ": " or "#" in it, or "null", made a file that its own
+// reader refused or read differently.
+TEST(CalibrationFile, AnySensorNameRoundTrips) {
+  for (const std::string name : {"a: b", "#1", "null", "~", "- left", "tab\there", "line\nbreak",
+                                 "quote\"back\\slash", "[x]", "{y}", "caf\xC3\xA9", " padded "}) {
+    CalibrationFile f;
+    f.sensor = name;
+    const std::string text = calibrationFileText(f);
+    EXPECT_EQ(parseCalibrationFile(text, "x.yaml").sensor, name) << text;
+  }
+  // Names as the bench gives them stay as they were.
+  CalibrationFile f;
+  f.sensor = "operator/right/ft";
+  EXPECT_NE(calibrationFileText(f).find("\nsensor: operator/right/ft\n"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace hil::calibration
 

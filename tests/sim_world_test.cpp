@@ -154,6 +154,62 @@ TEST(SimWorld, WorldFileErrorsNameLineAndColumn) {
                WorldError);
 }
 
+std::string worldErrorOf(const std::string& yaml, const std::string& base_dir = "") {
+  try {
+    (void)parseWorldDescription(yaml, "w.yaml", base_dir);
+  } catch (const WorldError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+// Found by tests/fuzz/world_fuzz.cpp: a list where yaml-cpp expects text (here a key, left by a
+// stray comma in a flow map) threw yaml-cpp's own exception, which the engine does not catch.
+TEST(SimWorld, WorldFileValuesThatAreNotTextAreErrors) {
+  EXPECT_EQ(
+      worldErrorOf("objects:\n  - {name: can, shape: sphere, radius: 1, xyz: ,[0.5, 0, 0.3]}\n"),
+      "w.yaml:2:49: a key must be text");
+  EXPECT_EQ(worldErrorOf("objects:\n  - {name: [a], shape: box}\n"),
+            "w.yaml:2:12: 'name' must be text");
+  EXPECT_EQ(worldErrorOf("objects:\n  - {name: a, shape: {box: 1}}\n"),
+            "w.yaml:2:22: 'shape' must be text");
+  EXPECT_EQ(worldErrorOf("assemblies:\n  - urdf: [a.urdf]\n"), "w.yaml:2:11: 'urdf' must be text");
+}
+
+// yaml-cpp reads .nan and .inf as numbers. A NaN iteration count was undefined behaviour (the
+// cast to int), a NaN gravity or angle went into the world unchecked.
+TEST(SimWorld, WorldFileNumbersMustBeFinite) {
+  EXPECT_EQ(worldErrorOf("solver: {iterations: .nan}\n"),
+            "w.yaml:1:22: 'iterations' must be a finite number");
+  EXPECT_EQ(worldErrorOf("gravity: [0, .NaN, -9.81]\n"),
+            "w.yaml:1:14: 'gravity' must be a finite number");
+  EXPECT_EQ(worldErrorOf("objects:\n  - {name: a, shape: sphere, radius: 1, rpy: [.inf, 0, 0]}\n"),
+            "w.yaml:2:47: 'object.rpy' must be a finite number");
+  EXPECT_EQ(worldErrorOf("objects:\n  - {name: a, shape: sphere, radius: 1, mass: .inf}\n"),
+            "w.yaml:2:47: 'mass' must be a finite number");
+}
+
+TEST(SimWorld, WorldFileUrdfPathTooLongIsAnError) {
+  // A file name of 300 characters: stat() says ENAMETOOLONG, which std::filesystem::exists
+  // threw as its own exception.
+  const std::string error =
+      worldErrorOf("assemblies:\n  - urdf: " + std::string(300, 'x') + ".urdf\n", ".");
+  EXPECT_EQ(error.rfind("w.yaml:2:11: no such URDF", 0), 0u) << error;
+}
+
+TEST(SimWorld, WorldFileBoxWithAHole) {
+  // The parser read `hole` but its list of known keys refused it.
+  const WorldDescription d = parseWorldDescription(
+      "objects:\n  - {name: tube, shape: box, size: [0.026, 0.026, 0.18], hole: [0.02, 0.02, 0]}\n",
+      "w.yaml", "");
+  ASSERT_EQ(d.objects.size(), 1u);
+  EXPECT_EQ(d.objects[0].hole, Eigen::Vector2d(0.02, 0.02));
+  EXPECT_EQ(
+      worldErrorOf("objects:\n  - {name: t, shape: box, size: [0.02, 0.02, 0.1], hole: [0.03, "
+                   "0.01, 0]}\n"),
+      "w.yaml:2:58: the hole [x, y, 0] must be positive and smaller than the box in x and y");
+}
+
 TEST(SimWorld, LoadsTheBimanualWorldFile) {
   const WorldDescription d = loadWorldFile(kFixtures + "/worlds/bimanual.yaml");
   World world(d);

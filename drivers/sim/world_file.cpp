@@ -1,5 +1,6 @@
 // World files (fixtures/worlds/*.yaml) -> WorldDescription. Every error names
 // file:line:column of the offending node (YAML::Mark is 0-based; we print 1-based, as editors do).
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -24,12 +25,25 @@ class Parser {
                      std::to_string(m.column + 1) + ": " + what);
   }
 
+  // yaml-cpp reads .nan and .inf as numbers; no quantity of a world is either (a NaN angle
+  // is a NaN rotation, a NaN iteration count undefined behaviour when cast).
   double number(const YAML::Node& node, const std::string& key) const {
+    double v = 0.0;
     try {
-      return node.as<double>();
+      v = node.as<double>();
     } catch (const YAML::Exception&) {
       fail(node, "'" + key + "' must be a number");
     }
+    if (!std::isfinite(v)) fail(node, "'" + key + "' must be a finite number");
+    return v;
+  }
+
+  // yaml-cpp's as<std::string>() throws its own exception for a list, a map or nothing (a
+  // YAML::Exception, not a WorldError); every value a world names (keys, paths, names, shapes)
+  // is a scalar.
+  std::string text(const YAML::Node& node, const std::string& what) const {
+    if (!node.IsScalar()) fail(node, what + " must be text");
+    return node.Scalar();
   }
 
   Vector3d vector3(const YAML::Node& node, const std::string& key) const {
@@ -53,7 +67,7 @@ class Parser {
 
   void checkKeys(const YAML::Node& map, std::initializer_list<std::string_view> allowed) const {
     for (const auto& kv : map) {
-      const auto key = kv.first.as<std::string>();
+      const std::string key = text(kv.first, "a key");
       if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
         fail(kv.first, "unknown key '" + key + "'");
       }
@@ -153,9 +167,14 @@ class Parser {
     AssemblyDescription d;
     const YAML::Node urdf = a["urdf"];
     if (!urdf) fail(a, "assembly without 'urdf'");
-    d.urdf_path = resolve(urdf.as<std::string>());
-    if (!std::filesystem::exists(d.urdf_path)) fail(urdf, "no such URDF '" + d.urdf_path + "'");
-    if (const YAML::Node n = a["name"]) d.name = n.as<std::string>();
+    d.urdf_path = resolve(text(urdf, "'urdf'"));
+    // The error_code form: a name too long for the file system is an error here, not an
+    // exception of std::filesystem's.
+    std::error_code ec;
+    if (!std::filesystem::exists(d.urdf_path, ec)) {
+      fail(urdf, "no such URDF '" + d.urdf_path + "'" + (ec ? " (" + ec.message() + ")" : ""));
+    }
+    if (const YAML::Node n = a["name"]) d.name = text(n, "'name'");
     d.X_WR = pose(a, "assembly");
     d.surface = surface(a, d.surface);
     if (const YAML::Node q = a["initial_q"]) {
@@ -168,7 +187,7 @@ class Parser {
         for (int i = 0; i < 7; ++i) {
           v[i] = number(kv.second[static_cast<std::size_t>(i)], "initial_q");
         }
-        std::string prefix = kv.first.as<std::string>();
+        std::string prefix = text(kv.first, "an initial_q key");
         if (prefix == "none") prefix.clear();
         d.initial_q.emplace_back(prefix, v);
       }
@@ -178,16 +197,16 @@ class Parser {
 
   ObjectDescription parseObject(const YAML::Node& o) const {
     if (!o.IsMap()) fail(o, "an object is a map with 'name' and 'shape'");
-    checkKeys(o, {"name", "shape", "size", "radius", "length", "mass", "xyz", "rpy", "friction",
-                  "restitution", "rolling_friction", "spinning_friction", "contact_stiffness",
-                  "contact_damping"});
+    checkKeys(o, {"name", "shape", "size", "hole", "radius", "length", "mass", "xyz", "rpy",
+                  "friction", "restitution", "rolling_friction", "spinning_friction",
+                  "contact_stiffness", "contact_damping"});
     ObjectDescription d;
     const YAML::Node name = o["name"];
     if (!name) fail(o, "object without 'name'");
-    d.name = name.as<std::string>();
+    d.name = text(name, "'name'");
     const YAML::Node shape = o["shape"];
     if (!shape) fail(o, "object '" + d.name + "' without 'shape'");
-    const auto kind = shape.as<std::string>();
+    const std::string kind = text(shape, "'shape'");
     auto positive = [&](const char* key) {
       const YAML::Node n = o[key];
       if (!n) fail(o, "object '" + d.name + "' needs '" + key + "'");

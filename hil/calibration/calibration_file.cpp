@@ -33,11 +33,47 @@ double number(const std::string& source, const YAML::Node& node, const char* key
   }
 }
 
+// yaml-cpp's as<std::string>() throws its own exception (not a CalibrationFileError, without
+// the file's name) for a list, a map or nothing.
+std::string scalarText(const std::string& source, const YAML::Node& node, const std::string& what) {
+  if (!node.IsScalar()) fail(source, node, what + " must be text");
+  return node.Scalar();
+}
+
 controllers::Vector3d vector3(const std::string& source, const YAML::Node& node, const char* key) {
   if (!node.IsSequence() || node.size() != 3) {
     fail(source, node, std::string(key) + " must be a list of 3 numbers");
   }
   return {number(source, node[0], key), number(source, node[1], key), number(source, node[2], key)};
+}
+
+/// `s` as a YAML scalar that reads back as exactly `s`: plain where it is a name like
+/// "operator/right/ft", double-quoted otherwise. Written plain, "a: b" would be a map, "#1" a
+/// comment, "null" no text at all, and the file one that its own reader refuses.
+std::string yamlScalar(const std::string& s) {
+  const auto name_char = [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '/' ||
+           c == '_' || c == '.' || c == '+' || c == '-';
+  };
+  bool plain = !s.empty() && s.front() != '-' && s.front() != '.';
+  for (const char c : s) plain = plain && name_char(c);
+  if (plain && s != "null" && s != "Null" && s != "NULL") return s;
+  std::string out = "\"";
+  for (const char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (u < 0x20 || u == 0x7F) {
+      constexpr char kHex[] = "0123456789ABCDEF";
+      out += "\\x";
+      out += kHex[u >> 4];
+      out += kHex[u & 0xF];
+    } else {
+      out += c;  // UTF-8 (or any other byte >= 0x80) as it came
+    }
+  }
+  return out + '"';
 }
 
 void writeVector(std::ostream& out, const controllers::Vector3d& v) {
@@ -52,7 +88,7 @@ std::string calibrationFileText(const CalibrationFile& file) {
   out << std::setprecision(9);
   out << "# F/T calibration written by hil calibrate-ft: bias and the load mounted after the\n"
          "# sensor, in the sensor frame (controllers/ft_calibration.hpp has the model).\n";
-  out << "sensor: " << (file.sensor.empty() ? "unnamed" : file.sensor) << '\n';
+  out << "sensor: " << yamlScalar(file.sensor.empty() ? "unnamed" : file.sensor) << '\n';
   out << "measured_on: " << (file.simulated ? "simulation" : "device") << '\n';
   out << "force_bias: ";
   writeVector(out, c.force_bias);
@@ -89,11 +125,11 @@ CalibrationFile parseCalibrationFile(const std::string& text, const std::string&
   controllers::FtCalibration& c = file.result.calibration;
   std::set<std::string> seen;
   for (const auto& entry : root) {
-    const std::string key = entry.first.as<std::string>();
+    const std::string key = scalarText(source, entry.first, "a key");
     const YAML::Node& value = entry.second;
     seen.insert(key);
     if (key == "sensor") {
-      file.sensor = value.as<std::string>();
+      file.sensor = scalarText(source, value, "sensor");
     } else if (key == "measured_on") {
       const std::string on = value.IsScalar() ? value.Scalar() : "";
       if (on != "simulation" && on != "device") {
@@ -110,11 +146,16 @@ CalibrationFile parseCalibrationFile(const std::string& text, const std::string&
     } else if (key == "com") {
       c.com_S = vector3(source, value, "com");
     } else if (key == "poses") {
-      file.poses = static_cast<int>(number(source, value, "poses"));
+      // A count: a fraction or a number beyond int (undefined behaviour when cast) is no count.
+      const double poses = number(source, value, "poses");
+      if (poses < 0 || poses > 1e9 || poses != std::floor(poses)) {
+        fail(source, value, "poses must be a whole number of poses, 0..1000000000");
+      }
+      file.poses = static_cast<int>(poses);
     } else if (key == "residuals") {
       if (!value.IsMap()) fail(source, value, "residuals must be a mapping");
       for (const auto& r : value) {
-        const std::string k = r.first.as<std::string>();
+        const std::string k = scalarText(source, r.first, "a key");
         if (k == "rms_force")
           file.result.rms_force_residual = number(source, r.second, "rms_force");
         else if (k == "rms_torque")
