@@ -17,28 +17,13 @@
 #include <string_view>
 
 #include "hil/calibration/calibration_file.hpp"
+#include "tests/fuzz/fuzz_checks.hpp"
 
 namespace cal = hil::calibration;
 
+using hil::fuzz::check;
+
 namespace {
-
-void check(bool ok) {
-  if (!ok) std::abort();
-}
-
-/// "fuzz.yaml:L:C: ..." with L, C >= 1 and a non-empty reason.
-void checkMessage(std::string_view m) {
-  constexpr std::string_view kSource = "fuzz.yaml:";
-  check(m.substr(0, kSource.size()) == kSource);
-  m.remove_prefix(kSource.size());
-  for (int field = 0; field < 2; ++field) {
-    std::size_t digits = 0;
-    while (digits < m.size() && m[digits] >= '0' && m[digits] <= '9') ++digits;
-    check(digits > 0 && m[0] != '0' && digits < m.size() && m[digits] == ':');
-    m.remove_prefix(digits + 1);
-  }
-  check(m.size() > 1 && m[0] == ' ');
-}
 
 /// Equal to 9 significant digits (the writer's precision), 1e-300 absolute for zeros.
 bool near(double a, double b) { return std::abs(a - b) <= 1e-8 * std::abs(a) + 1e-300; }
@@ -66,7 +51,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     file = cal::parseCalibrationFile(text, "fuzz.yaml");
   } catch (const cal::CalibrationFileError& e) {
-    checkMessage(e.what());
+    hil::fuzz::checkPositionedMessage(e.what(), "fuzz.yaml", false);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "unexpected exception: %s\n", e.what());

@@ -20,15 +20,13 @@
 
 #include "drivers/device_uri.hpp"
 #include "hil/devices/registry.hpp"
+#include "tests/fuzz/fuzz_checks.hpp"
 
 namespace drivers = hil::drivers;
 namespace devices = hil::devices;
+using hil::fuzz::check;
 
 namespace {
-
-void check(bool ok) {
-  if (!ok) std::abort();
-}
 
 bool startsWith(std::string_view s, std::string_view prefix) {
   return s.substr(0, prefix.size()) == prefix;

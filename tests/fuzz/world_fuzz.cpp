@@ -22,14 +22,13 @@
 #include <string_view>
 
 #include "drivers/sim/world.hpp"
+#include "tests/fuzz/fuzz_checks.hpp"
 
 namespace sim = hil::sim;
 
-namespace {
+using hil::fuzz::check;
 
-void check(bool ok) {
-  if (!ok) std::abort();
-}
+namespace {
 
 bool finite(const Eigen::MatrixXd& m) { return m.allFinite(); }
 
@@ -47,24 +46,6 @@ void checkSurface(const sim::SurfaceParameters& s) {
   }
 }
 
-/// "fuzz.yaml: ..." or "fuzz.yaml:L:C: ..." with L, C >= 1 and a non-empty reason.
-void checkMessage(std::string_view m) {
-  constexpr std::string_view kSource = "fuzz.yaml:";
-  check(m.substr(0, kSource.size()) == kSource);
-  m.remove_prefix(kSource.size());
-  if (m.substr(0, 1) == " ") {
-    check(m.size() > 1);
-    return;
-  }
-  for (int field = 0; field < 2; ++field) {
-    std::size_t digits = 0;
-    while (digits < m.size() && m[digits] >= '0' && m[digits] <= '9') ++digits;
-    check(digits > 0 && m[0] != '0' && digits < m.size() && m[digits] == ':');
-    m.remove_prefix(digits + 1);
-  }
-  check(m.size() > 1 && m[0] == ' ');
-}
-
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -73,7 +54,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     d = sim::parseWorldDescription(text, "fuzz.yaml", HIL_FUZZ_WORLD_DIR);
   } catch (const sim::WorldError& e) {
-    checkMessage(e.what());
+    hil::fuzz::checkPositionedMessage(e.what(), "fuzz.yaml", true);
     return 0;
   } catch (const std::exception& e) {
     // Anything else escapes the engine's handler (it catches WorldError).
@@ -107,12 +88,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                 o.hole.y() < o.size.y());
         }
         break;
-      case sim::ShapeKind::kCylinder:
-        check(o.size.x() > 0.0 && o.size.y() > 0.0);
-        break;
-      case sim::ShapeKind::kSphere:
-        check(o.size.x() > 0.0);
-        break;
+      case sim::ShapeKind::kCylinder: check(o.size.x() > 0.0 && o.size.y() > 0.0); break;
+      case sim::ShapeKind::kSphere: check(o.size.x() > 0.0); break;
     }
   }
   return 0;
