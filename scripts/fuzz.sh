@@ -110,7 +110,7 @@ for t in "${TARGETS[@]}"; do
     rm -rf "$corpus"
     mv "$scratch.merged" "$corpus"
     after=$(find "$corpus" -type f | wc -l)
-    echo "fuzz: $t corpus $before -> $after inputs after merge ($(du -sk "$corpus" | cut -f1) KB)"
+    echo "fuzz: $t corpus $before -> $after inputs after merge ($(cat "$corpus"/* | wc -c) bytes)"
     if [ "$status" -ne 0 ]; then
       echo "fuzz: $t found something (exit $status): $log, build-fuzz/artifacts/$t-*" >&2
       exit 1
