@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # The libFuzzer targets of tests/fuzz/ (tests/fuzz/README.md). Builds them in build-fuzz/ with
 # clang (HIL_FUZZ=ON: ASan + UBSan + coverage; only the fuzz targets and what they link), then:
-#   scripts/fuzz.sh --replay                      every target over its committed corpus
-#                                                 (tests/fuzz/corpus/TARGET/), each input once;
-#                                                 fails on any crash, sanitizer report or
-#                                                 broken property (what CI runs)
+#   scripts/fuzz.sh --replay [TARGET...]          every target (or those named) over its
+#                                                 committed corpus (tests/fuzz/corpus/TARGET/),
+#                                                 each input once; fails on any crash,
+#                                                 sanitizer report or broken property
 #   scripts/fuzz.sh --campaign SECONDS [TARGET..]  a campaign per target (all when none named),
 #                                                 SECONDS each, from the committed corpus into a
 #                                                 scratch one, then merged back (-merge=1) into
@@ -43,7 +43,10 @@ declare -A TIMEOUT=([scenario_fuzz]=10 [calibration_fuzz]=10 [world_fuzz]=10)
 
 mode="${1:-}"
 case "$mode" in
-  --replay | --build) shift ;;
+  --replay | --build)
+    shift
+    if (($#)); then TARGETS=("$@"); fi
+    ;;
   --campaign)
     seconds="${2:-}"
     if ! [[ "$seconds" =~ ^[0-9]+$ ]] || [ "$seconds" -eq 0 ]; then
@@ -54,7 +57,7 @@ case "$mode" in
     if (($#)); then TARGETS=("$@"); fi
     ;;
   *)
-    echo "usage: scripts/fuzz.sh --replay | --campaign SECONDS [TARGET...] | --build" >&2
+    echo "usage: scripts/fuzz.sh --replay [TARGET...] | --campaign SECONDS [TARGET...] | --build" >&2
     exit 2
     ;;
 esac
@@ -82,6 +85,10 @@ for t in "${TARGETS[@]}"; do
   opts=(-max_len="${MAX_LEN[$t]}" -timeout="${TIMEOUT[$t]:-5}" -rss_limit_mb=2048
     -artifact_prefix="build-fuzz/artifacts/$t-")
   if [ "$mode" = "--replay" ]; then
+    if [ ! -d "$corpus" ]; then
+      echo "fuzz: $t has no committed corpus ($corpus)" >&2
+      exit 1
+    fi
     n=$(find "$corpus" -type f | wc -l)
     start=$(now)
     # -runs=0: run every input of the corpus once, fuzz nothing.
