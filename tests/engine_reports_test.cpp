@@ -257,12 +257,15 @@ struct Json {
   double n{0};
   std::string s;
   std::vector<Json> a;
-  std::vector<std::pair<std::string, Json>> o;
+  // An object's members in order: keys[i] names values[i] (two vectors, because a pair holding
+  // the type being defined is not a complete type yet).
+  std::vector<std::string> keys;
+  std::vector<Json> values;
 
   const Json& operator[](const std::string& key) const {
     if (kind != Kind::object) throw std::runtime_error("not an object, looking for " + key);
-    for (const auto& [k, v] : o) {
-      if (k == key) return v;
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+      if (keys[i] == key) return values[i];
     }
     throw std::runtime_error("no key " + key);
   }
@@ -371,7 +374,8 @@ class JsonParser {
         std::string key = string();
         ws();
         if (s_[i_++] != ':') fail("expected ':'");
-        v.o.emplace_back(std::move(key), value());
+        v.keys.push_back(std::move(key));
+        v.values.push_back(value());
         ws();
         if (s_[i_] == ',') {
           ++i_;

@@ -141,13 +141,10 @@ class ArmBenchSink final : public drivers::CycleSink {
   std::uint64_t contact_at_rest_cycles{0};
   std::uint64_t not_ok_reads_{0};
   std::array<double, 7> q_start_{};
-  std::array<double, 7> margin_min_{kInf, kInf, kInf, kInf,
-                                    kInf, kInf, kInf};
+  std::array<double, 7> margin_min_{kInf, kInf, kInf, kInf, kInf, kInf, kInf};
   std::array<JointLimitMargin, 7> margin_worst_{};
-  std::array<double, 7> q_seen_min_{kInf, kInf, kInf, kInf,
-                                    kInf, kInf, kInf};
-  std::array<double, 7> q_seen_max_{-kInf, -kInf, -kInf, -kInf,
-                                    -kInf, -kInf, -kInf};
+  std::array<double, 7> q_seen_min_{kInf, kInf, kInf, kInf, kInf, kInf, kInf};
+  std::array<double, 7> q_seen_max_{-kInf, -kInf, -kInf, -kInf, -kInf, -kInf, -kInf};
   RobotMode mode_start_{RobotMode::kOther};
   RobotMode mode_end_{RobotMode::kOther};
   ArmErrors errors_start_;
