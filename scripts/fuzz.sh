@@ -14,24 +14,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# Not in scripts/deps.sh: only this script needs clang and its runtime libraries (libFuzzer,
-# the sanitizers).
-FUZZ_PACKAGES=(clang-14 libclang-rt-14-dev)
-bash scripts/deps.sh
-missing=()
-for p in "${FUZZ_PACKAGES[@]}"; do
-  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
-    missing+=("$p")
-  fi
-done
-if ((${#missing[@]})); then
-  echo "fuzz: installing ${missing[*]}"
-  SUDO=""
-  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
-  export DEBIAN_FRONTEND=noninteractive
-  $SUDO apt-get update -qq
-  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
-fi
+bash scripts/deps.sh  # clang 14 and its runtime libraries (libFuzzer, the sanitizers) too
 
 TARGETS=(fci_fuzz link_udp_fuzz rdt_fuzz scenario_fuzz smp_fuzz svh_fuzz uri_fuzz
   calibration_fuzz world_fuzz)

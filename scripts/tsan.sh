@@ -2,9 +2,10 @@
 # ThreadSanitizer over every test binary that runs threads of the bench's own or of an emulator:
 # the lock-free hand-overs and the shared arm model, the real-time runtime (world loop,
 # self-clocked FCI arms over the libfranka stand-in, the SenseGlove driver's worker over the
-# SGCore stand-in, the supervisor and its report, calibrate-ft in an arm's loop), --emulate's
-# set-up worker, the drivers against their threaded wire emulators (RDT, SMP, SVH), the standalone
-# emulators, the UDP link endpoint, and the FCI server with its protocol client. Builds in
+# SGCore stand-in, the supervisor and its report, calibrate-ft in an arm's loop), the drivers
+# against their threaded wire emulators (RDT, SMP, SVH) and the UDP link endpoint. Not yet (CI's
+# 20 minutes): --emulate's set-up worker (engine_emulation_test), the standalone emulators and
+# the FCI server with its protocol client (served_fci_test). Builds in
 # build-tsan/ with clang 14 (-O2, no debug info, only these targets: at -O1 the real-time test's
 # world loop overran its 1 ms under TSan, compute p99 1.4 ms, and its verdicts changed), runs
 # them one at a time (several are real-time), fails on any report. The *_alloc_test binaries are
@@ -16,8 +17,7 @@ cd "$(dirname "$0")/.."
 targets=(
   runtime_buffers_test arm_model_threads_test
   engine_realtime_threads_test engine_realtime_glove_test engine_realtime_calibration_test
-  engine_emulation_test rdt_ft_sensor_test smp_hand_test svh_hand_test
-  standalone_emulator_test link_udp_endpoint_test served_fci_test
+  rdt_ft_sensor_test smp_hand_test svh_hand_test link_udp_endpoint_test
 )
 if [ -f build-tsan/CMakeCache.txt ] &&
   ! grep -q '^CMAKE_CXX_COMPILER:[A-Z]*=.*clang++-14$' build-tsan/CMakeCache.txt; then

@@ -160,19 +160,35 @@ DeviceInstance makeSvh(const DeviceContext& c) {
   return svhDriver(c, std::move(cfg));
 }
 
+/// The simulated hand of kind `kind` behind an emulated hand's wire, from the slot's `sim` hand.
+std::unique_ptr<sim::SimHand> handTwin(const DeviceContext& c, sim::SimHandConfig::Kind kind) {
+  sim::SimHandConfig twin_cfg = c.sim_hand;
+  twin_cfg.kind = kind;
+  return std::make_unique<sim::SimHand>(*c.world, c.name + " (emulated)", twin_cfg);
+}
+
+/// An emulated hand as the bench owns it: the driver `d`, its emulator (pumped by the bench)
+/// and the twin the emulator reads, destroyed in that order.
+template <typename Emulator>
+DeviceInstance withHandEmulator(const DeviceContext& c, DeviceInstance d,
+                                std::unique_ptr<sim::SimHand> twin,
+                                std::unique_ptr<Emulator> emulator) {
+  c.emulators->add(*emulator);
+  d.twin = std::move(twin);
+  d.emulator = std::make_unique<OwnedEmulator<Emulator>>(std::move(emulator));
+  return d;
+}
+
 /// The driver against an SvhEmulator on a pseudo-terminal, its channels moved by a simulated
-/// SVH. The scenario's device path is replaced by the emulator's pty. Homing needs no stepping
-/// world: the twin starts open (q = 0), and the stretch between the open soft limit and the
-/// hard stop, which the SimHand does not have, is the channel physics' own (emulation.hpp), so
-/// the driver finds its hard stops while the world stands still during set-up.
+/// SVH. The scenario's device path is replaced by the emulator's pty. The driver homes at
+/// configure, before the world moves: the channel physics model the channels themselves while
+/// it stands still and end where the twin starts, at its idle positions (emulation.hpp).
 DeviceInstance makeSvhEmulated(const DeviceContext& c) {
   if (const std::string why = validateSvh(c.uri); !why.empty()) refuse(c, why);
   drivers::SvhHandConfig cfg;
   cfg.uri = c.uri;
   if (!c.open) return svhDriver(c, std::move(cfg));
-  sim::SimHandConfig twin_cfg = c.sim_hand;
-  twin_cfg.kind = sim::SimHandConfig::Kind::kSvh;
-  auto twin = std::make_unique<sim::SimHand>(*c.world, c.name + " (emulated)", twin_cfg);
+  auto twin = handTwin(c, sim::SimHandConfig::Kind::kSvh);
   drivers::svh::SvhEmulatorConfig ec;
   ec.pumped = true;
   ec.physics = std::make_unique<SimHandChannelPhysics>(*twin, *c.world);
@@ -185,11 +201,7 @@ DeviceInstance makeSvhEmulated(const DeviceContext& c) {
   // nothing was sent for the whole timeout, as before the driver would give up.
   cfg.min_command_interval = 0;
   cfg.feedback_poll_interval = cfg.timeout / 2;
-  c.emulators->add(*emulator);
-  DeviceInstance d = svhDriver(c, std::move(cfg));
-  d.twin = std::move(twin);
-  d.emulator = std::make_unique<OwnedEmulator<drivers::svh::SvhEmulator>>(std::move(emulator));
-  return d;
+  return withHandEmulator(c, svhDriver(c, std::move(cfg)), std::move(twin), std::move(emulator));
 }
 
 // --- hands of SMP modules over SocketCAN -----------------------------------------------------
@@ -246,9 +258,7 @@ DeviceInstance makeSmpEmulated(const DeviceContext& c) {
   cfg.uri = c.uri;
   if (!c.open) return smpDriver(c, std::move(cfg));
   // An SMP hand is an SIH (5 modules) whichever side it is on.
-  sim::SimHandConfig twin_cfg = c.sim_hand;
-  twin_cfg.kind = sim::SimHandConfig::Kind::kSih;
-  auto twin = std::make_unique<sim::SimHand>(*c.world, c.name + " (emulated)", twin_cfg);
+  auto twin = handTwin(c, sim::SimHandConfig::Kind::kSih);
   drivers::smp::SmpEmulatorConfig ec;
   ec.pumped = true;
   ec.first_module = parsed.uri.first_module;
@@ -261,11 +271,7 @@ DeviceInstance makeSmpEmulated(const DeviceContext& c) {
   // The driver's rate limit runs on the wall clock (emulation.hpp): the station's 100 Hz hand
   // period keeps the bus budget in simulated time.
   cfg.min_command_interval = 0;
-  c.emulators->add(*emulator);
-  DeviceInstance d = smpDriver(c, std::move(cfg));
-  d.twin = std::move(twin);
-  d.emulator = std::make_unique<OwnedEmulator<drivers::smp::SmpEmulator>>(std::move(emulator));
-  return d;
+  return withHandEmulator(c, smpDriver(c, std::move(cfg)), std::move(twin), std::move(emulator));
 }
 
 void smpFigures(const drivers::Device& driver, std::vector<WireFigure>& out) {
