@@ -102,15 +102,18 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
     target_link_libraries(${name} PRIVATE "$<LINK_LIBRARY:WHOLE_ARCHIVE,hil_alloc_counter>")
   endif()
   set(locks "")
+  set(label unit)
   if(name STREQUAL "engine_emulation_test")
     set(locks RESOURCE_LOCK emulated_scenario_ports)
   elseif(name MATCHES "^engine_realtime_" OR name STREQUAL "served_fci_test")
     # Real time on the wall clock: a test beside it on a 2-core machine steals its deadlines
-    # (served_fci_test: a client that answers each 1 ms state before the next step).
+    # (served_fci_test: a client that answers each 1 ms state before the next step). Label
+    # `realtime`: scripts/test.sh runs these when nothing else runs, not even a build.
     set(locks RUN_SERIAL TRUE)
+    set(label realtime)
   endif()
   gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                       PROPERTIES LABELS unit ${locks} ${sanitizer_env} DISCOVERY_TIMEOUT 60)
+                       PROPERTIES LABELS ${label} ${locks} ${sanitizer_env} DISCOVERY_TIMEOUT 60)
 endforeach()
 
 # Shell-level tests of the hil command (exit codes, --help, --version).
@@ -131,10 +134,10 @@ set_tests_properties(cli.emulated_scenarios PROPERTIES RESOURCE_LOCK
 # hil bench runs the real drivers against emulator threads with the drivers' 100 ms no-reply
 # timeout on the wall clock; next to another test on a 2-core machine the emulator thread can
 # be starved that long (seen: 51 cycles reported disconnected). It runs alone.
-set_tests_properties(cli.bench PROPERTIES RUN_SERIAL TRUE)
+set_tests_properties(cli.bench PROPERTIES RUN_SERIAL TRUE LABELS realtime)
 # The same drivers against `hil emulate` in another process, whose 1 kHz world must not be
 # starved either.
-set_tests_properties(cli.emulate PROPERTIES RUN_SERIAL TRUE TIMEOUT 900)
+set_tests_properties(cli.emulate PROPERTIES RUN_SERIAL TRUE TIMEOUT 900 LABELS realtime)
 
 if(HIL_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
@@ -156,7 +159,7 @@ if(HIL_BUILD_BENCHMARKS)
              WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
     set_tests_properties(bench_smoke.${name} PROPERTIES LABELS bench_smoke)
     if(name STREQUAL "realtime_bench")
-      set_tests_properties(bench_smoke.${name} PROPERTIES RUN_SERIAL TRUE)
+      set_tests_properties(bench_smoke.${name} PROPERTIES RUN_SERIAL TRUE LABELS realtime)
     endif()
   endforeach()
 endif()

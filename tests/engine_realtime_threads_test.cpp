@@ -211,13 +211,13 @@ TEST_F(RealtimeFci, TheShippedAvatarPushScenarioPassesAgainstTheStandIn) {
 
 // The whole avatar station behind real drivers against emulators of one world, in real time:
 // both arms self-clocked over the stand-in, each on its own thread; both wrist sensors over
-// RDT on loopback UDP; the left hand (SIH) over SMP on a socket pair (tests/data/realtime/
-// avatar-{sim,real}.yaml). The run takes the wall time it simulates (within 5 %) and gives its
-// all-simulated twin's verdicts, with every real device answering. (The right hand, an SVH, is
-// left out: with it behind its driver over the pty, a SCHED_IDLE CPU load beside the run stalls
-// the world loop for good (3 of 3 runs), while without the load it passes (2 of 2) and without
-// the SVH it passes under the same load (3 of 3): not understood yet, README "Real time". The
-// SVH under --emulate in lockstep is tested by cli.emulated_scenarios.)
+// RDT on loopback UDP; the left hand (SIH) over SMP on a socket pair, the right hand (SVH) over
+// its serial protocol on a pseudo-terminal (tests/data/realtime/avatar-{sim,real}.yaml). The
+// run takes the wall time it simulates (within 5 %) and gives its all-simulated twin's verdicts,
+// with every real device answering and no arm loop ended by an error. Like every real-time test
+// it needs a machine that is not saturated: on this project's 2-core VM a CPU load beside it,
+// even under SCHED_IDLE, stalls single threads for 10-50 ms (README "Real time"), so CTest runs
+// it alone, with nothing building beside it (label `realtime`, scripts/test.sh).
 TEST_F(RealtimeFci, TheWholeAvatarStationGivesItsTwinsVerdictsInRealTime) {
   const scenario::Scenario sim = load("tests/data/realtime/avatar-sim.yaml");
   const scenario::Scenario real = load("tests/data/realtime/avatar-real.yaml");
@@ -229,6 +229,7 @@ TEST_F(RealtimeFci, TheWholeAvatarStationGivesItsTwinsVerdictsInRealTime) {
   ASSERT_NO_THROW(checkRunnable(real, options));
   const ScenarioResult r = runScenario(real, options);
   ASSERT_TRUE(r.completed) << r.error;
+  EXPECT_TRUE(r.error.empty()) << r.error;
   EXPECT_GT(r.wall_s, 8.0 * 0.95);
   EXPECT_LT(r.wall_s, 8.0 * 1.05 + 2.0);
   EXPECT_GT(figure(r, "loop_avatar_left_arm_cycles"), 7'500.0);
