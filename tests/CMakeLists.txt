@@ -45,6 +45,14 @@ if(HIL_SANITIZE)
       "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/lsan.supp")
 endif()
 
+# Tests that need nothing but the controllers (and the runtime's buffers), or nothing but the
+# drivers: linked lean (below), they are the sanitizer builds' cheap subset.
+set(HIL_LEAN_CONTROLLER_TESTS runtime_buffers_test arm_model_threads_test arm_model_test
+    avatar_arm_controller_test operator_arm_controller_test filters_test hand_mapping_test
+    limit_avoidance_test ft_calibration_test)
+set(HIL_LEAN_DRIVER_TESTS rdt_protocol_test svh_protocol_test smp_protocol_test device_uri_test
+    rdt_ft_sensor_test svh_hand_test smp_hand_test)
+
 file(GLOB HIL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(src IN LISTS HIL_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)
@@ -60,11 +68,17 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
     continue()  # links the SGCore stand-in, which would clash with the real SDK
   endif()
   add_executable(${name} ${src})
-  if(name STREQUAL "runtime_buffers_test" OR name STREQUAL "arm_model_threads_test")
-    # Lean: only what they test, so the ThreadSanitizer build of scripts/tsan.sh (in CI) compiles
-    # the controllers and nothing above them.
+  if(name IN_LIST HIL_LEAN_CONTROLLER_TESTS)
+    # Lean: only what they test, so the sanitizer builds (scripts/tsan.sh, scripts/asan.sh, in
+    # CI) compile the controllers and nothing above them.
     target_link_libraries(${name} PRIVATE hil::runtime hil::controllers GTest::gtest
                           GTest::gtest_main hil_warnings)
+    target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+    target_compile_definitions(${name} PRIVATE HIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  elseif(name IN_LIST HIL_LEAN_DRIVER_TESTS)
+    # The drivers (and their wire emulators) alone, for the same reason.
+    target_link_libraries(${name} PRIVATE hil::drivers GTest::gtest GTest::gtest_main
+                          hil_warnings)
     target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
     target_compile_definitions(${name} PRIVATE HIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   elseif(name MATCHES "^link_udp_")
