@@ -91,7 +91,7 @@ hil_library(hil_scenario scenario
 # The parser reads a scenario's F/T calibration files (calibration: FILE) as the engine gets them.
 target_link_libraries(hil_scenario PUBLIC hil::devices hil::calibration PRIVATE yaml-cpp)
 
-hil_library(hil_record record record/mcap_writer.cpp record/recorder.cpp)
+hil_library(hil_record record record/mcap_writer.cpp record/recorder.cpp record/scene.cpp)
 target_link_libraries(hil_record PUBLIC hil::scenario hil::util)
 
 # The link over UDP: libsodium (Debian's libsodium-dev) for XChaCha20-Poly1305 and random bytes.
@@ -108,6 +108,7 @@ hil_library(hil_engine engine
   engine/bench_build.cpp
   engine/bench_devices.cpp
   engine/bench_signals.cpp
+  engine/bench_scene.cpp
   engine/actions.cpp
   engine/engine.cpp
   engine/realtime.cpp

@@ -289,6 +289,18 @@ struct PoseSample {
   std::size_t contact_count{0};
   bool valid{false};  ///< false: the world's objects changed since preparation (nothing sampled)
 };
+/// Where a named body's frame (a URDF link, a world-file object) is in a PoseSample: the
+/// collision object it rides on and its fixed place in that object's frame, so that a reader of
+/// samples (a recording of the scene) poses every link as X_WB = X_WO * X_OB without the world.
+struct BodyAnchor {
+  std::string name;  ///< as body() knows it, e.g. "avatar/right_panda_link3", "cube"
+  /// The collision object (PoseSample::X_WO index) that carries the frame; -1 for a body without
+  /// one (a link with no collision geometry of its own group, e.g. a static root link).
+  int object{-1};
+  Isometry3d X_OB{Isometry3d::Identity()};  ///< the body's frame in that object's frame
+  Isometry3d X_WB{Isometry3d::Identity()};  ///< the body's frame in W now (pose())
+  bool moving{false};  ///< an arm link or a dynamic or kinematic object; static parts never move
+};
 // --- end shapes for rendering ----------------------------------------------------------------
 
 // --- the world ------------------------------------------------------------------------------
@@ -423,6 +435,8 @@ class World {
   void preparePoseSample(PoseSample& sample, std::size_t max_contacts = 256) const;
   /// Real-time: fills a prepared sample with the poses and contacts after the last step.
   void samplePoses(PoseSample& sample) const noexcept;
+  /// Every named body in body() order with its anchor in a pose sample. Configuration time.
+  [[nodiscard]] std::vector<BodyAnchor> bodyAnchors() const;
   // --- end shapes for rendering ---
 
  private:
@@ -450,6 +464,8 @@ class WorldView {
   void preparePoseSample(PoseSample& sample, std::size_t max_contacts = 256) const;
   /// Real-time: as World::samplePoses, every world into its range of the sample.
   void samplePoses(PoseSample& sample) const noexcept;
+  /// As World::bodyAnchors, world after world, objects numbered through the worlds.
+  [[nodiscard]] std::vector<BodyAnchor> bodyAnchors() const;
 
  private:
   std::vector<const World*> worlds_;

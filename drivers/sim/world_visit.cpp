@@ -255,6 +255,29 @@ void World::Impl::samplePoses(PoseSample& sample, std::size_t first_object) cons
   }
 }
 
+std::vector<BodyAnchor> World::bodyAnchors() const {
+  std::vector<BodyAnchor> out;
+  out.reserve(impl_->bodies.size());
+  for (std::size_t i = 0; i < impl_->bodies.size(); ++i) {
+    const Impl::BodyEntry& b = impl_->bodies[i];
+    const btCollisionObject* o = b.object;
+    if (b.kind == Impl::BodyKind::kArmLink) {
+      const btMultiBody& mb = *impl_->arms[static_cast<std::size_t>(b.arm)].mb;
+      o = b.link < 0 ? mb.getBaseCollider() : mb.getLink(b.link).m_collider;
+    }
+    BodyAnchor a;
+    a.name = b.name;
+    a.X_WB = pose(BodyId{static_cast<int>(i)});
+    a.moving = b.kind != Impl::BodyKind::kStatic;
+    if (o && o->getWorldArrayIndex() >= 0) {
+      a.object = o->getWorldArrayIndex();
+      a.X_OB = toEigen(o->getWorldTransform()).inverse() * a.X_WB;
+    }
+    out.push_back(std::move(a));
+  }
+  return out;
+}
+
 // --- several worlds as one scene ---
 
 void WorldView::visitShapes(ShapeVisitor& visitor) const {
@@ -277,6 +300,19 @@ void WorldView::preparePoseSample(PoseSample& sample, std::size_t max_contacts) 
   sample.contacts.assign(max_contacts, ContactPointInfo{});
   sample.contact_count = 0;
   sample.valid = false;
+}
+
+std::vector<BodyAnchor> WorldView::bodyAnchors() const {
+  std::vector<BodyAnchor> out;
+  int first = 0;
+  for (const World* w : worlds_) {
+    for (BodyAnchor& a : w->bodyAnchors()) {
+      if (a.object >= 0) a.object += first;
+      out.push_back(std::move(a));
+    }
+    first += static_cast<int>(w->impl_->collisionObjectCount());
+  }
+  return out;
 }
 
 void WorldView::samplePoses(PoseSample& sample) const noexcept {

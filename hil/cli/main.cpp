@@ -55,6 +55,12 @@ int main(int argc, char** argv) {
                       "write JUnit XML (a suite per scenario, a case per criterion)");
   run_cmd->add_option("--json", run_opts.json, "write the same as JSON, with the figures");
   run_cmd->add_option("--record", run_opts.record_dir, "write every signal to DIR/<scenario>.mcap");
+  run_cmd
+      ->add_option("--scene-rate", run_opts.scene_rate_hz,
+                   "with --record: the scene for Foxglove's 3D panel (links' and objects' poses, "
+                   "contacts; the URDFs attached) at HZ, a whole number of 1 ms ticks apart "
+                   "(default 50; 0: signals only)")
+      ->check(CLI::Range(0.0, 1000.0));
   run_cmd->add_option("--report", run_opts.report_dir,
                       "write an HTML report: DIR/<scenario>.html and DIR/index.html");
   run_cmd

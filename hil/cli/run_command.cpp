@@ -67,6 +67,7 @@ int runCommand(const RunCommandOptions& options, std::ostream& out, std::ostream
 
   RunOptions run_options;
   run_options.record_dir = options.record_dir;
+  run_options.scene_rate_hz = options.scene_rate_hz;
   run_options.realtime = options.realtime;
   run_options.stop = &stopRequested;
   run_options.emulate = options.emulate;

@@ -18,6 +18,7 @@ struct RunCommandOptions {
   std::string junit;               ///< JUnit XML file to write, or empty
   std::string json;                ///< JSON file to write, or empty
   std::string record_dir;          ///< MCAP recordings, one per scenario, or empty
+  double scene_rate_hz{50.0};      ///< the recordings' scene (Foxglove 3D) [Hz]; 0: none
   std::string report_dir;          ///< HTML report: a page per scenario + index.html, or empty
   double realtime{0.0};            ///< 0 as fast as possible; else the pace factor
   unsigned jobs{1};

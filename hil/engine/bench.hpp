@@ -43,6 +43,7 @@
 #include "hil/engine/stations.hpp"
 #include "hil/link/in_process_link.hpp"
 #include "hil/record/recorder.hpp"
+#include "hil/record/scene.hpp"
 #include "hil/runtime/loop_stats.hpp"
 #include "hil/runtime/spsc_queue.hpp"
 #include "hil/runtime/triple_buffer.hpp"
@@ -345,6 +346,13 @@ class Bench final : public Resolver {
   void record(std::uint64_t tick, TimeNs now, const SignalBus& bus) noexcept;
   void openRecording(const RunOptions& options, ScenarioResult& result);
   void closeRecording(ScenarioResult& result);
+  // The scene in the recording (bench_scene.cpp): set up before the run (the URDFs as
+  // attachments, the frames, the shapes at t = 0), then posed from a pose sample at the scene
+  // rate. Real-time; a failed write stops the recording as a signal's does.
+  void openScene(const RunOptions& options);
+  void recordScene(TimeNs now, const sim::PoseSample& sample) noexcept;
+  /// Real-time runs, supervisor: writes the scene samples the world loop queued.
+  void drainScene() noexcept;
   void resolveEmulatorFaults(const RunOptions& options);
   void applyEmulatorFaults(TimeNs now) noexcept;
 
@@ -410,6 +418,22 @@ class Bench final : public Resolver {
   // The first write that failed stops the recording (a full disk does not empty itself); the
   // run goes on. NaN: none failed [s].
   double recording_failed_at_{std::numeric_limits<double>::quiet_NaN()};
+  std::unique_ptr<record::SceneRecorder> scene_;
+  std::uint64_t scene_period_{0};  // [ticks] between scene samples (0: no scene)
+  struct SceneFrame {
+    std::size_t object{0};                    // PoseSample::X_WO index
+    Isometry3d X_OF{Isometry3d::Identity()};  // the frame in that collision object's frame
+  };
+  std::vector<SceneFrame> scene_frames_;              // the moving frames, SceneRecorder's order
+  std::vector<record::ScenePose> scene_poses_;        // sized once
+  std::vector<record::SceneContact> scene_contacts_;  // sized once
+  sim::PoseSample scene_sample_;                      // lockstep runs: sampled at the scene rate
+  // Real-time runs: the world loop's samples at the scene rate, to the supervisor (realtime.cpp).
+  static constexpr std::uint32_t kSceneRing = 8;  // slots: 160 ms of a supervisor's lag at 50 Hz
+  std::vector<sim::PoseSample> scene_ring_;
+  std::vector<TimeNs> scene_ring_t_;                               // each slot's instant
+  runtime::SpscQueue<std::uint32_t, 16> scene_free_, scene_full_;  // slot indices
+  std::uint64_t scene_samples_lost_{0};  // world loop: scene ticks without a free slot
   LinkSignals link_up_sig_, link_down_sig_;
 
   std::vector<EventState> events_;

@@ -128,6 +128,7 @@ void Bench::openRecording(const RunOptions& options, ScenarioResult& result) {
     record_handles_.push_back(
         recorder_->addSignal(info.name, info.size, info.unit, info.description));
   }
+  openScene(options);
   result.recording = path;
 }
 
@@ -138,7 +139,7 @@ void Bench::closeRecording(ScenarioResult& result) {
     // last complete chunk (the writer flushes each chunk whole).
     result.recording_error =
         "the recording stopped at t = " + util::fixedNumber(recording_failed_at_, 3) +
-        " s: " + recorder_->error();
+        " s: " + (recorder_->error().empty() && scene_ ? scene_->error() : recorder_->error());
     recorder_->abandon();
     return;
   }
@@ -210,6 +211,10 @@ void Bench::run(const RunOptions& options, ScenarioResult& result) {
     applyDeviceSettings();
     if (observer_) observer_->onCycle(static_cast<double>(now) * 1e-9, bus_);
     record(k, now, bus_);
+    if (scene_ && k % scene_period_ == 0) {
+      view_.samplePoses(scene_sample_);
+      recordScene(now, scene_sample_);
+    }
     if (emulated) emulators_.pumpCommands(now);  // the cycle's commands reach the sim devices
     stepWorlds();
     if (emulated) emulators_.pump(worldTime());  // the new instant's records and states

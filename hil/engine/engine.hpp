@@ -53,6 +53,10 @@ class SetupError : public std::runtime_error {
 struct RunOptions {
   /// Write `<record_dir>/<scenario name>.mcap` with every signal; empty: no recording.
   std::string record_dir;
+  /// With record_dir: how often the scene (links', objects' poses and contacts as Foxglove's
+  /// FrameTransforms and SceneUpdate) is recorded [Hz], rounded to a whole number of 1 ms
+  /// ticks; 0: no scene (signals only, no URDF attachments). `hil run --scene-rate`.
+  double scene_rate_hz{50.0};
   /// 0: as fast as the CPU allows; otherwise pace to the wall clock, `realtime` simulated
   /// seconds per wall second (1 = real time), with absolute deadlines.
   double realtime{0.0};

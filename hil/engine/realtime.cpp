@@ -209,6 +209,16 @@ void Bench::publishFrame(std::uint64_t tick, TimeNs now) noexcept {
   std::copy(w_times_.ends.begin(), w_times_.ends.end(), f.ends.begin());
   if (sample_poses_) view_.samplePoses(f.poses);
   frames_->publish();
+  if (scene_ && tick % scene_period_ == 0) {
+    std::uint32_t i = 0;
+    if (scene_free_.pop(i)) {
+      view_.samplePoses(scene_ring_[i]);
+      scene_ring_t_[i] = now;
+      (void)scene_full_.push(i);  // cannot be full: the ring has fewer slots than the queue
+    } else {
+      ++scene_samples_lost_;
+    }
+  }
 }
 
 void Bench::worldLoop(const RunOptions& /*options*/, std::uint64_t ticks) noexcept {
@@ -303,6 +313,16 @@ void Bench::superviseFrame(const Frame& f) noexcept {
     }
   }
   record(f.tick, f.now, sup_bus_);
+  drainScene();
+}
+
+void Bench::drainScene() noexcept {
+  // The world loop's pose samples at the scene rate, in order, each handed back once written.
+  std::uint32_t i = 0;
+  while (scene_full_.pop(i)) {
+    recordScene(scene_ring_t_[i], scene_ring_[i]);
+    (void)scene_free_.push(i);  // cannot be full: the ring has fewer slots than the queue
+  }
 }
 
 CriterionResult Bench::devicesAnswered() const {
@@ -355,6 +375,18 @@ void Bench::runRealtime(const RunOptions& options, ScenarioResult& result) {
     observer_->onStart(sc_, view_, bus_);
   }
   openRecording(options, result);
+  if (scene_) {
+    // The scene's pose samples travel in a ring of their own, not in the frames: the
+    // supervisor skips frames when it falls behind, and a skipped frame would lose the scene's
+    // instant. The world loop takes a free slot at each scene tick (none free: the sample is
+    // lost and counted, the loop never waits), the supervisor writes it and frees it.
+    scene_ring_.resize(kSceneRing);
+    scene_ring_t_.assign(kSceneRing, 0);
+    for (std::uint32_t i = 0; i < kSceneRing; ++i) {
+      view_.preparePoseSample(scene_ring_[i], scene_contacts_.size());
+      (void)scene_free_.push(i);
+    }
+  }
   resolveEmulatorFaults(options);
   const std::uint64_t ticks = static_cast<std::uint64_t>(std::llround(sc_.duration * 1000.0));
 
@@ -450,6 +482,7 @@ void Bench::runRealtime(const RunOptions& options, ScenarioResult& result) {
   }
   world_stop_.store(true, std::memory_order_relaxed);
   world.join();
+  drainScene();  // what the world loop sampled after the supervisor's last frame
   for (auto& sp : slots_) {
     if (sp && sp->loop && !sp->loop->error.empty() && result.error.empty()) {
       result.error = sp->scope + " arm loop: " + sp->loop->error;
@@ -489,6 +522,10 @@ void Bench::realtimeFigures(ScenarioResult& result) const {
   result.figures.push_back(
       {"supervisor_frames_dropped", static_cast<double>(frames_dropped_), "frames"});
   result.figures.push_back({"rt_loops", static_cast<double>(rt_loops_.load()), "threads"});
+  if (scene_) {
+    result.figures.push_back(
+        {"scene_samples_lost", static_cast<double>(scene_samples_lost_), "samples"});
+  }
   result.figures.push_back({"rt_memory_locked", rt_memory_locked_ ? 1.0 : 0.0, ""});
 }
 

@@ -27,6 +27,8 @@ constexpr std::uint8_t kOpMessage = 0x05;
 constexpr std::uint8_t kOpChunk = 0x06;
 constexpr std::uint8_t kOpMessageIndex = 0x07;
 constexpr std::uint8_t kOpChunkIndex = 0x08;
+constexpr std::uint8_t kOpAttachment = 0x09;
+constexpr std::uint8_t kOpAttachmentIndex = 0x0A;
 constexpr std::uint8_t kOpStatistics = 0x0B;
 constexpr std::uint8_t kOpSummaryOffset = 0x0E;
 constexpr std::uint8_t kOpDataEnd = 0x0F;
@@ -329,6 +331,30 @@ std::uint16_t McapWriter::addChannel(
   return id;
 }
 
+void McapWriter::addAttachment(std::string_view name, std::string_view media_type,
+                               std::string_view data, std::uint64_t log_time_ns,
+                               std::uint64_t create_time_ns) {
+  requireOpen("addAttachment");
+  if (name.empty()) throw std::invalid_argument("McapWriter: attachment name is empty");
+  // Attachment: log_time u64, create_time u64, name string, media_type string, data (uint64
+  // length + bytes), crc u32 of every field before it.
+  scratch_.clear();
+  const std::size_t c = beginRecord(scratch_, kOpAttachment);
+  putU64(scratch_, log_time_ns);
+  putU64(scratch_, create_time_ns);
+  putString(scratch_, name);
+  putString(scratch_, media_type);
+  putU64(scratch_, data.size());
+  scratch_.insert(scratch_.end(), data.begin(), data.end());
+  putU32(scratch_, crc32(std::span<const std::uint8_t>(scratch_).subspan(c)));
+  endRecord(scratch_, c);
+  AttachmentIndex index{
+      position_,         scratch_.size(),        log_time_ns, create_time_ns, data.size(),
+      std::string(name), std::string(media_type)};
+  if (!emit(scratch_)) throw std::runtime_error(error_);
+  attachment_indexes_.push_back(std::move(index));
+}
+
 bool McapWriter::write(std::uint16_t channel_id, std::uint64_t log_time_ns,
                        std::uint64_t publish_time_ns, std::string_view data) noexcept {
   return write(channel_id, log_time_ns, publish_time_ns,
@@ -511,7 +537,7 @@ bool McapWriter::writeSummary() noexcept {
     putU64(s, message_count_);
     putU16(s, static_cast<std::uint16_t>(schemas_.size()));
     putU32(s, static_cast<std::uint32_t>(channels_.size()));
-    putU32(s, 0);
+    putU32(s, static_cast<std::uint32_t>(attachment_indexes_.size()));
     putU32(s, 0);
     putU32(s, static_cast<std::uint32_t>(chunk_indexes_.size()));
     putU64(s, message_start_);
@@ -526,6 +552,22 @@ bool McapWriter::writeSummary() noexcept {
     patchU32(s, map_len, static_cast<std::uint32_t>(s.size() - map_len - 4));
     endRecord(s, c);
     group(kOpStatistics, g);
+
+    // AttachmentIndex: offset, length, log_time, create_time, data_size (u64 each), name,
+    // media_type.
+    g = s.size();
+    for (const AttachmentIndex& ai : attachment_indexes_) {
+      c = beginRecord(s, kOpAttachmentIndex);
+      putU64(s, ai.offset);
+      putU64(s, ai.length);
+      putU64(s, ai.log_time);
+      putU64(s, ai.create_time);
+      putU64(s, ai.data_size);
+      putString(s, ai.name);
+      putString(s, ai.media_type);
+      endRecord(s, c);
+    }
+    group(kOpAttachmentIndex, g);
 
     // ChunkIndex: message_start_time, message_end_time, chunk_start_offset, chunk_length,
     // message_index_offsets map<u16, u64>, message_index_length, compression, compressed_size,

@@ -18,6 +18,9 @@
 //   Footer                       summary_start, summary_offset_start, summary CRC
 //   Magic
 //
+// Attachments (addAttachment) are top-level records in the data section, between chunks; the
+// summary lists them in an AttachmentIndex group after the schemas, channels and statistics.
+//
 // Chunks are uncompressed (compression ""): the recorder's JSON compresses well, but neither
 // lz4 nor zstd is needed for correctness and uncompressed chunks keep the writer dependency-free.
 //
@@ -159,6 +162,14 @@ class McapWriter {
                            std::string_view message_encoding,
                            const std::vector<std::pair<std::string, std::string>>& metadata = {});
 
+  /// Not real-time. Writes an Attachment record (a file carried along, e.g. the URDF of a
+  /// recorded robot) at top level, never inside a chunk, and lists it in the summary (an
+  /// AttachmentIndex). Times are given, not read from a clock, so files stay reproducible.
+  /// @throws std::invalid_argument for an empty name, std::logic_error after close(),
+  ///         std::runtime_error if the sink fails.
+  void addAttachment(std::string_view name, std::string_view media_type, std::string_view data,
+                     std::uint64_t log_time_ns = 0, std::uint64_t create_time_ns = 0);
+
   /// Real-time once warmed up (the chunk buffer is allocated up front; a per-channel index grows
   /// only in the first chunk). Appends one message to the open chunk and writes the chunk when
   /// it is full or old enough. Returns false (and sets error()) for an unknown channel, after
@@ -205,6 +216,15 @@ class McapWriter {
     // (log_time, offset in the chunk's records) of this channel's messages in the open chunk.
     std::vector<std::pair<std::uint64_t, std::uint64_t>> index;
   };
+  struct AttachmentIndex {
+    std::uint64_t offset;  // of the Attachment record, from the start of the file
+    std::uint64_t length;  // of the whole record, opcode and length included
+    std::uint64_t log_time;
+    std::uint64_t create_time;
+    std::uint64_t data_size;
+    std::string name;
+    std::string media_type;
+  };
   struct ChunkIndex {
     std::uint64_t start_time;
     std::uint64_t end_time;
@@ -235,6 +255,7 @@ class McapWriter {
   std::uint64_t chunk_end_{0};
   std::uint64_t chunk_messages_{0};
   std::vector<ChunkIndex> chunk_indexes_;
+  std::vector<AttachmentIndex> attachment_indexes_;
 
   std::uint64_t position_{0};  // bytes handed to the sink
   Crc32 data_crc_;             // everything from the magic to just before DataEnd

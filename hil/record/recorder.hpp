@@ -74,6 +74,8 @@ class Recorder {
   /// The first error met (a rejected sample or a writer failure), empty when none.
   [[nodiscard]] std::string error() const;
   [[nodiscard]] const McapWriter& writer() const noexcept { return *writer_; }
+  /// The file's writer, for what shares the file with the signals (attachments, the scene).
+  [[nodiscard]] McapWriter& writer() noexcept { return *writer_; }
 
   /// The JSON text of one sample, as record() writes it (for tests and tools). Not real-time.
   [[nodiscard]] static std::string formatSample(std::span<const double> values);

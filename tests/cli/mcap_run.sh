@@ -57,9 +57,10 @@ done
 kill -KILL $pid
 wait $pid; rc=$?
 check "SIGKILL: the process died of it" '[ $rc -eq 137 ]'
-# Three whole 4 MiB chunks hold about 94 000 samples (about 130 bytes a message record here).
+# Three whole 4 MiB chunks hold about 83 500 samples (about 130 bytes a message record here; the
+# scene at its default 50 Hz takes a tenth of the bytes).
 check "SIGKILL: the streaming reader reads whole chunks up to the cut" \
-  '(cd tests/mcap && node check_cut.mjs "$tmp/rec/killed.mcap" 90000)'
+  '(cd tests/mcap && node check_cut.mjs "$tmp/rec/killed.mcap" 80000)'
 
 # ---- a write that fails --------------------------------------------------------------------------
 scenario full 8.0
@@ -77,7 +78,7 @@ check "write failure: the run went on to its end and its criterion passed" \
 check "write failure: JUnit has the failing recording case" \
   'grep -q "name=\"recording\" time=\"0\">" "$tmp/full.xml" && grep -q "type=\"recording\"" "$tmp/full.xml"'
 check "write failure: the file stayed within the limit" '[ "$(stat -c %s "$tmp/rec/full.mcap")" -le $((6144 * 1024)) ]'
-# One whole chunk (about 31 000 samples) made it before the limit.
+# One whole chunk (about 27 500 samples beside the scene) made it before the limit.
 check "write failure: what reached the file reads to its last complete chunk" \
-  '(cd tests/mcap && node check_cut.mjs "$tmp/rec/full.mcap" 30000)'
+  '(cd tests/mcap && node check_cut.mjs "$tmp/rec/full.mcap" 26000)'
 exit $fail

@@ -9,6 +9,7 @@
 //     message JSON {"value": ...} with its schema's number of values;
 //   - the 1 kHz channels hold the same number of samples, give or take the one tick a chunk
 //     boundary can split.
+// The scene's channels (/scene/*, Foxglove's schemas) are read through but not counted.
 // Prints "seconds S" (the 1 kHz samples / 1000: the time the recording reached).
 // Usage: node check_cut.mjs FILE.mcap MIN_MESSAGES
 import { readFile } from "node:fs/promises";
@@ -25,7 +26,7 @@ if (magic.every((b, i) => tail[i] === b)) fail("the file ends with the magic: it
 
 const reader = new McapStreamReader({ validateCrcs: true });
 reader.append(bytes);
-const schemas = new Map(), channels = new Map(), counts = new Map();
+const schemas = new Map(), channels = new Map(), counts = new Map(), scene = new Set();
 let header = false, messages = 0, chunks = 0;
 const rateOf = (topic) => {
   if (/\/(hand|glove)\//.test(topic)) return 100;
@@ -36,12 +37,15 @@ try {
   for (let r; (r = reader.nextRecord()) !== undefined;) {
     if (r.type === "Header") header = true;
     else if (r.type === "Schema") {
+      if (r.name.startsWith("foxglove.")) continue;
       const v = JSON.parse(new TextDecoder().decode(r.data)).properties.value;
       schemas.set(r.id, v.type === "array" ? v.minItems : 1);
     } else if (r.type === "Channel") {
+      if (r.topic.startsWith("/scene/")) { scene.add(r.id); continue; }
       channels.set(r.id, r);
       counts.set(r.id, 0);
     } else if (r.type === "Message") {
+      if (scene.has(r.channelId)) continue;
       const ch = channels.get(r.channelId);
       if (!ch) { fail(`message on unknown channel ${r.channelId}`); break; }
       const n = counts.get(r.channelId);

@@ -5,6 +5,7 @@
 //   - each signal has rate * duration messages (1 kHz arm, 500 Hz F/T, 100 Hz hands and
 //     gloves), with log times on its own grid from 0, strictly increasing;
 //   - every message is JSON {"value": ...} with the schema's number of values (or null).
+// The scene's channels (/scene/*, Foxglove's schemas) are check_scene.mjs's; they are left out.
 // Usage: node check_run.mjs FILE.mcap SIMULATED_SECONDS
 import { open } from "node:fs/promises";
 import { McapIndexedReader } from "@mcap/core";
@@ -37,18 +38,19 @@ const rateOf = (topic) => {
 };
 const sizeOfSchema = new Map();
 for (const [id, schema] of reader.schemasById) {
+  if (schema.name.startsWith("foxglove.")) continue;
   const doc = JSON.parse(new TextDecoder().decode(schema.data));
   const v = doc.properties.value;
   sizeOfSchema.set(id, v.type === "array" ? v.minItems : 1);
 }
-const channels = [...reader.channelsById.values()];
+const channels = [...reader.channelsById.values()].filter((c) => !c.topic.startsWith("/scene/"));
 if (channels.length < 50) fail(`only ${channels.length} channels`);
 const counts = new Map(), last = new Map();
 for (const ch of channels) {
   if (!/^\/(avatar|operator|link)\/[a-z_]+\/[A-Za-z_\/]+$/.test(ch.topic)) fail(`topic ${ch.topic}`);
   counts.set(ch.id, 0);
 }
-for await (const m of reader.readMessages()) {
+for await (const m of reader.readMessages({ topics: channels.map((c) => c.topic) })) {
   const ch = reader.channelsById.get(m.channelId);
   const n = counts.get(m.channelId);
   const period = 1_000_000_000n / BigInt(rateOf(ch.topic));
