@@ -13,7 +13,10 @@
 // scenarios/ci and scenarios/safety passed when this was written).
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cstdlib>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
@@ -74,6 +77,31 @@ TEST(EngineAlloc, SensorFaultsAndLinkOutageRunWithoutAllocating) {
   const ScenarioResult r = runScenario(s, options);
   ASSERT_TRUE(r.completed) << r.error;
   EXPECT_EQ(observer.allocations_, 0u);
+}
+
+// Recording with the scene (the default 50 Hz): the loop formats and writes every signal and
+// the scene's transforms and contacts without allocating per cycle; writing a chunk may allocate
+// a bounded number of times (its index entry, hil/record/README.md), so the count is held to
+// two per chunk the file can hold (4 MiB chunks or 1 s of log time, whichever comes first).
+TEST(EngineAlloc, RecordingWithTheSceneAllocatesPerChunkOnly) {
+  ASSERT_TRUE(test::allocationCountingActive());
+  scenario::Scenario s = load("safety/push-reflex-recovery.yaml");
+  s.duration = 4.0;
+  CountingObserver observer;
+  RunOptions options;
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("hil_engine_alloc_" + std::to_string(getpid()));
+  options.record_dir = dir.string();
+  options.observer = &observer;
+  const ScenarioResult r = runScenario(s, options);
+  ASSERT_TRUE(r.completed) << r.error;
+  ASSERT_TRUE(r.recording_error.empty()) << r.recording_error;
+  const auto bytes = std::filesystem::file_size(r.recording);
+  std::filesystem::remove_all(dir);
+  const std::size_t chunks = static_cast<std::size_t>(bytes >> 22U) + 4;
+  EXPECT_GT(bytes, 20'000'000U);  // the scene's 150 transform messages are in it
+  EXPECT_LE(observer.allocations_, 2 * chunks)
+      << "over the last 3 s (3000 cycles, 150 scene instants), file of " << bytes << " bytes";
 }
 
 }  // namespace

@@ -365,10 +365,17 @@ TEST_F(RealtimeFci, TheReportOfARealTimeRunDrawsFromSampledPoses) {
   RunOptions options;
   options.emulate = true;
   options.observer = &probe;
+  // Recorded with the scene too: the world loop fills the scene's sample ring while the
+  // supervisor writes it (the threads ThreadSanitizer watches here).
+  options.record_dir = (dir / "rec").string();
   const ScenarioResult r = runScenario(fci, options);
   ASSERT_TRUE(r.completed) << r.error;
   for (const Figure& f : r.figures)
     EXPECT_EQ(f.name.find("observer failed"), std::string::npos) << f.name;
+  EXPECT_TRUE(r.recording_error.empty()) << r.recording_error;
+  // 8 slots of 20 ms: only a supervisor 160 ms behind loses a scene instant.
+  EXPECT_EQ(figure(r, "scene_samples_lost"), 0.0);
+  EXPECT_GT(std::filesystem::file_size(r.recording), 1'000'000U);
   // Every sampled frame the supervisor took (it may skip some; it counts them), but the last:
   // the world may publish it after the supervisor's final read (seen once under TSan: 3499).
   EXPECT_GE(static_cast<double>(probe.cycles_) + figure(r, "supervisor_frames_dropped"), 3499.0);

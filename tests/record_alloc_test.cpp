@@ -3,12 +3,16 @@
 // allocate for the chunk index (one entry per chunk, kept for the summary), a bounded number of
 // times per chunk, never per message.
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "hil/record/recorder.hpp"
+#include "hil/record/scene.hpp"
 #include "tests/support/alloc_counter.hpp"
 
 namespace hil::record {
@@ -66,6 +70,43 @@ TEST(RecordAlloc, BoundedAllocationsPerChunk) {
   // doubling. Not per message: 16 000 messages.
   EXPECT_LE(n, 10U * 2U) << "allocations over ten chunks";
   EXPECT_TRUE(b.rec->close());
+}
+
+// The scene: 80 moving frames and 40 contacts at 50 Hz beside the signals, nothing allocated
+// inside a chunk.
+TEST(RecordAlloc, NoAllocationPerSceneMessage) {
+  ASSERT_TRUE(hil::test::allocationCountingActive());
+  Bench b;
+  std::vector<std::string> frames;
+  for (int i = 0; i < 80; ++i) frames.push_back("avatar/link" + std::to_string(i));
+  SceneRecorder scene(b.rec->writer(), frames, 256);
+  std::vector<ScenePose> poses(frames.size());
+  std::vector<SceneContact> contacts(40);
+  const auto run = [&](std::int64_t from, std::int64_t to) {
+    bool ok = b.run(from, to);
+    for (std::int64_t ms = from; ms < to; ++ms) {
+      if (ms % 20 != 0) continue;
+      for (std::size_t i = 0; i < poses.size(); ++i) {
+        poses[i].p = {static_cast<double>(ms) * 1e-4, -0.123456789,
+                      1.0 / static_cast<double>(i + 3)};
+        poses[i].q = {0.0, 0.0, std::sin(0.001 * static_cast<double>(ms)),
+                      std::cos(0.001 * static_cast<double>(ms))};
+      }
+      for (SceneContact& c : contacts) c.force = static_cast<double>(ms) * 1e-3;
+      ok = scene.recordTransforms(ms * kMs, poses) && ok;
+      ok = scene.recordContacts(ms * kMs, contacts) && ok;
+    }
+    return ok;
+  };
+  ASSERT_TRUE(run(0, 2500)) << scene.error();
+  std::size_t inside = 0;
+  {
+    hil::test::AllocationCounter counter;
+    const bool ok = run(2500, 2990);
+    inside = counter.allocations();
+    ASSERT_TRUE(ok) << scene.error();
+  }
+  EXPECT_EQ(inside, 0U) << "allocations while recording 490 ms with the scene";
 }
 
 }  // namespace

@@ -6,6 +6,9 @@
 //   BM_RecordToMemory  the recorder's own cost (formatting, MCAP framing, CRCs, indexes) into a
 //                      MemorySink emptied after each iteration;
 //   BM_RecordToFile    the same into a file in the temp directory (adds write(2) per chunk).
+//   BM_SceneToMemory   one simulated second of the scene at 50 Hz as a bimanual run has it
+//                      (84 moving frames, 24 contacts; SceneRecorder's formatting and framing)
+//                      into a MemorySink.
 // Counters: items_per_second = messages per wall-clock second; bytes_per_sim_s = file size per
 // simulated second; sim_s_per_s = simulated seconds recorded per wall-clock second.
 //
@@ -13,6 +16,7 @@
 // signals (quantised encoders, zeros while idle) give shorter text.
 #include <unistd.h>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -22,6 +26,7 @@
 #include <benchmark/benchmark.h>
 
 #include "hil/record/recorder.hpp"
+#include "hil/record/scene.hpp"
 
 namespace hil::record {
 namespace {
@@ -105,6 +110,50 @@ void BM_RecordToMemory(benchmark::State& state) {
   (void)rec->close();
 }
 BENCHMARK(BM_RecordToMemory)->Unit(benchmark::kMillisecond);
+
+void BM_SceneToMemory(benchmark::State& state) {
+  auto sink = std::make_unique<MemorySink>();
+  MemorySink* mem = sink.get();
+  auto rec = Recorder::toSink(std::move(sink));
+  std::vector<std::string> frames;
+  for (int i = 0; i < 84; ++i) frames.push_back("avatar/right_panda_link" + std::to_string(i));
+  SceneRecorder scene(rec->writer(), frames, 256);
+  std::vector<ScenePose> poses(frames.size());
+  std::vector<SceneContact> contacts(24);
+  const std::vector<double> values = valueTable();
+  std::size_t cursor = 0;
+  std::int64_t seconds = 0;
+  for (auto _ : state) {
+    bool ok = true;
+    for (std::int64_t k = 0; k < 50; ++k) {
+      const std::int64_t t = seconds * 1'000'000'000 + k * 20'000'000;
+      for (ScenePose& p : poses) {
+        cursor = (cursor + 7) % (values.size() - 8);
+        p.p = {values[cursor], values[cursor + 1], values[cursor + 2]};
+        p.q = {values[cursor + 3] / 4, values[cursor + 4] / 4, values[cursor + 5] / 4, 0.9};
+      }
+      for (SceneContact& c : contacts) {
+        cursor = (cursor + 4) % (values.size() - 8);
+        c.p_W = {values[cursor], values[cursor + 1], values[cursor + 2]};
+        c.force = std::abs(values[cursor + 3]) * 10.0;
+      }
+      ok = scene.recordTransforms(t, poses) && scene.recordContacts(t, contacts) && ok;
+    }
+    if (!ok) {
+      state.SkipWithError(scene.error().c_str());
+      break;
+    }
+    ++seconds;
+    mem->discard();
+  }
+  state.SetItemsProcessed(seconds * 100);
+  state.counters["bytes_per_sim_s"] = benchmark::Counter(
+      static_cast<double>(rec->writer().counts().bytes) / static_cast<double>(seconds));
+  state.counters["sim_s_per_s"] =
+      benchmark::Counter(static_cast<double>(seconds), benchmark::Counter::kIsRate);
+  (void)rec->close();
+}
+BENCHMARK(BM_SceneToMemory)->Unit(benchmark::kMillisecond);
 
 void BM_RecordToFile(benchmark::State& state) {
   const auto path = std::filesystem::temp_directory_path() /

@@ -26,7 +26,8 @@ trap 'rm -rf "$out"' EXIT
 cd "$root"
 # Exit 1 (a criterion failed) still leaves a recording to compare; only bad input (2) stops here.
 for set in ci safety; do
-  rc=0; "$hil" run "scenarios/$set" --jobs 2 --record "$out/$set" >/dev/null || rc=$?
+  # The signals only (--scene-rate 0): the scene and its attachments came after the lists.
+  rc=0; "$hil" run "scenarios/$set" --jobs 2 --record "$out/$set" --scene-rate 0 >/dev/null || rc=$?
   [ "$rc" -le 1 ] || { echo "check.sh: hil run scenarios/$set exited $rc" >&2; exit 2; }
 done
 
