@@ -22,6 +22,7 @@
 
 #include "hil/record/mcap_writer.hpp"
 #include "hil/record/recorder.hpp"
+#include "hil/record/scene.hpp"
 
 namespace hil::record {
 namespace {
@@ -446,6 +447,106 @@ TEST(McapWriter, FooterSummaryAndCrcsAreConsistent) {
     ++offsets_seen;
   }
   EXPECT_EQ(offsets_seen, groups.size());
+}
+
+// Attachments (the spec's Attachment 0x09 and AttachmentIndex 0x0A): at top level between the
+// header's records and the chunks, CRC over every field before it, indexed in the summary at
+// their offsets, counted in the statistics.
+TEST(McapWriter, AttachmentsAreTopLevelIndexedAndCounted) {
+  auto sink = std::make_unique<MemorySink>();
+  MemorySink* mem = sink.get();
+  McapWriter w(std::move(sink), opts("test"));
+  const std::uint16_t schema = w.addSchema("s", "jsonschema", "{}");
+  const std::uint16_t ch = w.addChannel(schema, "/a", "json");
+  const std::string urdf = "<robot name=\"r\"/>\n";
+  w.addAttachment("r.urdf", "application/xml", urdf, 5, 7);
+  w.addAttachment("empty", "", "");
+  ASSERT_TRUE(w.write(ch, 10, 10, std::string_view("{}")));
+  ASSERT_TRUE(w.close());
+  const Parsed p = parseFile(mem->bytes());
+  const Bytes& f = mem->bytes();
+
+  std::vector<Record> attachments, indexes;
+  std::optional<Record> stats;
+  bool chunk_seen = false;
+  for (const Record& r : p.top) {
+    if (r.op == 0x06) chunk_seen = true;
+    if (r.op == 0x09) {
+      EXPECT_FALSE(chunk_seen) << "attachments are written before the first chunk";
+      attachments.push_back(r);
+    }
+    if (r.op == 0x0A) indexes.push_back(r);
+    if (r.op == 0x0B) stats = r;
+  }
+  ASSERT_EQ(attachments.size(), 2U);
+  ASSERT_EQ(indexes.size(), 2U);
+  // log_time, create_time, name, media_type, data (u64 length + bytes), crc of all before it.
+  Cursor a = attachments[0].cursor();
+  EXPECT_EQ(a.u64(), 5U);
+  EXPECT_EQ(a.u64(), 7U);
+  EXPECT_EQ(a.str(), "r.urdf");
+  EXPECT_EQ(a.str(), "application/xml");
+  const std::uint64_t size = a.u64();
+  ASSERT_EQ(size, urdf.size());
+  EXPECT_EQ(std::string(reinterpret_cast<const char*>(a.p + a.i), size), urdf);
+  a.i += size;
+  const std::size_t crc_length = a.i;
+  EXPECT_EQ(a.u32(), bitwiseCrc(attachments[0].content, crc_length));
+  EXPECT_TRUE(a.done());
+  // offset, length (whole record), log_time, create_time, data_size, name, media_type.
+  for (std::size_t k = 0; k < 2; ++k) {
+    Cursor x = indexes[k].cursor();
+    EXPECT_EQ(x.u64(), attachments[k].offset);
+    EXPECT_EQ(x.u64(), 9 + attachments[k].length);
+    EXPECT_EQ(x.u64(), k == 0 ? 5U : 0U);
+    EXPECT_EQ(x.u64(), k == 0 ? 7U : 0U);
+    EXPECT_EQ(x.u64(), k == 0 ? urdf.size() : 0U);
+    EXPECT_EQ(x.str(), k == 0 ? "r.urdf" : "empty");
+    EXPECT_EQ(x.str(), k == 0 ? "application/xml" : "");
+    EXPECT_TRUE(x.done());
+    EXPECT_EQ(f[attachments[k].offset], 0x09);
+  }
+  // Statistics: message_count u64, schema_count u16, channel_count u32, attachment_count u32.
+  ASSERT_TRUE(stats);
+  Cursor st = stats->cursor();
+  EXPECT_EQ(st.u64(), 1U);
+  EXPECT_EQ(st.u16(), 1U);
+  EXPECT_EQ(st.u32(), 1U);
+  EXPECT_EQ(st.u32(), 2U);
+  EXPECT_THROW(w.addAttachment("late", "", ""), std::logic_error);
+}
+
+// The scene's FrameTransforms text, written out by hand: 9 significant digits, the time split
+// into sec and nsec, every frame under "world"; the real-time path writes the same bytes.
+TEST(SceneRecorder, TransformsAreFoxglovesJsonToNineDigits) {
+  const double h = std::sqrt(0.5);
+  const std::vector<ScenePose> poses{{{0.5, -1.0, 2.25}, {0.0, 0.0, h, h}},
+                                     {{1.0 / 3.0, 1e-12, -7.0}, {0.0, 0.0, 0.0, 1.0}}};
+  const std::string want =
+      R"({"transforms":[{"timestamp":{"sec":1,"nsec":500000000},"parent_frame_id":"world",)"
+      R"("child_frame_id":"avatar/right_panda_link4","translation":{"x":0.5,"y":-1,"z":2.25},)"
+      R"("rotation":{"x":0,"y":0,"z":0.707106781,"w":0.707106781}},)"
+      R"({"timestamp":{"sec":1,"nsec":500000000},"parent_frame_id":"world",)"
+      R"("child_frame_id":"collision#7","translation":{"x":0.333333333,"y":1e-12,"z":-7},)"
+      R"("rotation":{"x":0,"y":0,"z":0,"w":1}}]})";
+  const std::vector<std::string> frames{"avatar/right_panda_link4", "collision#7"};
+  EXPECT_EQ(SceneRecorder::formatTransforms(1'500'000'000, frames, poses), want);
+
+  auto sink = std::make_unique<MemorySink>();
+  MemorySink* mem = sink.get();
+  McapWriter w(std::move(sink), opts("test"));
+  SceneRecorder scene(w, frames, 4);
+  ASSERT_TRUE(scene.recordTransforms(1'500'000'000, poses)) << scene.error();
+  EXPECT_FALSE(scene.recordTransforms(0, std::span(poses).first(1)));  // one pose short
+  ASSERT_TRUE(w.close());
+  const Parsed p = parseFile(mem->bytes());
+  ASSERT_EQ(p.messages.size(), 1U);
+  EXPECT_EQ(p.messages[0].data, want);
+  EXPECT_EQ(p.messages[0].log_time, 1'500'000'000U);
+
+  McapWriter other(std::make_unique<MemorySink>(), opts("test"));
+  EXPECT_THROW(SceneRecorder(other, {"a b"}, 1), std::invalid_argument);
+  EXPECT_THROW(SceneRecorder(other, {"q\"uote"}, 1), std::invalid_argument);
 }
 
 TEST(McapWriter, SummaryDescribesTheData) {
