@@ -4,11 +4,15 @@
 // driver's callback over the libfranka stand-in). The scenario goes through a reflex, FCI's
 // error recovery and a restart (tests/data/realtime/push-fci.yaml). Counted by the counting
 // allocator (tests/support/alloc_counter.hpp) around each cycle through the runtime's cycle
-// probe, after each loop's first 100 cycles (first-touch caches of Bullet and KDL).
+// probe, after each loop's first 100 cycles (first-touch caches of Bullet and KDL). The run is
+// recorded with the scene, so the world loop's share of it (the scene's sample ring) is counted.
 #include <gtest/gtest.h>
+
+#include <unistd.h>
 
 #include <array>
 #include <atomic>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
@@ -57,11 +61,18 @@ TEST(RealtimeAlloc, NoLoopCycleAllocates) {
   ASSERT_TRUE(p.ok());
   RunOptions options;
   options.emulate = true;
+  // Recorded, with the scene: the world loop then also fills the scene's sample ring at 50 Hz
+  // (the supervisor, which writes the file, is not a loop and is not counted).
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("hil_rt_alloc_" + std::to_string(::getpid()));
+  options.record_dir = dir.string();
   CountingProbe probe;
   runtime::g_cycle_probe.store(&probe);
   const ScenarioResult r = runScenario(*p.scenario, options);
   runtime::g_cycle_probe.store(nullptr);
+  std::filesystem::remove_all(dir);
   ASSERT_TRUE(r.completed) << r.error;
+  ASSERT_TRUE(r.recording_error.empty()) << r.recording_error;
   // Both loops ran (the arm's loop, less the seconds of error recovery outside its callback).
   EXPECT_GT(probe.cycles[0].load(), 9'000U);
   EXPECT_GT(probe.cycles[1].load(), 5'000U);
