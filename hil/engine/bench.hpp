@@ -420,6 +420,8 @@ class Bench final : public Resolver {
   double recording_failed_at_{std::numeric_limits<double>::quiet_NaN()};
   std::unique_ptr<record::SceneRecorder> scene_;
   std::uint64_t scene_period_{0};  // [ticks] between scene samples (0: no scene)
+  static constexpr TimeNs kSceneStaticPeriodNs = 1'000'000'000;  // static frames, shapes again
+  TimeNs scene_static_next_{0};  // [ns] the next scene instant that repeats them
   struct SceneFrame {
     std::size_t object{0};                    // PoseSample::X_WO index
     Isometry3d X_OF{Isometry3d::Identity()};  // the frame in that collision object's frame

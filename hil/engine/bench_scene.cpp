@@ -5,7 +5,7 @@
 // named body of the worlds (URDF links, world-file objects; sim::BodyAnchor) becomes a frame
 // under "world", and so does every unnamed collision object with shapes (a SimHand's finger
 // pads: "collision#<index>"); each collision primitive becomes a shape of its frame's entity.
-// Static frames and the entities are written once, at t = 0.
+// Static frames and the entities are written at t = 0 and again every second.
 //
 // Run: at the scene rate, the moving frames are posed from a pose sample of the worlds,
 // X_WF = X_WO * X_OF (the collision object's pose and the frame's fixed place on it), and the
@@ -211,6 +211,7 @@ void Bench::openScene(const RunOptions& options) {
   scene_poses_.assign(scene_frames_.size(), record::ScenePose{});
   scene_contacts_.assign(kMaxContacts, record::SceneContact{});
   view_.preparePoseSample(scene_sample_, kMaxContacts);
+  scene_static_next_ = kSceneStaticPeriodNs;
   if (!scene_->writeStatic(0, static_frames, shapes.entities)) {
     recording_failed_at_ = 0.0;
   }
@@ -229,7 +230,10 @@ void Bench::recordScene(TimeNs now, const sim::PoseSample& sample) noexcept {
     scene_contacts_[n++] = {
         {c.p_W.x(), c.p_W.y(), c.p_W.z()}, {c.n_W.x(), c.n_W.y(), c.n_W.z()}, c.normal_force};
   }
-  if (!scene_->recordTransforms(now, scene_poses_) ||
+  // The static frames and the shapes again at the first scene instant of every second.
+  const bool repeat = now >= scene_static_next_;
+  if (repeat) scene_static_next_ += kSceneStaticPeriodNs;
+  if ((repeat && !scene_->repeatStatic(now)) || !scene_->recordTransforms(now, scene_poses_) ||
       !scene_->recordContacts(now, std::span(scene_contacts_.data(), n))) {
     recording_failed_at_ = static_cast<double>(now) * 1e-9;
   }

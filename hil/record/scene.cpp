@@ -255,7 +255,8 @@ bool SceneRecorder::writeStatic(std::int64_t t_ns,
     j.vec3(frames[i].second.p).raw(",\"rotation\":").quat(frames[i].second.q).raw("}");
   }
   j.raw("]}");
-  if (!writer_.write(static_transforms_, t, t, tf.text())) return false;
+  static_transforms_text_ = tf.text();
+  if (!writer_.write(static_transforms_, t, t, static_transforms_text_)) return false;
 
   StringSink su;
   Json<StringSink> k(su);
@@ -296,7 +297,19 @@ bool SceneRecorder::writeStatic(std::int64_t t_ns,
     k.raw("],\"texts\":[],\"models\":[]}");
   }
   k.raw("]}");
-  return writer_.write(bodies_, t, t, su.text());
+  bodies_text_ = su.text();
+  return writer_.write(bodies_, t, t, bodies_text_);
+}
+
+bool SceneRecorder::repeatStatic(std::int64_t t_ns) noexcept {
+  if (bodies_text_.empty()) return true;
+  if (t_ns < 0) {
+    if (reject_.empty()) reject_ = "SceneRecorder: negative time";
+    return false;
+  }
+  const auto t = static_cast<std::uint64_t>(t_ns);
+  return writer_.write(static_transforms_, t, t, static_transforms_text_) &&
+         writer_.write(bodies_, t, t, bodies_text_);
 }
 
 bool SceneRecorder::recordTransforms(std::int64_t t_ns, std::span<const ScenePose> poses) noexcept {

@@ -6,9 +6,10 @@
 //
 // Channels (all four added by the constructor):
 //   /scene/transforms         foxglove.FrameTransforms  every moving frame, at the scene rate
-//   /scene/transforms_static  foxglove.FrameTransforms  every static frame, once at t = 0
+//   /scene/transforms_static  foxglove.FrameTransforms  every static frame, at t = 0 and again
+//                                                        every second (repeatStatic)
 //   /scene/bodies             foxglove.SceneUpdate      one entity per frame with its shapes,
-//                                                        frame-locked, once at t = 0
+//                                                        frame-locked, as the static frames
 //   /scene/contacts           foxglove.SceneUpdate      one entity "contacts" in "world": a dot
 //                                                        and a force arrow per contact point, at
 //                                                        the scene rate (replaces the last one)
@@ -88,6 +89,12 @@ class SceneRecorder {
                                  const std::vector<std::pair<std::string, ScenePose>>& frames,
                                  const std::vector<SceneEntityShapes>& entities);
 
+  /// Real-time. Writes writeStatic's two messages again, logged at `t_ns` (their contents keep
+  /// t = 0): a viewer that opens or seeks the file past the start finds the static frames and
+  /// the shapes in the last second without depending on how it backfills. No-op before
+  /// writeStatic.
+  [[nodiscard]] bool repeatStatic(std::int64_t t_ns) noexcept;
+
   /// Real-time. One FrameTransforms of every moving frame (`poses` in the constructor's order).
   [[nodiscard]] bool recordTransforms(std::int64_t t_ns, std::span<const ScenePose> poses) noexcept;
   /// Real-time. One SceneUpdate with these contacts (at most max_contacts; more are left out).
@@ -113,8 +120,9 @@ class SceneRecorder {
   std::uint16_t transforms_{0}, static_transforms_{0}, bodies_{0}, contacts_{0};
   std::vector<std::string> frames_;  // the moving frames' preformatted middle parts
   std::size_t max_contacts_;
-  std::vector<char> buffer_;  // one message
-  std::string_view reject_;   // first rejected call (a literal)
+  std::vector<char> buffer_;                          // one message
+  std::string static_transforms_text_, bodies_text_;  // writeStatic's messages
+  std::string_view reject_;                           // first rejected call (a literal)
 };
 
 }  // namespace hil::record

@@ -11,8 +11,9 @@
 //     published one (which requires nothing): every field of the type present, none unknown;
 //     and against the schema the file itself carries, whose every field must be one of the
 //     published ones with the published type;
-//   - the moving transforms at RATE: ceil(SECONDS * RATE) messages on the 1 ms tick grid, each
-//     message's timestamps equal to its log time, the same frames in each, unit quaternions;
+//   - the moving transforms at RATE: ceil(SECONDS * RATE) messages on the scene's tick grid,
+//     each message's timestamps equal to its log time, the same frames in each, unit
+//     quaternions; the static frames and the shapes at t = 0 and again each second, unchanged;
 //   - the URDFs are attachments (read back with their CRC checked) equal to the fixture files;
 //   - poses, against numbers worked out here: every arm link of both stations (links joined by
 //     fixed joints and the 7 arm joints) against forward kinematics of the attached URDF at the
@@ -195,8 +196,21 @@ moving.forEach(({ t, value }, i) => {
     if (Math.abs(Math.hypot(r.x, r.y, r.z, r.w) - 1) > 1e-8) fail(`${f.child_frame_id} at ${t}: |q| = ${Math.hypot(r.x, r.y, r.z, r.w)}`);
   }
 });
+// The static frames and the shapes: at t = 0 and again at the first scene instant of each
+// second after it, each time the same text as at t = 0.
+const wholeSeconds = Math.ceil(seconds - 1e-9);
+for (const topic of ["/scene/transforms_static", "/scene/bodies"]) {
+  const list = messages.get(topic);
+  if (!realtime && list.length !== wholeSeconds) fail(`${list.length} ${topic} messages, expected ${wholeSeconds}`);
+  if (realtime && (list.length < wholeSeconds - 1 || list.length > wholeSeconds)) fail(`${list.length} ${topic} messages`);
+  if (list[0]?.t !== 0n) fail(`${topic}: the first message is not at t = 0`);
+  list.forEach(({ t, value }, k) => {
+    const second = BigInt(k) * 1_000_000_000n;
+    if (t < second || t >= second + period + (realtime ? 1_000_000_000n : 0n)) fail(`${topic} ${k} at ${t} ns`);
+    if (JSON.stringify(value) !== JSON.stringify(list[0].value)) fail(`${topic} at ${t} ns differs from t = 0`);
+  });
+}
 const statics = messages.get("/scene/transforms_static");
-if (statics.length !== 1 || statics[0].t !== 0n) fail(`${statics.length} static transform messages, expected 1 at t = 0`);
 const frames = new Map();  // name -> {translation, rotation} at t = 0
 for (const f of [...(statics[0]?.value.transforms ?? []), ...(moving[0]?.value.transforms ?? [])]) {
   if (frames.has(f.child_frame_id)) fail(`frame ${f.child_frame_id} twice`);
@@ -321,7 +335,6 @@ for (const [name, p] of Object.entries(start)) {
 
 // ---- shapes -------------------------------------------------------------------------------------
 const bodies = messages.get("/scene/bodies");
-if (bodies.length !== 1 || bodies[0].t !== 0n) fail(`${bodies.length} bodies messages, expected 1 at t = 0`);
 const entities = new Map((bodies[0]?.value.entities ?? []).map((e) => [e.id, e]));
 for (const e of entities.values()) {
   if (!frames.has(e.frame_id)) fail(`entity ${e.id} on frame ${e.frame_id}, which no transform gives`);
