@@ -31,8 +31,7 @@ OperatorArmController::OperatorArmController(std::shared_ptr<const ArmModel> ope
       op_sensor_(op_model_->frame(operator_sensor_link)),
       op_hand_(op_model_->frame(operator_hand_link)),
       av_hand_(av_model_->frame(avatar_hand_link)),
-      config_(std::move(config)),
-      dq_avatar_filter_(config_.dt, config_.avatar_velocity_cutoff) {
+      config_(std::move(config)) {
   H_J_O_.setZero();
   H_J_A_.setZero();
 }
@@ -106,21 +105,30 @@ const OperatorArmOutput& OperatorArmController::step(const OperatorArmInput& in)
       q_pred += av_model_->ikStep(av_data_, q_pred, X_AH_d, av_hand_, config_.ik_lambda);
     }
     out_.terms.q_avatar_pred = q_pred;
-    out_.dq_avatar_pred = dq_avatar_filter_.update(q_pred);
+    // The avatar's joint velocity that following the operator's hand asks for: the hand's body
+    // twist in H (the common hand frame, so the same twist for both hands) through the avatar
+    // model's damped pseudo-inverse at the predicted joints, dq_A = J_A^T (J_A J_A^T +
+    // lambda^2 I)^-1 J_O dq_O. Not the time derivative of q_avatar_pred: that one also carries
+    // how fast the IK's answer moves as the avatar lags behind (up to 3 rad/s where the avatar
+    // moved at 1 rad/s, scenarios/ci/operator-limit-avoidance), and its low-pass added the lag
+    // that let the velocity term, a steep damper near the limit, drive the operator's wrist
+    // into oscillation until FCI stopped it (joint_velocity_violation on 3 of seeds 1-10).
+    av_model_->bodyJacobian(av_data_, q_pred, av_hand_, H_J_A_);
+    const Matrix6d JJt = H_J_A_ * H_J_A_.transpose() +
+                         config_.pinv_lambda * config_.pinv_lambda * Matrix6d::Identity();
+    const Vector6d H_V_hand = H_J_O_ * dq;
+    out_.dq_avatar_pred = H_J_A_.transpose() * JJt.ldlt().solve(H_V_hand);
     const LimitAvoidanceResult la =
         limitAvoidance(q_pred, out_.dq_avatar_pred, av_model_->limits(), config_.avatar_limits);
     out_.tau_la_model = la.tau_lo;
     if (!out_.tau_la_model.isZero()) {
       // (J_A^T)^+ tau = (J_A J_A^T + lambda^2 I)^-1 J_A tau: the hand-frame wrench that best
       // produces the avatar model's avoidance torque; J_O^T maps it onto the operator arm.
-      av_model_->bodyJacobian(av_data_, q_pred, av_hand_, H_J_A_);
-      const Matrix6d JJt = H_J_A_ * H_J_A_.transpose() +
-                           config_.pinv_lambda * config_.pinv_lambda * Matrix6d::Identity();
       const Vector6d H_F_la = JJt.ldlt().solve(H_J_A_ * out_.tau_la_model);
       out_.terms.tau_la = H_J_O_.transpose() * H_F_la;  // eq. tau_la
     }
   } else {
-    dq_avatar_filter_.reset();
+    out_.dq_avatar_pred.setZero();
     out_.terms.q_avatar_pred.setConstant(std::numeric_limits<double>::quiet_NaN());
   }
 

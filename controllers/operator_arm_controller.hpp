@@ -31,7 +31,6 @@
 
 #include "controllers/arm_model.hpp"
 #include "controllers/device_types.hpp"
-#include "controllers/filters.hpp"
 #include "controllers/ft_calibration.hpp"
 #include "controllers/limit_avoidance.hpp"
 #include "controllers/types.hpp"
@@ -44,12 +43,11 @@ struct OperatorArmConfig {
   double feedback_gain{1.0};     ///< scale of tau_h
   LimitAvoidanceConfig operator_limits;
   LimitAvoidanceConfig avatar_limits;
-  bool predictive_model{true};  ///< tau_la on or off (off: the scenario that shows why it's on)
-  int ik_iterations{3};         ///< DLS steps from the measured avatar q toward the command
-  double ik_lambda{0.05};       ///< DLS damping
-  double avatar_velocity_cutoff{10.0};  ///< [Hz] low-pass of the predicted joint velocity
-  double pinv_lambda{0.05};             ///< damping of (J_A^T)^+ near singularities
-  double nullspace_lambda{0.01};        ///< damping of the null-space projector (see avatar's)
+  bool predictive_model{true};    ///< tau_la on or off (off: the scenario that shows why it's on)
+  int ik_iterations{3};           ///< DLS steps from the measured avatar q toward the command
+  double ik_lambda{0.05};         ///< DLS damping
+  double pinv_lambda{0.05};       ///< damping of (J_A^T)^+ near singularities
+  double nullspace_lambda{0.01};  ///< damping of the null-space projector (see avatar's)
   /// Convenient operator elbow pose for the null-space pull [rad].
   Vector7d q_nullspace{(Vector7d() << 0.0, -0.3, 0.0, -1.8, 0.0, 1.6, 0.785).finished()};
   double nullspace_stiffness{3.0};          ///< [Nm/rad]
@@ -93,8 +91,9 @@ struct OperatorArmOutput {
   Isometry3d X_RH_d{Isometry3d::Identity()};  ///< commanded hand pose for the avatar, in R
   Vector6d H_F_human{Vector6d::Zero()};       ///< operator's compensated wrench in H [N, Nm]
   OperatorArmTerms terms;
-  Vector7d tau_la_model{Vector7d::Zero()};    ///< avoidance torque on the avatar model [Nm]
-  Vector7d dq_avatar_pred{Vector7d::Zero()};  ///< filtered derivative of q_avatar_pred [rad/s]
+  Vector7d tau_la_model{Vector7d::Zero()};  ///< avoidance torque on the avatar model [Nm]
+  /// The avatar's joint velocity the operator's hand motion asks for, at q_avatar_pred [rad/s]
+  Vector7d dq_avatar_pred{Vector7d::Zero()};
   /// Some input was not finite this cycle and was left out: the arm state (then the command is
   /// zero torque and X_RH_d keeps its last value), the F/T sample (no tau_cmd), the avatar's
   /// wrench (no tau_h) or joints (no tau_la).
@@ -128,7 +127,6 @@ class OperatorArmController {
   FrameId op_hand_;
   FrameId av_hand_;
   OperatorArmConfig config_;
-  DerivativeFilter<kArmDof> dq_avatar_filter_;
   OperatorArmOutput out_;
   Jacobian H_J_O_;  // operator body Jacobian at H
   Jacobian H_J_A_;  // avatar model body Jacobian at H

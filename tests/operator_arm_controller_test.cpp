@@ -170,6 +170,61 @@ TEST_F(Fixture, PredictiveModelFindsTheCommandedAvatarPoseAndWarnsOfItsLimit) {
   EXPECT_TRUE(off.step(in).terms.tau_la.isZero());
 }
 
+// The avatar's predicted joint velocity is what following the operator's hand asks of it: the
+// avatar model's hand, moved along dq_avatar_pred, has the twist the operator's hand has, both
+// taken by finite differences of the forward kinematics (the operator's over 1e-6 s of its own
+// dq). With a hand speed that asks an avatar joint for more than its velocity limit minus 40
+// deg/s, the velocity half of the avoidance acts: beta_v (1/d_v - 1/t_v) against the motion.
+TEST_F(Fixture, PredictedAvatarVelocityFollowsTheOperatorsHandTwist) {
+  OperatorArmConfig cfg = quietConfig();
+  cfg.predictive_model = true;
+  cfg.ik_iterations = 10;
+  cfg.avatar_limits.beta_p = 0.0;  // the velocity term alone
+  OperatorArmController c(model(), "ft_sensor_frame", "hand_frame", model(), "hand_frame", cfg);
+  Vector7d dq;
+  dq << 0.3, -0.2, 0.4, 0.5, -0.6, 0.2, 0.9;  // [rad/s]
+  OperatorArmInput in = input();
+  in.arm.dq = toArray(dq);
+  in.q_avatar_valid = true;
+  in.q_avatar = q;
+  in.q_avatar[2] += 0.04;  // a lagging avatar, elsewhere in the null space
+  const OperatorArmOutput& out = c.step(in);
+  const Vector7d q_pred = out.terms.q_avatar_pred;
+  // Hand twist of each in its own hand frame, by finite differences of the poses.
+  const auto twist = [this](const Vector7d& q0, const Vector7d& v) {
+    const double h = 1e-6;
+    const Isometry3d X0 = ref.pose(ref_data, q0, hand);
+    const Isometry3d X1 = ref.pose(ref_data, q0 + h * v, hand);
+    const Isometry3d d = X0.inverse() * X1;
+    Vector6d V;
+    V.head<3>() = d.translation() / h;
+    V.tail<3>() = Eigen::AngleAxisd(d.linear()).angle() * Eigen::AngleAxisd(d.linear()).axis() / h;
+    return V;
+  };
+  const Vector6d V_operator = twist(q, dq);
+  const Vector6d V_avatar = twist(q_pred, out.dq_avatar_pred);
+  // Equal up to the pseudo-inverse's damping (lambda = 0.05 against singular values near 1).
+  EXPECT_NEAR((V_avatar - V_operator).norm(), 0.0, 0.01 * V_operator.norm());
+  // Fast: scale the hand's speed until an avatar joint is asked for more than q_max' - t_v.
+  in.arm.dq = toArray(6.0 * dq);
+  const OperatorArmOutput& fast = c.step(in);
+  const auto& lim = ref.limits();
+  bool acted = false;
+  for (int i = 0; i < 7; ++i) {
+    const double d_v = lim.dq_max[i] - std::abs(fast.dq_avatar_pred[i]);
+    if (d_v >= cfg.avatar_limits.t_v) {
+      EXPECT_EQ(fast.tau_la_model[i], 0.0) << i;
+      continue;
+    }
+    acted = true;
+    const double magnitude = std::min(
+        cfg.avatar_limits.beta_v * (1.0 / std::max(d_v, 1e-12) - 1.0 / cfg.avatar_limits.t_v),
+        cfg.avatar_limits.tau_sat[i]);
+    EXPECT_NEAR(fast.tau_la_model[i], -std::copysign(magnitude, fast.dq_avatar_pred[i]), 1e-9) << i;
+  }
+  EXPECT_TRUE(acted);
+}
+
 TEST_F(Fixture, ElbowPullStaysInTheNullSpace) {
   OperatorArmConfig cfg = quietConfig();
   cfg.nullspace_stiffness = 3.0;
