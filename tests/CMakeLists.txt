@@ -27,10 +27,15 @@ target_compile_definitions(hil_test_support_drivers INTERFACE
 target_link_libraries(hil_test_support_drivers INTERFACE hil::sim GTest::gtest GTest::gtest_main
   hil_warnings)
 
-add_library(hil_franka_shim STATIC support/franka_shim/franka_shim.cpp)
+# The libfranka stand-in is in-process for an address a test registered a simulated robot at,
+# else it speaks FCI protocol 5 over loopback (support/franka_shim/wire_robot.hpp) and loads the
+# served model library with dlopen.
+add_library(hil_franka_shim STATIC support/franka_shim/franka_shim.cpp
+  support/franka_shim/franka_wire.cpp)
 target_include_directories(hil_franka_shim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support/franka_shim
   ${PROJECT_SOURCE_DIR})
-target_link_libraries(hil_franka_shim PUBLIC hil::sim Threads::Threads PRIVATE hil_warnings)
+target_link_libraries(hil_franka_shim PUBLIC hil::sim Threads::Threads ${CMAKE_DL_LIBS}
+  PRIVATE hil_warnings)
 
 add_library(hil_sgcore_shim STATIC support/sgcore_shim/sgcore_shim.cpp)
 target_include_directories(hil_sgcore_shim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support/sgcore_shim
@@ -54,6 +59,9 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
   if(name MATCHES "^engine_realtime_" AND NOT name STREQUAL "engine_realtime_glove_test"
      AND HIL_HAVE_FRANKA)
     continue()  # links the libfranka stand-in, which would clash with the real library
+  endif()
+  if(name STREQUAL "fci_wire_test" AND HIL_HAVE_FRANKA)
+    continue()  # the stand-in beside the FCI server's library, which links the real driver
   endif()
   if((name STREQUAL "engine_realtime_glove_test" OR name STREQUAL "engine_realtime_threads_test")
      AND HIL_HAVE_SGCORE)
@@ -83,6 +91,9 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
     if(name STREQUAL "engine_realtime_threads_test")
       target_link_libraries(${name} PRIVATE hil_sgcore_shim)  # the operator station's gloves
     endif()
+  elseif(name STREQUAL "fci_wire_test")
+    # The driver over the wire-backed stand-in against the FCI server (hil::devices).
+    target_link_libraries(${name} PRIVATE hil_test_support_drivers hil_franka_shim hil::devices)
   elseif(name MATCHES "^fci_")
     target_link_libraries(${name} PRIVATE hil_test_support_drivers hil_franka_shim)
     if(name STREQUAL "fci_arm_bench_test")
@@ -104,7 +115,8 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
   set(locks "")
   if(name STREQUAL "engine_emulation_test")
     set(locks RESOURCE_LOCK emulated_scenario_ports)
-  elseif(name MATCHES "^engine_realtime_" OR name STREQUAL "served_fci_test")
+  elseif(name MATCHES "^engine_realtime_" OR name STREQUAL "served_fci_test"
+         OR name STREQUAL "fci_wire_test")
     # Real time on the wall clock: a test beside it on a 2-core machine steals its deadlines
     # (served_fci_test: a client that answers each 1 ms state before the next step).
     set(locks RUN_SERIAL TRUE)

@@ -144,6 +144,7 @@ class FciTestClient {
   bool tcpConnected() const { return connected_; }
   std::uint16_t udpPort() const { return udp_port_; }
   int udpFd() const { return udp_; }
+  int tcpFd() const { return tcp_; }
 
   /// Sends raw bytes on the TCP connection.
   bool sendRaw(const std::vector<std::uint8_t>& bytes) {

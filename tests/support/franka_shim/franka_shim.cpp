@@ -18,6 +18,7 @@
 #include "controllers/pose_math.hpp"
 #include "drivers/fci/fci_mapping.hpp"
 #include "tests/support/franka_shim/sim_robot.hpp"
+#include "tests/support/franka_shim/wire_robot.hpp"
 
 namespace {
 
@@ -118,12 +119,19 @@ double lowpassFilter(double sample_time, double y, double y_last, double cutoff_
 }
 
 ControlException::ControlException(const std::string& what) noexcept : Exception(what) {}
+IncompatibleVersionException::IncompatibleVersionException(uint16_t server,
+                                                           uint16_t library) noexcept
+    : Exception("libfranka: Incompatible library version (server version: " +
+                std::to_string(server) + ", library version: " + std::to_string(library) + ")"),
+      server_version(server),
+      library_version(library) {}
 
 // ---- Robot ----------------------------------------------------------------------------------
 
-class Robot::Impl {
+/// The in-process robot (sim_robot.hpp): a SimRobot registered at the address.
+class SimLink {
  public:
-  explicit Impl(franka_shim::SimRobot& r) : robot(r) {}
+  explicit SimLink(franka_shim::SimRobot& r) : robot(r) {}
 
   /// One 1 ms packet: lockstep, the world moves on, then the state it ends in; paced, the
   /// port's newest state at the stand-in's next deadline.
@@ -216,15 +224,35 @@ class Robot::Impl {
   std::uint64_t state_tick_{0};  // paced: the number of the state the next command answers
 };
 
+/// What a Robot is connected to, and what its Model loads from (libfranka's Network is the
+/// TCP and UDP connection): in-process, a SimRobot; else the wire.
+class Network {
+ public:
+  franka_shim::SimRobot* sim{nullptr};
+  std::unique_ptr<franka_shim::WireRobot> wire;
+};
+
+class Robot::Impl {
+ public:
+  Network network;
+  std::unique_ptr<SimLink> sim;  // in-process only
+};
+
+// In-process when a SimRobot is registered at the address (the tests that build their robot
+// beside the driver), else FCI protocol 5 to address:1337 (wire_robot.hpp).
 Robot::Robot(const std::string& franka_address, RealtimeConfig /*realtime_config*/,
-             size_t /*log_size*/) {
-  std::lock_guard lock(registryMutex());
-  const auto it = registry().find(franka_address);
-  if (it == registry().end()) {
-    throw NetworkException("libfranka: Connection timeout (no simulated robot at '" +
-                           franka_address + "')");
+             size_t /*log_size*/)
+    : impl_(std::make_unique<Impl>()) {
+  {
+    std::lock_guard lock(registryMutex());
+    const auto it = registry().find(franka_address);
+    if (it != registry().end()) {
+      impl_->network.sim = it->second;
+      impl_->sim = std::make_unique<SimLink>(*it->second);
+      return;
+    }
   }
-  impl_ = std::make_unique<Impl>(*it->second);
+  impl_->network.wire = std::make_unique<franka_shim::WireRobot>(franka_address);
 }
 
 Robot::Robot(Robot&& other) noexcept = default;
@@ -232,23 +260,30 @@ Robot& Robot::operator=(Robot&& other) noexcept = default;
 Robot::~Robot() noexcept = default;
 
 RobotState Robot::readOnce() {
-  if (impl_->robot.loop_running) throw InvalidOperationException("libfranka: a loop is running");
-  return impl_->nextState();
+  if (franka_shim::WireRobot* w = impl_->network.wire.get()) return w->readOnce();
+  if (impl_->sim->robot.loop_running)
+    throw InvalidOperationException("libfranka: a loop is running");
+  return impl_->sim->nextState();
 }
 
 void Robot::read(std::function<bool(const RobotState&)> read_callback) {
-  if (impl_->robot.loop_running) throw InvalidOperationException("libfranka: a loop is running");
-  impl_->robot.loop_running = true;
+  if (franka_shim::WireRobot* w = impl_->network.wire.get()) return w->read(read_callback);
+  SimLink& r = *impl_->sim;
+  if (r.robot.loop_running) throw InvalidOperationException("libfranka: a loop is running");
+  r.robot.loop_running = true;
   struct Guard {
     bool& flag;
     ~Guard() { flag = false; }
-  } guard{impl_->robot.loop_running};
-  while (read_callback(impl_->nextState())) {}
+  } guard{r.robot.loop_running};
+  while (read_callback(r.nextState())) {}
 }
 
 void Robot::control(std::function<Torques(const RobotState&, franka::Duration)> control_callback,
                     bool limit_rate, double cutoff_frequency) {
-  Impl& r = *impl_;
+  if (franka_shim::WireRobot* w = impl_->network.wire.get()) {
+    return w->control(control_callback, limit_rate, cutoff_frequency);
+  }
+  SimLink& r = *impl_->sim;
   if (r.robot.loop_running) throw InvalidOperationException("libfranka: a loop is running");
   r.robot.loop_running = true;
   struct Guard {
@@ -306,7 +341,12 @@ void Robot::setCollisionBehavior(const std::array<double, 7>& lower_torque_thres
                                  const std::array<double, 7>& upper_torque_thresholds,
                                  const std::array<double, 6>& lower_force_thresholds,
                                  const std::array<double, 6>& upper_force_thresholds) {
-  if (impl_->robot.loop_running) {
+  if (franka_shim::WireRobot* w = impl_->network.wire.get()) {
+    return w->setCollisionBehavior(lower_torque_thresholds, upper_torque_thresholds,
+                                   lower_force_thresholds, upper_force_thresholds);
+  }
+  SimLink& r = *impl_->sim;
+  if (r.robot.loop_running) {
     throw CommandException(
         "libfranka: Set Collision Behavior command rejected: command not "
         "possible in the current mode");
@@ -316,14 +356,14 @@ void Robot::setCollisionBehavior(const std::array<double, 7>& lower_torque_thres
   t.upper_torque = upper_torque_thresholds;
   t.lower_force = lower_force_thresholds;
   t.upper_force = upper_force_thresholds;
-  if (hil::devices::SimArmPort* port = impl_->robot.port()) {
+  if (hil::devices::SimArmPort* port = r.robot.port()) {
     if (!port->setCollisionBehavior(t, 1'000'000'000)) {
       throw CommandException("libfranka: Set Collision Behavior command rejected");
     }
     return;
   }
   try {
-    impl_->robot.arm().setCollisionBehavior(t);
+    r.robot.arm().setCollisionBehavior(t);
   } catch (const std::invalid_argument& e) {
     throw CommandException(std::string("libfranka: Set Collision Behavior command rejected: ") +
                            e.what());
@@ -332,19 +372,23 @@ void Robot::setCollisionBehavior(const std::array<double, 7>& lower_torque_thres
 
 void Robot::setLoad(double load_mass, const std::array<double, 3>& F_x_Cload,
                     const std::array<double, 9>& load_inertia) {
-  if (impl_->robot.loop_running) {
+  if (franka_shim::WireRobot* w = impl_->network.wire.get()) {
+    return w->setLoad(load_mass, F_x_Cload, load_inertia);
+  }
+  if (impl_->sim->robot.loop_running) {
     throw CommandException(
         "libfranka: Set Load command rejected: command not possible in the current mode");
   }
   try {
-    impl_->robot.arm().setLoad({load_mass, F_x_Cload, load_inertia});
+    impl_->sim->robot.arm().setLoad({load_mass, F_x_Cload, load_inertia});
   } catch (const std::invalid_argument& e) {
     throw CommandException(std::string("libfranka: Set Load command rejected: ") + e.what());
   }
 }
 
 void Robot::automaticErrorRecovery() {
-  Impl& r = *impl_;
+  if (franka_shim::WireRobot* w = impl_->network.wire.get()) return w->automaticErrorRecovery();
+  SimLink& r = *impl_->sim;
   if (r.robot.loop_running) throw InvalidOperationException("libfranka: a loop is running");
   if (hil::devices::SimArmPort* port = r.robot.port()) {
     // Sent over TCP; the world loop passes it on and the robot answers when it is idle again
@@ -379,54 +423,117 @@ void Robot::automaticErrorRecovery() {
 
 // ---- Model ----------------------------------------------------------------------------------
 
-Model Robot::loadModel() { return Model(impl_->robot); }
+Model Robot::loadModel() { return Model(impl_->network); }
 
 }  // namespace franka
 
-namespace franka_shim {
-
-struct ModelWorkspace {
-  std::shared_ptr<const hil::controllers::ArmModel> model;
-  hil::controllers::ArmData data;
-};
-
-}  // namespace franka_shim
-
 namespace franka {
 
-// The SimRobot configured its arm, so the arm's model exists.
-Model::Model(franka_shim::SimRobot& robot)
-    : workspace_(std::make_unique<franka_shim::ModelWorkspace>(
-          franka_shim::ModelWorkspace{robot.arm().model(), robot.arm().model()->makeData()})) {}
+/// What a Model evaluates: the served library (over the wire) or the simulated arm's model.
+class ModelLibrary {
+ public:
+  virtual ~ModelLibrary() = default;
+  virtual std::array<double, 42> zeroJacobian(Frame frame, const RobotState& state) = 0;
+  virtual std::array<double, 7> coriolis(const std::array<double, 7>& q,
+                                         const std::array<double, 7>& dq,
+                                         const std::array<double, 9>& I_total, double m_total,
+                                         const std::array<double, 3>& F_x_Ctotal) noexcept = 0;
+};
+
+namespace {
+
+/// The served model library, called as libfranka's Model calls it.
+class WireLibrary final : public ModelLibrary {
+ public:
+  explicit WireLibrary(const std::vector<std::uint8_t>& bytes) : lib_(bytes) {}
+
+  std::array<double, 42> zeroJacobian(Frame frame, const RobotState& state) override {
+    std::array<double, 42> J{};
+    const auto k = static_cast<std::size_t>(frame);
+    if (frame == Frame::kJoint1) {
+      lib_.O_J_J1(J.data());
+    } else if (frame == Frame::kEndEffector) {
+      lib_.O_J_J9(state.q.data(), state.F_T_EE.data(), J.data());
+    } else {
+      lib_.O_J_J2_8[k - 1](state.q.data(), J.data());
+    }
+    return J;
+  }
+
+  std::array<double, 7> coriolis(const std::array<double, 7>& q, const std::array<double, 7>& dq,
+                                 const std::array<double, 9>& I_total, double m_total,
+                                 const std::array<double, 3>& F_x_Ctotal) noexcept override {
+    std::array<double, 7> c{};
+    lib_.c_NE(q.data(), dq.data(), I_total.data(), m_total, F_x_Ctotal.data(), c.data());
+    return c;
+  }
+
+ private:
+  franka_shim::WireModelLibrary lib_;
+};
+
+/// The in-process robot's model: the simulated arm's own (its load folded in).
+class SimLibrary final : public ModelLibrary {
+ public:
+  explicit SimLibrary(franka_shim::SimRobot& robot)
+      : model_(robot.arm().model()), data_(model_->makeData()) {}
+
+  std::array<double, 42> zeroJacobian(Frame frame, const RobotState& robot_state) override {
+    if (frame != Frame::kFlange && frame != Frame::kEndEffector) {
+      throw ModelException("libfranka stand-in: only kFlange and kEndEffector are modelled");
+    }
+    const hil::controllers::ArmModel& m = *model_;
+    hil::controllers::ArmData& d = data_;
+    const hil::controllers::Vector7d q = hil::controllers::toVector(robot_state.q);
+    hil::controllers::Jacobian O_J_F;
+    m.zeroJacobian(d, q, m.tipFrame(), O_J_F);
+    if (frame == Frame::kEndEffector) {
+      // EE is F_T_EE beyond the flange (as FCI's): its point moves with v_F + w x r, r from the
+      // flange's origin to EE's (the state's O_T_EE), both in O.
+      const Eigen::Vector3d r =
+          Eigen::Vector3d(robot_state.O_T_EE[12], robot_state.O_T_EE[13], robot_state.O_T_EE[14]) -
+          m.pose(d, q, m.tipFrame()).translation();
+      for (int j = 0; j < 7; ++j) {
+        const Eigen::Vector3d w_j = O_J_F.block<3, 1>(3, j);
+        O_J_F.block<3, 1>(0, j) += w_j.cross(r);
+      }
+    }
+    std::array<double, 42> out{};
+    for (int j = 0; j < 7; ++j) {
+      for (int i = 0; i < 6; ++i) out[static_cast<std::size_t>(6 * j + i)] = O_J_F(i, j);
+    }
+    return out;
+  }
+
+  std::array<double, 7> coriolis(const std::array<double, 7>& q, const std::array<double, 7>& dq,
+                                 const std::array<double, 9>& /*I_total*/, double /*m_total*/,
+                                 const std::array<double, 3>& /*F_x_Ctotal*/) noexcept override {
+    hil::controllers::Vector7d c;
+    model_->coriolis(data_, hil::controllers::toVector(q), hil::controllers::toVector(dq), c);
+    std::array<double, 7> out{};
+    for (std::size_t j = 0; j < 7; ++j) out[j] = c[static_cast<Eigen::Index>(j)];
+    return out;
+  }
+
+ private:
+  std::shared_ptr<const hil::controllers::ArmModel> model_;
+  hil::controllers::ArmData data_;
+};
+
+std::unique_ptr<ModelLibrary> loadLibrary(Network& network) {
+  if (network.wire) return std::make_unique<WireLibrary>(network.wire->loadModelLibrary());
+  return std::make_unique<SimLibrary>(*network.sim);  // the SimRobot configured its arm
+}
+
+}  // namespace
+
+Model::Model(Network& network) : library_(loadLibrary(network)) {}
 Model::Model(Model&& model) noexcept = default;
 Model& Model::operator=(Model&& model) noexcept = default;
 Model::~Model() noexcept = default;
 
 std::array<double, 42> Model::zeroJacobian(Frame frame, const RobotState& robot_state) const {
-  if (frame != Frame::kFlange && frame != Frame::kEndEffector) {
-    throw ModelException("libfranka stand-in: only kFlange and kEndEffector are modelled");
-  }
-  const hil::controllers::ArmModel& m = *workspace_->model;
-  hil::controllers::ArmData& d = workspace_->data;
-  const hil::controllers::Vector7d q = hil::controllers::toVector(robot_state.q);
-  hil::controllers::Jacobian O_J_F;
-  m.zeroJacobian(d, q, m.tipFrame(), O_J_F);
-  if (frame == Frame::kEndEffector) {
-    // EE is F_T_EE beyond the flange (as FCI's): its point moves with v_F + w x r, r from the
-    // flange's origin to EE's (the state's O_T_EE), both in O.
-    const Eigen::Vector3d r =
-        Eigen::Vector3d(robot_state.O_T_EE[12], robot_state.O_T_EE[13], robot_state.O_T_EE[14]) -
-        m.pose(d, q, m.tipFrame()).translation();
-    for (int j = 0; j < 7; ++j) {
-      const Eigen::Vector3d w_j = O_J_F.block<3, 1>(3, j);
-      O_J_F.block<3, 1>(0, j) += w_j.cross(r);
-    }
-  }
-  std::array<double, 42> out{};
-  for (int j = 0; j < 7; ++j) {
-    for (int i = 0; i < 6; ++i) out[static_cast<std::size_t>(6 * j + i)] = O_J_F(i, j);
-  }
-  return out;
+  return library_->zeroJacobian(frame, robot_state);
 }
 
 std::array<double, 7> Model::coriolis(const RobotState& robot_state) const noexcept {
@@ -436,14 +543,9 @@ std::array<double, 7> Model::coriolis(const RobotState& robot_state) const noexc
 
 std::array<double, 7> Model::coriolis(const std::array<double, 7>& q,
                                       const std::array<double, 7>& dq,
-                                      const std::array<double, 9>& /*I_total*/, double /*m_total*/,
-                                      const std::array<double, 3>& /*F_x_Ctotal*/) const noexcept {
-  hil::controllers::Vector7d c;
-  workspace_->model->coriolis(workspace_->data, hil::controllers::toVector(q),
-                              hil::controllers::toVector(dq), c);
-  std::array<double, 7> out{};
-  for (std::size_t j = 0; j < 7; ++j) out[j] = c[static_cast<Eigen::Index>(j)];
-  return out;
+                                      const std::array<double, 9>& I_total, double m_total,
+                                      const std::array<double, 3>& F_x_Ctotal) const noexcept {
+  return library_->coriolis(q, dq, I_total, m_total, F_x_Ctotal);
 }
 
 }  // namespace franka

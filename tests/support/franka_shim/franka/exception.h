@@ -8,6 +8,7 @@
 // path of the tests that use it only, never of the real build.
 #pragma once
 
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -32,6 +33,15 @@ struct InvalidOperationException : public Exception {
 };
 struct ModelException : public Exception {
   using Exception::Exception;
+};
+struct ProtocolException : public Exception {
+  using Exception::Exception;
+};
+/// Thrown by Robot's constructor when the robot refuses the library's protocol version.
+struct IncompatibleVersionException : public Exception {
+  IncompatibleVersionException(uint16_t server_version, uint16_t library_version) noexcept;
+  const uint16_t server_version;   // NOLINT(cppcoreguidelines-avoid-const-or-ref-data-members)
+  const uint16_t library_version;  // NOLINT(cppcoreguidelines-avoid-const-or-ref-data-members)
 };
 
 }  // namespace franka

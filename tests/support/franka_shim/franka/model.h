@@ -1,21 +1,15 @@
 // Stand-in for libfranka 0.9's <franka/model.h> (see robot.h here for what the stand-in is).
-// The subset the FCI driver uses: Frame, Robot::loadModel(), Model::zeroJacobian and
-// Model::coriolis with libfranka 0.9.2's signatures (include/franka/model.h of the 0.9.2 tag:
-// coriolis(const RobotState&) and coriolis(q, dq, I_total, m_total, F_x_Ctotal); the
-// load-argument overload of older releases is gone). Behind it, the simulated arm's own model
-// (SimArm::model(): the Panda plus its mounted hand, end effector = flange), evaluated with the
-// Model's own data: the load arguments are accepted and not used, because the simulated arm's
-// model already carries its load. Test support only.
-//
-// Not (yet) the served model library (hil/devices/franka_model/, what a real libfranka loads
-// from the FCI server): backing this Model by dlopen() of that file would need the stand-in's
-// RobotState to carry what libfranka's does and this one leaves out (F_T_EE, and m_total,
-// F_x_Ctotal, I_total = the URDF's parts beyond the flange, plus setLoad's), so that c_NE and
-// O_J_J9 get the load and the EE the simulated arm folds into its own model. When the stand-in
-// talks FCI over the wire (issue 16, item 6), Robot::loadModel() should fetch the library with
-// LoadModelLibrary as libfranka does, which makes the driver's model the served one by
-// construction; tests/served_fci_model_test.cpp already shows the library on the served state
-// agreeing with the served arm's model at 1e-9.
+// The subset the FCI driver uses, with libfranka 0.9.2's declarations: Frame, Model(Network&)
+// (what Robot::loadModel() builds), Model::zeroJacobian and Model::coriolis with 0.9.2's
+// signatures (coriolis(const RobotState&) and coriolis(q, dq, I_total, m_total, F_x_Ctotal); the
+// load-argument overload of older releases is gone), and the private ModelLibrary it holds.
+// Behind it, by the robot's connection (robot.h):
+//  - over the wire: the served model library itself (hil/devices/franka_model/), fetched with
+//    LoadModelLibrary and dlopen()ed as libfranka does, called with the state's q, F_T_EE and
+//    total load (O_J_J1..O_J_J9, c_NE); so the driver's model is the robot's by construction;
+//  - in-process: the simulated arm's own model (SimArm::model(): the Panda plus its mounted
+//    hand, end effector = flange), evaluated with the Model's own data; the load arguments are
+//    accepted and not used, because that model already carries its load. Test support only.
 #pragma once
 
 #include <array>
@@ -23,12 +17,10 @@
 
 #include <franka/robot_state.h>
 
-namespace franka_shim {
-class SimRobot;
-struct ModelWorkspace;
-}  // namespace franka_shim
-
 namespace franka {
+
+class Network;
+class ModelLibrary;
 
 enum class Frame {
   kJoint1,
@@ -44,7 +36,8 @@ enum class Frame {
 
 class Model {
  public:
-  explicit Model(franka_shim::SimRobot& robot);
+  /// @throw ModelException if the model library cannot be loaded.
+  explicit Model(franka::Network& network);
   Model(Model&& model) noexcept;
   Model& operator=(Model&& model) noexcept;
   ~Model() noexcept;
@@ -63,7 +56,7 @@ class Model {
   Model& operator=(const Model&) = delete;
 
  private:
-  std::unique_ptr<franka_shim::ModelWorkspace> workspace_;  // the arm's model and our data
+  std::unique_ptr<ModelLibrary> library_;
 };
 
 }  // namespace franka

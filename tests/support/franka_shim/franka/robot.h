@@ -2,10 +2,19 @@
 // the machines this bench is developed and tested on, so the tests compile the FCI driver
 // against this header set instead. It declares the subset of libfranka 0.9's API that
 // drivers/fci uses, with libfranka's namespaces, names, signatures, field names and types
-// (checked against include/franka/*.h of libfranka 0.9.x), and nothing else. It carries
-// libfranka's C++ API, not FCI's wire format: behind it is a test double backed by the
-// bench's simulated Panda (tests/support/franka_shim/franka_shim.cpp). It is on the include
-// path of the tests that use it only, never of the real build.
+// (checked against include/franka/*.h of libfranka 0.9.2), and nothing else. It is on the
+// include path of the tests that use it only, never of the real build.
+//
+// What a Robot(franka_address) is connected to (decided per address, at construction):
+//  - in-process: when a test registered a simulated robot at that address
+//    (franka_shim::SimRobot::registerAt, sim_robot.hpp), libfranka's C++ behaviour by a test
+//    double stepping (or paced by) the bench's simulated Panda, no wire involved;
+//  - over the wire, otherwise: FCI protocol 5 to franka_address, TCP port 1337 and the UDP
+//    stream, through the tests' protocol client, with libfranka 0.9's client sequence
+//    (wire_robot.hpp), so that the driver talks to the bench's FCI server (`hil emulate
+//    fci://`, `hil emulate --station`, `hil run --emulate`) exactly as through libfranka;
+//    nothing listening there is a NetworkException, as with libfranka.
+// So a test chooses by what it builds: a SimRobot at the address, or a server listening on it.
 #pragma once
 
 #include <array>
@@ -25,8 +34,9 @@ class Model;
 
 class Robot {
  public:
-  /// @throw NetworkException if no (simulated) robot answers at franka_address. The shim does
-  /// not check the real-time setup, whatever realtime_config says.
+  /// @throw NetworkException if no robot answers at franka_address (in-process or on its TCP
+  /// port 1337); IncompatibleVersionException if the server refuses protocol version 5. The
+  /// stand-in does not check the real-time setup, whatever realtime_config says.
   explicit Robot(const std::string& franka_address,
                  RealtimeConfig realtime_config = RealtimeConfig::kEnforce, size_t log_size = 50);
   Robot(Robot&& other) noexcept;
@@ -61,7 +71,8 @@ class Robot {
   /// Blocks until the recovery is done. @throw CommandException if the robot refuses it.
   void automaticErrorRecovery();
 
-  /// The robot's dynamic model (the stand-in: the simulated arm's own, see model.h).
+  /// The robot's dynamic model: over the wire the served model library (LoadModelLibrary,
+  /// dlopen), in-process the simulated arm's own (model.h).
   Model loadModel();
 
   Robot(const Robot&) = delete;
