@@ -91,6 +91,11 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
     if(name STREQUAL "engine_realtime_threads_test")
       target_link_libraries(${name} PRIVATE hil_sgcore_shim)  # the operator station's gloves
     endif()
+    if(name STREQUAL "engine_realtime_station_test")
+      # The station's hardware in a `hil emulate --station` child process.
+      target_compile_definitions(${name} PRIVATE HIL_EXECUTABLE="$<TARGET_FILE:hil>")
+      add_dependencies(${name} hil)
+    endif()
   elseif(name STREQUAL "fci_wire_test")
     # The driver over the wire-backed stand-in against the FCI server (hil::devices).
     target_link_libraries(${name} PRIVATE hil_test_support_drivers hil_franka_shim hil::devices)
@@ -147,6 +152,9 @@ set_tests_properties(cli.bench PROPERTIES RUN_SERIAL TRUE)
 # The same drivers against `hil emulate` in another process, whose 1 kHz world must not be
 # starved either.
 set_tests_properties(cli.emulate PROPERTIES RUN_SERIAL TRUE TIMEOUT 900)
+# The avatar station's fixed addresses (127.0.0.2/3: TCP 1337, UDP 49152), shared with
+# engine_realtime_station_test (RUN_SERIAL too, as every engine_realtime_ test).
+set_tests_properties(cli.emulate_station PROPERTIES RUN_SERIAL TRUE)
 
 if(HIL_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

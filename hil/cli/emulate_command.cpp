@@ -1,11 +1,13 @@
 #include "hil/cli/emulate_command.hpp"
 
 #include <signal.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <csignal>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <memory>
 #include <ostream>
 
@@ -63,25 +65,44 @@ std::string us(TimeNs ns) {
 }  // namespace
 
 int emulateCommand(const EmulateOptions& options, std::ostream& out, std::ostream& err) {
-  if (options.uris.empty()) {
+  const bool station = !options.host.station.empty();
+  if (options.uris.empty() && !station) {
     err << "hil emulate: no device URI given\n";
+    return 2;
+  }
+  if (station && (!options.uris.empty() || !options.host.arm_base_link.empty())) {
+    err << "hil emulate: --station serves the station's own devices on their own arms: give "
+           "no URIs and no --arm with it\n";
     return 2;
   }
   // Signals first, so one that arrives while the devices are built is not lost.
   const StopSignals signals;
   std::unique_ptr<devices::StandaloneEmulators> host;
+  std::string stations_line;
   try {
     host = std::make_unique<devices::StandaloneEmulators>(options.host);
     for (const std::string& uri : options.uris) host->serve(uri);
+    if (station) {
+      std::string smp = options.smp_socket_path;
+      if (smp.empty()) {
+        smp = (std::filesystem::temp_directory_path() /
+               ("hil-" + options.host.station + "-left-" + std::to_string(::getpid()) + ".sock"))
+                  .string();
+      }
+      stations_line = devices::serveStation(*host, smp);
+    }
   } catch (const std::exception& e) {
     err << "hil emulate: " << e.what() << '\n';
     return 2;
   }
   for (const auto& d : host->devices()) out << d->endpoint() << '\n';
+  if (station) out << stations_line << '\n';
   out.flush();
   err << "hil emulate: serving " << host->devices().size() << " device"
       << (host->devices().size() == 1 ? "" : "s")
-      << " on a simulated arm at 1 kHz; SIGINT or SIGTERM stops" << std::endl;
+      << (station ? " of the " + options.host.station + " station"
+                  : std::string(" on a simulated arm"))
+      << " at 1 kHz; SIGINT or SIGTERM stops" << std::endl;
 
   constexpr TimeNs kPeriod = sim::kStepNs;
   constexpr TimeNs kStall = 100 * kPeriod;  // later than this: skip ahead, do not replay

@@ -163,7 +163,16 @@ int main(int argc, char** argv) {
           "devices are mounted on a simulated Panda holding its start posture (off its brakes "
           "while an FCI motion runs), stepped at 1 kHz on the wall clock. Exit 0 when stopped, "
           "2 bad input.");
-  emulate->add_option("uris", emulate_opts.uris, "device URIs to serve")->required();
+  emulate->add_option("uris", emulate_opts.uris, "device URIs to serve");
+  emulate->add_option("--station", emulate_opts.host.station,
+                      "serve every device of that station (avatar) from its part of --world, "
+                      "each on its own arm behind its own protocol: arms over FCI (right "
+                      "127.0.0.2, left 127.0.0.3), wrist sensors over RDT on those addresses, "
+                      "the SVH on a pseudo-terminal, the SIH over SMP on a Unix socket; prints "
+                      "a line 'stations: {...}' a scenario pastes to use them");
+  emulate->add_option("--smp-socket", emulate_opts.smp_socket_path,
+                      "with --station: the SMP hand's socket path (default: in the temporary "
+                      "directory)");
   emulate->add_option("--urdf", emulate_opts.host.urdf_path,
                       "single-arm URDF the devices are mounted on (default "
                       "fixtures/urdf/panda_ft_hand.urdf)");

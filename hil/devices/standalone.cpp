@@ -58,6 +58,9 @@ class ServedRdt final : public ServedDevice {
     return scheme_ + ": " + address_ + ":" + std::to_string(emulator_->port());
   }
   void afterStep(TimeNs t) noexcept override { emulator_->pump(t); }
+  [[nodiscard]] std::string hostUri() const override {
+    return scheme_ + "://" + address_ + ":" + std::to_string(emulator_->port());
+  }
   [[nodiscard]] std::string summary() const override {
     const drivers::rdt::RdtEmulatorStats s = emulator_->stats();
     return std::to_string(s.records_sent) + " records sent, " + std::to_string(s.starts) +
@@ -78,6 +81,7 @@ class ServedSvh final : public ServedDevice {
   ServedSvh(std::unique_ptr<sim::SimHand> twin, std::unique_ptr<drivers::svh::SvhEmulator> e)
       : twin_(std::move(twin)), emulator_(std::move(e)) {}
   [[nodiscard]] std::string endpoint() const override { return "svh: " + emulator_->slavePath(); }
+  [[nodiscard]] std::string hostUri() const override { return "svh://" + emulator_->slavePath(); }
   void afterStep(TimeNs t) noexcept override { emulator_->pump(t); }
   [[nodiscard]] std::string summary() const override {
     const drivers::svh::SvhEmulatorStats s = emulator_->stats();
@@ -121,6 +125,9 @@ class ServedSmpUnix final : public ServedDevice {
   ServedSmpUnix& operator=(const ServedSmpUnix&) = delete;
 
   [[nodiscard]] std::string endpoint() const override { return "smp+unix: " + path_; }
+  [[nodiscard]] std::string hostUri() const override {
+    return "smp+unix://" + path_ + "?module=" + std::to_string(first_module_);
+  }
 
   void beforeStep(TimeNs t) noexcept override {
     if (emulator_) emulator_->pump(t);  // the host's moves reach the hand before the step
@@ -192,6 +199,7 @@ class ServedFci final : public ServedDevice {
     return "fci: " + address_ + ":" + std::to_string(server_->tcpPort()) + " (UDP port " +
            std::to_string(server_->udpPort()) + ")";
   }
+  [[nodiscard]] std::string hostUri() const override { return "fci://" + address_; }
   void beforeStep(TimeNs t) noexcept override { server_->beforeStep(t); }
   void afterStep(TimeNs t) noexcept override { server_->afterStep(t); }
   [[nodiscard]] std::string summary() const override {
@@ -317,7 +325,8 @@ std::unique_ptr<ServedDevice> serveFci(const std::string& uri, StandaloneEmulato
                     "address, e.g. 127.0.0.2)");
   }
   for (const auto& d : host.devices()) {
-    if (dynamic_cast<const ServedFci*>(d.get()) != nullptr) {
+    if (dynamic_cast<const ServedFci*>(d.get()) != nullptr &&
+        d->armBaseLink() == host.armBaseLink()) {
       refuse(uri, "the arm is already served over FCI (one fci:// per arm)");
     }
   }
@@ -397,6 +406,16 @@ StandaloneEmulators::StandaloneEmulators(StandaloneOptions options) : options_(s
       a.urdf_path = options_.urdf_path;
       d.assemblies.push_back(a);
     }
+    if (!options_.station.empty()) {
+      if (options_.world_file.empty()) {
+        throw DeviceError("--station " + options_.station + ": needs a world file (--world)");
+      }
+      if (options_.station != "avatar" && options_.station != "operator") {
+        throw DeviceError("--station '" + options_.station + "': a station is avatar or operator");
+      }
+      d = sim::stationWorld(
+          d, options_.station == "avatar" ? sim::Station::kAvatar : sim::Station::kOperator);
+    }
     world_ = std::make_unique<sim::World>(d);
     if (world_->armCount() == 0) {
       throw DeviceError((options_.world_file.empty() ? options_.urdf_path : options_.world_file) +
@@ -439,11 +458,62 @@ void StandaloneEmulators::serve(const std::string& uri) {
   }
   try {
     devices_.push_back(entry->serve(uri, *this));
+    devices_.back()->setArmBaseLink(arm_base_link_);
   } catch (const DeviceError&) {
     throw;
   } catch (const std::exception& e) {
     refuse(uri, e.what());
   }
+}
+
+void StandaloneEmulators::serve(const std::string& uri, const std::string& arm_base_link) {
+  try {
+    (void)world_->arm(arm_base_link);  // throws naming the link when there is no such arm
+  } catch (const sim::WorldError& e) {
+    refuse(uri, e.what());
+  }
+  const std::string before = arm_base_link_;
+  arm_base_link_ = arm_base_link;
+  try {
+    serve(uri);
+  } catch (...) {
+    arm_base_link_ = before;
+    throw;
+  }
+  arm_base_link_ = before;
+}
+
+std::string serveStation(StandaloneEmulators& host, const std::string& smp_socket_path) {
+  const std::string& station = host.options().station;
+  if (station != "avatar") {
+    throw DeviceError("--station '" + station +
+                      "': only the avatar station's hardware is served (its arms over FCI, "
+                      "wrist sensors over RDT, hands over SVH and SMP)");
+  }
+  struct Side {
+    const char* name;
+    const char* address;
+  };
+  constexpr Side kSides[] = {{"right", "127.0.0.2"}, {"left", "127.0.0.3"}};
+  std::string arms, ft;
+  std::string hands_right, hands_left;
+  for (const Side& side : kSides) {
+    const std::string arm = station + "/" + side.name + "_panda_link0";
+    host.serve(std::string("fci://") + side.address, arm);
+    arms += std::string(arms.empty() ? "" : ", ") + side.name + ": \"" +
+            host.devices().back()->hostUri() + "\"";
+    host.serve(
+        std::string("hexe://") + side.address + ":" + std::to_string(drivers::rdt::kDefaultPort),
+        arm);
+    ft += std::string(ft.empty() ? "" : ", ") + side.name + ": \"" +
+          host.devices().back()->hostUri() + "\"";
+  }
+  host.serve("svh://", station + "/right_panda_link0");
+  hands_right = host.devices().back()->hostUri();
+  host.serve("smp+unix://" + smp_socket_path + "?module=12", station + "/left_panda_link0");
+  hands_left = host.devices().back()->hostUri();
+  return "stations: {" + station + ": {arms: {" + arms + "}, ft: {" + ft + "}, hands: {right: \"" +
+         hands_right + "\", left: \"" + hands_left + "\"}}}";
 }
 
 void StandaloneEmulators::step() noexcept {

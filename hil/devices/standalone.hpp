@@ -42,6 +42,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "controllers/device_types.hpp"
@@ -56,6 +57,9 @@ struct StandaloneOptions {
   /// A single-arm URDF (relative to the working directory); used when world_file is empty.
   std::string urdf_path{"fixtures/urdf/panda_ft_hand.urdf"};
   std::string world_file;  ///< a world file (fixtures/worlds/*.yaml) instead of the URDF
+  /// "avatar" or "operator": only that station's part of the world file (sim::stationWorld),
+  /// as the bench builds it; empty: the whole file.
+  std::string station;
   /// The arm the devices are mounted on, by its scoped base link ("avatar/right_panda_link0");
   /// empty: the world's first arm.
   std::string arm_base_link;
@@ -77,6 +81,15 @@ class ServedDevice {
   virtual void afterStep(controllers::TimeNs t) noexcept = 0;
   /// Figures for the exit message ("1234 records sent"); may be empty.
   [[nodiscard]] virtual std::string summary() const { return {}; }
+  /// The URI a scenario gives the device's real driver to reach it ("hexe://127.0.0.2:49152",
+  /// "svh:///dev/pts/3", "smp+unix://PATH?module=12", "fci://127.0.0.2").
+  [[nodiscard]] virtual std::string hostUri() const = 0;
+  /// The scoped base link of the arm it is mounted on.
+  [[nodiscard]] const std::string& armBaseLink() const noexcept { return arm_base_link_; }
+  void setArmBaseLink(std::string link) { arm_base_link_ = std::move(link); }
+
+ private:
+  std::string arm_base_link_;
 };
 
 class StandaloneEmulators {
@@ -92,6 +105,9 @@ class StandaloneEmulators {
   /// standalone emulator, a bad URI or an address that is not loopback; std::runtime_error when
   /// the emulator cannot start (a port taken).
   void serve(const std::string& uri);
+  /// The same on the arm whose scoped base link is `arm_base_link` ("avatar/left_panda_link0").
+  /// @throws DeviceError naming the arm when the world has none by that link.
+  void serve(const std::string& uri, const std::string& arm_base_link);
   /// One 1 ms cycle (file comment). Real-time but for accepting an SMP host.
   void step() noexcept;
 
@@ -111,6 +127,17 @@ class StandaloneEmulators {
   std::string arm_base_link_;
   std::vector<std::unique_ptr<ServedDevice>> devices_;
 };
+
+/// Serves every device of a station, each behind its own protocol on its own side's arm: the
+/// arms over FCI (right 127.0.0.2, left 127.0.0.3: TCP 1337 each), the wrist sensors over RDT
+/// (hexe://, port 49152 on the same addresses), the right hand (SVH) on a new pseudo-terminal,
+/// the left hand (SIH) over SMP on a Unix socket at `smp_socket_path` (module 12). The host must
+/// have been built with options().station set to that station (its arms are
+/// "<station>/<side>_panda_link0"). Returns the line to print: "stations: " and the YAML flow
+/// mapping a scenario's `stations:` takes to use them, {STATION: {arms: {...}, ft: {...},
+/// hands: {...}}}. @throws DeviceError (no such station, an arm missing) or what serve throws.
+[[nodiscard]] std::string serveStation(StandaloneEmulators& host,
+                                       const std::string& smp_socket_path);
 
 // The serve routines of the registry's entries (registry.hpp, DeviceEntry::serve). Each parses
 // the URI by its driver's rules plus the emulator's (loopback only; no path for svh://) and

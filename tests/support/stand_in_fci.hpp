@@ -5,6 +5,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "drivers/fci/franka_api.hpp"
@@ -55,6 +56,25 @@ inline devices::DeviceInstance refuseRealFci(const devices::DeviceContext& c) {
 /// While it lives, `fci://` is the stand-in (emulated) and refused (real).
 struct StandInFci {
   devices::ScopedFactoryOverride override_{"fci", refuseRealFci, makeStandInFci};
+};
+
+/// A real `fci://` arm as `hil run` builds it where libfranka is (registry.cpp, makeFci), the
+/// driver compiled against the stand-in: with no simulated robot registered at the address, the
+/// stand-in speaks FCI protocol 5 to it (tests/support/franka_shim/wire_robot.hpp), so a server
+/// (`hil emulate fci://`, `--station`) must listen there.
+inline devices::DeviceInstance makeWireFci(const devices::DeviceContext& c) {
+  devices::DeviceInstance d;
+  auto driver = std::make_unique<drivers::fci::FciArm>(
+      c.name, drivers::fci::FciArmConfig{c.uri, std::nullopt});
+  d.arm = driver.get();
+  d.driver = std::move(driver);
+  return d;
+}
+
+/// While it lives, a real `fci://` is the FCI driver over the wire-backed stand-in; emulated,
+/// the paced in-process stand-in.
+struct WireFci {
+  devices::ScopedFactoryOverride override_{"fci", makeWireFci, makeStandInFci};
 };
 
 }  // namespace hil::test
