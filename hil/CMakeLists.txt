@@ -63,7 +63,7 @@ endif()
 # next to the running executable).
 add_subdirectory(devices/franka_model)
 hil_library(hil_devices devices devices/registry.cpp devices/emulation.cpp devices/standalone.cpp
-  devices/fci_wire.cpp devices/fci_server.cpp)
+  devices/fci_wire.cpp devices/fci_server.cpp devices/fci_emulated.cpp)
 target_link_libraries(hil_devices PUBLIC hil::bench hil::sim hil::drivers Threads::Threads)
 add_dependencies(hil_devices hil_franka_model)
 target_compile_definitions(hil_devices PRIVATE

@@ -30,6 +30,7 @@
 #include "drivers/svh/svh_uri.hpp"
 #include "hil/bench/bench.hpp"
 #include "hil/devices/emulation.hpp"
+#include "hil/devices/fci_emulated.hpp"
 #include "hil/devices/standalone.hpp"
 
 namespace hil::devices {
@@ -69,10 +70,21 @@ DeviceInstance makeFci(const DeviceContext& c) {
 
 DeviceInstance makeFciEmulated(const DeviceContext& c) {
   if (const std::string why = validateFci(c.uri); !why.empty()) refuse(c, why);
-  refuse(c,
-         "fci:// has no in-process emulator in hil run --emulate yet (`hil emulate "
-         "fci://ADDR` serves the simulated Panda over FCI to a libfranka program in another "
-         "process); use sim for this arm");
+  if (!drivers::kFciDriverBuilt) refuse(c, drivers::kFciNotBuilt);
+#ifdef HIL_HAVE_FRANKA
+  // The simulated Panda behind the FCI server in this process, the real driver over libfranka
+  // connecting to it (fci_emulated.hpp). hil check builds nothing that opens a port.
+  if (!c.open) return makeFci(c);
+  std::string uri;
+  DeviceInstance d = serveFciInProcess(c, uri);
+  auto arm =
+      std::make_unique<drivers::fci::FciArm>(c.name, drivers::fci::FciArmConfig{uri, std::nullopt});
+  d.arm = arm.get();
+  d.driver = std::move(arm);
+  return d;
+#else
+  refuse(c, drivers::kFciNotBuilt);
+#endif
 }
 
 // --- F/T sensors over RDT --------------------------------------------------------------------

@@ -293,7 +293,14 @@ controllers::FtCalibration Bench::wristCalibration(ArmSlot& s, const sim::ArmInf
   // is configured only for the run (checkRunnable opens no device).
   if (s.sim_arm || mode_ == BenchMode::kRun) {
     try {
-      s.arm->setLoad(armLoad(model, info, cal));
+      // An emulated arm's robot answers over its wire only while its emulator is pumped (the
+      // FCI server of --emulate: hil/devices/fci_emulated.hpp).
+      const auto send = [&] { s.arm->setLoad(armLoad(model, info, cal)); };
+      if (s.real_arm.emulator) {
+        emulators_.runWhilePumping(send);
+      } else {
+        send();
+      }
     } catch (const std::exception& e) {
       throw SetupError(where(sc_, file->where) + "the calibrated load (" + file->file.string() +
                        ") cannot go to the arm: " + e.what());

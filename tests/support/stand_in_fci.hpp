@@ -10,6 +10,7 @@
 
 #include "drivers/fci/franka_api.hpp"
 #include "hil/devices/emulation.hpp"
+#include "hil/devices/fci_emulated.hpp"
 #include "hil/devices/registry.hpp"
 #include "hil/devices/sim_arm_port.hpp"
 #include "tests/support/franka_shim/sim_robot.hpp"
@@ -71,10 +72,31 @@ inline devices::DeviceInstance makeWireFci(const devices::DeviceContext& c) {
   return d;
 }
 
+/// An emulated `fci://` arm as `hil run --emulate` builds it where libfranka is (registry.cpp,
+/// makeFciEmulated): the twin behind the FCI server in this process, pumped by the world loop
+/// (hil/devices/fci_emulated.hpp), and the FCI driver over the wire-backed stand-in connecting
+/// to it.
+inline devices::DeviceInstance makeWireFciEmulated(const devices::DeviceContext& c) {
+  if (!c.open) return makeWireFci(c);
+  std::string uri;
+  devices::DeviceInstance d = devices::serveFciInProcess(c, uri);
+  auto driver =
+      std::make_unique<drivers::fci::FciArm>(c.name, drivers::fci::FciArmConfig{uri, std::nullopt});
+  d.arm = driver.get();
+  d.driver = std::move(driver);
+  return d;
+}
+
 /// While it lives, a real `fci://` is the FCI driver over the wire-backed stand-in; emulated,
 /// the paced in-process stand-in.
 struct WireFci {
   devices::ScopedFactoryOverride override_{"fci", makeWireFci, makeStandInFci};
+};
+
+/// While it lives, `fci://` is the FCI driver over the wire-backed stand-in, real or emulated
+/// (emulated: against the FCI server in this process).
+struct WireFciEmulated {
+  devices::ScopedFactoryOverride override_{"fci", makeWireFci, makeWireFciEmulated};
 };
 
 }  // namespace hil::test

@@ -226,7 +226,9 @@ franka::RobotState WireRobot::update() {
       continue;
     }
     if (!client_.receiveState(s, 0)) continue;  // wrong size: libfranka drops it too
-    if (s.message_id() > last_id_ || !have_state_) {
+    // As libfranka's receiveRobotState: only a message_id above the last one taken (which
+    // starts at 0) is a new state.
+    if (s.message_id() > last_id_) {
       raw_ = s;
       last_id_ = s.message_id();
       have_state_ = true;

@@ -9,8 +9,9 @@
 // The sequence is libfranka 0.9's own client sequence (src/robot_impl.cpp, src/control_loop.cpp,
 // src/network.h of that release), written from what it does:
 //  - Connect with version 5 and the UDP port; status 1 is IncompatibleVersionException.
-//  - Each state delivered is the newest one queued with a message_id above the last delivered,
-//    waiting for one when none is (1 s without a state: NetworkException).
+//  - Each state delivered is the newest one queued with a message_id above the last delivered
+//    (0 before the first, as libfranka's), waiting for one when none is (1 s without a state:
+//    NetworkException).
 //  - control(torques): Move (external controller, joint velocity generator, libfranka's default
 //    deviations); status 1 expected (a rejection is a CommandException); states until they show
 //    the requested modes; then each cycle the callback on the newest state -> [low-pass filter,

@@ -1,0 +1,67 @@
+// `hil run --emulate` with an `fci://` arm (issue 16, item 4): the arm's twin behind the FCI
+// protocol-5 server in this process, pumped by the world loop (hil/devices/fci_emulated.hpp),
+// and the FCI driver (drivers/fci) over the wire-backed libfranka stand-in connecting to it over
+// loopback TCP 1337 and UDP, as a `hil` built with libfranka drives it through libfranka.
+//
+// What is checked: tests/data/realtime/push-fci.yaml (the avatar's right arm pushed into a
+// reflex at 3 s, recovered, tracking again) runs in real time (the 10 s in 10 s of the world's
+// loop, the arm's loop on the served states) with the verdicts of its all-simulated twin
+// (push-sim.yaml) and every device answering, so the reflex, Move status 6, the driver's
+// ControlException, AutomaticErrorRecovery and the next motion all crossed the wire; a URI
+// whose host is not loopback (the robot's own 172.16.0.2) is served on a loopback address
+// instead. ~12 s; not built where the real libfranka is.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "hil/engine/engine.hpp"
+#include "hil/scenario/parser.hpp"
+#include "tests/support/stand_in_fci.hpp"
+
+namespace hil::engine {
+namespace {
+
+const std::string kRoot = HIL_SOURCE_DIR;
+
+scenario::Scenario load(const std::string& relative) {
+  const scenario::ParseResult r = scenario::parseScenarioFile(kRoot + "/" + relative);
+  EXPECT_TRUE(r.ok()) << (r.errors.empty() ? "" : r.errors.front().str());
+  return *r.scenario;
+}
+
+double figure(const ScenarioResult& r, const std::string& name) {
+  for (const Figure& f : r.figures) {
+    if (f.name == name) return f.value;
+  }
+  return std::nan("");
+}
+
+TEST(FciEmulatedInProcess, ThePushScenarioOverTheServerGivesItsTwinsVerdicts) {
+  test::WireFciEmulated fci;
+  const scenario::Scenario sim = load("tests/data/realtime/push-sim.yaml");
+  scenario::Scenario real = load("tests/data/realtime/push-fci.yaml");
+  RunOptions options;
+  options.emulate = true;
+  const ScenarioResult twin = runScenario(sim, options);
+  ASSERT_TRUE(twin.completed) << twin.error;
+  for (const CriterionResult& c : twin.criteria) EXPECT_TRUE(c.passed) << c.id << ": " << c.actual;
+  ASSERT_NO_THROW(checkRunnable(real, options));
+  const ScenarioResult r = runScenario(real, options);
+  ASSERT_TRUE(r.completed) << r.error;
+  EXPECT_GE(figure(r, "loop_world_cycles"), 10'000.0);
+  // One callback per served state, but for libfranka's blocking recovery after the reflex.
+  EXPECT_GT(figure(r, "loop_avatar_right_arm_cycles"), 5'000.0);
+  EXPECT_LT(figure(r, "loop_avatar_right_arm_cycles"), 10'050.0);
+  ASSERT_EQ(r.criteria.size(), twin.criteria.size() + 1);
+  EXPECT_EQ(r.criteria.back().id, "devices-answer");
+  EXPECT_TRUE(r.criteria.back().passed) << r.criteria.back().actual;
+  for (std::size_t i = 0; i < twin.criteria.size(); ++i) {
+    EXPECT_EQ(r.criteria[i].passed, twin.criteria[i].passed)
+        << r.criteria[i].id << ": " << r.criteria[i].actual << " (twin: " << twin.criteria[i].actual
+        << ")";
+  }
+}
+
+}  // namespace
+}  // namespace hil::engine
