@@ -170,9 +170,15 @@ TEST(StationRehearsal, TheAvatarStationServedByOneProcessGivesItsTwinsVerdictsOv
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("hil-station-test-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
+  struct RemoveDir {  // after the child is gone (declared before it), whatever the test's end
+    std::filesystem::path path;
+    ~RemoveDir() { std::filesystem::remove_all(path); }
+  } remove_dir{dir};
   const std::string sock = (dir / "sih.sock").string();
+  // --rt: the child's loop SCHED_FIFO where this process may have it (as root in CI), as the
+  // run's loops below; without, it warns and runs as it is.
   Emulator emulator({"--world", kRoot + "/fixtures/worlds/bimanual.yaml", "--station", "avatar",
-                     "--smp-socket", sock},
+                     "--smp-socket", sock, "--rt"},
                     (dir / "emulate.err").string());
   ASSERT_TRUE(emulator.started());
   std::string stations;
@@ -285,7 +291,10 @@ TEST(StationRehearsal, TheAvatarStationServedByOneProcessGivesItsTwinsVerdictsOv
   const scenario::ParseResult real = scenario::parseScenarioText(text, file);
   ASSERT_TRUE(real.ok()) << (real.errors.empty() ? "" : real.errors.front().str()) << "\n" << text;
   ASSERT_NO_THROW(checkRunnable(*real.scenario, RunOptions{}));
-  const ScenarioResult r = runScenario(*real.scenario, RunOptions{});
+  // --rt where permitted (the run is the same either way; its figures say which).
+  RunOptions run_options;
+  run_options.rt.enabled = true;
+  const ScenarioResult r = runScenario(*real.scenario, run_options);
   ASSERT_TRUE(r.completed) << r.error;
   // Real time on the robots' clocks: each arm's loop ran the 4 s at 1 kHz (one cycle per served
   // state); the wall time is that plus the set-up (connecting, the SVH homing on its hard
@@ -311,7 +320,6 @@ TEST(StationRehearsal, TheAvatarStationServedByOneProcessGivesItsTwinsVerdictsOv
                       "bad input\\), 2 motions, .* 0 bad datagrams")))
       << err;
   EXPECT_FALSE(std::filesystem::exists(sock)) << "the child removes its socket file";
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include "drivers/sim/world.hpp"
 #include "hil/devices/registry.hpp"
 #include "hil/runtime/pacer.hpp"
+#include "hil/runtime/realtime_config.hpp"
 
 namespace hil::cli {
 
@@ -104,6 +105,12 @@ int emulateCommand(const EmulateOptions& options, std::ostream& out, std::ostrea
                   : std::string(" on a simulated arm"))
       << " at 1 kHz; SIGINT or SIGTERM stops" << std::endl;
 
+  if (options.rt) {
+    std::string why = runtime::lockMemory();
+    const std::string fifo = runtime::makeThreadRealtime(options.rt_priority, -1);
+    if (!fifo.empty()) why += (why.empty() ? "" : "; ") + fifo;
+    if (!why.empty()) err << "hil emulate: --rt: " << why << "; running without" << std::endl;
+  }
   constexpr TimeNs kPeriod = sim::kStepNs;
   constexpr TimeNs kStall = 100 * kPeriod;  // later than this: skip ahead, do not replay
   runtime::JitterStats lateness;

@@ -26,6 +26,11 @@ struct EmulateOptions {
   /// With a station: the SMP hand's Unix socket; empty: one in the temporary directory named
   /// after the station and this process.
   std::string smp_socket_path;
+  /// --rt: the loop thread SCHED_FIFO at `rt_priority` and the memory locked (as `hil run
+  /// --rt` does for its world loop: one below its arm loops' default 80); without permission a
+  /// warning and the loop as it is.
+  bool rt{false};
+  int rt_priority{79};
 };
 
 [[nodiscard]] int emulateCommand(const EmulateOptions& options, std::ostream& out,

@@ -170,6 +170,11 @@ int main(int argc, char** argv) {
                       "127.0.0.2, left 127.0.0.3), wrist sensors over RDT on those addresses, "
                       "the SVH on a pseudo-terminal, the SIH over SMP on a Unix socket; prints "
                       "a line 'stations: {...}' a scenario pastes to use them");
+  emulate->add_flag("--rt", emulate_opts.rt,
+                    "lock memory and run the 1 kHz loop SCHED_FIFO (a warning if not permitted)");
+  emulate->add_option("--rt-priority", emulate_opts.rt_priority,
+                      "with --rt: the loop's SCHED_FIFO priority, 1..99 (default 79: one below "
+                      "hil run --rt's arm loops)");
   emulate->add_option("--smp-socket", emulate_opts.smp_socket_path,
                       "with --station: the SMP hand's socket path (default: in the temporary "
                       "directory)");
