@@ -27,10 +27,15 @@ target_compile_definitions(hil_test_support_drivers INTERFACE
 target_link_libraries(hil_test_support_drivers INTERFACE hil::sim GTest::gtest GTest::gtest_main
   hil_warnings)
 
-add_library(hil_franka_shim STATIC support/franka_shim/franka_shim.cpp)
+# The libfranka stand-in is in-process for an address a test registered a simulated robot at,
+# else it speaks FCI protocol 5 over loopback (support/franka_shim/wire_robot.hpp) and loads the
+# served model library with dlopen.
+add_library(hil_franka_shim STATIC support/franka_shim/franka_shim.cpp
+  support/franka_shim/franka_wire.cpp)
 target_include_directories(hil_franka_shim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support/franka_shim
   ${PROJECT_SOURCE_DIR})
-target_link_libraries(hil_franka_shim PUBLIC hil::sim Threads::Threads PRIVATE hil_warnings)
+target_link_libraries(hil_franka_shim PUBLIC hil::sim Threads::Threads ${CMAKE_DL_LIBS}
+  PRIVATE hil_warnings)
 
 add_library(hil_sgcore_shim STATIC support/sgcore_shim/sgcore_shim.cpp)
 target_include_directories(hil_sgcore_shim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support/sgcore_shim
@@ -62,6 +67,9 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
   if(name MATCHES "^engine_realtime_" AND NOT name STREQUAL "engine_realtime_glove_test"
      AND HIL_HAVE_FRANKA)
     continue()  # links the libfranka stand-in, which would clash with the real library
+  endif()
+  if(name STREQUAL "fci_wire_test" AND HIL_HAVE_FRANKA)
+    continue()  # the stand-in beside the FCI server's library, which links the real driver
   endif()
   if((name STREQUAL "engine_realtime_glove_test" OR name STREQUAL "engine_realtime_threads_test")
      AND HIL_HAVE_SGCORE)
@@ -97,6 +105,14 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
     if(name STREQUAL "engine_realtime_threads_test")
       target_link_libraries(${name} PRIVATE hil_sgcore_shim)  # the operator station's gloves
     endif()
+    if(name STREQUAL "engine_realtime_station_test")
+      # The station's hardware in a `hil emulate --station` child process.
+      target_compile_definitions(${name} PRIVATE HIL_EXECUTABLE="$<TARGET_FILE:hil>")
+      add_dependencies(${name} hil)
+    endif()
+  elseif(name STREQUAL "fci_wire_test")
+    # The driver over the wire-backed stand-in against the FCI server (hil::devices).
+    target_link_libraries(${name} PRIVATE hil_test_support_drivers hil_franka_shim hil::devices)
   elseif(name MATCHES "^fci_")
     target_link_libraries(${name} PRIVATE hil_test_support_drivers hil_franka_shim)
     if(name STREQUAL "fci_arm_bench_test")
@@ -119,7 +135,8 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
   set(label unit)
   if(name STREQUAL "engine_emulation_test")
     set(locks RESOURCE_LOCK emulated_scenario_ports)
-  elseif(name MATCHES "^engine_realtime_" OR name STREQUAL "served_fci_test")
+  elseif(name MATCHES "^engine_realtime_" OR name STREQUAL "served_fci_test"
+         OR name STREQUAL "fci_wire_test")
     # Real time on the wall clock: a test beside it on a 2-core machine steals its deadlines
     # (served_fci_test: a client that answers each 1 ms state before the next step). Label
     # `realtime`: scripts/test.sh runs these when nothing else runs, not even a build.
@@ -155,6 +172,9 @@ set_tests_properties(cli.bench PROPERTIES RUN_SERIAL TRUE LABELS realtime)
 # The same drivers against `hil emulate` in another process, whose 1 kHz world must not be
 # starved either.
 set_tests_properties(cli.emulate PROPERTIES RUN_SERIAL TRUE TIMEOUT 900 LABELS realtime)
+# The avatar station's fixed addresses (127.0.0.2/3: TCP 1337, UDP 49152), shared with
+# engine_realtime_station_test (RUN_SERIAL too, as every engine_realtime_ test).
+set_tests_properties(cli.emulate_station PROPERTIES RUN_SERIAL TRUE LABELS realtime)
 
 if(HIL_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

@@ -5,10 +5,12 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "drivers/fci/franka_api.hpp"
 #include "hil/devices/emulation.hpp"
+#include "hil/devices/fci_emulated.hpp"
 #include "hil/devices/registry.hpp"
 #include "hil/devices/sim_arm_port.hpp"
 #include "tests/support/franka_shim/sim_robot.hpp"
@@ -55,6 +57,46 @@ inline devices::DeviceInstance refuseRealFci(const devices::DeviceContext& c) {
 /// While it lives, `fci://` is the stand-in (emulated) and refused (real).
 struct StandInFci {
   devices::ScopedFactoryOverride override_{"fci", refuseRealFci, makeStandInFci};
+};
+
+/// A real `fci://` arm as `hil run` builds it where libfranka is (registry.cpp, makeFci), the
+/// driver compiled against the stand-in: with no simulated robot registered at the address, the
+/// stand-in speaks FCI protocol 5 to it (tests/support/franka_shim/wire_robot.hpp), so a server
+/// (`hil emulate fci://`, `--station`) must listen there.
+inline devices::DeviceInstance makeWireFci(const devices::DeviceContext& c) {
+  devices::DeviceInstance d;
+  auto driver = std::make_unique<drivers::fci::FciArm>(
+      c.name, drivers::fci::FciArmConfig{c.uri, std::nullopt});
+  d.arm = driver.get();
+  d.driver = std::move(driver);
+  return d;
+}
+
+/// An emulated `fci://` arm as `hil run --emulate` builds it where libfranka is (registry.cpp,
+/// makeFciEmulated): the twin behind the FCI server in this process, pumped by the world loop
+/// (hil/devices/fci_emulated.hpp), and the FCI driver over the wire-backed stand-in connecting
+/// to it.
+inline devices::DeviceInstance makeWireFciEmulated(const devices::DeviceContext& c) {
+  if (!c.open) return makeWireFci(c);
+  std::string uri;
+  devices::DeviceInstance d = devices::serveFciInProcess(c, uri);
+  auto driver =
+      std::make_unique<drivers::fci::FciArm>(c.name, drivers::fci::FciArmConfig{uri, std::nullopt});
+  d.arm = driver.get();
+  d.driver = std::move(driver);
+  return d;
+}
+
+/// While it lives, a real `fci://` is the FCI driver over the wire-backed stand-in; emulated,
+/// the paced in-process stand-in.
+struct WireFci {
+  devices::ScopedFactoryOverride override_{"fci", makeWireFci, makeStandInFci};
+};
+
+/// While it lives, `fci://` is the FCI driver over the wire-backed stand-in, real or emulated
+/// (emulated: against the FCI server in this process).
+struct WireFciEmulated {
+  devices::ScopedFactoryOverride override_{"fci", makeWireFci, makeWireFciEmulated};
 };
 
 }  // namespace hil::test
