@@ -111,9 +111,10 @@ hil_library(hil_engine engine
   engine/actions.cpp
   engine/engine.cpp
   engine/realtime.cpp
+  engine/station_link.cpp
 )
 target_link_libraries(hil_engine
-  PUBLIC hil::scenario hil::devices hil::record hil::runtime hil::calibration)
+  PUBLIC hil::scenario hil::devices hil::record hil::runtime hil::calibration hil::link)
 
 # ---- rendering and reports (hil/render, hil/report) ------------------------------------------
 # OSMesa draws offscreen (no display, no GPU); libpng writes the frames; uPlot, the charting
@@ -158,7 +159,7 @@ set_source_files_properties(report/report_page.cpp PROPERTIES
   COMPILE_DEFINITIONS HIL_REPORT_VERSION="${PROJECT_VERSION}")
 # ---- end rendering and reports ------------------------------------------------------------------
 
-hil_library(hil_cli cli cli/run_command.cpp cli/batch.cpp cli/commands.cpp cli/inspect.cpp
+hil_library(hil_cli cli cli/run_command.cpp cli/station_command.cpp cli/batch.cpp cli/commands.cpp cli/inspect.cpp
   cli/emulate_command.cpp cli/calibrate_command.cpp)
 target_link_libraries(hil_cli PUBLIC hil::report hil::engine hil::calibration hil::devices
   hil::link)

@@ -18,6 +18,7 @@
 #include "hil/cli/emulate_command.hpp"
 #include "hil/cli/inspect.hpp"
 #include "hil/cli/run_command.hpp"
+#include "hil/cli/station_command.hpp"
 #include "hil/devices/registry.hpp"
 #include "hil/version.hpp"
 
@@ -204,6 +205,28 @@ int main(int argc, char** argv) {
       "mode 0600. Refuses an existing file. Exit 0 written, 2 refused.");
   keygen->add_option("file", keygen_file, "key file to create")->required();
 
+  hil::cli::StationCommandOptions station_opts;
+  double station_duration = 0.0;
+  auto* station = app.add_subcommand(
+      "station",
+      "Run one station (operator or avatar) of the two-PC deployment in real time, its link to "
+      "the other station over authenticated UDP, until SIGINT/SIGTERM or --duration; then a "
+      "summary. The station file is a scenario file holding this station's devices and "
+      "controller settings (README, \"hil station\"). Exit 0 ran and passed, 1 a criterion "
+      "failed, 2 bad input.");
+  station->add_option("role", station_opts.role, "operator or avatar")->required();
+  station->add_option("file", station_opts.file, "station file")->required();
+  station->add_option("--listen", station_opts.listen,
+                      "ADDR:PORT to bind; answers whoever speaks first (loopback only)");
+  station->add_option("--peer", station_opts.peer,
+                      "ADDR:PORT of the other station, which listens (loopback only)");
+  station->add_option("--key", station_opts.key_file, "pre-shared key file (hil keygen)")
+      ->required();
+  station->add_option("--record", station_opts.record_dir,
+                      "write DIR/<scenario>-<role>.mcap with every signal");
+  station->add_option("--json", station_opts.json, "write the result as JSON (as hil run's)");
+  station->add_option("--duration", station_duration, "[s] stop after this long");
+
   hil::cli::CalibrateFtOptions cal;
   std::vector<double> cal_bias;
   auto* calibrate = app.add_subcommand(
@@ -297,6 +320,10 @@ int main(int argc, char** argv) {
     }
     if (*check) return hil::cli::runCheck(check_paths, std::cout, std::cerr);
     if (*keygen) return hil::cli::runKeygen(keygen_file, std::cout, std::cerr);
+    if (*station) {
+      if (station->count("--duration") > 0) station_opts.duration = station_duration;
+      return hil::cli::stationCommand(station_opts, std::cout, std::cerr);
+    }
     if (*signals) {
       return hil::cli::runSignals(signals_file, signals_names_only, std::cout, std::cerr);
     }

@@ -128,6 +128,7 @@ void Bench::startLinkOutage(const EventState& e, const scenario::LinkOutageActio
       }
     }
   }
+  if (role_) syncStationImpairment();
 }
 
 void Bench::startLinkChange(EventState& e, const scenario::LinkChangeAction& a) {
@@ -147,6 +148,7 @@ void Bench::startLinkChange(EventState& e, const scenario::LinkChangeAction& a) 
     }
   }
   e.restore_pending = a.duration.has_value();
+  if (role_) syncStationImpairment();
 }
 
 FaultState& Bench::faultsOf(ArmSlot& s, DeviceKind kind) noexcept {
@@ -233,6 +235,7 @@ void Bench::endLinkChange(EventState& e) {
     if (a.direction != scenario::LinkDirection::kUp)
       down_[idx(side)]->setParams(down_params_[idx(side)]);
   }
+  if (role_) syncStationImpairment();
 }
 
 }  // namespace hil::engine

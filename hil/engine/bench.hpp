@@ -42,6 +42,7 @@
 #include "hil/engine/signal_bus.hpp"
 #include "hil/engine/stations.hpp"
 #include "hil/link/in_process_link.hpp"
+#include "hil/link/udp_endpoint.hpp"
 #include "hil/record/recorder.hpp"
 #include "hil/runtime/loop_stats.hpp"
 #include "hil/runtime/spsc_queue.hpp"
@@ -95,7 +96,7 @@ struct SideSignals {
 };
 
 struct LinkSignals {
-  SignalId delay, outage, sent, delivered, lost;
+  SignalId delay, latency, outage, sent, delivered, lost;
 };
 
 /// What a self-clocked slot's loop publishes after each of its cycles for the world loop's
@@ -312,10 +313,23 @@ class Bench final : public Resolver {
   friend class SelfClockedLoop;
   void worldLoop(const RunOptions& options, std::uint64_t ticks) noexcept;
   void threadedCycle(TimeNs now) noexcept;
+  /// The end of a threaded cycle: kinematic arms follow their loops, signals, observation.
+  void finishThreadedCycle(TimeNs now) noexcept;
   void publishFrame(std::uint64_t tick, TimeNs now) noexcept;
   void superviseFrame(const Frame& f) noexcept;
   void observeFrame(const Frame& f) noexcept;
   void realtimeFigures(ScenarioResult& result) const;
+
+  // --- one station over UDP, `hil station` (station_link.cpp) ---------------------------------
+  /// Opens the endpoint of RunOptions::station, impaired as the scenario's link says.
+  void openStationLink(const RunOptions::StationRun& station);
+  /// Real-time. The link part of threadedCycle for a station run: the own station's sides step
+  /// against the UDP endpoint; the peer's sides are not stepped.
+  void stationLinkCycle(TimeNs now) noexcept;
+  /// The endpoint's impairments follow the in-process links' parameters and outages (after a
+  /// link action changed them). Real-time.
+  void syncStationImpairment() noexcept;
+  void stationFigures(ScenarioResult& result) const;
 
   // --- the loop (engine.cpp, actions.cpp, bench_signals.cpp) -----------------------------------
   void cycle(TimeNs now) noexcept;
@@ -323,7 +337,9 @@ class Bench final : public Resolver {
   /// (one world, once, under WorldLayout::kShared). Real-time.
   void stepWorlds() noexcept;
   /// Simulated time [ns]: every world's (they step together).
-  [[nodiscard]] TimeNs worldTime() const noexcept { return worlds_.front()->time(); }
+  [[nodiscard]] TimeNs worldTime() const noexcept {
+    return only_world_ ? only_world_->time() : worlds_.front()->time();
+  }
   /// The station cycle a slot's signals and observation come from: the station's own, or in a
   /// real-time run for a self-clocked slot, the newest its loop published.
   [[nodiscard]] const OperatorCycle& opCycle(const ArmSlot& s) const noexcept;
@@ -402,6 +418,16 @@ class Bench final : public Resolver {
   std::array<TimeNs, 2> outage_from_{};
   std::array<link::UpMessage, 2> up_msg_{};
   std::array<link::DownMessage, 2> down_msg_{};
+  /// One-way latency of the newest message delivered, [down, up][side] [s]; NaN before one.
+  std::array<std::array<double, 2>, 2> link_latency_{
+      {{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()},
+       {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()}}};
+  // A station run (RunOptions::station): its role, its endpoint (one of the two), and the one
+  // world it steps (the peer's world is not stepped).
+  std::optional<Station> role_;
+  std::unique_ptr<link::OperatorEndpoint> op_ep_;
+  std::unique_ptr<link::AvatarEndpoint> av_ep_;
+  sim::World* only_world_{nullptr};
 
   SignalBus bus_;
   std::vector<record::SignalHandle> record_handles_;

@@ -76,6 +76,7 @@ void Bench::buildSignals() {
     LinkSignals& l = up ? link_up_sig_ : link_down_sig_;
     const std::string p = up ? "link/up/" : "link/down/";
     l.delay = bus_.find(p + "delay");
+    l.latency = bus_.find(p + "latency");
     l.outage = bus_.find(p + "outage");
     l.sent = bus_.find(p + "sent");
     l.delivered = bus_.find(p + "delivered");
@@ -175,10 +176,35 @@ void Bench::updateSignals(TimeNs now) noexcept {
       if (!up && operator_[idx(side)]) age = opCycle(*op).down_age;
       if (std::isfinite(age)) delay = std::max(delay, age);
     }
+    if (role_) {
+      // One station over UDP: this process knows what it sent in one direction (through the
+      // impairment: sent, lost or blocked) and what it received in the other; not the rest.
+      const bool sending = (up == 1) == (*role_ == Station::kOperator);
+      sent = delivered = lost = kNaN;
+      if (sending) {
+        sent = lost = 0.0;
+        for (Side side : scenario::kSides) {
+          const auto ws = static_cast<link::wire::Side>(idx(side));
+          const link::LinkCounters* c =
+              op_ep_ ? op_ep_->impairmentCounters(ws) : av_ep_->impairmentCounters(ws);
+          if (!c) continue;
+          sent += static_cast<double>(c->sent);
+          lost += static_cast<double>(c->lost + c->blocked);
+        }
+        delay = kNaN;  // the receiver's
+      } else {
+        delivered = static_cast<double>(op_ep_ ? op_ep_->rxCounters().received
+                                               : av_ep_->rxCounters().received);
+      }
+    }
     bus_.set(l.sent, sent);
     bus_.set(l.delivered, delivered);
     bus_.set(l.lost, lost);
     bus_.set(l.delay, delay);
+    const std::array<double, 2>& lat = link_latency_[static_cast<std::size_t>(up)];
+    bus_.set(l.latency, std::isnan(lat[0])   ? lat[1]
+                        : std::isnan(lat[1]) ? lat[0]
+                                             : std::max(lat[0], lat[1]));
     const std::size_t u = static_cast<std::size_t>(up);
     bus_.set(l.outage, now >= outage_from_[u] && now < outage_until_[u] ? 1.0 : 0.0);
   }

@@ -65,6 +65,7 @@ void Bench::cycle(TimeNs now) noexcept {
     ArmSlot* s = slot(Station::kOperator, side);
     if (!op || now < s->stalled_until.load(std::memory_order_relaxed)) continue;
     const std::optional<link::DownMessage> down = down_[idx(side)]->receive(now);
+    if (down) link_latency_[0][idx(side)] = static_cast<double>(now - down->sent) * 1e-9;
     if (op->step(now, down, up_msg_[idx(side)])) up_[idx(side)]->send(now, up_msg_[idx(side)]);
   }
   for (Side side : scenario::kSides) {
@@ -72,6 +73,7 @@ void Bench::cycle(TimeNs now) noexcept {
     ArmSlot* s = slot(Station::kAvatar, side);
     if (!av || now < s->stalled_until.load(std::memory_order_relaxed)) continue;
     const std::optional<link::UpMessage> up = up_[idx(side)]->receive(now);
+    if (up) link_latency_[1][idx(side)] = static_cast<double>(now - up->sent) * 1e-9;
     if (av->step(now, up, down_msg_[idx(side)])) down_[idx(side)]->send(now, down_msg_[idx(side)]);
   }
   updateSignals(now);
@@ -82,6 +84,10 @@ void Bench::cycle(TimeNs now) noexcept {
 void Bench::stepWorlds() noexcept {
   // The stations' worlds share nothing, so the order only has to be fixed (determinism): the
   // order they were built in, operator first.
+  if (only_world_) {
+    only_world_->step();  // a station run: the peer's world is the peer process's
+    return;
+  }
   for (const auto& w : worlds_) w->step();
 }
 

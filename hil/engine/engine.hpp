@@ -39,6 +39,7 @@
 
 #include "hil/engine/result.hpp"
 #include "hil/engine/run_observer.hpp"
+#include "hil/link/udp_crypto.hpp"
 #include "hil/runtime/realtime_config.hpp"
 #include "hil/scenario/scenario.hpp"
 
@@ -91,6 +92,22 @@ struct RunOptions {
   enum class WorldLayout : std::uint8_t { kPerStation, kShared };
   WorldLayout world_layout{WorldLayout::kPerStation};
 
+  /// `hil station operator|avatar` (hil/cli/station_command.hpp): run only `role`'s station of
+  /// the scenario, on the real-time runtime, its link to the peer station over UDP
+  /// (hil/link/udp_endpoint.hpp) instead of the in-process link. The peer station's slots are
+  /// built simulated (the operator's controller needs the avatar arm's model and mounting) but
+  /// never stepped, nor is the peer's world. The scenario's link parameters and link actions
+  /// impair this station's sending direction at the sender, as InProcessLink does in process.
+  struct StationRun {
+    scenario::Station role{scenario::Station::kAvatar};
+    std::string bind{"127.0.0.1:0"};  ///< local address (`--listen`, or an ephemeral port)
+    std::string peer;                 ///< `--peer`; empty: answer whoever speaks first
+    link::Key key;
+    /// Called once the socket is bound, with its port (before the loops start).
+    std::function<void(std::uint16_t)> on_bound;
+  };
+  std::optional<StationRun> station;
+
   /// `--rt`: locked memory and SCHED_FIFO (and CPUs) for the real-time runtime's loops. Without
   /// permission the loops run as they are (the command line warns first); with `enforce`,
   /// checkRunnable refuses.
@@ -101,6 +118,13 @@ struct RunOptions {
 /// or to run becomes a not-completed result with the reason.
 [[nodiscard]] ScenarioResult runScenario(const scenario::Scenario& scenario,
                                          const RunOptions& options = {});
+
+/// The station whose process judges a criterion when the stations run as two processes (`hil
+/// station`): the station of the arm it names, the operator for feedback and brakes, the avatar
+/// for grasps and objects (its world), a signal's station (`operator/...`, `avatar/...`) or, for
+/// a link signal, the receiving station's (`link/up/...` the avatar, `link/down/...` the
+/// operator; a lead criterion by its signal). nullopt: either (`arm: all`), judged by both.
+[[nodiscard]] std::optional<scenario::Station> criterionStation(const scenario::Criterion& c);
 
 /// Builds the bench without stepping it and without opening a real device or starting an
 /// emulator; `options.emulate` says which URIs will be emulated. @throws SetupError naming the

@@ -70,6 +70,7 @@ bool isSelfClockedArm(const scenario::Scenario& s, Station station, Side side) {
 }
 
 bool Bench::needsRealtime(const scenario::Scenario& s, const RunOptions& o) {
+  if (o.station) return true;  // one station against its peer process: the wall clock
   if (!hasRealDevice(s)) return false;
   // A real device runs on the wall clock; so does a self-clocked arm, emulated or not (its
   // loop is its own). Emulated bench-clocked devices keep lockstep unless --realtime asks.
@@ -139,6 +140,11 @@ void Bench::threadedCycle(TimeNs now) noexcept {
   }
   applyActions(now);
   applyHuman(now);
+  if (role_) {
+    stationLinkCycle(now);
+    finishThreadedCycle(now);
+    return;
+  }
 
   // What the self-clocked loops sent since the last cycle goes onto the links first.
   for (Side side : scenario::kSides) {
@@ -156,6 +162,7 @@ void Bench::threadedCycle(TimeNs now) noexcept {
     ArmSlot* s = slot(Station::kOperator, side);
     if (!op) continue;
     const std::optional<link::DownMessage> down = down_[idx(side)]->receive(now);
+    if (down) link_latency_[0][idx(side)] = static_cast<double>(now - down->sent) * 1e-9;
     if (s->loop) {
       if (down && !s->loop->down_in.push({now, *down})) ++s->loop->inbox_full;
       continue;
@@ -168,6 +175,7 @@ void Bench::threadedCycle(TimeNs now) noexcept {
     ArmSlot* s = slot(Station::kAvatar, side);
     if (!av) continue;
     const std::optional<link::UpMessage> up = up_[idx(side)]->receive(now);
+    if (up) link_latency_[1][idx(side)] = static_cast<double>(now - up->sent) * 1e-9;
     if (s->loop) {
       if (up && !s->loop->up_in.push({now, *up})) ++s->loop->inbox_full;
       continue;
@@ -175,6 +183,10 @@ void Bench::threadedCycle(TimeNs now) noexcept {
     if (now < s->stalled_until.load(std::memory_order_relaxed)) continue;
     if (av->step(now, up, down_msg_[idx(side)])) down_[idx(side)]->send(now, down_msg_[idx(side)]);
   }
+  finishThreadedCycle(now);
+}
+
+void Bench::finishThreadedCycle(TimeNs now) noexcept {
   for (auto& s : slots_) {
     if (!s || !s->loop) continue;
     s->loop_silent_cycles = s->loop->snapshot.fetch() ? 0 : s->loop_silent_cycles + 1;
@@ -356,6 +368,7 @@ void Bench::runRealtime(const RunOptions& options, ScenarioResult& result) {
   }
   openRecording(options, result);
   resolveEmulatorFaults(options);
+  if (options.station) openStationLink(*options.station);
   const std::uint64_t ticks = static_cast<std::uint64_t>(std::llround(sc_.duration * 1000.0));
 
   Frame proto;
@@ -458,6 +471,7 @@ void Bench::runRealtime(const RunOptions& options, ScenarioResult& result) {
   closeRecording(result);
   wireFigures(result);
   linkFigures(result);
+  if (role_) stationFigures(result);
   realtimeFigures(result);
 }
 

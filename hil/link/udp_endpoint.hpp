@@ -118,6 +118,11 @@ class UdpEndpoint {
   void setImpairment(wire::Side side, const LinkParams& params, runtime::Rng rng);
   /// Messages sent in [from, until) are dropped (needs setImpairment first; else ignored).
   void setOutage(wire::Side side, TimeNs from, TimeNs until) noexcept;
+  /// New parameters for the side's impairment (a scenario's link action; needs setImpairment
+  /// first, else ignored). Real-time.
+  void setImpairmentParams(wire::Side side, const LinkParams& params) noexcept {
+    if (at(side).impairment) at(side).impairment->setParams(params);
+  }
   /// The impairment's counters of one side, null without one.
   [[nodiscard]] const LinkCounters* impairmentCounters(wire::Side side) const noexcept;
 

@@ -84,6 +84,10 @@ constexpr std::array kTable{
                "avatar controller state: 0 hold, 1 init, 2 teleop, 3 stopped, 4 recovering"},
     SignalSpec{"link", "delay", 1, "s", 1000, kLink,
                "age of the newest message the receiver has (since it was sent)"},
+    SignalSpec{"link", "latency", 1, "s", 1000, kLink,
+               "one-way latency of the newest message delivered, either side (the larger), "
+               "from sending to delivery; over UDP from the endpoint's clock estimate (NaN "
+               "before the first message, and over UDP in the sender's process)"},
     SignalSpec{"link", "outage", 1, "0/1", 1000, kLink, "1 while an outage holds"},
     SignalSpec{"link", "sent", 1, "count", 1000, kLink, "messages sent so far"},
     SignalSpec{"link", "delivered", 1, "count", 1000, kLink, "messages delivered so far"},
