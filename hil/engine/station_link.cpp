@@ -29,6 +29,11 @@ TimeNs toOwnClock(const link::ClockEstimator& clock, TimeNs sent, TimeNs now) no
   return sent - static_cast<TimeNs>(std::llround(clock.offset() * 1e9));
 }
 
+/// The bench clock [ns] (CLOCK_MONOTONIC since the run's start `*t0`): the endpoint's stamps.
+TimeNs benchClock(const void* t0) noexcept {
+  return drivers::monotonicNs() - *static_cast<const TimeNs*>(t0);
+}
+
 link::LinkParams toLink(const scenario::LinkParams& p) {
   return link::LinkParams{p.latency, p.jitter, p.loss, p.reorder};
 }
@@ -51,6 +56,7 @@ void Bench::openStationLink(const RunOptions::StationRun& station) {
       op_ep_->setImpairment(wireSide(side), toLink(sc_.link.up),
                             runtime::Rng::stream(seed_, kStreamLinkUp + idx(side)));
     }
+    op_ep_->setStampClock(&benchClock, &t0_);
     port = op_ep_->port();
   } else {
     av_ep_ = std::make_unique<link::AvatarEndpoint>(cfg);
@@ -58,6 +64,7 @@ void Bench::openStationLink(const RunOptions::StationRun& station) {
       av_ep_->setImpairment(wireSide(side), toLink(sc_.link.down),
                             runtime::Rng::stream(seed_, kStreamLinkDown + idx(side)));
     }
+    av_ep_->setStampClock(&benchClock, &t0_);
     port = av_ep_->port();
   }
   if (station.on_bound) station.on_bound(port);
@@ -77,11 +84,11 @@ void Bench::syncStationImpairment() noexcept {
 }
 
 void Bench::stationLinkCycle(TimeNs now) noexcept {
-  // Sending (the impairment's clock, the send stamp) is on the tick's time, as the in-process
-  // link's is: a 1 ms latency then releases every message at the next tick, where the wall clock
-  // (the tick plus the loop's lateness, which varies) would release two at once now and then, of
-  // which only the newest goes out. Arrivals are stamped with the bench clock read at the poll:
-  // the round trip and offset come from when datagrams arrive, not from the 1 ms grid.
+  // The impairment runs on the tick's time, as the in-process link does: a 1 ms latency then
+  // releases every message at the next tick, where the wall clock (the tick plus the loop's
+  // lateness, which varies) would release two at once now and then, of which only the newest
+  // goes out. The datagrams' stamps are the bench clock read when they leave (the stamp clock)
+  // and arrive (poll): the round trip and offset are the wire's, not the 1 ms grid's.
   const auto wall = [this] { return drivers::monotonicNs() - t0_; };
   if (op_ep_) {
     link::OperatorEndpoint& ep = *op_ep_;

@@ -155,7 +155,7 @@ void UdpEndpoint<Tx, Rx>::transmit(TimeNs now, wire::Side side, const Tx& messag
   wire::Header h;
   h.type = wire::kTypeOf<Tx>;
   h.side = side;
-  h.t_tx = now;
+  h.t_tx = stamp_clock_ ? stamp_clock_(stamp_context_) : now;
   h.echo_tx = s.echo_tx;
   h.echo_rx = s.echo_rx;
   constexpr std::size_t kPayload = wire::kPayloadSizeOf<Tx>;

@@ -118,6 +118,16 @@ class UdpEndpoint {
   void setImpairment(wire::Side side, const LinkParams& params, runtime::Rng rng);
   /// Messages sent in [from, until) are dropped (needs setImpairment first; else ignored).
   void setOutage(wire::Side side, TimeNs from, TimeNs until) noexcept;
+  /// A clock to stamp datagrams with when they leave (t_tx), read in transmit; without one the
+  /// `now` given to send/service. For a caller whose `now` is a loop's tick time while the
+  /// datagram leaves later by the loop's lateness: the clock estimate (udp_clock.hpp) needs the
+  /// true departure. `clock(context)` must be noexcept, allocation-free and on the same clock
+  /// as the `now` given to poll.
+  using StampClock = TimeNs (*)(const void* context) noexcept;
+  void setStampClock(StampClock clock, const void* context) noexcept {
+    stamp_clock_ = clock;
+    stamp_context_ = context;
+  }
   /// New parameters for the side's impairment (a scenario's link action; needs setImpairment
   /// first, else ignored). Real-time.
   void setImpairmentParams(wire::Side side, const LinkParams& params) noexcept {
@@ -169,6 +179,8 @@ class UdpEndpoint {
   LoopbackAddress peer_{};
   bool has_peer_{false};
   bool fixed_peer_{false};
+  StampClock stamp_clock_{nullptr};
+  const void* stamp_context_{nullptr};
   std::array<SideState, 2> sides_;
   RxCounters rx_;
   TxCounters tx_;

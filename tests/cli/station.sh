@@ -4,8 +4,10 @@
 #   - the operator station renders no avatar wrench from 100 ms after the last avatar message
 #     for the second after (its criterion, in its JSON), and takes the new avatar's messages
 #     (more arrive than the first avatar alone could have sent);
-#   - the new avatar fades in (hold/init only for 2.8 s), then teleoperates and tracks, and
-#     holds its pose when the operator process ends (its criteria, in its JSON).
+#   - the new avatar fades in (hold/init only for 1.4 s of its 1.5 s fade), then teleoperates and tracks, and
+#     holds its pose when the operator process ends (its criteria, in its JSON);
+#   - link/up/latency and link/down/latency, from the endpoints' clock estimates, are at least
+#     the injected 1 ms less the estimate's error bound (criteria of both files).
 # About 17 s of wall time (13 s of operator run).
 set -u
 hil="$1"
@@ -99,6 +101,7 @@ check "the operator station exits 0 ($rc_op)" '[ $rc_op -eq 0 ]'
 check "operator: no avatar wrench rendered from 100 ms after the kill (right)" \
   'passed "$dir/op.json" no-feedback-when-silent'
 check "operator: ... nor on the left" 'passed "$dir/op.json" left-no-feedback-when-silent'
+check "operator: link/down/latency from the clock estimate" 'passed "$dir/op.json" latency'
 # Each avatar sends one message per side and ms: the first lived about 4.5 s, the second
 # about 6.5 s of the operator's 13; without the second, fewer than 2 * 5000 arrive.
 received=$(figure "$dir/op.json" udp_down_received)
@@ -106,7 +109,7 @@ check "operator: the restarted avatar's messages are taken ($received received)"
   '[ "$received" -gt 14000 ]'
 check "operator: its recording was written" '[ -s "$dir/rec/station-kill-operator.mcap" ]'
 check "the restarted avatar station exits 0 ($rc_av)" '[ $rc_av -eq 0 ]'
-for c in fades-in teleop tracks holds-when-silent right-holds; do
+for c in fades-in teleop tracks holds-when-silent right-holds latency; do
   check "restarted avatar: $c" 'passed "$dir/av2.json" $c'
 done
 check "the summary gives the link's counters" \

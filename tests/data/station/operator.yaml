@@ -20,3 +20,6 @@ criteria:
   - {id: left-no-feedback-when-silent, type: signal, signal: operator/left/ctrl/tau_h,
      component: norm, max: 0.0, during: silent}
   - {type: within_limits, arm: operator/right}
+  # As the avatar's (tests/data/station/avatar.yaml), while the first avatar runs.
+  - {id: latency, type: signal, signal: link/down/latency, min: 0.0005, max: 0.1,
+     during: [1.0, 4.0]}
