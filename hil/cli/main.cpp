@@ -226,6 +226,12 @@ int main(int argc, char** argv) {
                       "write DIR/<scenario>-<role>.mcap with every signal");
   station->add_option("--json", station_opts.json, "write the result as JSON (as hil run's)");
   station->add_option("--duration", station_duration, "[s] stop after this long");
+  // Hidden: what `hil run` gives the avatar station it starts for `link: {transport: udp}`.
+  std::uint64_t station_seed = 0;
+  std::int64_t station_start_at = 0;
+  station->add_option("--seed", station_seed, "replaces the file's seed")->group("");
+  station->add_option("--start-at", station_start_at, "CLOCK_MONOTONIC ns of t = 0")->group("");
+  station->add_option("--result", station_opts.result_file, "binary result file")->group("");
 
   hil::cli::CalibrateFtOptions cal;
   std::vector<double> cal_bias;
@@ -322,6 +328,8 @@ int main(int argc, char** argv) {
     if (*keygen) return hil::cli::runKeygen(keygen_file, std::cout, std::cerr);
     if (*station) {
       if (station->count("--duration") > 0) station_opts.duration = station_duration;
+      if (station->count("--seed") > 0) station_opts.seed = station_seed;
+      if (station->count("--start-at") > 0) station_opts.start_at = station_start_at;
       return hil::cli::stationCommand(station_opts, std::cout, std::cerr);
     }
     if (*signals) {

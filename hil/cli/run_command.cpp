@@ -7,6 +7,7 @@
 
 #include "hil/cli/batch.hpp"
 #include "hil/cli/commands.hpp"
+#include "hil/cli/two_stations.hpp"
 #include "hil/engine/engine.hpp"
 #include "hil/report/json_report.hpp"
 #include "hil/report/junit.hpp"
@@ -133,7 +134,9 @@ int runCommand(const RunCommandOptions& options, std::ostream& out, std::ostream
       observer.emplace(report_options);
       this_run.observer = &*observer;
     }
-    ScenarioResult result = engine::runScenario(*parsed.scenario, this_run);
+    ScenarioResult result = parsed.scenario->link.transport == scenario::LinkTransport::kUdp
+                                ? runTwoStations(*parsed.scenario, this_run, selfExecutable())
+                                : engine::runScenario(*parsed.scenario, this_run);
     if (!partial.empty() && !result.recording.empty()) {
       const fs::path moved =
           fs::path(options.record_dir) / (parsed.scenario->name + suffix + ".mcap");

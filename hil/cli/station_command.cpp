@@ -1,6 +1,7 @@
 #include "hil/cli/station_command.hpp"
 
 #include <cmath>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -65,6 +66,24 @@ void printLinkSummary(std::ostream& out, const ScenarioResult& r, Station role) 
 
 }  // namespace
 
+scenario::Scenario stationPart(const scenario::Scenario& in, Station role) {
+  // This station judges its own criteria (engine::criterionStation); the peer's are the
+  // peer's: its arms are not stepped here.
+  scenario::Scenario sc = in;
+  sc.criteria.clear();
+  for (const scenario::Criterion& c : in.criteria) {
+    const std::optional<Station> judge = engine::criterionStation(c);
+    if (!judge || *judge == role) sc.criteria.push_back(c);
+  }
+  sc.expect_fail.clear();
+  for (const std::string& id : in.expect_fail) {
+    for (const scenario::Criterion& c : sc.criteria) {
+      if (c.id == id) sc.expect_fail.push_back(id);
+    }
+  }
+  return sc;
+}
+
 int stationCommand(const StationCommandOptions& o, std::ostream& out, std::ostream& err) {
   engine::RunOptions::StationRun station;
   if (o.role == "operator") {
@@ -126,25 +145,13 @@ int stationCommand(const StationCommandOptions& o, std::ostream& out, std::ostre
       return 2;
     }
   }
-  // This station judges its own criteria (engine::criterionStation); the peer's are the
-  // peer's: its arms are not stepped here.
-  std::vector<scenario::Criterion> own;
-  for (scenario::Criterion& c : sc.criteria) {
-    const std::optional<Station> judge = engine::criterionStation(c);
-    if (!judge || *judge == station.role) own.push_back(std::move(c));
-  }
-  sc.criteria = std::move(own);
-  std::vector<std::string> expect_fail;
-  for (const std::string& id : sc.expect_fail) {
-    for (const scenario::Criterion& c : sc.criteria) {
-      if (c.id == id) expect_fail.push_back(id);
-    }
-  }
-  sc.expect_fail = std::move(expect_fail);
+  sc = stationPart(sc, station.role);
   sc.name += "-" + o.role;  // its recording and result: <scenario>-<role>
   sc.duration = o.duration.value_or(kUntilStopped);
 
+  station.start_at = o.start_at;
   engine::RunOptions run;
+  run.seed = o.seed;
   run.record_dir = o.record_dir;
   run.stop = &stopRequested;
   run.station = station;
@@ -178,6 +185,11 @@ int stationCommand(const StationCommandOptions& o, std::ostream& out, std::ostre
     r.error.clear();
     r.completed = true;
     r.duration_s = r.simulated_s;
+  }
+  if (!o.result_file.empty()) {
+    std::ofstream f(o.result_file, std::ios::binary | std::ios::trunc);
+    f << serializeResult(r);
+    if (!f.flush()) err << "hil station: cannot write " << o.result_file << '\n';
   }
   if (!o.json.empty()) {
     try {

@@ -17,9 +17,12 @@
 // (the role, the addresses, the key file, the station file), nothing run.
 #pragma once
 
+#include <cstdint>
 #include <iosfwd>
 #include <optional>
 #include <string>
+
+#include "hil/scenario/scenario.hpp"
 
 namespace hil::cli {
 
@@ -33,7 +36,15 @@ struct StationCommandOptions {
   std::string json;        ///< the result as `hil run --json` writes it, or empty
   /// [s] run this long; unset: until SIGINT/SIGTERM.
   std::optional<double> duration;
+  // Hidden, for `hil run` with `transport: udp` (two_stations.hpp), which starts this station:
+  std::optional<std::uint64_t> seed;     ///< replaces the file's seed (`--seed`)
+  std::optional<std::int64_t> start_at;  ///< CLOCK_MONOTONIC [ns] of t = 0 (`--start-at`)
+  std::string result_file;               ///< the result, serializeResult's bytes (`--result`)
 };
+
+/// `sc` with only the criteria `role`'s process judges (engine::criterionStation: its own and
+/// those of both), and only those of them in `expect: {fail}`.
+[[nodiscard]] scenario::Scenario stationPart(const scenario::Scenario& sc, scenario::Station role);
 
 [[nodiscard]] int stationCommand(const StationCommandOptions& options, std::ostream& out,
                                  std::ostream& err);

@@ -428,6 +428,7 @@ class Bench final : public Resolver {
   std::unique_ptr<link::OperatorEndpoint> op_ep_;
   std::unique_ptr<link::AvatarEndpoint> av_ep_;
   sim::World* only_world_{nullptr};
+  TimeNs station_start_late_{0};  ///< [ns] t = 0 after RunOptions::StationRun::start_at
 
   SignalBus bus_;
   std::vector<record::SignalHandle> record_handles_;

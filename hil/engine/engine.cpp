@@ -293,6 +293,11 @@ ScenarioResult runScenario(const scenario::Scenario& scenario, const RunOptions&
         throw SetupError(why);
       }
     }
+    if (scenario.link.transport == scenario::LinkTransport::kUdp && !options.station) {
+      throw SetupError(where(scenario, scenario.link.transport_where) +
+                       "link: transport: udp runs the stations as two processes: hil run starts "
+                       "them (hil/cli/two_stations.hpp); the engine alone runs one station");
+    }
     bench = std::make_unique<Bench>(scenario, result.seed, BenchMode::kRun, options.emulate,
                                     options.world_layout);
     if (Bench::needsRealtime(scenario, options)) {

@@ -103,6 +103,10 @@ struct RunOptions {
     std::string bind{"127.0.0.1:0"};  ///< local address (`--listen`, or an ephemeral port)
     std::string peer;                 ///< `--peer`; empty: answer whoever speaks first
     link::Key key;
+    /// CLOCK_MONOTONIC [ns] at which the run's t = 0 is to be (two processes on one machine
+    /// started together: `hil run` with `transport: udp`); unset, or already past: as soon as
+    /// the loops are up. How much later it really started is the figure station_start_late.
+    std::optional<std::int64_t> start_at;
     /// Called once the socket is bound, with its port (before the loops start).
     std::function<void(std::uint16_t)> on_bound;
   };

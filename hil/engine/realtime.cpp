@@ -397,6 +397,11 @@ void Bench::runRealtime(const RunOptions& options, ScenarioResult& result) {
   }
   // Start a little ahead, so every thread is up before the first deadline.
   t0_ = drivers::monotonicNs() + 5 * kPeriodNs;
+  if (options.station && options.station->start_at) {
+    // Both stations' t = 0 at one instant: their events and criteria windows line up.
+    station_start_late_ = std::max<TimeNs>(0, t0_ - *options.station->start_at);
+    t0_ = std::max(t0_, *options.station->start_at);
+  }
   for (auto& sp : slots_) {
     if (!sp || sp->arm->clocking() != drivers::Clocking::kSelf) continue;
     ArmSlot& s = *sp;

@@ -185,6 +185,8 @@ void endpointFigures(const Endpoint& ep, const std::string& rx, const std::strin
 }  // namespace
 
 void Bench::stationFigures(ScenarioResult& result) const {
+  result.figures.push_back(
+      {"station_start_late", static_cast<double>(station_start_late_) * 1e-9, "s"});
   if (op_ep_) endpointFigures(*op_ep_, "down", "up", result);
   if (av_ep_) endpointFigures(*av_ep_, "up", "down", result);
 }

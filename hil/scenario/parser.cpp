@@ -165,7 +165,12 @@ void readLinkParams(ParseState& state, const MapReader& map, LinkParams& params)
 void parseLink(ParseState& state, const YAML::Node& node) {
   MapReader link(state.ctx, node, "link");
   if (!link.valid()) return;
-  link.allowOnly({"latency", "jitter", "loss", "reorder", "up", "down"});
+  link.allowOnly({"latency", "jitter", "loss", "reorder", "up", "down", "transport"});
+  if (const auto t = link.get("transport")) {
+    const auto v = readChoice(state.ctx, *t, keyWhat(link, "transport"), {"in_process", "udp"});
+    state.scenario.link.transport = v == "udp" ? LinkTransport::kUdp : LinkTransport::kInProcess;
+    state.scenario.link.transport_where = locationOf(t->Mark());
+  }
   LinkParams both;
   readLinkParams(state, link, both);
   state.scenario.link.up = both;

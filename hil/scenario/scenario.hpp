@@ -108,9 +108,16 @@ struct LinkParams {
   double reorder{0.0};  ///< probability that a message is held back behind its successor
 };
 
+/// How the stations are joined: in one process, in lockstep (the default), or as two processes
+/// in real time over authenticated UDP on loopback (`hil run` starts the avatar station as a
+/// child, `hil station avatar`).
+enum class LinkTransport : std::uint8_t { kInProcess, kUdp };
+
 struct Link {
   LinkParams up;    ///< operator -> avatar (hand pose, hand command)
   LinkParams down;  ///< avatar -> operator (wrench, q, hand feedback, arm status)
+  LinkTransport transport{LinkTransport::kInProcess};
+  SourceLocation transport_where;  ///< of `transport:` (none when left out)
 };
 
 /// Controller options a scenario may override; unset = the controller's own default.
