@@ -133,7 +133,7 @@ set_tests_properties(cli.emulated_scenarios PROPERTIES RESOURCE_LOCK
 # be starved that long (seen: 51 cycles reported disconnected). It runs alone.
 set_tests_properties(cli.bench PROPERTIES RUN_SERIAL TRUE)
 # Two station processes in real time, each with a 1 kHz world loop and a 20 ms staleness limit.
-set_tests_properties(cli.station PROPERTIES RUN_SERIAL TRUE)
+set_tests_properties(cli.station cli.udp_scenarios PROPERTIES RUN_SERIAL TRUE)
 # The same drivers against `hil emulate` in another process, whose 1 kHz world must not be
 # starved either.
 set_tests_properties(cli.emulate PROPERTIES RUN_SERIAL TRUE TIMEOUT 900)

@@ -141,6 +141,11 @@ const std::vector<BadFile>& badFiles() {
        framed("link: {latency: 0.002, loss: 1.5}\n"),
        std::nullopt,
        {{4, 30, "loss is a probability: it must lie in [0, 1], got 1.5"}}},
+      // "link: {transport: " is 18 characters: the value starts in column 19.
+      {"LinkTransportIsInProcessOrUdp",
+       framed("link: {transport: tcp}\n"),
+       std::nullopt,
+       {{4, 19, "tcp"}}},
       {"EmptyValueIsReportedAtItsKey",
        "scenario: t\nduration:\nworld: worlds/test-world.yaml\n" + kTail,
        1,
@@ -764,6 +769,21 @@ TEST(ScenarioParser, ExpectFailNamesTheControlsCriteria) {
   const ParseResult plain = parseScenarioText(framed(""), kInlineFile);
   ASSERT_TRUE(plain.ok()) << dump(plain.errors);
   EXPECT_FALSE(plain.scenario->has_expect);
+}
+
+TEST(ScenarioParser, LinkTransport) {
+  const auto in_process = parseScenarioText(framed("link: {latency: 0.002}\n"), kInlineFile);
+  ASSERT_TRUE(in_process.ok()) << dump(in_process.errors);
+  EXPECT_EQ(in_process.scenario->link.transport, LinkTransport::kInProcess);  // the default
+  const auto udp =
+      parseScenarioText(framed("link: {transport: udp, latency: 0.002}\n"), kInlineFile);
+  ASSERT_TRUE(udp.ok()) << dump(udp.errors);
+  EXPECT_EQ(udp.scenario->link.transport, LinkTransport::kUdp);
+  EXPECT_EQ(udp.scenario->link.up.latency, 0.002);
+  EXPECT_EQ(udp.scenario->link.transport_where.line, 4);
+  EXPECT_EQ(udp.scenario->link.transport_where.column, 19);
+  const auto up = parseScenarioText(framed("link: {up: {transport: udp}}\n"), kInlineFile);
+  EXPECT_FALSE(up.ok());  // one transport for both directions
 }
 
 TEST(ScenarioParser, MarkEventsAnchorCriteria) {

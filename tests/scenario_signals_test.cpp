@@ -22,9 +22,10 @@ TEST(ScenarioSignals, EverythingSimulated) {
   // human 4, ctrl 9 (tau_cmd, tau_h, tau_lo, tau_la, tau_no, tau_co, alpha, q_avatar_pred,
   // q_avatar) = 26.
   // Per avatar side: arm 9 (the 7 + palm_pose_d, controller_mode), ft 2, hand 3, ctrl 5
-  // (tau_cmd, tau_init, tau_na, tau_ca, state) = 19. Link: 5 per direction.
-  // 2 * 26 + 2 * 19 + 2 * 5 = 100.
-  EXPECT_EQ(signals.size(), 100U);
+  // (tau_cmd, tau_init, tau_na, tau_ca, state) = 19. Link: 6 per direction (delay, latency,
+  // outage, sent, delivered, lost).
+  // 2 * 26 + 2 * 19 + 2 * 6 = 102.
+  EXPECT_EQ(signals.size(), 102U);
   EXPECT_TRUE(std::is_sorted(signals.begin(), signals.end(),
                              [](const auto& a, const auto& b) { return a.name < b.name; }));
   for (const char* name : {"avatar/right/arm/q", "avatar/right/arm/tau_c", "avatar/right/arm/mode",
@@ -90,9 +91,9 @@ TEST(ScenarioSignals, AbsentAndRealDevices) {
   stations.avatar.hands[static_cast<std::size_t>(Side::kRight)] =
       DeviceBinding{DeviceBinding::Kind::kReal, "smp+can://can0?module=12", {}};
   const auto signals = listSignals(stations);
-  // 100 - avatar left arm (9) and its controller (5) - avatar left ft (2) - operator right human
-  // (4: a real arm, a real person) = 80. The real operator arm keeps its controller's terms.
-  EXPECT_EQ(signals.size(), 80U);
+  // 102 - avatar left arm (9) and its controller (5) - avatar left ft (2) - operator right human
+  // (4: a real arm, a real person) = 82. The real operator arm keeps its controller's terms.
+  EXPECT_EQ(signals.size(), 82U);
   EXPECT_EQ(find(signals, "avatar/left/arm/q"), nullptr);
   EXPECT_EQ(find(signals, "avatar/left/ctrl/tau_cmd"), nullptr);
   EXPECT_NE(find(signals, "operator/right/ctrl/tau_lo"), nullptr);
@@ -105,6 +106,8 @@ TEST(ScenarioSignals, AbsentAndRealDevices) {
 TEST(ScenarioSignals, NameForm) {
   EXPECT_FALSE(signalNameError("avatar/right/arm/q").has_value());
   EXPECT_FALSE(signalNameError("link/down/delay").has_value());
+  EXPECT_FALSE(signalNameError("link/up/latency").has_value());
+  EXPECT_FALSE(signalNameError("link/down/latency").has_value());
   EXPECT_FALSE(signalNameError("operator/left/human/force").has_value());
   EXPECT_FALSE(signalNameError("operator/left/ctrl/tau_lo").has_value());
   EXPECT_FALSE(signalNameError("avatar/right/ctrl/state").has_value());
@@ -115,7 +118,7 @@ TEST(ScenarioSignals, NameForm) {
   for (const char* bad :
        {"", "avatar", "avatar/right/q", "avatar/right/arm/q/x", "robot/right/arm/q",
         "avatar/middle/arm/q", "avatar/right/leg/q", "avatar/right/arm/qq", "link/up",
-        "link/left/delay", "link/up/latency", "avatar//arm/q"}) {
+        "link/left/delay", "link/up/jitter", "avatar//arm/q"}) {
     EXPECT_TRUE(signalNameError(bad).has_value()) << bad;
   }
   EXPECT_NE(signalNameError("avatar/right/arm/qq")->find("known: q, dq"), std::string::npos);
