@@ -134,6 +134,15 @@ set_tests_properties(cli.emulated_scenarios PROPERTIES RESOURCE_LOCK
 set_tests_properties(cli.bench PROPERTIES RUN_SERIAL TRUE)
 # Two station processes in real time, each with a 1 kHz world loop and a 20 ms staleness limit.
 set_tests_properties(cli.station cli.udp_scenarios PROPERTIES RUN_SERIAL TRUE)
+# A hostile party on loopback between two `hil station` processes: the relay and the test.
+add_executable(link_hostile_relay tools/link_hostile_relay.cpp)
+target_link_libraries(link_hostile_relay PRIVATE hil::link hil_warnings)
+target_include_directories(link_hostile_relay PRIVATE ${PROJECT_SOURCE_DIR})
+add_test(NAME cli.station_hostile
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/station_hostile.sh $<TARGET_FILE:hil>
+                 $<TARGET_FILE:link_hostile_relay>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.station_hostile PROPERTIES LABELS cli RUN_SERIAL TRUE ${sanitizer_env})
 # The same drivers against `hil emulate` in another process, whose 1 kHz world must not be
 # starved either.
 set_tests_properties(cli.emulate PROPERTIES RUN_SERIAL TRUE TIMEOUT 900)
