@@ -104,7 +104,8 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
   set(locks "")
   if(name STREQUAL "engine_emulation_test")
     set(locks RESOURCE_LOCK emulated_scenario_ports)
-  elseif(name MATCHES "^engine_realtime_" OR name STREQUAL "served_fci_test")
+  elseif(name MATCHES "^engine_realtime_" OR name STREQUAL "served_fci_test"
+         OR name STREQUAL "engine_station_threads_test")
     # Real time on the wall clock: a test beside it on a 2-core machine steals its deadlines
     # (served_fci_test: a client that answers each 1 ms state before the next step).
     set(locks RUN_SERIAL TRUE)

@@ -7,7 +7,8 @@
 #   - each station wrote its recording (<scenario>.mcap, <scenario>-avatar.mcap);
 #   - the link carried thousands of datagrams each way and refused none (no hostile sender
 #     here), and the two clock offset estimates are within half a round trip of 0 (one machine,
-#     one CLOCK_MONOTONIC, both t = 0 at one instant);
+#     one CLOCK_MONOTONIC, both t = 0 at one instant), plus 20 us: a poll stamps every datagram
+#     it reads with the time it began;
 #   - the temporary key folder is gone afterwards.
 # About 45 s of wall time (15 s and 20 s of scenario, each with 2.5 s of start-up lead).
 set -u
@@ -56,7 +57,7 @@ for n, s in by.items():
             off = f.get(who + "udp_" + side + "_clock_offset")
             rtt = f.get(who + "udp_" + side + "_rtt_min")
             need(n + ": " + who + side + " clock offset %s within half of %s" % (off, rtt),
-                 off is not None and rtt is not None and abs(off) <= rtt / 2 + 1e-6)
+                 off is not None and rtt is not None and abs(off) <= rtt / 2 + 20e-6)
     need(n + ": both started at t = 0 together",
          f.get("station_start_late") == 0 and f.get("avatar_station_start_late") == 0)
 sys.exit(bad)
