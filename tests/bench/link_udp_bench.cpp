@@ -9,10 +9,24 @@
 //                    clock sample, and the recvfrom that finds nothing more (EAGAIN).
 //   BM_PollNothing   poll() when nothing arrived: one recvfrom returning EAGAIN.
 //   BM_Seal, BM_Open the cryptography and layout alone, without a socket (for the breakdown).
+//   BM_TwoProcessOneWay  one-way latency between two processes on loopback (issue 17: p99 <
+//                    0.5 ms): this process sends an UpMessage every 1 ms, as an operator station
+//                    does, through an OperatorEndpoint; a forked child receives them with an
+//                    AvatarEndpoint polling without pause and takes, for each, its CLOCK_MONOTONIC
+//                    at the poll that delivered it minus the message's `sent` stamp (one clock on
+//                    one machine: the latency itself, no estimate). Seal, sendto, the kernel's
+//                    loopback, the wake-up, recvfrom, open. A station polls once per 1 ms tick,
+//                    which adds up to a tick on top (link/*/latency shows that sum).
+#include <sys/wait.h>
 #include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <vector>
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 
 #include <benchmark/benchmark.h>
@@ -122,6 +136,79 @@ void BM_Open(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_Open)->Unit(benchmark::kMicrosecond);
+
+void BM_TwoProcessOneWay(benchmark::State& state) {
+  constexpr int kMessages = 3000;  // 3 s at 1 kHz
+  for (auto _ : state) {
+    state.PauseTiming();
+    const Key key = Key::random();
+    int fds[2];
+    if (::pipe(fds) != 0) {
+      state.SkipWithError("pipe");
+      return;
+    }
+    // The child's socket first, so its port is known before the fork.
+    auto avatar = std::make_unique<AvatarEndpoint>(UdpEndpointConfig{"127.0.0.1:0", "", key});
+    const std::uint16_t port = avatar->port();
+    const pid_t child = ::fork();
+    if (child == 0) {
+      ::close(fds[0]);
+      std::vector<std::int64_t> lat;
+      lat.reserve(kMessages);
+      const TimeNs give_up = monoNs() + 10'000'000'000;
+      while (static_cast<int>(lat.size()) < kMessages && monoNs() < give_up) {
+        const TimeNs now = monoNs();
+        avatar->poll(now);
+        if (const std::optional<UpMessage> m = avatar->receive(Side::kLeft)) {
+          lat.push_back(now - m->sent);
+        }
+      }
+      const std::size_t bytes = lat.size() * sizeof(std::int64_t);
+      (void)!::write(fds[1], lat.data(), bytes);
+      ::_exit(0);
+    }
+    ::close(fds[1]);
+    avatar.reset();
+    OperatorEndpoint op({"127.0.0.1:0", "127.0.0.1:" + std::to_string(port), key});
+    const TimeNs t0 = monoNs() + 100'000'000;  // the child is polling by then
+    for (int k = 0; k < kMessages; ++k) {
+      const TimeNs deadline = t0 + static_cast<TimeNs>(k) * 1'000'000;
+      const timespec ts{static_cast<time_t>(deadline / 1'000'000'000),
+                        static_cast<long>(deadline % 1'000'000'000)};
+      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+      UpMessage m = someUp(static_cast<std::uint32_t>(k + 1));
+      m.sent = monoNs();
+      op.send(m.sent, Side::kLeft, m);
+    }
+    std::vector<std::int64_t> lat(kMessages);
+    std::size_t got = 0;
+    for (;;) {
+      const ssize_t n = ::read(fds[0], reinterpret_cast<char*>(lat.data()) + got,
+                               lat.size() * sizeof(std::int64_t) - got);
+      if (n <= 0) break;
+      got += static_cast<std::size_t>(n);
+    }
+    ::close(fds[0]);
+    ::waitpid(child, nullptr, 0);
+    lat.resize(got / sizeof(std::int64_t));
+    state.ResumeTiming();
+    if (lat.empty()) {
+      state.SkipWithError("the child received nothing");
+      return;
+    }
+    std::sort(lat.begin(), lat.end());
+    const auto pct = [&lat](double q) {
+      return static_cast<double>(
+                 lat[static_cast<std::size_t>(q * static_cast<double>(lat.size() - 1))]) *
+             1e-3;
+    };
+    state.counters["received"] = static_cast<double>(lat.size());
+    state.counters["p50_us"] = pct(0.5);
+    state.counters["p99_us"] = pct(0.99);
+    state.counters["max_us"] = static_cast<double>(lat.back()) * 1e-3;
+  }
+}
+BENCHMARK(BM_TwoProcessOneWay)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace hil::link
