@@ -2,7 +2,8 @@
 # ThreadSanitizer over every test binary that runs threads of the bench's own or of an emulator:
 # the lock-free hand-overs and the shared arm model, the real-time runtime (world loop,
 # self-clocked FCI arms over the libfranka stand-in, the SenseGlove driver's worker over the
-# SGCore stand-in, the supervisor and its report, calibrate-ft in an arm's loop), the drivers
+# SGCore stand-in, the supervisor and its report, calibrate-ft in an arm's loop, two stations over
+# UDP on two threads), the drivers
 # against their threaded wire emulators (RDT, SMP, SVH) and the UDP link endpoint. Not yet (CI's
 # 20 minutes): --emulate's set-up worker (engine_emulation_test), the standalone emulators and
 # the FCI server with its protocol client (served_fci_test). Builds in
@@ -18,6 +19,7 @@ targets=(
   runtime_buffers_test arm_model_threads_test
   engine_realtime_threads_test engine_realtime_glove_test engine_realtime_calibration_test
   rdt_ft_sensor_test smp_hand_test svh_hand_test link_udp_endpoint_test
+  engine_station_threads_test
 )
 if [ -f build-tsan/CMakeCache.txt ] &&
   ! grep -q '^CMAKE_CXX_COMPILER:[A-Z]*=.*clang++-14$' build-tsan/CMakeCache.txt; then
