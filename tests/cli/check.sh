@@ -19,7 +19,7 @@ out=$("$hil" check "$data/bad/unknown-key.yaml" 2>"$errf"); rc=$?; err=$(cat "$e
 check "invalid file exits 2" '[ $rc -eq 2 ]'
 # `lose:` is on line 6, indented by two spaces: column 3.
 check "error is file:line:column: message" \
-  'grep -qx "$data/bad/unknown-key.yaml:6:3: link: unknown key '"'"'lose'"'"' (did you mean '"'"'loss'"'"'?); expected one of: latency, jitter, loss, reorder, up, down" <<<"$err"'
+  'grep -qx "$data/bad/unknown-key.yaml:6:3: link: unknown key '"'"'lose'"'"' (did you mean '"'"'loss'"'"'?); expected one of: latency, jitter, loss, reorder, up, down, transport" <<<"$err"'
 check "summary names the invalid file count" 'grep -qx "hil check: 1 scenario file, 0 valid, 1 invalid (1 error)" <<<"$out"'
 
 out=$("$hil" check "$data/bad/several.yaml" 2>"$errf"); rc=$?; err=$(cat "$errf")
@@ -53,9 +53,9 @@ check "signals lists avatar/right/arm/q with its unit and rate" \
 check "signals lists the controllers' terms (operator tau_lo, avatar state)" \
   'grep -qE "^operator/right/ctrl/tau_lo +7 +Nm +1000 Hz" <<<"$out" && grep -qE "^avatar/left/ctrl/state +1 +enum +1000 Hz" <<<"$out"'
 names=$("$hil" signals --names "$data/good/minimal.yaml")
-# 72 device, human and link signals (scenario_signals_test counts them) + ctrl: 9 per operator
-# side (the 8 terms and the received avatar joints q_avatar), 5 per avatar side = 100.
-check "signals --names: 100 names" '[ "$(wc -l <<<"$names")" -eq 100 ]'
+# 74 device, human and link signals (scenario_signals_test counts them) + ctrl: 9 per operator
+# side (the 8 terms and the received avatar joints q_avatar), 5 per avatar side = 102.
+check "signals --names: 102 names" '[ "$(wc -l <<<"$names")" -eq 102 ]'
 check "signals --names: 28 controller signals" '[ "$(grep -c "/ctrl/" <<<"$names")" -eq 28 ]'
 err=$("$hil" signals "$data/bad/unknown-key.yaml" 2>&1 >/dev/null); rc=$?
 check "signals of an invalid file: exit 2 with the error" '[ $rc -eq 2 ] && grep -q ":6:3: " <<<"$err"'
