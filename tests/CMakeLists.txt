@@ -136,7 +136,7 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
   if(name STREQUAL "engine_emulation_test")
     set(locks RESOURCE_LOCK emulated_scenario_ports)
   elseif(name MATCHES "^engine_realtime_" OR name STREQUAL "served_fci_test"
-         OR name STREQUAL "fci_wire_test")
+         OR name STREQUAL "fci_wire_test" OR name STREQUAL "engine_station_threads_test")
     # Real time on the wall clock: a test beside it on a 2-core machine steals its deadlines
     # (served_fci_test: a client that answers each 1 ms state before the next step). Label
     # `realtime`: scripts/test.sh runs these when nothing else runs, not even a build.
@@ -169,6 +169,17 @@ set_tests_properties(cli.emulated_scenarios PROPERTIES RESOURCE_LOCK
 # timeout on the wall clock; next to another test on a 2-core machine the emulator thread can
 # be starved that long (seen: 51 cycles reported disconnected). It runs alone.
 set_tests_properties(cli.bench PROPERTIES RUN_SERIAL TRUE LABELS realtime)
+# Two station processes in real time, each with a 1 kHz world loop and a 20 ms staleness limit.
+set_tests_properties(cli.station cli.udp_scenarios PROPERTIES RUN_SERIAL TRUE LABELS realtime)
+# A hostile party on loopback between two `hil station` processes: the relay and the test.
+add_executable(link_hostile_relay tools/link_hostile_relay.cpp)
+target_link_libraries(link_hostile_relay PRIVATE hil::link hil_warnings)
+target_include_directories(link_hostile_relay PRIVATE ${PROJECT_SOURCE_DIR})
+add_test(NAME cli.station_hostile
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/station_hostile.sh $<TARGET_FILE:hil>
+                 $<TARGET_FILE:link_hostile_relay>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.station_hostile PROPERTIES LABELS realtime RUN_SERIAL TRUE ${sanitizer_env})
 # The same drivers against `hil emulate` in another process, whose 1 kHz world must not be
 # starved either.
 set_tests_properties(cli.emulate PROPERTIES RUN_SERIAL TRUE TIMEOUT 900 LABELS realtime)
