@@ -25,10 +25,11 @@ if(HIL_FUZZ)
                         "${CMAKE_CXX_COMPILER_ID} (${CMAKE_CXX_COMPILER}); configure a separate "
                         "build directory with -DCMAKE_CXX_COMPILER=clang++-14 (scripts/fuzz.sh)")
   endif()
-  if(HIL_SANITIZE OR HIL_TSAN)
-    message(FATAL_ERROR "HIL_FUZZ brings its own sanitizers (ASan + UBSan); leave HIL_SANITIZE "
-                        "and HIL_TSAN off")
+  if(HIL_TSAN)
+    message(FATAL_ERROR "HIL_FUZZ brings ASan + UBSan, which exclude TSan; leave HIL_TSAN off")
   endif()
+  # With HIL_SANITIZE too (scripts/asan.sh) everything is already under ASan + UBSan; the
+  # fuzz targets add libFuzzer's coverage and driver on top.
   # tests/fuzz/CMakeLists.txt instruments the parsers' sources and links the targets.
 endif()
 if(HIL_TSAN)

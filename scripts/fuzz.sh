@@ -11,10 +11,11 @@
 #                                                 tests/fuzz/corpus/TARGET/
 #   scripts/fuzz.sh --build                       only configure and build
 # A crash leaves its input in build-fuzz/artifacts/ (replay: build-fuzz/tests/fuzz/TARGET FILE).
+# HIL_FUZZ_BUILD_DIR=DIR with HIL_FUZZ_PREBUILT=1: use the targets already built in DIR (as
+# scripts/asan.sh builds the wire decoders' targets in build-asan/) and build nothing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-
-bash scripts/deps.sh  # clang 14 and its runtime libraries (libFuzzer, the sanitizers) too
+bdir="${HIL_FUZZ_BUILD_DIR:-build-fuzz}"
 
 TARGETS=(fci_fuzz link_udp_fuzz rdt_fuzz scenario_fuzz smp_fuzz svh_fuzz uri_fuzz
   calibration_fuzz world_fuzz)
@@ -47,26 +48,29 @@ esac
 
 # -O0 for what is only linked (tests/fuzz/CMakeLists.txt compiles the parsers at -O1 with the
 # sanitizers); no -DNDEBUG: asserts stay on.
-launcher=()
-if command -v ccache >/dev/null 2>&1; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
-cmake -S . -B build-fuzz -G Ninja -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_BUILD_TYPE=Release \
-  "-DCMAKE_CXX_FLAGS_RELEASE=-O0" -DHIL_FUZZ=ON -DHIL_BUILD_TESTS=OFF \
-  -DHIL_BUILD_BENCHMARKS=OFF "${launcher[@]}" > /dev/null
-cmake --build build-fuzz -j "$(nproc)" --target "${TARGETS[@]}"
+if [ -z "${HIL_FUZZ_PREBUILT:-}" ]; then
+  bash scripts/deps.sh  # clang 14 and its runtime libraries (libFuzzer, the sanitizers) too
+  launcher=()
+  if command -v ccache >/dev/null 2>&1; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+  cmake -S . -B "$bdir" -G Ninja -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_BUILD_TYPE=Release \
+    "-DCMAKE_CXX_FLAGS_RELEASE=-O0" -DHIL_FUZZ=ON -DHIL_BUILD_TESTS=OFF \
+    -DHIL_BUILD_BENCHMARKS=OFF "${launcher[@]}" > /dev/null
+  cmake --build "$bdir" -j "$(nproc)" --target "${TARGETS[@]}"
+fi
 [ "$mode" = "--build" ] && exit 0
 
 export ASAN_OPTIONS="${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
-mkdir -p build-fuzz/artifacts
+mkdir -p "$bdir/artifacts"
 now() { date +%s.%N; }
 since() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.2f", b - a }'; }
 total_start=$(now)
 
 for t in "${TARGETS[@]}"; do
-  bin="build-fuzz/tests/fuzz/$t"
+  bin="$bdir/tests/fuzz/$t"
   corpus="tests/fuzz/corpus/$t"
   opts=(-max_len="${MAX_LEN[$t]}" -timeout="${TIMEOUT[$t]:-5}" -rss_limit_mb=2048
-    -artifact_prefix="build-fuzz/artifacts/$t-")
+    -artifact_prefix="$bdir/artifacts/$t-")
   if [ "$mode" = "--replay" ]; then
     if [ ! -d "$corpus" ]; then
       echo "fuzz: $t has no committed corpus ($corpus)" >&2
@@ -75,13 +79,13 @@ for t in "${TARGETS[@]}"; do
     n=$(find "$corpus" -type f | wc -l)
     start=$(now)
     # -runs=0: run every input of the corpus once, fuzz nothing.
-    if ! "$bin" "${opts[@]}" -runs=0 "$corpus" > "build-fuzz/artifacts/$t.log" 2>&1; then
-      cat "build-fuzz/artifacts/$t.log" >&2
+    if ! "$bin" "${opts[@]}" -runs=0 "$corpus" > "$bdir/artifacts/$t.log" 2>&1; then
+      cat "$bdir/artifacts/$t.log" >&2
       echo "fuzz: $t failed on its committed corpus (log above)" >&2
       exit 1
     fi
     printf 'fuzz: %-17s %5d inputs  %6.2f s  %s\n' "$t" "$n" "$(since "$start")" \
-      "$(grep -o 'cov: [0-9]* ft: [0-9]*' "build-fuzz/artifacts/$t.log" | tail -1)"
+      "$(grep -o 'cov: [0-9]* ft: [0-9]*' "$bdir/artifacts/$t.log" | tail -1)"
   else
     scratch="build-fuzz/campaign/$t"
     rm -rf "$scratch" "$scratch.merged"

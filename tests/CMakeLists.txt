@@ -159,7 +159,7 @@ endforeach()
 set_tests_properties(cli.mcap_reader cli.mcap_run PROPERTIES RESOURCE_LOCK mcap_node_modules)
 # mcap_scene also runs an emulated wrist sensor on its fixed loopback port (30152), in real time.
 set_tests_properties(cli.mcap_scene PROPERTIES RESOURCE_LOCK
-                     "emulated_scenario_ports;mcap_node_modules" RUN_SERIAL TRUE)
+                     "emulated_scenario_ports;mcap_node_modules" RUN_SERIAL TRUE LABELS realtime)
 # scenarios/emulated put their emulators on fixed loopback UDP ports (30151, 30152): the tests
 # that run those scenarios must not run at once, or one of them finds its port taken. This one
 # also reads tests/mcap/node_modules.
