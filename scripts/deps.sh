@@ -11,6 +11,7 @@ HIL_PACKAGES=(
   chromium
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 libxml2-utils clang-format
+  procps util-linux  # pgrep; taskset, chrt, setsid: scripts/test.sh's sanitizer build lane
 )
 
 missing=()
