@@ -27,9 +27,13 @@
 #include "hil/cli/run_command.hpp"
 #include "hil/engine/engine.hpp"
 #include "hil/scenario/parser.hpp"
+#include "tests/support/scenario_results.hpp"
 
 namespace hil::engine {
 namespace {
+
+using test::figure;
+using test::loadScenario;
 
 const std::string kRoot = HIL_SOURCE_DIR;
 
@@ -51,24 +55,11 @@ std::string shortScenario(const std::string& stations, double duration = 1.0,
          "criteria:\n  - {id: calm, type: no_reflex, arm: all}\n";
 }
 
-scenario::Scenario load(const std::string& relative) {
-  const scenario::ParseResult r = scenario::parseScenarioFile(kRoot + "/" + relative);
-  EXPECT_TRUE(r.ok()) << (r.errors.empty() ? "" : r.errors.front().str());
-  return *r.scenario;
-}
-
 const CriterionResult* criterion(const ScenarioResult& r, const std::string& id) {
   for (const CriterionResult& c : r.criteria) {
     if (c.id == id) return &c;
   }
   return nullptr;
-}
-
-double figure(const ScenarioResult& r, const std::string& name) {
-  for (const Figure& f : r.figures) {
-    if (f.name == name) return f.value;
-  }
-  return -1.0;
 }
 
 /// A UDP socket on 127.0.0.1 that plays a sensor which never answers: it only listens.
@@ -218,7 +209,7 @@ TEST(EngineRealDevices, EmulateRedirectsARealSensorAddressToALoopbackEmulator) {
 }
 
 TEST(EngineRealDevices, AStoppedFtEmulatorMidRunFailsTheFeedbackNotTheRun) {
-  scenario::Scenario s = load("scenarios/emulated/table-contact-feedback.yaml");
+  scenario::Scenario s = loadScenario("scenarios/emulated/table-contact-feedback.yaml");
   RunOptions options;
   options.emulate = true;
   options.emulator_faults.push_back(
@@ -242,7 +233,7 @@ TEST(EngineRealDevices, AStoppedFtEmulatorMidRunFailsTheFeedbackNotTheRun) {
 }
 
 TEST(EngineRealDevices, ASilentHandEmulatorMidRunLeavesTheHandClosed) {
-  scenario::Scenario s = load("scenarios/emulated/hands-follow-gloves.yaml");
+  scenario::Scenario s = loadScenario("scenarios/emulated/hands-follow-gloves.yaml");
   RunOptions options;
   options.emulate = true;
   // Pulled at 5 s, while the hand is closed: no command reaches the modules any more and no

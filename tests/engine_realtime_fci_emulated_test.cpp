@@ -21,31 +21,23 @@
 #include "hil/engine/engine.hpp"
 #include "hil/scenario/parser.hpp"
 #include "tests/support/fci_test_client.hpp"
+#include "tests/support/scenario_results.hpp"
 #include "tests/support/served_panda.hpp"
 #include "tests/support/stand_in_fci.hpp"
 
 namespace hil::engine {
 namespace {
 
+using test::expectTheTwinsVerdicts;
+using test::figure;
+using test::loadScenario;
+
 const std::string kRoot = HIL_SOURCE_DIR;
-
-scenario::Scenario load(const std::string& relative) {
-  const scenario::ParseResult r = scenario::parseScenarioFile(kRoot + "/" + relative);
-  EXPECT_TRUE(r.ok()) << (r.errors.empty() ? "" : r.errors.front().str());
-  return *r.scenario;
-}
-
-double figure(const ScenarioResult& r, const std::string& name) {
-  for (const Figure& f : r.figures) {
-    if (f.name == name) return f.value;
-  }
-  return std::nan("");
-}
 
 TEST(FciEmulatedInProcess, ThePushScenarioOverTheServerGivesItsTwinsVerdicts) {
   test::WireFciEmulated fci;
-  const scenario::Scenario sim = load("tests/data/realtime/push-sim.yaml");
-  const scenario::Scenario real = load("tests/data/realtime/push-fci.yaml");
+  const scenario::Scenario sim = loadScenario("tests/data/realtime/push-sim.yaml");
+  const scenario::Scenario real = loadScenario("tests/data/realtime/push-fci.yaml");
   RunOptions options;
   options.emulate = true;
   const ScenarioResult twin = runScenario(sim, options);
@@ -60,14 +52,7 @@ TEST(FciEmulatedInProcess, ThePushScenarioOverTheServerGivesItsTwinsVerdicts) {
   // One callback per served state, but for libfranka's blocking recovery after the reflex.
   EXPECT_GT(figure(r, "loop_avatar_right_arm_cycles"), 5'000.0);
   EXPECT_LT(figure(r, "loop_avatar_right_arm_cycles"), 10'050.0);
-  ASSERT_EQ(r.criteria.size(), twin.criteria.size() + 1);
-  EXPECT_EQ(r.criteria.back().id, "devices-answer");
-  EXPECT_TRUE(r.criteria.back().passed) << r.criteria.back().actual;
-  for (std::size_t i = 0; i < twin.criteria.size(); ++i) {
-    EXPECT_EQ(r.criteria[i].passed, twin.criteria[i].passed)
-        << r.criteria[i].id << ": " << r.criteria[i].actual << " (twin: " << twin.criteria[i].actual
-        << ")";
-  }
+  expectTheTwinsVerdicts(r, twin);
 }
 
 // The robot's own address (172.16.0.2, not loopback) is served on the first free 127.1.N.2

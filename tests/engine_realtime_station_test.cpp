@@ -50,6 +50,7 @@
 #include "hil/cli/calibrate_command.hpp"
 #include "hil/engine/engine.hpp"
 #include "hil/scenario/parser.hpp"
+#include "tests/support/scenario_results.hpp"
 #include "tests/support/stand_in_fci.hpp"
 
 extern char** environ;
@@ -57,18 +58,14 @@ extern char** environ;
 namespace hil::engine {
 namespace {
 
+using test::expectTheTwinsVerdicts;
+using test::figure;
+
 const std::string kRoot = HIL_SOURCE_DIR;
 
 std::string readFile(const std::string& path) {
   std::ifstream in(path);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-double figure(const ScenarioResult& r, const std::string& name) {
-  for (const Figure& f : r.figures) {
-    if (f.name == name) return f.value;
-  }
-  return std::nan("");
 }
 
 /// `hil emulate ARGS` as a child process, its stdout read line by line, stderr to a file.
@@ -145,17 +142,6 @@ class Emulator {
   int out_{-1};
   std::string buffer_;
 };
-
-void expectTheTwinsVerdicts(const ScenarioResult& r, const ScenarioResult& twin) {
-  ASSERT_EQ(r.criteria.size(), twin.criteria.size() + 1);
-  EXPECT_EQ(r.criteria.back().id, "devices-answer");
-  EXPECT_TRUE(r.criteria.back().passed) << r.criteria.back().actual;
-  for (std::size_t i = 0; i < twin.criteria.size(); ++i) {
-    EXPECT_EQ(r.criteria[i].passed, twin.criteria[i].passed)
-        << r.criteria[i].id << ": " << r.criteria[i].actual << " (twin: " << twin.criteria[i].actual
-        << ")";
-  }
-}
 
 TEST(StationRehearsal, TheAvatarStationServedByOneProcessGivesItsTwinsVerdictsOverRealWires) {
   test::WireFci fci;

@@ -34,38 +34,18 @@
 #include "hil/report/report_observer.hpp"
 #include "hil/runtime/realtime_config.hpp"
 #include "hil/scenario/parser.hpp"
+#include "tests/support/scenario_results.hpp"
 #include "tests/support/stand_in_fci.hpp"
 #include "tests/support/stand_in_glove.hpp"
 
 namespace hil::engine {
 namespace {
 
+using test::expectTheTwinsVerdicts;
+using test::figure;
+using test::loadScenario;
+
 const std::string kRoot = HIL_SOURCE_DIR;
-
-scenario::Scenario load(const std::string& relative) {
-  const scenario::ParseResult r = scenario::parseScenarioFile(kRoot + "/" + relative);
-  EXPECT_TRUE(r.ok()) << (r.errors.empty() ? "" : r.errors.front().str());
-  return *r.scenario;
-}
-
-double figure(const ScenarioResult& r, const std::string& name) {
-  for (const Figure& f : r.figures) {
-    if (f.name == name) return f.value;
-  }
-  return std::nan("");
-}
-
-/// The twin's criteria, verdict by verdict, then the real-time run's own: every device answered.
-void expectTheTwinsVerdicts(const ScenarioResult& r, const ScenarioResult& twin) {
-  ASSERT_EQ(r.criteria.size(), twin.criteria.size() + 1);
-  EXPECT_EQ(r.criteria.back().id, "devices-answer");
-  EXPECT_TRUE(r.criteria.back().passed) << r.criteria.back().actual;
-  for (std::size_t i = 0; i < twin.criteria.size(); ++i) {
-    EXPECT_EQ(r.criteria[i].passed, twin.criteria[i].passed)
-        << r.criteria[i].id << ": " << r.criteria[i].actual << " (twin: " << twin.criteria[i].actual
-        << ")";
-  }
-}
 
 class RealtimeFci : public ::testing::Test {
  protected:
@@ -73,8 +53,8 @@ class RealtimeFci : public ::testing::Test {
 };
 
 TEST_F(RealtimeFci, SelfClockedArmRunsInRealTimeWithItsTwinsVerdicts) {
-  const scenario::Scenario sim = load("tests/data/realtime/push-sim.yaml");
-  const scenario::Scenario fci = load("tests/data/realtime/push-fci.yaml");
+  const scenario::Scenario sim = loadScenario("tests/data/realtime/push-sim.yaml");
+  const scenario::Scenario fci = loadScenario("tests/data/realtime/push-fci.yaml");
   RunOptions options;
   options.emulate = true;
   ASSERT_NO_THROW(checkRunnable(fci, options));
@@ -113,7 +93,7 @@ TEST_F(RealtimeFci, SelfClockedArmRunsInRealTimeWithItsTwinsVerdicts) {
 // --rt=enforce refuses a run it cannot give real-time scheduling, before anything runs; here
 // by a priority SCHED_FIFO does not have (what a missing permission gives is the same path).
 TEST_F(RealtimeFci, RtEnforceRefusesWhatItCannotHave) {
-  const scenario::Scenario fci = load("tests/data/realtime/push-fci.yaml");
+  const scenario::Scenario fci = loadScenario("tests/data/realtime/push-fci.yaml");
   RunOptions options;
   options.emulate = true;
   options.rt = {true, true, 0, {}};
@@ -139,7 +119,7 @@ TEST_F(RealtimeFci, RtEnforceRefusesWhatItCannotHave) {
 // 100 ms of the silence, the run's devices-answer criterion names the device and the moment,
 // the run completes (no hang) and fails through that criterion.
 TEST_F(RealtimeFci, ASilentSensorIsNamedAndItsStationIsSafeWithin100Ms) {
-  const scenario::Scenario fci = load("tests/data/realtime/push-fci.yaml");
+  const scenario::Scenario fci = loadScenario("tests/data/realtime/push-fci.yaml");
   RunOptions options;
   options.emulate = true;
   options.emulator_faults.push_back(
@@ -166,7 +146,7 @@ TEST_F(RealtimeFci, ASilentSensorIsNamedAndItsStationIsSafeWithin100Ms) {
 // the arm, and what its station reads, count as not answering; libfranka's 100 ms receive
 // timeout then ends the driver's loop. The run completes and devices-answer names the arm.
 TEST_F(RealtimeFci, ASilentArmIsNamedWithin100Ms) {
-  const scenario::Scenario fci = load("tests/data/realtime/push-fci.yaml");
+  const scenario::Scenario fci = loadScenario("tests/data/realtime/push-fci.yaml");
   RunOptions options;
   options.emulate = true;
   options.emulator_faults.push_back(
@@ -219,8 +199,8 @@ TEST_F(RealtimeFci, TheShippedAvatarPushScenarioPassesAgainstTheStandIn) {
 // even under SCHED_IDLE, stalls single threads for 10-50 ms (README "Real time"), so CTest runs
 // it alone, with nothing building beside it (label `realtime`, scripts/test.sh).
 TEST_F(RealtimeFci, TheWholeAvatarStationGivesItsTwinsVerdictsInRealTime) {
-  const scenario::Scenario sim = load("tests/data/realtime/avatar-sim.yaml");
-  const scenario::Scenario real = load("tests/data/realtime/avatar-real.yaml");
+  const scenario::Scenario sim = loadScenario("tests/data/realtime/avatar-sim.yaml");
+  const scenario::Scenario real = loadScenario("tests/data/realtime/avatar-real.yaml");
   RunOptions options;
   options.emulate = true;
   const ScenarioResult twin = runScenario(sim, options);
@@ -354,7 +334,7 @@ class ProbeObserver final : public RunObserver {
 };
 
 TEST_F(RealtimeFci, TheReportOfARealTimeRunDrawsFromSampledPoses) {
-  scenario::Scenario fci = load("tests/data/realtime/push-fci.yaml");
+  scenario::Scenario fci = loadScenario("tests/data/realtime/push-fci.yaml");
   fci.duration = 3.5;  // the push at 3 s and the reflex it causes, seen by condition
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("hil_rt_report_" + std::to_string(::getpid()));

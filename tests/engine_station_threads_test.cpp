@@ -19,18 +19,14 @@
 #include "hil/engine/engine.hpp"
 #include "hil/link/udp_crypto.hpp"
 #include "hil/scenario/parser.hpp"
+#include "tests/support/scenario_results.hpp"
 
 namespace hil::engine {
 namespace {
 
-const std::string kRoot = HIL_SOURCE_DIR;
+using test::figure;
 
-double figure(const ScenarioResult& r, const std::string& name) {
-  for (const Figure& f : r.figures) {
-    if (f.name == name) return f.value;
-  }
-  return std::nan("");
-}
+const std::string kRoot = HIL_SOURCE_DIR;
 
 TEST(EngineStationThreads, TwoStationsOverUdpInOneProcess) {
   const std::string text =
