@@ -146,10 +146,16 @@ TEST(DeviceRegistry, FactoriesBuildTheDriverOrSayWhyNot) {
   } else {
     EXPECT_EQ(fci, "(built)");  // the real driver, run on the real-time runtime
   }
-  // Emulated, neither a self-clocked arm nor a glove has an in-process emulator (the tests put
-  // stand-ins behind their schemes); each says what to use instead.
-  EXPECT_NE(refusal(findDevice("fci"), true, "fci://127.0.0.2").find("use sim for this arm"),
-            std::string::npos);
+  // Emulated, an FCI arm is the real driver against the FCI server in this process
+  // (fci_emulated.hpp), so it needs libfranka as the real one does; a glove has no in-process
+  // emulator (the tests put a stand-in behind its scheme) and says what to use instead.
+  const std::string fci_emulated = refusal(findDevice("fci"), true, "fci://127.0.0.2");
+  if (!drivers::kFciDriverBuilt) {
+    EXPECT_NE(fci_emulated.find("hil was built without libfranka"), std::string::npos)
+        << fci_emulated;
+  } else {
+    EXPECT_EQ(fci_emulated, "(built)");
+  }
   EXPECT_NE(
       refusal(findDevice("senseglove"), true, "senseglove://right").find("has no wire emulator"),
       std::string::npos);
