@@ -9,6 +9,7 @@ add_library(hil_controllers
   avatar_arm_controller.cpp
   limit_avoidance.cpp
   operator_arm_controller.cpp
+  vr_controller.cpp
 )
 add_library(hil::controllers ALIAS hil_controllers)
 target_include_directories(hil_controllers PUBLIC ${PROJECT_SOURCE_DIR})

@@ -460,9 +460,9 @@ TEST(Fixtures, GeneratorOutputMatchesTheCommittedFiles) {
 }
 
 TEST(Fixtures, MotionGeneratorOutputMatchesTheCommittedMotions) {
-  expectGeneratorWritesTheCommittedFiles("make_peg_in_hole_motion.py",
-                                         fs::path(HIL_SOURCE_DIR) / "fixtures" / "motions",
-                                         {"peg-in-hole-left.csv", "peg-in-hole-right.csv"});
+  expectGeneratorWritesTheCommittedFiles(
+      "make_peg_in_hole_motion.py", fs::path(HIL_SOURCE_DIR) / "fixtures" / "motions",
+      {"peg-in-hole-left.csv", "peg-in-hole-right.csv", "peg-in-hole-no-haptics-right.csv"});
 }
 
 }  // namespace

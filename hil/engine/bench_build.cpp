@@ -357,6 +357,30 @@ void Bench::buildStations() {
       }
       cfg.arm.X_RO = op->X_WR.inverse() * op->X_WO;
       cfg.hand_mapping = mapping;
+      // The user study's modes (paper, "User Study"; scenarios/README.md, "Control modes").
+      const scenario::OperatorSide& side_script = sc_.operator_script.sides[idx(side)];
+      switch (side_script.input) {
+        case scenario::OperatorInput::kHaptics: break;
+        case scenario::OperatorInput::kNoHaptics:
+          cfg.arm.feedback_gain = 0.0;  // no avatar wrench in tau_h
+          cfg.hand_feedback = false;    // no glove brakes
+          break;
+        case scenario::OperatorInput::kVrController: {
+          if (!av) {
+            throw SetupError(where(sc_, {}) + "operator " + scenario::toString(side) +
+                             ": a VR controller needs the avatar arm of its side");
+          }
+          if (cfg.rate_limit_from_state) {  // its own loop thread would race the world loop's input
+            throw SetupError(where(sc_, {}) + "operator " + scenario::toString(side) +
+                             ": a VR controller replaces the arm, which is a real fci:// one here");
+          }
+          cfg.vr_controller = true;
+          cfg.vr_open = controllers::handPoseAtFlexion(mapping, {});
+          const auto& f = side_script.closed;
+          cfg.vr_closed = controllers::handPoseAtFlexion(mapping, {f[0], f[1], f[2], f[3], f[4]});
+          break;
+        }
+      }
       std::string av_hand = info.ee_link;
       if (av) {
         av_hand = av->world->armInfo(av->arm_id).ee_link;
@@ -369,7 +393,8 @@ void Bench::buildStations() {
           *op->arm, *op->ft, op->glove.get(), op->model, av ? av->model : op->model, cfg);
       // The modelled person holds a handle the world's physics moves: the simulated arm's, or
       // an emulated arm's twin (--emulate). A real arm has a real person at its handle.
-      if (op->sim_arm || op->real_arm.twin) {
+      // A VR controller is carried by the modelled hand whatever the arm is (it is not used).
+      if (op->sim_arm || op->real_arm.twin || cfg.vr_controller) {
         const scenario::OperatorSide& script = sc_.operator_script.sides[idx(side)];
         const Isometry3d X_SH0 = op->X_WS.inverse() * op->world->pose(op->hand_body);
         try {

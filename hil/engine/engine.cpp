@@ -41,8 +41,20 @@ void Bench::applyHuman(TimeNs now) noexcept {
                              sim::kStepS;
     human_last_X_WH_[idx(side)] = X_WH;
     const HumanTarget target = h->sample(t);
-    const HumanWrench w = h->wrench(target, X_SH, S_v, R_SW * W_omega);
     human_target_[idx(side)] = target;
+    OperatorSideStation* station = operator_[idx(side)].get();
+    if (station && station->config().vr_controller) {
+      // Mode 3: the hand carries the controller along its target (no arm to pull, no glove to
+      // flex); the tracker reports that pose in the side's frame R.
+      controllers::VrControllerInput in;
+      in.X_RC = op->X_WR.inverse() * op->X_WS * target.X_SH_d;
+      in.trigger = h->triggerHeld(t);
+      in.button = h->buttonHeld(t);
+      station->setVrInput(in);
+      human_wrench_[idx(side)] = HumanWrench{};
+      continue;
+    }
+    const HumanWrench w = h->wrench(target, X_SH, S_v, R_SW * W_omega);
     if (op->worn_glove) op->worn_glove->setHumanFlexion(target.flexion);
     human_wrench_[idx(side)] = w;
     world.applyExternalForce(op->hand_body, op->X_WS.linear() * w.S_f, X_WH.translation());

@@ -107,7 +107,9 @@ ModelledHuman::ModelledHuman(const scenario::OperatorSide& script, const Isometr
     : k_(script.stiffness),
       d_(script.damping),
       k_r_(script.rotational_stiffness),
-      d_r_(script.rotational_damping) {
+      d_r_(script.rotational_damping),
+      trigger_(script.trigger),
+      button_(script.button) {
   if (!script.motion.empty()) {
     readMotionFile(script.motion, palm_, fingers_);
   } else {
@@ -157,6 +159,20 @@ HumanTarget ModelledHuman::sample(double t) const noexcept {
     target.flexion = fingers_[j].flexion;
   }
   return target;
+}
+
+bool ModelledHuman::triggerHeld(double t) const noexcept {
+  for (const auto& held : trigger_) {
+    if (t >= held[0] && t < held[1]) return true;
+  }
+  return false;
+}
+
+bool ModelledHuman::buttonHeld(double t) const noexcept {
+  for (double press : button_) {
+    if (t >= press && t < press + kButtonHoldS) return true;
+  }
+  return false;
 }
 
 HumanWrench ModelledHuman::wrench(const HumanTarget& target, const Isometry3d& X_SH,

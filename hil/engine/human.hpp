@@ -72,12 +72,20 @@ class ModelledHuman {
   [[nodiscard]] HumanWrench wrench(const HumanTarget& target, const Isometry3d& X_SH,
                                    const Vector3d& S_v, const Vector3d& S_omega) const noexcept;
 
+  /// Real-time. A VR controller's trigger at t: held within one of the script's intervals.
+  [[nodiscard]] bool triggerHeld(double t) const noexcept;
+  /// Real-time. Its hand-pose button at t: held for kButtonHoldS after each press.
+  [[nodiscard]] bool buttonHeld(double t) const noexcept;
+  static constexpr double kButtonHoldS = 0.1;  ///< [s] a thumb's press
+
   [[nodiscard]] const std::vector<PalmKeyframe>& palmKeyframes() const noexcept { return palm_; }
 
  private:
   std::vector<PalmKeyframe> palm_;
   std::vector<FlexionKeyframe> fingers_;
   double k_, d_, k_r_, d_r_;
+  std::vector<std::array<double, 2>> trigger_;
+  std::vector<double> button_;
 };
 
 /// Reads a recorded motion (CSV) into keyframes. Not real-time.

@@ -59,12 +59,44 @@ OperatorSideStation::OperatorSideStation(
       ft_(ft),
       glove_(glove),
       config_(std::move(config)),
-      controller_(std::move(operator_model), config_.sensor_link, config_.hand_link,
-                  std::move(avatar_model), config_.avatar_hand_link, config_.arm),
+      controller_(std::move(operator_model), config_.sensor_link, config_.hand_link, avatar_model,
+                  config_.avatar_hand_link, config_.arm),
       mapping_(config_.hand_mapping),
       brakes_(config_.hand_mapping.brakes),
-      out_(&idle_out_) {
+      out_(&idle_out_),
+      vr_(config_.vr_open, config_.vr_closed),
+      avatar_model_(std::move(avatar_model)) {
   cycle_.down_age = std::numeric_limits<double>::infinity();
+  if (config_.vr_controller) {
+    avatar_data_.emplace(avatar_model_->makeData());
+    avatar_hand_frame_ = avatar_model_->frame(config_.avatar_hand_link);
+  }
+}
+
+bool OperatorSideStation::stepVr(TimeNs now, link::UpMessage& up) noexcept {
+  // Mode 3: nothing is rendered (no tau_h, no brakes) and the arm is never written, so it stays
+  // idle on its brakes; the controller starts from the avatar hand's measured pose.
+  OperatorCycle& c = cycle_;
+  c.glove_ok = false;
+  c.rendering = false;
+  c.brakes = controllers::GloveCommand{};
+  c.terms = controllers::OperatorArmTerms{};
+  if (!vr_.started()) {
+    if (!c.avatar_fresh) return false;  // the avatar holds until its pose is known
+    const Isometry3d X_OH =
+        avatar_model_->pose(*avatar_data_, controllers::toVector(down_->q), avatar_hand_frame_);
+    vr_.start(config_.arm.X_RA * X_OH);
+  }
+  const Isometry3d& X_RH_d = vr_.update(vr_in_);
+  c.vr_following = vr_.following();
+  c.vr_closed = vr_.closed();
+  hand_ = vr_.handCommand();
+  up.seq = ++seq_;
+  up.sent = now;
+  up.X_RH_d = controllers::toColumnMajor(X_RH_d);
+  up.hand = hand_;
+  up.hand_valid = true;
+  return true;
 }
 
 bool OperatorSideStation::step(TimeNs now, const std::optional<link::DownMessage>& down,
@@ -85,6 +117,8 @@ bool OperatorSideStation::step(TimeNs now, const std::optional<link::DownMessage
       down_ ? ageOf(now, down_arrived_) : std::numeric_limits<double>::infinity();
   c.avatar_fresh = down_.has_value() && c.down_since_arrival <= config_.stale_timeout &&
                    c.down_age <= config_.max_data_age;
+
+  if (config_.vr_controller) return stepVr(now, up);
 
   // Glove -> hand command; finger currents -> brakes. Without fresh avatar data no brake
   // stays engaged: a brake that cannot be released by the avatar would trap the finger.

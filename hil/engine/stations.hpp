@@ -34,6 +34,7 @@
 #include "controllers/ft_calibration.hpp"
 #include "controllers/hand_mapping.hpp"
 #include "controllers/operator_arm_controller.hpp"
+#include "controllers/vr_controller.hpp"
 #include "drivers/arm.hpp"
 #include "drivers/ft_sensor.hpp"
 #include "drivers/glove.hpp"
@@ -69,6 +70,11 @@ struct OperatorSideConfig {
   /// torque may not reach the robot (a motion's start, a lost packet), so that the limit is
   /// the one FCI applies. Bench-clocked arms get every write, and keep the written one.
   bool rate_limit_from_state{false};
+  /// The user study's mode 3: a VR controller (setVrInput) commands this side instead of the
+  /// arm and glove, which are neither written nor rendered to (the arm stays idle on its
+  /// brakes). vr_open and vr_closed are the hand's two defined poses.
+  bool vr_controller{false};
+  controllers::HandCommand vr_open, vr_closed;
 };
 
 /// What one operator cycle did (for signals and criteria).
@@ -87,6 +93,8 @@ struct OperatorCycle {
   double down_age{0.0};                 ///< [s] age of the newest down message (inf if none yet)
   double down_since_arrival{0.0};       ///< [s] since it arrived (inf if none yet)
   controllers::OperatorArmTerms terms;  ///< of the controller's last step (arm_ok cycles)
+  bool vr_following{false};             ///< VR controller: the clutch is engaged
+  bool vr_closed{false};                ///< VR controller: the hand's closed pose is chosen
 };
 
 class OperatorSideStation {
@@ -101,6 +109,10 @@ class OperatorSideStation {
   /// Real-time. One cycle at `now`; `down` the newest message the link delivered this cycle,
   /// if any. Fills `up` (the message to send) and returns whether it should be sent.
   bool step(TimeNs now, const std::optional<link::DownMessage>& down, link::UpMessage& up) noexcept;
+
+  /// Real-time. The VR controller's newest sample (config().vr_controller), used from the
+  /// next step(); called by the loop that steps this station.
+  void setVrInput(const controllers::VrControllerInput& in) noexcept { vr_in_ = in; }
 
   [[nodiscard]] const OperatorCycle& cycle() const noexcept { return cycle_; }
   [[nodiscard]] const controllers::OperatorArmOutput& output() const noexcept { return *out_; }
@@ -125,6 +137,13 @@ class OperatorSideStation {
   controllers::HandCommand hand_;
   bool hand_valid_{false};
   std::uint32_t seq_{0};
+  // Mode 3: the controller, its input, and the avatar's model for the pose it starts from.
+  bool stepVr(TimeNs now, link::UpMessage& up) noexcept;
+  controllers::VrController vr_;
+  controllers::VrControllerInput vr_in_;
+  std::shared_ptr<const controllers::ArmModel> avatar_model_;
+  std::optional<controllers::ArmData> avatar_data_;
+  controllers::FrameId avatar_hand_frame_{};
 };
 
 struct AvatarSideConfig {

@@ -115,12 +115,76 @@ void parseFingerKeyframes(ParseState& state, const YAML::Node& node, const std::
   });
 }
 
+/// The control mode (`input`) and, for a VR controller, its trigger, button and closed pose.
+void parseInput(ParseState& state, const MapReader& map, OperatorSide& out) {
+  if (const auto input = map.get("input")) {
+    const auto choice = readChoice(state.ctx, *input, keyWhat(map, "input"),
+                                   {"haptics", "no_haptics", "vr_controller"});
+    if (choice == "no_haptics") out.input = OperatorInput::kNoHaptics;
+    if (choice == "vr_controller") out.input = OperatorInput::kVrController;
+  }
+  const bool vr = out.input == OperatorInput::kVrController;
+  for (const char* key : {"trigger", "button", "closed"}) {
+    if (const auto node = map.keyNode(key); node && !vr) {
+      state.ctx.error(
+          *node, map.what() + ": " + key + " belongs to a VR controller (input: vr_controller)");
+    }
+  }
+  if (!vr) return;
+  if (const auto trigger = map.get("trigger")) {
+    const std::string what = keyWhat(map, "trigger");
+    if (!trigger->IsSequence()) {
+      state.ctx.error(*trigger, what + " must be a list of [press, release] times, got " +
+                                    describeKind(*trigger));
+    } else {
+      double last = -1.0;
+      for (std::size_t i = 0; i < trigger->size(); ++i) {
+        const std::string item = what + "[" + std::to_string(i) + "]";
+        const auto v = readArray<2>(state.ctx, (*trigger)[i], item, Range::kNonNegative);
+        if (!v) continue;
+        if ((*v)[1] <= (*v)[0] || (*v)[0] <= last) {
+          state.ctx.error((*trigger)[i], item +
+                                             ": the release must follow the press, and the press "
+                                             "the release before it");
+          continue;
+        }
+        last = (*v)[1];
+        out.trigger.push_back(*v);
+      }
+    }
+  }
+  if (const auto button = map.get("button")) {
+    const std::string what = keyWhat(map, "button");
+    if (!button->IsSequence()) {
+      state.ctx.error(*button,
+                      what + " must be a list of press times, got " + describeKind(*button));
+    } else {
+      for (std::size_t i = 0; i < button->size(); ++i) {
+        const std::string item = what + "[" + std::to_string(i) + "]";
+        const auto t = readNumber(state.ctx, (*button)[i], item, Range::kNonNegative, "s");
+        if (!t) continue;
+        if (!out.button.empty() && *t <= out.button.back()) {
+          state.ctx.error((*button)[i], item + " must be later than the press before it");
+          continue;
+        }
+        out.button.push_back(*t);
+      }
+    }
+  }
+  if (const auto closed = map.get("closed")) {
+    if (const auto v = readArray<5>(state.ctx, *closed, keyWhat(map, "closed"), Range::kUnit)) {
+      out.closed = *v;
+    }
+  }
+}
+
 void parseOperatorSide(ParseState& state, const YAML::Node& node, Side side, OperatorSide& out) {
   MapReader map(state.ctx, node, std::string("operator: ") + toString(side));
   if (!map.valid()) return;
   out.scripted = true;
   map.allowOnly({"hand", "fingers", "motion", "stiffness", "damping", "rotational_stiffness",
-                 "rotational_damping"});
+                 "rotational_damping", "input", "trigger", "button", "closed"});
+  parseInput(state, map, out);
   if (const auto motion = map.get("motion")) {
     for (const char* exclusive : {"hand", "fingers"}) {
       if (const auto key = map.keyNode(exclusive)) {

@@ -163,8 +163,24 @@ struct FingerKeyframe {
   SourceLocation where;
 };
 
+/// The user study's three control modes (paper, "User Study"), per side.
+enum class OperatorInput : std::uint8_t {
+  kHaptics,       ///< 1: the operator station with force and haptic feedback (the default)
+  kNoHaptics,     ///< 2: the station without feedback: no tau_h, no glove brakes
+  kVrController,  ///< 3: a handheld VR controller (clutch trigger, hand-pose button) instead
+                  ///<    of the operator arm and glove; the modelled hand carries it
+};
+
 struct OperatorSide {
   bool scripted{false};  ///< false: the side was not given; the hand holds its start pose
+  OperatorInput input{OperatorInput::kHaptics};
+  /// kVrController: the intervals [press, release] [s] the trigger is held (increasing, not
+  /// overlapping; a release past the run's end holds it to the end).
+  std::vector<std::array<double, 2>> trigger;
+  /// kVrController: when the hand-pose button is pressed [s] (increasing); each press toggles.
+  std::vector<double> button;
+  /// kVrController: the defined closed hand pose, as a flexion per finger (thumb .. pinky).
+  Vec5 closed{0.0, 1.0, 1.0, 1.0, 1.0};
   /// A recorded trajectory (t, xyz, quaternion, 5 flexions), resolved to an existing file;
   /// empty when keyframes are used. The two are exclusive.
   std::filesystem::path motion;

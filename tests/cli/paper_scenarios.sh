@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# scenarios/paper (the paper's evaluation, issue 18) end to end:
+#   - the set passes on each file's seed (the README gives the 10-seed figures);
+#   - the user study's mode 2 criteria are not vacuous: the same run with input: haptics (mode 1)
+#     fails exactly its no-feedback and no-brake criteria;
+#   - bad input of the control modes: exit 2 at file:line:column.
+# Run from the repository root: bash tests/cli/paper_scenarios.sh path/to/hil
+source "$(dirname "$0")/lib/harness.bash" "$@"
+
+"$hil" run scenarios/paper --jobs 2 --junit "$tmp/paper.xml" >"$tmp/out" 2>"$tmp/err"; rc=$?
+check "scenarios/paper pass (exit 0, got $rc)" '[ $rc -eq 0 ]'
+[ $rc -eq 0 ] || cat "$tmp/out" "$tmp/err"
+
+# Mode 2's criteria with the feedback switched back on: tau_h and the brakes appear.
+sed -e "s|fixtures/|$PWD/fixtures/|g" -e 's/input: no_haptics/input: haptics/' \
+  scenarios/paper/peg-in-hole-no-haptics.yaml >"$tmp/mode1.yaml"
+"$hil" run "$tmp/mode1.yaml" >"$tmp/out" 2>"$tmp/err"; rc=$?
+check "mode 2's scenario in mode 1: exit 1" '[ $rc -eq 1 ]'
+for id in no-feedback-right no-feedback-left no-brake-left no-brake-right no-brake-cmd-left; do
+  check "mode 2's scenario in mode 1: $id fails" 'grep -q "FAIL $id (signal)" "$tmp/out"'
+done
+check "mode 2's scenario in mode 1: nothing else fails" '[ "$(grep -c "    FAIL " "$tmp/out")" -eq 5 ]'
+
+# Bad input.
+base="scenario: x\nduration: 1\nworld: $PWD/fixtures/worlds/bimanual.yaml\ncriteria:\n  - {type: no_reflex, arm: all}\n"
+printf "${base}operator:\n  right: {input: gamepad}\n" >"$tmp/bad-input.yaml"
+"$hil" run "$tmp/bad-input.yaml" >"$tmp/out" 2>"$tmp/err"; rc=$?
+check "unknown input: exit 2 at its line and column" \
+  '[ $rc -eq 2 ] && grep -q "^$tmp/bad-input.yaml:7:18: .*gamepad" "$tmp/err"'
+printf "${base}operator:\n  right: {input: no_haptics, trigger: [[0, 1]]}\n" >"$tmp/bad-trigger.yaml"
+"$hil" run "$tmp/bad-trigger.yaml" >"$tmp/out" 2>"$tmp/err"; rc=$?
+check "a trigger without a VR controller: exit 2 at its line and column" \
+  '[ $rc -eq 2 ] && grep -q "^$tmp/bad-trigger.yaml:7:30: .*VR controller" "$tmp/err"'
+printf "${base}operator:\n  right: {input: vr_controller, trigger: [[2, 1]], button: [1, 0.5]}\n" >"$tmp/bad-vr.yaml"
+"$hil" run "$tmp/bad-vr.yaml" >"$tmp/out" 2>"$tmp/err"; rc=$?
+check "a release before its press and button presses out of order: exit 2, both named" \
+  '[ $rc -eq 2 ] && grep -q "trigger\[0\]: the release must follow the press" "$tmp/err" && grep -q "button\[1\] must be later" "$tmp/err"'
+exit $fail
