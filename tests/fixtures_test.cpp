@@ -465,4 +465,10 @@ TEST(Fixtures, MotionGeneratorOutputMatchesTheCommittedMotions) {
       {"peg-in-hole-left.csv", "peg-in-hole-right.csv", "peg-in-hole-no-haptics-right.csv"});
 }
 
+TEST(Fixtures, Fig7MotionGeneratorOutputMatchesTheCommittedMotions) {
+  expectGeneratorWritesTheCommittedFiles("make_fig7_motion.py",
+                                         fs::path(HIL_SOURCE_DIR) / "fixtures" / "motions",
+                                         {"fig7-strokes-left.csv", "fig7-strokes-right.csv"});
+}
+
 }  // namespace

@@ -219,6 +219,82 @@ TEST(SimArm, WithFrictionSimulatedAndCompensatedItStillHolds) {
   EXPECT_LT((b.handPosition() - p0).norm(), 1e-3);
 }
 
+/// Joint 7 driven by a constant torque while a PD holds the others: its speed after `seconds`,
+/// or the fastest it got before a refused write (a reflex) ended the run, and whether all went.
+struct WristRun {
+  double dq_7{0.0};  ///< [rad/s]
+  bool all_written{true};
+};
+WristRun wristSpeedUnderTorque(const SimArmConfig& cfg, double tau_7, double seconds) {
+  Bench b(cfg);
+  RateLimitedPd hold;
+  hold.K[6] = 0.0;
+  hold.D[6] = 0.0;
+  const Vector7d q0 = pandaReadyPose();
+  WristRun run;
+  for (int i = 0; i < static_cast<int>(seconds * 1000.0); ++i) {
+    const bool ok = b.cycle([&](const ArmState& s) {
+                       Vector7d tau = hold(s, q0, Vector7d::Zero());
+                       tau[6] = std::min(tau_7, 0.5e-3 * (i + 1));  // ramped in: FCI's rate limit
+                       return tau;
+                     }).ok();
+    if (!ok) {
+      run.all_written = false;
+      break;
+    }
+    run.dq_7 = b.state().dq[6];
+  }
+  return run;
+}
+
+TEST(SimArm, LinkFrictionIsGazEtAlsModelBehindTheTorqueSensor) {
+  // Joint 7 (axis vertical in the ready pose: no gravity about it) under 0.15 Nm settles where
+  // the published friction (Gaz et al. 2019, joint 7: phi = 0.56489, 10.336, 0.0035526) plus the
+  // URDF's viscous damping (0.003 Nm s/rad) take all of it:
+  //   0.15 = phi1 / (1 + e^(-phi2 (dq + phi3))) - phi1 / (1 + e^(-phi2 phi3)) + 0.003 dq,
+  // solved here by bisection: dq = 0.1159 rad/s. Without the friction nothing but the damping
+  // holds it back (0.15 / 0.003 = 50 rad/s): it is soon far faster.
+  const double phi1 = 0.56489, phi2 = 10.336, phi3 = 0.0035526;
+  const auto residual = [&](double dq) {
+    return phi1 / (1.0 + std::exp(-phi2 * (dq + phi3))) - phi1 / (1.0 + std::exp(-phi2 * phi3)) +
+           0.003 * dq - 0.15;
+  };
+  double lo = 0.0, hi = 1.0;
+  for (int i = 0; i < 60; ++i) (residual(0.5 * (lo + hi)) > 0.0 ? hi : lo) = 0.5 * (lo + hi);
+  const double dq_expected = 0.5 * (lo + hi);
+  EXPECT_NEAR(dq_expected, 0.1159, 1e-3);  // the hand calculation in the comment
+  SimArmConfig with;
+  with.link_friction = true;
+  const WristRun with_friction = wristSpeedUnderTorque(with, 0.15, 1.5);
+  EXPECT_TRUE(with_friction.all_written);
+  EXPECT_NEAR(with_friction.dq_7, dq_expected, 0.05 * dq_expected);
+  // Without: it spins up until FCI's velocity limit (2.61 rad/s) stops it, or runs far faster.
+  const WristRun without = wristSpeedUnderTorque(SimArmConfig{}, 0.15, 1.0);
+  EXPECT_GT(without.dq_7, 5.0 * dq_expected);
+}
+
+TEST(SimArm, LinkFrictionShowsInTheExternalTorqueNotInTauJ) {
+  // Behind the sensor: moving at 0.116 rad/s, tau_J on joint 7 is what the motor gives (the
+  // 0.15 Nm command plus gravity's ~0), and tau_ext_hat = tau_J - model holds the friction the
+  // model does not know, ~0.15 Nm at the steady speed (the ddq term is ~0 there).
+  SimArmConfig cfg;
+  cfg.link_friction = true;
+  cfg.tau_ext_cutoff_hz = 1000.0;
+  Bench b(cfg);
+  RateLimitedPd hold;
+  hold.K[6] = hold.D[6] = 0.0;
+  const Vector7d q0 = pandaReadyPose();
+  for (int i = 0; i < 1500; ++i) {
+    ASSERT_TRUE(b.cycle([&](const ArmState& s) {
+                   Vector7d tau = hold(s, q0, Vector7d::Zero());
+                   tau[6] = std::min(0.15, 0.5e-3 * (i + 1));
+                   return tau;
+                 }).ok());
+  }
+  EXPECT_NEAR(b.state().tau_J[6] - b.state().tau_J_d[6], 0.0, 0.01);
+  EXPECT_NEAR(b.state().tau_ext_hat_filtered[6], 0.15, 0.02);
+}
+
 TEST(SimArm, WithoutGravityCompensationItFalls) {
   SimArmConfig cfg;
   cfg.gravity_compensation = false;

@@ -27,8 +27,14 @@ constexpr double kMaxTorqueRate = 1000.0;  // [Nm/s]
 constexpr double kRateTolerance = 1e-9;    // [Nm]
 constexpr int kMaxMissedCommands = 20;     // FCI: 20 lost packets in a row abort the motion
 
-// Published friction model (libfranka.md 5, from Gaz et al. 2019):
-// tau_f = phi1 / (1 + e^(-phi2 (dq + phi3))) - phi1 / (1 + e^(-phi2 phi3)).
+// Published friction model (libfranka.md 5): C. Gaz, M. Cognetti, A. Oliva, P. Robuffo Giordano,
+// A. De Luca, "Dynamic Identification of the Franka Emika Panda Robot With Retrieval of Feasible
+// Parameters Using Penalty-Based Optimization", IEEE RA-L 4(4):4147-4154, 2019:
+// tau_f = phi1 / (1 + e^(-phi2 (dq + phi3))) - phi1 / (1 + e^(-phi2 phi3))   [Nm], dq [rad/s].
+// The 21 values below are the constants FI_1i, FI_2i, FI_3i of the authors' released model
+// (github.com/marcocognetti/FrankaEmikaPandaDynModel, cpp/panda_dyn_model_example/include/
+// franka_model.h), checked digit by digit against it; the paper's own table was not available to
+// check them against.
 constexpr std::array<double, 7> kPhi1{0.54615, 0.87224, 0.64068, 1.2794, 0.83904, 0.30301, 0.56489};
 constexpr std::array<double, 7> kPhi2{5.1181, 9.0657, 10.136, 5.5903, 8.3469, 17.133, 10.336};
 constexpr std::array<double, 7> kPhi3{0.039533, 0.025882,  -0.04607, 0.036194,
@@ -335,7 +341,9 @@ void SimArm::beforeStep(TimeNs /*t_end*/) noexcept {
   tau_motor = tau_motor.cwiseMax(-tau_max_).cwiseMin(tau_max_);
   // Link-side torque: what the motor gives minus what friction in the gear takes.
   tau_link_ = config_.joint_friction ? Vector7d(tau_motor - frictionTorque(dq_)) : tau_motor;
-  world_.setArmJointTorque(arm_, tau_link_);
+  // Gaz et al.'s friction, behind the torque sensor: it brakes the link, tau_J does not see it.
+  tau_f_link_ = config_.link_friction ? frictionTorque(dq_) : Vector7d::Zero();
+  world_.setArmJointTorque(arm_, tau_link_ - tau_f_link_);
   world_.setArmBrakes(arm_,
                       moving ? Vector7d::Zero() : Vector7d(config_.brake_torque_factor * tau_max_));
   tau_d_prev_ = moving ? tau_d_ : Vector7d::Zero();

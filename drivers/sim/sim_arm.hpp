@@ -67,6 +67,14 @@ struct SimArmConfig {
   /// Simulate the published joint friction (libfranka.md 5, phi1..phi3) and compensate it in
   /// tau_c as FCI does. Off by default: the ideal arm is easier to reason about.
   bool joint_friction{false};
+  /// The Panda's joint friction as Gaz et al. identified it (IEEE RA-L 4(4), 2019, "Dynamic
+  /// Identification of the Franka Emika Panda Robot With Retrieval of Feasible Parameters Using
+  /// Penalty-Based Optimization"): tau_f(dq) in their model tau_J = M ddq + C dq + g + tau_f of
+  /// the *measured* joint torque, so it acts behind the torque sensor and the robot's torque
+  /// control does not take it away: it brakes the link, tau_J still shows the torque before it,
+  /// and tau_ext_hat carries it as a gravity-compensated Panda's does. This is what an operator
+  /// moving the arm by hand with tau_d = 0 feels (paper, Fig. 7, "Panda").
+  bool link_friction{false};
   double ddq_cutoff_hz{500.0};      ///< low-pass of the finite-difference ddq [Hz]
   double tau_ext_cutoff_hz{200.0};  ///< low-pass of tau_ext_hat (tau_ext_hat_filtered) [Hz]
   double recovery_duration_s{0.3};  ///< automatic error recovery once at rest [s]
@@ -171,7 +179,8 @@ class SimArm final : public drivers::Arm, private StepHook {
 
   // Measured state and model at the current q (after the last step).
   Vector7d q_, dq_;
-  Vector7d tau_link_{Vector7d::Zero()};  ///< link-side torque the last step applied [Nm]
+  Vector7d tau_link_{Vector7d::Zero()};    ///< link-side torque the last step applied [Nm]
+  Vector7d tau_f_link_{Vector7d::Zero()};  ///< link_friction in the last step, behind tau_J [Nm]
   Vector7d tau_J_{Vector7d::Zero()}, tau_J_prev_{Vector7d::Zero()};  ///< [Nm]
   Vector7d g_;                                                       ///< tau_g(q) [Nm]
   controllers::Jacobian O_J_EE_;

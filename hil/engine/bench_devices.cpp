@@ -128,6 +128,7 @@ void Bench::buildArm(ArmSlot& s, const std::string& base, const urdf::ModelInter
   // The simulated arm of this slot, as `sim` has it (an emulator's twin starts from it).
   sim::SimArmConfig cfg;
   cfg.base_link = base;
+  cfg.link_friction = sc_.simulation.link_friction.value_or(scenario::kLinkFrictionDefault);
   cfg.model = std::make_shared<const controllers::ArmModel>(
       sim::SimArm::deviceModel(*s.world, s.arm_id, urdf));
   if (s.station == Station::kOperator) {

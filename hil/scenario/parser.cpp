@@ -236,7 +236,7 @@ void parseRoot(ParseState& state, const YAML::Node& root) {
   MapReader top(state.ctx, root, "scenario file");
   if (!top.valid()) return;
   top.allowOnly({"scenario", "description", "duration", "seed", "world", "stations", "calibration",
-                 "link", "controllers", "operator", "events", "criteria", "expect"});
+                 "link", "controllers", "simulation", "operator", "events", "criteria", "expect"});
 
   if (const auto node = top.required("scenario")) {
     if (auto name = readString(state.ctx, *node, "scenario (the name)")) {
@@ -266,6 +266,16 @@ void parseRoot(ParseState& state, const YAML::Node& root) {
   state.signals = listSignals(state.scenario.stations);
   if (const auto node = top.get("link")) parseLink(state, *node);
   if (const auto node = top.get("controllers")) parseControllers(state, *node);
+  if (const auto node = top.get("simulation")) {
+    MapReader map(state.ctx, *node, "simulation");
+    if (map.valid()) {
+      map.allowOnly({"link_friction"});
+      if (const auto v = map.get("link_friction")) {
+        state.scenario.simulation.link_friction =
+            readBool(state.ctx, *v, keyWhat(map, "link_friction"));
+      }
+    }
+  }
   if (const auto node = top.get("operator")) parseOperator(state, *node);
   if (const auto node = top.get("events")) parseEvents(state, *node);
   if (const auto node = top.required("criteria")) parseCriteria(state, *node);

@@ -135,6 +135,14 @@ struct AvatarControllerOptions {
   std::optional<double> recovery_retry;   ///< [s] ask again if still stopped after this
 };
 
+/// How the simulated devices are modelled, where a scenario may choose.
+struct SimulationOptions {
+  /// The Panda's joint friction (Gaz et al. 2019, sim::SimArmConfig::link_friction) in every
+  /// simulated arm; unset: the bench's default (kLinkFrictionDefault).
+  std::optional<bool> link_friction;
+};
+inline constexpr bool kLinkFrictionDefault = false;
+
 struct ControllerOptions {
   OperatorControllerOptions operator_arm;
   AvatarControllerOptions avatar_arm;
@@ -460,6 +468,7 @@ struct Scenario {
   Stations stations;
   Link link;
   ControllerOptions controllers;
+  SimulationOptions simulation;
   OperatorScript operator_script;
   std::vector<Event> events;
   std::vector<Criterion> criteria;

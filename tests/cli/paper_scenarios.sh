@@ -2,7 +2,8 @@
 # scenarios/paper (the paper's evaluation, issue 18) end to end:
 #   - the set passes on each file's seed (the README gives the 10-seed figures);
 #   - the user study's mode 2 criteria are not vacuous: the same run with input: haptics (mode 1)
-#     fails exactly its no-feedback and no-brake criteria;
+#     fails exactly its no-feedback and no-brake criteria; Fig. 7's baseline with the F/T-based
+#     command on fails its effort criteria;
 #   - bad input of the control modes: exit 2 at file:line:column.
 # Run from the repository root: bash tests/cli/paper_scenarios.sh path/to/hil
 source "$(dirname "$0")/lib/harness.bash" "$@"
@@ -20,6 +21,13 @@ for id in no-feedback-right no-feedback-left no-brake-left no-brake-right no-bra
   check "mode 2's scenario in mode 1: $id fails" 'grep -q "FAIL $id (signal)" "$tmp/out"'
 done
 check "mode 2's scenario in mode 1: nothing else fails" '[ "$(grep -c "    FAIL " "$tmp/out")" -eq 5 ]'
+
+# Fig. 7's baseline with the F/T-based command switched back on: its effort criteria fail.
+sed -e "s|fixtures/|$PWD/fixtures/|g" -e 's/force_gain: 0.0/force_gain: 1.0/' \
+  scenarios/paper/fig7-effort-gravity-only.yaml >"$tmp/fig7-ft-on.yaml"
+"$hil" run "$tmp/fig7-ft-on.yaml" >"$tmp/out" 2>"$tmp/err"; rc=$?
+check "Fig. 7 baseline with tau_cmd on: its effort criteria fail" \
+  '[ $rc -eq 1 ] && grep -q "FAIL right-palm-force-higher (signal)" "$tmp/out" && grep -q "FAIL left-palm-force-higher (signal)" "$tmp/out"'
 
 # Bad input.
 base="scenario: x\nduration: 1\nworld: $PWD/fixtures/worlds/bimanual.yaml\ncriteria:\n  - {type: no_reflex, arm: all}\n"
