@@ -159,7 +159,7 @@ set_source_files_properties(report/report_page.cpp PROPERTIES
 # ---- end rendering and reports ------------------------------------------------------------------
 
 hil_library(hil_cli cli cli/run_command.cpp cli/batch.cpp cli/commands.cpp cli/inspect.cpp
-  cli/emulate_command.cpp cli/calibrate_command.cpp)
+  cli/emulate_command.cpp cli/calibrate_command.cpp cli/reach_command.cpp)
 target_link_libraries(hil_cli PUBLIC hil::report hil::engine hil::calibration hil::devices
   hil::link)
 

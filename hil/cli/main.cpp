@@ -17,6 +17,7 @@
 #include "hil/cli/commands.hpp"
 #include "hil/cli/emulate_command.hpp"
 #include "hil/cli/inspect.hpp"
+#include "hil/cli/reach_command.hpp"
 #include "hil/cli/run_command.hpp"
 #include "hil/devices/registry.hpp"
 #include "hil/version.hpp"
@@ -228,6 +229,21 @@ int main(int argc, char** argv) {
       "--ft", cal.ft,
       "F/T sensor: sim (default) or a device URI (" + hil::devices::schemeList(&kFt) + ")");
 
+  hil::cli::ReachOptions reach_opts;
+  auto* reach = app.add_subcommand(
+      "reach",
+      "The operator arm workspace analysis (paper, Table I): for a generated set of seated "
+      "left-hand poses, how many each operator-arm mounting (initial, optimized) reaches by "
+      "inverse kinematics within the joint limits, beside the paper's numbers.");
+  reach->add_option("--poses", reach_opts.poses, "how many poses (default 2959, the paper's)");
+  reach->add_option("--seed", reach_opts.seed, "seed of the pose set (default 1)");
+  reach->add_option("--initial", reach_opts.initial_urdf, "URDF of the initial mounting");
+  reach->add_option("--optimized", reach_opts.optimized_urdf, "URDF of the optimized mounting");
+  reach
+      ->add_option("--pose", reach_opts.pose,
+                   "one pose instead: x y z [m] qx qy qz qw of the left palm centre")
+      ->expected(7);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -238,6 +254,7 @@ int main(int argc, char** argv) {
   try {
     if (*inspect)
       return hil::cli::inspectFixtures(inspect_files, inspect_base, inspect_tip, std::cout);
+    if (*reach) return hil::cli::reachCommand(reach_opts, std::cout, std::cerr);
     if (*calibrate) {
       for (std::size_t i = 0; i < cal_bias.size() && i < 6; ++i) cal.sim_bias[i] = cal_bias[i];
       return hil::cli::calibrateFtCommand(cal, std::cout, std::cerr);
