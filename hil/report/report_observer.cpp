@@ -245,6 +245,28 @@ struct ReportObserver::Impl {
                               {Probe::Kind::kScaled, predicted, {}, 0, 0, 1, 1.0}));
       charts.push_back(c);
     }
+    // Fig. 7: the force along the palm normal (hand frame z) the operator's wrist F/T sensor
+    // measures, on the paper's axis (+-15 N), where fig7-effort-* set the two controls beside
+    // each other.
+    {
+      ChartSpec c{"palm-normal-force",
+                  "Force along the palm normal (Fig. 7)",
+                  "force [N]",
+                  {},
+                  std::array<double, 2>{-15.0, 15.0},
+                  false,
+                  "operator/*/ft/wrench[2]: the calibrated wrist F/T force along the palm normal "
+                  "(hand frame z), what the paper's Fig. 7 plots (its axis: -15 .. 15 N) for the "
+                  "same repetitive motion with its F/T-based control (\"Ours\") and with the "
+                  "Panda's gravity compensation only (\"Panda\")."};
+      for (const char* side : sides) {
+        const SignalId ft = bus.find(std::string("operator/") + side + "/ft/wrench");
+        if (!ft.valid()) continue;
+        c.columns.push_back(add(std::string(side) + " palm normal", R::kLast,
+                                {Probe::Kind::kScaled, ft, {}, 2, 0, 1, 1.0}));
+      }
+      charts.push_back(c);
+    }
     for (const char* side : sides) {
       const std::string p = std::string("avatar/") + side + "/ctrl/";
       ChartSpec c{std::string("ctrl-avatar-") + side,

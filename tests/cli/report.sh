@@ -3,7 +3,7 @@
 # pages, the parent the index; the pages carry everything inline (no http(s) resource). Then
 # Debian's headless Chromium opens a page: the script in it must have drawn every chart (one
 # uPlot <canvas> each, data-status="ok" on <body>; the Fig. 6 chart, predictive-model-right,
-# among them) without a JavaScript error
+# and the Fig. 7 one, palm-normal-force, among them) without a JavaScript error
 # (data-js-errors="0", and no "Uncaught" on the console), and takes a screenshot (kept in
 # $HIL_REPORT_ARTIFACTS when that is set). Without a Chromium that runs, the browser part is
 # skipped with a message saying so.
@@ -71,6 +71,11 @@ if ! grep -q "data-charts=\"$charts\"" <<<"$body"; then echo "FAIL: not every ch
 # Among them Fig. 6: the avatar's q1 measured and predicted on the operator side.
 if ! grep -q '"id":"predictive-model-right","title"' "$report/table-contact-feedback.html"; then
   echo "FAIL: no predictive-model chart (Fig. 6) on the page"
+  fail=1
+fi
+# And Fig. 7: the wrist F/T force along the palm normal.
+if ! grep -q '"id":"palm-normal-force","title"' "$report/table-contact-feedback.html"; then
+  echo "FAIL: no palm-normal-force chart (Fig. 7) on the page"
   fail=1
 fi
 if [ "$charts" -lt 5 ] || [ "$canvases" -ne "$charts" ]; then
