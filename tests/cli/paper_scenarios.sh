@@ -4,6 +4,7 @@
 #   - the user study's mode 2 criteria are not vacuous: the same run with input: haptics (mode 1)
 #     fails exactly its no-feedback and no-brake criteria; Fig. 7's baseline with the F/T-based
 #     command on fails its effort criteria;
+#   - the Fig. 6 and Fig. 7 charts in the report of their scenarios, drawn in headless Chromium;
 #   - bad input of the control modes: exit 2 at file:line:column.
 # Run from the repository root: bash tests/cli/paper_scenarios.sh path/to/hil
 source "$(dirname "$0")/lib/harness.bash" "$@"
@@ -28,6 +29,31 @@ sed -e "s|fixtures/|$PWD/fixtures/|g" -e 's/force_gain: 0.0/force_gain: 1.0/' \
 "$hil" run "$tmp/fig7-ft-on.yaml" >"$tmp/out" 2>"$tmp/err"; rc=$?
 check "Fig. 7 baseline with tau_cmd on: its effort criteria fail" \
   '[ $rc -eq 1 ] && grep -q "FAIL right-palm-force-higher (signal)" "$tmp/out" && grep -q "FAIL left-palm-force-higher (signal)" "$tmp/out"'
+
+# The report of the figures' scenarios: Fig. 6 (predictive-model-right) and Fig. 7
+# (palm-normal-force) drawn by headless Chromium without a script error (as tests/cli/report.sh
+# checks the others; skipped, saying so, where no Chromium runs).
+"$hil" run scenarios/paper/predictive-model-lead.yaml scenarios/paper/fig7-effort-gravity-only.yaml \
+  --jobs 2 --no-progress --report "$tmp/report" >"$tmp/out" 2>&1
+browser=""
+for b in chromium chromium-browser; do command -v "$b" >/dev/null 2>&1 && { browser="$b"; break; }; done
+if [ -z "$browser" ]; then
+  echo "SKIP: no chromium on the PATH; the Fig. 6 and Fig. 7 pages were written, not opened"
+else
+  for pair in predictive-model-lead:predictive-model-right fig7-effort-gravity-only:palm-normal-force; do
+    page="${pair%%:*}" chart="${pair##*:}"
+    check "$page: the $chart chart is on the page" \
+      'grep -q "\"id\":\"$chart\",\"title\"" "$tmp/report/$page.html"'
+    timeout 120 "$browser" --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
+      --disable-background-networking --disable-component-update --disable-sync \
+      --disable-dev-shm-usage --user-data-dir="$tmp/profile-$page" --virtual-time-budget=15000 \
+      --dump-dom "file://$tmp/report/$page.html" >"$tmp/dom.html" 2>/dev/null
+    body=$(grep -o '<body[^>]*>' "$tmp/dom.html" | head -1)
+    charts=$(grep -o '"id":"[a-z0-9-]*","title"' "$tmp/report/$page.html" | wc -l)
+    check "$page: Chromium drew all $charts charts without a script error ($body)" \
+      'grep -q "data-status=\"ok\"" <<<"$body" && grep -q "data-js-errors=\"0\"" <<<"$body" && grep -q "data-charts=\"$charts\"" <<<"$body"'
+  done
+fi
 
 # Bad input.
 base="scenario: x\nduration: 1\nworld: $PWD/fixtures/worlds/bimanual.yaml\ncriteria:\n  - {type: no_reflex, arm: all}\n"
