@@ -3,7 +3,8 @@
 #   - the set passes on each file's seed (the README gives the 10-seed figures);
 #   - the user study's mode 2 criteria are not vacuous: the same run with input: haptics (mode 1)
 #     fails exactly its no-feedback and no-brake criteria; Fig. 7's baseline with the F/T-based
-#     command on fails its effort criteria;
+#     command on fails its effort criteria; mode 3 with its trigger released during the descent
+#     leaves the avatar hands above the parts (the grasps fail);
 #   - the Fig. 6 and Fig. 7 charts in the report of their scenarios, drawn in headless Chromium;
 #   - bad input of the control modes: exit 2 at file:line:column.
 # Run from the repository root: bash tests/cli/paper_scenarios.sh path/to/hil
@@ -22,6 +23,14 @@ for id in no-feedback-right no-feedback-left no-brake-left no-brake-right no-bra
   check "mode 2's scenario in mode 1: $id fails" 'grep -q "FAIL $id (signal)" "$tmp/out"'
 done
 check "mode 2's scenario in mode 1: nothing else fails" '[ "$(grep -c "    FAIL " "$tmp/out")" -eq 5 ]'
+
+# Mode 3's clutch in the loop: the trigger released at 4 s, during the hands' descent to the
+# parts, leaves the avatar hands above them: the grasps and the insertion fail.
+sed -e "s|fixtures/|$PWD/fixtures/|g" -e 's/trigger: \[\[0.2, 19.0\]\]/trigger: [[0.2, 4.0]]/g' \
+  scenarios/paper/peg-in-hole-vr.yaml >"$tmp/vr-released.yaml"
+"$hil" run "$tmp/vr-released.yaml" >"$tmp/out" 2>"$tmp/err"; rc=$?
+check "VR trigger released during the descent: the grasps fail" \
+  '[ $rc -eq 1 ] && grep -q "FAIL peg-held (grasp)" "$tmp/out" && grep -q "FAIL part-held (grasp)" "$tmp/out"'
 
 # Fig. 7's baseline with the F/T-based command switched back on: its effort criteria fail.
 sed -e "s|fixtures/|$PWD/fixtures/|g" -e 's/force_gain: 0.0/force_gain: 1.0/' \
