@@ -460,9 +460,15 @@ TEST(Fixtures, GeneratorOutputMatchesTheCommittedFiles) {
 }
 
 TEST(Fixtures, MotionGeneratorOutputMatchesTheCommittedMotions) {
-  expectGeneratorWritesTheCommittedFiles("make_peg_in_hole_motion.py",
+  expectGeneratorWritesTheCommittedFiles(
+      "make_peg_in_hole_motion.py", fs::path(HIL_SOURCE_DIR) / "fixtures" / "motions",
+      {"peg-in-hole-left.csv", "peg-in-hole-right.csv", "peg-in-hole-no-haptics-right.csv"});
+}
+
+TEST(Fixtures, Fig7MotionGeneratorOutputMatchesTheCommittedMotions) {
+  expectGeneratorWritesTheCommittedFiles("make_fig7_motion.py",
                                          fs::path(HIL_SOURCE_DIR) / "fixtures" / "motions",
-                                         {"peg-in-hole-left.csv", "peg-in-hole-right.csv"});
+                                         {"fig7-strokes-left.csv", "fig7-strokes-right.csv"});
 }
 
 }  // namespace

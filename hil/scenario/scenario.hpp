@@ -142,6 +142,14 @@ struct AvatarControllerOptions {
   std::optional<double> recovery_retry;   ///< [s] ask again if still stopped after this
 };
 
+/// How the simulated devices are modelled, where a scenario may choose.
+struct SimulationOptions {
+  /// The Panda's joint friction (Gaz et al. 2019, sim::SimArmConfig::link_friction) in every
+  /// simulated arm; unset: the bench's default (kLinkFrictionDefault).
+  std::optional<bool> link_friction;
+};
+inline constexpr bool kLinkFrictionDefault = false;
+
 struct ControllerOptions {
   OperatorControllerOptions operator_arm;
   AvatarControllerOptions avatar_arm;
@@ -170,8 +178,24 @@ struct FingerKeyframe {
   SourceLocation where;
 };
 
+/// The user study's three control modes (paper, "User Study"), per side.
+enum class OperatorInput : std::uint8_t {
+  kHaptics,       ///< 1: the operator station with force and haptic feedback (the default)
+  kNoHaptics,     ///< 2: the station without feedback: no tau_h, no glove brakes
+  kVrController,  ///< 3: a handheld VR controller (clutch trigger, hand-pose button) instead
+                  ///<    of the operator arm and glove; the modelled hand carries it
+};
+
 struct OperatorSide {
   bool scripted{false};  ///< false: the side was not given; the hand holds its start pose
+  OperatorInput input{OperatorInput::kHaptics};
+  /// kVrController: the intervals [press, release] [s] the trigger is held (increasing, not
+  /// overlapping; a release past the run's end holds it to the end).
+  std::vector<std::array<double, 2>> trigger;
+  /// kVrController: when the hand-pose button is pressed [s] (increasing); each press toggles.
+  std::vector<double> button;
+  /// kVrController: the defined closed hand pose, as a flexion per finger (thumb .. pinky).
+  Vec5 closed{0.0, 1.0, 1.0, 1.0, 1.0};
   /// A recorded trajectory (t, xyz, quaternion, 5 flexions), resolved to an existing file;
   /// empty when keyframes are used. The two are exclusive.
   std::filesystem::path motion;
@@ -451,6 +475,7 @@ struct Scenario {
   Stations stations;
   Link link;
   ControllerOptions controllers;
+  SimulationOptions simulation;
   OperatorScript operator_script;
   std::vector<Event> events;
   std::vector<Criterion> criteria;
