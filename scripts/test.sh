@@ -8,6 +8,8 @@
 #   1. every test but those labelled `realtime`, in parallel;
 #   2. the `realtime` tests (the real-time runtime, the FCI server, the stations over UDP, hil
 #      bench and hil emulate against their emulators), one at a time.
+# (engine_realtime_threads_test, label `tsan_run`, runs only in the TSan build: the same eight
+# real-time cases, a minute each way.)
 # Beside both the ThreadSanitizer tree compiles under SCHED_IDLE (it gets only CPU time nothing
 # else wants; many tests wait on sockets, emulators and the wall clock), on every CPU during
 # phase 1 and pinned to the last one during phase 2, so that a core is always free for the
@@ -32,7 +34,7 @@ lane_cpus() {  # the CPUs the sanitizer build may use from now on (twice: a comp
   done
 }
 suite=0
-ctest --test-dir build --output-on-failure -j "$cpus" --timeout 600 -LE realtime "$@" ||
+ctest --test-dir build --output-on-failure -j "$cpus" --timeout 600 -LE 'realtime|tsan_run' "$@" ||
   suite=$?
 lane_cpus "$((cpus - 1))"
 ctest --test-dir build --output-on-failure --timeout 600 -L realtime "$@" || suite=$?

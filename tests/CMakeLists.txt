@@ -142,6 +142,11 @@ foreach(src IN LISTS HIL_TEST_SOURCES)
     # `realtime`: scripts/test.sh runs these when nothing else runs, not even a build.
     set(locks RUN_SERIAL TRUE)
     set(label realtime)
+    if(name STREQUAL "engine_realtime_threads_test")
+      # The longest (about a minute): scripts/test.sh runs it once, in the TSan build (the
+      # same assertions, on a slower program), so CTest's run of it is for users (`-L tsan_run`).
+      set(label tsan_run)
+    endif()
   endif()
   gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                        PROPERTIES LABELS ${label} ${locks} ${sanitizer_env} DISCOVERY_TIMEOUT 60)

@@ -96,17 +96,28 @@ class SimArmPort {
   /// `timeout_ns`); false on a timeout or a refusal. Not real-time.
   bool setCollisionBehavior(const controllers::CollisionThresholds& t, TimeNs timeout_ns) {
     thresholds_ = t;
-    thresholds_state_.store(kRequested, std::memory_order_release);
-    const TimeNs until = drivers::monotonicNs() + timeout_ns;
-    while (thresholds_state_.load(std::memory_order_acquire) == kRequested) {
-      if (drivers::monotonicNs() > until) return false;
-      drivers::sleepNs(200'000);
-    }
-    return thresholds_state_.exchange(kIdle, std::memory_order_acq_rel) == kApplied;
+    return request(thresholds_state_, timeout_ns);
+  }
+  /// FCI's Set Load, the same way: the arm's model changes between two steps of the world loop,
+  /// never while it reads the arm. Not real-time.
+  bool setLoad(const drivers::ArmLoad& load, TimeNs timeout_ns) {
+    load_ = load;
+    return request(load_state_, timeout_ns);
   }
 
  private:
   static constexpr int kIdle = 0, kRequested = 1, kApplied = 2, kRefused = 3;
+
+  /// Hands a request (its value written before) to the world loop and waits for its answer.
+  static bool request(std::atomic<int>& state, TimeNs timeout_ns) {
+    state.store(kRequested, std::memory_order_release);
+    const TimeNs until = drivers::monotonicNs() + timeout_ns;
+    while (state.load(std::memory_order_acquire) == kRequested) {
+      if (drivers::monotonicNs() > until) return false;
+      drivers::sleepNs(200'000);
+    }
+    return state.exchange(kIdle, std::memory_order_acq_rel) == kApplied;
+  }
   static constexpr TimeNs kAnswerWindowNs = 500'000;
   static constexpr std::uint64_t kMaxCyclesWithoutAnswer = 20;  // then not in a motion
 
@@ -132,6 +143,15 @@ class SimArmPort {
       }
       thresholds_state_.store(ok ? kApplied : kRefused, std::memory_order_release);
     }
+    if (load_state_.load(std::memory_order_acquire) == kRequested) {
+      bool ok = true;
+      try {
+        arm_.setLoad(load_);
+      } catch (...) {
+        ok = false;  // an invalid load: FCI's command is rejected
+      }
+      load_state_.store(ok ? kApplied : kRefused, std::memory_order_release);
+    }
   }
 
   sim::SimArm& arm_;
@@ -147,6 +167,8 @@ class SimArmPort {
   std::atomic<bool> recovery_{false};
   std::atomic<int> thresholds_state_{kIdle};
   controllers::CollisionThresholds thresholds_;  // written before kRequested, read after it
+  std::atomic<int> load_state_{kIdle};
+  drivers::ArmLoad load_;  // likewise
 };
 
 }  // namespace hil::devices

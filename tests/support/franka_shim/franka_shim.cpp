@@ -379,6 +379,13 @@ void Robot::setLoad(double load_mass, const std::array<double, 3>& F_x_Cload,
     throw CommandException(
         "libfranka: Set Load command rejected: command not possible in the current mode");
   }
+  if (hil::devices::SimArmPort* port = impl_->sim->robot.port()) {
+    // Paced: a TCP command the world loop applies between two steps (the arm is its thread's).
+    if (!port->setLoad({load_mass, F_x_Cload, load_inertia}, 1'000'000'000)) {
+      throw CommandException("libfranka: Set Load command rejected");
+    }
+    return;
+  }
   try {
     impl_->sim->robot.arm().setLoad({load_mass, F_x_Cload, load_inertia});
   } catch (const std::invalid_argument& e) {
