@@ -50,19 +50,24 @@ namespace {
 
 std::string validateFci(std::string_view uri) { return drivers::fci::parseFciUri(uri).error; }
 
+#ifdef HIL_HAVE_FRANKA
+/// The FCI driver for `uri` into `d`. Self-clocked: the engine runs it on the real-time runtime,
+/// its station stepping inside libfranka's callback on the arm's own loop thread
+/// (hil/engine/realtime.cpp). Constructing it opens nothing; configure() connects.
+DeviceInstance withFciDriver(DeviceInstance d, const std::string& name, const std::string& uri) {
+  auto arm =
+      std::make_unique<drivers::fci::FciArm>(name, drivers::fci::FciArmConfig{uri, std::nullopt});
+  d.arm = arm.get();
+  d.driver = std::move(arm);
+  return d;
+}
+#endif
+
 DeviceInstance makeFci(const DeviceContext& c) {
   if (const std::string why = validateFci(c.uri); !why.empty()) refuse(c, why);
   if (!drivers::kFciDriverBuilt) refuse(c, drivers::kFciNotBuilt);
 #ifdef HIL_HAVE_FRANKA
-  // Self-clocked: the engine runs it on the real-time runtime, its station stepping inside
-  // libfranka's callback on the arm's own loop thread (hil/engine/realtime.cpp). Constructing
-  // it opens nothing; configure() connects.
-  DeviceInstance d;
-  auto arm = std::make_unique<drivers::fci::FciArm>(
-      c.name, drivers::fci::FciArmConfig{c.uri, std::nullopt});
-  d.arm = arm.get();
-  d.driver = std::move(arm);
-  return d;
+  return withFciDriver(DeviceInstance{}, c.name, c.uri);
 #else
   refuse(c, drivers::kFciNotBuilt);
 #endif
@@ -77,11 +82,7 @@ DeviceInstance makeFciEmulated(const DeviceContext& c) {
   if (!c.open) return makeFci(c);
   std::string uri;
   DeviceInstance d = serveFciInProcess(c, uri);
-  auto arm =
-      std::make_unique<drivers::fci::FciArm>(c.name, drivers::fci::FciArmConfig{uri, std::nullopt});
-  d.arm = arm.get();
-  d.driver = std::move(arm);
-  return d;
+  return withFciDriver(std::move(d), c.name, uri);
 #else
   refuse(c, drivers::kFciNotBuilt);
 #endif

@@ -14,14 +14,11 @@
 # The fixed addresses (127.0.0.2/3, TCP 1337, UDP 49152): RUN_SERIAL in tests/CMakeLists.txt.
 source "$(dirname "$0")/lib/harness.bash" "$@"
 
-emu_pid=""
-cleanup() { [ -n "$emu_pid" ] && kill -KILL "$emu_pid" 2>/dev/null; rm -rf "$tmp"; }
-trap cleanup EXIT
-
 sock="$tmp/sih.sock"
 timeout 120 "$hil" emulate --world fixtures/worlds/bimanual.yaml --station avatar \
   --smp-socket "$sock" >"$tmp/out" 2>"$tmp/err" &
 emu_pid=$!
+pids+=("$emu_pid")
 for _ in $(seq 200); do
   grep -q "serving" "$tmp/err" 2>/dev/null && break
   kill -0 "$emu_pid" 2>/dev/null || break
@@ -55,7 +52,7 @@ kill -TERM "$emu_pid"
 for _ in $(seq 50); do kill -0 "$emu_pid" 2>/dev/null || break; sleep 0.1; done
 wait "$emu_pid"
 rc=$?
-emu_pid=""
+pids=()
 check "SIGTERM: exit 0" '[ $rc -eq 0 ]'
 check "SIGTERM: the socket file is removed" '[ ! -e "$sock" ]'
 

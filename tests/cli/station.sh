@@ -9,17 +9,8 @@
 #   - link/up/latency and link/down/latency, from the endpoints' clock estimates, are at least
 #     the injected 1 ms less the estimate's error bound (criteria of both files).
 # About 17 s of wall time (13 s of operator run).
-set -u
-hil="$1"
-fail=0
-check() { if ! eval "$2"; then echo "FAIL: $1"; fail=1; fi; }
-dir=$(mktemp -d)
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null; done
-  rm -rf "$dir"
-}
-trap cleanup EXIT
+source "$(dirname "$0")/lib/harness.bash" "$@"
+dir=$tmp
 "$hil" keygen "$dir/k.key" >/dev/null
 op=tests/data/station/operator.yaml
 av=tests/data/station/avatar.yaml
@@ -51,17 +42,10 @@ check "a real device of the peer station exits 2, with its position" \
   '[ $rc -eq 2 ] && grep -q "peer-real.yaml:[0-9]*:[0-9]*: the operator station" <<<"$err"'
 
 # --- two processes, the avatar killed and started again ---------------------------------------
-wait_port() {  # the port a listening station printed on its stderr
-  for _ in $(seq 100); do
-    p=$(sed -n 's/.*listening on 127.0.0.1:\([0-9]*\).*/\1/p' "$1" | head -1)
-    [ -n "$p" ] && { echo "$p"; return; }
-    sleep 0.05
-  done
-}
 "$hil" station avatar "$av" --listen 127.0.0.1:0 --key "$dir/k.key" --json "$dir/av1.json" \
   >"$dir/av1.out" 2>"$dir/av1.err" &
 pids+=($!); av1=$!
-port=$(wait_port "$dir/av1.err")
+port=$(listening_port "$dir/av1.err")
 check "the avatar station says where it listens" '[ -n "$port" ]'
 "$hil" station operator "$op" --peer "127.0.0.1:$port" --key "$dir/k.key" --duration 13 \
   --json "$dir/op.json" --record "$dir/rec" >"$dir/op.out" 2>"$dir/op.err" &

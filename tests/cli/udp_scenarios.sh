@@ -11,12 +11,7 @@
 #     it reads with the time it began;
 #   - the temporary key folder is gone afterwards.
 # About 45 s of wall time (15 s and 20 s of scenario, each with 2.5 s of start-up lead).
-set -u
-hil="$1"
-fail=0
-check() { if ! eval "$2"; then echo "FAIL: $1"; fail=1; fi; }
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+source "$(dirname "$0")/lib/harness.bash" "$@"
 mkdir "$tmp/t"
 TMPDIR="$tmp/t" "$hil" run scenarios/udp --junit "$tmp/udp.xml" --json "$tmp/udp.json" \
   --record "$tmp/rec" >"$tmp/out" 2>"$tmp/err"; rc=$?

@@ -7,30 +7,16 @@
 # each under its cause (its JSON figures), accept none of it (malformed 0; the replays from
 # another address do not redirect the avatar's answers, or the operator would starve), and its
 # criteria still pass (tests/data/station/hostile.yaml). About 12 s of wall time.
-set -u
-hil="$1"
+source "$(dirname "$0")/../cli/lib/harness.bash" "$@"
 relay="$2"
-fail=0
-check() { if ! eval "$2"; then echo "FAIL: $1"; fail=1; fi; }
-dir=$(mktemp -d)
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null; done
-  rm -rf "$dir"
-}
-trap cleanup EXIT
+dir=$tmp
 "$hil" keygen "$dir/k.key" >/dev/null
 file=tests/data/station/hostile.yaml
 
 "$hil" station avatar "$file" --listen 127.0.0.1:0 --key "$dir/k.key" --duration 9 \
   --json "$dir/av.json" >"$dir/av.out" 2>"$dir/av.err" &
 pids+=($!); av=$!
-port=""
-for _ in $(seq 100); do
-  port=$(sed -n 's/.*listening on 127.0.0.1:\([0-9]*\).*/\1/p' "$dir/av.err" | head -1)
-  [ -n "$port" ] && break
-  sleep 0.05
-done
+port=$(listening_port "$dir/av.err")
 check "the avatar station says where it listens" '[ -n "$port" ]'
 "$relay" "$port" 8 "$dir/counts" >"$dir/relay.out" 2>&1 &
 pids+=($!); rl=$!
